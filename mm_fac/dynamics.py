@@ -1,0 +1,211 @@
+r"""Required wrench ``D(u) = D0 + J u`` at the chassis CoM, in W (paper eq. 19-28, 37-38).
+
+``D`` is the wrench that the wheel contacts must apply for the commanded motion under
+gravity (DESIGN.md): ``A C = D``. For one state it is affine in the control ``u``.
+
+Three functions, two independent paths for the mobile manipulator:
+
+- :func:`base_wrench`: Newton-Euler of the rigid chassis (eq. 19-27, with the gravity that
+  eq. 28 omits), written out by hand;
+- :func:`arm_reaction_wrench`: the arm's wrench on the chassis ``F0, M0`` (eq. 37-38), by
+  Pinocchio's RNEA on the arm alone with its base moving with the chassis mount;
+- :func:`required_wrench`: Pinocchio's RNEA on the composed free-flyer model (chassis + arm).
+
+``required_wrench == base_wrench + arm_reaction_wrench`` (tested to 1e-9).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from mm_fac.errors import InputError
+from mm_fac.kinematics import BaseMotion
+from mm_fac.robot import Robot
+from mm_fac.state import State
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+"""Gravity in W [m/s^2] (DESIGN.md)."""
+
+
+@dataclass(frozen=True)
+class Wrench:
+    """An affine wrench ``[F; M](u) = offset + gain @ u`` at the chassis CoM, in W.
+
+    Attributes
+    ----------
+    offset : np.ndarray
+        (6,) force [N] then moment [N m] at ``u = 0``.
+    gain : np.ndarray
+        (6, n_u) derivative w.r.t. the control ``u``.
+    """
+
+    offset: np.ndarray
+    gain: np.ndarray
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        """Wrench for control ``u``, shape (6,)."""
+        return self.offset + self.gain @ np.asarray(u, dtype=float)
+
+    def __add__(self, other: Wrench) -> Wrench:
+        return Wrench(self.offset + other.offset, self.gain + other.gain)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def rigid_body_wrench(mass: float, inertia_body: np.ndarray, motion: BaseMotion) -> Wrench:
+    r"""Newton-Euler wrench of a rigid body whose CoM is the chassis CoM (eq. 19-27).
+
+    .. math::
+
+        F = m (a - g), \qquad M = I \dot\Omega + \Omega \times I \Omega,
+        \quad I = R I_B R^T,
+
+    which are eq. 22-27 (Euler's equations, written in W) with the gravity of eq. 19.
+    """
+    inertia = motion.rotation @ inertia_body @ motion.rotation.T
+    omega = motion.angular_velocity
+    offset = np.concatenate([
+        mass * (motion.com_accel_offset - GRAVITY),
+        inertia @ motion.angular_accel_offset + np.cross(omega, inertia @ omega),
+    ])
+    gain = np.vstack([mass * motion.com_accel_gain, inertia @ motion.angular_accel_gain])
+    return Wrench(offset, gain)
+
+
+def base_wrench(robot: Robot, motion: BaseMotion) -> Wrench:
+    """Required wrench of the chassis alone (eq. 19-27), from the URDF's chassis inertia."""
+    return rigid_body_wrench(robot.base_mass, robot.base_inertia, motion)
+
+
+def _arm_accel_map(state: State, n_u: int) -> tuple[np.ndarray, np.ndarray]:
+    """Arm joint accelerations ``phi_ddot = offset + gain @ u`` (controls 2.. are the arm's)."""
+    n_arm = state.n_arm
+    gain = np.zeros((n_arm, n_u))
+    if n_u >= 2 + n_arm:
+        gain[:, 2:2 + n_arm] = np.eye(n_arm)
+    return np.zeros(n_arm), gain
+
+
+def _free_flyer_motion(
+    rotation: np.ndarray, velocity: np.ndarray, omega: np.ndarray, accel_offset: np.ndarray,
+    accel_gain: np.ndarray, alpha_offset: np.ndarray, alpha_gain: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pinocchio free-flyer velocity and affine acceleration from W-frame quantities.
+
+    Pinocchio's free-flyer velocity is ``(R^T v, R^T Omega)`` (local frame) and its
+    acceleration the derivative of that: linear part ``R^T a - (R^T Omega) x (R^T v)``.
+    """
+    rt = rotation.T
+    v_local, w_local = rt @ velocity, rt @ omega
+    lin_offset = rt @ accel_offset - np.cross(w_local, v_local)
+    return (
+        np.concatenate([v_local, w_local]),
+        np.concatenate([lin_offset, rt @ alpha_offset]),
+        np.vstack([rt @ accel_gain, rt @ alpha_gain]),
+    )
+
+
+def _rnea_affine(model: pin.Model, q: np.ndarray, v: np.ndarray, a_offset: np.ndarray,
+                 a_gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Free-flyer part of RNEA, ``tau[:6] = M[:6] a + b``, affine in ``u``."""
+    data = model.createData()
+    tau0 = pin.rnea(model, data, q, v, a_offset)[:6].copy()
+    mass_matrix = pin.crba(model, data, q)
+    mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+    return tau0, mass_matrix[:6] @ a_gain
+
+
+def _to_world(rotation: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """Rotate a (6,) or (6, k) local-frame wrench to W (same reference point)."""
+    out = np.empty_like(local)
+    out[:3] = rotation @ local[:3]
+    out[3:] = rotation @ local[3:]
+    return out
+
+
+def _check(robot: Robot, state: State) -> None:
+    if state.n_arm != robot.n_arm:
+        raise InputError(
+            f"state has {state.n_arm} arm joints but robot {robot.name!r} has {robot.n_arm}")
+
+
+def required_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrench:
+    """Required contact wrench of chassis plus arm: RNEA on the composed free-flyer model.
+
+    The free-flyer's generalised force ``tau[:6]`` is the external wrench at B's origin (the
+    chassis CoM), in B, that produces the motion under gravity; rotated to W it is ``D``.
+    """
+    _check(robot, state)
+    n_u = motion.n_controls
+    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion(
+        motion.rotation, motion.com_velocity, motion.angular_velocity, motion.com_accel_offset,
+        motion.com_accel_gain, motion.angular_accel_offset, motion.angular_accel_gain)
+    arm_offset, arm_gain = _arm_accel_map(state, n_u)
+    model = robot.model
+    q = robot.configuration(state.arm_angles)
+    q[:3] = motion.com_position
+    q[3:7] = pin.Quaternion(motion.rotation).coeffs()
+    v = np.zeros(model.nv)
+    v[:6] = v_ff
+    a_offset = np.zeros(model.nv)
+    a_offset[:6] = a_ff_offset
+    a_gain = np.zeros((model.nv, n_u))
+    a_gain[:6] = a_ff_gain
+    if robot.has_arm:
+        idx_v = _arm_v_indices(robot)
+        v[idx_v] = state.arm_rates
+        a_offset[idx_v] = arm_offset
+        a_gain[idx_v] = arm_gain
+    tau0, gain_local = _rnea_affine(model, q, v, a_offset, a_gain)
+    return Wrench(_to_world(motion.rotation, tau0), _to_world(motion.rotation, gain_local))
+
+
+def _arm_v_indices(robot: Robot) -> np.ndarray:
+    model = robot.model
+    return np.array([model.joints[model.getJointId(n)].idx_v for n in robot.arm_joint_names])
+
+
+@lru_cache(maxsize=16)
+def _floating_arm(robot: Robot) -> pin.Model:
+    """The arm alone, carried by a massless free-flyer placed at the chassis CoM."""
+    root = pin.Model()
+    root.name = "floating_arm"
+    joint = root.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "carrier")
+    root.appendBodyToJoint(joint, pin.Inertia.Zero(), pin.SE3.Identity())
+    frame = root.addJointFrame(joint)
+    mount = pin.SE3(np.eye(3), np.asarray(robot.arm_mount, dtype=float))
+    return pin.appendModel(root, robot.arm_model, frame, mount)
+
+
+def arm_reaction_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrench:
+    """``F0, M0`` of eq. 37-38: the wrench the chassis must supply to move the arm.
+
+    RNEA on the arm alone, its base carried by the chassis: the free-flyer placed at the
+    chassis CoM with the chassis's motion, carrying the arm at its mount, with no mass of its
+    own. Adding it to :func:`base_wrench` gives the required wrench of the whole robot, as in
+    eq. 37-38 (``m a + F0``, ``I Omega_dot + ... + M0``). Zero for a robot without an arm.
+    """
+    _check(robot, state)
+    n_u = motion.n_controls
+    if not robot.has_arm:
+        return Wrench(np.zeros(6), np.zeros((6, n_u)))
+    floating = _floating_arm(robot)
+    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion(
+        motion.rotation, motion.com_velocity, motion.angular_velocity, motion.com_accel_offset,
+        motion.com_accel_gain, motion.angular_accel_offset, motion.angular_accel_gain)
+    arm_offset, arm_gain = _arm_accel_map(state, n_u)
+    q = pin.neutral(floating)
+    q[:3] = motion.com_position
+    q[3:7] = pin.Quaternion(motion.rotation).coeffs()
+    q[7:] = state.arm_angles
+    v = np.concatenate([v_ff, state.arm_rates])
+    a_offset = np.concatenate([a_ff_offset, arm_offset])
+    a_gain = np.vstack([a_ff_gain, arm_gain])
+    tau0, gain_local = _rnea_affine(floating, q, v, a_offset, a_gain)
+    return Wrench(_to_world(motion.rotation, tau0), _to_world(motion.rotation, gain_local))

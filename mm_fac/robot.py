@@ -1,0 +1,503 @@
+"""Robot models: URDF -> Pinocchio, wheel contact geometry and arm composition.
+
+The URDFs in the package ``mm_fac.urdf`` are the single source of truth for every number of
+the "paper" robot (Singh & Krishna 2015, section 6; DESIGN.md "Default robot"). This module
+reads them; it never repeats them.
+
+Frames
+------
+``B`` is the base frame: origin at the chassis centre of mass, x forward, y left, z up. Every
+model built here has a free-flyer root joint placed at ``B`` (``q[:7]`` = position and
+quaternion ``(x, y, z, qx, qy, qz, qw)`` of ``B`` in the world), followed by the arm joints.
+With the free flyer at identity (see :meth:`Robot.configuration`) world coordinates are ``B``
+coordinates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import importlib.resources
+import pathlib
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+import pinocchio as pin
+
+from mm_fac.errors import InputError, RobotModelError
+
+__all__ = [
+    "ARM_NAMES",
+    "WHEEL_CONTACT_FRAMES",
+    "WHEEL_NAMES",
+    "Robot",
+    "load_base",
+    "load_robot",
+    "urdf_path",
+]
+
+WHEEL_NAMES: tuple[str, ...] = ("front_left", "rear_left", "rear_right", "front_right")
+"""Wheel order of the project (DESIGN.md): 1 FL, 2 RL, 3 RR, 4 FR, counter-clockwise."""
+
+WHEEL_CONTACT_FRAMES: tuple[str, ...] = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
+"""Names of the base URDF's wheel contact frames, in :data:`WHEEL_NAMES` order."""
+
+_DEFAULT_BASE: Final = "paper_base"
+_PAPER_ARM: Final = "paper_arm"
+_COM_TOL: Final = 1e-9  # m, tolerance on "chassis link origin = chassis CoM"
+
+# Arms shipped by example-robot-data: URDF relative to its ``robots/`` folder, and the joints
+# locked at 0 (grippers / fingers), so that the arm keeps only its arm joints.
+_ERD_ARMS: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
+    "z1": ("z1_description/urdf/z1.urdf", ("jointGripper",)),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
+    "asr_twodof": ("asr_twodof_description/urdf/TwoDofs.urdf", ()),
+    "panda": (
+        "panda_description/urdf/panda.urdf",
+        ("panda_finger_joint1", "panda_finger_joint2"),
+    ),
+}
+
+ARM_NAMES: tuple[str, ...] = ("paper", *_ERD_ARMS)
+"""Arm names :func:`load_robot` accepts (besides ``None``/``"none"`` and a URDF path)."""
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A wheeled base, optionally with an arm, as a Pinocchio model plus wheel geometry.
+
+    Attributes
+    ----------
+    name : str
+        Model name (``"<base>+<arm>"`` when an arm is attached).
+    model : pinocchio.Model
+        Free-flyer root joint at the chassis centre of mass (frame ``B``), then the arm joints:
+        ``nq = 7 + n_arm``, ``nv = 6 + n_arm``.
+    visual_model : pinocchio.GeometryModel
+        Visual geometry; empty for parts whose meshes could not be resolved.
+    base_mass : float
+        Mass of the rigid base (the chassis; wheels are massless) [kg].
+    base_inertia : numpy.ndarray
+        (3, 3) rotational inertia of the base about the chassis centre of mass, in ``B``
+        [kg m^2].
+    wheel_names : tuple of str
+        :data:`WHEEL_NAMES`.
+    wheel_offsets : numpy.ndarray
+        (4, 3) wheel contact points in ``B``, from the chassis centre of mass [m], rows in
+        :data:`WHEEL_NAMES` order.
+    arm_mount : numpy.ndarray
+        (3,) position of the arm mount frame in ``B`` [m].
+    arm_joint_names : tuple of str
+        Arm joints in configuration order (empty without an arm).
+    arm_lower, arm_upper : numpy.ndarray
+        (n_arm,) joint position limits [rad] (or [m] for prismatic joints).
+    arm_velocity_limit : numpy.ndarray
+        (n_arm,) joint velocity limits [rad/s].
+    arm_home : numpy.ndarray
+        (n_arm,) home configuration, zeros (DESIGN.md) [rad].
+    urdf_paths : tuple of str
+        The URDF files the model was built from: base first, then the arm if any.
+    arm_model : pinocchio.Model or None
+        The arm alone, fixed base at its root (after locking gripper joints), as appended to
+        the base; ``None`` without an arm. Used for the arm's reaction wrench (eq. 37-38).
+    """
+
+    name: str
+    model: pin.Model
+    visual_model: pin.GeometryModel
+    base_mass: float
+    base_inertia: np.ndarray
+    wheel_names: tuple[str, ...]
+    wheel_offsets: np.ndarray
+    arm_mount: np.ndarray
+    arm_joint_names: tuple[str, ...]
+    arm_lower: np.ndarray
+    arm_upper: np.ndarray
+    arm_velocity_limit: np.ndarray
+    arm_home: np.ndarray
+    urdf_paths: tuple[str, ...]
+    arm_model: pin.Model | None = None
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints (each one degree of freedom)."""
+        return len(self.arm_joint_names)
+
+    @property
+    def has_arm(self) -> bool:
+        """Whether an arm is attached."""
+        return self.n_arm > 0
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass of base and arm [kg]."""
+        return float(pin.computeTotalMass(self.model))
+
+    def arm_q_indices(self) -> np.ndarray:
+        """Indices of the arm joints in the Pinocchio configuration ``q``, in joint order."""
+        return np.array(
+            [self.model.joints[self.model.getJointId(n)].idx_q for n in self.arm_joint_names],
+            dtype=int,
+        )
+
+    def configuration(self, arm_angles: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio configuration with the chassis at the identity pose (``W = B``).
+
+        Parameters
+        ----------
+        arm_angles : array_like, optional
+            (n_arm,) arm joint positions [rad]; ``None`` means :attr:`arm_home`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (nq,) configuration: free flyer at the origin with identity orientation, then the
+            arm joints.
+        """
+        q = pin.neutral(self.model)
+        q[:7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+        angles = self.arm_home if arm_angles is None else np.asarray(arm_angles, dtype=float)
+        if angles.shape != (self.n_arm,):
+            raise InputError(
+                f"arm_angles must have shape ({self.n_arm},) for robot {self.name!r}, "
+                f"got {angles.shape}"
+            )
+        if not np.all(np.isfinite(angles)):
+            raise InputError(f"arm_angles must be finite, got {angles}")
+        q[self.arm_q_indices()] = angles
+        return q
+
+    def com(self, arm_angles: np.ndarray | None = None) -> np.ndarray:
+        """Total centre of mass in ``B`` [m] for the given arm joint positions.
+
+        Parameters
+        ----------
+        arm_angles : array_like, optional
+            (n_arm,) arm joint positions [rad]; ``None`` means :attr:`arm_home`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3,) centre of mass of base and arm, in ``B``, from the chassis centre of mass.
+        """
+        data = self.model.createData()
+        return np.array(pin.centerOfMass(self.model, data, self.configuration(arm_angles)))
+
+    def without_arm(self) -> Robot:
+        """The same base without the arm (reloaded from :attr:`urdf_paths` ``[0]``)."""
+        if not self.has_arm:
+            return self
+        base = load_base(self.urdf_paths[0], mount_frame=None)
+        return dataclasses.replace(base, arm_mount=self.arm_mount)
+
+
+# ----------------------------------------------------------------------------------------------
+# files
+
+
+def urdf_path(name: str) -> pathlib.Path:
+    """Path of a URDF shipped in the package ``mm_fac.urdf``.
+
+    Parameters
+    ----------
+    name : str
+        File stem or name, e.g. ``"paper_base"`` or ``"paper_base.urdf"``.
+
+    Raises
+    ------
+    RobotModelError
+        If no such file is installed (the message lists the available ones).
+    """
+    root = importlib.resources.files("mm_fac.urdf")
+    file_name = name if name.endswith(".urdf") else f"{name}.urdf"
+    path = pathlib.Path(str(root / file_name))
+    if not path.is_file():
+        available = sorted(p.name for p in pathlib.Path(str(root)).glob("*.urdf"))
+        raise RobotModelError(
+            f"no URDF named {file_name!r} in mm_fac.urdf ({root}); available: {available}"
+        )
+    return path
+
+
+def _erd_robots_dir() -> pathlib.Path:
+    """``.../share/example-robot-data/robots`` of the installed example-robot-data."""
+    try:
+        files = importlib.metadata.files("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise RobotModelError(
+            "example-robot-data is not installed (pip install example-robot-data)"
+        ) from exc
+    for f in files or ():
+        parts = f.parts
+        if "example-robot-data" in parts and "robots" in parts:
+            i = parts.index("robots")
+            if i > 0 and parts[i - 1] == "example-robot-data" and parts[i - 2] == "share":
+                located = pathlib.Path(str(f.locate()))
+                return located.parents[len(parts) - i - 2]
+    raise RobotModelError("cannot find share/example-robot-data/robots among the package files")
+
+
+def _check_urdf_file(path: pathlib.Path, what: str) -> ET.Element:
+    """Check that ``path`` is a readable, well-formed URDF; return its ``<robot>`` element."""
+    if not path.is_file():
+        raise RobotModelError(f"{what} URDF not found: {path}")
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise RobotModelError(f"{what} URDF {path} is malformed XML: {exc}") from exc
+    if root.tag != "robot":
+        raise RobotModelError(
+            f"{what} URDF {path} is not a URDF: root element is <{root.tag}>, not <robot>"
+        )
+    return root
+
+
+def _root_link(root: ET.Element, path: pathlib.Path) -> ET.Element:
+    links = {link.get("name"): link for link in root.findall("link")}
+    children = {c.get("link") for c in root.findall("joint/child")}
+    roots = [link for name, link in links.items() if name not in children]
+    if len(roots) != 1:
+        raise RobotModelError(
+            f"URDF {path} must have exactly one root link, found {[r.get('name') for r in roots]}"
+        )
+    return roots[0]
+
+
+def _build_model(path: pathlib.Path, what: str, free_flyer: bool) -> pin.Model:
+    try:
+        if free_flyer:
+            return pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+        return pin.buildModelFromUrdf(str(path))
+    except (RuntimeError, ValueError) as exc:
+        raise RobotModelError(
+            f"{what} URDF {path} could not be parsed by Pinocchio: {exc}"
+        ) from exc
+
+
+def _build_visual(
+    model: pin.Model, path: pathlib.Path, package_dirs: list[str]
+) -> pin.GeometryModel:
+    """Visual geometry of ``model``; an empty model (with a warning) if meshes don't load."""
+    try:
+        return pin.buildGeomFromUrdf(
+            model, str(path), pin.GeometryType.VISUAL, package_dirs=package_dirs
+        )
+    except (RuntimeError, ValueError, OSError) as exc:
+        warnings.warn(
+            f"visual geometry of {path} not loaded ({exc}); using a model without visuals",
+            stacklevel=3,
+        )
+        return pin.GeometryModel()
+
+
+def _rename_duplicate_frames(model: pin.Model) -> None:
+    """Make frame names unique (a URDF may name a fixed joint like its child link).
+
+    ``pinocchio.appendModel`` looks frames up by name; a non-body frame sharing its name with
+    another frame gets the suffix ``_<type>`` (e.g. ``gripperStator_FIXED_JOINT``).
+    """
+    names = [f.name for f in model.frames]
+    for i, f in enumerate(model.frames):
+        if names.count(f.name) > 1 and f.type != pin.FrameType.BODY:
+            model.frames[i].name = f"{f.name}_{f.type.name}"
+
+
+def _frame_translation(model: pin.Model, data: pin.Data, frame: str) -> np.ndarray:
+    return np.array(data.oMf[model.getFrameId(frame)].translation)
+
+
+# ----------------------------------------------------------------------------------------------
+# loaders
+
+
+def load_base(
+    path: str | pathlib.Path | None = None, mount_frame: str | None = "arm_mount"
+) -> Robot:
+    """Load a wheeled base (no arm) from its URDF.
+
+    The URDF's root link is the chassis. Its origin must be at its centre of mass (it becomes
+    frame ``B``), it must carry an ``<inertial>``, and the base must have the frames
+    :data:`WHEEL_CONTACT_FRAMES` and ``mount_frame``, and no movable joint.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        Base URDF; default the shipped ``paper_base.urdf``.
+    mount_frame : str or None
+        Frame where an arm is mounted; its position in ``B`` becomes :attr:`Robot.arm_mount`.
+        ``None`` accepts a base without it (``arm_mount`` is then ``(0, 0, 0)``).
+
+    Raises
+    ------
+    RobotModelError
+        Missing file, malformed XML/URDF, chassis without ``<inertial>`` or with its centre of
+        mass off the link origin, missing wheel contact or mount frame, movable joints.
+    """
+    p = urdf_path(_DEFAULT_BASE) if path is None else pathlib.Path(path)
+    root = _check_urdf_file(p, "base")
+    chassis = _root_link(root, p)
+    if chassis.find("inertial") is None:
+        raise RobotModelError(
+            f"base URDF {p}: root link {chassis.get('name')!r} (the chassis) has no <inertial>; "
+            "the chassis must carry the base's mass and inertia"
+        )
+    model = _build_model(p, "base", free_flyer=True)
+    if model.njoints != 2:
+        movable = [model.names[i] for i in range(2, model.njoints)]
+        raise RobotModelError(
+            f"base URDF {p} has movable joints {movable}; a base must be one rigid body "
+            "(attach arms with load_robot)"
+        )
+    missing = [f for f in WHEEL_CONTACT_FRAMES if not model.existFrame(f)]
+    if missing:
+        raise RobotModelError(f"base URDF {p} lacks wheel contact frame(s): {missing}")
+    if mount_frame is not None and not model.existFrame(mount_frame):
+        raise RobotModelError(f"base URDF {p} lacks the arm mount frame {mount_frame!r}")
+
+    inertia = model.inertias[1]
+    if np.linalg.norm(inertia.lever) > _COM_TOL:
+        raise RobotModelError(
+            f"base URDF {p}: the base centre of mass is at {np.array(inertia.lever)} m from the "
+            f"origin of link {chassis.get('name')!r}; frame B must be at the chassis centre of "
+            "mass (put the link origin there)"
+        )
+    if inertia.mass <= 0.0:
+        raise RobotModelError(f"base URDF {p}: chassis mass must be > 0, got {inertia.mass} kg")
+
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    offsets = np.array([_frame_translation(model, data, f) for f in WHEEL_CONTACT_FRAMES])
+    mount = np.zeros(3) if mount_frame is None else _frame_translation(model, data, mount_frame)
+    visual = _build_visual(model, p, [str(p.parent)])
+    empty = np.zeros(0)
+    return Robot(
+        name=model.name,
+        model=model,
+        visual_model=visual,
+        base_mass=float(inertia.mass),
+        base_inertia=_readonly(inertia.inertia),
+        wheel_names=WHEEL_NAMES,
+        wheel_offsets=_readonly(offsets),
+        arm_mount=_readonly(mount),
+        arm_joint_names=(),
+        arm_lower=_readonly(empty),
+        arm_upper=_readonly(empty),
+        arm_velocity_limit=_readonly(empty),
+        arm_home=_readonly(empty),
+        urdf_paths=(str(p),),
+    )
+
+
+def _resolve_arm(arm: str) -> tuple[pathlib.Path, tuple[str, ...], list[str]]:
+    """Arm URDF path, joints to lock, and package dirs for its meshes."""
+    if arm == "paper":
+        p = urdf_path(_PAPER_ARM)
+        return p, (), [str(p.parent)]
+    if arm in _ERD_ARMS:
+        robots = _erd_robots_dir()
+        rel, locked = _ERD_ARMS[arm]
+        # package://example-robot-data/robots/... resolves against .../share
+        return robots / rel, locked, [str(robots.parent.parent)]
+    looks_like_path = arm.endswith(".urdf") or "/" in arm or "\\" in arm
+    if looks_like_path:
+        p = pathlib.Path(arm)
+        return p, (), [str(p.parent)]
+    raise RobotModelError(
+        f"unknown arm {arm!r}; valid names: {list(ARM_NAMES)}, None/'none' for no arm, "
+        "or a path to an arm URDF"
+    )
+
+
+def load_robot(
+    arm: str | None = "paper",
+    base_path: str | pathlib.Path | None = None,
+    mount_frame: str = "arm_mount",
+) -> Robot:
+    """Load a base and mount an arm on it (``pinocchio.appendModel``).
+
+    The arm's root (its URDF root link, or its ``universe`` frame) is attached with the
+    identity pose at the base frame ``mount_frame``.
+
+    Parameters
+    ----------
+    arm : str or None
+        ``"paper"`` (the shipped ``paper_arm.urdf``); ``None`` or ``"none"`` for the base only;
+        an example-robot-data arm (``"z1"``, ``"ur5"``, ``"asr_twodof"``, ``"panda"``; gripper
+        and finger joints are locked at 0); or a path to an arm URDF (fixed base, 1-DoF joints).
+    base_path : str or pathlib.Path, optional
+        Base URDF (default ``paper_base.urdf``), see :func:`load_base`.
+    mount_frame : str
+        Base frame the arm is mounted at.
+
+    Raises
+    ------
+    RobotModelError
+        Bad base (see :func:`load_base`), unknown arm name, missing or malformed arm URDF, arm
+        joints with more than one degree of freedom, name clashes between base and arm.
+    """
+    base = load_base(base_path, mount_frame=mount_frame)
+    if arm is None or arm == "none":
+        return base
+    arm_file, locked, package_dirs = _resolve_arm(arm)
+    _check_urdf_file(arm_file, "arm")
+    arm_model = _build_model(arm_file, "arm", free_flyer=False)
+    arm_visual = _build_visual(arm_model, arm_file, package_dirs)
+    if locked:
+        ids = [arm_model.getJointId(n) for n in locked if arm_model.existJointName(n)]
+        arm_model, arm_visual = pin.buildReducedModel(
+            arm_model, arm_visual, ids, pin.neutral(arm_model)
+        )
+    if arm_model.njoints < 2:
+        raise RobotModelError(f"arm URDF {arm_file} has no movable joint")
+    bad = [
+        arm_model.names[i]
+        for i in range(1, arm_model.njoints)
+        if arm_model.joints[i].nq != 1 or arm_model.joints[i].nv != 1
+    ]
+    if bad:
+        raise RobotModelError(
+            f"arm URDF {arm_file}: joints {bad} are not 1-DoF (revolute/prismatic); "
+            "continuous and multi-DoF arm joints are not supported"
+        )
+    _rename_duplicate_frames(arm_model)
+    clash = {f.name for f in base.model.frames} & {f.name for f in arm_model.frames}
+    clash.discard("universe")
+    if clash:
+        raise RobotModelError(
+            f"arm URDF {arm_file} and base URDF {base.urdf_paths[0]} share names {sorted(clash)}"
+        )
+
+    mount_id = base.model.getFrameId(mount_frame)
+    model, visual = pin.appendModel(
+        base.model, arm_model, base.visual_model, arm_visual, mount_id, pin.SE3.Identity()
+    )
+    model.name = f"{base.model.name}+{arm_model.name}"
+    names = tuple(arm_model.names[i] for i in range(1, arm_model.njoints))
+    idx_q = [model.joints[model.getJointId(n)].idx_q for n in names]
+    idx_v = [model.joints[model.getJointId(n)].idx_v for n in names]
+    return Robot(
+        name=model.name,
+        model=model,
+        visual_model=visual,
+        base_mass=base.base_mass,
+        base_inertia=base.base_inertia,
+        wheel_names=base.wheel_names,
+        wheel_offsets=base.wheel_offsets,
+        arm_mount=base.arm_mount,
+        arm_joint_names=names,
+        arm_lower=_readonly(model.lowerPositionLimit[idx_q]),
+        arm_upper=_readonly(model.upperPositionLimit[idx_q]),
+        arm_velocity_limit=_readonly(model.velocityLimit[idx_v]),
+        arm_home=_readonly(np.zeros(len(names))),
+        urdf_paths=(base.urdf_paths[0], str(arm_file)),
+        arm_model=arm_model,
+    )

@@ -1,0 +1,1 @@
+"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios."""

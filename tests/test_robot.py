@@ -1,0 +1,392 @@
+"""Tests of mm_fac.robot: URDF -> Pinocchio against an independent D-H chain and hand sums."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mm_fac.errors import InputError, RobotModelError
+from mm_fac.robot import (
+    WHEEL_CONTACT_FRAMES,
+    WHEEL_NAMES,
+    Robot,
+    load_base,
+    load_robot,
+    urdf_path,
+)
+
+# ---------------------------------------------------------------- independent reference model
+# Craig's modified D-H, tables 1-2 of the paper (rows: alpha_{i-1}, a_{i-1}, d_i); theta_i = phi_i
+# for the two joints, 0 for the fixed tool frame.
+DH_TABLE = [
+    (0.0, 0.0, 0.40),
+    (math.pi / 2, 0.75, 0.0),
+    (0.0, 0.75, 0.0),
+]
+MOUNT_IN_B = np.array([0.0, 0.0, 0.6])
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    T = np.eye(4)
+    T[1:3, 1:3] = [[c, -s], [s, c]]
+    return T
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    T = np.eye(4)
+    T[0:2, 0:2] = [[c, -s], [s, c]]
+    return T
+
+
+def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def dh_modified(alpha_prev: float, a_prev: float, theta: float, d: float) -> np.ndarray:
+    """T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)."""
+    return rot_x(alpha_prev) @ trans(x=a_prev) @ rot_z(theta) @ trans(z=d)
+
+
+def dh_frames(phi1: float, phi2: float) -> list[np.ndarray]:
+    """[T_01, T_02, T_03]: D-H frames 1..3 in frame 0 (arm_base)."""
+    thetas = [phi1, phi2, 0.0]
+    out, T = [], np.eye(4)
+    for (alpha, a, d), th in zip(DH_TABLE, thetas, strict=True):
+        T = T @ dh_modified(alpha, a, th, d)
+        out.append(T)
+    return out
+
+
+def rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
+    """URDF rpy: R = Rz(y) Ry(p) Rx(r)."""
+    cr, sr, cp, sp, cy, sy = map(
+        float, (np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y))
+    )
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def parse_inertials(path: pathlib.Path) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
+    """link name -> (mass, CoM in link frame, inertia 3x3 about CoM in link axes), by xml."""
+    out = {}
+    for link in ET.parse(path).getroot().findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        origin = inertial.find("origin")
+        xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+        rpy = [float(v) for v in origin.get("rpy", "0 0 0").split()]
+        mass = float(inertial.find("mass").get("value"))
+        i = inertial.find("inertia").attrib
+        inertia = np.array(
+            [
+                [float(i["ixx"]), float(i["ixy"]), float(i["ixz"])],
+                [float(i["ixy"]), float(i["iyy"]), float(i["iyz"])],
+                [float(i["ixz"]), float(i["iyz"]), float(i["izz"])],
+            ]
+        )
+        R = rpy_matrix(*rpy)
+        out[link.get("name")] = (mass, xyz, R @ inertia @ R.T)
+    return out
+
+
+def pin_frame_in_frame(model: pin.Model, q: np.ndarray, target: str, ref: str) -> np.ndarray:
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    M = data.oMf[model.getFrameId(ref)].actInv(data.oMf[model.getFrameId(target)])
+    return M.homogeneous
+
+
+@pytest.fixture(scope="module")
+def paper() -> Robot:
+    return load_robot("paper")
+
+
+angles = st.floats(-math.pi, math.pi, allow_nan=False, allow_infinity=False)
+
+
+# ---------------------------------------------------------------- kinematics
+@settings(max_examples=60, deadline=None)
+@given(phi1=angles, phi2=angles)
+def test_arm_fk_matches_modified_dh(paper, phi1: float, phi2: float) -> None:
+    arm_model = pin.buildModelFromUrdf(str(urdf_path("paper_arm")))
+    q = np.array([phi1, phi2])
+    T01, T02, T03 = dh_frames(phi1, phi2)
+    np.testing.assert_allclose(
+        pin_frame_in_frame(arm_model, q, "arm_tool", "arm_base"), T03, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        pin_frame_in_frame(arm_model, q, "arm_link1", "arm_base"), T01, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        pin_frame_in_frame(arm_model, q, "arm_link3", "arm_base"), T02, atol=1e-12
+    )
+    # composed robot: tool in the chassis frame B = TransZ(mount) T03
+    qc = paper.configuration(q)
+    expected = trans(*MOUNT_IN_B) @ T03
+    np.testing.assert_allclose(
+        pin_frame_in_frame(paper.model, qc, "arm_tool", "chassis"), expected, atol=1e-12
+    )
+
+
+def test_dh_home_tool_position() -> None:
+    # analytic: at phi = 0 the tool is at x = a1 + a2 = 1.5, z = d1 = 0.40 in frame 0
+    np.testing.assert_allclose(dh_frames(0.0, 0.0)[2][:3, 3], [1.5, 0.0, 0.4], atol=1e-15)
+    # phi2 = pi/2 raises the forearm straight up (alpha1 = pi/2 makes joint 2 horizontal)
+    np.testing.assert_allclose(dh_frames(0.0, math.pi / 2)[2][:3, 3], [0.75, 0.0, 1.15], atol=1e-12)
+
+
+# ---------------------------------------------------------------- mass properties
+# link -> D-H frame it is rigidly attached to (0, 1, 2; link 2 is fixed to frame 1)
+LINK_FRAME = {"arm_link1": 1, "arm_link2": 1, "arm_link3": 2}
+
+
+def hand_mass_com(phi1: float, phi2: float) -> tuple[float, np.ndarray]:
+    base = parse_inertials(urdf_path("paper_base"))
+    arm = parse_inertials(urdf_path("paper_arm"))
+    assert set(base) == {"chassis"}
+    assert set(arm) == set(LINK_FRAME)
+    frames = [np.eye(4), *dh_frames(phi1, phi2)]
+    m_chassis, c_chassis, _ = base["chassis"]
+    total, moment = m_chassis, m_chassis * c_chassis
+    for name, (m, c_link, _) in arm.items():
+        T = trans(*MOUNT_IN_B) @ frames[LINK_FRAME[name]]
+        total += m
+        moment = moment + m * (T[:3, :3] @ c_link + T[:3, 3])
+    return total, moment / total
+
+
+@pytest.mark.parametrize(
+    "phi", [(0.0, 0.0), (0.5, -1.0), (math.pi / 2, math.pi / 2), (-2.0, 3.0), (3.1, -0.2)]
+)
+def test_total_mass_and_com_match_hand_sum(paper, phi) -> None:
+    mass, com = hand_mass_com(*phi)
+    assert paper.total_mass == pytest.approx(mass, abs=1e-12)
+    assert mass == pytest.approx(11.5)
+    np.testing.assert_allclose(paper.com(np.array(phi)), com, atol=1e-12)
+
+
+def test_home_com_analytic(paper) -> None:
+    # at home: column CoM (0,0,0.8), offset CoM (0.375,0,1.0), forearm CoM (1.125,0,1.0)
+    expected = 0.5 * np.array([0.375 + 1.125, 0.0, 0.8 + 1.0 + 1.0]) / 11.5
+    np.testing.assert_allclose(paper.com(), expected, atol=1e-12)
+
+
+def test_arm_link_inertias_in_pinocchio() -> None:
+    # column inertia is rotated so its x (Ixx = 75e-6) lies along frame 1's z
+    arm_model = pin.buildModelFromUrdf(str(urdf_path("paper_arm")))
+    I1 = arm_model.inertias[arm_model.getJointId("arm_joint1")]
+    # joint 1 body = column + offset (both 0.5 kg) merged
+    assert I1.mass == pytest.approx(1.0)
+    np.testing.assert_allclose(I1.lever, [0.1875, 0.0, -0.1], atol=1e-12)
+    col = parse_inertials(urdf_path("paper_arm"))["arm_link1"][2]
+    np.testing.assert_allclose(np.diag(col), [2.5e-3, 2.5e-3, 75e-6], atol=1e-15)
+
+
+# ---------------------------------------------------------------- base
+def test_base_reads_urdf(paper) -> None:
+    base = load_base()
+    assert base.base_mass == 10.0
+    assert base.total_mass == 10.0
+    assert not base.has_arm and base.n_arm == 0
+    assert base.model.nq == 7 and base.model.nv == 6
+    np.testing.assert_allclose(
+        base.base_inertia, 10 * (1.2**2 + 1.2**2) / 12 * np.eye(3), atol=1e-12
+    )
+    signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])  # FL, RL, RR, FR
+    expected = np.column_stack([0.6 * signs, np.full(4, -0.6)])
+    np.testing.assert_allclose(base.wheel_offsets, expected, atol=1e-15)
+    assert base.wheel_names == WHEEL_NAMES
+    np.testing.assert_allclose(base.arm_mount, MOUNT_IN_B)
+    np.testing.assert_allclose(base.com(), np.zeros(3), atol=1e-15)
+    # counter-clockwise seen from above
+    xy = base.wheel_offsets[:, :2]
+    area2 = sum(xy[i, 0] * xy[(i + 1) % 4, 1] - xy[i, 1] * xy[(i + 1) % 4, 0] for i in range(4))
+    assert area2 > 0
+    # the composed robot shares the base
+    assert paper.base_mass == base.base_mass
+    np.testing.assert_array_equal(paper.wheel_offsets, base.wheel_offsets)
+    assert paper.model.nq == 9 and paper.model.nv == 8
+    wa = paper.without_arm()
+    assert wa.total_mass == 10.0 and wa.n_arm == 0
+    np.testing.assert_array_equal(wa.arm_mount, paper.arm_mount)
+
+
+def test_paper_arm_limits_and_home(paper) -> None:
+    assert paper.arm_joint_names == ("arm_joint1", "arm_joint2")
+    np.testing.assert_allclose(paper.arm_lower, [-math.pi, -math.pi])
+    np.testing.assert_allclose(paper.arm_upper, [math.pi, math.pi])
+    assert np.all(paper.arm_velocity_limit > 0)
+    np.testing.assert_array_equal(paper.arm_home, [0.0, 0.0])
+    q = paper.configuration([0.1, 0.2])
+    np.testing.assert_allclose(q[:7], [0, 0, 0, 0, 0, 0, 1])
+    np.testing.assert_allclose(q[paper.arm_q_indices()], [0.1, 0.2])
+    with pytest.raises(InputError, match=r"shape \(2,\)"):
+        paper.configuration([0.1])
+    with pytest.raises(ValueError):
+        paper.wheel_offsets[0, 0] = 1.0  # read-only
+
+
+def test_wheels_are_massless_visuals() -> None:
+    base = load_base()
+    names = {g.name for g in base.visual_model.geometryObjects}
+    assert len(names) == 5  # chassis box + four wheels
+    for frame in WHEEL_CONTACT_FRAMES:
+        link = ET.parse(urdf_path("paper_base")).getroot().find(f"link[@name='{frame}']")
+        assert link is not None and link.find("inertial") is None
+
+
+@settings(max_examples=20, deadline=None)
+@given(phi1=angles, phi2=angles)
+def test_composed_urdf_equals_programmatic(paper, phi1: float, phi2: float) -> None:
+    path = urdf_path("paper_mobile_manipulator")
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    assert model.nq == paper.model.nq and model.nv == paper.model.nv
+    assert pin.computeTotalMass(model) == pytest.approx(paper.total_mass, abs=1e-12)
+    q = np.zeros(model.nq)
+    q[6] = 1.0
+    q[[model.joints[model.getJointId(n)].idx_q for n in paper.arm_joint_names]] = [phi1, phi2]
+    com = pin.centerOfMass(model, model.createData(), q)
+    np.testing.assert_allclose(com, paper.com([phi1, phi2]), atol=1e-12)
+    for frame in ("arm_tool", "arm_link3", *WHEEL_CONTACT_FRAMES):
+        np.testing.assert_allclose(
+            pin_frame_in_frame(model, q, frame, "chassis"),
+            pin_frame_in_frame(paper.model, paper.configuration([phi1, phi2]), frame, "chassis"),
+            atol=1e-12,
+        )
+    # same inertia at the root joint (whole-body CRBA agrees)
+    M1 = pin.crba(model, model.createData(), q)
+    M2 = pin.crba(paper.model, paper.model.createData(), paper.configuration([phi1, phi2]))
+    np.testing.assert_allclose(np.triu(M1), np.triu(M2), atol=1e-12)
+
+
+# ---------------------------------------------------------------- example-robot-data arms
+def test_z1_mounts() -> None:
+    r = load_robot("z1")
+    assert r.n_arm == 6
+    assert r.model.nq == 13 and r.model.nv == 12
+    # arm mass summed from the z1 URDF itself (locking the gripper joint keeps its mass)
+    z1_file = pathlib.Path(r.urdf_paths[1])
+    assert z1_file.is_file() and z1_file.name == "z1.urdf"
+    arm_mass = sum(m for m, _, _ in parse_inertials(z1_file).values())
+    assert arm_mass > 1.0
+    assert r.total_mass == pytest.approx(10.0 + arm_mass, abs=1e-9)
+    assert r.com()[2] > 0  # the arm sits on top of the chassis
+
+
+@pytest.mark.parametrize("arm, n", [("ur5", 6), ("asr_twodof", 2)])
+def test_other_erd_arms(arm: str, n: int) -> None:
+    r = load_robot(arm)
+    assert r.n_arm == n
+    arm_mass = sum(m for m, _, _ in parse_inertials(pathlib.Path(r.urdf_paths[1])).values())
+    assert r.total_mass == pytest.approx(10.0 + arm_mass, abs=1e-9)
+
+
+def test_no_arm_and_arm_by_path() -> None:
+    assert load_robot(None).n_arm == 0
+    assert load_robot("none").total_mass == 10.0
+    r = load_robot(str(urdf_path("paper_arm")))
+    assert r.n_arm == 2 and r.total_mass == pytest.approx(11.5)
+
+
+# ---------------------------------------------------------------- errors
+def write(tmp_path: pathlib.Path, text: str, name: str = "robot.urdf") -> pathlib.Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_missing_file(tmp_path) -> None:
+    with pytest.raises(RobotModelError, match=r"base URDF not found: .*nope\.urdf"):
+        load_base(tmp_path / "nope.urdf")
+    with pytest.raises(RobotModelError, match=r"arm URDF not found: .*nope\.urdf"):
+        load_robot(str(tmp_path / "nope.urdf"))
+    with pytest.raises(RobotModelError, match=r"no URDF named 'nope\.urdf'.*paper_base\.urdf"):
+        urdf_path("nope")
+
+
+def test_malformed_xml(tmp_path) -> None:
+    p = write(tmp_path, "<robot name='x'><link name='chassis'></robot>", "bad.urdf")
+    with pytest.raises(RobotModelError, match=r"bad\.urdf is malformed XML"):
+        load_base(p)
+    q = write(tmp_path, "<sdf version='1.6'/>", "sdf.urdf")
+    with pytest.raises(RobotModelError, match=r"sdf\.urdf is not a URDF.*<sdf>"):
+        load_base(q)
+
+
+def base_text(
+    drop_inertial: bool = False,
+    drop_wheel: str | None = None,
+    drop_mount: bool = False,
+    com_x: float = 0.0,
+) -> str:
+    root = ET.parse(urdf_path("paper_base")).getroot()
+    if drop_inertial:
+        chassis = root.find("link[@name='chassis']")
+        chassis.remove(chassis.find("inertial"))
+    if com_x:
+        root.find("link[@name='chassis']/inertial/origin").set("xyz", f"{com_x} 0 0")
+    drops = []
+    if drop_wheel:
+        drops.append(drop_wheel)
+    if drop_mount:
+        drops.append("arm_mount")
+    for name in drops:
+        root.remove(root.find(f"link[@name='{name}']"))
+        root.remove(next(j for j in root.findall("joint") if j.find("child").get("link") == name))
+    return ET.tostring(root, encoding="unicode")
+
+
+def test_missing_chassis_inertial(tmp_path) -> None:
+    p = write(tmp_path, base_text(drop_inertial=True))
+    with pytest.raises(RobotModelError, match=r"robot\.urdf: root link 'chassis'.*no <inertial>"):
+        load_base(p)
+
+
+def test_chassis_com_off_origin(tmp_path) -> None:
+    p = write(tmp_path, base_text(com_x=0.1))
+    with pytest.raises(RobotModelError, match=r"frame B must be at the chassis centre of mass"):
+        load_base(p)
+
+
+def test_missing_wheel_frame(tmp_path) -> None:
+    p = write(tmp_path, base_text(drop_wheel="wheel_rear_right_contact"))
+    with pytest.raises(
+        RobotModelError,
+        match=r"robot\.urdf lacks wheel contact frame\(s\): "
+        r"\['wheel_rear_right_contact'\]",
+    ):
+        load_base(p)
+
+
+def test_missing_mount_frame(tmp_path) -> None:
+    p = write(tmp_path, base_text(drop_mount=True))
+    with pytest.raises(RobotModelError, match=r"lacks the arm mount frame 'arm_mount'"):
+        load_robot("paper", base_path=p)
+    # base-only use works without it when asked
+    assert load_base(p, mount_frame=None).total_mass == 10.0
+    with pytest.raises(RobotModelError, match=r"lacks the arm mount frame 'tool_plate'"):
+        load_robot("paper", mount_frame="tool_plate")
+
+
+def test_unknown_arm_name() -> None:
+    with pytest.raises(RobotModelError, match=r"unknown arm 'kuka'.*'paper', 'z1', 'ur5'"):
+        load_robot("kuka")
+
+
+def test_base_with_movable_joint_rejected() -> None:
+    with pytest.raises(RobotModelError, match=r"has movable joints \['arm_joint1', 'arm_joint2'\]"):
+        load_base(urdf_path("paper_mobile_manipulator"))

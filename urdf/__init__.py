@@ -1,0 +1,1 @@
+"""The URDF files of mm_fac, installed as package data (see README.md here)."""
