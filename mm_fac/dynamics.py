@@ -22,6 +22,7 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
+from mm_fac._vec import cross
 from mm_fac.errors import InputError
 from mm_fac.kinematics import BaseMotion
 from mm_fac.robot import Robot
@@ -54,10 +55,6 @@ class Wrench:
         return Wrench(self.offset + other.offset, self.gain + other.gain)
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def rigid_body_wrench(mass: float, inertia_body: np.ndarray, motion: BaseMotion) -> Wrench:
     r"""Newton-Euler wrench of a rigid body whose CoM is the chassis CoM (eq. 19-27).
 
@@ -72,7 +69,7 @@ def rigid_body_wrench(mass: float, inertia_body: np.ndarray, motion: BaseMotion)
     omega = motion.angular_velocity
     offset = np.concatenate([
         mass * (motion.com_accel_offset - GRAVITY),
-        inertia @ motion.angular_accel_offset + np.cross(omega, inertia @ omega),
+        inertia @ motion.angular_accel_offset + cross(omega, inertia @ omega),
     ])
     gain = np.vstack([mass * motion.com_accel_gain, inertia @ motion.angular_accel_gain])
     return Wrench(offset, gain)
@@ -103,7 +100,7 @@ def _free_flyer_motion(
     """
     rt = rotation.T
     v_local, w_local = rt @ velocity, rt @ omega
-    lin_offset = rt @ accel_offset - np.cross(w_local, v_local)
+    lin_offset = rt @ accel_offset - cross(w_local, v_local)
     return (
         np.concatenate([v_local, w_local]),
         np.concatenate([lin_offset, rt @ alpha_offset]),

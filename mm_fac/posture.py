@@ -40,7 +40,7 @@ from mm_fac.errors import InputError, PostureError
 from mm_fac.terrain import Terrain
 
 METHODS = ("exact", "closed-form")
-_TOL = 1e-13
+_QUADRATIC_STOP = 1e-8  # Newton converges quadratically: after such a step, error ~1e-15
 _MAX_ITER = 40
 
 
@@ -185,18 +185,25 @@ def _posture(
     return Posture(x, y, heading, z, roll, pitch, contacts, gaps, method)
 
 
+_PACKED = 66  # q (3), p (3), offsets (4x3), jets (4x10), anchors (4x2), column-major
+
+
 @lru_cache(maxsize=1)
 def _residual_functions() -> tuple[ca.Function, ca.Function]:
-    """CasADi functions of one pose: (gaps, F, F_q) and (F_w, F_ww), w = (q, p)."""
-    q = ca.SX.sym("q", 3)
-    p = ca.SX.sym("p", 3)
-    offsets = ca.SX.sym("offsets", 4, 3)
-    jets = ca.SX.sym("jets", 4, 10)
-    anchors = ca.SX.sym("anchors", 4, 2)
+    """CasADi functions of one packed pose: (gaps, F, F_q) and (F_w, F_ww), w = (q, p).
+
+    One packed input vector keeps CasADi's per-call overhead small (the planner calls these
+    for every candidate state).
+    """
+    packed = ca.SX.sym("packed", _PACKED)
+    q, p = packed[0:3], packed[3:6]
+    offsets = ca.reshape(packed[6:18], 4, 3)
+    jets = ca.reshape(packed[18:58], 4, 10)
+    anchors = ca.reshape(packed[58:66], 4, 2)
     z, roll, pitch = q[0], q[1], q[2]
     x, y, heading = p[0], p[1], p[2]
-    ch, sh, cp, sp, cr, sr = (ca.cos(heading), ca.sin(heading), ca.cos(pitch), ca.sin(pitch),
-                              ca.cos(roll), ca.sin(roll))
+    ch, sh, cp, sp = ca.cos(heading), ca.sin(heading), ca.cos(pitch), ca.sin(pitch)
+    cr, sr = ca.cos(roll), ca.sin(roll)
     rot = ca.vertcat(
         ca.horzcat(ch * cp, ch * sp * sr - sh * cr, ch * sp * cr + sh * sr),
         ca.horzcat(sh * cp, sh * sp * sr + ch * cr, sh * sp * cr - ch * sr),
@@ -218,32 +225,34 @@ def _residual_functions() -> tuple[ca.Function, ca.Function]:
     w = ca.vertcat(q, p)
     f_w = ca.jacobian(optimality, w)
     f_ww = ca.vertcat(*[ca.vec(ca.hessian(optimality[k], w)[0]).T for k in range(3)])
-    args = [q, p, offsets, jets, anchors]
-    newton = ca.Function("posture_newton", args, [gap, optimality, f_w[:, :3]])
-    derivs = ca.Function("posture_derivs", args, [f_w, f_ww])
+    newton = ca.Function("posture_newton", [packed],
+                         [ca.vertcat(gap, optimality, ca.vec(f_w[:, :3]))])
+    derivs = ca.Function("posture_derivs", [packed], [ca.vertcat(ca.vec(f_w), ca.vec(f_ww))])
     return newton, derivs
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=64)
 def _mapped(which: int, n: int) -> ca.Function:
-    return _residual_functions()[which].map(n)
+    fun = _residual_functions()[which]
+    return fun if n == 1 else fun.map(n)
 
 
 def _evaluate(which: int, terrain: Terrain, offsets: np.ndarray, q: np.ndarray,
-              p: np.ndarray) -> list[np.ndarray]:
-    """Evaluate a residual function for poses ``q, p`` of shape (n, 3), terrain jets at contacts."""
+              p: np.ndarray) -> np.ndarray:
+    """Evaluate a residual function for poses ``q, p`` of shape (n, 3); output (k, n).
+
+    The terrain jet is taken at the current contact points (which raises off a map).
+    """
     n = q.shape[0]
     contacts = contact_points(p[:, 0], p[:, 1], q[:, 0], p[:, 2], q[:, 1], q[:, 2], offsets)
-    jets = terrain.jet(contacts[..., 0], contacts[..., 1])  # (n, 4, 10); raises off the map
-    fun = _mapped(which, n)
-    out = fun(q.T, p.T, np.tile(offsets, (1, n)), _stack(jets), _stack(contacts[..., :2]))
-    return [np.asarray(o) for o in out]
-
-
-def _stack(per_pose: np.ndarray) -> np.ndarray:
-    """(n, 4, k) -> (4, k*n) laid out as CasADi's map expects (pose blocks side by side)."""
-    n, rows, k = per_pose.shape
-    return per_pose.transpose(1, 0, 2).reshape(rows, n * k)
+    jets = terrain.jet(contacts[..., 0], contacts[..., 1])  # (n, 4, 10)
+    packed = np.empty((_PACKED, n))
+    packed[0:3] = q.T
+    packed[3:6] = p.T
+    packed[6:18] = offsets.ravel(order="F")[:, None]
+    packed[18:58] = jets.transpose(2, 1, 0).reshape(40, n)
+    packed[58:66] = contacts[..., :2].transpose(2, 1, 0).reshape(8, n)
+    return np.asarray(_mapped(which, n)(packed)).reshape(-1, n)
 
 
 def _solve_exact(terrain: Terrain, offsets: np.ndarray, p: np.ndarray,
@@ -251,12 +260,12 @@ def _solve_exact(terrain: Terrain, offsets: np.ndarray, p: np.ndarray,
     q = q0.copy()
     n = q.shape[0]
     for _ in range(_MAX_ITER):
-        _, optimality, f_q = _evaluate(0, terrain, offsets, q, p)
-        f = optimality.T  # (n, 3)
-        jac = f_q.reshape(3, n, 3).transpose(1, 0, 2)  # (n, 3, 3)
+        out = _evaluate(0, terrain, offsets, q, p)
+        f = out[4:7].T  # (n, 3)
+        jac = out[7:16].T.reshape(n, 3, 3).transpose(0, 2, 1)  # column-major vec -> (n, 3, 3)
         step = np.linalg.solve(jac, f[..., None])[..., 0]
         q -= step
-        if np.max(np.abs(step)) < _TOL:
+        if np.max(np.abs(step)) < _QUADRATIC_STOP:
             return q
     worst = int(np.argmax(np.max(np.abs(step), axis=-1)))
     raise PostureError(
@@ -323,9 +332,9 @@ def derivatives(
     p = np.stack([posture.x.ravel(), posture.y.ravel(), posture.heading.ravel()], axis=-1)
     q = np.stack([posture.z.ravel(), posture.roll.ravel(), posture.pitch.ravel()], axis=-1)
     n = q.shape[0]
-    f_w, f_ww = _evaluate(1, terrain, offsets, q, p)
-    f_w = f_w.reshape(3, n, 6).transpose(1, 0, 2)  # (n, 3, 6)
-    f_ww = f_ww.reshape(3, n, 6, 6).transpose(1, 0, 2, 3)  # (n, 3, 6, 6) (symmetric)
+    out = _evaluate(1, terrain, offsets, q, p)
+    f_w = out[:18].T.reshape(n, 6, 3).transpose(0, 2, 1)  # (n, 3, 6)
+    f_ww = out[18:].T.reshape(n, 36, 3).transpose(0, 2, 1).reshape(n, 3, 6, 6)  # symmetric
     f_q, f_p = f_w[..., :3], f_w[..., 3:]
     jac = -np.linalg.solve(f_q, f_p)  # (n, 3, 3)
     w = np.concatenate([jac, np.broadcast_to(np.eye(3), jac.shape)], axis=1)  # (n, 6, 3)

@@ -1,0 +1,202 @@
+r"""Wheel contact forces and the stability constraints (paper eq. 17-18, 28-33).
+
+At the four contact points, the upward terrain normals ``n_i`` (eq. 17, DESIGN's sign fix) and
+the traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18, ``mu_i`` the wheel axis,
+body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
+
+- ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
+- ``lateral`` model: ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12, ``L_i`` along
+  ``mu_i`` (the side force the paper's model cannot produce; DESIGN.md notes).
+
+The forces are the truncated pseudo-inverse solution ``C = A^+ D`` (singular values below
+``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the control, so is
+``C(u) = c0 + K u``, and the stability constraints (eq. 31-33; the friction pyramid
+``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <= h``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mm_fac._vec import cross_rows
+from mm_fac.dynamics import Wrench
+from mm_fac.errors import InputError
+
+CONTACT_MODELS = ("paper", "lateral")
+DEFAULT_RHO = 0.7
+DEFAULT_RCOND = 1e-2
+
+
+@dataclass(frozen=True)
+class ContactFrames:
+    """Contact geometry at one pose, all in W.
+
+    Attributes
+    ----------
+    points : np.ndarray
+        (4, 3) contact points [m].
+    levers : np.ndarray
+        (4, 3) ``r_i`` from the chassis CoM to each contact point [m] (eq. 21).
+    normals, tractions, axles : np.ndarray
+        (4, 3) unit vectors ``n_i`` (eq. 17), ``t_i`` (eq. 18), ``mu_i`` (body y).
+    """
+
+    points: np.ndarray
+    levers: np.ndarray
+    normals: np.ndarray
+    tractions: np.ndarray
+    axles: np.ndarray
+
+
+def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
+                   rotation: np.ndarray) -> ContactFrames:
+    """Normals, traction and axle directions at the contacts (eq. 17-18).
+
+    Parameters
+    ----------
+    terrain_normals : np.ndarray
+        (4, 3) upward unit terrain normals at the contact points.
+    points : np.ndarray
+        (4, 3) contact points in W [m].
+    com : np.ndarray
+        (3,) chassis CoM in W [m].
+    rotation : np.ndarray
+        (3, 3) chassis rotation B -> W.
+    """
+    axle = rotation[:, 1]
+    cross = cross_rows(axle[None, :], terrain_normals)
+    tractions = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    return ContactFrames(points=points, levers=points - com, normals=terrain_normals,
+                         tractions=tractions, axles=np.tile(axle, (4, 1)))
+
+
+def contact_matrix(frames: ContactFrames, model: str = "paper") -> np.ndarray:
+    """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order."""
+    _check_model(model)
+    directions = [frames.tractions, frames.normals]
+    if model == "lateral":
+        directions.append(frames.axles)
+    forces = np.concatenate(directions)  # (n_C, 3) in C order
+    levers = np.tile(frames.levers, (len(directions), 1))
+    return np.concatenate([forces, cross_rows(levers, forces)], axis=1).T
+
+
+def _check_model(model: str) -> None:
+    if model not in CONTACT_MODELS:
+        raise InputError(f"contact model must be one of {CONTACT_MODELS}, got {model!r}")
+
+
+def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, np.ndarray]:
+    """Pseudo-inverse dropping singular values below ``rcond * sigma_max``; also rank, sigmas."""
+    u, sigma, vt = np.linalg.svd(matrix, full_matrices=False)
+    keep = sigma > rcond * sigma[0]
+    inverse = (vt[keep].T / sigma[keep]) @ u[:, keep].T
+    return inverse, int(np.count_nonzero(keep)), sigma
+
+
+def constraint_rows(model: str, rho: float) -> np.ndarray:
+    """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 33), shape (12 or 20, n_C).
+
+    Per wheel: ``-N_i <= 0``, ``+-T_i - rho N_i <= 0`` (paper); for the lateral model the
+    friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` replaces the two traction rows.
+    """
+    _check_model(model)
+    n_c = 8 if model == "paper" else 12
+    rows = []
+    for i in range(4):
+        t, n, lat = i, 4 + i, 8 + i
+        row = np.zeros(n_c)
+        row[n] = -1.0
+        rows.append(row)
+        signs = [(1.0, None), (-1.0, None)] if model == "paper" else [
+            (st, sl) for st in (1.0, -1.0) for sl in (1.0, -1.0)]
+        for sign_t, sign_l in signs:
+            row = np.zeros(n_c)
+            row[t], row[n] = sign_t, -rho
+            if sign_l is not None:
+                row[lat] = sign_l
+            rows.append(row)
+    return np.array(rows)
+
+
+@dataclass(frozen=True)
+class ContactForces:
+    """Wheel forces at one state, affine in the control: ``C(u) = offset + gain @ u``.
+
+    Attributes
+    ----------
+    model : str
+        ``"paper"`` or ``"lateral"``.
+    rho : float
+        Friction coefficient.
+    matrix : np.ndarray
+        ``A`` (6 x 8 or 6 x 12).
+    rank : int
+        Rank of ``A`` kept by the truncated pseudo-inverse.
+    singular_values : np.ndarray
+        Singular values of ``A``.
+    wrench : Wrench
+        Required wrench ``D(u)``.
+    offset, gain : np.ndarray
+        ``c0`` (n_C,) [N] and ``K`` (n_C, n_u).
+    G, h : np.ndarray
+        Stability constraints ``G u <= h`` (eq. 33), shapes (m, n_u), (m,).
+    """
+
+    model: str
+    rho: float
+    matrix: np.ndarray
+    rank: int
+    singular_values: np.ndarray
+    wrench: Wrench
+    offset: np.ndarray
+    gain: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
+
+    def forces(self, u: np.ndarray) -> np.ndarray:
+        """``C(u)`` in the model's order ``[T, N(, L)]`` [N]."""
+        return self.offset + self.gain @ np.asarray(u, dtype=float)
+
+    def traction(self, u: np.ndarray) -> np.ndarray:
+        """``T_i`` (4,) [N], positive pushes the robot forward."""
+        return self.forces(u)[:4]
+
+    def normal(self, u: np.ndarray) -> np.ndarray:
+        """``N_i`` (4,) [N]."""
+        return self.forces(u)[4:8]
+
+    def lateral(self, u: np.ndarray) -> np.ndarray:
+        """``L_i`` (4,) [N] along the wheel axes (zeros for the paper model)."""
+        return self.forces(u)[8:12] if self.model == "lateral" else np.zeros(4)
+
+    def residual(self, u: np.ndarray) -> float:
+        """``||A C(u) - D(u)||`` [N, N m mixed]: the part of ``D`` the contacts cannot apply."""
+        return float(np.linalg.norm(self.matrix @ self.forces(u) - self.wrench(u)))
+
+    def margins(self, u: np.ndarray) -> np.ndarray:
+        """``h - G u`` [N]: every entry >= 0 iff ``u`` is stable."""
+        return self.h - self.G @ np.asarray(u, dtype=float)
+
+    def feasible(self, u: np.ndarray) -> bool:
+        """Whether ``u`` satisfies every stability constraint (eq. 33)."""
+        return bool(np.all(self.margins(u) >= 0.0))
+
+
+def solve_contact(matrix: np.ndarray, wrench: Wrench, model: str = "paper",
+                  rho: float = DEFAULT_RHO, rcond: float = DEFAULT_RCOND) -> ContactForces:
+    """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33)."""
+    _check_model(model)
+    if not (np.isfinite(rho) and rho >= 0):
+        raise InputError(f"rho must be a finite number >= 0, got {rho!r}")
+    if not (np.isfinite(rcond) and 0 <= rcond < 1):
+        raise InputError(f"rcond must be in [0, 1), got {rcond!r}")
+    inverse, rank, sigma = truncated_pinv(matrix, rcond)
+    offset = inverse @ wrench.offset
+    gain = inverse @ wrench.gain
+    rows = constraint_rows(model, rho)
+    return ContactForces(model=model, rho=float(rho), matrix=matrix, rank=rank,
+                         singular_values=sigma, wrench=wrench, offset=offset, gain=gain,
+                         G=rows @ gain, h=-(rows @ offset))

@@ -1,0 +1,118 @@
+r"""Force-angle tip-over stability (Papadopoulos & Rey 2000, the paper's ref. [4]).
+
+The support polygon is the four contact points in DESIGN order (counter-clockwise seen from
+above); edge ``i`` is the tip-over axis from contact ``i`` to contact ``i+1``. With ``p_c`` the
+whole robot's centre of mass and ``(f_r, n_r)`` the net force and moment about ``p_c`` of
+gravity, inertia and the arm — the negative of the required contact wrench ``D`` moved to
+``p_c`` — for each axis ``a_i``:
+
+.. math::
+
+    l_i = (1 - \hat a_i \hat a_i^T)(p_{i+1} - p_c), \quad
+    f_i = (1 - \hat a_i \hat a_i^T) f_r, \quad n_i = \hat a_i \hat a_i^T n_r,
+
+    f_i^* = f_i + \frac{\hat l_i \times n_i}{\|l_i\|}, \quad
+    \theta_i = \sigma_i \arccos(\hat f_i^* \cdot \hat l_i), \quad
+    \sigma_i = \operatorname{sign}\big((\hat l_i \times f_i^*) \cdot \hat a_i\big),
+
+and the measure is ``beta = min_i(theta_i) * ||f_r||`` [N rad]; positive is stable. As ``f_i^*``
+is linear in ``(f_r, n_r)``, hence affine in the control, "every ``theta_i > 0``" is four linear
+inequalities ``G u <= h`` counted on the FAC grid like the contact constraints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mm_fac._vec import cross
+from mm_fac.dynamics import Wrench
+
+
+@dataclass(frozen=True)
+class TipoverAxes:
+    """Tip-over geometry at one state, all in W.
+
+    Attributes
+    ----------
+    com : np.ndarray
+        (3,) the whole robot's centre of mass [m].
+    axes : np.ndarray
+        (4, 3) unit tip-over axes ``a_i`` (contact i -> i+1).
+    normals : np.ndarray
+        (4, 3) ``l_i`` from the CoM to each axis, perpendicular to it [m].
+    """
+
+    com: np.ndarray
+    axes: np.ndarray
+    normals: np.ndarray
+
+
+def tipover_axes(contact_points: np.ndarray, com: np.ndarray) -> TipoverAxes:
+    """Axes ``a_i`` and axis normals ``l_i`` of the support polygon (contacts in CCW order)."""
+    nxt = np.roll(contact_points, -1, axis=0)
+    edges = nxt - contact_points
+    axes = edges / np.linalg.norm(edges, axis=1, keepdims=True)
+    rel = nxt - com
+    normals = rel - np.sum(rel * axes, axis=1, keepdims=True) * axes
+    return TipoverAxes(com=np.asarray(com, float), axes=axes, normals=normals)
+
+
+def net_wrench_at_com(required: Wrench, chassis_com: np.ndarray, com: np.ndarray) -> Wrench:
+    """Net force and moment of gravity and inertia about ``com``: ``-D`` moved there (affine)."""
+    offset = np.asarray(chassis_com, float) - np.asarray(com, float)
+
+    def moved(wrench6: np.ndarray) -> np.ndarray:
+        force, moment = wrench6[:3], wrench6[3:]
+        shift = cross(offset if force.ndim == 1 else offset[:, None], force)
+        return -np.concatenate([force, moment + shift])
+
+    return Wrench(moved(required.offset), moved(required.gain))
+
+
+def equivalent_forces(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
+    """``f_i^*`` for each axis, shape (4, 3) for a (6,) net wrench or (4, 3, k) for (6, k)."""
+    force, moment = net[:3], net[3:]
+    out = []
+    for a, lever in zip(geometry.axes, geometry.normals, strict=True):
+        proj = np.eye(3) - np.outer(a, a)
+        f_i = proj @ force
+        n_i = np.outer(a, a) @ moment
+        unit_l = lever / np.linalg.norm(lever)
+        l_col = unit_l if n_i.ndim == 1 else unit_l[:, None]
+        out.append(f_i + cross(l_col, n_i) / np.linalg.norm(lever))
+    return np.stack(out)
+
+
+def tipover_angles(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
+    """Signed angles ``theta_i`` [rad] for a (6,) net wrench at the CoM, shape (4,)."""
+    angles = np.empty(4)
+    for i, f_star in enumerate(equivalent_forces(geometry, net)):
+        unit_l = geometry.normals[i] / np.linalg.norm(geometry.normals[i])
+        norm = np.linalg.norm(f_star)
+        if norm == 0.0:
+            angles[i] = 0.0
+            continue
+        cosine = np.clip(f_star @ unit_l / norm, -1.0, 1.0)
+        sign = np.sign(cross(unit_l, f_star) @ geometry.axes[i])
+        angles[i] = (1.0 if sign >= 0 else -1.0) * np.arccos(cosine)
+    return angles
+
+
+def tipover_margin(geometry: TipoverAxes, net: np.ndarray) -> float:
+    """Force-angle measure ``min_i(theta_i) * ||f_r||`` [N rad]; > 0 is stable."""
+    return float(np.min(tipover_angles(geometry, net)) * np.linalg.norm(net[:3]))
+
+
+def tipover_constraints(geometry: TipoverAxes, net: Wrench) -> tuple[np.ndarray, np.ndarray]:
+    """``G u <= h`` for "every ``theta_i >= 0``": ``-(l_i x f_i^*(u)) . a_i <= 0``."""
+    f_offset = equivalent_forces(geometry, net.offset)  # (4, 3)
+    f_gain = equivalent_forces(geometry, net.gain)  # (4, 3, k)
+    rows_g, rows_h = [], []
+    for i in range(4):
+        unit_l = geometry.normals[i] / np.linalg.norm(geometry.normals[i])
+        direction = cross(geometry.axes[i], unit_l)  # (l x f) . a == f . (a x l)
+        rows_g.append(-(direction @ f_gain[i]))
+        rows_h.append(direction @ f_offset[i])
+    return np.array(rows_g), np.array(rows_h)
