@@ -1,0 +1,600 @@
+"""Numba kernels of the exact feasible-acceleration count (private; see :mod:`mm_fac.fac`).
+
+The reference decision for grid point ``u`` and constraint row ``k`` is the float64 expression
+``s = G[k, 0] * u0; s = s + G[k, 1] * u1; ...; s <= h[k]``, evaluated left to right. These
+kernels reproduce it bit for bit; nothing here uses ``fastmath`` (no FMA contraction, no
+reassociation), so every product and sum is rounded exactly as the reference rounds it.
+
+Algorithm, for ``d`` axes, the last one ``e = d - 1`` and the "column" axis ``a = d - 2``:
+
+1. Loop over the leading axes ``0 .. d - 3`` (an odometer), keeping the reference prefix sums.
+2. For each leading tuple, bound the range of column values ``u_a`` whose 2D slice
+   ``(u_a, u_e)`` can hold a feasible point, by Fourier-Motzkin elimination of ``u_e`` over the
+   polytope relaxed by a bound on the reference's rounding error, with every floating-point error
+   of the elimination itself widened away. The range is a superset of the columns holding a
+   reference-feasible point; it only prunes.
+3. For each column in that range, the feasible last-axis indices form an interval *exactly*: for
+   a row with ``c = G[k, e] > 0`` the reference ``fl(s + fl(c * x)) <= h`` is monotone in ``x``
+   (rounding is monotone, the axis is strictly increasing), so its feasible indices are a prefix;
+   ``c < 0`` gives a suffix, ``c == 0`` all or nothing. The interval ends are estimated from the
+   real crossing point and *certified* when the estimate is further than a rigorous error bound
+   from an integer; otherwise (ties, e.g. integer-valued data) they are found by evaluating the
+   reference expression and stepping. Rows whose error bound is too large to certify anything
+   (tiny coefficient on the last axis) are handled by an exact binary search.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_EPS = 2.0**-52
+_TINY = 1e-290
+_SLOW_MARGIN = 1e-8
+_KEY = np.array([2, 0, 1, 3, 4], dtype=np.int64)  # sort order of the row classes
+
+
+@njit(cache=True)
+def _sat_rows(s, G, h, e, rows, x):  # noqa: N803
+    """True iff every row in ``rows`` holds at last-axis value ``x`` (reference expression)."""
+    for q in range(rows.size):
+        k = rows[q]
+        if not (s[k] + G[k, e] * x <= h[k]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _sat_row(s, G, h, e, k, x):  # noqa: N803
+    """True iff row ``k`` holds at last-axis value ``x`` (reference expression)."""
+    return s[k] + G[k, e] * x <= h[k]
+
+
+@njit(cache=True)
+def _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf):  # noqa: N803
+    """Exact ``(lo, hi)`` last-axis index interval of one column (``hi < lo`` if empty)."""
+    for q in range(zr.size):
+        k = zr[q]
+        if not (s[k] + G[k, e] * xe[0] <= h[k]):
+            return 0, -1
+    # upper end: rows with a positive last-axis coefficient
+    hif = ne - 1.0
+    kmin = -1
+    for q in range(pf.size):
+        k = pf[q]
+        t = (h[k] - s[k]) * inv[k] - off
+        buf[k] = t
+        if t < hif:
+            hif = t
+            kmin = k
+    if hif < -1.0:
+        hif = -1.0
+    hi = int(math.floor(hif))
+    ok = True
+    if kmin >= 0 and (hi + 1.0) - buf[kmin] < marg[kmin]:
+        ok = False
+    if ok and hi >= 0:
+        for q in range(pf.size):
+            k = pf[q]
+            if buf[k] - hi < marg[k]:
+                ok = False
+                break
+    if not ok:
+        j = min(max(hi, 0), ne - 1)
+        if _sat_rows(s, G, h, e, pf, xe[j]):
+            while j + 1 < ne and _sat_rows(s, G, h, e, pf, xe[j + 1]):
+                j += 1
+        else:
+            j -= 1
+            while j >= 0 and not _sat_rows(s, G, h, e, pf, xe[j]):
+                j -= 1
+        hi = j
+    if hi < 0:
+        return 0, -1
+    # lower end: rows with a negative last-axis coefficient
+    lof = 0.0
+    kmax = -1
+    for q in range(nf.size):
+        k = nf[q]
+        t = (h[k] - s[k]) * inv[k] - off
+        buf[k] = t
+        if t > lof:
+            lof = t
+            kmax = k
+    if lof > ne:
+        lof = float(ne)
+    lo = int(math.ceil(lof))
+    ok = True
+    if kmax >= 0 and buf[kmax] - (lo - 1.0) < marg[kmax]:
+        ok = False
+    if ok and lo <= ne - 1:
+        for q in range(nf.size):
+            k = nf[q]
+            if lo - buf[k] < marg[k]:
+                ok = False
+                break
+    if not ok:
+        j = min(max(lo, 0), ne - 1)
+        if _sat_rows(s, G, h, e, nf, xe[j]):
+            while j - 1 >= 0 and _sat_rows(s, G, h, e, nf, xe[j - 1]):
+                j -= 1
+        else:
+            j += 1
+            while j < ne and not _sat_rows(s, G, h, e, nf, xe[j]):
+                j += 1
+        lo = j
+    if lo > hi:
+        return 0, -1
+    return _refine(s, G, h, e, xe, ps, ns, np.empty(0, dtype=np.int64), lo, hi)
+
+
+@njit(cache=True, inline="always")
+def _safe_steps(diff, dslope, guard, cap):
+    """Columns ahead over which a row stays ``>= guard`` away from the active one (<= cap)."""
+    if not diff >= guard:
+        return 0
+    if dslope >= 0.0:
+        return cap
+    n = (diff - guard) / (-dslope)
+    if n >= cap:
+        return cap
+    return int(n)
+
+
+@njit(cache=True)
+def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
+    """Intersect ``[lo, hi]`` with the zero-coefficient rows and the slow rows, exactly."""
+    for q in range(zr.size):
+        k = zr[q]
+        if not (s[k] + G[k, e] * xe[0] <= h[k]):
+            return 0, -1
+    # rows too ill-conditioned to certify: exact binary search inside [lo, hi]
+    for q in range(ps.size):
+        k = ps[q]
+        if _sat_row(s, G, h, e, k, xe[hi]):
+            continue
+        if not _sat_row(s, G, h, e, k, xe[lo]):
+            return 0, -1
+        a, b = lo, hi  # row holds at a, fails at b
+        while b - a > 1:
+            mid = (a + b) // 2
+            if _sat_row(s, G, h, e, k, xe[mid]):
+                a = mid
+            else:
+                b = mid
+        hi = a
+    for q in range(ns.size):
+        k = ns[q]
+        if _sat_row(s, G, h, e, k, xe[lo]):
+            continue
+        if not _sat_row(s, G, h, e, k, xe[hi]):
+            return 0, -1
+        a, b = lo, hi  # row fails at a, holds at b
+        while b - a > 1:
+            mid = (a + b) // 2
+            if _sat_row(s, G, h, e, k, xe[mid]):
+                b = mid
+            else:
+                a = mid
+        lo = b
+    return lo, hi
+
+
+@njit(cache=True)
+def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
+    """Exact number of grid points with every row's reference expression ``<= h``.
+
+    Sorts the rows by class (positive, negative, zero last-axis coefficient; ill-conditioned
+    ones last), which leaves the count unchanged, then calls :func:`_count_sorted`.
+    """
+    cls = _classify(G, h, axes, npts)[5]
+    key = np.empty(cls.size, dtype=np.int64)
+    for k in range(cls.size):
+        key[k] = _KEY[cls[k]]
+    perm = np.argsort(key, kind="mergesort")
+    gs = np.ascontiguousarray(G[perm])
+    hs = np.ascontiguousarray(h[perm])
+    return _count_sorted(gs, hs, axes, npts, col_lo, col_hi, store)
+
+
+@njit(cache=True)
+def _classify(G, h, axes, npts):  # noqa: N803
+    """Per-row magnitude bounds, last-axis scale factors, margins and classes."""
+    m = G.shape[0]
+    d = G.shape[1]
+    e = d - 1
+    ne = npts[e]
+    xe = axes[e]
+    le = xe[0]
+    ue = xe[ne - 1]
+    step_e = (ue - le) / (ne - 1)
+    xmax = np.empty(d)
+    for j in range(d):
+        xmax[j] = max(abs(axes[j, 0]), abs(axes[j, npts[j] - 1]))
+    # magnitude bounds of the prefix sums and of the reference's rounding error
+    plead = np.zeros(m)  # over axes 0 .. d - 3
+    pall = np.zeros(m)  # over axes 0 .. d - 2
+    delta = np.zeros(m)
+    for k in range(m):
+        acc = 0.0
+        for j in range(d):
+            if j == d - 2:
+                plead[k] = acc
+            if j == d - 1:
+                pall[k] = acc
+            acc += abs(G[k, j]) * xmax[j]
+        delta[k] = 4.0 * d * _EPS * (acc + abs(h[k])) + _TINY
+    # last-axis row classes and certification margins (index units)
+    inv = np.zeros(m)
+    marg = np.zeros(m)
+    cls = np.zeros(m, dtype=np.int64)  # 0 zero, 1 pos fast, 2 neg fast, 3 pos slow, 4 neg slow
+    for k in range(m):
+        c = G[k, e]
+        if c == 0.0:
+            cls[k] = 0
+            continue
+        dev_a = 0.0
+        if d >= 2:
+            la_, ua_ = axes[d - 2, 0], axes[d - 2, npts[d - 2] - 1]
+            dev_a = abs(G[k, d - 2]) * (3.0 * xmax[d - 2] + abs(la_) + 2.0 * (ua_ - la_))
+        mk = (
+            64.0
+            * _EPS
+            * (
+                (abs(h[k]) + 2.0 * pall[k] + dev_a + _TINY) / abs(c)
+                + 3.0 * xmax[e]
+                + abs(le)
+                + 2.0 * (ue - le)
+            )
+            / step_e
+            + 1e-12
+        )
+        ik = 1.0 / (c * step_e)
+        if mk < _SLOW_MARGIN and math.isfinite(ik) and math.isfinite(mk):
+            cls[k] = 1 if c > 0.0 else 2
+            inv[k] = ik
+            marg[k] = mk
+        else:
+            cls[k] = 3 if c > 0.0 else 4
+    return plead, pall, delta, inv, marg, cls
+
+
+@njit(cache=True)
+def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
+    """Exact number of grid points with every row's reference expression ``<= h``.
+
+    Parameters
+    ----------
+    G : numpy.ndarray
+        Float64 ``(m, d)``, rows sorted by class (see :func:`count_kernel`).
+    h : numpy.ndarray
+        Float64 ``(m,)``.
+    axes : float64 array ``(d, n_max)``; row ``j`` holds axis ``j``'s strictly increasing values
+        in its first ``npts[j]`` entries.
+    npts : numpy.ndarray
+        Int64 ``(d,)``, number of values on each axis.
+    col_lo, col_hi : int32 arrays of size ``prod(npts[:-1])`` (or 1 when ``store`` is False);
+        filled with each column's last-axis interval when ``store`` is True (empty: ``hi < lo``).
+    store : bool
+        Whether to fill ``col_lo`` and ``col_hi``.
+    """
+    m = G.shape[0]
+    d = G.shape[1]
+    e = d - 1
+    ne = npts[e]
+    xe = axes[e]
+    le = xe[0]
+    ue = xe[ne - 1]
+    step_e = (ue - le) / (ne - 1)
+    off = le / step_e
+    xmax = np.empty(d)
+    for j in range(d):
+        xmax[j] = max(abs(axes[j, 0]), abs(axes[j, npts[j] - 1]))
+    plead, pall, delta, inv, marg, cls = _classify(G, h, axes, npts)
+    pf = np.where(cls == 1)[0]
+    mu = 0.0  # uniform certification margin of the fast rows
+    for k in range(m):
+        if cls[k] == 1 or cls[k] == 2:
+            mu = max(mu, marg[k])
+    nf = np.where(cls == 2)[0]
+    ps = np.where(cls == 3)[0]
+    ns = np.where(cls == 4)[0]
+    zr = np.where(cls == 0)[0]
+    buf = np.zeros(m)
+    buf2 = np.zeros(m)
+    s = np.zeros(m)
+    npos = pf.size
+    nfast = npos + nf.size
+    nextra = zr.size + ps.size + ns.size
+    total = 0
+    if d == 1:
+        lo, hi = _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf)
+        if store:
+            col_lo[0] = lo
+            col_hi[0] = hi
+        if hi >= lo:
+            total += hi - lo + 1
+        return total
+
+    # Fourier-Motzkin data for eliminating u_e from the (u_a, u_e) slice
+    ia = d - 2
+    na = npts[ia]
+    xa = axes[ia]
+    la = xa[0]
+    ua = xa[na - 1]
+    step_a = (ua - la) / (na - 1)
+    inv_step_a = 1.0 / step_a
+    slack_a = 64.0 * _EPS * (abs(la) + 2.0 * xmax[ia] + (ua - la)) / step_a + 1e-9
+    ga = np.ascontiguousarray(G[:, ia])
+    # slope of each fast row's crossing index per column step, and the activity guard
+    slope = np.zeros(m)
+    bmax = 0.0
+    for k in range(m):
+        if cls[k] == 1 or cls[k] == 2:
+            slope[k] = -G[k, ia] * step_a * inv[k]
+            bmax = max(bmax, abs(slope[k]))
+    guard = 16.0 * mu + 64.0 * _EPS * bmax * na + 1e-7
+    nalpha = m + 3  # rows, box upper (ue), box lower (le), zero
+    beta = np.zeros(nalpha)
+    amag = np.zeros(nalpha)
+    invb = np.zeros(m)
+    hd = np.zeros(m)
+    for k in range(m):
+        b = G[k, e]
+        hd[k] = h[k] + delta[k]
+        mag = abs(h[k]) + 2.0 * delta[k] + 2.0 * plead[k] + _TINY
+        if b != 0.0:
+            invb[k] = 1.0 / b
+            beta[k] = -G[k, ia] / b
+            amag[k] = mag / abs(b)
+        else:
+            amag[k] = mag
+    amag[m] = abs(ue)
+    amag[m + 1] = abs(le)
+    n_up = 1
+    n_low = 1
+    n_zero = 0
+    for k in range(m):
+        if G[k, e] > 0.0:
+            n_up += 1
+        elif G[k, e] < 0.0:
+            n_low += 1
+        else:
+            n_zero += 1
+    nq = n_up * n_low + n_zero
+    qi = np.zeros(nq, dtype=np.int64)
+    qj = np.zeros(nq, dtype=np.int64)
+    qinv = np.zeros(nq)
+    qsg = np.zeros(nq, dtype=np.int64)  # 1: lower bound on u_a, -1: upper bound, 0: test, 2: skip
+    qerr = np.zeros(nq)
+    nn = 0
+    for i in range(m + 1):
+        if i < m and not G[i, e] > 0.0:
+            continue
+        for j in range(m + 2):
+            if j < m and not G[j, e] < 0.0:
+                continue
+            if j == m:
+                continue
+            dd = beta[i] - beta[j]
+            qi[nn] = i
+            qj[nn] = j
+            qerr[nn] = (
+                16.0 * _EPS * (amag[i] + amag[j])
+                + 8.0 * _EPS * (abs(beta[i]) + abs(beta[j])) * xmax[ia]
+                + _TINY
+            )
+            if dd > 0.0:
+                qsg[nn] = 1
+                qinv[nn] = 1.0 / dd
+            elif dd < 0.0:
+                qsg[nn] = -1
+                qinv[nn] = 1.0 / dd
+            elif dd == 0.0:
+                qsg[nn] = 0
+            else:
+                qsg[nn] = 2
+            nn += 1
+    for k in range(m):
+        if G[k, e] == 0.0:
+            dd = -G[k, ia]
+            qi[nn] = k
+            qj[nn] = m + 2
+            qerr[nn] = 16.0 * _EPS * amag[k] + _TINY
+            if dd > 0.0:
+                qsg[nn] = 1
+                qinv[nn] = 1.0 / dd
+            elif dd < 0.0:
+                qsg[nn] = -1
+                qinv[nn] = 1.0 / dd
+            else:
+                qsg[nn] = 0
+            nn += 1
+    for q in range(nq):
+        if not (math.isfinite(qerr[q]) and math.isfinite(qinv[q])):
+            qsg[q] = 2
+    alpha = np.zeros(nalpha)
+    alpha[m] = ue
+    alpha[m + 1] = le
+
+    # odometer over the leading axes 0 .. d - 3
+    nlead = d - 2
+    lead_idx = np.zeros(max(nlead, 1), dtype=np.int64)
+    pref = np.zeros((nlead + 1, m))  # pref[l]: prefix over the first l axes
+    for lvl in range(nlead):
+        x = axes[lvl, 0]
+        for k in range(m):
+            if lvl == 0:
+                pref[1, k] = G[k, 0] * x
+            else:
+                pref[lvl + 1, k] = pref[lvl, k] + G[k, lvl] * x
+    n_tuples = 1
+    for lvl in range(nlead):
+        n_tuples *= npts[lvl]
+    for tup in range(n_tuples):
+        if tup > 0:
+            lvl = nlead - 1
+            while lead_idx[lvl] + 1 == npts[lvl]:
+                lead_idx[lvl] = 0
+                lvl -= 1
+            lead_idx[lvl] += 1
+            for ll in range(lvl, nlead):
+                x = axes[ll, lead_idx[ll]]
+                for k in range(m):
+                    if ll == 0:
+                        pref[1, k] = G[k, 0] * x
+                    else:
+                        pref[ll + 1, k] = pref[ll, k] + G[k, ll] * x
+        base_col = tup * na
+        pl = pref[nlead]
+        # range of u_a that can hold a feasible point (conservative)
+        for k in range(m):
+            r = hd[k] - pref[nlead, k]
+            alpha[k] = r * invb[k] if G[k, e] != 0.0 else r
+        lo2 = la
+        hi2 = ua
+        empty = False
+        for q in range(nq):
+            sg = qsg[q]
+            if sg == 2:
+                continue
+            num = alpha[qj[q]] - alpha[qi[q]] - qerr[q]
+            if sg == 1:
+                t = num * qinv[q]
+                t = t - 4.0 * _EPS * abs(t)
+                if t > lo2:
+                    lo2 = t
+            elif sg == -1:
+                t = num * qinv[q]
+                t = t + 4.0 * _EPS * abs(t)
+                if t < hi2:
+                    hi2 = t
+            elif num > 0.0:
+                empty = True
+            if empty or lo2 > hi2:
+                empty = True
+                break
+        if empty:
+            if store:
+                for ja in range(na):
+                    col_lo[base_col + ja] = 0
+                    col_hi[base_col + ja] = -1
+            continue
+        jlo = int(math.ceil((lo2 - la) * inv_step_a - slack_a))
+        jhi = int(math.floor((hi2 - la) * inv_step_a + slack_a))
+        jlo = max(jlo, 0)
+        jhi = min(jhi, na - 1)
+        if store:
+            for ja in range(na):
+                col_lo[base_col + ja] = 0
+                col_hi[base_col + ja] = -1
+        ja = jlo
+        while ja <= jhi:
+            # full evaluation of column ja: every row, both ends certified or found exactly
+            x = xa[ja]
+            if nlead == 0:
+                for k in range(m):
+                    s[k] = ga[k] * x
+            else:
+                for k in range(m):
+                    s[k] = pl[k] + ga[k] * x
+            for k in range(nfast):
+                buf[k] = (h[k] - s[k]) * inv[k] - off
+            kup = -1
+            tup_v = ne - 1.0
+            for k in range(npos):
+                if buf[k] < tup_v:
+                    tup_v = buf[k]
+                    kup = k
+            klo = -1
+            tlo_v = 0.0
+            for k in range(npos, nfast):
+                if buf[k] > tlo_v:
+                    tlo_v = buf[k]
+                    klo = k
+            ok = True
+            if kup >= 0:
+                fl = math.floor(tup_v)
+                ok = tup_v - fl >= mu and (fl + 1.0) - tup_v >= mu
+                hi = int(max(fl, -1.0))
+            else:
+                hi = ne - 1
+            if hi >= 0:
+                for k in range(npos):
+                    if buf[k] - hi < mu:
+                        ok = False
+            if klo >= 0:
+                fl = math.floor(tlo_v)
+                ok = ok and tlo_v - fl >= mu and (fl + 1.0) - tlo_v >= mu
+                lo = int(min(fl + 1.0, float(ne)))
+            else:
+                lo = 0
+            if lo <= ne - 1:
+                for k in range(npos, nfast):
+                    if lo - buf[k] < mu:
+                        ok = False
+            if not ok:
+                lo, hi = _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf2)
+            elif hi >= lo and nextra > 0:
+                lo, hi = _refine(s, G, h, e, xe, ps, ns, zr, lo, hi)
+            if hi >= lo:
+                total += hi - lo + 1
+                if store:
+                    col_lo[base_col + ja] = lo
+                    col_hi[base_col + ja] = hi
+            # how far the two active rows provably stay active
+            safe = jhi - ja
+            if not ok:
+                safe = 0
+            bup = slope[kup] if kup >= 0 else 0.0
+            blo = slope[klo] if klo >= 0 else 0.0
+            if kup >= 0:  # the box (t = ne - 1, slope 0) must stay above the active row
+                safe = _safe_steps(ne - 1.0 - tup_v, 0.0 - bup, guard, safe)
+            for k in range(npos):
+                if k != kup:
+                    safe = _safe_steps(buf[k] - tup_v, slope[k] - bup, guard, safe)
+            if klo >= 0:
+                safe = _safe_steps(tlo_v, blo, guard, safe)
+            for k in range(npos, nfast):
+                if k != klo:
+                    safe = _safe_steps(tlo_v - buf[k], blo - slope[k], guard, safe)
+            ja += 1
+            stop = ja + safe
+            # cheap columns: only the two active rows are evaluated, each end certified
+            while ja < stop:
+                x = xa[ja]
+                if kup >= 0:
+                    sv = pl[kup] + ga[kup] * x if nlead > 0 else ga[kup] * x
+                    t = (h[kup] - sv) * inv[kup] - off
+                    fl = math.floor(t)
+                    if t - fl < mu or (fl + 1.0) - t < mu:
+                        break
+                    hi = int(max(fl, -1.0))
+                else:
+                    hi = ne - 1
+                if klo >= 0:
+                    sv = pl[klo] + ga[klo] * x if nlead > 0 else ga[klo] * x
+                    t = (h[klo] - sv) * inv[klo] - off
+                    fl = math.floor(t)
+                    if t - fl < mu or (fl + 1.0) - t < mu:
+                        break
+                    lo = int(min(fl + 1.0, float(ne)))
+                else:
+                    lo = 0
+                if hi >= lo and nextra > 0:
+                    if nlead == 0:
+                        for k in range(m):
+                            s[k] = ga[k] * x
+                    else:
+                        for k in range(m):
+                            s[k] = pl[k] + ga[k] * x
+                    lo, hi = _refine(s, G, h, e, xe, ps, ns, zr, lo, hi)
+                if hi >= lo:
+                    total += hi - lo + 1
+                    if store:
+                        col_lo[base_col + ja] = lo
+                        col_hi[base_col + ja] = hi
+                ja += 1
+    return total

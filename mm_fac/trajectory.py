@@ -1,0 +1,176 @@
+"""A planned (or re-timed) trajectory: states, controls, stability along it, and metadata.
+
+Saved losslessly as ``.npz``: every array as itself (float64 / int64, bit for bit) and the
+metadata as one JSON string. Writing is atomic (a temporary file in the same folder, then
+``os.replace``) and never overwrites an existing file unless asked.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import tempfile
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError, MmFacError
+from mm_fac.state import State
+
+FORMAT_VERSION = 1
+"""Version of the saved file layout; :meth:`Trajectory.load` refuses newer ones."""
+
+_PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
+              "normalized_fac", "tipover_margin", "residual")
+_MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
+
+
+class TrajectoryFileError(MmFacError):
+    """A trajectory file exists already, is unreadable, or has an unknown format."""
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """States ``k = 0..K-1`` of a trajectory and what was measured at each.
+
+    The control in row ``k`` is applied from ``time[k]`` to ``time[k+1]``; the final row is
+    zero. Forces, FAC and margins in row ``k`` are evaluated at state ``k`` with control ``k``.
+
+    Attributes
+    ----------
+    time : (K,) s
+    x, y, z : (K,) chassis CoM in W [m]
+    heading, roll, pitch : (K,) [rad]
+    v : (K,) speed along the chassis forward axis [m/s]
+    heading_rate : (K,) [rad/s]
+    arm_angles, arm_rates : (K, n_arm) [rad], [rad/s]
+    controls : (K, n_u) ``(vdot [m/s^2], heading_accel [rad/s^2], arm accels [rad/s^2])``
+    fac : (K,) int64, the Feasible Acceleration Count on the planning grid
+    normalized_fac : (K,) FAC / FAC on flat ground at rest
+    tipover_margin : (K,) force-angle measure [N rad]
+    normal, traction, lateral : (K, 4) wheel forces ``N_i, T_i, L_i`` [N] (``L`` zero for the
+        paper model)
+    residual : (K,) ``||A C - D||``
+    metadata : dict
+        JSON-serialisable: robot, terrain spec, planner, contact model, grid, seed, status,
+        timings, package and format versions, ...
+    """
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    heading: np.ndarray
+    roll: np.ndarray
+    pitch: np.ndarray
+    v: np.ndarray
+    heading_rate: np.ndarray
+    arm_angles: np.ndarray
+    arm_rates: np.ndarray
+    controls: np.ndarray
+    fac: np.ndarray
+    normalized_fac: np.ndarray
+    tipover_margin: np.ndarray
+    normal: np.ndarray
+    traction: np.ndarray
+    lateral: np.ndarray
+    residual: np.ndarray
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.time).shape[0] if np.ndim(self.time) else 0
+        for name in _PER_STATE + _MATRICES:
+            dtype = np.int64 if name == "fac" else np.float64
+            arr = np.array(getattr(self, name), dtype=dtype)
+            if name in _MATRICES and arr.ndim == 1 and arr.size == 0:
+                arr = arr.reshape(n, 0)
+            expected_ndim = 2 if name in _MATRICES else 1
+            if arr.ndim != expected_ndim or arr.shape[0] != n:
+                raise InputError(f"trajectory field {name!r} must have {n} rows "
+                                 f"({expected_ndim}-D), got shape {arr.shape}")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        try:
+            json.dumps(self.metadata)
+        except TypeError as error:
+            raise InputError(f"trajectory metadata must be JSON-serialisable: {error}") from None
+
+    # ------------------------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        """Number of states ``K``."""
+        return int(self.time.shape[0])
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps ``K - 1``."""
+        return max(self.n_states - 1, 0)
+
+    @property
+    def duration(self) -> float:
+        """``time[-1] - time[0]`` [s]."""
+        return float(self.time[-1] - self.time[0]) if self.n_states else 0.0
+
+    @property
+    def path_length(self) -> float:
+        """Length of the CoM path in 3D [m] (sum of chords)."""
+        points = np.stack([self.x, self.y, self.z], axis=1)
+        return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+    @property
+    def status(self) -> str:
+        """Planner status from the metadata (``"unknown"`` if absent)."""
+        return str(self.metadata.get("status", "unknown"))
+
+    def state(self, k: int) -> State:
+        """State ``k`` as a :class:`~mm_fac.state.State`."""
+        return State(self.x[k], self.y[k], self.heading[k], self.v[k], self.heading_rate[k],
+                     arm_angles=self.arm_angles[k], arm_rates=self.arm_rates[k])
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every array field by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "metadata"}
+
+    # ------------------------------------------------------------------------------------
+    def save(self, path: str | os.PathLike[str], overwrite: bool = False) -> pathlib.Path:
+        """Write to ``path`` (``.npz``) atomically; refuse to overwrite unless ``overwrite``."""
+        target = pathlib.Path(path)
+        if target.suffix != ".npz":
+            raise InputError(f"trajectory files end in .npz, got {str(target)!r}")
+        if target.exists() and not overwrite:
+            raise TrajectoryFileError(
+                f"{target} exists; pass overwrite=True (CLI: --overwrite) to replace it")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        meta = dict(self.metadata)
+        meta["format_version"] = FORMAT_VERSION
+        handle, temp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".npz")
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                np.savez(stream, metadata=np.array(json.dumps(meta, sort_keys=True)),
+                         **self.arrays())
+            os.replace(temp, target)
+        except BaseException:
+            pathlib.Path(temp).unlink(missing_ok=True)
+            raise
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Trajectory:
+        """Read a file written by :meth:`save`."""
+        source = pathlib.Path(path)
+        if not source.is_file():
+            raise TrajectoryFileError(f"no trajectory file at {source}")
+        try:
+            with np.load(source, allow_pickle=False) as data:
+                meta = json.loads(str(data["metadata"]))
+                arrays = {name: data[name] for name in _PER_STATE + _MATRICES}
+        except (OSError, KeyError, ValueError) as error:
+            raise TrajectoryFileError(f"{source} is not an mm_fac trajectory: {error}") from None
+        version = meta.get("format_version")
+        if not isinstance(version, int) or version > FORMAT_VERSION:
+            raise TrajectoryFileError(
+                f"{source} has format version {version!r}; this mm_fac reads up to "
+                f"{FORMAT_VERSION}")
+        return cls(metadata=meta, **arrays)
