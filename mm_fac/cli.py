@@ -98,6 +98,148 @@ def _cmd_posture(args: argparse.Namespace) -> int:
     return 0
 
 
+def _float_list(name: str) -> Callable[[str], list[float]]:
+    def parse(text: str) -> list[float]:
+        try:
+            values = [float(v) for v in text.split(",") if v.strip()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be comma-separated numbers, got {text!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return values
+
+    parse.__name__ = name
+    return parse
+
+
+def add_state_arguments(parser: argparse.ArgumentParser) -> None:
+    """Pose, speeds, robot and stability-model arguments of the one-state commands."""
+    add_pose_arguments(parser)
+    parser.add_argument("--v", type=_finite_float("--v"), default=0.0,
+                        help="speed along the chassis forward axis [m/s] (default: 0)")
+    parser.add_argument("--heading-rate", type=_finite_float("--heading-rate"), default=0.0,
+                        help="heading rate [rad/s] (default: 0)")
+    parser.add_argument("--arm", default="paper",
+                        help="arm: paper (default), none, an example-robot-data arm "
+                             "(z1, ur5, asr_twodof, panda) or a URDF path")
+    parser.add_argument("--no-arm", action="store_true", help="the base alone (= --arm none)")
+    parser.add_argument("--arm-deg", type=_float_list("--arm-deg"), default=None,
+                        help="arm joint angles [deg], comma-separated (default: home)")
+    parser.add_argument("--arm-rate", type=_float_list("--arm-rate"), default=None,
+                        help="arm joint rates [rad/s], comma-separated (default: 0)")
+    parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
+                        help="free: arm accelerations are controls; locked: fixed at 0")
+    parser.add_argument("--contact-model", choices=("paper", "lateral"), default="paper",
+                        help="contact model of DESIGN.md (default: paper)")
+    parser.add_argument("--rho", type=_finite_float("--rho"), default=0.7,
+                        help="friction coefficient (default: 0.7)")
+    parser.add_argument("--rcond", type=_finite_float("--rcond"), default=1e-2,
+                        help="pseudo-inverse cut-off relative to sigma_max (default: 1e-2)")
+
+
+def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
+    """Robot, terrain, state and settings from parsed state arguments."""
+    from mm_fac.errors import InputError
+    from mm_fac.measures import Settings
+    from mm_fac.robot import load_robot
+    from mm_fac.state import State
+
+    terrain, x, y, heading = resolve_pose(args)
+    robot = load_robot(None if args.no_arm else args.arm)
+    n_arm = robot.n_arm
+    angles = [math.radians(a) for a in args.arm_deg] if args.arm_deg is not None \
+        else list(robot.arm_home)
+    rates = args.arm_rate if args.arm_rate is not None else [0.0] * n_arm
+    for name, values in (("--arm-deg", angles), ("--arm-rate", rates)):
+        if len(values) != n_arm:
+            raise InputError(f"{name} needs {n_arm} values for robot {robot.name!r}, "
+                             f"got {len(values)}")
+    state = State(x, y, heading, args.v, args.heading_rate, arm_angles=angles, arm_rates=rates)
+    arm_mode = args.arm_mode if robot.has_arm else "locked"
+    settings = Settings(args.contact_model, args.rho, args.rcond, arm_mode)
+    return robot, terrain, state, settings
+
+
+def _cmd_forces(args: argparse.Namespace) -> int:
+    from mm_fac.errors import InputError
+
+    robot, terrain, state, settings = resolve_state(args)
+    smap = settings.map(robot, terrain, state)
+    n_u = smap.n_controls
+    arm_accel = args.arm_accel if args.arm_accel is not None else [0.0] * (n_u - 2)
+    if len(arm_accel) != n_u - 2:
+        raise InputError(f"--arm-accel needs {n_u - 2} values "
+                         f"({'locked or no arm' if n_u == 2 else robot.name}), got "
+                         f"{len(arm_accel)}")
+    u = np.array([args.vdot, args.heading_accel, *arm_accel])
+    forces = smap.forces
+    payload = {
+        "N": forces.normal(u).tolist(), "T": forces.traction(u).tolist(),
+        "residual": forces.residual(u), "rank": forces.rank, "feasible": forces.feasible(u),
+        "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
+        "contact_model": settings.contact_model, "rho": settings.rho,
+        "z": float(smap.motion.posture.z), "roll": float(smap.motion.posture.roll),
+        "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheel_names),
+    }
+    if settings.contact_model == "lateral":
+        payload["L"] = forces.lateral(u).tolist()
+    if args.json:
+        _print_json(payload)
+        return 0
+    print(f"robot {robot.name}, terrain {terrain.spec}, contact model {settings.contact_model}"
+          f", rho {settings.rho}")
+    print(f"control u = {np.array2string(u, precision=4)}")
+    header = f"{'wheel':<13}{'N [N]':>11}{'T [N]':>11}"
+    header += f"{'L [N]':>11}" if "L" in payload else ""
+    print(header)
+    for i, name in enumerate(robot.wheel_names):
+        line = f"{name:<13}{payload['N'][i]:>11.3f}{payload['T'][i]:>11.3f}"
+        line += f"{payload['L'][i]:>11.3f}" if "L" in payload else ""
+        print(line)
+    print(f"residual ||A C - D|| = {payload['residual']:.4g}, rank(A) = {forces.rank}")
+    print(f"feasible (eq. 33): {payload['feasible']}, tip-over margin = "
+          f"{payload['tipover_margin']:.4g} N rad")
+    return 0
+
+
+def _cmd_fac(args: argparse.Namespace) -> int:
+    import time
+
+    from mm_fac import fac
+    from mm_fac.measures import default_grid, flat_ground_fac
+
+    robot, terrain, state, settings = resolve_state(args)
+    if args.grid < 2:
+        from mm_fac.errors import InputError
+
+        raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    grid = default_grid(robot, settings.arm_mode, points=args.grid)
+    start = time.perf_counter()
+    smap = settings.map(robot, terrain, state)
+    map_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    count = fac.count(smap.G, smap.h, grid, method=args.method)
+    count_seconds = time.perf_counter() - start
+    reference = flat_ground_fac(robot, grid, settings)
+    payload = {
+        "count": count, "normalized": count / reference if reference else 0.0,
+        "grid_points": grid.size, "method": args.method,
+        "contact_model": settings.contact_model, "map_seconds": map_seconds,
+        "count_seconds": count_seconds, "flat_ground_count": reference,
+        "axes": list(grid.names), "rho": settings.rho, "arm_mode": settings.arm_mode,
+    }
+    if args.json:
+        _print_json(payload)
+        return 0
+    print(f"FAC = {count} of {grid.size} grid points ({'x'.join(map(str, grid.points))}, "
+          f"axes {', '.join(grid.names)})")
+    print(f"normalised FAC = {payload['normalized']:.4f} (flat ground at rest: {reference})")
+    print(f"method {args.method}: map {1e3 * map_seconds:.2f} ms, count "
+          f"{1e3 * count_seconds:.2f} ms")
+    return 0
+
+
 def _print_json(payload: dict[str, Any]) -> None:
     def default(value: Any) -> Any:
         if isinstance(value, np.ndarray):
@@ -123,7 +265,39 @@ def build_parser() -> argparse.ArgumentParser:
     posture_parser.add_argument("--method", choices=("exact", "closed-form"), default="exact",
                                 help="exact solve of eq. 3 or the paper's closed form (eq. 8-15)")
     posture_parser.set_defaults(run=_cmd_posture)
+
+    forces_parser = commands.add_parser(
+        "forces", help="wheel forces, residual, feasibility and tip-over margin of one state")
+    add_state_arguments(forces_parser)
+    forces_parser.add_argument("--vdot", type=_finite_float("--vdot"), default=0.0,
+                               help="control: forward acceleration [m/s^2]")
+    forces_parser.add_argument("--heading-accel", type=_finite_float("--heading-accel"),
+                               default=0.0, help="control: heading acceleration [rad/s^2]")
+    forces_parser.add_argument("--arm-accel", type=_float_list("--arm-accel"), default=None,
+                               help="control: arm joint accelerations [rad/s^2], comma-separated")
+    forces_parser.set_defaults(run=_cmd_forces)
+
+    fac_parser = commands.add_parser("fac", help="Feasible Acceleration Count of one state")
+    add_state_arguments(fac_parser)
+    fac_parser.add_argument("--method", choices=("fast", "brute"), default="fast",
+                            help="exact fast count (default) or the brute-force reference")
+    fac_parser.add_argument("--grid", type=int, default=100,
+                            help="points per axis of the acceleration grid (default: 100)")
+    fac_parser.set_defaults(run=_cmd_fac)
+
+    for module in _EXTENSIONS:
+        _register_extension(commands, module)
     return parser
+
+
+_EXTENSIONS: tuple[str, ...] = ()
+"""Modules with a ``register(commands)`` adding their sub-commands (kept out of this file)."""
+
+
+def _register_extension(commands: Any, module: str) -> None:
+    import importlib
+
+    importlib.import_module(module).register(commands)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

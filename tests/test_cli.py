@@ -61,3 +61,52 @@ def _exit_code(argv):
         return main(argv)
     except SystemExit as stop:
         return stop.code
+
+
+def test_forces_json_flat_ground_at_rest(capsys):
+    out = _json(capsys, ["forces", "--terrain", "flat", "--no-arm", "--json"])
+    assert {"N", "T", "residual", "rank", "feasible", "tipover_margin"} <= out.keys()
+    assert out["N"] == pytest.approx([9.81 * 10 / 4] * 4)
+    assert out["T"] == pytest.approx([0.0] * 4, abs=1e-9)
+    assert out["feasible"] is True and out["rank"] == 5 and "L" not in out
+
+
+def test_forces_lateral_model_reports_L(capsys):
+    out = _json(capsys, ["forces", "--terrain", "plane:slope_deg=10,dir_deg=90", "--no-arm",
+                         "--contact-model", "lateral", "--json"])
+    assert out["L"] == pytest.approx([10 * 9.81 * math.sin(math.radians(10)) / 4] * 4)
+    assert out["residual"] < 1e-9
+
+
+def test_fac_json_fast_equals_brute(capsys):
+    argv = ["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--x", "1", "--y", "-1",
+            "--v", "1.0", "--heading-rate", "0.2", "--arm-deg", "20,-30", "--grid", "12",
+            "--json"]
+    fast = _json(capsys, argv)
+    brute = _json(capsys, [*argv, "--method", "brute"])
+    keys = {"count", "normalized", "grid_points", "method", "contact_model", "map_seconds",
+            "count_seconds"}
+    assert keys <= fast.keys()
+    assert fast["count"] == brute["count"] and fast["grid_points"] == 12**4
+    assert brute["method"] == "brute"
+
+
+def test_fac_flat_ground_is_normalised_to_one(capsys):
+    out = _json(capsys, ["fac", "--terrain", "flat", "--no-arm", "--json"])
+    assert out["normalized"] == 1.0 and out["grid_points"] == 10_000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["fac", "--arm-deg", "1,2,3"], "--arm-deg needs 2 values"),
+        (["fac", "--grid", "1"], "--grid must be >= 2"),
+        (["fac", "--contact-model", "soft"], "invalid choice"),
+        (["forces", "--arm-accel", "1"], "--arm-accel needs 2 values"),
+        (["forces", "--rho", "-1", "--no-arm"], "rho must be"),
+    ],
+)
+def test_state_command_errors(capsys, argv, message):
+    assert _exit_code(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1

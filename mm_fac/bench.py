@@ -1,0 +1,110 @@
+"""Benchmark of one state's cost: ``python -m mm_fac.bench [--states N] [--brute K] [--json]``.
+
+Times, in one process and on the same fixed set of states of the paper's robot on the
+paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
+and constraints), the 2D 100^2 count (base), the 4D 100^4 count (base + 2-DOF arm), and the
+brute-force 4D count on the first ``K`` states. Prints medians and ratios; the counts of the
+fast and brute-force methods must be identical. Not a test: timings vary by machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from mm_fac import fac
+from mm_fac.fac import AccelerationGrid
+from mm_fac.robot import load_base, load_robot
+from mm_fac.stability import stability_map
+from mm_fac.state import State
+from mm_fac.terrain import Sinusoid
+
+
+def _states(n: int, seed: int) -> list[State]:
+    rng = np.random.default_rng(seed)
+    return [State(*rng.uniform(-4, 4, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-1.5, 1.5),
+                  rng.uniform(-0.6, 0.6), arm_angles=rng.uniform(-np.pi, np.pi, 2),
+                  arm_rates=rng.uniform(-1, 1, 2)) for _ in range(n)]
+
+
+def _time(fn: Callable[[], Any], repeat: int = 3) -> tuple[float, Any]:
+    """Best of ``repeat`` wall times [s] and the last result."""
+    best, result = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def run(n_states: int = 20, n_brute: int = 1, seed: int = 0) -> dict[str, Any]:
+    """Run the benchmark; returns medians [ms] and the consistency check."""
+    terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
+    base, arm = load_base(), load_robot("paper")
+    grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
+    states = _states(n_states, seed)
+    base_states = [s.replace(arm_angles=np.zeros(0), arm_rates=np.zeros(0)) for s in states]
+    warm = stability_map(arm, terrain, states[0])
+    fac.count(warm.G, warm.h, grid4)
+    fac.count(warm.G[:, :2], warm.h, grid2)
+
+    map_times, count2_times, count4_times, brute_times = [], [], [], []
+    identical = True
+    counts4 = []
+    for k, (state, base_state) in enumerate(zip(states, base_states, strict=True)):
+        t_map, smap = _time(lambda s=state: stability_map(arm, terrain, s))
+        map_times.append(t_map)
+        bmap = stability_map(base, terrain, base_state)
+        t2, c2 = _time(lambda m=bmap: fac.count(m.G, m.h, grid2), repeat=5)
+        count2_times.append(t2)
+        identical &= c2 == fac.count_brute(bmap.G, bmap.h, grid2)
+        t4, c4 = _time(lambda m=smap: fac.count(m.G, m.h, grid4))
+        count4_times.append(t4)
+        counts4.append(c4)
+        if k < n_brute:
+            tb, cb = _time(lambda m=smap: fac.count_brute(m.G, m.h, grid4), repeat=1)
+            brute_times.append(tb)
+            identical &= cb == c4
+    ms = {name: 1e3 * statistics.median(values) for name, values in (
+        ("map_ms", map_times), ("fac2d_count_ms", count2_times),
+        ("fac4d_count_ms", count4_times), ("fac4d_brute_ms", brute_times))}
+    return {**ms, "counts_identical": bool(identical), "states": n_states, "brute_states": n_brute,
+            "fac4d_counts": counts4,
+            "ratio_brute_over_fast_4d": ms["fac4d_brute_ms"] / ms["fac4d_count_ms"],
+            "ratio_map_over_count2d": ms["map_ms"] / ms["fac2d_count_ms"]}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: print the table or JSON."""
+    parser = argparse.ArgumentParser(prog="python -m mm_fac.bench", description=__doc__)
+    parser.add_argument("--states", type=int, default=20, help="number of states (default 20)")
+    parser.add_argument("--brute", type=int, default=1,
+                        help="states also counted by brute force at 100^4 (default 1)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    result = run(max(args.states, 1), max(min(args.brute, args.states), 1), args.seed)
+    if args.json:
+        print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
+        return 0
+    print(f"{result['states']} states of the paper robot on sinusoid(0.3, 0.5, 0.3, 0.5); "
+          f"medians of best-of-3 wall times")
+    print(f"  affine map (posture .. G, h), base + arm : {result['map_ms']:9.3f} ms")
+    print(f"  FAC 2D 100^2 count (base)                : {result['fac2d_count_ms']:9.3f} ms")
+    print(f"  FAC 4D 100^4 count (base + arm)          : {result['fac4d_count_ms']:9.3f} ms")
+    print(f"  FAC 4D 100^4 brute force ({result['brute_states']} states)      : "
+          f"{result['fac4d_brute_ms']:9.1f} ms")
+    print(f"  brute / fast (4D) = {result['ratio_brute_over_fast_4d']:.0f}x; "
+          f"map / 2D count = {result['ratio_map_over_count2d']:.0f}x; "
+          f"counts identical: {result['counts_identical']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
