@@ -1,0 +1,249 @@
+"""The greedy incremental planner of the paper (section 5, Fig. 4).
+
+From the current state: draw candidate controls from the metric's feasible set on the fine
+grid (never a coarse sub-grid: thin feasible sets, DESIGN.md), integrate the evolution model
+(eq. 16 with DESIGN's unicycle, plus the arm) for ``dt`` with each, score every child with the
+metric (eq. 35 for ``fac``), keep the best, repeat until the goal region is reached.
+
+It always ends, with a status: ``reached``, ``no_feasible_control`` (the feasible set of the
+current state is empty, or every child breaks a velocity or joint limit), ``max_steps`` or
+``out_of_map`` (every child leaves the map).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mm_fac import evolution, fac
+from mm_fac.errors import InputError, OutOfMapError
+from mm_fac.fac import AccelerationGrid
+from mm_fac.measures import (
+    Settings,
+    default_grid,
+    flat_ground_fac,
+    flat_ground_tipover,
+    record_trajectory,
+)
+from mm_fac.robot import Robot
+from mm_fac.stability import StabilityMap
+from mm_fac.state import State
+from mm_fac.terrain import Terrain
+from mm_fac.trajectory import Trajectory
+from planners.metrics import Child, Metric, get_metric, lookahead_point, surface_distance
+
+STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of the incremental planner.
+
+    Attributes
+    ----------
+    metric : str
+        ``fac``, ``distance`` or ``tipover``.
+    dt : float
+        Integration step [s].
+    candidates : int
+        Candidate controls per step, spread over the feasible set.
+    max_steps : int
+        Step budget.
+    goal_radius : float
+        Goal region radius (horizontal) [m].
+    v_min, v_max : float
+        Speed limits along the chassis axis [m/s].
+    heading_rate_max : float
+        ``|heading_rate|`` limit [rad/s].
+    lookahead : float
+        Horizon [s] of the point the distance ``d`` is measured from (see
+        :mod:`planners.metrics`); 0 is the paper's ``d`` of the child itself.
+    grid_points : int
+        Points per axis of the acceleration grid (DESIGN: 100).
+    seed : int
+        Seed of the candidate draw (the planner is deterministic given it).
+    settings : Settings
+        Contact model, friction, cut-off and arm mode.
+    """
+
+    metric: str = "fac"
+    dt: float = 0.2
+    candidates: int = 24
+    max_steps: int = 250
+    goal_radius: float = 0.25
+    v_min: float = 0.0
+    v_max: float = 1.0
+    heading_rate_max: float = 1.0
+    lookahead: float = 1.0
+    grid_points: int = 100
+    seed: int = 0
+    settings: Settings = field(default_factory=Settings)
+
+    def __post_init__(self) -> None:
+        get_metric(self.metric)
+        checks = (("dt", self.dt > 0), ("candidates", self.candidates >= 1),
+                  ("max_steps", self.max_steps >= 1), ("goal_radius", self.goal_radius > 0),
+                  ("v_max", self.v_max > self.v_min), ("heading_rate_max",
+                                                       self.heading_rate_max > 0),
+                  ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0))
+        for name, ok in checks:
+            if not ok:
+                raise InputError(f"planner setting {name} is out of range: "
+                                 f"{getattr(self, name)!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        out = asdict(self)
+        out["settings"] = self.settings.as_dict()
+        return out
+
+
+Progress = Callable[[int, float, float | None], None]
+"""Called after each step with (step, distance left [m], normalised FAC of the new state)."""
+
+
+def _within_limits(robot: Robot, state: State, config: PlannerConfig) -> bool:
+    if not (config.v_min - 1e-12 <= state.v <= config.v_max + 1e-12):
+        return False
+    if abs(state.heading_rate) > config.heading_rate_max + 1e-12:
+        return False
+    if robot.has_arm:
+        if np.any(state.arm_angles < robot.arm_lower) or np.any(state.arm_angles >
+                                                                 robot.arm_upper):
+            return False
+        if np.any(np.abs(state.arm_rates) > robot.arm_velocity_limit):
+            return False
+    return True
+
+
+class _Evaluator:
+    """Builds children (stability map, FAC, tip-over) for one planning run."""
+
+    def __init__(self, robot: Robot, terrain: Terrain, goal: tuple[float, float],
+                 metric: Metric, grid: AccelerationGrid, settings: Settings, lookahead: float):
+        self.robot, self.terrain, self.goal = robot, terrain, goal
+        self.lookahead = lookahead
+        self.metric, self.grid, self.settings = metric, grid, settings
+        self.flat_fac = flat_ground_fac(robot, grid, settings)
+        self.flat_tip = flat_ground_tipover(robot, grid, settings)
+        self.fac_cache: dict[int, int] = {}
+
+    def count(self, smap: StabilityMap) -> int:
+        key = id(smap)
+        if key not in self.fac_cache:
+            self.fac_cache[key] = fac.count(smap.G, smap.h, self.grid)
+        return self.fac_cache[key]
+
+    def child(self, state: State) -> Child:
+        smap = self.settings.map(self.robot, self.terrain, state)
+        normalized = None
+        if self.metric.needs_fac:
+            normalized = self.count(smap) / self.flat_fac if self.flat_fac else 0.0
+        tip = smap.tipover_margin(np.zeros(smap.n_controls))
+        origin = lookahead_point(state, self.lookahead, self.terrain.bounds)
+        return Child(state, smap, surface_distance(self.terrain, origin, self.goal),
+                     normalized, tip / self.flat_tip if self.flat_tip else 0.0)
+
+
+def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
+         config: PlannerConfig | None = None, progress: Progress | None = None,
+         metadata: dict[str, Any] | None = None) -> Trajectory:
+    """Plan from ``start`` to the goal region around ``goal`` = (x, y) [m].
+
+    Returns the :class:`Trajectory` (status in ``metadata["status"]``, and the reason in
+    ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps.
+    """
+    config = config or PlannerConfig()
+    settings = config.settings
+    if not robot.has_arm and settings.arm_mode == "free":
+        settings = Settings(settings.contact_model, settings.rho, settings.rcond, "locked")
+    if start.n_arm != robot.n_arm:
+        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
+                         f"{robot.n_arm}")
+    goal = (float(goal[0]), float(goal[1]))
+    terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
+    metric = get_metric(config.metric)
+    grid = default_grid(robot, settings.arm_mode, config.grid_points)
+    evaluator = _Evaluator(robot, terrain, goal, metric, grid, settings, config.lookahead)
+    began = time.perf_counter()
+
+    current = evaluator.child(start)
+    states, maps, controls = [start], [current.smap], []
+    status, message = "max_steps", f"no goal within {config.max_steps} steps"
+    for step in range(config.max_steps):
+        if _at_goal(current.state, goal, config.goal_radius):
+            status, message = "reached", f"goal reached in {step} steps"
+            break
+        g_set, h_set = metric.candidate_set(current.smap)
+        candidates = fac.sample_feasible(g_set, h_set, grid, config.candidates,
+                                         seed=config.seed + step)
+        if candidates.shape[0] == 0:
+            status = "no_feasible_control"
+            message = (f"empty feasible set at step {step}, state x={current.state.x:.3f}, "
+                       f"y={current.state.y:.3f}, heading={current.state.heading:.3f}")
+            break
+        try:
+            next_states = evolution.integrate(terrain, robot.wheel_offsets, current.state,
+                                              candidates, config.dt)
+        except OutOfMapError:
+            next_states = _integrate_each(terrain, robot, current.state, candidates, config.dt)
+        options = [(u, s) for u, s in zip(candidates, next_states, strict=True)
+                   if s is not None and _within_limits(robot, s, config)]
+        if not any(s is not None for s in next_states):
+            status, message = "out_of_map", f"every candidate leaves the map at step {step}"
+            break
+        if not options:
+            status = "no_feasible_control"
+            message = f"every candidate breaks a velocity or joint limit at step {step}"
+            break
+        children = []
+        for u, s in options:
+            try:
+                children.append((u, evaluator.child(s)))
+            except OutOfMapError:
+                continue
+        if not children:
+            status, message = "out_of_map", f"every candidate leaves the map at step {step}"
+            break
+        scores = [metric.score(c) for _, c in children]
+        best_u, current = children[int(np.argmax(scores))]
+        controls.append(best_u)
+        states.append(current.state)
+        maps.append(current.smap)
+        if progress is not None:
+            progress(step + 1, current.distance, current.normalized_fac)
+    else:
+        if _at_goal(current.state, goal, config.goal_radius):
+            status, message = "reached", f"goal reached in {config.max_steps} steps"
+    planning_seconds = time.perf_counter() - began
+    controls.append(np.zeros(maps[0].n_controls))
+    counts = [evaluator.count(m) for m in maps]
+    meta = {
+        "status": status, "message": message, "planner": config.metric,
+        "planner_config": config.as_dict(), "start": [start.x, start.y, start.heading],
+        "goal": list(goal), "planning_seconds": planning_seconds, "steps": len(states) - 1,
+    }
+    meta.update(metadata or {})
+    times = np.arange(len(states)) * config.dt
+    return record_trajectory(robot, terrain, states, np.array(controls), times, grid, settings,
+                             metadata=meta, maps=maps, counts=counts)
+
+
+def _at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:
+    return bool(np.hypot(state.x - goal[0], state.y - goal[1]) <= radius)
+
+
+def _integrate_each(terrain: Terrain, robot: Robot, state: State, candidates: np.ndarray,
+                    dt: float) -> list[State | None]:
+    """Integrate candidates one by one, ``None`` for those that leave the map."""
+    out: list[State | None] = []
+    for u in candidates:
+        try:
+            out.append(evolution.integrate(terrain, robot.wheel_offsets, state, u[None], dt)[0])
+        except OutOfMapError:
+            out.append(None)
+    return out
