@@ -90,7 +90,8 @@ def euler_rate_axes(heading: float, pitch: float) -> np.ndarray:
 
 
 def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
-                n_controls: int | None = None) -> BaseMotion:
+                n_controls: int | None = None,
+                derivs: posture_mod.PostureDerivatives | None = None) -> BaseMotion:
     """Affine chassis motion at ``state`` (eq. 16, 34 with the exact posture).
 
     Parameters
@@ -104,11 +105,15 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
     n_controls : int, optional
         Length of ``u``; default ``2 + state.n_arm``. Arm columns are zero here (the arm does
         not move the chassis kinematically).
+    derivs : PostureDerivatives, optional
+        The exact posture derivatives at the state, if already computed (batched callers).
     """
     n_u = 2 + state.n_arm if n_controls is None else int(n_controls)
     if n_u < 2:
         raise InputError(f"n_controls must be >= 2, got {n_u}")
-    derivs = posture_mod.derivatives(terrain, wheel_offsets, state.x, state.y, state.heading)
+    if derivs is None:
+        derivs = posture_mod.derivatives(terrain, wheel_offsets, state.x, state.y,
+                                         state.heading)
     q_jac, q_hess = derivs.jacobian, derivs.hessian
     z, roll, pitch = (float(v) for v in derivs.value)
     heading, v, heading_rate = state.heading, state.v, state.heading_rate

@@ -19,7 +19,7 @@ from mm_fac.contact import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.errors import TerrainError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import Robot
-from mm_fac.stability import StabilityMap, stability_map
+from mm_fac.stability import StabilityMap, stability_map, stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Plane, Terrain
 from mm_fac.trajectory import Trajectory
@@ -38,6 +38,12 @@ class Settings:
         """The stability map of ``state`` under these settings."""
         return stability_map(robot, terrain, state, self.contact_model, self.rho, self.rcond,
                              self.arm_mode)
+
+    def maps(self, robot: Robot, terrain: Terrain, states: Sequence[State]
+             ) -> list[StabilityMap]:
+        """Stability maps of many states (one batched posture solve)."""
+        return stability_maps(robot, terrain, states, self.contact_model, self.rho, self.rcond,
+                              self.arm_mode)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""

@@ -99,6 +99,14 @@ class PostureDerivatives:
     jacobian: np.ndarray
     hessian: np.ndarray
 
+    def at(self, index: int) -> PostureDerivatives:
+        """The derivatives of one pose of a 1-D batch."""
+        pose = self.posture
+        one = Posture(*(np.asarray(getattr(pose, name))[index] for name in (
+            "x", "y", "heading", "z", "roll", "pitch", "contacts", "gaps")), method=pose.method)
+        return PostureDerivatives(one, self.value[index], self.jacobian[index],
+                                  self.hessian[index])
+
 
 def rotation_matrix(heading: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> np.ndarray:
     """``R = Rz(heading) @ Ry(pitch) @ Rx(roll)``, mapping B to W; shape ``S + (3, 3)``."""

@@ -7,11 +7,12 @@ state and affine in the control ``u``; counting (FAC), plotting and planning rea
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from mm_fac import contact, dynamics, kinematics, tipover
+from mm_fac import contact, dynamics, kinematics, posture, tipover
 from mm_fac.errors import InputError
 from mm_fac.robot import Robot
 from mm_fac.state import State
@@ -78,7 +79,7 @@ class StabilityMap:
 def stability_map(
     robot: Robot, terrain: Terrain, state: State, contact_model: str = "paper",
     rho: float = contact.DEFAULT_RHO, rcond: float = contact.DEFAULT_RCOND,
-    arm_mode: str = "free",
+    arm_mode: str = "free", derivs: posture.PostureDerivatives | None = None,
 ) -> StabilityMap:
     """Build the affine stability problem of ``state`` (eq. 16-38).
 
@@ -99,6 +100,8 @@ def stability_map(
     arm_mode : str
         ``"free"``: ``u = (vdot, heading_accel, arm accels)``; ``"locked"``: ``u = (vdot,
         heading_accel)`` with the arm at rest relative to the chassis.
+    derivs : PostureDerivatives, optional
+        Exact posture derivatives at the state if already known (see :func:`stability_maps`).
     """
     if arm_mode not in ARM_MODES:
         raise InputError(f"arm_mode must be one of {ARM_MODES}, got {arm_mode!r}")
@@ -109,7 +112,8 @@ def stability_map(
         raise InputError("a locked arm has zero joint rates; got arm_rates="
                          f"{state.arm_rates.tolist()}")
     n_u = 2 + robot.n_arm if arm_mode == "free" else 2
-    motion = kinematics.base_motion(terrain, robot.wheel_offsets, state, n_controls=n_u)
+    motion = kinematics.base_motion(terrain, robot.wheel_offsets, state, n_controls=n_u,
+                                    derivs=derivs)
     wrench = dynamics.required_wrench(robot, motion, state)
     pose = motion.posture
     normals = terrain.normal(pose.contacts[:, 0], pose.contacts[:, 1])
@@ -124,3 +128,17 @@ def stability_map(
     return StabilityMap(state=state, arm_mode=arm_mode, motion=motion, wrench=wrench,
                         forces=forces, tipover_geometry=geometry, net_wrench=net,
                         tipover_G=tip_g, tipover_h=tip_h)
+
+
+def stability_maps(
+    robot: Robot, terrain: Terrain, states: Sequence[State], contact_model: str = "paper",
+    rho: float = contact.DEFAULT_RHO, rcond: float = contact.DEFAULT_RCOND,
+    arm_mode: str = "free",
+) -> list[StabilityMap]:
+    """:func:`stability_map` of many states, with one batched posture solve for all."""
+    if not states:
+        return []
+    derivs = posture.derivatives(terrain, robot.wheel_offsets, [s.x for s in states],
+                                 [s.y for s in states], [s.heading for s in states])
+    return [stability_map(robot, terrain, s, contact_model, rho, rcond, arm_mode,
+                          derivs=derivs.at(i)) for i, s in enumerate(states)]

@@ -106,6 +106,36 @@ Progress = Callable[[int, float, float | None], None]
 """Called after each step with (step, distance left [m], normalised FAC of the new state)."""
 
 
+def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
+
+    ``v_min <= v + vdot dt <= v_max``, ``|heading_rate + heading_accel dt| <= max`` and, for
+    a free arm, ``|phi_dot + phi_ddot dt| <= limit`` and
+    ``lower <= phi + phi_dot dt + phi_ddot dt^2 / 2 <= upper``.
+    """
+    dt = config.dt
+    rows, bounds = [], []
+
+    def add(column: int, coefficient: float, upper: float, lower: float) -> None:
+        row = np.zeros(n_controls)
+        row[column] = coefficient
+        rows.extend([row, -row])
+        bounds.extend([upper, -lower])
+
+    add(0, dt, config.v_max - state.v, config.v_min - state.v)
+    add(1, dt, config.heading_rate_max - state.heading_rate,
+        -config.heading_rate_max - state.heading_rate)
+    if n_controls == 2 + robot.n_arm and robot.has_arm:
+        for j in range(robot.n_arm):
+            rate, angle = state.arm_rates[j], state.arm_angles[j]
+            limit = robot.arm_velocity_limit[j]
+            add(2 + j, dt, limit - rate, -limit - rate)
+            add(2 + j, 0.5 * dt**2, robot.arm_upper[j] - angle - rate * dt,
+                robot.arm_lower[j] - angle - rate * dt)
+    return np.array(rows), np.array(bounds)
+
+
 def _within_limits(robot: Robot, state: State, config: PlannerConfig) -> bool:
     if not (config.v_min - 1e-12 <= state.v <= config.v_max + 1e-12):
         return False
@@ -130,23 +160,21 @@ class _Evaluator:
         self.metric, self.grid, self.settings = metric, grid, settings
         self.flat_fac = flat_ground_fac(robot, grid, settings)
         self.flat_tip = flat_ground_tipover(robot, grid, settings)
-        self.fac_cache: dict[int, int] = {}
 
     def count(self, smap: StabilityMap) -> int:
-        key = id(smap)
-        if key not in self.fac_cache:
-            self.fac_cache[key] = fac.count(smap.G, smap.h, self.grid)
-        return self.fac_cache[key]
+        return fac.count(smap.G, smap.h, self.grid)
 
-    def child(self, state: State) -> Child:
-        smap = self.settings.map(self.robot, self.terrain, state)
-        normalized = None
+    def child(self, state: State, smap: StabilityMap | None = None) -> Child:
+        if smap is None:
+            smap = self.settings.map(self.robot, self.terrain, state)
+        count, normalized = None, None
         if self.metric.needs_fac:
-            normalized = self.count(smap) / self.flat_fac if self.flat_fac else 0.0
+            count = self.count(smap)
+            normalized = count / self.flat_fac if self.flat_fac else 0.0
         tip = smap.tipover_margin(np.zeros(smap.n_controls))
         origin = lookahead_point(state, self.lookahead, self.terrain.bounds)
         return Child(state, smap, surface_distance(self.terrain, origin, self.goal),
-                     normalized, tip / self.flat_tip if self.flat_tip else 0.0)
+                     count, normalized, tip / self.flat_tip if self.flat_tip else 0.0)
 
 
 def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
@@ -172,19 +200,21 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     began = time.perf_counter()
 
     current = evaluator.child(start)
-    states, maps, controls = [start], [current.smap], []
+    states, maps, controls, counts = [start], [current.smap], [], [current.fac]
     status, message = "max_steps", f"no goal within {config.max_steps} steps"
     for step in range(config.max_steps):
         if _at_goal(current.state, goal, config.goal_radius):
             status, message = "reached", f"goal reached in {step} steps"
             break
         g_set, h_set = metric.candidate_set(current.smap)
-        candidates = fac.sample_feasible(g_set, h_set, grid, config.candidates,
-                                         seed=config.seed + step)
+        g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
+        candidates = fac.sample_feasible(np.vstack([g_set, g_lim]), np.concatenate([
+            h_set, h_lim]), grid, config.candidates, seed=config.seed + step)
         if candidates.shape[0] == 0:
             status = "no_feasible_control"
-            message = (f"empty feasible set at step {step}, state x={current.state.x:.3f}, "
-                       f"y={current.state.y:.3f}, heading={current.state.heading:.3f}")
+            message = (f"no stable control within the velocity limits at step {step}, state "
+                       f"x={current.state.x:.3f} m, y={current.state.y:.3f} m, heading="
+                       f"{current.state.heading:.3f} rad, v={current.state.v:.3f} m/s")
             break
         try:
             next_states = evolution.integrate(terrain, robot.wheel_offsets, current.state,
@@ -201,11 +231,16 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             message = f"every candidate breaks a velocity or joint limit at step {step}"
             break
         children = []
-        for u, s in options:
-            try:
-                children.append((u, evaluator.child(s)))
-            except OutOfMapError:
-                continue
+        try:
+            smaps = settings.maps(robot, terrain, [s for _, s in options])
+            children = [(u, evaluator.child(s, m))
+                        for (u, s), m in zip(options, smaps, strict=True)]
+        except OutOfMapError:
+            for u, s in options:
+                try:
+                    children.append((u, evaluator.child(s)))
+                except OutOfMapError:
+                    continue
         if not children:
             status, message = "out_of_map", f"every candidate leaves the map at step {step}"
             break
@@ -214,6 +249,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         controls.append(best_u)
         states.append(current.state)
         maps.append(current.smap)
+        counts.append(current.fac)
         if progress is not None:
             progress(step + 1, current.distance, current.normalized_fac)
     else:
@@ -221,7 +257,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             status, message = "reached", f"goal reached in {config.max_steps} steps"
     planning_seconds = time.perf_counter() - began
     controls.append(np.zeros(maps[0].n_controls))
-    counts = [evaluator.count(m) for m in maps]
+    counts = [evaluator.count(m) if c is None else c for m, c in zip(maps, counts, strict=True)]
     meta = {
         "status": status, "message": message, "planner": config.metric,
         "planner_config": config.as_dict(), "start": [start.x, start.y, start.heading],

@@ -82,6 +82,8 @@ class Child:
         Its stability problem.
     distance : float
         Geodesic distance to the goal [m].
+    fac : int or None
+        FAC (None when the metric does not need it).
     normalized_fac : float or None
         FAC / flat-ground FAC (None when the metric does not need it).
     normalized_tipover : float
@@ -91,6 +93,7 @@ class Child:
     state: State
     smap: StabilityMap
     distance: float
+    fac: int | None
     normalized_fac: float | None
     normalized_tipover: float
 

@@ -1,0 +1,150 @@
+"""Scenario files: terrain, robot, start and goal, planner settings (``planners/scenarios``).
+
+A scenario is a TOML file (see the shipped ones). Degrees appear only in the file
+(``*_deg`` keys); the :class:`Scenario` object holds SI values.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import math
+import pathlib
+import tomllib
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from mm_fac.errors import InputError
+from mm_fac.measures import Settings
+from mm_fac.robot import Robot, load_robot
+from mm_fac.state import State
+from mm_fac.terrain import Terrain, parse_terrain
+from planners.incremental import PlannerConfig
+
+_PLANNER_KEYS = {"metric", "dt", "candidates", "max_steps", "goal_radius", "v_min", "v_max",
+                 "heading_rate_max", "lookahead", "grid_points", "seed"}
+_SETTINGS_KEYS = {"contact_model", "rho", "rcond", "arm_mode"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One planning problem.
+
+    Attributes
+    ----------
+    name, description : str
+        Identification.
+    terrain_spec : str
+        Terrain spec (``mm_fac.terrain.parse_terrain``).
+    arm : str or None
+        Arm mounted on the base (``load_robot``), None for the base only.
+    start : tuple
+        ``(x [m], y [m], heading [rad])``.
+    goal : tuple
+        ``(x [m], y [m])``.
+    arm_starts : dict
+        Named initial arm configurations [rad] (e.g. the paper's ``X_m0``, ``X_m1``).
+    locked_configurations : dict
+        Named arm configurations [rad] for the locked-arm sweep (Fig. 14c).
+    planner : PlannerConfig
+        Planner settings.
+    source : str
+        File it was read from.
+    """
+
+    name: str
+    description: str
+    terrain_spec: str
+    arm: str | None
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    arm_starts: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    locked_configurations: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    source: str = ""
+
+    def terrain(self) -> Terrain:
+        """The scenario's terrain."""
+        return parse_terrain(self.terrain_spec)
+
+    def robot(self) -> Robot:
+        """The scenario's robot."""
+        return load_robot(self.arm)
+
+    def start_state(self, robot: Robot, arm_start: str | None = None) -> State:
+        """Start state at rest; arm at ``arm_starts[arm_start]`` (default: the first, or home)."""
+        angles: tuple[float, ...] = tuple(robot.arm_home)
+        if robot.has_arm and self.arm_starts:
+            key = arm_start or next(iter(self.arm_starts))
+            if key not in self.arm_starts:
+                raise InputError(f"scenario {self.name!r} has no arm start {key!r}; "
+                                 f"choose from {sorted(self.arm_starts)}")
+            angles = self.arm_starts[key]
+        return State(*self.start, arm_angles=angles if robot.has_arm else ())
+
+    def with_planner(self, **changes: Any) -> Scenario:
+        """A copy with planner settings changed (``settings`` keys allowed too)."""
+        settings_changes = {k: changes.pop(k) for k in list(changes) if k in _SETTINGS_KEYS}
+        settings = replace(self.planner.settings, **settings_changes)
+        return replace(self, planner=replace(self.planner, settings=settings, **changes))
+
+
+def scenario_dir() -> pathlib.Path:
+    """Folder of the shipped scenario files."""
+    return pathlib.Path(str(importlib.resources.files("planners.scenarios")))
+
+
+def list_scenarios() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in scenario_dir().glob("*.toml"))
+
+
+def _angles(name: str, values: Any) -> tuple[float, ...]:
+    try:
+        return tuple(math.radians(float(v)) for v in values)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a list of numbers [deg], got {values!r}") from None
+
+
+def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
+    """Read a shipped scenario by name, or a scenario file by path."""
+    text = str(name_or_path)
+    path = pathlib.Path(text)
+    if not path.suffix:
+        path = scenario_dir() / f"{text}.toml"
+        if not path.is_file():
+            raise InputError(f"unknown scenario {text!r}; shipped: {list_scenarios()}, "
+                             "or give a .toml path")
+    if not path.is_file():
+        raise InputError(f"no scenario file at {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"scenario file {path} is not valid TOML: {error}") from None
+    try:
+        start, goal = data["start"], data["goal"]
+        start_pose = (float(start["x"]), float(start["y"]), math.radians(float(start.get(
+            "heading_deg", 0.0))))
+        goal_xy = (float(goal["x"]), float(goal["y"]))
+        terrain_spec = str(data["terrain"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise InputError(f"scenario file {path} needs terrain, start.x/y[/heading_deg] and "
+                         f"goal.x/y: {error!r}") from None
+    arm = data.get("arm", "none")
+    planner_table = dict(data.get("planner", {}))
+    unknown = set(planner_table) - _PLANNER_KEYS - _SETTINGS_KEYS
+    if unknown:
+        raise InputError(f"scenario file {path}: unknown [planner] keys {sorted(unknown)}; "
+                         f"allowed {sorted(_PLANNER_KEYS | _SETTINGS_KEYS)}")
+    settings = Settings(**{k: planner_table.pop(k) for k in list(planner_table)
+                           if k in _SETTINGS_KEYS})
+    planner = PlannerConfig(settings=settings, **planner_table)
+    return Scenario(
+        name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
+        terrain_spec=terrain_spec, arm=None if arm in (None, "none") else str(arm),
+        start=start_pose, goal=goal_xy,
+        arm_starts={k: _angles(f"arm_starts.{k}", v)
+                    for k, v in data.get("arm_starts", {}).items()},
+        locked_configurations={k: _angles(f"locked.{k}", v)
+                               for k, v in data.get("locked", {}).items()},
+        planner=planner, source=str(path),
+    )

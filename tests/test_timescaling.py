@@ -1,0 +1,312 @@
+"""Time scaling: the affine constraint form, the closed form on flat ground, per-state
+feasibility of the optimum, CasADi against TOPP-RA, failures, and the ``retime`` command."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mm_fac import contact, timescaling
+from mm_fac.cli import _Parser
+from mm_fac.cli_retime import register
+from mm_fac.evolution import integrate
+from mm_fac.measures import Settings, default_grid, record_trajectory
+from mm_fac.robot import load_base, load_robot
+from mm_fac.stability import stability_map
+from mm_fac.state import State
+from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.trajectory import Trajectory
+
+TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
+RHO = contact.DEFAULT_RHO
+TOL = 1e-6  # [N] tolerance of the per-state re-check
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_base()
+
+
+@pytest.fixture(scope="module")
+def arm_robot():
+    return load_robot("paper")
+
+
+def _planned(robot, settings, steps=40, dt=0.2):
+    """A smooth path: ``integrate`` under smooth controls on the sinusoid, then recorded."""
+    state = State(0.0, 0.0, 0.3, arm_angles=np.zeros(robot.n_arm))
+    states, controls = [state], []
+    for k in range(steps):
+        t = k * dt
+        u = [0.5 * math.cos(0.3 * t), 0.4 * math.sin(0.5 * t)]
+        if robot.has_arm:
+            u += [math.cos(0.7 * t), -0.8 * math.sin(0.6 * t)]
+        controls.append(u)
+        state = integrate(TERRAIN, robot.wheel_offsets, state, np.array([u]), dt)[0]
+        states.append(state)
+    controls.append([0.0] * len(controls[0]))
+    return record_trajectory(robot, TERRAIN, states, np.array(controls),
+                             dt * np.arange(steps + 1), default_grid(robot), settings,
+                             metadata={"planner": "test-integrate"})
+
+
+@pytest.fixture(scope="module")
+def base_path(base):
+    return _planned(base, Settings())
+
+
+@pytest.fixture(scope="module")
+def arm_path(arm_robot):
+    return _planned(arm_robot, Settings())
+
+
+@pytest.fixture(scope="module")
+def base_result(base_path):
+    return timescaling.retime(base_path, n_grid=40, start="rest", end="rest", check="toppra",
+                              limits=timescaling.Limits(max_speed=3.0))
+
+
+@pytest.fixture(scope="module")
+def arm_result(arm_path):
+    return timescaling.retime(arm_path, n_grid=40, start="rest", end="original",
+                              check="toppra")
+
+
+# -------------------------------------------------------------------------------------------
+# the affine form
+
+
+@pytest.mark.parametrize(("which", "model"), [("arm", "paper"), ("arm", "lateral"),
+                                              ("base", "lateral")])
+def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, base_path,
+                                                 arm_path):
+    robot, planned = (arm_robot, arm_path) if which == "arm" else (base, base_path)
+    settings = Settings(contact_model=model)
+    path = timescaling.path_from_trajectory(planned)
+    samples = path.sample(TERRAIN, robot.wheel_offsets, np.linspace(0, path.length, 7))
+    problem = timescaling.constraint_coefficients(robot, TERRAIN, samples, settings)
+    rows = contact.constraint_rows(model, RHO)
+    n_u = 2 + robot.n_arm
+    rng = np.random.default_rng(7)
+    for k in range(samples.n):
+        for _ in range(3):
+            sd, sdd = rng.uniform(0.0, 3.0), rng.uniform(-4.0, 4.0)
+            smap = stability_map(robot, TERRAIN, samples.state(k, sd), model)
+            u = samples.control(k, sd, sdd, n_u)
+            direct = rows @ smap.forces.forces(u)
+            affine = (problem.a[k, :len(rows)] * sdd + problem.b[k, :len(rows)] * sd**2
+                      + problem.c[k, :len(rows)])
+            np.testing.assert_allclose(affine, direct, rtol=1e-9, atol=1e-8)
+            # the state's velocities are q'(s) sd
+            state = samples.state(k, sd)
+            np.testing.assert_allclose(
+                [state.v, state.heading_rate, *state.arm_rates], samples.velocity[k] * sd)
+
+
+def test_path_derivatives_are_consistent(base, base_path):
+    path = timescaling.path_from_trajectory(base_path)
+    s = np.linspace(0.5, path.length - 0.5, 9)
+    h = 1e-5
+    mid, lo, hi = (path.sample(TERRAIN, base.wheel_offsets, s + d) for d in (0.0, -h, h))
+    # v_s' against a central difference of v_s (equal up to the spline's tiny side slip)
+    fd = (hi.velocity[:, 0] - lo.velocity[:, 0]) / (2 * h)
+    np.testing.assert_allclose(mid.accel[:, 0], fd, atol=2e-3)
+    assert np.max(mid.slip) < 1e-2
+    # the spline passes through the planned states
+    knots = path.sample(TERRAIN, base.wheel_offsets, path.knots)
+    np.testing.assert_allclose(knots.x, base_path.x[path.state_index], atol=1e-12)
+    np.testing.assert_allclose(knots.heading, base_path.heading[path.state_index], atol=1e-12)
+
+
+# -------------------------------------------------------------------------------------------
+# flat ground, straight path: the closed form
+
+
+def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
+    length, mass, g = 4.0, base.total_mass, 9.81
+    # Paper model on flat ground: T_i = m vdot / 4; each front wheel unloads by
+    # m vdot h / (2 L) = m vdot / 4 (h = 0.6 m, L = 1.2 m), the rear wheels load by as much:
+    # N_front = m (g - vdot) / 4. Accelerating, |T| <= rho N_front gives vdot <= rho g / (1 + rho);
+    # braking, the rear wheels are critical with the same bound.
+    a_max = RHO * g / (1 + RHO)
+    smap = stability_map(base, Plane(0.0), State(0.0, 0.0, 0.0))
+    np.testing.assert_allclose(smap.forces.traction([a_max, 0]), mass * a_max / 4, atol=1e-9)
+    np.testing.assert_allclose(smap.forces.normal([a_max, 0]),
+                               mass / 4 * np.array([g - a_max, g + a_max, g + a_max,
+                                                    g - a_max]), atol=1e-9)
+    xs = np.linspace(0.0, length, 21)
+    states = [State(x, 0.0, 0.0, 1.0) for x in xs]
+    planned = record_trajectory(base, Plane(0.0), states, np.zeros((21, 2)), xs,
+                                default_grid(base), Settings())
+    result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
+    assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
+    assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
+    s = result.problem.gridpoints
+    expected_sd = np.sqrt(2 * a_max * np.minimum(s, length - s))
+    np.testing.assert_allclose(result.solution.sd, expected_sd, atol=1e-4)
+    half = len(s) // 2
+    np.testing.assert_allclose(result.controls[:half, 0], a_max, rtol=1e-5)
+    np.testing.assert_allclose(result.controls[half:, 0], -a_max, rtol=1e-5)
+    assert result.tightest()["name"].endswith("T <= rho N")
+    assert result.trajectory.duration == pytest.approx(result.solution.duration)
+
+
+# -------------------------------------------------------------------------------------------
+# the optimum on curved terrain
+
+
+def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
+    traj = result.trajectory
+    for k in range(traj.n_states):
+        state = traj.state(k)
+        smap = stability_map(robot, TERRAIN, state, settings.contact_model, settings.rho,
+                             settings.rcond, settings.arm_mode)
+        u = result.controls[k]  # row k of the trajectory, the arriving control at the end
+        if k < traj.n_steps:
+            np.testing.assert_array_equal(u, traj.controls[k])
+        assert np.all(smap.forces.margins(u) >= -TOL), k
+        normal, traction = smap.forces.normal(u), smap.forces.traction(u)
+        lateral = smap.forces.lateral(u)
+        assert np.all(normal >= n_min - TOL)
+        assert np.all(np.abs(traction) + np.abs(lateral) <= rho * normal + TOL)
+
+
+@pytest.mark.parametrize("which", ["base", "arm"])
+def test_every_constraint_holds_at_every_grid_point(which, base, arm_robot, base_result,
+                                                    arm_result):
+    robot, result = (base, base_result) if which == "base" else (arm_robot, arm_result)
+    _assert_feasible_per_state(robot, result, Settings())
+    values = result.problem.values(result.solution.x)
+    assert np.max(values / np.maximum(np.abs(result.problem.c), 1.0)) < 1e-7
+    if which == "arm":
+        rates = np.abs(result.trajectory.arm_rates)
+        assert np.all(rates <= robot.arm_velocity_limit + 1e-6)
+    else:
+        assert np.max(np.abs(result.trajectory.v)) <= 3.0 + 1e-6
+
+
+def test_casadi_and_toppra_agree_and_the_retiming_is_faster(base_result, arm_result):
+    for result in (base_result, arm_result):
+        assert result.toppra is not None
+        assert result.solution.duration == pytest.approx(result.toppra.duration, rel=1e-2)
+        assert result.solution.duration < result.original_duration
+        meta = result.trajectory.metadata
+        assert meta["status"] == result.solution.status == "optimal"
+        assert meta["retimed_from"]["duration"] == result.original_duration
+        assert meta["timescaling"]["toppra_duration"] == result.toppra.duration
+        assert meta["solver"]["iterations"] > 0
+        # the stability constraints, not just the kinematic limits, shape the optimum
+        a, b, c = result.problem.scaled()
+        x = result.solution.x
+        active = np.argmax(a * result.problem.controls(x)[:, None] + b * x[:, None] + c, axis=1)
+        assert any("rho N" in result.problem.names[j] for j in active)
+
+
+def test_margins_tighten_the_timing(base, base_path, base_result):
+    limits = timescaling.Limits(max_speed=3.0, margin_normal=5.0, friction_scale=0.8)
+    result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
+    assert result.solution.duration > base_result.solution.duration
+    _assert_feasible_per_state(base, result, Settings(), rho=0.8 * RHO, n_min=5.0)
+
+
+def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
+    result = timescaling.retime(base_path, n_grid=30, parameter="time", start="original",
+                                end="original", limits=timescaling.Limits(max_speed=3.0))
+    # s = planned time: sd = 1 is the planned timing (index 0 is at rest, where q'(0) = 0)
+    np.testing.assert_allclose(result.planned_sd[1:], 1.0, atol=1e-2)
+    assert result.trajectory.v[-1] == pytest.approx(base_path.v[-1], rel=1e-3)
+    assert result.trajectory.v[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
+    traj = base_result.trajectory
+    errors = []
+    for k in range(traj.n_steps):
+        dt = traj.time[k + 1] - traj.time[k]
+        nxt = integrate(TERRAIN, base.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
+                        dt)[0]
+        errors.append(math.hypot(nxt.x - traj.x[k + 1], nxt.y - traj.y[k + 1]))
+    assert max(errors) < 5e-3  # per step of ~0.25 m; constant sdd in s, not in t
+
+
+# -------------------------------------------------------------------------------------------
+# failures and metadata
+
+
+def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
+    xs = np.linspace(0.0, 2.0, 11)
+    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+    with pytest.raises(timescaling.TimeScalingError, match="unbounded") as info:
+        timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
+    assert str(tmp_path) in str(info.value)
+    saved = timescaling.TimeScalingProblem.load(info.value.problem_path)
+    assert saved.n_points == 11 and np.isnan(saved.x_start) and np.isnan(saved.x_end)
+
+
+def test_infeasible_problem_raises(base, tmp_path):
+    slope = Plane(math.radians(20.0))
+    xs = np.linspace(0.0, 2.0, 11)
+    planned = record_trajectory(base, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+    limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
+    with pytest.raises(timescaling.TimeScalingError, match="problem saved to") as info:
+        timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
+                           failure_dir=tmp_path)
+    assert info.value.problem_path.startswith(str(tmp_path))
+
+
+def test_robot_from_metadata(base_path, arm_path):
+    assert timescaling.robot_from_metadata(base_path.metadata).n_arm == 0
+    assert timescaling.robot_from_metadata(arm_path.metadata).n_arm == 2
+    assert timescaling.robot_from_metadata({"arm": "none"}).n_arm == 0
+    with pytest.raises(timescaling.InputError, match="cannot rebuild robot 'x\\+z1'"):
+        timescaling.robot_from_metadata({"robot": "x+z1", "n_arm": 6})
+
+
+def test_bad_options_name_the_input(base_path):
+    with pytest.raises(timescaling.InputError, match="friction_scale must be in"):
+        timescaling.Limits(friction_scale=1.5)
+    with pytest.raises(timescaling.InputError, match="start must be one of"):
+        timescaling.retime(base_path, n_grid=5, start="fast")
+    with pytest.raises(timescaling.InputError, match="n_grid must be"):
+        timescaling.retime(base_path, n_grid=2)
+
+
+# -------------------------------------------------------------------------------------------
+# the command
+
+
+def _run(argv):
+    parser = _Parser(prog="mm-fac")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    register(commands)
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+def test_retime_command_json_and_figure(tmp_path, capsys, base_path):
+    run = base_path.save(tmp_path / "run.npz")
+    out, png = tmp_path / "retimed.npz", tmp_path / "retime.png"
+    argv = ["retime", str(run), "--out", str(out), "--margin-normal", "1", "--friction-scale",
+            "0.9", "--check", "toppra", "--grid", "30", "--start", "rest", "--end", "rest",
+            "--max-speed", "3", "--figure", str(png), "--json"]
+    assert _run(argv) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert {"duration_before", "duration_after", "status", "solve_seconds",
+            "toppra_duration", "tightest_constraint"} <= payload.keys()
+    assert payload["duration_after"] < payload["duration_before"] == base_path.duration
+    assert payload["toppra_duration"] == pytest.approx(payload["duration_after"], rel=1e-2)
+    loaded = Trajectory.load(out)
+    assert loaded.duration == pytest.approx(payload["duration_after"])
+    assert loaded.metadata["retimed_from"]["file"] == str(run)
+    assert png.stat().st_size > 10_000
+    # refuses to overwrite; the text summary names the tightest constraint
+    from mm_fac.trajectory import TrajectoryFileError
+
+    with pytest.raises(TrajectoryFileError, match="--overwrite"):
+        _run(argv[:-3])
+    assert _run(argv[:-3] + ["--overwrite"]) == 0
+    text = capsys.readouterr().out
+    assert "tightest" in text and "re-timed" in text
