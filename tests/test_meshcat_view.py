@@ -1,0 +1,398 @@
+"""The meshcat viewer: static page contents, animation timing and poses, names, errors, CLI."""
+
+import argparse
+import dataclasses
+import pathlib
+import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+import umsgpack
+
+from mm_fac import measures, posture
+from mm_fac.errors import InputError, MmFacError, RobotModelError
+from mm_fac.evolution import integrate
+from mm_fac.robot import load_base, load_robot
+from mm_fac.state import State
+from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.viz import meshcat_view as mv
+
+TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
+FPS = 20.0
+# irregular steps, all multiples of 1 / FPS: every time stamp falls on an animation frame
+STEPS = [0.1, 0.15, 0.1, 0.15, 0.1, 0.1, 0.15, 0.1]
+
+
+def _record(robot, steps=STEPS, metadata=None, settings=None):
+    settings = settings or measures.Settings()
+    n_arm = robot.n_arm
+    state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(n_arm, 0.2))
+    u = np.array([0.3, 0.5, 1.0, -0.5][: 2 + n_arm])
+    states, times = [state], [0.0]
+    for dt in steps:
+        state = integrate(TERRAIN, robot.wheel_offsets, state, u[None], dt)[0]
+        states.append(state)
+        times.append(times[-1] + dt)
+    controls = np.tile(u, (len(states), 1))
+    controls[-1] = 0.0
+    grid = measures.default_grid(robot, settings.arm_mode, points=20)
+    return measures.record_trajectory(robot, TERRAIN, states, controls, np.array(times), grid,
+                                      settings, {"planner": "fac", **(metadata or {})})
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("paper")
+
+
+@pytest.fixture(scope="module")
+def traj(robot):
+    return _record(robot)
+
+
+@pytest.fixture(scope="module")
+def page(robot, traj):
+    scene = mv.TrajectoryScene(TERRAIN, fps=FPS)
+    name = scene.add_trajectory(robot, traj, forces=True)
+    assert name == "fac_free"
+    html = scene.to_html()
+    return html, mv.decode_static_html(html)
+
+
+def _by_path(commands, kind):
+    return {c["path"]: c for c in commands if c["type"] == kind}
+
+
+def _clips(commands):
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    return {a["path"]: a["clip"] for a in anim["animations"]}
+
+
+def _track(clip, name):
+    (track,) = [t for t in clip["tracks"] if t["name"] == "." + name]
+    return track["keys"]
+
+
+def _floats(ext):
+    return np.frombuffer(ext.data, dtype=np.float32)
+
+
+def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, robot):
+    html, commands = page
+    assert "<script src=" not in html and "MeshCat.Viewer" in html
+    assert 'id="mm-fac-legend"' in html and "fac_free" in html
+    objects = _by_path(commands, "set_object")
+    terrain = objects["/meshcat/mm_fac/terrain"]["object"]
+    (geometry,) = terrain["geometries"]
+    assert geometry["type"] == "BufferGeometry"
+    assert {"position", "color"} <= geometry["data"]["attributes"].keys()
+    for geom in robot.visual_model.geometryObjects:
+        assert f"/meshcat/mm_fac/fac_free/robot/visuals/{geom.name}" in objects
+    assert objects["/meshcat/mm_fac/fac_free/path_fac"]["object"]["object"]["type"] == "Line"
+    assert "/meshcat/mm_fac/fac_free/path_ribbon" in objects
+    for wheel in robot.wheel_names:
+        assert f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}/shaft" in objects
+    # the animation comes last, after every object it animates
+    assert commands[-1]["type"] == "set_animation"
+
+
+def test_animation_frames_follow_the_time_stamps(page, traj):
+    clips = _clips(page[1])
+    clip = clips["/meshcat/mm_fac/fac_free/robot/visuals/chassis_0"]
+    assert clip["fps"] == FPS
+    keys = _track(clip, "position")
+    frames = np.array([k["time"] for k in keys])
+    assert len(keys) == round(traj.duration * FPS) + 1
+    np.testing.assert_allclose(frames, np.arange(len(keys)))
+    assert frames[-1] / FPS == pytest.approx(traj.duration)
+
+
+def test_chassis_pose_at_each_time_stamp_equals_the_state(page, traj):
+    clip = _clips(page[1])["/meshcat/mm_fac/fac_free/robot/visuals/chassis_0"]
+    positions = {round(k["time"]): k["value"] for k in _track(clip, "position")}
+    quats = {round(k["time"]): k["value"] for k in _track(clip, "quaternion")}
+    assert traj.time[0] == 0.0
+    for k in range(traj.n_states):
+        frame = round(traj.time[k] * FPS)
+        np.testing.assert_allclose(positions[frame], [traj.x[k], traj.y[k], traj.z[k]],
+                                   atol=1e-5)
+        x, y, z, w = quats[frame]
+        rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        expected = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        np.testing.assert_allclose(rot, expected, atol=1e-5)
+
+
+def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, robot):
+    """Independent path: tool point in B from the arm alone, then p + R p_B."""
+    import pinocchio as pin
+
+    clip = _clips(page[1])["/meshcat/mm_fac/fac_free/robot/visuals/arm_tool_0"]
+    positions = {round(k["time"]): k["value"] for k in _track(clip, "position")}
+    model, data = robot.model, robot.model.createData()
+    gdata = robot.visual_model.createData()
+    tool = robot.visual_model.getGeometryId("arm_tool_0")
+    for k in (0, traj.n_states - 1):
+        pin.forwardKinematics(model, data, robot.configuration(traj.arm_angles[k]))
+        pin.updateGeometryPlacements(model, data, robot.visual_model, gdata)
+        in_base = gdata.oMg[tool].translation
+        rot = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        expected = np.array([traj.x[k], traj.y[k], traj.z[k]]) + rot @ in_base
+        np.testing.assert_allclose(positions[round(traj.time[k] * FPS)], expected, atol=1e-5)
+
+
+def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, robot):
+    clips = _clips(page[1])
+    scale = mv.force_scale(robot)
+    for i, wheel in enumerate(robot.wheel_names):
+        clip = clips[f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}"]
+        first = _track(clip, "scale")[0]["value"]
+        assert first[1] == pytest.approx(traj.normal[0, i] * scale, rel=1e-5)
+        start = _track(clip, "position")[0]["value"]
+        contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0], traj.heading[0],
+                                         traj.roll[0], traj.pitch[0], robot.wheel_offsets)[i]
+        np.testing.assert_allclose(start, contact, atol=1e-5)
+
+
+def test_path_line_is_coloured_by_fac_with_red_for_zero(robot, traj):
+    fac = traj.fac.copy()
+    fac[3] = 0
+    marked = dataclasses.replace(traj, fac=fac)
+    scene = mv.TrajectoryScene(TERRAIN)
+    scene.add_trajectory(robot, marked, "marked")
+    line = _by_path([c.decoded() for c in scene.commands()],
+                    "set_object")["/meshcat/mm_fac/marked/path_fac"]["object"]
+    (geometry,) = line["geometries"]
+    colors = _floats(geometry["data"]["attributes"]["color"]["array"]).reshape(-1, 3)
+    assert colors.shape == (traj.n_states, 3)
+    np.testing.assert_allclose(colors[3], mv.FAC_ZERO_RGB, atol=1e-6)
+    np.testing.assert_allclose(colors, mv.fac_colors(marked), atol=1e-6)
+    assert not np.allclose(colors[2], mv.FAC_ZERO_RGB)
+
+
+def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
+    scene = mv.TrajectoryScene(TERRAIN, color_by="fac", fac_radius=0.5, resolution=0.25)
+    scene.add_trajectory(robot, traj)
+    terrain = _by_path([c.decoded() for c in scene.commands()],
+                       "set_object")["/meshcat/mm_fac/terrain"]["object"]
+    attrs = terrain["geometries"][0]["data"]["attributes"]
+    vertices = _floats(attrs["position"]["array"]).reshape(-1, 3)
+    colors = _floats(attrs["color"]["array"]).reshape(-1, 3)
+    near = np.min(np.hypot(vertices[:, :1] - traj.x, vertices[:, 1:2] - traj.y), axis=1)
+    grey = np.ptp(colors, axis=1) < 1e-6
+    assert np.all(grey[near > 0.6]) and not np.any(grey[near < 0.4])
+    np.testing.assert_allclose(vertices[:, 2], TERRAIN.height(vertices[:, 0], vertices[:, 1]),
+                               atol=1e-5)
+
+
+def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
+    locked = dataclasses.replace(traj, metadata={
+        **traj.metadata, "planner": "distance",
+        "settings": {**traj.metadata["settings"], "arm_mode": "locked"}})
+    base = load_base()
+    bare = _record(base, steps=[0.1, 0.1], metadata={"planner": "fac"})
+    scene = mv.TrajectoryScene(TERRAIN)
+    assert scene.add_trajectory(robot, traj) == "fac_free"
+    assert scene.add_trajectory(None, locked) == "distance_locked"
+    assert scene.add_trajectory(None, bare) == "fac"
+    assert scene.add_trajectory(robot, traj) == "fac_free_2"
+    commands = [c.decoded() for c in scene.commands()]
+    clips = _clips(commands)
+    for name in scene.names:
+        assert f"/meshcat/mm_fac/{name}/robot/visuals/chassis_0" in clips
+        assert f"/meshcat/mm_fac/{name}/path_fac" in _by_path(commands, "set_object")
+    assert not any("arm_" in p for p in clips if p.startswith("/meshcat/mm_fac/fac/"))
+    # every clip lasts as long as the longest trajectory (the short one holds its last pose)
+    ends = {p: max(k["time"] / c["fps"] for t in c["tracks"] for k in t["keys"])
+            for p, c in clips.items()}
+    assert set(np.round(list(ends.values()), 9)) == {round(traj.duration, 9)}
+    # chassis of the 2nd+ trajectories tinted from the palette; listed in the legend
+    colored = _by_path([c for c in commands if c.get("property") == "color"], "set_property")
+    assert "/meshcat/mm_fac/distance_locked/robot/visuals/chassis_0" in colored
+    assert "/meshcat/mm_fac/fac_free/robot/visuals/chassis_0" not in colored
+    legend = scene.legend_html()
+    assert all(f"/meshcat/mm_fac/{n}" in legend for n in scene.names)
+
+
+def test_robot_for_trajectory_from_metadata(traj):
+    assert mv.robot_for_trajectory(traj).n_arm == 2
+    assert mv.robot_for_trajectory(dataclasses.replace(
+        traj, metadata={**traj.metadata, "arm": "paper"})).n_arm == 2
+    bare = _record(load_base(), steps=[0.1])
+    assert mv.robot_for_trajectory(bare).n_arm == 0
+    unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
+    with pytest.raises(RobotModelError, match="cannot tell the robot"):
+        mv.robot_for_trajectory(unknown)
+    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "arm": None})
+    with pytest.raises(RobotModelError, match="0 arm joints but the trajectory has 2"):
+        mv.robot_for_trajectory(wrong)
+
+
+def test_bad_inputs_raise_clear_errors(robot, traj, tmp_path):
+    with pytest.raises(InputError, match="color_by must be 'height' or 'fac'"):
+        mv.TrajectoryScene(TERRAIN, color_by="speed")
+    with pytest.raises(InputError, match="terrain must be a mm_fac.terrain.Terrain"):
+        mv.TrajectoryScene("sinusoid:A=1,a=1,B=1,b=1")
+    with pytest.raises(InputError, match="resolution must be a positive"):
+        mv.TrajectoryScene(TERRAIN, resolution=0.0)
+    scene = mv.TrajectoryScene(TERRAIN)
+    scene.add_trajectory(robot, traj, "one")
+    with pytest.raises(InputError, match="'one' is used already"):
+        scene.add_trajectory(robot, traj, "one")
+    with pytest.raises(InputError, match="has no letters"):
+        scene.add_trajectory(robot, traj, "///")
+    with pytest.raises(InputError, match="color must be a colour"):
+        scene.add_trajectory(robot, traj, "two", color="not-a-colour")
+    with pytest.raises(InputError, match="has 0 arm joints, the trajectory 2"):
+        scene.add_trajectory(load_base(), traj, "three")
+    with pytest.raises(mv.ViewError, match="planned on terrain 'sinusoid"):
+        mv.TrajectoryScene(Plane(0.1)).add_trajectory(robot, traj)
+    with pytest.raises(InputError, match="trajectory must be a mm_fac Trajectory"):
+        scene.add_trajectory(robot, {"x": [0]})
+    with pytest.raises(InputError, match="no embedded command list"):
+        mv.decode_static_html("<html></html>")
+    with pytest.raises(InputError, match="at least one trajectory"):
+        mv.build_scene([])
+    with pytest.raises(InputError, match="names has 2 entries for 1"):
+        mv.build_scene([traj], names=["a", "b"])
+    with pytest.raises(mv.ViewError, match="no terrain spec"):
+        mv.build_scene([dataclasses.replace(traj, metadata={**traj.metadata, "terrain": None})])
+    with pytest.raises(InputError, match="must end in .html"):
+        mv.write_static_html([traj], tmp_path / "page.txt")
+    assert issubclass(mv.ViewError, MmFacError)
+
+
+def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
+    out = mv.write_static_html([traj], tmp_path / "view.html")
+    assert out.stat().st_size > 100_000
+    out.write_text("keep me")
+    with pytest.raises(mv.ViewError, match="exists; pass overwrite=True"):
+        mv.write_static_html([traj], out)
+    assert out.read_text() == "keep me"
+    mv.write_static_html([traj], out, overwrite=True)
+    assert mv.decode_static_html(out.read_text())[-1]["type"] == "set_animation"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_core_never_imports_the_viewer():
+    package = pathlib.Path(mv.__file__).parents[1]
+    for source in package.glob("*.py"):
+        if source.name.startswith("cli"):
+            continue
+        text = source.read_text()
+        assert not re.search(r"^\s*(from|import)\s+(mm_fac\.viz|meshcat)", text, re.M), source
+
+
+# ---------------------------------------------------------------------------------- CLI
+
+
+def _main(argv):
+    """``mm-fac`` itself: the view command is wired into the real parser."""
+    from mm_fac.cli import main
+
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
+@pytest.fixture(scope="module")
+def run_file(traj, tmp_path_factory):
+    return traj.save(tmp_path_factory.mktemp("runs") / "run.npz")
+
+
+def test_cli_writes_the_static_page_and_never_overwrites(run_file, tmp_path, capsys):
+    out = tmp_path / "view.html"
+    argv = ["view", str(run_file), str(run_file), "--names", "free,again", "--html", str(out),
+            "--color-by", "fac", "--forces"]
+    assert _main(argv) == 0
+    printed = capsys.readouterr().out
+    assert str(out) in printed and "MB" in printed
+    paths = {c["path"] for c in mv.decode_static_html(out.read_text())}
+    assert {"/meshcat/mm_fac/free/path_fac", "/meshcat/mm_fac/again/path_fac"} <= paths
+    assert _main(argv) == 2
+    err = capsys.readouterr().err
+    assert "exists; pass overwrite=True (CLI: --overwrite)" in err and err.count("\n") == 1
+    assert _main([*argv, "--overwrite"]) == 0
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--names", "a,b"], "--names has 2 names for 1 trajectory files"),
+    (["--color-by", "speed"], "invalid choice: 'speed'"),
+    (["--fps", "-1"], "--fps must be a positive number"),
+    (["--overwrite"], "--overwrite only applies with --html"),
+])
+def test_cli_bad_arguments_exit_2_with_one_line(run_file, capsys, extra, message):
+    assert _main(["view", str(run_file), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_cli_missing_file_exits_2(tmp_path, capsys):
+    assert _main(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
+    assert "no trajectory file at" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------- server
+
+
+def test_served_scene_matches_the_static_page(robot, traj):
+    scene = mv.TrajectoryScene(TERRAIN)
+    scene.add_trajectory(robot, traj)
+    commands = scene.commands()
+    with scene.start_server() as served:
+        assert served.web_url.startswith("http://127.0.0.1:")
+        assert served.zmq_url.startswith("tcp://127.0.0.1:")
+        page = served.static_html()
+        with urllib.request.urlopen(served.web_url, timeout=10) as response:
+            assert response.status == 200
+    assert not served.alive()
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', page)
+    import base64
+
+    kinds = [umsgpack.unpackb(base64.b64decode(b))["type"] for b in blobs]
+    assert "set_animation" in kinds and kinds.count("set_object") == sum(
+        c.type == "set_object" for c in commands)
+
+
+def test_cli_serves_until_ctrl_c(run_file):
+    code = ("import sys; sys.argv = ['mm-fac', 'view', sys.argv[1]]\n"
+            "from mm_fac.cli import _Parser\nfrom mm_fac.cli_view import register\n"
+            "p = _Parser(prog='mm-fac')\n"
+            "register(p.add_subparsers(dest='command', required=True, parser_class=_Parser))\n"
+            "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(run_file)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url, deadline = None, time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            match = re.search(r"meshcat viewer: (http://127\.0\.0\.1:\d+/static/)", line)
+            url = match and match.group(1)
+            if not line and proc.poll() is not None:
+                break
+        assert url, proc.stderr.read()
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+        with pytest.raises(OSError):
+            urllib.request.urlopen(url, timeout=5)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def test_register_returns_the_view_parser():
+    from mm_fac.cli_view import register
+
+    parser = argparse.ArgumentParser()
+    sub = register(parser.add_subparsers(dest="command"))
+    assert sub.prog.endswith("view")
