@@ -290,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_EXTENSIONS: tuple[str, ...] = ("mm_fac.cli_retime", "mm_fac.cli_view")
+_EXTENSIONS: tuple[str, ...] = ("mm_fac.cli_retime", "mm_fac.cli_view", "planners.cli")
 """Modules with a ``register(commands)`` adding their sub-commands (kept out of this file)."""
 
 

@@ -59,6 +59,9 @@ class PlannerConfig:
         Speed limits along the chassis axis [m/s].
     heading_rate_max : float
         ``|heading_rate|`` limit [rad/s].
+    arm_brake_accel : float
+        Deceleration [rad/s^2] an arm joint is assumed to brake with, to stop before its
+        position limit (see :func:`limit_rows`).
     lookahead : float
         Horizon [s] of the point the distance ``d`` is measured from (see
         :mod:`planners.metrics`); 0 is the paper's ``d`` of the child itself.
@@ -79,6 +82,7 @@ class PlannerConfig:
     v_max: float = 1.0
     heading_rate_max: float = 1.0
     lookahead: float = 1.0
+    arm_brake_accel: float = 10.0
     grid_points: int = 100
     seed: int = 0
     settings: Settings = field(default_factory=Settings)
@@ -89,7 +93,8 @@ class PlannerConfig:
                   ("max_steps", self.max_steps >= 1), ("goal_radius", self.goal_radius > 0),
                   ("v_max", self.v_max > self.v_min), ("heading_rate_max",
                                                        self.heading_rate_max > 0),
-                  ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0))
+                  ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0),
+                  ("arm_brake_accel", self.arm_brake_accel > 0))
         for name, ok in checks:
             if not ok:
                 raise InputError(f"planner setting {name} is out of range: "
@@ -111,8 +116,11 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: in
     """Velocity and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
 
     ``v_min <= v + vdot dt <= v_max``, ``|heading_rate + heading_accel dt| <= max`` and, for
-    a free arm, ``|phi_dot + phi_ddot dt| <= limit`` and
-    ``lower <= phi + phi_dot dt + phi_ddot dt^2 / 2 <= upper``.
+    a free arm, ``|phi_dot + phi_ddot dt| <= limit`` and the joint able to stop before its
+    position limit: ``phi' + phi_dot' * limit / (2 a) <= upper`` (and the mirror for
+    ``lower``), with ``phi'``, ``phi_dot'`` after the step and ``a = arm_brake_accel`` — a
+    linear, conservative form of ``phi_dot'^2 / (2 a) <= upper - phi'`` valid for
+    ``|phi_dot'| <= limit``.
     """
     dt = config.dt
     rows, bounds = [], []
@@ -131,8 +139,13 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: in
             rate, angle = state.arm_rates[j], state.arm_angles[j]
             limit = robot.arm_velocity_limit[j]
             add(2 + j, dt, limit - rate, -limit - rate)
-            add(2 + j, 0.5 * dt**2, robot.arm_upper[j] - angle - rate * dt,
-                robot.arm_lower[j] - angle - rate * dt)
+            brake = limit / (2.0 * config.arm_brake_accel)
+            row = np.zeros(n_controls)
+            row[2 + j] = 0.5 * dt**2 + dt * brake
+            rows.extend([row, -row])
+            reach = angle + rate * dt
+            bounds.extend([robot.arm_upper[j] - reach - rate * brake,
+                           reach - rate * brake - robot.arm_lower[j]])
     return np.array(rows), np.array(bounds)
 
 
@@ -255,8 +268,8 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     else:
         if _at_goal(current.state, goal, config.goal_radius):
             status, message = "reached", f"goal reached in {config.max_steps} steps"
+    controls.append(_final_control(robot, current, metric, grid, config))
     planning_seconds = time.perf_counter() - began
-    controls.append(np.zeros(maps[0].n_controls))
     counts = [evaluator.count(m) if c is None else c for m, c in zip(maps, counts, strict=True)]
     meta = {
         "status": status, "message": message, "planner": config.metric,
@@ -267,6 +280,19 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     times = np.arange(len(states)) * config.dt
     return record_trajectory(robot, terrain, states, np.array(controls), times, grid, settings,
                              metadata=meta, maps=maps, counts=counts)
+
+
+def _final_control(robot: Robot, current: Child, metric: Metric, grid: AccelerationGrid,
+                   config: PlannerConfig) -> np.ndarray:
+    """The last state's row: the smallest (grid-scaled) stable control, or zero if none."""
+    g_set, h_set = metric.candidate_set(current.smap)
+    g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
+    options = fac.sample_feasible(np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim]),
+                                  grid, 4 * config.candidates, seed=config.seed)
+    if options.shape[0] == 0:
+        return np.zeros(g_set.shape[1])
+    scale = np.asarray(grid.upper) - np.asarray(grid.lower)
+    return options[int(np.argmin(np.linalg.norm(options / scale, axis=1)))]
 
 
 def _at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:

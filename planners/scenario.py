@@ -21,7 +21,7 @@ from mm_fac.terrain import Terrain, parse_terrain
 from planners.incremental import PlannerConfig
 
 _PLANNER_KEYS = {"metric", "dt", "candidates", "max_steps", "goal_radius", "v_min", "v_max",
-                 "heading_rate_max", "lookahead", "grid_points", "seed"}
+                 "heading_rate_max", "lookahead", "arm_brake_accel", "grid_points", "seed"}
 _SETTINGS_KEYS = {"contact_model", "rho", "rcond", "arm_mode"}
 
 

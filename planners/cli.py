@@ -1,0 +1,183 @@
+"""``mm-fac plan | compare | compare-locked | demo``: thin layers over :mod:`planners`."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+from typing import Any
+
+from mm_fac.cli import _finite_float, _print_json
+from mm_fac.errors import InputError
+from planners.compare import compare, compare_locked
+from planners.demo import DEMO_DIR, run_demo
+from planners.metrics import METRICS
+from planners.runs import run_plan, summary
+from planners.scenario import Scenario, list_scenarios, load_scenario
+
+
+def _pair(name: str, count: int) -> Any:
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be {count} comma-separated numbers, "
+                                             f"got {text!r}") from None
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{name} must be {count} comma-separated finite "
+                                             f"numbers, got {text!r}")
+        return values
+
+    parse.__name__ = name
+    return parse
+
+
+def _scenario_from_args(args: argparse.Namespace) -> Scenario:
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+        if args.terrain or args.start or args.goal:
+            changes = {}
+            if args.terrain:
+                changes["terrain_spec"] = args.terrain
+            if args.start:
+                x, y, heading_deg = args.start
+                changes["start"] = (x, y, math.radians(heading_deg))
+            if args.goal:
+                changes["goal"] = args.goal
+            from dataclasses import replace
+
+            scenario = replace(scenario, **changes)
+    else:
+        if not (args.terrain and args.start and args.goal):
+            raise InputError("give --scenario NAME|FILE, or all of --terrain, --start, --goal "
+                             f"(shipped scenarios: {', '.join(list_scenarios())})")
+        x, y, heading_deg = args.start
+        scenario = Scenario(name="command_line", description="", terrain_spec=args.terrain,
+                            arm=getattr(args, "robot_arm", None),
+                            start=(x, y, math.radians(heading_deg)), goal=args.goal)
+    changes: dict[str, Any] = {}
+    for key in ("contact_model", "max_steps", "seed", "dt", "candidates"):
+        value = getattr(args, key, None)
+        if value is not None:
+            changes[key] = value
+    return scenario.with_planner(**changes) if changes else scenario
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", help=f"shipped name ({', '.join(list_scenarios())}) "
+                                           "or a .toml file")
+    parser.add_argument("--terrain", help="terrain spec (overrides the scenario's)")
+    parser.add_argument("--start", type=_pair("--start", 3), help="X,Y,HEADING_DEG [m, m, deg]")
+    parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
+    parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None)
+    parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=None)
+    parser.add_argument("--dt", type=_finite_float("--dt"), default=None, help="step [s]")
+    parser.add_argument("--candidates", type=int, default=None,
+                        help="candidate controls per step")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing files")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    scenario = _scenario_from_args(args)
+    trajectory = run_plan(scenario, args.planner, args.arm, args.arm_start, quiet=args.quiet)
+    out = trajectory.save(args.out, overwrite=args.overwrite)
+    row = summary(args.planner or scenario.planner.metric, trajectory)
+    payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
+                                         "min_normalized_fac", "mean_normalized_fac",
+                                         "min_tipover_margin", "planning_seconds")}
+    payload.update(out=str(out), message=trajectory.metadata.get("message"),
+                   scenario=scenario.name, planner=row["planner"], variant=row["variant"])
+    if args.json:
+        _print_json(payload)
+        return 0
+    print(f"{scenario.name}: planner {payload['planner']}, {payload['variant']} -> "
+          f"{payload['status']} ({payload['message']})")
+    print(f"  steps {payload['steps']}, path {payload['path_length']:.3f} m, duration "
+          f"{payload['duration']:.2f} s, planning {payload['planning_seconds']:.2f} s")
+    print(f"  normalised FAC min {payload['min_normalized_fac']:.4f}, mean "
+          f"{payload['mean_normalized_fac']:.4f}; min tip-over margin "
+          f"{payload['min_tipover_margin']:.4g} N rad")
+    print(f"  saved {out}")
+    return 0
+
+
+def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: bool,
+                extras: dict[str, Any]) -> None:
+    if as_json:
+        _print_json({"rows": rows, "files": [str(f) for f in files], "extras": extras})
+        return
+    header = f"{'run':<18}{'status':<21}{'steps':>6}{'length':>9}{'minFAC':>8}{'meanFAC':>8}" \
+             f"{'minTip':>8}{'minN':>8}{'plan s':>8}"
+    print(header)
+    for r in rows:
+        print(f"{r['label']:<18}{r['status']:<21}{r['steps']:>6}{r['path_length']:>9.2f}"
+              f"{r['min_normalized_fac']:>8.3f}{r['mean_normalized_fac']:>8.3f}"
+              f"{r['min_normalized_tipover']:>8.3f}{r['min_N']:>8.2f}"
+              f"{r['planning_seconds']:>8.1f}")
+    print(f"wrote {len(files)} files into {files[0].parent if files else '-'}")
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    scenario = _scenario_from_args(args)
+    result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
+    _print_rows(result.rows, result.files, args.json, result.extras)
+    return 0
+
+
+def _cmd_compare_locked(args: argparse.Namespace) -> int:
+    scenario = _scenario_from_args(args)
+    if scenario.arm is None or not scenario.locked_configurations:
+        raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
+    result = compare_locked(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
+    _print_rows(result.rows, result.files, args.json, result.extras)
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html)
+    if args.json:
+        _print_json({"rows": result.rows, "files": [str(f) for f in result.files],
+                     "extras": result.extras, "seconds": seconds})
+        return 0
+    _print_rows(result.rows, result.files, False, result.extras)
+    print(f"demo finished in {seconds:.1f} s; open {pathlib.Path(args.out) / 'view.html'} "
+          "in a browser for the 3D view")
+    return 0
+
+
+def register(commands: Any) -> None:
+    """Add ``plan``, ``compare``, ``compare-locked`` and ``demo`` to the ``mm-fac`` parser."""
+    plan_parser = commands.add_parser("plan", help="plan a trajectory for a scenario")
+    _add_common(plan_parser)
+    plan_parser.add_argument("--planner", choices=sorted(METRICS), default=None,
+                             help="node-selection metric (default: the scenario's, fac)")
+    plan_parser.add_argument("--arm", default="free",
+                             help="free | none | locked:PHI1_DEG,PHI2_DEG (default: free)")
+    plan_parser.add_argument("--robot-arm", default="paper",
+                             help="arm model without a scenario (default: paper)")
+    plan_parser.add_argument("--arm-start", default=None,
+                             help="named initial arm configuration of the scenario (X_m0, ...)")
+    plan_parser.add_argument("--out", required=True, help="trajectory file (.npz)")
+    plan_parser.set_defaults(run=_cmd_plan)
+
+    compare_parser = commands.add_parser("compare", help="the paper's comparisons, figures")
+    _add_common(compare_parser)
+    compare_parser.add_argument("--out", required=True, help="output folder")
+    compare_parser.set_defaults(run=_cmd_compare)
+
+    locked_parser = commands.add_parser("compare-locked",
+                                        help="locked arm configurations against the free arm")
+    _add_common(locked_parser)
+    locked_parser.add_argument("--out", default="mm-fac-compare-locked", help="output folder")
+    locked_parser.set_defaults(run=_cmd_compare_locked)
+
+    demo_parser = commands.add_parser("demo", help="the mobile-manipulator scenario end to end")
+    demo_parser.add_argument("--out", default=DEMO_DIR, help="output folder (default: "
+                                                             "%(default)s)")
+    demo_parser.add_argument("--quiet", action="store_true")
+    demo_parser.add_argument("--no-html", action="store_true", help="skip the 3D page")
+    demo_parser.add_argument("--json", action="store_true")
+    demo_parser.set_defaults(run=_cmd_demo)

@@ -1,0 +1,193 @@
+"""The paper's comparisons for a scenario, with figures and summary tables (sections 6.1-6.4).
+
+- base scenarios: the ``fac``, ``distance`` and ``tipover`` planners (Figs. 5-11);
+- mobile-manipulator scenarios: the free arm from each initial arm configuration (``X_m0``,
+  ``X_m1``, Fig. 13), the base alone (``X_v``), the tip-over planner with the free arm
+  (Fig. 16), the base alone placed along ``X_m0`` (Fig. 14a-b), locked arm configurations
+  along ``X_m0`` (Fig. 14c), and Table 3 at the first state where the base alone loses
+  feasibility.
+
+Everything lands in one folder: PNG figures, ``summary.md``/``summary.csv``, the trajectories
+(``.npz``), and for the demo a static 3D page.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from mm_fac.robot import load_base
+from mm_fac.trajectory import Trajectory
+from mm_fac.viz import plots
+from planners.runs import fac_along, robot_and_start, run_plan, summary
+from planners.scenario import Scenario
+
+
+@dataclass
+class Comparison:
+    """What a comparison produced.
+
+    Attributes
+    ----------
+    trajectories : dict
+        Label -> trajectory.
+    rows : list of dict
+        Summary rows (see :func:`planners.runs.summary`).
+    files : list of pathlib.Path
+        Everything written.
+    extras : dict
+        JSON-ready numbers (Table 3, locked sweep, base-only FAC along the free-arm run).
+    """
+
+    trajectories: dict[str, Trajectory] = field(default_factory=dict)
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    files: list[pathlib.Path] = field(default_factory=list)
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def _save(comparison: Comparison, out: pathlib.Path, label: str, trajectory: Trajectory,
+          overwrite: bool) -> None:
+    comparison.trajectories[label] = trajectory
+    comparison.rows.append(summary(label, trajectory))
+    name = label.replace(" ", "_").replace(",", "_")
+    comparison.files.append(trajectory.save(out / f"{name}.npz", overwrite=overwrite))
+
+
+def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
+             main_label: str) -> None:
+    terrain = scenario.terrain()
+    trajectories = comparison.trajectories
+    files = comparison.files
+    plots.plot_paths_on_terrain(terrain, trajectories, start=scenario.start[:2],
+                                goal=scenario.goal, path=out / "paths.png", heading_every=10)
+    files.append(out / "paths.png")
+    plots.plot_stability_along(trajectories, path=out / "stability.png")
+    files.append(out / "stability.png")
+    main = trajectories[main_label]
+    offsets = load_base().wheel_offsets
+    plots.plot_posture_comparison(terrain, main, offsets, path=out / "posture.png")
+    plots.plot_wheel_forces(main, path=out / "wheel_forces.png")
+    files.extend([out / "posture.png", out / "wheel_forces.png"])
+    if main.arm_angles.shape[1]:
+        plots.plot_arm_angles(main, path=out / "arm_angles.png")
+        files.append(out / "arm_angles.png")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    files.extend([out / "summary.md", out / "summary.csv"])
+
+
+MANIPULATOR_RUNS = ("free", "base", "tipover", "distance")
+"""The mobile-manipulator runs of :func:`compare`: free arm from each arm start, the base
+alone, and the tip-over and distance planners with the free arm."""
+
+
+def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
+            overwrite: bool = False, locked: bool = True,
+            runs: tuple[str, ...] = MANIPULATOR_RUNS) -> Comparison:
+    """Run the paper's comparisons for ``scenario`` and write everything into ``out_dir``.
+
+    ``runs`` selects the mobile-manipulator runs (a subset of :data:`MANIPULATOR_RUNS`;
+    ``"free"`` is always run); ``locked`` adds the locked configurations along the free-arm
+    trajectory (Fig. 14c).
+    """
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    comparison = Comparison()
+    if scenario.arm is None:
+        for planner in ("fac", "distance", "tipover"):
+            _save(comparison, out, planner, run_plan(scenario, planner, "none", quiet=quiet),
+                  overwrite)
+        _figures(comparison, scenario, out, "fac")
+        return _finish(comparison, out)
+
+    arm_starts = list(scenario.arm_starts) or [None]
+    for arm_start in arm_starts:
+        label = f"fac free {arm_start}" if arm_start else "fac free"
+        _save(comparison, out, label, run_plan(scenario, "fac", "free", arm_start, quiet),
+              overwrite)
+    first = f"fac free {arm_starts[0]}" if arm_starts[0] else "fac free"
+    if "base" in runs:
+        _save(comparison, out, "fac base X_v", run_plan(scenario, "fac", "none", quiet=quiet),
+              overwrite)
+    for planner in ("tipover", "distance"):
+        if planner in runs:
+            _save(comparison, out, f"{planner} free",
+                  run_plan(scenario, planner, "free", arm_starts[0], quiet), overwrite)
+    _figures(comparison, scenario, out, first)
+    _manipulator_analysis(comparison, scenario, out, first, locked)
+    return _finish(comparison, out)
+
+
+def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
+                          first: str, locked: bool) -> None:
+    """Figs. 14a-c and Table 3 along the first free-arm trajectory."""
+    terrain = scenario.terrain()
+    free = comparison.trajectories[first]
+    base, _, base_settings, _ = robot_and_start(scenario, "none")
+    along = {"mobile manipulator": free.normalized_fac,
+             "base alone on the same states": fac_along(base, terrain, free, base_settings)}
+    if locked and scenario.locked_configurations:
+        robot, _, locked_settings, _ = robot_and_start(
+            scenario, "locked:" + ",".join("0" for _ in range(scenario.robot().n_arm)))
+        for name, angles in scenario.locked_configurations.items():
+            along[f"locked {name}"] = fac_along(robot, terrain, free, locked_settings, angles)
+    plots.plot_locked_sweep(along, path=out / "fac_along_free_arm.png")
+    comparison.files.append(out / "fac_along_free_arm.png")
+    comparison.extras["fac_along_free_arm"] = {
+        k: {"min": float(v.min()), "mean": float(v.mean()),
+            "states_with_fac_0": int(np.sum(v == 0))} for k, v in along.items()}
+    base_only = along["base alone on the same states"]
+    zero = np.flatnonzero(base_only == 0)
+    if zero.size == 0:
+        comparison.extras["table3"] = {"first_state_base_infeasible": None}
+        return
+    k = int(zero[0])
+    state = free.state(k)
+    base_state = replace(state, arm_angles=np.zeros(0), arm_rates=np.zeros(0))
+    base_map = base_settings.map(base, terrain, base_state)
+    u_base = free.controls[k][:2]
+    table = plots.table3((base_map.forces.normal(u_base), base_map.forces.traction(u_base)),
+                         (free.normal[k], free.traction[k]), float(free.metadata["settings"]
+                                                                   ["rho"]))
+    (out / "table3.md").write_text(plots.table3_markdown(table) + "\n")
+    plots.plot_table3(table, path=out / "table3.png")
+    comparison.files.extend([out / "table3.md", out / "table3.png"])
+    comparison.extras["table3"] = {
+        "first_state_base_infeasible": k, "x": state.x, "y": state.y,
+        "base_min_N": table.base_min_normal, "base_max_T_minus_rhoN": table.base_max_slip,
+        "manipulator_min_N": table.manipulator_min_normal,
+        "manipulator_max_T_minus_rhoN": table.manipulator_max_slip}
+
+
+def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
+                   overwrite: bool = False) -> Comparison:
+    """Plan with each locked arm configuration of ``scenario`` and with the free arm."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    comparison = Comparison()
+    arm_start = next(iter(scenario.arm_starts), None)
+    _save(comparison, out, "free arm", run_plan(scenario, "fac", "free", arm_start, quiet),
+          overwrite)
+    for name, angles in scenario.locked_configurations.items():
+        spec = "locked:" + ",".join(f"{math.degrees(a):.12g}" for a in angles)
+        _save(comparison, out, f"locked {name}", run_plan(scenario, "fac", spec, quiet=quiet),
+              overwrite)
+    plots.plot_paths_on_terrain(scenario.terrain(), comparison.trajectories,
+                                start=scenario.start[:2], goal=scenario.goal,
+                                path=out / "paths.png")
+    plots.plot_stability_along(comparison.trajectories, path=out / "stability.png")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    comparison.files.extend([out / "paths.png", out / "stability.png", out / "summary.md",
+                             out / "summary.csv"])
+    return _finish(comparison, out)
+
+
+def _finish(comparison: Comparison, out: pathlib.Path) -> Comparison:
+    extras_path = out / "extras.json"
+    extras_path.write_text(json.dumps(comparison.extras, indent=2, sort_keys=True) + "\n")
+    comparison.files.append(extras_path)
+    return comparison

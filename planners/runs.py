@@ -1,0 +1,141 @@
+"""Planning runs of a scenario: robot variants, progress, summaries (the CLI's engine).
+
+Robot variants (``arm``): ``"none"`` (the base alone, 2D FAC), ``"free"`` (the arm's
+accelerations are controls, 4D FAC), ``"locked:PHI1_DEG,PHI2_DEG"`` (the arm held at those
+angles: 2D FAC with the arm's mass and pose, Fig. 14c).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError
+from mm_fac.measures import Settings, default_grid, flat_ground_fac, state_fac
+from mm_fac.robot import Robot, load_base
+from mm_fac.state import State
+from mm_fac.terrain import Terrain
+from mm_fac.trajectory import Trajectory
+from planners.incremental import plan
+from planners.scenario import Scenario
+
+
+def parse_arm(arm: str) -> tuple[str, tuple[float, ...] | None]:
+    """``"none" | "free" | "locked:PHI1_DEG,PHI2_DEG"`` -> (mode, locked angles [rad])."""
+    if arm in ("none", "free"):
+        return arm, None
+    if arm.startswith("locked:"):
+        try:
+            angles = tuple(math.radians(float(v)) for v in arm[len("locked:"):].split(","))
+        except ValueError:
+            raise InputError(f"--arm locked needs angles in degrees, e.g. locked:0,45; got "
+                             f"{arm!r}") from None
+        return "locked", angles
+    raise InputError(f"arm must be 'free', 'none' or 'locked:PHI1_DEG,PHI2_DEG', got {arm!r}")
+
+
+def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None = None
+                    ) -> tuple[Robot, State, Settings, str]:
+    """Robot, start state, settings and a label for a robot variant of the scenario."""
+    mode, locked = parse_arm(arm)
+    settings = scenario.planner.settings
+    if mode == "none" or scenario.arm is None:
+        robot = load_base()
+        return robot, scenario.start_state(robot), replace(settings, arm_mode="locked"), "base"
+    robot = scenario.robot()
+    if mode == "free":
+        start = scenario.start_state(robot, arm_start)
+        return robot, start, replace(settings, arm_mode="free"), "free arm"
+    assert locked is not None
+    if len(locked) != robot.n_arm:
+        raise InputError(f"locked arm needs {robot.n_arm} angles, got {len(locked)}")
+    start = State(*scenario.start, arm_angles=locked)
+    label = "locked " + ",".join(f"{math.degrees(a):g}" for a in locked)
+    return robot, start, replace(settings, arm_mode="locked"), label
+
+
+def progress_bar(total: int, quiet: bool, description: str) -> tuple[
+        Callable[[int, float, float | None], None], Callable[[], None]]:
+    """A tqdm progress callback (steps, distance left, FAC) and its closer."""
+    if quiet:
+        return (lambda step, distance, fac: None), (lambda: None)
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=description, unit="step", file=sys.stderr, leave=False)
+
+    def update(step: int, distance: float, fac: float | None) -> None:
+        bar.update(step - bar.n)
+        postfix = {"d": f"{distance:.2f} m"}
+        if fac is not None:
+            postfix["FAC"] = f"{fac:.3f}"
+        bar.set_postfix(postfix)
+
+    return update, bar.close
+
+
+def run_plan(scenario: Scenario, planner: str | None = None, arm: str = "free",
+             arm_start: str | None = None, quiet: bool = True,
+             terrain: Terrain | None = None) -> Trajectory:
+    """Plan one robot variant of ``scenario`` with metric ``planner`` (default: the file's)."""
+    robot, start, settings, label = robot_and_start(scenario, arm, arm_start)
+    config = replace(scenario.planner, settings=settings,
+                     metric=planner or scenario.planner.metric)
+    terrain = terrain or scenario.terrain()
+    update, close = progress_bar(config.max_steps, quiet, f"{config.metric} ({label})")
+    meta = {"scenario": scenario.name, "arm": scenario.arm if robot.has_arm else "none",
+            "variant": label, "arm_start": arm_start or (next(iter(scenario.arm_starts), None)
+                                                         if robot.has_arm else None)}
+    try:
+        return plan(robot, terrain, start, scenario.goal, config, progress=update,
+                    metadata=meta)
+    finally:
+        close()
+
+
+def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
+    """One row of the comparison table (also the ``mm-fac plan --json`` summary)."""
+    meta = trajectory.metadata
+    rho = float(meta["settings"]["rho"])
+    slip = np.abs(trajectory.traction) + np.abs(trajectory.lateral) - rho * trajectory.normal
+    flat_tip = float(meta.get("flat_ground_tipover") or 0.0)
+    return {
+        "label": label,
+        "planner": meta.get("planner"),
+        "variant": meta.get("variant"),
+        "status": trajectory.status,
+        "steps": trajectory.n_steps,
+        "path_length": trajectory.path_length,
+        "duration": trajectory.duration,
+        "planning_seconds": float(meta.get("planning_seconds", float("nan"))),
+        "min_normalized_fac": float(np.min(trajectory.normalized_fac)),
+        "mean_normalized_fac": float(np.mean(trajectory.normalized_fac)),
+        "min_tipover_margin": float(np.min(trajectory.tipover_margin)),
+        "min_normalized_tipover": float(np.min(trajectory.tipover_margin) / flat_tip)
+        if flat_tip else float("nan"),
+        "min_N": float(np.min(trajectory.normal)),
+        "max_T_minus_rhoN": float(np.max(slip)),
+    }
+
+
+def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory, settings: Settings,
+              arm_angles: tuple[float, ...] | None = None) -> np.ndarray:
+    """Normalised FAC of ``robot`` placed (artificially) at the states of ``trajectory``.
+
+    The base's pose and speeds are the trajectory's; the arm is absent (base robot), or
+    locked at ``arm_angles`` with zero rates (Figs. 14a-c).
+    """
+    grid = default_grid(robot, settings.arm_mode)
+    states = []
+    for k in range(trajectory.n_states):
+        s = trajectory.state(k)
+        angles = () if not robot.has_arm else (arm_angles if arm_angles is not None
+                                               else s.arm_angles)
+        states.append(State(s.x, s.y, s.heading, s.v, s.heading_rate, arm_angles=angles))
+    maps = settings.maps(robot, terrain, states)
+    reference = flat_ground_fac(robot, grid, settings)
+    return np.array([state_fac(m, grid) for m in maps]) / reference

@@ -1,0 +1,160 @@
+"""The incremental planner: flat ground, a ridge, stability of every state, statuses."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mm_fac.cli import main
+from mm_fac.errors import InputError
+from mm_fac.measures import Settings
+from mm_fac.robot import load_base
+from mm_fac.stability import stability_map
+from mm_fac.state import State
+from mm_fac.terrain import Plane, parse_terrain
+from mm_fac.trajectory import Trajectory, TrajectoryFileError
+from planners.incremental import PlannerConfig, limit_rows, plan
+from planners.metrics import surface_distance
+from planners.runs import run_plan
+from planners.scenario import list_scenarios, load_scenario
+
+BASE = load_base()
+
+
+def test_flat_ground_reaches_the_goal_along_a_near_straight_line():
+    goal = np.array([4.0, 1.0])
+    tr = plan(BASE, Plane(0.0), State(0, 0, 0.0), goal, PlannerConfig(metric="fac"))
+    assert tr.status == "reached"
+    direction = goal / np.linalg.norm(goal)
+    offsets = np.abs(tr.x * direction[1] - tr.y * direction[0])
+    assert offsets.max() < 0.2  # the start heading is 14 deg off the goal direction
+    assert tr.path_length < 1.05 * np.linalg.norm(goal)
+    assert np.hypot(tr.x[-1] - 4, tr.y[-1] - 1) <= 0.25
+
+
+@pytest.fixture(scope="module")
+def ridge_runs():
+    scenario = load_scenario("paper_base_1").with_planner(max_steps=150)
+    return {p: run_plan(scenario, p, "none") for p in ("fac", "distance")}
+
+
+def test_fac_planner_keeps_more_fac_than_distance_on_a_ridge(ridge_runs):
+    fac_min = ridge_runs["fac"].normalized_fac.min()
+    distance_min = ridge_runs["distance"].normalized_fac.min()
+    assert fac_min > distance_min
+    assert fac_min > 0.3
+
+
+def test_every_state_of_a_fac_trajectory_is_stable(ridge_runs):
+    tr = ridge_runs["fac"]
+    terrain = parse_terrain(tr.metadata["terrain"])
+    settings = Settings(**tr.metadata["settings"])
+    for k in range(tr.n_states):
+        smap = stability_map(BASE, terrain, tr.state(k), settings.contact_model, settings.rho,
+                             settings.rcond, settings.arm_mode)
+        u = tr.controls[k]
+        assert smap.forces.feasible(u), k
+        np.testing.assert_allclose(smap.forces.normal(u), tr.normal[k], atol=1e-9)
+    assert np.all(tr.normal > 0)
+    assert np.all(np.abs(tr.traction) <= settings.rho * tr.normal + 1e-9)
+
+
+def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
+    tr = ridge_runs["fac"]
+    path = tr.save(tmp_path / "run.npz")
+    back = Trajectory.load(path)
+    for name, array in tr.arrays().items():
+        assert array.dtype == getattr(back, name).dtype
+        assert np.array_equal(array, getattr(back, name)), name
+    assert back.metadata == {**tr.metadata, "format_version": 1}
+    with pytest.raises(TrajectoryFileError, match="exists"):
+        tr.save(path)
+    tr.save(path, overwrite=True)
+    assert not list(tmp_path.glob(".run.npz.*"))  # no temporary file left behind
+
+
+def test_planning_is_deterministic_given_the_seed():
+    config = PlannerConfig(max_steps=12, seed=3)
+    a = plan(BASE, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
+             config)
+    b = plan(BASE, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
+             config)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.controls, b.controls)
+
+
+def test_an_unreachable_goal_ends_with_a_status():
+    far = plan(BASE, Plane(0.0), State(0, 0, 0), (100, 0), PlannerConfig(max_steps=15))
+    assert far.status == "max_steps" and far.n_steps == 15
+    steep = plan(BASE, Plane(np.radians(40), 0.0), State(0, 0, 0), (5, 0), PlannerConfig())
+    assert steep.status == "no_feasible_control" and steep.n_steps == 0
+    assert "no stable control" in steep.metadata["message"]
+
+
+def test_leaving_the_map_ends_with_out_of_map():
+    terrain = parse_terrain("dem:jacksboro,cell=0.3,zscale=0.0018,rows=150:190,cols=180:220")
+    config = PlannerConfig(max_steps=60, settings=Settings(contact_model="lateral"))
+    tr = plan(BASE, terrain, State(1.0, 5.0, np.pi, v=1.0), (0.8, 5.0), config)
+    assert tr.status in ("out_of_map", "reached")
+    with pytest.raises(Exception, match="outside the map"):
+        plan(BASE, terrain, State(1.0, 5.0, 0.0), (50.0, 5.0), config)
+
+
+def test_velocity_limits_hold_and_are_linear_rows():
+    config = PlannerConfig(v_max=0.5, heading_rate_max=0.3, max_steps=40)
+    tr = plan(BASE, Plane(0.0), State(0, 0, 0), (3, 2), config)
+    assert tr.v.max() <= 0.5 + 1e-12 and np.abs(tr.heading_rate).max() <= 0.3 + 1e-12
+    g, h = limit_rows(BASE, State(0, 0, 0, v=0.4, heading_rate=0.1), config, 2)
+    assert np.all(g @ np.array([0.49, 0.99]) <= h)  # v -> 0.498, rate -> 0.298: inside
+    assert not np.all(g @ np.array([0.6, 0.0]) <= h)
+
+
+def test_surface_distance_on_a_plane_is_exact():
+    slope = np.radians(20)
+    d = surface_distance(Plane(slope, 0.0), (0.0, 0.0), (3.0, 0.0))
+    assert d == pytest.approx(3.0 / np.cos(slope), rel=1e-12)
+
+
+def test_scenarios_load():
+    names = list_scenarios()
+    assert {"paper_base_1", "paper_base_2", "paper_base_3", "paper_base_4",
+            "paper_mobile_manipulator", "jacksboro_dem"} <= set(names)
+    mm = load_scenario("paper_mobile_manipulator")
+    assert set(mm.arm_starts) == {"X_m0", "X_m1"} and mm.planner.settings.rho == 0.7
+    with pytest.raises(InputError, match="unknown scenario"):
+        load_scenario("nope")
+
+
+def test_bad_scenario_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('terrain = "flat"\nstart = {x = 0, y = 0}\ngoal = {x = 1, y = 0}\n'
+                   '[planner]\nspeed = 3\n')
+    with pytest.raises(InputError, match="unknown \\[planner\\] keys \\['speed'\\]"):
+        load_scenario(bad)
+
+
+def test_cli_plan_json(tmp_path, capsys):
+    out = tmp_path / "flat.npz"
+    code = main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
+                 "none", "--out", str(out), "--json", "--quiet"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
+            "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
+    assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
+
+
+def test_cli_plan_errors(tmp_path, capsys):
+    def code(argv):
+        try:
+            return main(argv)
+        except SystemExit as stop:
+            return stop.code
+
+    assert code(["plan", "--terrain", "flat", "--start", "0,0", "--goal", "3,0", "--out",
+                 str(tmp_path / "a.npz")]) == 2
+    assert "--start must be 3" in capsys.readouterr().err
+    assert code(["plan", "--out", str(tmp_path / "a.npz")]) == 2
+    assert "give --scenario" in capsys.readouterr().err
+    assert code(["plan", "--scenario", "paper_base_1", "--arm", "wobbly", "--out",
+                 str(tmp_path / "a.npz")]) == 2
+    assert "arm must be" in capsys.readouterr().err
