@@ -14,7 +14,7 @@ def _blocks(language):
 def test_first_lines_are_the_two_commands():
     commands = _blocks("bash")[0].strip().splitlines()
     assert len(commands) == 2
-    assert commands[0].startswith("pip install . && mm-fac ")
+    assert commands[0] == "pip install . && mm-fac demo"
     assert "pytest" in commands[1]
 
 
@@ -24,8 +24,18 @@ def test_ci_runs_the_readme_test_command():
     assert test_command in ci
 
 
-def test_python_example_runs(capsys):
+def test_python_example_runs(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     example = _blocks("python")[0]
     exec(compile(example, "README.md", "exec"), {})
     out = capsys.readouterr().out
-    assert "largest wheel gap" in out and "paper" in out
+    assert "FAC = " in out and "feasible: True" in out and "steps," in out
+    assert (tmp_path / "run.npz").is_file()
+
+
+def test_every_command_in_the_table_exists():
+    from mm_fac.cli import build_parser
+
+    names = set(re.findall(r"^\| `mm-fac ([a-z-]+)", README, flags=re.M))
+    commands = build_parser()._subparsers._group_actions[0].choices
+    assert names == set(commands)
