@@ -17,6 +17,7 @@ The forces are the truncated pseudo-inverse solution ``C = A^+ D`` (singular val
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -96,6 +97,7 @@ def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, n
     return inverse, int(np.count_nonzero(keep)), sigma
 
 
+@lru_cache(maxsize=64)
 def constraint_rows(model: str, rho: float) -> np.ndarray:
     """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 33), shape (12 or 20, n_C).
 
@@ -118,7 +120,9 @@ def constraint_rows(model: str, rho: float) -> np.ndarray:
             if sign_l is not None:
                 row[lat] = sign_l
             rows.append(row)
-    return np.array(rows)
+    out = np.array(rows)
+    out.setflags(write=False)
+    return out
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mm_fac._vec import cross
+from mm_fac._vec import cross, cross_rows
 from mm_fac.dynamics import Wrench
 
 
@@ -74,15 +74,19 @@ def net_wrench_at_com(required: Wrench, chassis_com: np.ndarray, com: np.ndarray
 def equivalent_forces(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
     """``f_i^*`` for each axis, shape (4, 3) for a (6,) net wrench or (4, 3, k) for (6, k)."""
     force, moment = net[:3], net[3:]
-    out = []
-    for a, lever in zip(geometry.axes, geometry.normals, strict=True):
-        proj = np.eye(3) - np.outer(a, a)
-        f_i = proj @ force
-        n_i = np.outer(a, a) @ moment
-        unit_l = lever / np.linalg.norm(lever)
-        l_col = unit_l if n_i.ndim == 1 else unit_l[:, None]
-        out.append(f_i + cross(l_col, n_i) / np.linalg.norm(lever))
-    return np.stack(out)
+    axes, levers = geometry.axes, geometry.normals
+    lengths = np.linalg.norm(levers, axis=1)
+    unit_l = levers / lengths[:, None]
+    along_f = np.tensordot(axes, force, axes=(1, 0))  # (4,) or (4, k): a_i . f
+    along_n = np.tensordot(axes, moment, axes=(1, 0))
+    if force.ndim == 1:
+        f_perp = force[None, :] - along_f[:, None] * axes
+        couple = along_n[:, None] * cross_rows(unit_l, axes) / lengths[:, None]
+        return f_perp + couple
+    f_perp = force[None, :, :] - along_f[:, None, :] * axes[:, :, None]
+    couple = (along_n[:, None, :] * cross_rows(unit_l, axes)[:, :, None]
+              / lengths[:, None, None])
+    return f_perp + couple
 
 
 def tipover_angles(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
