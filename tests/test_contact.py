@@ -128,23 +128,24 @@ def test_lateral_model_balances_forces(x, y, heading, v, rate, u):
 def test_composed_rnea_equals_base_newton_euler_plus_arm_wrench(x, y, heading, v, rate, phi,
                                                                 phi_rate):
     """Two independent paths to D: composed-model RNEA == eq. 19-27 + F0/M0 (eq. 37-38)."""
-    state = State(x, y, heading, v, rate, arm_angles=phi, arm_rates=phi_rate)
-    motion = base_motion(WAVES, ARM.wheel_offsets, state)
-    whole = dynamics.required_wrench(ARM, motion, state)
-    parts = dynamics.base_wrench(ARM, motion) + dynamics.arm_reaction_wrench(ARM, motion, state)
+    _assert_two_paths_agree(ARM, State(x, y, heading, v, rate, arm_angles=phi,
+                                       arm_rates=phi_rate))
+
+
+def _assert_two_paths_agree(robot, state):
+    motion = base_motion(WAVES, robot.wheel_offsets, state)
+    whole = dynamics.required_wrench(robot, motion, state)
+    parts = dynamics.base_wrench(robot, motion) + dynamics.arm_reaction_wrench(robot, motion,
+                                                                              state)
     np.testing.assert_allclose(whole.offset, parts.offset, atol=1e-9)
     np.testing.assert_allclose(whole.gain, parts.gain, atol=1e-9)
 
 
 def test_example_robot_data_arm_paths_agree():
     arm = load_robot("z1")
-    state = State(0.3, 0.2, 0.4, 0.8, 0.2, arm_angles=np.linspace(-0.5, 0.5, arm.n_arm),
-                  arm_rates=np.linspace(0.3, -0.3, arm.n_arm))
-    motion = base_motion(WAVES, arm.wheel_offsets, state)
-    whole = dynamics.required_wrench(arm, motion, state)
-    parts = dynamics.base_wrench(arm, motion) + dynamics.arm_reaction_wrench(arm, motion, state)
-    np.testing.assert_allclose(whole.offset, parts.offset, atol=1e-9)
-    np.testing.assert_allclose(whole.gain, parts.gain, atol=1e-9)
+    _assert_two_paths_agree(arm, State(0.3, 0.2, 0.4, 0.8, 0.2,
+                                       arm_angles=np.linspace(-0.5, 0.5, arm.n_arm),
+                                       arm_rates=np.linspace(0.3, -0.3, arm.n_arm)))
 
 
 def test_static_arm_wrench_is_its_weight():
