@@ -142,10 +142,9 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
             "states_with_fac_0": int(np.sum(v == 0))} for k, v in along.items()}
     base_only = along["base alone on the same states"]
     zero = np.flatnonzero(base_only == 0)
-    if zero.size == 0:
-        comparison.extras["table3"] = {"first_state_base_infeasible": None}
-        return
-    k = int(zero[0])
+    # the paper's state: the first where the base alone loses feasibility; if it never does,
+    # the state where its FAC is least (and the table says so)
+    k = int(zero[0]) if zero.size else int(np.argmin(base_only))
     state = free.state(k)
     base_state = replace(state, arm_angles=np.zeros(0), arm_rates=np.zeros(0))
     base_map = base_settings.map(base, terrain, base_state)
@@ -153,11 +152,17 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
     table = plots.table3((base_map.forces.normal(u_base), base_map.forces.traction(u_base)),
                          (free.normal[k], free.traction[k]), float(free.metadata["settings"]
                                                                    ["rho"]))
-    (out / "table3.md").write_text(plots.table3_markdown(table) + "\n")
+    heading = (f"State {k} (x = {state.x:.3f} m, y = {state.y:.3f} m): "
+               + ("the first state where the base alone loses feasibility"
+                  if zero.size else "the base alone never loses feasibility along this "
+                  f"trajectory; this is its least-FAC state (normalised FAC "
+                  f"{base_only[k]:.3f})"))
+    (out / "table3.md").write_text(heading + "\n\n" + plots.table3_markdown(table) + "\n")
     plots.plot_table3(table, path=out / "table3.png")
     comparison.files.extend([out / "table3.md", out / "table3.png"])
     comparison.extras["table3"] = {
-        "first_state_base_infeasible": k, "x": state.x, "y": state.y,
+        "state": k, "base_loses_feasibility": bool(zero.size), "x": state.x, "y": state.y,
+        "base_normalized_fac": float(base_only[k]),
         "base_min_N": table.base_min_normal, "base_max_T_minus_rhoN": table.base_max_slip,
         "manipulator_min_N": table.manipulator_min_normal,
         "manipulator_max_T_minus_rhoN": table.manipulator_max_slip}

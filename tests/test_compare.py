@@ -1,0 +1,57 @@
+"""The comparisons write their figures, tables and trajectories (small, fast scenarios)."""
+
+import csv
+import json
+
+import numpy as np
+
+from mm_fac.trajectory import Trajectory
+from planners.compare import compare, compare_locked
+from planners.runs import fac_along, robot_and_start
+from planners.scenario import load_scenario
+
+SMALL = dict(max_steps=8, candidates=6, grid_points=20)
+
+
+def test_base_comparison_files(tmp_path):
+    scenario = load_scenario("paper_base_4").with_planner(**SMALL)
+    result = compare(scenario, tmp_path)
+    assert [r["label"] for r in result.rows] == ["fac", "distance", "tipover"]
+    for name in ("paths.png", "stability.png", "posture.png", "wheel_forces.png", "summary.md",
+                 "summary.csv", "fac.npz", "distance.npz", "tipover.npz", "extras.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    with open(tmp_path / "summary.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["label"] for r in rows] == ["fac", "distance", "tipover"]
+    assert Trajectory.load(tmp_path / "fac.npz").metadata["planner"] == "fac"
+
+
+def test_manipulator_comparison_and_table3(tmp_path):
+    scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
+    result = compare(scenario, tmp_path, runs=("free", "base"))
+    labels = [r["label"] for r in result.rows]
+    assert labels == ["fac free X_m0", "fac free X_m1", "fac base X_v"]
+    table = result.extras["table3"]
+    assert (tmp_path / "table3.md").read_text().startswith(f"State {table['state']}")
+    along = result.extras["fac_along_free_arm"]
+    assert set(along) >= {"mobile manipulator", "base alone on the same states",
+                          "locked forward"}
+    # the base-alone numbers are recomputed independently here
+    free = result.trajectories["fac free X_m0"]
+    base, _, settings, _ = robot_and_start(scenario, "none")
+    again = fac_along(base, scenario.terrain(), free, settings)
+    assert along["base alone on the same states"]["min"] == float(again.min())
+    assert json.loads((tmp_path / "extras.json").read_text())["table3"]["state"] == \
+        table["state"]
+    assert np.all(free.arm_angles.shape == (free.n_states, 2))
+
+
+def test_compare_locked(tmp_path):
+    scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
+    result = compare_locked(scenario, tmp_path)
+    assert result.rows[0]["label"] == "free arm"
+    assert len(result.rows) == 1 + len(scenario.locked_configurations)
+    locked = result.trajectories["locked left"]
+    np.testing.assert_allclose(locked.arm_angles, np.radians([90.0, 0.0])[None, :].repeat(
+        locked.n_states, 0))
+    assert np.all(locked.arm_rates == 0)
