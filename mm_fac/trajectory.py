@@ -35,8 +35,9 @@ class TrajectoryFileError(MmFacError):
 class Trajectory:
     """States ``k = 0..K-1`` of a trajectory and what was measured at each.
 
-    The control in row ``k`` is applied from ``time[k]`` to ``time[k+1]``; the final row is
-    zero. Forces, FAC and margins in row ``k`` are evaluated at state ``k`` with control ``k``.
+    The control in row ``k`` is applied from ``time[k]`` to ``time[k+1]``; the planner fills the
+    final row with the smallest stable control of the last state (zero when it has none).
+    Forces, FAC and margins in row ``k`` are evaluated at state ``k`` with control ``k``.
 
     Attributes
     ----------
