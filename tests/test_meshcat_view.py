@@ -282,8 +282,8 @@ def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
 
 def test_core_never_imports_the_viewer():
     package = pathlib.Path(mv.__file__).parents[1]
-    for source in package.glob("*.py"):
-        if source.name.startswith("cli"):
+    for source in package.rglob("*.py"):
+        if source.name.startswith("cli") or "viz" in source.relative_to(package).parts:
             continue
         text = source.read_text()
         assert not re.search(r"^\s*(from|import)\s+(mm_fac\.viz|meshcat)", text, re.M), source

@@ -23,19 +23,19 @@ viridis on normalised FAC clipped to [0, 1], red where FAC = 0; height uses matp
 ``time[0]``) at a fixed frame rate, the state linearly interpolated between time stamps.
 
 This module is the edge of the library: it imports the core, the core never imports it.
+
+The page template lives in :mod:`mm_fac.viz.meshcat_page`, the server in
+:mod:`mm_fac.viz.meshcat_server`, the recorded commands in :mod:`mm_fac.viz.meshcat_commands`
+and the animation keyframes in :mod:`mm_fac.viz.meshcat_animation`; the public names are
+re-exported here.
 """
 
 from __future__ import annotations
 
-import base64
 import html
-import json
 import os
 import pathlib
 import re
-import select
-import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -46,7 +46,6 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
-import umsgpack
 from meshcat.animation import Animation, AnimationClip
 from pinocchio.visualize import MeshcatVisualizer
 
@@ -55,6 +54,21 @@ from mm_fac.errors import InputError, MmFacError, RobotModelError
 from mm_fac.robot import Robot, load_base, load_robot
 from mm_fac.terrain import Terrain, parse_terrain
 from mm_fac.trajectory import Trajectory
+from mm_fac.viz.meshcat_animation import (
+    _frame_times,
+    _interp_states,
+    _quat_xyzw,
+    _rotation_y_to,
+    _set_key,
+)
+from mm_fac.viz.meshcat_commands import (
+    SceneCommand,
+    ViewError,
+    _RecordingWindow,
+    _SetAnimationCommand,
+)
+from mm_fac.viz.meshcat_page import decode_static_html, page_html
+from mm_fac.viz.meshcat_server import ServedScene
 
 __all__ = [
     "SceneCommand",
@@ -79,42 +93,10 @@ FAC_ZERO_RGB = (0.85, 0.0, 0.0)
 PALETTE = ("#d62728", "#1f77b4", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b")
 """Default chassis colours of the 2nd, 3rd, ... trajectory (the 1st keeps its URDF colours)."""
 
-_VIEWER_JS = pathlib.Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
-_COMMANDS_ID = "mm-fac-commands"
-_TREE_ID = "mm-fac-scene-tree"
 _NAME_RE = re.compile(r"[^A-Za-z0-9_.-]+")
 _FORCE_RADIUS = 0.03  # m, force arrow shaft
 _RIBBON_WIDTH = 0.12  # m
 _LIFT = 0.03  # m, path drawn this far above the ground
-
-
-class ViewError(MmFacError):
-    """The viewer cannot be built as asked (output exists, terrain mismatch, server failure)."""
-
-
-@dataclass(frozen=True)
-class SceneCommand:
-    """One recorded meshcat command: its type, scene path and msgpack payload."""
-
-    type: str
-    path: str
-    data: bytes
-
-    def decoded(self) -> dict[str, Any]:
-        """The command as meshcat's JSON-like dict (arrays stay ``umsgpack.Ext``)."""
-        return umsgpack.unpackb(self.data)
-
-
-class _RecordingWindow:
-    """Stands in for ``meshcat.visualizer.ViewerWindow``: records commands, no server."""
-
-    def __init__(self) -> None:
-        self.commands: list[SceneCommand] = []
-
-    def send(self, command: Any) -> None:
-        data = command.lower()
-        self.commands.append(SceneCommand(data["type"], data["path"], umsgpack.packb(
-            data, force_float_precision="single")))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -193,45 +175,6 @@ def robot_for_trajectory(trajectory: Trajectory) -> Robot:
         raise RobotModelError(f"robot {robot.name!r} has {robot.n_arm} arm joints but the "
                               f"trajectory has {n_arm} arm columns")
     return robot
-
-
-def _interp_states(trajectory: Trajectory, times: np.ndarray) -> dict[str, np.ndarray]:
-    """Linear interpolation of the pose, arm angles and normal forces at ``times`` [s]."""
-    t = trajectory.time
-    out = {k: np.interp(times, t, getattr(trajectory, k))
-           for k in ("x", "y", "z", "roll", "pitch")}
-    out["heading"] = np.interp(times, t, np.unwrap(trajectory.heading))
-    out["arm"] = np.stack([np.interp(times, t, a) for a in trajectory.arm_angles.T], axis=1) \
-        if trajectory.arm_angles.shape[1] else np.zeros((len(times), 0))
-    out["normal"] = np.stack([np.interp(times, t, n) for n in trajectory.normal.T], axis=1)
-    return out
-
-
-def _frame_times(duration: float, fps: float) -> np.ndarray:
-    """``j / fps`` for ``j = 0 .. floor(duration fps)``, plus ``duration`` if not on a frame."""
-    n = int(np.floor(duration * fps + 1e-9))
-    times = np.arange(n + 1) / fps
-    if duration - times[-1] > 1e-9:
-        times = np.append(times, duration)
-    return times
-
-
-def _quat_xyzw(rotation: np.ndarray) -> list[float]:
-    return [float(c) for c in pin.Quaternion(np.asarray(rotation)).normalized().coeffs()]
-
-
-def _set_key(clip: AnimationClip, frame: float, position: Sequence[float],
-             quaternion: Sequence[float], scale: Sequence[float] | None = None) -> None:
-    clip.set_property(frame, "position", "vector3", [float(p) for p in position])
-    clip.set_property(frame, "quaternion", "quaternion", list(quaternion))
-    if scale is not None:
-        clip.set_property(frame, "scale", "vector3", [float(s) for s in scale])
-
-
-def _rotation_y_to(direction: np.ndarray) -> np.ndarray:
-    """A rotation taking the y axis (three.js cylinders) onto the unit ``direction``."""
-    y = np.array([0.0, 1.0, 0.0])
-    return pin.Quaternion.FromTwoVectors(y, np.asarray(direction, float)).toRotationMatrix()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -612,11 +555,7 @@ replay; Scene lists the nodes</div></div>"""
         on load; after loading, the page writes the viewer's scene tree into
         ``<script id="mm-fac-scene-tree">`` (JSON: ``nodes``, ``animation_duration``).
         """
-        payload = json.dumps([base64.b64encode(c.data).decode("ascii")
-                              for c in self.commands()])
-        viewer_js = _VIEWER_JS.read_text(encoding="utf-8")
-        return _PAGE.format(viewer_js=viewer_js, commands=payload, legend=self.legend_html(),
-                            commands_id=_COMMANDS_ID, tree_id=_TREE_ID, css=_CSS)
+        return page_html(self.commands(), self.legend_html())
 
     def start_server(self) -> ServedScene:
         """Start a meshcat server on 127.0.0.1 with this scene; close it when done."""
@@ -672,129 +611,6 @@ def _spec_or_none(terrain: Terrain) -> str | None:
         return terrain.spec
     except MmFacError:
         return None
-
-
-class _SetAnimationCommand:
-    """``meshcat.commands.SetAnimation`` that loops (all clips share one duration)."""
-
-    def __init__(self, animation: Animation):
-        self.animation = animation
-
-    def lower(self) -> dict[str, Any]:
-        return {"type": "set_animation", "animations": self.animation.lower(),
-                "options": {"play": True, "repetitions": 1_000_000}, "path": ""}
-
-
-# ----------------------------------------------------------------------------------------------
-# server
-
-
-_SERVER_CODE = """
-import tornado.web
-from meshcat.servers import zmqserver as z
-
-class App(tornado.web.Application):
-    def listen(self, port, address="127.0.0.1", **kwargs):
-        return super().listen(port, address="127.0.0.1", **kwargs)
-
-class Bridge(z.ZMQWebSocketBridge):
-    def make_app(self):
-        return App([(r"/static/(.*)", z.StaticFileHandlerNoCache,
-                     {"path": z.VIEWER_ROOT, "default_filename": z.VIEWER_HTML}),
-                    (r"/", z.WebSocketHandler, {"bridge": self})])
-
-bridge = Bridge(host="127.0.0.1")
-print("zmq_url=" + bridge.zmq_url, flush=True)
-print("web_url=" + bridge.web_url, flush=True)
-try:
-    bridge.run()
-except KeyboardInterrupt:
-    pass
-"""
-
-
-class ServedScene:
-    """A meshcat server subprocess (HTTP, websocket and ZMQ on 127.0.0.1) and its client."""
-
-    def __init__(self, timeout: float = 30.0):
-        import zmq
-
-        self._socket = None
-        self._proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER_CODE],
-                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
-        urls: dict[str, str] = {}
-        deadline = time.monotonic() + timeout
-        assert self._proc.stdout is not None
-        while len(urls) < 2:
-            remaining = deadline - time.monotonic()
-            ready = remaining > 0 and select.select([self._proc.stdout], [], [], remaining)[0]
-            line = self._proc.stdout.readline().decode("utf-8").strip() if ready else ""
-            if not line and (not ready or self._proc.poll() is not None):
-                self.close()
-                raise ViewError(f"the meshcat server did not start within {timeout:g} s")
-            key, _, value = line.partition("=")
-            if key in ("zmq_url", "web_url"):
-                urls[key] = value
-        self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
-        self._socket = zmq.Context.instance().socket(zmq.REQ)
-        self._socket.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
-        self._socket.setsockopt(zmq.LINGER, 0)
-        self._socket.connect(self.zmq_url)
-
-    def _request(self, frames: list[bytes]) -> bytes:
-        import zmq
-
-        try:
-            self._socket.send_multipart(frames)
-            return self._socket.recv()
-        except zmq.ZMQError as error:
-            raise ViewError(f"meshcat server at {self.zmq_url} did not answer: {error}") from None
-
-    def send(self, command: SceneCommand) -> None:
-        """Send one recorded command."""
-        self._request([command.type.encode(), command.path.encode(), command.data])
-
-    def static_html(self) -> str:
-        """The server's own static page of the scene (meshcat's ``get_scene``)."""
-        return self._request([b"get_scene"]).decode("utf-8")
-
-    def alive(self) -> bool:
-        """Whether the server process is running."""
-        return self._proc.poll() is None
-
-    def close(self) -> None:
-        """Stop the server process and close the client socket."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-        if self._proc.poll() is None:
-            self._proc.terminate()
-            try:
-                self._proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait(timeout=5)
-        if self._proc.stdout is not None:
-            self._proc.stdout.close()
-
-    def __enter__(self) -> ServedScene:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-
-# ----------------------------------------------------------------------------------------------
-# files
-
-
-def decode_static_html(page: str) -> list[dict[str, Any]]:
-    """The meshcat commands embedded in a page written by :meth:`TrajectoryScene.to_html`."""
-    match = re.search(rf'<script id="{_COMMANDS_ID}" type="application/json">(.*?)</script>',
-                      page, re.S)
-    if match is None:
-        raise InputError("not an mm_fac static page: no embedded command list")
-    return [umsgpack.unpackb(base64.b64decode(s)) for s in json.loads(match.group(1))]
 
 
 def _load(item: Trajectory | str | os.PathLike[str]) -> Trajectory:
@@ -858,59 +674,3 @@ def write_static_html(trajectories: Sequence[Trajectory | str | os.PathLike[str]
         pathlib.Path(temp).unlink(missing_ok=True)
         raise
     return target
-
-
-_CSS = """
-body { margin: 0; font-family: sans-serif; }
-#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
-#mm-fac-legend { position: absolute; left: 8px; top: 8px; max-width: 46vw; padding: 6px 10px;
-  background: rgba(255, 255, 255, 0.85); border-radius: 4px; font-size: 12px;
-  line-height: 1.5; color: #222; }
-.mmfac-title { font-weight: bold; font-size: 13px; }
-.mmfac-dim { color: #666; }
-.mmfac-swatch { display: inline-block; width: 10px; height: 10px; margin-right: 4px;
-  border: 1px solid #444; }
-.mmfac-bar { display: inline-block; width: 80px; height: 9px; vertical-align: middle;
-  background: linear-gradient(to right, #440154, #3b528b, #21918c, #5ec962, #fde725); }
-"""
-
-_PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>mm_fac trajectories</title>
-<style>{css}</style></head>
-<body>
-<div id="meshcat-pane"></div>
-{legend}
-<script>
-{viewer_js}
-</script>
-<script id="{commands_id}" type="application/json">{commands}</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-(function () {{
-  var commands = JSON.parse(document.getElementById("{commands_id}").textContent);
-  for (var i = 0; i < commands.length; i++) {{
-    var text = atob(commands[i]);
-    var bytes = new Uint8Array(text.length);
-    for (var j = 0; j < text.length; j++) bytes[j] = text.charCodeAt(j);
-    viewer.handle_command_bytearray(bytes);
-  }}
-  var nodes = [];
-  (function walk(node, prefix) {{
-    for (var name in node.children) {{
-      var path = prefix + "/" + name;
-      nodes.push(path);
-      walk(node.children[name], path);
-    }}
-  }})(viewer.scene_tree, "");
-  var tree = document.createElement("script");
-  tree.id = "{tree_id}";
-  tree.type = "application/json";
-  tree.textContent = JSON.stringify({{nodes: nodes,
-    animation_duration: viewer.animator.duration}});
-  document.body.appendChild(tree);
-}})();
-</script>
-</body>
-</html>
-"""

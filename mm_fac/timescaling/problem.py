@@ -1,0 +1,214 @@
+r"""Constraint coefficients ``a(s) sdd + b(s) sd^2 + c(s) <= 0`` of a path (eq. 33).
+
+**Constraint form.** Along the path, with ``sd = ds/dt`` and ``sdd = d^2 s/dt^2``, DESIGN's
+unicycle gives ``v = v_s sd`` with ``v_s = (x' cos heading + y' sin heading) / cos(pitch)``
+(the path's speed along the chassis forward axis per unit ``s``) and
+
+.. math::
+
+    \dot v = v_s\,\ddot s + v_s'\,\dot s^2, \quad
+    \ddot{\mathrm{heading}} = \mathrm{heading}'\,\ddot s + \mathrm{heading}''\,\dot s^2, \quad
+    \ddot\phi = \phi'\,\ddot s + \phi''\,\dot s^2,
+
+with ``v_s' = (w' + v_s \sin(pitch) pitch') / cos(pitch)``, ``w = v_s cos(pitch)`` and
+``pitch'`` from the exact posture derivatives. For a fixed state the wheel forces are
+``C = c0(sd) + K u`` with ``K`` independent of the velocities and ``c0`` a constant (gravity)
+plus a form homogeneous quadratic in the velocities (centripetal, Coriolis, terrain
+curvature), all proportional to ``sd``. Hence every stability row ``S C <= 0`` (eq. 33) is
+
+.. math:: a(s)\,\ddot s + b(s)\,\dot s^2 + c(s) \le 0,
+
+``a = S K u_s``, ``b = S (c0(1) - c0(0) + K u_ss)``, ``c = S c0(0)``: two stability maps per
+grid point (``sd = 0`` and ``sd = 1``) give it exactly. Speed and acceleration limits have
+the same form.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mm_fac import contact
+from mm_fac.errors import InputError
+from mm_fac.measures import Settings
+from mm_fac.robot import Robot
+from mm_fac.terrain import Terrain
+from mm_fac.timescaling.path import PathSamples, lock_arm
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the re-timing must respect besides contact and friction (eq. 33).
+
+    ``None`` means no limit. Units: [N], [m/s], [rad/s], [m/s^2], [rad/s^2].
+    """
+
+    margin_normal: float = 0.0
+    """``N_i >= margin_normal`` instead of ``N_i >= 0``."""
+    friction_scale: float = 1.0
+    """Friction coefficient used: ``friction_scale * rho`` (in (0, 1])."""
+    max_speed: float | None = None
+    max_heading_rate: float | None = None
+    arm_velocity: tuple[float, ...] | None = None
+    """Per-joint rate limits; ``None``: the robot's URDF limits (``robot.arm_velocity_limit``)."""
+    max_vdot: float | None = None
+    max_heading_accel: float | None = None
+    max_arm_accel: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.margin_normal) and self.margin_normal >= 0):
+            raise InputError(f"margin_normal must be >= 0 N, got {self.margin_normal!r}")
+        if not (0 < self.friction_scale <= 1):
+            raise InputError(f"friction_scale must be in (0, 1], got {self.friction_scale!r}")
+        for name in ("max_speed", "max_heading_rate", "max_vdot", "max_heading_accel",
+                     "max_arm_accel"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise InputError(f"{name} must be > 0 (or None), got {value!r}")
+
+
+@dataclass(frozen=True)
+class TimeScalingProblem:
+    """``a sdd + b sd^2 + c <= 0`` at grid points ``s_0..s_N`` (rows named in ``names``).
+
+    Attributes
+    ----------
+    gridpoints : (N + 1,) ``s`` at the grid points
+    a, b, c : (N + 1, m) coefficients, each row in its physical unit ([N] for forces)
+    names : (m,) what each row limits
+    x_start, x_end : ``sd^2`` at the ends, or ``nan`` for free
+    """
+
+    gridpoints: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    names: tuple[str, ...]
+    x_start: float = float("nan")
+    x_end: float = float("nan")
+
+    @property
+    def n_points(self) -> int:
+        """Number of grid points ``N + 1``."""
+        return int(self.gridpoints.shape[0])
+
+    def controls(self, x: np.ndarray) -> np.ndarray:
+        """``sdd`` at each grid point (interval ``i``; the last point the arriving one)."""
+        sdd = np.diff(x) / (2.0 * np.diff(self.gridpoints))
+        return np.concatenate([sdd, sdd[-1:]])
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """``a sdd + b x + c`` (N + 1, m): all <= 0 iff ``x = sd^2`` is feasible."""
+        x = np.asarray(x, dtype=float)
+        return self.a * self.controls(x)[:, None] + self.b * x[:, None] + self.c
+
+    def scaled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``a, b, c`` with each row divided by ``max(|a|, |b|, |c|)`` (same feasible set)."""
+        scale = np.maximum(np.maximum(np.abs(self.a), np.abs(self.b)), np.abs(self.c))
+        scale = np.where(scale > 0, scale, 1.0)
+        return self.a / scale, self.b / scale, self.c / scale
+
+    def save(self, path: str | os.PathLike[str]) -> pathlib.Path:
+        """Write the problem to ``.npz`` (reload with :meth:`load`)."""
+        target = pathlib.Path(path)
+        np.savez(target, gridpoints=self.gridpoints, a=self.a, b=self.b, c=self.c,
+                 names=np.array(self.names), x_start=self.x_start, x_end=self.x_end)
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> TimeScalingProblem:
+        """Read a problem written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            return cls(gridpoints=data["gridpoints"], a=data["a"], b=data["b"], c=data["c"],
+                       names=tuple(str(n) for n in data["names"]),
+                       x_start=float(data["x_start"]), x_end=float(data["x_end"]))
+
+    def with_ends(self, x_start: float, x_end: float) -> TimeScalingProblem:
+        """The same problem with other end conditions (``nan`` = free)."""
+        return TimeScalingProblem(self.gridpoints, self.a, self.b, self.c, self.names,
+                                  float(x_start), float(x_end))
+
+
+def stability_row_names(model: str, wheel_names: Sequence[str]) -> list[str]:
+    """Names of the rows of :func:`mm_fac.contact.constraint_rows`, in its order."""
+    names = []
+    for wheel in wheel_names:
+        names.append(f"{wheel}: N >= N_min")
+        if model == "paper":
+            names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
+        else:
+            names += [f"{wheel}: {st}T {sl}L <= rho N" for st in "+-" for sl in "+-"]
+    return names
+
+
+def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples,
+                            settings: Settings, limits: Limits | None = None
+                            ) -> TimeScalingProblem:
+    """Coefficients ``a, b, c`` of every constraint at each sample (module docstring).
+
+    Stability rows: :func:`mm_fac.contact.constraint_rows` (with ``friction_scale * rho``)
+    applied to the forces ``C`` of two stability maps per sample, at ``sd = 0`` and ``sd = 1``;
+    the normal-force rows are shifted by ``margin_normal``. Then speed and acceleration limits.
+    Ends are free (set them with :meth:`TimeScalingProblem.with_ends`).
+    """
+    limits = Limits() if limits is None else limits
+    n_u = 2 + robot.n_arm if (settings.arm_mode == "free" and robot.has_arm) else 2
+    if n_u == 2:
+        samples = lock_arm(samples)
+    rows = contact.constraint_rows(settings.contact_model, limits.friction_scale * settings.rho)
+    normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
+    names = stability_row_names(settings.contact_model, robot.wheel_names)
+    a_rows, b_rows, c_rows = [], [], []
+    for k in range(samples.n):
+        still = settings.map(robot, terrain, samples.state(k, 0.0))
+        moving = settings.map(robot, terrain, samples.state(k, 1.0))
+        gain = still.forces.gain
+        c0 = still.forces.offset
+        c2 = moving.forces.offset - c0
+        u_s = samples.velocity[k, :n_u]
+        u_ss = samples.accel[k, :n_u]
+        a_rows.append(rows @ (gain @ u_s))
+        b_rows.append(rows @ (c2 + gain @ u_ss))
+        c_rows.append(rows @ c0 + np.where(normal_rows, limits.margin_normal, 0.0))
+    a, b, c = np.array(a_rows), np.array(b_rows), np.array(c_rows)
+
+    extra_a, extra_b, extra_c = [], [], []
+
+    def rate_limit(name: str, column: np.ndarray, limit: float | None) -> None:
+        if limit is None or not np.isfinite(limit):
+            return
+        names.append(name)
+        extra_a.append(np.zeros(samples.n))
+        extra_b.append(column**2)
+        extra_c.append(np.full(samples.n, -float(limit)**2))
+
+    def accel_limit(name: str, j: int, limit: float | None) -> None:
+        if limit is None:
+            return
+        for sign in (1.0, -1.0):
+            names.append(f"{'+' if sign > 0 else '-'}{name}")
+            extra_a.append(sign * samples.velocity[:, j])
+            extra_b.append(sign * samples.accel[:, j])
+            extra_c.append(np.full(samples.n, -float(limit)))
+
+    rate_limit("speed", samples.velocity[:, 0], limits.max_speed)
+    rate_limit("heading_rate", samples.velocity[:, 1], limits.max_heading_rate)
+    accel_limit("vdot", 0, limits.max_vdot)
+    accel_limit("heading_accel", 1, limits.max_heading_accel)
+    if n_u > 2:
+        arm_limits = (robot.arm_velocity_limit if limits.arm_velocity is None
+                      else np.broadcast_to(np.asarray(limits.arm_velocity, float), (robot.n_arm,)))
+        for j in range(robot.n_arm):
+            limit = float(arm_limits[j])
+            rate_limit(f"{robot.arm_joint_names[j]} rate", samples.velocity[:, 2 + j],
+                       limit if limit > 0 else None)
+            accel_limit(f"{robot.arm_joint_names[j]} accel", 2 + j, limits.max_arm_accel)
+    if extra_a:
+        a = np.column_stack([a, *extra_a])
+        b = np.column_stack([b, *extra_b])
+        c = np.column_stack([c, *extra_c])
+    return TimeScalingProblem(gridpoints=samples.s.copy(), a=a, b=b, c=c, names=tuple(names))

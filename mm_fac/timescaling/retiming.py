@@ -1,0 +1,248 @@
+"""Re-timing a planned trajectory: rebuild its robot and settings, solve, record the result."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError
+from mm_fac.fac import AccelerationGrid
+from mm_fac.measures import Settings, default_grid, record_trajectory
+from mm_fac.robot import Robot, load_base, load_robot
+from mm_fac.terrain import Terrain, parse_terrain
+from mm_fac.timescaling.errors import TimeScalingError
+from mm_fac.timescaling.path import PathSamples, PathSpline, lock_arm, path_from_trajectory
+from mm_fac.timescaling.problem import Limits, TimeScalingProblem, constraint_coefficients
+from mm_fac.timescaling.solvers import (
+    TimeScalingSolution,
+    _save_failure,
+    solve_casadi,
+    solve_toppra,
+    traversal_times,
+)
+from mm_fac.trajectory import Trajectory
+
+BOUNDARY = ("original", "rest", "free")
+
+
+def robot_from_metadata(metadata: dict[str, Any]) -> Robot:
+    """The robot a trajectory was planned with, from its metadata.
+
+    ``metadata["arm"]`` (an arm name for :func:`mm_fac.robot.load_robot`) if present; else
+    ``n_arm == 0`` -> :func:`~mm_fac.robot.load_base`, ``n_arm == 2`` with ``"paper_arm"`` in
+    ``metadata["robot"]`` -> ``load_robot("paper")``.
+    """
+    if "arm" in metadata:
+        return load_robot(metadata["arm"])
+    name, n_arm = str(metadata.get("robot", "")), metadata.get("n_arm")
+    if n_arm == 0:
+        return load_base()
+    if n_arm == 2 and "paper_arm" in name:
+        return load_robot("paper")
+    raise InputError(f"cannot rebuild robot {name!r} (n_arm={n_arm!r}) from the trajectory's "
+                     "metadata; pass the robot, or store metadata['arm']")
+
+
+def _arm_name(metadata: dict[str, Any], robot: Robot) -> str | None:
+    if "arm" in metadata:
+        return str(metadata["arm"])
+    if not robot.has_arm:
+        return "none"
+    return "paper" if "paper_arm" in robot.name and robot.n_arm == 2 else None
+
+
+def settings_from_metadata(metadata: dict[str, Any]) -> Settings:
+    """:class:`~mm_fac.measures.Settings` recorded in the metadata (defaults if absent)."""
+    given = metadata.get("settings") or {}
+    allowed = {"contact_model", "rho", "rcond", "arm_mode"}
+    return Settings(**{k: v for k, v in given.items() if k in allowed})
+
+
+def _grid_from_metadata(metadata: dict[str, Any], robot: Robot, settings: Settings
+                        ) -> AccelerationGrid:
+    spec = metadata.get("grid")
+    if spec:
+        return AccelerationGrid(lower=tuple(spec["lower"]), upper=tuple(spec["upper"]),
+                                points=tuple(spec["points"]), names=tuple(spec["names"]))
+    return default_grid(robot, settings.arm_mode)
+
+
+def planned_path_speed(trajectory: Trajectory, path: PathSpline, samples: PathSamples,
+                       angle_length: float = 0.5) -> np.ndarray:
+    """``sd`` of the planned timing at the path's knots (least squares on the velocities)."""
+    planned = np.column_stack([trajectory.v, trajectory.heading_rate,
+                               trajectory.arm_rates])[path.state_index]
+    weight = np.concatenate([[1.0], np.full(planned.shape[1] - 1, angle_length)])
+    num = np.sum(planned * samples.velocity * weight**2, axis=1)
+    den = np.sum((samples.velocity * weight)**2, axis=1)
+    return np.where(den > 1e-18, num / np.where(den > 1e-18, den, 1.0), 0.0)
+
+
+@dataclass(frozen=True)
+class RetimeResult:
+    """A re-timed trajectory and everything needed to inspect it.
+
+    Attributes
+    ----------
+    trajectory : the re-timed :class:`~mm_fac.trajectory.Trajectory` (states at the grid)
+    original_duration : the planned duration [s]
+    problem : the constraint coefficients and end conditions
+    solution : the CasADi/IPOPT optimum
+    toppra : the TOPP-RA solution when checked, else ``None``
+    samples : the path at the grid points
+    controls : (N + 1, n_u) controls at each grid point (the last one the arriving control;
+        the trajectory's final row is zero by :class:`Trajectory`'s convention)
+    planned_s, planned_sd : ``s`` and ``sd`` of the planned states (for plots)
+    """
+
+    trajectory: Trajectory
+    original_duration: float
+    problem: TimeScalingProblem
+    solution: TimeScalingSolution
+    toppra: TimeScalingSolution | None
+    samples: PathSamples
+    controls: np.ndarray
+    planned_s: np.ndarray
+    planned_sd: np.ndarray
+
+    def tightest(self) -> dict[str, Any]:
+        """The constraint that binds at most grid points, and where.
+
+        Returns ``name``, ``count`` (grid points where it is the tightest row), ``s_first``,
+        ``s_last``, ``fraction`` of the grid, ``s_min_slack`` (where its scaled slack is least).
+        """
+        a, b, c = self.problem.scaled()
+        sdd = self.problem.controls(self.solution.x)
+        values = a * sdd[:, None] + b * self.solution.x[:, None] + c
+        active = np.argmax(values, axis=1)
+        counts = np.bincount(active, minlength=len(self.problem.names))
+        row = int(np.argmax(counts))
+        where = np.flatnonzero(active == row)
+        s = self.problem.gridpoints
+        return {"name": self.problem.names[row], "count": int(counts[row]),
+                "fraction": float(counts[row] / len(s)), "s_first": float(s[where[0]]),
+                "s_last": float(s[where[-1]]),
+                "s_min_slack": float(s[int(np.argmax(values[:, row]))])}
+
+
+def _boundary_x(which: str, option: str | float, planned_sd: float) -> float:
+    if isinstance(option, int | float) and not isinstance(option, bool):
+        if not (np.isfinite(option) and option >= 0):
+            raise InputError(f"{which} path speed must be >= 0, got {option!r}")
+        return float(option) ** 2
+    if option == "original":
+        return max(planned_sd, 0.0) ** 2
+    if option == "rest":
+        return 0.0
+    if option == "free":
+        return float("nan")
+    raise InputError(f"{which} must be one of {BOUNDARY} or a path speed sd >= 0, got {option!r}")
+
+
+def retime(
+    trajectory: Trajectory, robot: Robot | None = None, terrain: Terrain | None = None, *,
+    n_grid: int = 100, parameter: str = "arclength", limits: Limits | None = None,
+    start: str | float = "original", end: str | float = "original", check: str | None = None,
+    check_tolerance: float = 0.01, failure_dir: str | os.PathLike[str] | None = None,
+    source: str | None = None,
+) -> RetimeResult:
+    """The fastest timing of ``trajectory``'s path within the stability constraints.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The planned trajectory (its metadata gives robot, terrain and settings if not passed).
+    robot, terrain : optional
+        Override what the metadata says.
+    n_grid : int
+        Grid points along ``s`` (>= 3).
+    parameter : str
+        Path parameter, ``"arclength"`` or ``"time"`` (:func:`path_from_trajectory`).
+    limits : Limits, optional
+        Margins, friction scale, speed and acceleration limits.
+    start, end : str or float
+        ``"original"`` (the planned speed there), ``"rest"``, ``"free"``, or a path speed ``sd``.
+    check : str, optional
+        ``"toppra"``: also solve with TOPP-RA (:func:`solve_toppra`).
+    check_tolerance : float
+        Largest relative difference of the CasADi and TOPP-RA durations accepted (1 %).
+    failure_dir : path, optional
+        Where a failed problem is saved.
+    source : str, optional
+        Recorded in ``metadata["retimed_from"]["file"]``.
+
+    Raises
+    ------
+    TimeScalingError
+        Solver failure, or CasADi and TOPP-RA disagreeing.
+    InputError
+        Bad options, or a robot/terrain that cannot be rebuilt from the metadata.
+    """
+    if not (isinstance(n_grid, int) and n_grid >= 3):
+        raise InputError(f"n_grid must be an integer >= 3, got {n_grid!r}")
+    if check not in (None, "toppra"):
+        raise InputError(f"check must be None or 'toppra', got {check!r}")
+    meta = trajectory.metadata
+    robot = robot_from_metadata(meta) if robot is None else robot
+    if terrain is None:
+        if not meta.get("terrain"):
+            raise InputError("the trajectory's metadata has no terrain spec; pass the terrain")
+        terrain = parse_terrain(meta["terrain"])
+    settings = settings_from_metadata(meta)
+    if trajectory.arm_angles.shape[1] != robot.n_arm:
+        raise InputError(f"trajectory has {trajectory.arm_angles.shape[1]} arm joints but "
+                         f"robot {robot.name!r} has {robot.n_arm}")
+    limits = Limits() if limits is None else limits
+    path = path_from_trajectory(trajectory, parameter)
+    grid_s = np.linspace(0.0, path.length, n_grid)
+    samples = path.sample(terrain, robot.wheel_offsets, grid_s)
+    if not (settings.arm_mode == "free" and robot.has_arm):
+        samples = lock_arm(samples)
+    at_knots = path.sample(terrain, robot.wheel_offsets, path.knots)
+    planned_sd = planned_path_speed(trajectory, path, at_knots)
+    problem = constraint_coefficients(robot, terrain, samples, settings, limits).with_ends(
+        _boundary_x("start", start, planned_sd[0]), _boundary_x("end", end, planned_sd[-1]))
+    solution = solve_casadi(problem, failure_dir)
+    checked = None
+    if check == "toppra":
+        checked = solve_toppra(problem.with_ends(solution.x[0], solution.x[-1]), failure_dir)
+        ratio = solution.duration / checked.duration
+        if abs(ratio - 1.0) > check_tolerance:
+            raise TimeScalingError(
+                f"CasADi ({solution.duration:.6g} s) and TOPP-RA ({checked.duration:.6g} s) "
+                f"durations differ by {100 * abs(ratio - 1):.3g} % (> {100 * check_tolerance}"
+                " %)", _save_failure(problem, failure_dir), "check-failed")
+
+    n_u = 2 + robot.n_arm if (settings.arm_mode == "free" and robot.has_arm) else 2
+    sd, sdd = solution.sd, problem.controls(solution.x)
+    controls = np.array([samples.control(k, sd[k], sdd[k], n_u) for k in range(n_grid)])
+    states = [samples.state(k, sd[k]) for k in range(n_grid)]
+    times = traversal_times(grid_s, solution.x) + float(trajectory.time[0])
+    recorded = controls.copy()
+    recorded[-1] = 0.0
+    info = {
+        "status": solution.status,
+        "solver": {"name": solution.solver, "solve_seconds": solution.solve_seconds,
+                   **solution.stats},
+        "retimed_from": {"duration": trajectory.duration, "status": trajectory.status,
+                         "planner": meta.get("planner"), "file": source},
+        "timescaling": {"n_grid": n_grid, "parameter": parameter, "limits": asdict(limits),
+                        "start": start, "end": end, "duration": solution.duration,
+                        "max_slip": float(np.max(samples.slip)),
+                        "toppra_duration": None if checked is None else checked.duration},
+    }
+    arm = _arm_name(meta, robot)
+    if arm is not None:
+        info["arm"] = arm
+    for key in ("planner", "scenario", "seed"):
+        if key in meta:
+            info[key] = meta[key]
+    retimed = record_trajectory(robot, terrain, states, recorded, times,
+                                _grid_from_metadata(meta, robot, settings), settings,
+                                metadata=info)
+    return RetimeResult(trajectory=retimed, original_duration=trajectory.duration,
+                        problem=problem, solution=solution, toppra=checked, samples=samples,
+                        controls=controls, planned_s=path.knots, planned_sd=planned_sd)

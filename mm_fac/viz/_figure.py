@@ -1,0 +1,58 @@
+"""Shared helpers of the figure modules: Agg figures, PNG output at :data:`DPI`, input checks."""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from mm_fac.errors import InputError
+from mm_fac.trajectory import Trajectory
+
+DPI = 120
+"""Resolution of saved PNGs [dots per inch]; a figure of ``w x h`` inches is ``120 w x 120 h``
+pixels."""
+
+PathLike = str | os.PathLike[str]
+
+
+def _figure(width: float, height: float) -> Figure:
+    """A figure of ``width x height`` inches on its own Agg canvas."""
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _finish(fig: Figure, path: PathLike | None) -> Figure:
+    """Save ``fig`` as a PNG at ``path`` (parent folders created) if given; return it."""
+    if path is not None:
+        target = pathlib.Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(target, dpi=DPI, format="png")
+    return fig
+
+
+def _check_trajectory(trajectory: object, name: str = "trajectory") -> Trajectory:
+    if not isinstance(trajectory, Trajectory):
+        raise InputError(f"{name} must be a Trajectory, got {type(trajectory).__name__}")
+    if trajectory.n_states == 0:
+        raise InputError(f"{name} has no states")
+    return trajectory
+
+
+def _check_rho(rho: object) -> float:
+    try:
+        value = float(rho)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(rho, bool) or not (math.isfinite(value) and value > 0):
+        raise InputError(f"rho must be a positive friction coefficient, got {rho!r}")
+    return value
+
+
+def _zero_line(ax: Axes) -> None:
+    ax.axhline(0.0, color="0.3", linewidth=0.8, linestyle="--", label="_zero")

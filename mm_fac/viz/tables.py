@@ -1,0 +1,187 @@
+"""Tables: the paper's Table 3 (base alone vs mobile manipulator) and the ``compare`` summary.
+
+- :class:`Table3`, :func:`table3`, :func:`table3_markdown`, :func:`plot_table3` -- Table 3,
+- :func:`first_zero_fac` -- the state where the base alone loses feasibility,
+- :func:`write_summary_table` -- Markdown and CSV for ``mm-fac compare``.
+"""
+
+from __future__ import annotations
+
+import csv
+import pathlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from mm_fac.errors import InputError
+from mm_fac.trajectory import Trajectory
+from mm_fac.viz._figure import PathLike, _check_rho, _check_trajectory, _figure, _finish, _zero_line
+
+
+# ---------------------------------------------------------------------------- Table 3
+@dataclass(frozen=True)
+class Table3:
+    """Table 3: the base alone vs the mobile manipulator at one state.
+
+    Attributes
+    ----------
+    rho : float
+        Friction coefficient [-].
+    base_min_normal, manipulator_min_normal : float
+        ``min_i N_i`` [N] (permanent contact needs it > 0).
+    base_max_slip, manipulator_max_slip : float
+        ``max_i (|T_i| - rho N_i)`` [N] (no slip needs it <= 0).
+    """
+
+    rho: float
+    base_min_normal: float
+    base_max_slip: float
+    manipulator_min_normal: float
+    manipulator_max_slip: float
+
+    def rows(self) -> list[tuple[str, float, float]]:
+        """``(case, min N_i, max(|T_i| - rho N_i))`` for the base, then the manipulator."""
+        return [("only robot base", self.base_min_normal, self.base_max_slip),
+                ("mobile manipulator", self.manipulator_min_normal, self.manipulator_max_slip)]
+
+
+def _normal_traction(forces: object, name: str) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(forces, Mapping):
+        missing = [k for k in ("normal", "traction") if k not in forces]
+        if missing:
+            raise InputError(f"{name} has no key(s) {missing}; give 'normal' and 'traction'")
+        pair = (forces["normal"], forces["traction"])
+    elif isinstance(forces, Sequence) and len(forces) == 2:
+        pair = (forces[0], forces[1])
+    else:
+        raise InputError(f"{name} must be (N, T) or {{'normal': N, 'traction': T}}, got "
+                         f"{type(forces).__name__}")
+    arrays = []
+    for label, value in zip(("N", "T"), pair, strict=True):
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} {label} must be 4 finite wheel forces [N], got shape "
+                             f"{arr.shape}")
+        arrays.append(arr)
+    return arrays[0], arrays[1]
+
+
+def first_zero_fac(trajectory: Trajectory) -> int | None:
+    """Index of the first state with FAC 0 (where the base alone loses feasibility), or None."""
+    zero = np.flatnonzero(_check_trajectory(trajectory).fac == 0)
+    return int(zero[0]) if zero.size else None
+
+
+def table3(base_only_forces: object, manipulator_forces: object, rho: float) -> Table3:
+    """Table 3 from the wheel forces of both systems at one state.
+
+    Parameters
+    ----------
+    base_only_forces, manipulator_forces
+        ``(N, T)``: (4,) normal and traction forces [N] (or a dict with keys ``"normal"``,
+        ``"traction"``), e.g. ``(traj.normal[k], traj.traction[k])`` at
+        ``k = first_zero_fac(base_traj)``.
+    rho
+        Friction coefficient [-], > 0.
+    """
+    rho = _check_rho(rho)
+    nb, tb = _normal_traction(base_only_forces, "base_only_forces")
+    nm, tm = _normal_traction(manipulator_forces, "manipulator_forces")
+    return Table3(float(rho), float(nb.min()), float(np.max(np.abs(tb) - rho * nb)),
+                  float(nm.min()), float(np.max(np.abs(tm) - rho * nm)))
+
+
+def table3_markdown(table: Table3) -> str:
+    """Table 3 as a Markdown table (forces to 4 significant digits)."""
+    lines = ["| case | min N_i [N] | max(\\|T_i\\| - rho N_i) [N] |", "| --- | ---: | ---: |"]
+    lines += [f"| {case} | {n:.4g} | {s:.4g} |" for case, n, s in table.rows()]
+    return "\n".join(lines) + "\n"
+
+
+def plot_table3(table: Table3, path: PathLike | None = None) -> Figure:
+    """Table 3 as grouped bars: ``min N_i`` and ``max(|T_i| - rho N_i)`` per system.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes with two bar containers (labels ``"only robot base"``, ``"mobile
+        manipulator"``), values annotated, a dashed zero line.
+    """
+    fig = _figure(6.0, 4.5)
+    ax = fig.add_subplot()
+    groups = np.arange(2)
+    width = 0.38
+    for i, (case, normal, slip) in enumerate(table.rows()):
+        bars = ax.bar(groups + (i - 0.5) * width, [normal, slip], width, color=f"C{i}",
+                      label=case)
+        ax.bar_label(bars, fmt="%.4g", fontsize="small")
+    _zero_line(ax)
+    ax.set_xticks(groups, ["min N_i", f"max(|T_i| - {table.rho:g} N_i)"])
+    ax.set(ylabel="force [N]", title="base alone vs mobile manipulator (Table 3)")
+    ax.legend(loc="best", fontsize="small")
+    return _finish(fig, path)
+
+
+# ---------------------------------------------------------------------------- compare table
+def _cell(value: object, key: str, row: int) -> Any:
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or isinstance(value, str | bool | int | float):
+        return value
+    raise InputError(f"rows[{row}][{key!r}] must be a str, number, bool or None, got "
+                     f"{type(value).__name__}")
+
+
+def _markdown_cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value).replace("|", "\\|")
+
+
+def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: PathLike,
+                        csv_path: PathLike) -> None:
+    """Write the ``mm-fac compare`` summary as Markdown and CSV.
+
+    Columns are the keys of the first row, in order; every row must have exactly these keys.
+    Markdown shows floats to 4 significant digits; the CSV keeps their full ``repr`` (it
+    parses back to the same float). ``None`` is an empty cell.
+
+    Parameters
+    ----------
+    rows
+        One dict per run, e.g. ``planner, arm, status, steps, path_length, planning_seconds,
+        min_normalized_fac, mean_normalized_fac, min_tipover_margin, min_N, max_T_minus_rhoN``.
+    markdown_path, csv_path
+        Output files (parent folders are created).
+    """
+    if isinstance(rows, Mapping) or not isinstance(rows, Sequence) or not rows:
+        raise InputError("rows must be a non-empty list of dicts (one per run)")
+    if not all(isinstance(row, Mapping) for row in rows):
+        raise InputError("every entry of rows must be a dict column -> value")
+    columns = [str(k) for k in rows[0]]
+    if not columns:
+        raise InputError("rows[0] has no columns")
+    table = []
+    for r, row in enumerate(rows):
+        keys = [str(k) for k in row]
+        if set(keys) != set(columns) or len(keys) != len(columns):
+            raise InputError(f"rows[{r}] has columns {keys}, expected {columns}")
+        table.append([_cell(row[k], k, r) for k in columns])
+    md = pathlib.Path(markdown_path)
+    csv_target = pathlib.Path(csv_path)
+    for target in (md, csv_target):
+        target.parent.mkdir(parents=True, exist_ok=True)
+    lines = ["| " + " | ".join(_markdown_cell(c) for c in columns) + " |",
+             "| " + " | ".join("---" for _ in columns) + " |"]
+    lines += ["| " + " | ".join(_markdown_cell(v) for v in values) + " |" for values in table]
+    md.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with csv_target.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(columns)
+        writer.writerows([["" if v is None else repr(v) if isinstance(v, float) else v
+                           for v in values] for values in table])
