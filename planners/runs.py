@@ -100,18 +100,18 @@ def run_plan(scenario: Scenario, planner: str | None = None, arm: str = "free",
 def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     """One row of the comparison table (also the ``mm-fac plan --json`` summary).
 
-    ``min_N`` and ``max_T_minus_rhoN`` are taken over the states the robot drove through with
-    a stable control: a run that ends with ``no_feasible_control`` has no control at its last
-    state, whose forces (at zero control) are left out; ``final_state_stable`` says whether
-    the last recorded row satisfies the constraints.
+    ``min_N`` and ``max_T_minus_rhoN`` are taken over the states with their applied
+    controls; a last state without any stable control (FAC 0, e.g. the end of a
+    ``no_feasible_control`` run) has only a zero control recorded, and its forces are left
+    out. ``final_state_stable`` says whether the last state has a stable control.
     """
     meta = trajectory.metadata
     rho = float(meta["settings"]["rho"])
     slip_all = np.abs(trajectory.traction) + np.abs(trajectory.lateral) - rho * trajectory.normal
     normal_all = trajectory.normal
-    final_stable = bool(normal_all[-1].min() >= 0 and slip_all[-1].max() <= 1e-9)
-    driven = slice(0, -1) if (trajectory.status == "no_feasible_control"
-                              and trajectory.n_states > 1) else slice(None)
+    final_stable = bool(trajectory.fac[-1] > 0)
+    driven = slice(0, -1) if (trajectory.fac[-1] == 0 and trajectory.n_states > 1) \
+        else slice(None)
     slip, normal = slip_all[driven], normal_all[driven]
     flat_tip = float(meta.get("flat_ground_tipover") or 0.0)
     return {
