@@ -40,7 +40,7 @@ from mm_fac.errors import InputError, PostureError
 from mm_fac.terrain import Terrain
 
 METHODS = ("exact", "closed-form")
-_QUADRATIC_STOP = 1e-8  # Newton converges quadratically: after such a step, error ~1e-15
+_QUADRATIC_STOP = 1e-6  # Newton converges quadratically: after such a step the error is ~1e-12
 _MAX_ITER = 40
 
 
