@@ -390,3 +390,16 @@ def test_unknown_arm_name() -> None:
 def test_base_with_movable_joint_rejected() -> None:
     with pytest.raises(RobotModelError, match=r"has movable joints \['arm_joint1', 'arm_joint2'\]"):
         load_base(urdf_path("paper_mobile_manipulator"))
+
+
+@pytest.mark.parametrize("name", ["paper_base", "paper_arm", "paper_mobile_manipulator"])
+def test_shipped_urdfs_validate_with_an_independent_parser(name: str) -> None:
+    """yourdfpy (a second URDF parser) accepts each file; its masses match Pinocchio's."""
+    import yourdfpy
+
+    urdf = yourdfpy.URDF.load(str(urdf_path(name)), build_scene_graph=False,
+                              load_meshes=False)
+    assert urdf.validate()
+    mass = sum(link.inertial.mass for link in urdf.robot.links if link.inertial is not None)
+    model = pin.buildModelFromUrdf(str(urdf_path(name)), pin.JointModelFreeFlyer())
+    assert mass == pytest.approx(pin.computeTotalMass(model), abs=1e-12)
