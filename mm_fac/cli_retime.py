@@ -33,16 +33,25 @@ def _positive_float(name: str, allow_zero: bool = False) -> Any:
 
 
 def _boundary(text: str) -> str | float:
-    if text in ("original", "rest", "free"):
+    if text in ("auto", "original", "rest", "free"):
         return text
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"must be original, rest, free or a path speed >= 0, got {text!r}") from None
+            f"must be auto, original, rest, free or a path speed >= 0, got {text!r}") from None
     if not (math.isfinite(value) and value >= 0):
         raise argparse.ArgumentTypeError(f"path speed must be finite and >= 0, got {text!r}")
     return value
+
+
+def _grid(text: str) -> str | int:
+    if text == "auto":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer or auto, got {text!r}") from None
 
 
 def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -64,14 +73,19 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         default=None, help="limit on |heading rate| [rad/s] (default: none)")
     parser.add_argument("--max-vdot", type=_positive_float("--max-vdot"), default=None,
                         help="limit on |vdot| [m/s^2] (default: none)")
-    parser.add_argument("--grid", type=int, default=100, metavar="N",
-                        help="grid points along the path (default: %(default)s)")
+    parser.add_argument("--grid", type=_grid, default="auto", metavar="N",
+                        help="grid points along the path, or auto: 4 per planned step, at "
+                        "least 100 (default: %(default)s)")
     parser.add_argument("--parameter", choices=("arclength", "time"), default="arclength",
                         help="path parameter s (default: %(default)s)")
-    parser.add_argument("--start", type=_boundary, default="original",
-                        help="start: original | rest | free | a path speed (default: original)")
-    parser.add_argument("--end", type=_boundary, default="original",
-                        help="end: original | rest | free | a path speed (default: original)")
+    parser.add_argument("--start", type=_boundary, default="auto",
+                        help="start: auto (planned speed if feasible, else the nearest feasible "
+                        "one) | original (planned, error if infeasible) | rest | free | a path "
+                        "speed (default: auto)")
+    parser.add_argument("--end", type=_boundary, default="auto",
+                        help="end: auto (planned speed if feasible, else the nearest feasible "
+                        "one) | original (planned, error if infeasible) | rest | free | a path "
+                        "speed (default: auto)")
     parser.add_argument("--check", choices=("toppra",), default=None,
                         help="cross-check the optimum with TOPP-RA (durations within 1 %%)")
     parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
@@ -91,7 +105,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         raise InputError(f"--out must end in .npz, got {args.out!r}")
     if out.exists() and not args.overwrite:
         raise TrajectoryFileError(f"{out} exists; pass --overwrite to replace it")
-    if args.grid < 3:
+    if args.grid != "auto" and args.grid < 3:
         raise InputError(f"--grid must be >= 3, got {args.grid}")
     if args.friction_scale > 1:
         raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
@@ -127,6 +141,8 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         payload["toppra_ratio"] = result.solution.duration / result.toppra.duration
     if figure:
         payload["figure"] = figure
+    if result.notes:
+        payload["notes"] = list(result.notes)
     if args.json:
         from mm_fac.cli import _print_json
 
@@ -145,5 +161,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     print(f"tightest   {tight['name']}: binds at {tight['count']} of "
           f"{result.problem.n_points} grid points, s in [{tight['s_first']:.3f}, "
           f"{tight['s_last']:.3f}] {unit}")
+    for note in result.notes:
+        print(f"note       {note}")
     print(f"written    {out}" + (f"; figure {figure}" if figure else ""))
     return 0

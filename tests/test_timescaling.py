@@ -166,6 +166,10 @@ def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
         if k < traj.n_steps:
             np.testing.assert_array_equal(u, traj.controls[k])
         assert np.all(smap.forces.margins(u) >= -TOL), k
+        if 0 < k < traj.n_steps:  # sdd is constant on each interval: the arriving one holds
+            sd, sdd = result.solution.sd, result.problem.controls(result.solution.x)
+            arriving = result.samples.control(k, sd[k], sdd[k - 1], len(u))
+            assert np.all(smap.forces.margins(arriving) >= -TOL), k
         normal, traction = smap.forces.normal(u), smap.forces.traction(u)
         lateral = smap.forces.lateral(u)
         assert np.all(normal >= n_min - TOL)
@@ -255,6 +259,103 @@ def test_infeasible_problem_raises(base, tmp_path):
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
                            failure_dir=tmp_path)
     assert info.value.problem_path.startswith(str(tmp_path))
+    # the message says where and which constraint, not just IPOPT's code: coasting uphill
+    # (vdot = -g sin 20 deg) needs no traction, standing still does
+    assert info.value.status == "infeasible-start"
+    assert "cannot be at rest at the start (s = 0)" in str(info.value)
+    assert "rho N" in str(info.value) and "IPOPT" not in str(info.value)
+    assert info.value.details["grid_points"] == [0]
+    with pytest.raises(timescaling.TimeScalingError, match="no timing of this path") as info:
+        timescaling.retime(planned, n_grid=11, start="free", end="free",
+                           limits=timescaling.Limits(friction_scale=0.1, max_speed=0.5,
+                                                     max_vdot=1.0), failure_dir=tmp_path)
+    assert info.value.status == "infeasible" and info.value.details["grid_points"]
+
+
+def _toy_problem(c_mid=-1.0):
+    """5 grid points, rows ``sdd <= 1``, ``-sdd <= 1``, ``x <= 4`` (``c`` of the first row at
+    point 2 set to ``c_mid``)."""
+    n = 5
+    a = np.tile([1.0, -1.0, 0.0], (n, 1))
+    b = np.tile([0.0, 0.0, 1.0], (n, 1))
+    c = np.tile([-1.0, -1.0, -4.0], (n, 1))
+    c[2, 0] = c_mid
+    return timescaling.TimeScalingProblem(np.linspace(0.0, 4.0, n), a, b, c,
+                                          ("+sdd", "-sdd", "speed"))
+
+
+def test_diagnosis_names_the_grid_point_and_row(tmp_path):
+    # at point 2: sdd <= -3 and sdd >= -1: no (sd, sdd) at all
+    problem = _toy_problem(c_mid=3.0).with_ends(np.nan, np.nan)
+    with pytest.raises(timescaling.TimeScalingError, match=r"grid point 2 \(s = 2\)") as info:
+        timescaling.solve_casadi(problem, failure_dir=tmp_path)
+    assert info.value.details["no_speed_points"] == [2]
+    assert "'+sdd'" in str(info.value) and "IPOPT" not in str(info.value)
+    # nan coefficients: named before any solver sees them
+    bad = _toy_problem()
+    bad.b[3, 1] = np.nan
+    with pytest.raises(timescaling.InputError, match=r"grid point 3 \(s = 3\).*-sdd"):
+        timescaling.solve_casadi(bad, failure_dir=tmp_path)
+
+
+def test_infeasible_end_speed_is_named_and_auto_clips_it(base, tmp_path):
+    # flat, 2 m from rest: the end speed is at most sqrt(2 a_max 2 m) ~ 4 m/s < 5 m/s planned
+    xs = np.linspace(0.0, 2.0, 11)
+    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
+                                np.zeros((11, 2)), xs / 5.0, default_grid(base), Settings())
+    with pytest.raises(timescaling.TimeScalingError, match=r"end speed sd = 5 is infeasible"
+                       r" at s = 2 given the start speed: the feasible end speed is sd in "
+                       r"\[0, 4\.0") as info:
+        timescaling.retime(planned, n_grid=21, start="rest", end="original",
+                           failure_dir=tmp_path)
+    assert info.value.status == "infeasible-end"
+    result = timescaling.retime(planned, n_grid=21, start="rest", check="toppra")
+    a_max = RHO * 9.81 / (1 + RHO)
+    assert result.solution.sd[-1] == pytest.approx(math.sqrt(2 * a_max * 2.0), rel=1e-4)
+    assert result.notes and "planned end speed sd = 5 is infeasible" in result.notes[0]
+    assert result.trajectory.metadata["timescaling"]["end_sd"] == pytest.approx(
+        result.solution.sd[-1])
+
+
+def test_rest_end_where_the_robot_cannot_stand_is_named(tmp_path):
+    # c > 0 at the last point for sd = 0: only a moving end (x >= 1) is stable there
+    problem = _toy_problem()
+    c = problem.c.copy()
+    a, b = problem.a.copy(), problem.b.copy()
+    a[-1, 2], b[-1, 2], c[-1, 2] = 0.0, -1.0, 1.0  # x >= 1 at the end
+    problem = timescaling.TimeScalingProblem(problem.gridpoints, a, b, c, problem.names)
+    with pytest.raises(timescaling.TimeScalingError,
+                       match=r"cannot be at rest at the end \(s = 4\).*'speed'") as info:
+        timescaling.solve_casadi(problem.with_ends(0.0, 0.0), failure_dir=tmp_path)
+    assert info.value.status == "infeasible-end"
+    assert info.value.details["feasible_sd"][0] == pytest.approx(1.0)
+
+
+def test_greedy_planned_path_casadi_and_toppra_agree():
+    # a real planner output: piecewise-constant controls, the spline's curvature changing from
+    # step to step. Imposing each grid point with its leaving control only, IPOPT zig-zagged
+    # sd(s) to a timing TOPP-RA's greedy pass could not follow (several % apart).
+    from planners.runs import run_plan
+    from planners.scenario import load_scenario
+
+    planned = run_plan(load_scenario("paper_base_1").with_planner(max_steps=20,
+                                                                  grid_points=20))
+    result = timescaling.retime(planned, check="toppra")
+    assert result.problem.n_points == 100  # auto grid: >= 4 per planned step, >= 100
+    assert result.solution.status == "optimal"
+    assert result.solution.duration == pytest.approx(result.toppra.duration, rel=2e-3)
+    # every grid point holds with the control arriving at it too (the old discretisation
+    # broke a wheel constraint by up to 8 N at 43 of the 98 interior points of this path)
+    from mm_fac.terrain import parse_terrain
+
+    robot, terrain = load_base(), parse_terrain(planned.metadata["terrain"])
+    settings = timescaling.settings_from_metadata(planned.metadata)
+    sd, sdd = result.solution.sd, result.problem.controls(result.solution.x)
+    for k in range(1, result.problem.n_points - 1, 7):
+        smap = settings.map(robot, terrain, result.samples.state(k, sd[k]))
+        for u in (result.samples.control(k, sd[k], sdd[k - 1], 2),
+                  result.samples.control(k, sd[k], sdd[k], 2)):
+            assert np.all(smap.forces.margins(u) >= -TOL), k
 
 
 def test_robot_from_metadata(base_path, arm_path):

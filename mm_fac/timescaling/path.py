@@ -112,6 +112,14 @@ class PathSpline:
         velocity = np.column_stack([v_s, hs, dq[:, 3:]])
         accel = np.column_stack([v_ss, hss, ddq[:, 3:]])
         slip = np.abs(lateral) / max(float(np.max(np.hypot(xs, ys))), 1e-12)
+        bad = ~(np.all(np.isfinite(velocity), axis=1) & np.all(np.isfinite(accel), axis=1)
+                & np.all(np.isfinite(q), axis=1))
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(
+                f"the path's derivatives are not finite at {int(bad.sum())} sample(s), first at "
+                f"s = {s[k]:.6g} (sample {k}: pitch = {pitch[k]:.4g} rad, "
+                f"velocity = {velocity[k].tolist()}, accel = {accel[k].tolist()})")
         return PathSamples(s=s, x=x, y=y, heading=heading, arm=q[:, 3:], velocity=velocity,
                            accel=accel, slip=slip)
 

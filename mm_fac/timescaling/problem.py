@@ -101,10 +101,35 @@ class TimeScalingProblem:
         sdd = np.diff(x) / (2.0 * np.diff(self.gridpoints))
         return np.concatenate([sdd, sdd[-1:]])
 
+    def arriving_controls(self, x: np.ndarray) -> np.ndarray:
+        """``sdd`` arriving at each grid point (interval ``i - 1``; the first the leaving one)."""
+        sdd = np.diff(x) / (2.0 * np.diff(self.gridpoints))
+        return np.concatenate([sdd[:1], sdd])
+
     def values(self, x: np.ndarray) -> np.ndarray:
-        """``a sdd + b x + c`` (N + 1, m): all <= 0 iff ``x = sd^2`` is feasible."""
+        """``max`` of ``a sdd + b x + c`` (N + 1, m) over the leaving and the arriving ``sdd``.
+
+        ``sdd`` is constant on each interval, so each grid point must hold with both of its
+        intervals' controls; all entries <= 0 iff ``x = sd^2`` is feasible.
+        """
         x = np.asarray(x, dtype=float)
-        return self.a * self.controls(x)[:, None] + self.b * x[:, None] + self.c
+        base = self.b * x[:, None] + self.c
+        return np.maximum(self.a * self.controls(x)[:, None],
+                          self.a * self.arriving_controls(x)[:, None]) + base
+
+    def check_finite(self) -> None:
+        """Raise :class:`InputError` naming the grid points and rows with nan/inf coefficients."""
+        bad = ~(np.isfinite(self.a) & np.isfinite(self.b) & np.isfinite(self.c))
+        if not np.all(np.isfinite(self.gridpoints)) or np.any(np.diff(self.gridpoints) <= 0):
+            raise InputError("the grid points must be finite and strictly increasing")
+        if np.any(bad):
+            points = np.flatnonzero(bad.any(axis=1))
+            k = int(points[0])
+            rows = [self.names[j] for j in np.flatnonzero(bad[k])]
+            raise InputError(
+                f"non-finite constraint coefficients at {points.size} grid point(s), first at "
+                f"grid point {k} (s = {self.gridpoints[k]:.6g}), rows {rows[:4]}"
+                + (" ..." if len(rows) > 4 else "") + f"; all: {points.tolist()[:20]}")
 
     def scaled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``a, b, c`` with each row divided by ``max(|a|, |b|, |c|)`` (same feasible set)."""
@@ -211,4 +236,6 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
         a = np.column_stack([a, *extra_a])
         b = np.column_stack([b, *extra_b])
         c = np.column_stack([c, *extra_c])
-    return TimeScalingProblem(gridpoints=samples.s.copy(), a=a, b=b, c=c, names=tuple(names))
+    problem = TimeScalingProblem(gridpoints=samples.s.copy(), a=a, b=b, c=c, names=tuple(names))
+    problem.check_finite()
+    return problem

@@ -19,13 +19,16 @@ from mm_fac.timescaling.problem import Limits, TimeScalingProblem, constraint_co
 from mm_fac.timescaling.solvers import (
     TimeScalingSolution,
     _save_failure,
+    feasible_range,
     solve_casadi,
     solve_toppra,
     traversal_times,
 )
 from mm_fac.trajectory import Trajectory
 
-BOUNDARY = ("original", "rest", "free")
+BOUNDARY = ("auto", "original", "rest", "free")
+GRID_PER_STEP = 4
+"""Default grid points per planned step (``n_grid="auto"``: at least 100)."""
 
 
 def robot_from_metadata(metadata: dict[str, Any]) -> Robot:
@@ -96,6 +99,7 @@ class RetimeResult:
     controls : (N + 1, n_u) controls at each grid point (the last one the arriving control;
         the trajectory's final row is zero by :class:`Trajectory`'s convention)
     planned_s, planned_sd : ``s`` and ``sd`` of the planned states (for plots)
+    notes : adjustments made to ``"auto"`` end speeds
     """
 
     trajectory: Trajectory
@@ -107,6 +111,8 @@ class RetimeResult:
     controls: np.ndarray
     planned_s: np.ndarray
     planned_sd: np.ndarray
+    notes: tuple[str, ...] = ()
+    """What ``"auto"`` ends changed (e.g. a planned end speed that is infeasible)."""
 
     def tightest(self) -> dict[str, Any]:
         """The constraint that binds at most grid points, and where.
@@ -115,8 +121,10 @@ class RetimeResult:
         ``s_last``, ``fraction`` of the grid, ``s_min_slack`` (where its scaled slack is least).
         """
         a, b, c = self.problem.scaled()
-        sdd = self.problem.controls(self.solution.x)
-        values = a * sdd[:, None] + b * self.solution.x[:, None] + c
+        x = self.solution.x
+        values = (np.maximum(a * self.problem.controls(x)[:, None],
+                             a * self.problem.arriving_controls(x)[:, None])
+                  + b * x[:, None] + c)
         active = np.argmax(values, axis=1)
         counts = np.bincount(active, minlength=len(self.problem.names))
         row = int(np.argmax(counts))
@@ -133,7 +141,7 @@ def _boundary_x(which: str, option: str | float, planned_sd: float) -> float:
         if not (np.isfinite(option) and option >= 0):
             raise InputError(f"{which} path speed must be >= 0, got {option!r}")
         return float(option) ** 2
-    if option == "original":
+    if option in ("original", "auto"):
         return max(planned_sd, 0.0) ** 2
     if option == "rest":
         return 0.0
@@ -142,10 +150,67 @@ def _boundary_x(which: str, option: str | float, planned_sd: float) -> float:
     raise InputError(f"{which} must be one of {BOUNDARY} or a path speed sd >= 0, got {option!r}")
 
 
+def _auto_ends(problem: TimeScalingProblem, start: str | float, end: str | float,
+               notes: list[str]) -> TimeScalingProblem:
+    """``"auto"`` ends: the planned speed if feasible, else the nearest feasible one.
+
+    The start is settled first (an ``"auto"`` end free meanwhile), then the end given that
+    start. A clipped speed is moved 1e-6 of the feasible range inside it, off the boundary.
+    If nothing is feasible the problem is returned as is, for :func:`solve_casadi`'s
+    diagnosis.
+    """
+    planned = {"start": problem.x_start, "end": problem.x_end}
+    ends = dict(planned)
+    if end == "auto":
+        ends["end"] = np.nan
+    for which, option in (("start", start), ("end", end)):
+        if option != "auto":
+            continue
+        idx = 0 if which == "start" else problem.n_points - 1
+        span = feasible_range(problem.with_ends(np.nan if which == "start" else ends["start"],
+                                                np.nan if which == "end" else ends["end"]),
+                              idx)
+        value = planned[which]
+        if span is None:
+            return problem
+        lo, hi = span
+        if lo - 1e-12 <= value <= hi + 1e-12:
+            ends[which] = value
+            continue
+        inside = 1e-6 * (hi - lo)
+        ends[which] = float(np.clip(value, lo + inside, hi - inside))
+        notes.append(f"planned {which} speed sd = {np.sqrt(value):.4g} is infeasible at "
+                     f"s = {problem.gridpoints[idx]:.4g} (feasible: sd in [{np.sqrt(lo):.4g}, "
+                     f"{np.sqrt(hi):.4g}]); using sd = {np.sqrt(ends[which]):.4g}")
+    return problem.with_ends(ends["start"], ends["end"])
+
+
+def _contact_context(robot: Robot, terrain: Terrain, samples: PathSamples,
+                     settings: Settings, error: TimeScalingError) -> str:
+    """Why the contact model fails at the diagnosed grid points (rank of ``A`` changes)."""
+    points = error.details.get("no_speed_points") or []
+    if not points:
+        return ""
+    k = int(points[0])
+    forces = settings.map(robot, terrain, samples.state(k, 0.0)).forces
+    neighbours = [j for j in (k - 1, k + 1) if 0 <= j < samples.n and j not in points]
+    ranks = [settings.map(robot, terrain, samples.state(j, 0.0)).forces.rank
+             for j in neighbours]
+    sigma = forces.singular_values
+    text = (f". The contact matrix A there has rank {forces.rank} (sigma_min / sigma_max = "
+            f"{sigma[-1] / sigma[0]:.4g}, rcond = {settings.rcond:g}); at rest its wheel "
+            f"forces are N = {np.round(forces.offset[4:8], 1).tolist()} N")
+    if ranks and any(r != forces.rank for r in ranks):
+        text += (f", while the neighbouring grid points have rank {ranks}: the truncated "
+                 "pseudo-inverse switches rank along the path, and the planned states on "
+                 "either side do not see it")
+    return text
+
+
 def retime(
     trajectory: Trajectory, robot: Robot | None = None, terrain: Terrain | None = None, *,
-    n_grid: int = 100, parameter: str = "arclength", limits: Limits | None = None,
-    start: str | float = "original", end: str | float = "original", check: str | None = None,
+    n_grid: int | str = "auto", parameter: str = "arclength", limits: Limits | None = None,
+    start: str | float = "auto", end: str | float = "auto", check: str | None = None,
     check_tolerance: float = 0.01, failure_dir: str | os.PathLike[str] | None = None,
     source: str | None = None,
 ) -> RetimeResult:
@@ -157,14 +222,19 @@ def retime(
         The planned trajectory (its metadata gives robot, terrain and settings if not passed).
     robot, terrain : optional
         Override what the metadata says.
-    n_grid : int
-        Grid points along ``s`` (>= 3).
+    n_grid : int or "auto"
+        Grid points along ``s`` (>= 3); ``"auto"``: :data:`GRID_PER_STEP` per planned step,
+        at least 100. The spline's curvature changes from step to step; a coarser grid
+        lets the discrete optimum depend on where its points fall.
     parameter : str
         Path parameter, ``"arclength"`` or ``"time"`` (:func:`path_from_trajectory`).
     limits : Limits, optional
         Margins, friction scale, speed and acceleration limits.
     start, end : str or float
-        ``"original"`` (the planned speed there), ``"rest"``, ``"free"``, or a path speed ``sd``.
+        ``"original"`` (the planned speed there, an error if it is infeasible), ``"auto"``
+        (the planned speed if feasible, else the nearest feasible speed; what was used is in
+        ``metadata["timescaling"]["start_sd"/"end_sd"]`` and :attr:`RetimeResult.notes`),
+        ``"rest"``, ``"free"``, or a path speed ``sd``.
     check : str, optional
         ``"toppra"``: also solve with TOPP-RA (:func:`solve_toppra`).
     check_tolerance : float
@@ -181,8 +251,9 @@ def retime(
     InputError
         Bad options, or a robot/terrain that cannot be rebuilt from the metadata.
     """
-    if not (isinstance(n_grid, int) and n_grid >= 3):
-        raise InputError(f"n_grid must be an integer >= 3, got {n_grid!r}")
+    if not (n_grid == "auto" or (isinstance(n_grid, int) and not isinstance(n_grid, bool)
+                                 and n_grid >= 3)):
+        raise InputError(f"n_grid must be an integer >= 3 or 'auto', got {n_grid!r}")
     if check not in (None, "toppra"):
         raise InputError(f"check must be None or 'toppra', got {check!r}")
     meta = trajectory.metadata
@@ -197,6 +268,8 @@ def retime(
                          f"robot {robot.name!r} has {robot.n_arm}")
     limits = Limits() if limits is None else limits
     path = path_from_trajectory(trajectory, parameter)
+    if n_grid == "auto":
+        n_grid = max(100, GRID_PER_STEP * (path.knots.size - 1) + 1)
     grid_s = np.linspace(0.0, path.length, n_grid)
     samples = path.sample(terrain, robot.wheel_offsets, grid_s)
     if not (settings.arm_mode == "free" and robot.has_arm):
@@ -205,7 +278,16 @@ def retime(
     planned_sd = planned_path_speed(trajectory, path, at_knots)
     problem = constraint_coefficients(robot, terrain, samples, settings, limits).with_ends(
         _boundary_x("start", start, planned_sd[0]), _boundary_x("end", end, planned_sd[-1]))
-    solution = solve_casadi(problem, failure_dir)
+    notes: list[str] = []
+    problem = _auto_ends(problem, start, end, notes)
+    try:
+        solution = solve_casadi(problem, failure_dir)
+    except TimeScalingError as error:
+        extra = _contact_context(robot, terrain, samples, settings, error)
+        if not extra:
+            raise
+        raise TimeScalingError(error.reason + extra, error.problem_path, error.status,
+                               error.details) from None
     checked = None
     if check == "toppra":
         checked = solve_toppra(problem.with_ends(solution.x[0], solution.x[-1]), failure_dir)
@@ -231,6 +313,10 @@ def retime(
                          "planner": meta.get("planner"), "file": source},
         "timescaling": {"n_grid": n_grid, "parameter": parameter, "limits": asdict(limits),
                         "start": start, "end": end, "duration": solution.duration,
+                        "start_sd": float(np.sqrt(problem.x_start))
+                        if np.isfinite(problem.x_start) else None,
+                        "end_sd": float(np.sqrt(problem.x_end))
+                        if np.isfinite(problem.x_end) else None, "notes": notes,
                         "max_slip": float(np.max(samples.slip)),
                         "toppra_duration": None if checked is None else checked.duration},
     }
@@ -245,4 +331,5 @@ def retime(
                                 metadata=info)
     return RetimeResult(trajectory=retimed, original_duration=trajectory.duration,
                         problem=problem, solution=solution, toppra=checked, samples=samples,
-                        controls=controls, planned_s=path.knots, planned_sd=planned_sd)
+                        controls=controls, planned_s=path.knots, planned_sd=planned_sd,
+                        notes=tuple(notes))

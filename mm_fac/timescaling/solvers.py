@@ -2,10 +2,18 @@ r"""Solvers of a :class:`~mm_fac.timescaling.problem.TimeScalingProblem`: CasADi
 
 **Solve.** With ``x = sd^2`` piecewise linear in ``s`` on the grid ``s_0 < ... < s_N``,
 ``sdd_i = (x_{i+1} - x_i) / (2 Delta_i)`` on interval ``i`` and the traversal time is
-``sum_i 2 Delta_i / (sqrt(x_i) + sqrt(x_{i+1}))``, convex in ``x``; the constraints at grid
-point ``i`` use ``(sdd_i, x_i)`` (the last point the arriving ``sdd_{N-1}``). CasADi + IPOPT
-minimise it (:func:`solve_casadi`); TOPP-RA's reachability analysis on the same
-coefficients is the independent cross-check (:func:`solve_toppra`).
+``sum_i 2 Delta_i / (sqrt(x_i) + sqrt(x_{i+1}))``, convex in ``x``. ``sdd_i`` is constant on
+interval ``i``, so its constraints hold at both of its ends: grid point ``i`` with
+``(sdd_i, x_i)`` and grid point ``i + 1`` with ``(sdd_i, x_{i+1})`` (every interior point
+with its leaving and its arriving control). Imposing only the leaving control lets the
+optimum zig-zag ``x`` from point to point (``sdd`` alternating in sign) to a timing the
+continuous path does not have, and TOPP-RA's greedy pass then disagrees with IPOPT.
+
+Before IPOPT, an LP (HiGHS) checks that some ``x`` is feasible (:func:`diagnose`); if none
+is, the error names the grid points and rows that cannot be met (the least total violation),
+and whether the requested start or end speed is the cause (with the feasible range).
+CasADi + IPOPT minimise the time (:func:`solve_casadi`); TOPP-RA's reachability analysis on
+the same coefficients is the independent cross-check (:func:`solve_toppra`).
 """
 
 from __future__ import annotations
@@ -76,24 +84,71 @@ def _save_failure(problem: TimeScalingProblem, failure_dir: str | os.PathLike[st
     return name
 
 
+def _interval_rows(problem: TimeScalingProblem) -> tuple[np.ndarray, ...]:
+    """Rows of each interval ``i`` over ``(sdd_i, x_i)``: its start point's and its end point's.
+
+    Returns ``(a, b, c)`` of shape ``(N, 2 m)`` (scaled, start rows first) and ``point``
+    ``(2 m,)``-offsets: column ``j < m`` is row ``j`` at point ``i``, ``j >= m`` row ``j - m``
+    at point ``i + 1``. Point ``i + 1`` with ``x_{i+1} = x_i + 2 Delta_i sdd_i`` gives
+    ``(a + 2 Delta_i b) sdd_i + b x_i + c``.
+    """
+    a, b, c = problem.scaled()
+    delta = np.diff(problem.gridpoints)[:, None]
+    return (np.hstack([a[:-1], a[1:] + 2 * delta * b[1:]]), np.hstack([b[:-1], b[1:]]),
+            np.hstack([c[:-1], c[1:]]))
+
+
+@dataclass(frozen=True)
+class _System:
+    """Scaled constraints as ``matrix @ x + offset <= 0``, each row's grid point and name."""
+
+    matrix: np.ndarray
+    offset: np.ndarray
+    point: np.ndarray
+    row: np.ndarray
+    arriving: np.ndarray
+    scale: np.ndarray
+    """Physical size of a unit of the scaled row ([N] for forces)."""
+
+
 def _linear_system(problem: TimeScalingProblem) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """Scaled constraints as ``M x + c <= 0`` over ``x`` (dropping constant rows)."""
+    system, constant_bad = _system(problem)
+    return system.matrix, system.offset, constant_bad
+
+
+def _system(problem: TimeScalingProblem) -> tuple[_System, list[int]]:
     a, b, c = problem.scaled()
-    n = problem.n_points
+    raw_scale = np.maximum(np.maximum(np.abs(problem.a), np.abs(problem.b)), np.abs(problem.c))
+    raw_scale = np.where(raw_scale > 0, raw_scale, 1.0)
+    n, m = problem.n_points, a.shape[1]
     delta = np.diff(problem.gridpoints)
-    blocks, offsets, constant_bad = [], [], []
+    blocks, offsets, points, rows, arriving, scales = [], [], [], [], [], []
+    constant_bad: list[int] = []
     for i in range(n):
-        j0, j1 = (i, i + 1) if i < n - 1 else (i - 1, i)
-        d = delta[j0]
-        block = np.zeros((a.shape[1], n))
-        block[:, j0] += -a[i] / (2 * d)
-        block[:, j1] += a[i] / (2 * d)
-        block[:, i] += b[i]
         varying = (np.abs(a[i]) > _CONST_ROW) | (np.abs(b[i]) > _CONST_ROW)
-        constant_bad += [i] if np.any(c[i][~varying] > 1e-12) else []
-        blocks.append(block[varying])
-        offsets.append(c[i][varying])
-    return np.vstack(blocks), np.concatenate(offsets), constant_bad
+        if np.any(c[i][~varying] > 1e-12):
+            constant_bad.append(i)
+        for j0, j1, arrive in ((i, i + 1, False), (i - 1, i, True)):
+            if j0 < 0 or j1 >= n:
+                continue
+            d = delta[j0]
+            block = np.zeros((m, n))
+            block[:, j0] += -a[i] / (2 * d)
+            block[:, j1] += a[i] / (2 * d)
+            block[:, i] += b[i]
+            # an arriving copy of a row without sdd duplicates the leaving one
+            keep = varying if not (arrive and i < n - 1) else \
+                varying & (np.abs(a[i]) > _CONST_ROW)
+            blocks.append(block[keep])
+            offsets.append(c[i][keep])
+            points.append(np.full(int(keep.sum()), i))
+            rows.append(np.flatnonzero(keep))
+            arriving.append(np.full(int(keep.sum()), arrive))
+            scales.append(raw_scale[i][keep])
+    system = _System(np.vstack(blocks), np.concatenate(offsets), np.concatenate(points),
+                     np.concatenate(rows), np.concatenate(arriving), np.concatenate(scales))
+    return system, constant_bad
 
 
 def _bounds(problem: TimeScalingProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -104,6 +159,155 @@ def _bounds(problem: TimeScalingProblem) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
+def _lp(cost: np.ndarray, system: _System, lower: np.ndarray, upper: np.ndarray) -> Any:
+    from scipy.optimize import linprog
+
+    return linprog(cost, A_ub=system.matrix, b_ub=-system.offset,
+                   bounds=list(zip(lower, upper, strict=True)), method="highs")
+
+
+def feasible_range(problem: TimeScalingProblem, index: int) -> tuple[float, float] | None:
+    """Least and largest feasible ``x = sd^2`` at grid point ``index`` (``None``: none)."""
+    system, constant_bad = _system(problem)
+    if constant_bad:
+        return None
+    lower, upper = _bounds(problem)
+    cost = np.zeros(problem.n_points)
+    cost[index] = 1.0
+    lo, hi = _lp(cost, system, lower, upper), _lp(-cost, system, lower, upper)
+    if lo.status != 0 or hi.status != 0:
+        return None
+    return float(lo.x[index]), float(hi.x[index])
+
+
+def _rest_rows(problem: TimeScalingProblem, i: int) -> str:
+    """The row that forbids rest at grid point ``i`` (the largest ``c``: the row at sd = 0)."""
+    c = problem.c[i]
+    j = int(np.argmax(c))
+    if c[j] <= 0:
+        return "standing still there is stable by itself"
+    a = problem.a[i, j]
+    need = ("no sdd helps (a = 0)" if abs(a) < 1e-12 else
+            f"it needs sdd {'>=' if a < 0 else '<='} {-c[j] / a:.4g}")
+    return (f"at sd = 0 the tightest row is {problem.names[j]!r} with c = {c[j]:+.4g} > 0 "
+            f"(unstable at rest with zero acceleration; {need})")
+
+
+def _end_message(problem: TimeScalingProblem, which: str, alone: bool
+                 ) -> tuple[str, dict[str, Any]] | None:
+    """Why the fixed ``which`` end speed is infeasible (``None`` if it is not the cause).
+
+    ``alone``: with the other end free too (the speed is infeasible whatever the other end),
+    else with the other end as requested.
+    """
+    idx = 0 if which == "start" else problem.n_points - 1
+    value = problem.x_start if which == "start" else problem.x_end
+    if not np.isfinite(value):
+        return None
+    if alone:
+        freed = problem.with_ends(np.nan, np.nan)
+    else:
+        freed = problem.with_ends(*((np.nan, problem.x_end) if which == "start"
+                                    else (problem.x_start, np.nan)))
+    span = feasible_range(freed, idx)
+    if span is None:
+        return None
+    lo, hi = span
+    if lo - 1e-9 * max(1.0, lo) <= value <= hi + 1e-9 * max(1.0, hi):
+        return None
+    s_end = float(problem.gridpoints[idx])
+    given = "" if alone else f" given the {'end' if which == 'start' else 'start'} speed"
+    details = {"grid_points": [idx], "which": which, "requested_sd": float(np.sqrt(value)),
+               "feasible_sd": [float(np.sqrt(lo)), float(np.sqrt(hi))]}
+    if value == 0.0:
+        message = (f"the robot cannot be at rest at the {which} (s = {s_end:.4g}){given}: "
+                   f"{_rest_rows(problem, idx)}; {which} speeds sd in "
+                   f"[{np.sqrt(lo):.4g}, {np.sqrt(hi):.4g}] are feasible (--{which} free / auto)")
+    else:
+        message = (f"the {which} speed sd = {np.sqrt(value):.4g} is infeasible at s = "
+                   f"{s_end:.4g}{given}: the feasible {which} speed is sd in "
+                   f"[{np.sqrt(lo):.4g}, {np.sqrt(hi):.4g}] (--{which} free / auto)")
+    return message, details
+
+
+def diagnose(problem: TimeScalingProblem) -> tuple[str, str, dict[str, Any]] | None:
+    """Why no ``x = sd^2`` satisfies ``problem`` (``None`` if one does).
+
+    Returns ``(status, message, details)``: ``status`` ``"infeasible-start"`` /
+    ``"infeasible-end"`` when the requested end speed is the cause (the message gives the
+    feasible range), else ``"infeasible"`` with the grid points, ``s`` and rows that cannot be
+    met at the timing violating them least (an elastic LP; violations in the rows' units).
+    """
+    problem.check_finite()
+    system, constant_bad = _system(problem)
+    s = problem.gridpoints
+    if constant_bad:
+        i = constant_bad[0]
+        j = int(np.argmax(problem.c[i]))
+        return ("infeasible", f"a speed-independent constraint is violated at grid point(s) "
+                f"{constant_bad[:10]} (s = {s[i]:.4g}): {problem.names[j]!r} with c = "
+                f"{problem.c[i, j]:+.4g} at any speed; no timing is feasible",
+                {"grid_points": [int(k) for k in constant_bad], "rows": [problem.names[j]]})
+    lower, upper = _bounds(problem)
+    if _lp(np.zeros(problem.n_points), system, lower, upper).status == 0:
+        return None
+    free = problem.with_ends(np.nan, np.nan)
+    if _lp(np.zeros(problem.n_points), system, *_bounds(free)).status == 0:
+        for which in ("start", "end"):
+            found = _end_message(problem, which, True)
+            if found is not None:
+                return (f"infeasible-{which}", found[0], found[1])
+        both = [(w, f) for w in ("end", "start")
+                if (f := _end_message(problem, w, False)) is not None]
+        if both:
+            which, (message, details) = both[0]
+            message = " or ".join(f[0] for _, f in both)
+            return (f"infeasible-{which}", message, details)
+        return ("infeasible-ends", "the start and end speeds are each feasible but not together "
+                "(the path is too short to change speed between them); free one end", {})
+    # elastic LP: least total (scaled) violation, on the problem with free ends
+    from scipy import sparse
+    from scipy.optimize import linprog
+
+    n, r = problem.n_points, system.matrix.shape[0]
+    lo_f, hi_f = _bounds(free)
+    res = linprog(np.concatenate([np.zeros(n), np.ones(r)]),
+                  A_ub=sparse.hstack([sparse.csr_matrix(system.matrix), -sparse.eye(r)]),
+                  b_ub=-system.offset,
+                  bounds=[*zip(lo_f, hi_f, strict=True), *[(0.0, None)] * r], method="highs")
+    mvc = max_velocity_curve(problem)
+    dead = np.flatnonzero(np.isnan(mvc))
+    details: dict[str, Any] = {"no_speed_points": [int(k) for k in dead]}
+    parts = []
+    if dead.size:
+        k = int(dead[0])
+        parts.append(f"at {dead.size} grid point(s) no speed and acceleration meets the "
+                     f"constraints at all, first at grid point {k} (s = {s[k]:.4g}); "
+                     + _rest_rows(problem, k))
+    if res.status == 0:
+        slack = res.x[n:] * system.scale
+        order = np.argsort(-slack)
+        order = order[slack[order] > 1e-7 * np.maximum(system.scale[order], 1.0)]
+        worst = []
+        for q in order[:5]:
+            worst.append({"grid_point": int(system.point[q]), "s": float(s[system.point[q]]),
+                          "row": problem.names[int(system.row[q])],
+                          "control": "arriving" if system.arriving[q] else "leaving",
+                          "violation": float(slack[q])})
+        details["violations"] = worst
+        details["grid_points"] = sorted({w["grid_point"] for w in worst})
+        if worst and not dead.size:
+            w = worst[0]
+            parts.append(f"the least-violating timing still breaks {w['row']!r} by "
+                         f"{w['violation']:.4g} at grid point {w['grid_point']} (s = "
+                         f"{w['s']:.4g}, {w['control']} sdd)" + (
+                             f"; also at s = {sorted({v['s'] for v in worst[1:]})[:4]}"
+                             if len(worst) > 1 else ""))
+    else:
+        details["grid_points"] = [int(k) for k in dead]
+    return ("infeasible", "no timing of this path is feasible: " + "; ".join(parts), details)
+
+
 def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str] | None = None,
                  ipopt_options: dict[str, Any] | None = None) -> TimeScalingSolution:
     """Minimise the traversal time over ``x = sd^2`` with IPOPT (convex; module docstring).
@@ -111,23 +315,25 @@ def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str
     Raises
     ------
     TimeScalingError
-        Infeasible or failed solve, or an unbounded problem (``x`` reaching :data:`X_MAX`:
-        give a speed limit); the problem is saved to ``failure_dir`` (default: the system's
-        temporary folder) and the message names the file.
+        Infeasible (the message says where and which constraint, from :func:`diagnose`) or
+        failed solve, or an unbounded problem (``x`` reaching :data:`X_MAX`: give a speed
+        limit); the problem is saved to ``failure_dir`` (default: the system's temporary
+        folder) and the message names the file.
     """
     import casadi as ca
 
-    matrix, offset, constant_bad = _linear_system(problem)
-    if constant_bad:
-        raise TimeScalingError(
-            f"a speed-independent constraint is violated at grid point(s) {constant_bad} "
-            f"(s = {problem.gridpoints[constant_bad[0]]:.4g}): no timing is feasible",
-            _save_failure(problem, failure_dir), "infeasible")
+    found = diagnose(problem)
+    if found is not None:
+        status, message, details = found
+        raise TimeScalingError(message, _save_failure(problem, failure_dir), status, details)
+    system, _ = _system(problem)
+    matrix, offset = system.matrix, system.offset
     lower, upper = _bounds(problem)
     n = problem.n_points
     x = ca.SX.sym("x", n)
     delta = np.diff(problem.gridpoints)
-    root = ca.sqrt(x + _SQRT_EPS)
+    # fmax: IPOPT relaxes the bound x >= 0 by bound_relax_factor, sqrt must stay real there
+    root = ca.sqrt(ca.fmax(x, 0.0) + _SQRT_EPS)
     objective = ca.sum1(2.0 * ca.DM(delta) / (root[:-1] + root[1:]))
     constraints = ca.mtimes(ca.sparsify(ca.DM(matrix)), x)
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -151,8 +357,8 @@ def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str
     violation = float(np.max(matrix @ values + offset, initial=0.0))
     if status is None or violation > 1e-6:
         raise TimeScalingError(
-            f"IPOPT failed: {return_status} (max scaled violation {violation:.3g})",
-            _save_failure(problem, failure_dir), return_status)
+            f"IPOPT failed: {return_status} (max scaled violation {violation:.3g}) although "
+            "an LP found a feasible timing", _save_failure(problem, failure_dir), return_status)
     if np.max(values) > 0.5 * X_MAX:
         raise TimeScalingError(
             "the re-timing is unbounded (sd^2 reached its cap): set a speed limit",
@@ -163,20 +369,23 @@ def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str
 
 
 def _toppra_rows(problem: TimeScalingProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Scaled rows for TOPP-RA, the last grid point's rows moved onto stage ``N - 1``.
+    """Each stage ``i``'s rows for TOPP-RA: those of its two grid points (:func:`_interval_rows`).
 
-    TOPP-RA constrains stages ``0..N-1`` only. The rows of point ``N`` with the arriving
-    ``sdd_{N-1}`` are linear in stage ``N - 1``'s ``(u, x)`` since ``x_N = x + 2 Delta u``:
-    ``(a_N + 2 Delta b_N) u + b_N x + c_N <= 0``. Other stages get inactive copies
-    (``0 u + 0 x - 1 <= 0``), so both solvers see the same discrete problem.
+    TOPP-RA constrains stages ``0..N-1`` over ``(u_i, x_i)``; stage ``i`` gets the rows of
+    point ``i`` and, through ``x_{i+1} = x_i + 2 Delta_i u_i``, those of point ``i + 1`` with
+    the same ``u_i``, so both solvers see the same discrete problem (stage ``N`` is inactive:
+    ``0 u + 0 x - 1 <= 0``). Rows are normalised to ``|(a, b)| = 1`` and speed-independent
+    rows made inactive (checked by :func:`diagnose`): toppra's seidel LP misjudges feasibility
+    with rows whose ``(a, b)`` are tiny next to ``c`` (a false "not controllable").
     """
-    a, b, c = problem.scaled()
-    delta = float(problem.gridpoints[-1] - problem.gridpoints[-2])
-    extra_a, extra_b, extra_c = np.zeros_like(a), np.zeros_like(b), -np.ones_like(c)
-    extra_a[-2] = a[-1] + 2 * delta * b[-1]
-    extra_b[-2] = b[-1]
-    extra_c[-2] = c[-1]
-    return (np.hstack([a, extra_a]), np.hstack([b, extra_b]), np.hstack([c, extra_c]))
+    a, b, c = _interval_rows(problem)
+    norm = np.hypot(a, b)
+    live = norm > _CONST_ROW
+    safe = np.where(live, norm, 1.0)
+    a, b, c = np.where(live, a / safe, 0.0), np.where(live, b / safe, 0.0), \
+        np.where(live, c / safe, -1.0)
+    pad = np.zeros((1, a.shape[1]))
+    return np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([c, pad - 1.0])
 
 
 def solve_toppra(problem: TimeScalingProblem,
@@ -185,7 +394,7 @@ def solve_toppra(problem: TimeScalingProblem,
 
     TOPP-RA needs both end speeds: a free start or end raises :class:`TimeScalingError`; fix
     it first (e.g. to the CasADi optimum with :meth:`TimeScalingProblem.with_ends`). The
-    last grid point's rows are imposed as in :func:`solve_casadi` (see :func:`_toppra_rows`).
+    grid points' rows are imposed as in :func:`solve_casadi` (see :func:`_toppra_rows`).
     """
     try:
         import toppra
