@@ -168,6 +168,14 @@ def closed_form(
     ``k_l = -g_x sin(heading) + g_y cos(heading)`` the slope to the left.
     """
     xb, yb, hb, offsets = _validate(x, y, heading, wheel_offsets)
+    z, roll, pitch = _closed_form_solution(terrain, offsets, xb, yb, hb)
+    return _posture(terrain, offsets, xb, yb, hb, z, roll, pitch, "closed-form")
+
+
+
+def _closed_form_solution(terrain: Terrain, offsets: np.ndarray, xb: np.ndarray, yb: np.ndarray,
+                          hb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(z, roll, pitch)`` of eq. 8 by least squares (see :func:`closed_form`)."""
     jet = terrain.jet(xb, yb)
     g, gx, gy = jet[..., 0], jet[..., 1], jet[..., 2]
     ch, sh = np.cos(hb), np.sin(hb)
@@ -181,7 +189,7 @@ def closed_form(
     rhs = g[..., None] - oz + k_f[..., None] * ox + k_l[..., None] * oy
     solution = (np.linalg.pinv(matrix) @ rhs[..., None])[..., 0]
     z, roll, pitch = solution[..., 0], solution[..., 1], solution[..., 2]
-    return _posture(terrain, offsets, xb, yb, hb, z, roll, pitch, "closed-form")
+    return z, roll, pitch
 
 
 def _posture(
@@ -304,9 +312,9 @@ def exact(
         If a wheel leaves an elevation map.
     """
     xb, yb, hb, offsets = _validate(x, y, heading, wheel_offsets)
-    start = closed_form(terrain, offsets, xb, yb, hb)
+    z0, roll0, pitch0 = _closed_form_solution(terrain, offsets, xb, yb, hb)
     p = np.stack([xb.ravel(), yb.ravel(), hb.ravel()], axis=-1)
-    q0 = np.stack([start.z.ravel(), start.roll.ravel(), start.pitch.ravel()], axis=-1)
+    q0 = np.stack([np.ravel(z0), np.ravel(roll0), np.ravel(pitch0)], axis=-1)
     q = _solve_exact(terrain, offsets, p, q0) if p.shape[0] else q0
     shape = xb.shape
     z, roll, pitch = (q[:, k].reshape(shape) for k in range(3))
