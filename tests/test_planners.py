@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mm_fac.cli import main
-from mm_fac.errors import InputError
+from mm_fac.errors import InputError, OutOfMapError
 from mm_fac.measures import Settings
 from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
@@ -91,11 +91,12 @@ def test_an_unreachable_goal_ends_with_a_status():
 
 
 def test_leaving_the_map_ends_with_out_of_map():
+    """Driving at 3 m/s toward an edge 0.4 m away: no control stops the wheels in time."""
     terrain = parse_terrain("dem:jacksboro,cell=0.3,zscale=0.0018,rows=150:190,cols=180:220")
-    config = PlannerConfig(max_steps=60, settings=Settings(contact_model="lateral"))
-    tr = plan(BASE, terrain, State(1.0, 5.0, np.pi, v=1.0), (0.8, 5.0), config)
-    assert tr.status in ("out_of_map", "reached")
-    with pytest.raises(Exception, match="outside the map"):
+    config = PlannerConfig(max_steps=60, v_max=5.0, settings=Settings(contact_model="lateral"))
+    tr = plan(BASE, terrain, State(1.0, 5.0, np.pi, v=3.0), (10.0, 5.0), config)
+    assert tr.status == "out_of_map" and "leaves the map" in tr.metadata["message"]
+    with pytest.raises(OutOfMapError, match="outside the map"):
         plan(BASE, terrain, State(1.0, 5.0, 0.0), (50.0, 5.0), config)
 
 
