@@ -106,7 +106,7 @@ def test_flat_ground_fac_matches_the_friction_box():
     for normal in (normal_front, normal_rear):
         for traction in (t_left, t_right):
             ok &= (normal >= -1e-9) & (np.abs(traction) <= 0.7 * normal + 1e-9)
-    assert state_fac(smap, grid) == pytest.approx(int(ok.sum()), abs=4)
+    assert state_fac(smap, grid) == int(ok.sum())  # no grid point lies within 1e-9 of an edge
 
 
 @pytest.mark.parametrize("model", ["paper", "lateral"])
