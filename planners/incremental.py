@@ -284,15 +284,20 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
 def _final_control(robot: Robot, current: Child, metric: Metric, grid: AccelerationGrid,
                    config: PlannerConfig) -> np.ndarray:
-    """The last state's row: the smallest (grid-scaled) stable control, or zero if none."""
+    """The last state's row: its smallest (grid-scaled) stable control.
+
+    Within the velocity limits if possible, else any stable one; zero if it has none.
+    """
     g_set, h_set = metric.candidate_set(current.smap)
     g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
-    options = fac.sample_feasible(np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim]),
-                                  grid, 4 * config.candidates, seed=config.seed)
-    if options.shape[0] == 0:
-        return np.zeros(g_set.shape[1])
-    scale = np.asarray(grid.upper) - np.asarray(grid.lower)
-    return options[int(np.argmin(np.linalg.norm(options / scale, axis=1)))]
+    for g_rows, h_rows in ((np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim])),
+                           (g_set, h_set)):
+        options = fac.sample_feasible(g_rows, h_rows, grid, 4 * config.candidates,
+                                      seed=config.seed)
+        if options.shape[0]:
+            scale = np.asarray(grid.upper) - np.asarray(grid.lower)
+            return options[int(np.argmin(np.linalg.norm(options / scale, axis=1)))]
+    return np.zeros(g_set.shape[1])
 
 
 def _at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:

@@ -15,7 +15,7 @@ from mm_fac.terrain import Plane, parse_terrain
 from mm_fac.trajectory import Trajectory, TrajectoryFileError
 from planners.incremental import PlannerConfig, limit_rows, plan
 from planners.metrics import surface_distance
-from planners.runs import run_plan
+from planners.runs import robot_and_start, run_plan
 from planners.scenario import list_scenarios, load_scenario
 
 BASE = load_base()
@@ -159,3 +159,14 @@ def test_cli_plan_errors(tmp_path, capsys):
     assert code(["plan", "--scenario", "paper_base_1", "--arm", "wobbly", "--out",
                  str(tmp_path / "a.npz")]) == 2
     assert "arm must be" in capsys.readouterr().err
+
+
+def test_final_row_is_a_stable_control_when_one_exists():
+    """The arm locked forward-up reaches the goal at a state whose stable controls all break
+    a velocity limit: the last row is still one of them, not an unstable zero."""
+    scenario = load_scenario("paper_mobile_manipulator")
+    tr = run_plan(scenario, "fac", "locked:0,45")
+    robot, _, settings, _ = robot_and_start(scenario, "locked:0,45")
+    last = settings.map(robot, scenario.terrain(), tr.state(tr.n_states - 1))
+    assert tr.status == "reached" and tr.fac[-1] > 0
+    assert last.forces.feasible(tr.controls[-1])
