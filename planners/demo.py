@@ -12,17 +12,21 @@ import pathlib
 import time
 
 from planners.compare import Comparison, compare
-from planners.scenario import load_scenario
+from planners.scenario import Scenario, load_scenario
 
 DEMO_SCENARIO = "paper_mobile_manipulator"
 DEMO_DIR = "mm-fac-demo"
 
 
 def run_demo(out_dir: str | pathlib.Path = DEMO_DIR, quiet: bool = False,
-             overwrite: bool = True, html: bool = True) -> tuple[Comparison, float]:
-    """Run the demo into ``out_dir``; returns the comparison and the wall time [s]."""
+             overwrite: bool = True, html: bool = True,
+             scenario: Scenario | None = None) -> tuple[Comparison, float]:
+    """Run the demo into ``out_dir``; returns the comparison and the wall time [s].
+
+    ``scenario`` defaults to the shipped ``paper_mobile_manipulator``.
+    """
     began = time.perf_counter()
-    scenario = load_scenario(DEMO_SCENARIO)
+    scenario = scenario or load_scenario(DEMO_SCENARIO)
     out = pathlib.Path(out_dir)
     comparison = compare(scenario, out, quiet=quiet, overwrite=overwrite, locked=True,
                          runs=("free", "base"))

@@ -55,3 +55,15 @@ def test_compare_locked(tmp_path):
     np.testing.assert_allclose(locked.arm_angles, np.radians([90.0, 0.0])[None, :].repeat(
         locked.n_states, 0))
     assert np.all(locked.arm_rates == 0)
+
+
+def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
+    from planners.demo import run_demo
+
+    scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
+    result, seconds = run_demo(tmp_path, quiet=True, scenario=scenario)
+    names = {f.name for f in result.files}
+    assert {"paths.png", "stability.png", "fac_along_free_arm.png", "table3.md", "summary.md",
+            "view.html", "fac_free_X_m0.npz", "fac_base_X_v.npz"} <= names
+    page = (tmp_path / "view.html").read_text()
+    assert "fac_free_X_m0" in page and "fac_base_X_v" in page and seconds > 0
