@@ -80,32 +80,44 @@ def base_wrench(robot: Robot, motion: BaseMotion) -> Wrench:
     return rigid_body_wrench(robot.base_mass, robot.base_inertia, motion)
 
 
-def _arm_accel_map(state: State, n_u: int) -> tuple[np.ndarray, np.ndarray]:
-    """Arm joint accelerations ``phi_ddot = offset + gain @ u`` (controls 2.. are the arm's)."""
-    n_arm = state.n_arm
-    gain = np.zeros((n_arm, n_u))
-    if n_u >= 2 + n_arm:
-        gain[:, 2:2 + n_arm] = np.eye(n_arm)
-    return np.zeros(n_arm), gain
-
-
-def _free_flyer_motion(
-    rotation: np.ndarray, velocity: np.ndarray, omega: np.ndarray, accel_offset: np.ndarray,
-    accel_gain: np.ndarray, alpha_offset: np.ndarray, alpha_gain: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pinocchio free-flyer velocity and affine acceleration from W-frame quantities.
+def _free_flyer_motion(motion: BaseMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pinocchio free-flyer velocity and affine acceleration of the chassis motion.
 
     Pinocchio's free-flyer velocity is ``(R^T v, R^T Omega)`` (local frame) and its
     acceleration the derivative of that: linear part ``R^T a - (R^T Omega) x (R^T v)``.
     """
-    rt = rotation.T
-    v_local, w_local = rt @ velocity, rt @ omega
-    lin_offset = rt @ accel_offset - cross(w_local, v_local)
+    rt = motion.rotation.T
+    v_local, w_local = rt @ motion.com_velocity, rt @ motion.angular_velocity
+    lin_offset = rt @ motion.com_accel_offset - cross(w_local, v_local)
     return (
         np.concatenate([v_local, w_local]),
-        np.concatenate([lin_offset, rt @ alpha_offset]),
-        np.vstack([rt @ accel_gain, rt @ alpha_gain]),
+        np.concatenate([lin_offset, rt @ motion.angular_accel_offset]),
+        np.vstack([rt @ motion.com_accel_gain, rt @ motion.angular_accel_gain]),
     )
+
+
+def _free_flyer_wrench(model: pin.Model, q: np.ndarray, arm_v: np.ndarray,
+                       motion: BaseMotion, state: State) -> Wrench:
+    """RNEA wrench at the free-flyer of ``model`` moving with the chassis, in W (affine).
+
+    ``q`` holds the arm angles already; the free-flyer pose is set from ``motion``; ``arm_v``
+    are the velocity indices of the arm joints (arm accelerations are controls 2..).
+    """
+    n_u = motion.n_controls
+    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion(motion)
+    q = q.copy()
+    q[:3] = motion.com_position
+    q[3:7] = pin.Quaternion(motion.rotation).coeffs()
+    v = np.zeros(model.nv)
+    a_offset = np.zeros(model.nv)
+    a_gain = np.zeros((model.nv, n_u))
+    v[:6], a_offset[:6], a_gain[:6] = v_ff, a_ff_offset, a_ff_gain
+    if arm_v.size:
+        v[arm_v] = state.arm_rates
+        if n_u >= 2 + state.n_arm:
+            a_gain[arm_v, 2:2 + state.n_arm] = np.eye(state.n_arm)
+    tau0, gain_local = _rnea_affine(model, q, v, a_offset, a_gain)
+    return Wrench(_to_world(motion.rotation, tau0), _to_world(motion.rotation, gain_local))
 
 
 def _rnea_affine(model: pin.Model, q: np.ndarray, v: np.ndarray, a_offset: np.ndarray,
@@ -139,33 +151,14 @@ def required_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrench:
     chassis CoM), in B, that produces the motion under gravity; rotated to W it is ``D``.
     """
     _check(robot, state)
-    n_u = motion.n_controls
-    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion(
-        motion.rotation, motion.com_velocity, motion.angular_velocity, motion.com_accel_offset,
-        motion.com_accel_gain, motion.angular_accel_offset, motion.angular_accel_gain)
-    arm_offset, arm_gain = _arm_accel_map(state, n_u)
-    model = robot.model
-    q = robot.configuration(state.arm_angles)
-    q[:3] = motion.com_position
-    q[3:7] = pin.Quaternion(motion.rotation).coeffs()
-    v = np.zeros(model.nv)
-    v[:6] = v_ff
-    a_offset = np.zeros(model.nv)
-    a_offset[:6] = a_ff_offset
-    a_gain = np.zeros((model.nv, n_u))
-    a_gain[:6] = a_ff_gain
-    if robot.has_arm:
-        idx_v = _arm_v_indices(robot)
-        v[idx_v] = state.arm_rates
-        a_offset[idx_v] = arm_offset
-        a_gain[idx_v] = arm_gain
-    tau0, gain_local = _rnea_affine(model, q, v, a_offset, a_gain)
-    return Wrench(_to_world(motion.rotation, tau0), _to_world(motion.rotation, gain_local))
+    return _free_flyer_wrench(robot.model, robot.configuration(state.arm_angles),
+                              _arm_v_indices(robot), motion, state)
 
 
 def _arm_v_indices(robot: Robot) -> np.ndarray:
     model = robot.model
-    return np.array([model.joints[model.getJointId(n)].idx_v for n in robot.arm_joint_names])
+    return np.array([model.joints[model.getJointId(n)].idx_v for n in robot.arm_joint_names],
+                    dtype=int)
 
 
 @lru_cache(maxsize=16)
@@ -193,16 +186,6 @@ def arm_reaction_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrenc
     if not robot.has_arm:
         return Wrench(np.zeros(6), np.zeros((6, n_u)))
     floating = _floating_arm(robot)
-    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion(
-        motion.rotation, motion.com_velocity, motion.angular_velocity, motion.com_accel_offset,
-        motion.com_accel_gain, motion.angular_accel_offset, motion.angular_accel_gain)
-    arm_offset, arm_gain = _arm_accel_map(state, n_u)
     q = pin.neutral(floating)
-    q[:3] = motion.com_position
-    q[3:7] = pin.Quaternion(motion.rotation).coeffs()
     q[7:] = state.arm_angles
-    v = np.concatenate([v_ff, state.arm_rates])
-    a_offset = np.concatenate([a_ff_offset, arm_offset])
-    a_gain = np.vstack([a_ff_gain, arm_gain])
-    tau0, gain_local = _rnea_affine(floating, q, v, a_offset, a_gain)
-    return Wrench(_to_world(motion.rotation, tau0), _to_world(motion.rotation, gain_local))
+    return _free_flyer_wrench(floating, q, 6 + np.arange(robot.n_arm), motion, state)

@@ -131,8 +131,8 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
     along = {"mobile manipulator": free.normalized_fac,
              "base alone on the same states": fac_along(base, terrain, free, base_settings)}
     if locked and scenario.locked_configurations:
-        robot, _, locked_settings, _ = robot_and_start(
-            scenario, "locked:" + ",".join("0" for _ in range(scenario.robot().n_arm)))
+        robot = scenario.robot()
+        locked_settings = replace(scenario.planner.settings, arm_mode="locked")
         for name, angles in scenario.locked_configurations.items():
             along[f"locked {name}"] = fac_along(robot, terrain, free, locked_settings, angles)
     plots.plot_locked_sweep(along, path=out / "fac_along_free_arm.png")

@@ -5,8 +5,8 @@ grid (never a coarse sub-grid: thin feasible sets, DESIGN.md), integrate the evo
 (eq. 16 with DESIGN's unicycle, plus the arm) for ``dt`` with each, score every child with the
 metric (eq. 35 for ``fac``), keep the best, repeat until the goal region is reached.
 
-It always ends, with a status: ``reached``, ``no_feasible_control`` (the feasible set of the
-current state is empty, or every child breaks a velocity or joint limit), ``max_steps`` or
+It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
+current state keeps the velocity and joint limits), ``max_steps`` or
 ``out_of_map`` (every child leaves the map).
 """
 
@@ -149,18 +149,12 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: in
     return np.array(rows), np.array(bounds)
 
 
-def _within_limits(robot: Robot, state: State, config: PlannerConfig) -> bool:
-    if not (config.v_min - 1e-12 <= state.v <= config.v_max + 1e-12):
-        return False
-    if abs(state.heading_rate) > config.heading_rate_max + 1e-12:
-        return False
-    if robot.has_arm:
-        if np.any(state.arm_angles < robot.arm_lower) or np.any(state.arm_angles >
-                                                                 robot.arm_upper):
-            return False
-        if np.any(np.abs(state.arm_rates) > robot.arm_velocity_limit):
-            return False
-    return True
+def candidate_rows(robot: Robot, metric: Metric, current: Child, config: PlannerConfig
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The metric's feasible set at ``current`` intersected with the limits after one step."""
+    g_set, h_set = metric.candidate_set(current.smap)
+    g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
+    return np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim])
 
 
 class _Evaluator:
@@ -184,10 +178,13 @@ class _Evaluator:
         if self.metric.needs_fac:
             count = self.count(smap)
             normalized = count / self.flat_fac if self.flat_fac else 0.0
-        tip = smap.tipover_margin(np.zeros(smap.n_controls))
+        tip = None
+        if self.metric.needs_tipover:
+            margin = smap.tipover_margin(np.zeros(smap.n_controls))
+            tip = margin / self.flat_tip if self.flat_tip else 0.0
         origin = lookahead_point(state, self.lookahead, self.terrain.bounds)
         return Child(state, smap, surface_distance(self.terrain, origin, self.goal),
-                     count, normalized, tip / self.flat_tip if self.flat_tip else 0.0)
+                     count, normalized, tip)
 
 
 def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
@@ -219,10 +216,8 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         if _at_goal(current.state, goal, config.goal_radius):
             status, message = "reached", f"goal reached in {step} steps"
             break
-        g_set, h_set = metric.candidate_set(current.smap)
-        g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
-        candidates = fac.sample_feasible(np.vstack([g_set, g_lim]), np.concatenate([
-            h_set, h_lim]), grid, config.candidates, seed=config.seed + step)
+        candidates = fac.sample_feasible(*candidate_rows(robot, metric, current, config), grid,
+                                         config.candidates, seed=config.seed + step)
         if candidates.shape[0] == 0:
             status = "no_feasible_control"
             message = (f"no stable control within the velocity limits at step {step}, state "
@@ -234,14 +229,10 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                                               candidates, config.dt)
         except OutOfMapError:
             next_states = _integrate_each(terrain, robot, current.state, candidates, config.dt)
-        options = [(u, s) for u, s in zip(candidates, next_states, strict=True)
-                   if s is not None and _within_limits(robot, s, config)]
-        if not any(s is not None for s in next_states):
-            status, message = "out_of_map", f"every candidate leaves the map at step {step}"
-            break
+        # the limits hold by construction (linear rows of the candidate set, exact for a step)
+        options = [(u, s) for u, s in zip(candidates, next_states, strict=True) if s is not None]
         if not options:
-            status = "no_feasible_control"
-            message = f"every candidate breaks a velocity or joint limit at step {step}"
+            status, message = "out_of_map", f"every candidate leaves the map at step {step}"
             break
         children = []
         try:
@@ -288,16 +279,14 @@ def _final_control(robot: Robot, current: Child, metric: Metric, grid: Accelerat
 
     Within the velocity limits if possible, else any stable one; zero if it has none.
     """
-    g_set, h_set = metric.candidate_set(current.smap)
-    g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
-    for g_rows, h_rows in ((np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim])),
-                           (g_set, h_set)):
+    for g_rows, h_rows in (candidate_rows(robot, metric, current, config),
+                           metric.candidate_set(current.smap)):
         options = fac.sample_feasible(g_rows, h_rows, grid, 4 * config.candidates,
                                       seed=config.seed)
         if options.shape[0]:
             scale = np.asarray(grid.upper) - np.asarray(grid.lower)
             return options[int(np.argmin(np.linalg.norm(options / scale, axis=1)))]
-    return np.zeros(g_set.shape[1])
+    return np.zeros(current.smap.n_controls)
 
 
 def _at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:

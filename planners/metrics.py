@@ -86,8 +86,8 @@ class Child:
         FAC (None when the metric does not need it).
     normalized_fac : float or None
         FAC / flat-ground FAC (None when the metric does not need it).
-    normalized_tipover : float
-        Force-angle margin at zero control / flat-ground value.
+    normalized_tipover : float or None
+        Force-angle margin at zero control / flat-ground value (None when not needed).
     """
 
     state: State
@@ -95,7 +95,7 @@ class Child:
     distance: float
     fac: int | None
     normalized_fac: float | None
-    normalized_tipover: float
+    normalized_tipover: float | None
 
 
 class Metric(ABC):
@@ -103,6 +103,7 @@ class Metric(ABC):
 
     name: str = ""
     needs_fac: bool = False
+    needs_tipover: bool = False
 
     def candidate_set(self, smap: StabilityMap) -> tuple[np.ndarray, np.ndarray]:
         """The linear feasible set ``(G, h)`` the candidate controls are drawn from."""
@@ -136,12 +137,13 @@ class TipoverMetric(Metric):
     """``M = tip-over margin / d`` with tip-over feasibility (Figs. 6-8)."""
 
     name = "tipover"
+    needs_tipover = True
 
     def candidate_set(self, smap: StabilityMap) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
         return smap.tipover_G, smap.tipover_h
 
     def score(self, child: Child) -> float:  # noqa: D102
-        return child.normalized_tipover / max(child.distance, 1e-9)
+        return float(child.normalized_tipover or 0.0) / max(child.distance, 1e-9)
 
 
 METRICS: dict[str, type[Metric]] = {m.name: m for m in (FacMetric, DistanceMetric,

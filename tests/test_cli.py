@@ -91,8 +91,11 @@ def test_fac_json_fast_equals_brute(capsys):
     assert brute["method"] == "brute"
 
 
-def test_fac_flat_ground_is_normalised_to_one(capsys):
-    out = _json(capsys, ["fac", "--terrain", "flat", "--no-arm", "--json"])
+def test_fac_flat_ground_is_invariant_under_moves_and_turns(capsys):
+    """Flat ground at rest anywhere, facing anywhere, has the reference FAC (normalised 1)."""
+    out = _json(capsys, ["fac", "--terrain", "flat", "--no-arm", "--x", "3.5", "--y", "-2",
+                         "--heading-deg", "127", "--json"])
+    assert out["count"] == out["flat_ground_count"] == 3408  # the hand count, test_fac_states
     assert out["normalized"] == 1.0 and out["grid_points"] == 10_000
 
 
