@@ -20,14 +20,17 @@ from mm_fac.errors import MmFacError
 EXIT_BAD_INPUT = 2
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line on stderr and exit code 2."""
 
     def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line and exit with :data:`EXIT_BAD_INPUT`."""
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def _finite_float(name: str) -> Callable[[str], float]:
+def finite_float(name: str) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number; errors name the option ``name``."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -47,11 +50,11 @@ def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
                         help="terrain spec: plane:slope_deg=..,dir_deg=.. | "
                              "sinusoid:A=..,a=..,B=..,b=.. | dem:PATH[,...] | dem:jacksboro[,...] "
                              "(default: %(default)s)")
-    parser.add_argument("--x", type=_finite_float("--x"), default=None,
+    parser.add_argument("--x", type=finite_float("--x"), default=None,
                         help="chassis CoM x [m] (default: the terrain's centre, or 0)")
-    parser.add_argument("--y", type=_finite_float("--y"), default=None,
+    parser.add_argument("--y", type=finite_float("--y"), default=None,
                         help="chassis CoM y [m] (default: the terrain's centre, or 0)")
-    parser.add_argument("--heading-deg", type=_finite_float("--heading-deg"), default=0.0,
+    parser.add_argument("--heading-deg", type=finite_float("--heading-deg"), default=0.0,
                         help="heading [deg] from W's x axis, counter-clockwise (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -81,7 +84,7 @@ def _cmd_posture(args: argparse.Namespace) -> int:
         for i, name in enumerate(base.wheel_names)
     ]
     if args.json:
-        _print_json({"x": x, "y": y, "heading": heading, "z": float(result.z),
+        print_json({"x": x, "y": y, "heading": heading, "z": float(result.z),
                      "roll": float(result.roll), "pitch": float(result.pitch),
                      "method": result.method, "terrain": terrain.spec, "wheels": wheels})
         return 0
@@ -98,7 +101,9 @@ def _cmd_posture(args: argparse.Namespace) -> int:
     return 0
 
 
-def _float_list(name: str) -> Callable[[str], list[float]]:
+def float_list(name: str) -> Callable[[str], list[float]]:
+    """An argparse ``type`` for comma-separated finite numbers; errors name ``name``."""
+
     def parse(text: str) -> list[float]:
         try:
             values = [float(v) for v in text.split(",") if v.strip()]
@@ -116,32 +121,36 @@ def _float_list(name: str) -> Callable[[str], list[float]]:
 def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     """Pose, speeds, robot and stability-model arguments of the one-state commands."""
     add_pose_arguments(parser)
-    parser.add_argument("--v", type=_finite_float("--v"), default=0.0,
+    parser.add_argument("--v", type=finite_float("--v"), default=0.0,
                         help="speed along the chassis forward axis [m/s] (default: 0)")
-    parser.add_argument("--heading-rate", type=_finite_float("--heading-rate"), default=0.0,
+    parser.add_argument("--heading-rate", type=finite_float("--heading-rate"), default=0.0,
                         help="heading rate [rad/s] (default: 0)")
     parser.add_argument("--arm", default="paper",
                         help="arm: paper (default), none, an example-robot-data arm "
                              "(z1, ur5, asr_twodof, panda) or a URDF path")
     parser.add_argument("--no-arm", action="store_true", help="the base alone (= --arm none)")
-    parser.add_argument("--arm-deg", type=_float_list("--arm-deg"), default=None,
+    parser.add_argument("--arm-deg", type=float_list("--arm-deg"), default=None,
                         help="arm joint angles [deg], comma-separated (default: home)")
-    parser.add_argument("--arm-rate", type=_float_list("--arm-rate"), default=None,
+    parser.add_argument("--arm-rate", type=float_list("--arm-rate"), default=None,
                         help="arm joint rates [rad/s], comma-separated (default: 0)")
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
                         help="free: arm accelerations are controls; locked: fixed at 0")
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default="paper",
                         help="contact model of DESIGN.md (default: paper)")
-    parser.add_argument("--rho", type=_finite_float("--rho"), default=0.7,
+    parser.add_argument("--rho", type=finite_float("--rho"), default=0.7,
                         help="friction coefficient (default: 0.7)")
-    parser.add_argument("--rcond", type=_finite_float("--rcond"), default=1e-2,
+    parser.add_argument("--rcond", type=finite_float("--rcond"), default=1e-2,
                         help="pseudo-inverse cut-off relative to sigma_max (default: 1e-2)")
 
 
 def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
-    """Robot, terrain, state and settings from parsed state arguments."""
+    """Robot, terrain, state and contact model from parsed state arguments.
+
+    ``--arm-mode locked`` holds the arm at ``--arm-deg``: the robot is then
+    :meth:`Robot.locked` and the state has no arm joints.
+    """
+    from mm_fac.contact import ContactModel
     from mm_fac.errors import InputError
-    from mm_fac.measures import Settings
     from mm_fac.robot import load_robot
     from mm_fac.state import State
 
@@ -155,17 +164,20 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         if len(values) != n_arm:
             raise InputError(f"{name} needs {n_arm} values for robot {robot.name!r}, "
                              f"got {len(values)}")
+    if robot.has_arm and args.arm_mode == "locked":
+        if any(r != 0 for r in rates):
+            raise InputError(f"a locked arm has zero joint rates; got --arm-rate {rates}")
+        robot, angles, rates = robot.locked(angles), [], []
     state = State(x, y, heading, args.v, args.heading_rate, arm_angles=angles, arm_rates=rates)
-    arm_mode = args.arm_mode if robot.has_arm else "locked"
-    settings = Settings(args.contact_model, args.rho, args.rcond, arm_mode)
-    return robot, terrain, state, settings
+    return robot, terrain, state, ContactModel(args.contact_model, args.rho, args.rcond)
 
 
 def _cmd_forces(args: argparse.Namespace) -> int:
     from mm_fac.errors import InputError
+    from mm_fac.stability import stability_map
 
-    robot, terrain, state, settings = resolve_state(args)
-    smap = settings.map(robot, terrain, state)
+    robot, terrain, state, contact = resolve_state(args)
+    smap = stability_map(robot, terrain, state, contact)
     n_u = smap.n_controls
     arm_accel = args.arm_accel if args.arm_accel is not None else [0.0] * (n_u - 2)
     if len(arm_accel) != n_u - 2:
@@ -178,17 +190,17 @@ def _cmd_forces(args: argparse.Namespace) -> int:
         "N": forces.normal(u).tolist(), "T": forces.traction(u).tolist(),
         "residual": forces.residual(u), "rank": forces.rank, "feasible": forces.feasible(u),
         "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
-        "contact_model": settings.contact_model, "rho": settings.rho,
+        "contact_model": contact.name, "rho": contact.rho,
         "z": float(smap.motion.posture.z), "roll": float(smap.motion.posture.roll),
         "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheel_names),
     }
-    if settings.contact_model == "lateral":
+    if contact.name == "lateral":
         payload["L"] = forces.lateral(u).tolist()
     if args.json:
-        _print_json(payload)
+        print_json(payload)
         return 0
-    print(f"robot {robot.name}, terrain {terrain.spec}, contact model {settings.contact_model}"
-          f", rho {settings.rho}")
+    print(f"robot {robot.name}, terrain {terrain.spec}, contact model {contact.name}"
+          f", rho {contact.rho}")
     print(f"control u = {np.array2string(u, precision=4)}")
     header = f"{'wheel':<13}{'N [N]':>11}{'T [N]':>11}"
     header += f"{'L [N]':>11}" if "L" in payload else ""
@@ -208,29 +220,31 @@ def _cmd_fac(args: argparse.Namespace) -> int:
 
     from mm_fac import fac
     from mm_fac.measures import default_grid, flat_ground_fac
+    from mm_fac.stability import stability_map
 
-    robot, terrain, state, settings = resolve_state(args)
+    robot, terrain, state, contact = resolve_state(args)
     if args.grid < 2:
         from mm_fac.errors import InputError
 
         raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
-    grid = default_grid(robot, settings.arm_mode, points=args.grid)
+    grid = default_grid(robot, points=args.grid)
     start = time.perf_counter()
-    smap = settings.map(robot, terrain, state)
+    smap = stability_map(robot, terrain, state, contact)
     map_seconds = time.perf_counter() - start
     start = time.perf_counter()
     count = fac.count(smap.G, smap.h, grid, method=args.method)
     count_seconds = time.perf_counter() - start
-    reference = flat_ground_fac(robot, grid, settings)
+    reference = flat_ground_fac(robot, grid, contact)
     payload = {
         "count": count, "normalized": count / reference if reference else 0.0,
         "grid_points": grid.size, "method": args.method,
-        "contact_model": settings.contact_model, "map_seconds": map_seconds,
+        "contact_model": contact.name, "map_seconds": map_seconds,
         "count_seconds": count_seconds, "flat_ground_count": reference,
-        "axes": list(grid.names), "rho": settings.rho, "arm_mode": settings.arm_mode,
+        "axes": list(grid.names), "rho": contact.rho,
+        "arm_mode": "locked" if robot.is_locked or not robot.has_arm else "free",
     }
     if args.json:
-        _print_json(payload)
+        print_json(payload)
         return 0
     print(f"FAC = {count} of {grid.size} grid points ({'x'.join(map(str, grid.points))}, "
           f"axes {', '.join(grid.names)})")
@@ -240,7 +254,9 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_json(payload: dict[str, Any]) -> None:
+def print_json(payload: dict[str, Any]) -> None:
+    """Print ``payload`` as one JSON object (numpy arrays and scalars converted)."""
+
     def default(value: Any) -> Any:
         if isinstance(value, np.ndarray):
             return value.tolist()
@@ -251,13 +267,18 @@ def _print_json(payload: dict[str, Any]) -> None:
     print(json.dumps(payload, default=default))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``mm-fac`` parser with all its sub-commands."""
-    parser = _Parser(prog="mm-fac", description=__doc__.splitlines()[0])
+def build_parser(extensions: Sequence[Callable[[Any], None]] = ()) -> argparse.ArgumentParser:
+    """The ``mm-fac`` parser: mm_fac's sub-commands, then each ``register(commands)`` given.
+
+    The ``mm-fac`` console script (:func:`planners.cli.main`) adds the planners' commands.
+    """
+    from mm_fac import cli_retime, cli_view
+
+    parser = Parser(prog="mm-fac", description=__doc__.splitlines()[0])
     from mm_fac import __version__
 
     parser.add_argument("--version", action="version", version=f"mm-fac {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     posture_parser = commands.add_parser(
         "posture", help="z, roll, pitch and wheel contacts of the base at one pose")
@@ -269,11 +290,11 @@ def build_parser() -> argparse.ArgumentParser:
     forces_parser = commands.add_parser(
         "forces", help="wheel forces, residual, feasibility and tip-over margin of one state")
     add_state_arguments(forces_parser)
-    forces_parser.add_argument("--vdot", type=_finite_float("--vdot"), default=0.0,
+    forces_parser.add_argument("--vdot", type=finite_float("--vdot"), default=0.0,
                                help="control: forward acceleration [m/s^2]")
-    forces_parser.add_argument("--heading-accel", type=_finite_float("--heading-accel"),
+    forces_parser.add_argument("--heading-accel", type=finite_float("--heading-accel"),
                                default=0.0, help="control: heading acceleration [rad/s^2]")
-    forces_parser.add_argument("--arm-accel", type=_float_list("--arm-accel"), default=None,
+    forces_parser.add_argument("--arm-accel", type=float_list("--arm-accel"), default=None,
                                help="control: arm joint accelerations [rad/s^2], comma-separated")
     forces_parser.set_defaults(run=_cmd_forces)
 
@@ -285,24 +306,18 @@ def build_parser() -> argparse.ArgumentParser:
                             help="points per axis of the acceleration grid (default: 100)")
     fac_parser.set_defaults(run=_cmd_fac)
 
-    for module in _EXTENSIONS:
-        _register_extension(commands, module)
+    for register in (cli_retime.register, cli_view.register, *extensions):
+        register(commands)
     return parser
 
 
-_EXTENSIONS: tuple[str, ...] = ("mm_fac.cli_retime", "mm_fac.cli_view", "planners.cli")
-"""Modules with a ``register(commands)`` adding their sub-commands (kept out of this file)."""
+def main(argv: Sequence[str] | None = None,
+         extensions: Sequence[Callable[[Any], None]] = ()) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code.
 
-
-def _register_extension(commands: Any, module: str) -> None:
-    import importlib
-
-    importlib.import_module(module).register(commands)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mm-fac`` console script."""
-    parser = build_parser()
+    ``extensions`` add sub-commands (see :func:`build_parser`).
+    """
+    parser = build_parser(extensions)
     args = parser.parse_args(argv)
     try:
         return int(args.run(args))

@@ -144,9 +144,9 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if result.notes:
         payload["notes"] = list(result.notes)
     if args.json:
-        from mm_fac.cli import _print_json
+        from mm_fac.cli import print_json
 
-        _print_json(payload)
+        print_json(payload)
         return 0
     unit = "m" if args.parameter == "arclength" else "s"
     print(f"path       {planned.path_length:.3f} m, {result.problem.n_points} grid points "

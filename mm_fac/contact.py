@@ -16,18 +16,90 @@ The forces are the truncated pseudo-inverse solution ``C = A^+ D`` (singular val
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
 from mm_fac._vec import cross_rows
+from mm_fac.constraints import Constraints
 from mm_fac.dynamics import Wrench
 from mm_fac.errors import InputError
 
 CONTACT_MODELS = ("paper", "lateral")
+"""Names of the contact models (see :class:`ContactModel`)."""
 DEFAULT_RHO = 0.7
 DEFAULT_RCOND = 1e-2
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """How the wheel forces are modelled and judged: one value, passed everywhere.
+
+    Attributes
+    ----------
+    name : str
+        ``"paper"``: eq. 28 as published, traction ``T_i`` and normal ``N_i`` forces (``A`` 6 x
+        8), stable when ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"lateral"``: adds a
+        side force ``L_i`` along each wheel axis (``A`` 6 x 12) and the friction pyramid
+        ``|T_i| + |L_i| <= rho N_i``.
+    rho : float
+        Friction coefficient (dimensionless, >= 0).
+    rcond : float
+        Cut-off of the truncated pseudo-inverse ``C = A^+ D``: singular values below
+        ``rcond * sigma_max`` are dropped (in [0, 1)).
+    """
+
+    name: str = "paper"
+    rho: float = DEFAULT_RHO
+    rcond: float = DEFAULT_RCOND
+
+    def __post_init__(self) -> None:
+        _check_model(self.name)
+        if isinstance(self.rho, bool) or not (np.isfinite(self.rho) and self.rho >= 0):
+            raise InputError(f"rho must be a finite number >= 0, got {self.rho!r}")
+        if not (np.isfinite(self.rcond) and 0 <= self.rcond < 1):
+            raise InputError(f"rcond must be in [0, 1), got {self.rcond!r}")
+        object.__setattr__(self, "rho", float(self.rho))
+        object.__setattr__(self, "rcond", float(self.rcond))
+
+    @property
+    def n_forces(self) -> int:
+        """Length of ``C``: 8 (paper) or 12 (lateral)."""
+        return 8 if self.name == "paper" else 12
+
+    def force_rows(self) -> np.ndarray:
+        """Rows ``S`` of the stability constraints ``S C <= 0`` (see :func:`constraint_rows`)."""
+        return constraint_rows(self.name, self.rho)
+
+    def row_names(self, wheel_names: Sequence[str]) -> tuple[str, ...]:
+        """Names of the rows of :meth:`force_rows`, e.g. ``"front_left: +T <= rho N"``."""
+        return constraint_names(self.name, tuple(wheel_names))
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form (``ContactModel(**d)`` rebuilds it)."""
+        return {"name": self.name, "rho": self.rho, "rcond": self.rcond}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ContactModel:
+        """Inverse of :meth:`as_dict` (also reads the older ``contact_model`` key)."""
+        name = data.get("name", data.get("contact_model", "paper"))
+        return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
+                   float(data.get("rcond", DEFAULT_RCOND)))
+
+
+def as_contact_model(contact: ContactModel | str | None) -> ContactModel:
+    """``contact`` as a :class:`ContactModel`: a model name gets the default friction."""
+    if contact is None:
+        return ContactModel()
+    if isinstance(contact, ContactModel):
+        return contact
+    if isinstance(contact, str):
+        return ContactModel(contact)
+    raise InputError(f"contact must be a ContactModel or a model name {CONTACT_MODELS}, got "
+                     f"{contact!r}")
 
 
 @dataclass(frozen=True)
@@ -125,16 +197,28 @@ def constraint_rows(model: str, rho: float) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=16)
+def constraint_names(model: str, wheel_names: tuple[str, ...]) -> tuple[str, ...]:
+    """Names of the rows of :func:`constraint_rows`, in the same order."""
+    _check_model(model)
+    names = []
+    for wheel in wheel_names:
+        names.append(f"{wheel}: N >= 0")
+        if model == "paper":
+            names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
+        else:
+            names += [f"{wheel}: {st}T {sl}L <= rho N" for st in "+-" for sl in "+-"]
+    return tuple(names)
+
+
 @dataclass(frozen=True)
 class ContactForces:
     """Wheel forces at one state, affine in the control: ``C(u) = offset + gain @ u``.
 
     Attributes
     ----------
-    model : str
-        ``"paper"`` or ``"lateral"``.
-    rho : float
-        Friction coefficient.
+    contact : ContactModel
+        Contact model, friction and cut-off.
     matrix : np.ndarray
         ``A`` (6 x 8 or 6 x 12).
     rank : int
@@ -145,20 +229,38 @@ class ContactForces:
         Required wrench ``D(u)``.
     offset, gain : np.ndarray
         ``c0`` (n_C,) [N] and ``K`` (n_C, n_u).
-    G, h : np.ndarray
-        Stability constraints ``G u <= h`` (eq. 33), shapes (m, n_u), (m,).
+    constraints : Constraints
+        Stability constraints ``G u <= h`` (eq. 33) with their row names.
     """
 
-    model: str
-    rho: float
+    contact: ContactModel
     matrix: np.ndarray
     rank: int
     singular_values: np.ndarray
     wrench: Wrench
     offset: np.ndarray
     gain: np.ndarray
-    G: np.ndarray
-    h: np.ndarray
+    constraints: Constraints
+
+    @property
+    def G(self) -> np.ndarray:  # noqa: N802 - the name of the math
+        """Stability constraint matrix (m, n_u)."""
+        return self.constraints.G
+
+    @property
+    def h(self) -> np.ndarray:
+        """Stability constraint bounds (m,) [N]."""
+        return self.constraints.h
+
+    @property
+    def model(self) -> str:
+        """Name of the contact model."""
+        return self.contact.name
+
+    @property
+    def rho(self) -> float:
+        """Friction coefficient."""
+        return self.contact.rho
 
     def forces(self, u: np.ndarray) -> np.ndarray:
         """``C(u)`` in the model's order ``[T, N(, L)]`` [N]."""
@@ -182,25 +284,27 @@ class ContactForces:
 
     def margins(self, u: np.ndarray) -> np.ndarray:
         """``h - G u`` [N]: every entry >= 0 iff ``u`` is stable."""
-        return self.h - self.G @ np.asarray(u, dtype=float)
+        return self.constraints.margins(u)
 
     def feasible(self, u: np.ndarray) -> bool:
         """Whether ``u`` satisfies every stability constraint (eq. 33)."""
-        return bool(np.all(self.margins(u) >= 0.0))
+        return self.constraints.feasible(u)
 
 
-def solve_contact(matrix: np.ndarray, wrench: Wrench, model: str = "paper",
-                  rho: float = DEFAULT_RHO, rcond: float = DEFAULT_RCOND) -> ContactForces:
-    """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33)."""
-    _check_model(model)
-    if not (np.isfinite(rho) and rho >= 0):
-        raise InputError(f"rho must be a finite number >= 0, got {rho!r}")
-    if not (np.isfinite(rcond) and 0 <= rcond < 1):
-        raise InputError(f"rcond must be in [0, 1), got {rcond!r}")
-    inverse, rank, sigma = truncated_pinv(matrix, rcond)
+def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
+                  wheel_names: Sequence[str]) -> ContactForces:
+    """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
+
+    ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name``; ``wheel_names`` name
+    the constraint rows.
+    """
+    if matrix.shape != (6, contact.n_forces):
+        raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
+                         f"got {matrix.shape}")
+    inverse, rank, sigma = truncated_pinv(matrix, contact.rcond)
     offset = inverse @ wrench.offset
     gain = inverse @ wrench.gain
-    rows = constraint_rows(model, rho)
-    return ContactForces(model=model, rho=float(rho), matrix=matrix, rank=rank,
-                         singular_values=sigma, wrench=wrench, offset=offset, gain=gain,
-                         G=rows @ gain, h=-(rows @ offset))
+    rows = contact.force_rows()
+    constraints = Constraints(rows @ gain, -(rows @ offset), contact.row_names(wheel_names))
+    return ContactForces(contact=contact, matrix=matrix, rank=rank, singular_values=sigma,
+                         wrench=wrench, offset=offset, gain=gain, constraints=constraints)

@@ -179,13 +179,17 @@ def arm_reaction_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrenc
     RNEA on the arm alone, its base carried by the chassis: the free-flyer placed at the
     chassis CoM with the chassis's motion, carrying the arm at its mount, with no mass of its
     own. Adding it to :func:`base_wrench` gives the required wrench of the whole robot, as in
-    eq. 37-38 (``m a + F0``, ``I Omega_dot + ... + M0``). Zero for a robot without an arm.
+    eq. 37-38 (``m a + F0``, ``I Omega_dot + ... + M0``). A locked arm (:meth:`Robot.locked`)
+    sits at its held angles with zero joint rates and accelerations. Zero without an arm.
     """
     _check(robot, state)
     n_u = motion.n_controls
-    if not robot.has_arm:
+    if robot.arm_model is None:
         return Wrench(np.zeros(6), np.zeros((6, n_u)))
     floating = _floating_arm(robot)
     q = pin.neutral(floating)
+    if robot.is_locked:
+        q[7:] = robot.held_arm_angles
+        return _free_flyer_wrench(floating, q, np.zeros(0, dtype=int), motion, state)
     q[7:] = state.arm_angles
     return _free_flyer_wrench(floating, q, 6 + np.arange(robot.n_arm), motion, state)

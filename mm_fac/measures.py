@@ -1,59 +1,35 @@
 """What is measured at a state: FAC (raw and normalised) and the tip-over margin; recording.
 
 Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home
-(DESIGN.md), with the same grid, contact model, friction and arm mode; the tip-over margin is
+(``mm_fac.conventions``), with the same grid, contact model and friction; the tip-over margin is
 normalised likewise by its flat-ground value at rest.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
 from mm_fac import __version__, fac
-from mm_fac.contact import DEFAULT_RCOND, DEFAULT_RHO
-from mm_fac.errors import TerrainError
+from mm_fac.contact import ContactModel, as_contact_model
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import Robot
-from mm_fac.stability import StabilityMap, stability_map, stability_maps
+from mm_fac.stability import StabilityMap, stability_map
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Terrain
-from mm_fac.trajectory import Trajectory
+from mm_fac.terrain import Plane, Terrain, spec_or_none
+from mm_fac.trajectory import Trajectory, TrajectoryInfo
 
 
-@dataclass(frozen=True)
-class Settings:
-    """How stability is evaluated: contact model, friction, pseudo-inverse cut-off, arm mode."""
+def default_grid(robot: Robot, points: int = 100) -> AccelerationGrid:
+    """The FAC grid of ``robot``: 2-D ``(vdot, heading_accel)``, plus one axis per free joint.
 
-    contact_model: str = "paper"
-    rho: float = DEFAULT_RHO
-    rcond: float = DEFAULT_RCOND
-    arm_mode: str = "free"
-
-    def map(self, robot: Robot, terrain: Terrain, state: State) -> StabilityMap:
-        """The stability map of ``state`` under these settings."""
-        return stability_map(robot, terrain, state, self.contact_model, self.rho, self.rcond,
-                             self.arm_mode)
-
-    def maps(self, robot: Robot, terrain: Terrain, states: Sequence[State]
-             ) -> list[StabilityMap]:
-        """Stability maps of many states (one batched posture solve)."""
-        return stability_maps(robot, terrain, states, self.contact_model, self.rho, self.rcond,
-                              self.arm_mode)
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {"contact_model": self.contact_model, "rho": self.rho, "rcond": self.rcond,
-                "arm_mode": self.arm_mode}
-
-
-def default_grid(robot: Robot, arm_mode: str = "free", points: int = 100) -> AccelerationGrid:
-    """DESIGN's grid: 2D for a base or a locked arm, 2 + n_arm dimensions for a free arm."""
-    if robot.has_arm and arm_mode == "free":
+    Bounds (``mm_fac.conventions``): ``vdot`` in [-5, 5] m/s^2, ``heading_accel`` and each arm
+    joint in [-20, 20] rad/s^2, ``points`` values per axis.
+    """
+    if robot.has_arm:
         return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm)
     return AccelerationGrid.base(points=points)
 
@@ -64,33 +40,35 @@ def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") 
 
 
 @lru_cache(maxsize=64)
-def _flat_reference(robot: Robot, grid: AccelerationGrid, settings: Settings
+def _flat_reference(robot: Robot, grid: AccelerationGrid, contact: ContactModel
                     ) -> tuple[int, float]:
     rest = State(0.0, 0.0, 0.0, arm_angles=robot.arm_home)
-    smap = settings.map(robot, Plane(0.0), rest)
+    smap = stability_map(robot, Plane(0.0), rest, contact)
     return state_fac(smap, grid), smap.tipover_margin(np.zeros(smap.n_controls))
 
 
-def flat_ground_fac(robot: Robot, grid: AccelerationGrid, settings: Settings) -> int:
+def flat_ground_fac(robot: Robot, grid: AccelerationGrid,
+                    contact: ContactModel | str | None = None) -> int:
     """FAC at rest on flat ground, arm at home: the normaliser of FAC."""
-    return _flat_reference(robot, grid, settings)[0]
+    return _flat_reference(robot, grid, as_contact_model(contact))[0]
 
 
-def flat_ground_tipover(robot: Robot, grid: AccelerationGrid, settings: Settings) -> float:
+def flat_ground_tipover(robot: Robot, grid: AccelerationGrid,
+                        contact: ContactModel | str | None = None) -> float:
     """Tip-over margin at rest on flat ground, arm at home [N rad]: its normaliser."""
-    return _flat_reference(robot, grid, settings)[1]
+    return _flat_reference(robot, grid, as_contact_model(contact))[1]
 
 
 def normalized_fac(count: int, robot: Robot, grid: AccelerationGrid,
-                   settings: Settings) -> float:
+                   contact: ContactModel | str | None = None) -> float:
     """``count`` / flat-ground FAC (0 if the flat-ground FAC is 0)."""
-    reference = flat_ground_fac(robot, grid, settings)
+    reference = flat_ground_fac(robot, grid, contact)
     return count / reference if reference else 0.0
 
 
 def record_trajectory(
     robot: Robot, terrain: Terrain, states: Sequence[State], controls: np.ndarray,
-    times: np.ndarray, grid: AccelerationGrid, settings: Settings,
+    times: np.ndarray, grid: AccelerationGrid, contact: ContactModel | str | None = None,
     metadata: dict[str, Any] | None = None, maps: Sequence[StabilityMap] | None = None,
     counts: Sequence[int] | None = None,
 ) -> Trajectory:
@@ -98,13 +76,16 @@ def record_trajectory(
 
     Forces, FAC and the tip-over margin are evaluated at each state with its control;
     ``maps``/``counts`` already computed by a planner can be passed to avoid recomputation.
+    The metadata records what rebuilds the robot, terrain, contact model and grid
+    (:class:`~mm_fac.trajectory.TrajectoryInfo`), then ``metadata``.
     """
+    contact = as_contact_model(contact)
     controls = np.asarray(controls, dtype=float)
     rows: dict[str, list[Any]] = {k: [] for k in (
         "z", "roll", "pitch", "fac", "tipover_margin", "normal", "traction", "lateral",
         "residual")}
     for k, state in enumerate(states):
-        smap = maps[k] if maps is not None else settings.map(robot, terrain, state)
+        smap = maps[k] if maps is not None else stability_map(robot, terrain, state, contact)
         u = controls[k]
         pose = smap.motion.posture
         rows["z"].append(float(pose.z))
@@ -116,19 +97,14 @@ def record_trajectory(
         rows["traction"].append(smap.forces.traction(u))
         rows["lateral"].append(smap.forces.lateral(u))
         rows["residual"].append(smap.forces.residual(u))
-    reference = flat_ground_fac(robot, grid, settings)
+    reference = flat_ground_fac(robot, grid, contact)
     fac_arr = np.array(rows["fac"], dtype=np.int64)
-    meta = {
-        "robot": robot.name,
-        "n_arm": robot.n_arm,
-        "terrain": _terrain_spec(terrain),
-        "settings": settings.as_dict(),
-        "grid": {"lower": list(grid.lower), "upper": list(grid.upper),
-                 "points": list(grid.points), "names": list(grid.names)},
-        "flat_ground_fac": reference,
-        "flat_ground_tipover": flat_ground_tipover(robot, grid, settings),
-        "mm_fac_version": __version__,
-    }
+    info = TrajectoryInfo(robot=robot.spec, robot_name=robot.name, n_arm=robot.n_arm,
+                          terrain=spec_or_none(terrain), contact=contact,
+                          grid=grid, flat_ground_fac=reference,
+                          flat_ground_tipover=flat_ground_tipover(robot, grid, contact))
+    meta = info.as_metadata()
+    meta["mm_fac_version"] = __version__
     meta.update(metadata or {})
     n = len(states)
     n_arm = robot.n_arm
@@ -145,10 +121,3 @@ def record_trajectory(
         traction=rows["traction"], lateral=rows["lateral"], residual=rows["residual"],
         metadata=meta,
     )
-
-
-def _terrain_spec(terrain: Terrain) -> str | None:
-    try:
-        return terrain.spec
-    except TerrainError:  # in-memory maps have no spec; recorded as None
-        return None

@@ -31,6 +31,7 @@ from mm_fac.errors import InputError, RobotModelError
 
 __all__ = [
     "ARM_NAMES",
+    "RobotSpec",
     "WHEEL_CONTACT_FRAMES",
     "WHEEL_NAMES",
     "Robot",
@@ -71,6 +72,44 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class RobotSpec:
+    """How to rebuild a robot: the arguments of :func:`load_robot` and the held arm angles.
+
+    Attributes
+    ----------
+    arm : str or None
+        The ``arm`` of :func:`load_robot` (``"paper"``, an example-robot-data name, a URDF path)
+        or ``None`` for the base alone.
+    base : str or None
+        Base URDF path, ``None`` for the shipped ``paper_base.urdf``.
+    held : tuple of float or None
+        Arm joint angles [rad] the arm is locked at (:meth:`Robot.locked`), ``None`` if free.
+    """
+
+    arm: str | None = None
+    base: str | None = None
+    held: tuple[float, ...] | None = None
+
+    def load(self) -> Robot:
+        """Build the robot this spec describes."""
+        robot = load_robot(self.arm, self.base)
+        return robot if self.held is None else robot.locked(self.held)
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {"arm": self.arm, "base": self.base,
+                "held": None if self.held is None else list(self.held)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, object]) -> RobotSpec:
+        """Inverse of :meth:`as_dict`."""
+        arm, base, held = data.get("arm"), data.get("base"), data.get("held")
+        return cls(None if arm in (None, "none") else str(arm),
+                   None if base is None else str(base),
+                   None if held is None else tuple(float(a) for a in held))  # type: ignore[union-attr]
+
+
 @dataclass(frozen=True, eq=False)
 class Robot:
     """A wheeled base, optionally with an arm, as a Pinocchio model plus wheel geometry.
@@ -109,6 +148,12 @@ class Robot:
     arm_model : pinocchio.Model or None
         The arm alone, fixed base at its root (after locking gripper joints), as appended to
         the base; ``None`` without an arm. Used for the arm's reaction wrench (eq. 37-38).
+    held_arm_angles : numpy.ndarray
+        Angles [rad] of the arm's joints when the arm is locked (:meth:`locked`): the arm is
+        then part of the rigid body, ``n_arm == 0``, and ``arm_model`` still describes it.
+        Empty for a free arm or no arm.
+    spec : RobotSpec
+        How to rebuild this robot (:meth:`RobotSpec.load`), recorded in trajectories.
     """
 
     name: str
@@ -126,6 +171,8 @@ class Robot:
     arm_home: np.ndarray
     urdf_paths: tuple[str, ...]
     arm_model: pin.Model | None = None
+    held_arm_angles: np.ndarray = dataclasses.field(default_factory=lambda: _readonly([]))
+    spec: RobotSpec = dataclasses.field(default_factory=RobotSpec)
 
     @property
     def n_arm(self) -> int:
@@ -136,6 +183,11 @@ class Robot:
     def has_arm(self) -> bool:
         """Whether an arm is attached."""
         return self.n_arm > 0
+
+    @property
+    def is_locked(self) -> bool:
+        """Whether this is an arm held rigidly at :attr:`held_arm_angles` (:meth:`locked`)."""
+        return self.held_arm_angles.size > 0
 
     @property
     def total_mass(self) -> float:
@@ -194,10 +246,40 @@ class Robot:
 
     def without_arm(self) -> Robot:
         """The same base without the arm (reloaded from :attr:`urdf_paths` ``[0]``)."""
-        if not self.has_arm:
+        if self.arm_model is None:
             return self
         base = load_base(self.urdf_paths[0], mount_frame=None)
-        return dataclasses.replace(base, arm_mount=self.arm_mount)
+        return dataclasses.replace(base, arm_mount=self.arm_mount, spec=RobotSpec(
+            None, self.spec.base))
+
+    def locked(self, arm_angles: np.ndarray | tuple[float, ...]) -> Robot:
+        """The same robot with its arm held rigidly at ``arm_angles`` [rad] (Fig. 14c).
+
+        Built with ``pinocchio.buildReducedModel``: the arm joints become fixed, so the arm's
+        mass and pose stay in the model but its accelerations are no longer controls
+        (``n_arm == 0``, 2-D FAC ``(vdot, heading_accel)``). The arm still moves with the
+        chassis.
+
+        Raises
+        ------
+        InputError
+            No free arm to lock, or ``arm_angles`` of the wrong length or not finite.
+        """
+        if not self.has_arm:
+            what = "is locked already" if self.is_locked else "has no arm"
+            raise InputError(f"robot {self.name!r} {what}; lock a robot with a free arm")
+        q = self.configuration(np.asarray(arm_angles, dtype=float).reshape(-1))
+        angles = q[self.arm_q_indices()]
+        ids = [self.model.getJointId(n) for n in self.arm_joint_names]
+        model, visual = pin.buildReducedModel(self.model, self.visual_model, ids, q)
+        degrees = ",".join(f"{d:g}" for d in np.round(np.degrees(angles), 6))
+        model.name = f"{self.name}[locked {degrees} deg]"
+        empty = _readonly(np.zeros(0))
+        return dataclasses.replace(
+            self, name=model.name, model=model, visual_model=visual, arm_joint_names=(),
+            arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
+            held_arm_angles=_readonly(angles),
+            spec=dataclasses.replace(self.spec, held=tuple(float(a) for a in angles)))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -380,6 +462,7 @@ def load_base(
     visual = _build_visual(model, p, [str(p.parent)])
     empty = np.zeros(0)
     return Robot(
+        spec=RobotSpec(None, None if path is None else str(path)),
         name=model.name,
         model=model,
         visual_model=visual,
@@ -500,4 +583,5 @@ def load_robot(
         arm_home=_readonly(np.zeros(len(names))),
         urdf_paths=(base.urdf_paths[0], str(arm_file)),
         arm_model=arm_model,
+        spec=RobotSpec(arm, None if base_path is None else str(base_path)),
     )

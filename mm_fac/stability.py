@@ -9,29 +9,34 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mm_fac import contact, dynamics, kinematics, posture, tipover
+from mm_fac.constraints import Constraints
+from mm_fac.contact import ContactModel, as_contact_model
 from mm_fac.errors import InputError
 from mm_fac.robot import Robot
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 
-ARM_MODES = ("free", "locked")
+if TYPE_CHECKING:
+    from mm_fac.fac import AccelerationGrid
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StabilityMap:
     """The affine stability problem of one state.
 
     Attributes
     ----------
+    robot : Robot
+        The robot (a locked arm is a robot of its own, :meth:`Robot.locked`).
     state : State
         The state.
-    arm_mode : str
-        ``"free"`` (arm accelerations are controls) or ``"locked"`` (fixed at zero; the arm
-        still contributes its mass and pose). Base-only robots use ``"locked"``.
+    contact : ContactModel
+        Contact model, friction and cut-off.
     motion : kinematics.BaseMotion
         Chassis motion, affine in ``u``.
     wrench : dynamics.Wrench
@@ -42,22 +47,27 @@ class StabilityMap:
         Support polygon axes about the whole robot's CoM.
     net_wrench : dynamics.Wrench
         Net gravity + inertia wrench about the whole robot's CoM (for tip-over).
-    tipover_G, tipover_h : np.ndarray
+    tipover : Constraints
         "Every force angle >= 0" as ``G u <= h`` (4 rows).
     """
 
+    robot: Robot
     state: State
-    arm_mode: str
+    contact: ContactModel
     motion: kinematics.BaseMotion
     wrench: dynamics.Wrench
     forces: contact.ContactForces
     tipover_geometry: tipover.TipoverAxes
     net_wrench: dynamics.Wrench
-    tipover_G: np.ndarray
-    tipover_h: np.ndarray
+    tipover: Constraints
 
     @property
-    def G(self) -> np.ndarray:  # noqa: N802 - the paper's and DESIGN's name
+    def constraints(self) -> Constraints:
+        """The stability constraints ``G u <= h`` (eq. 33) with their row names."""
+        return self.forces.constraints
+
+    @property
+    def G(self) -> np.ndarray:  # noqa: N802 - the paper's name
         """Stability constraint matrix (m, n_u)."""
         return self.forces.G
 
@@ -65,6 +75,16 @@ class StabilityMap:
     def h(self) -> np.ndarray:
         """Stability constraint bounds (m,)."""
         return self.forces.h
+
+    @property
+    def tipover_G(self) -> np.ndarray:  # noqa: N802 - the paper's name
+        """Tip-over rows' matrix (4, n_u)."""
+        return self.tipover.G
+
+    @property
+    def tipover_h(self) -> np.ndarray:
+        """Tip-over rows' bounds (4,)."""
+        return self.tipover.h
 
     @property
     def n_controls(self) -> int:
@@ -75,43 +95,53 @@ class StabilityMap:
         """Force-angle measure for control ``u`` [N rad] (> 0 stable)."""
         return tipover.tipover_margin(self.tipover_geometry, self.net_wrench(u))
 
+    def fac(self, grid: AccelerationGrid | None = None, method: str = "fast") -> int:
+        """FAC: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`."""
+        from mm_fac import measures
+
+        return measures.state_fac(self, measures.default_grid(self.robot) if grid is None
+                                  else grid, method)
+
+    def normalized_fac(self, grid: AccelerationGrid | None = None) -> float:
+        """FAC / FAC of the same robot at rest on flat ground, arm at home, same grid."""
+        from mm_fac import measures
+
+        grid = measures.default_grid(self.robot) if grid is None else grid
+        return measures.normalized_fac(self.fac(grid), self.robot, grid, self.contact)
+
 
 def stability_map(
-    robot: Robot, terrain: Terrain, state: State, contact_model: str = "paper",
-    rho: float = contact.DEFAULT_RHO, rcond: float = contact.DEFAULT_RCOND,
-    arm_mode: str = "free", derivs: posture.PostureDerivatives | None = None,
+    robot: Robot, terrain: Terrain, state: State,
+    contact_model: ContactModel | str | None = None,
+    derivs: posture.PostureDerivatives | None = None,
 ) -> StabilityMap:
     """Build the affine stability problem of ``state`` (eq. 16-38).
 
     Parameters
     ----------
     robot : Robot
-        Base, with or without an arm.
+        Base, with a free arm (its accelerations are controls), a locked arm
+        (:meth:`Robot.locked`) or none.
     terrain : Terrain
         Ground.
     state : State
         Pose, speeds, arm angles [rad] and rates [rad/s] (``robot.n_arm`` of them).
-    contact_model : str
-        ``"paper"`` or ``"lateral"`` (DESIGN.md).
-    rho : float
-        Friction coefficient.
-    rcond : float
-        Relative cut-off of the truncated pseudo-inverse.
-    arm_mode : str
-        ``"free"``: ``u = (vdot, heading_accel, arm accels)``; ``"locked"``: ``u = (vdot,
-        heading_accel)`` with the arm at rest relative to the chassis.
+    contact_model : ContactModel or str, optional
+        Contact model, friction and cut-off; a name (``"paper"``, ``"lateral"``) takes the
+        default friction; default ``ContactModel()``.
     derivs : PostureDerivatives, optional
         Exact posture derivatives at the state if already known (see :func:`stability_maps`).
+
+    The control is ``u = (vdot [m/s^2], heading_accel [rad/s^2], arm accelerations
+    [rad/s^2])``, of length ``2 + robot.n_arm``.
     """
-    if arm_mode not in ARM_MODES:
-        raise InputError(f"arm_mode must be one of {ARM_MODES}, got {arm_mode!r}")
+    model = as_contact_model(contact_model)
     if state.n_arm != robot.n_arm:
+        held = " (its arm is locked: give the state no arm angles)" if robot.is_locked else ""
         raise InputError(
-            f"state has {state.n_arm} arm joints but robot {robot.name!r} has {robot.n_arm}")
-    if arm_mode == "locked" and np.any(state.arm_rates != 0):
-        raise InputError("a locked arm has zero joint rates; got arm_rates="
-                         f"{state.arm_rates.tolist()}")
-    n_u = 2 + robot.n_arm if arm_mode == "free" else 2
+            f"state has {state.n_arm} arm joints but robot {robot.name!r} has {robot.n_arm}"
+            + held)
+    n_u = 2 + robot.n_arm
     motion = kinematics.base_motion(terrain, robot.wheel_offsets, state, n_controls=n_u,
                                     derivs=derivs)
     wrench = dynamics.required_wrench(robot, motion, state)
@@ -119,26 +149,28 @@ def stability_map(
     normals = terrain.normal(pose.contacts[:, 0], pose.contacts[:, 1])
     frames = contact.contact_frames(normals, pose.contacts, motion.com_position,
                                     motion.rotation)
-    matrix = contact.contact_matrix(frames, contact_model)
-    forces = contact.solve_contact(matrix, wrench, contact_model, rho, rcond)
+    matrix = contact.contact_matrix(frames, model.name)
+    forces = contact.solve_contact(matrix, wrench, model, robot.wheel_names)
     com = motion.com_position + motion.rotation @ robot.com(state.arm_angles)
     geometry = tipover.tipover_axes(pose.contacts, com)
     net = tipover.net_wrench_at_com(wrench, motion.com_position, com)
     tip_g, tip_h = tipover.tipover_constraints(geometry, net)
-    return StabilityMap(state=state, arm_mode=arm_mode, motion=motion, wrench=wrench,
+    tip_names = tuple(f"tip-over axis {a}-{b}" for a, b in zip(
+        robot.wheel_names, robot.wheel_names[1:] + robot.wheel_names[:1], strict=True))
+    return StabilityMap(robot=robot, state=state, contact=model, motion=motion, wrench=wrench,
                         forces=forces, tipover_geometry=geometry, net_wrench=net,
-                        tipover_G=tip_g, tipover_h=tip_h)
+                        tipover=Constraints(tip_g, tip_h, tip_names))
 
 
 def stability_maps(
-    robot: Robot, terrain: Terrain, states: Sequence[State], contact_model: str = "paper",
-    rho: float = contact.DEFAULT_RHO, rcond: float = contact.DEFAULT_RCOND,
-    arm_mode: str = "free",
+    robot: Robot, terrain: Terrain, states: Sequence[State],
+    contact_model: ContactModel | str | None = None,
 ) -> list[StabilityMap]:
     """:func:`stability_map` of many states, with one batched posture solve for all."""
     if not states:
         return []
+    model = as_contact_model(contact_model)
     derivs = posture.derivatives(terrain, robot.wheel_offsets, [s.x for s in states],
                                  [s.y for s in states], [s.heading for s in states])
-    return [stability_map(robot, terrain, s, contact_model, rho, rcond, arm_mode,
-                          derivs=derivs.at(i)) for i, s in enumerate(states)]
+    return [stability_map(robot, terrain, s, model, derivs=derivs.at(i))
+            for i, s in enumerate(states)]

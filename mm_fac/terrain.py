@@ -35,6 +35,7 @@ __all__ = [
     "Sinusoid",
     "Terrain",
     "parse_terrain",
+    "spec_or_none",
 ]
 
 #: Order of the last axis of :meth:`Terrain.jet`: ``g`` then its partial derivatives.
@@ -559,6 +560,14 @@ def _slice(spec: str, key: str, value: str) -> slice:
         return slice(int(lo), int(hi))
     except ValueError:
         raise _spec_error(spec, f"{key}={value!r} is not START:STOP (integers)") from None
+
+
+def spec_or_none(terrain: Terrain) -> str | None:
+    """``terrain.spec``, or ``None`` for a terrain without one (an in-memory elevation map)."""
+    try:
+        return terrain.spec
+    except TerrainError:
+        return None
 
 
 def parse_terrain(spec: str) -> Terrain:

@@ -12,15 +12,27 @@ import os
 import pathlib
 import tempfile
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError, MmFacError
+from mm_fac.fac import AccelerationGrid
+from mm_fac.robot import RobotSpec
 from mm_fac.state import State
+from mm_fac.terrain import parse_terrain
 
-FORMAT_VERSION = 1
-"""Version of the saved file layout; :meth:`Trajectory.load` refuses newer ones."""
+if TYPE_CHECKING:
+    from mm_fac.robot import Robot
+    from mm_fac.terrain import Terrain
+
+FORMAT_VERSION = 2
+"""Version of the saved file layout; :meth:`Trajectory.load` refuses newer ones.
+
+2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a :class:`~mm_fac.robot.RobotSpec`,
+``contact`` as a :class:`~mm_fac.contact.ContactModel`); 1 had ``settings`` with an ``arm_mode``.
+"""
 
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
               "normalized_fac", "tipover_margin", "residual")
@@ -29,6 +41,103 @@ _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "later
 
 class TrajectoryFileError(MmFacError):
     """A trajectory file exists already, is unreadable, or has an unknown format."""
+
+
+@dataclass(frozen=True)
+class TrajectoryInfo:
+    """What a trajectory was computed with: enough to rebuild its robot, terrain and grid.
+
+    Attributes
+    ----------
+    robot : RobotSpec
+        Rebuilds the robot (:meth:`rebuild`), a locked arm included.
+    robot_name : str
+        The robot's model name (for display).
+    n_arm : int
+        Free arm joints (columns of ``arm_angles``).
+    terrain : str or None
+        Terrain spec (:func:`~mm_fac.terrain.parse_terrain`); ``None`` for an in-memory map.
+    contact : ContactModel
+        Contact model, friction and cut-off.
+    grid : AccelerationGrid
+        The FAC grid of the ``fac`` column.
+    flat_ground_fac : int
+        FAC at rest on flat ground (the normaliser of ``normalized_fac``).
+    flat_ground_tipover : float
+        Tip-over margin at rest on flat ground [N rad].
+    """
+
+    robot: RobotSpec
+    robot_name: str
+    n_arm: int
+    terrain: str | None
+    contact: ContactModel
+    grid: AccelerationGrid
+    flat_ground_fac: int
+    flat_ground_tipover: float
+
+    @property
+    def arm_mode(self) -> str:
+        """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
+        if self.robot.arm is None:
+            return "none"
+        return "locked" if self.robot.held is not None else "free"
+
+    def as_metadata(self) -> dict[str, Any]:
+        """The JSON-ready metadata entries of this info."""
+        grid = self.grid
+        return {"robot": self.robot.as_dict(), "robot_name": self.robot_name,
+                "n_arm": self.n_arm, "terrain": self.terrain, "contact": self.contact.as_dict(),
+                "grid": {"lower": list(grid.lower), "upper": list(grid.upper),
+                         "points": list(grid.points), "names": list(grid.names)},
+                "flat_ground_fac": self.flat_ground_fac,
+                "flat_ground_tipover": self.flat_ground_tipover}
+
+    @classmethod
+    def from_metadata(cls, meta: dict[str, Any]) -> TrajectoryInfo:
+        """Read the info back from a trajectory's metadata.
+
+        Raises
+        ------
+        TrajectoryFileError
+            If an entry is missing or malformed (the message names it).
+        """
+        try:
+            robot = RobotSpec.from_dict(meta["robot"])
+            g = meta["grid"]
+            grid = AccelerationGrid(lower=tuple(g["lower"]), upper=tuple(g["upper"]),
+                                    points=tuple(g["points"]), names=tuple(g["names"]))
+            return cls(robot=robot, robot_name=str(meta.get("robot_name", "")),
+                       n_arm=int(meta["n_arm"]), terrain=meta.get("terrain"),
+                       contact=ContactModel.from_dict(meta["contact"]), grid=grid,
+                       flat_ground_fac=int(meta["flat_ground_fac"]),
+                       flat_ground_tipover=float(meta["flat_ground_tipover"]))
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
+            raise TrajectoryFileError(
+                f"trajectory metadata lacks or garbles {error}; it needs robot, n_arm, "
+                "terrain, contact, grid, flat_ground_fac and flat_ground_tipover "
+                f"(format version {FORMAT_VERSION})") from None
+
+    def rebuild(self, robot: Robot | None = None, terrain: Terrain | None = None
+                ) -> tuple[Robot, Terrain]:
+        """The robot and terrain of the trajectory (``robot``/``terrain`` override them).
+
+        Raises
+        ------
+        InputError
+            No terrain spec is recorded and none is given, or the robot does not match the
+            trajectory's arm joints.
+        """
+        robot = self.robot.load() if robot is None else robot
+        if robot.n_arm != self.n_arm:
+            raise InputError(f"trajectory has {self.n_arm} free arm joints but robot "
+                             f"{robot.name!r} has {robot.n_arm}")
+        if terrain is None:
+            if not self.terrain:
+                raise InputError("the trajectory's metadata has no terrain spec (an in-memory "
+                                 "map); pass the terrain")
+            terrain = parse_terrain(self.terrain)
+        return robot, terrain
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,6 +228,11 @@ class Trajectory:
         """Length of the CoM path in 3D [m] (sum of chords)."""
         points = np.stack([self.x, self.y, self.z], axis=1)
         return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+    @property
+    def info(self) -> TrajectoryInfo:
+        """The typed part of :attr:`metadata` (robot, terrain, contact model, grid)."""
+        return TrajectoryInfo.from_metadata(self.metadata)
 
     @property
     def status(self) -> str:

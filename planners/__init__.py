@@ -1,1 +1,41 @@
-"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios."""
+"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios, studies.
+
+One import gives what a script needs::
+
+    import mm_fac as mf
+    import planners
+
+    robot, terrain = mf.load_robot("paper"), mf.Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
+    start = mf.State(-5, -4, 0.5, arm_angles=[0, 0])
+    free = planners.plan(robot, terrain, start, goal=(5, 4))
+    held = planners.plan(robot.locked([0.0, 0.8]), terrain, mf.State(-5, -4, 0.5), goal=(5, 4))
+"""
+
+from planners.compare import Comparison, compare, compare_locked
+from planners.demo import run_demo
+from planners.incremental import STATUSES, PlannerConfig, limit_rows, plan
+from planners.metrics import METRICS, get_metric
+from planners.runs import fac_along, robot_and_start, run_plan, summary
+from planners.scenario import Scenario, list_scenarios, load_scenario
+from planners.sweep import sweep
+
+__all__ = [
+    "METRICS",
+    "STATUSES",
+    "Comparison",
+    "PlannerConfig",
+    "Scenario",
+    "compare",
+    "compare_locked",
+    "fac_along",
+    "get_metric",
+    "limit_rows",
+    "list_scenarios",
+    "load_scenario",
+    "plan",
+    "robot_and_start",
+    "run_demo",
+    "run_plan",
+    "summary",
+    "sweep",
+]

@@ -1,13 +1,20 @@
-"""``mm-fac plan | compare | compare-locked | demo``: thin layers over :mod:`planners`."""
+"""The ``mm-fac`` console script: mm_fac's commands plus the planners' commands.
+
+``plan | compare | compare-locked | demo`` are thin layers over :mod:`planners`; imports go
+one way, planners -> mm_fac.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 import pathlib
+import sys
+from collections.abc import Sequence
 from typing import Any
 
-from mm_fac.cli import _finite_float, _print_json
+from mm_fac import cli as mm_fac_cli
+from mm_fac.cli import finite_float, print_json
 from mm_fac.errors import InputError
 from planners.compare import compare, compare_locked
 from planners.demo import DEMO_DIR, run_demo
@@ -72,7 +79,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None)
     parser.add_argument("--max-steps", type=int, default=None)
     parser.add_argument("--seed", type=int, default=None)
-    parser.add_argument("--dt", type=_finite_float("--dt"), default=None, help="step [s]")
+    parser.add_argument("--dt", type=finite_float("--dt"), default=None, help="step [s]")
     parser.add_argument("--candidates", type=int, default=None,
                         help="candidate controls per step")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -82,18 +89,20 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
-    trajectory = run_plan(scenario, args.planner, args.arm, args.arm_start, quiet=args.quiet)
+    trajectory = run_plan(scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet)
     out = trajectory.save(args.out, overwrite=args.overwrite)
-    row = summary(args.planner or scenario.planner.metric, trajectory)
+    row = summary(args.metric or scenario.planner.metric, trajectory)
     payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
                                          "min_normalized_fac", "mean_normalized_fac",
                                          "min_tipover_margin", "planning_seconds")}
     payload.update(out=str(out), message=trajectory.metadata.get("message"),
-                   scenario=scenario.name, planner=row["planner"], variant=row["variant"])
+                   scenario=scenario.name, planner=row["planner"], metric=row["metric"],
+                   variant=row["variant"])
     if args.json:
-        _print_json(payload)
+        print_json(payload)
         return 0
-    print(f"{scenario.name}: planner {payload['planner']}, {payload['variant']} -> "
+    print(f"{scenario.name}: {payload['planner']} planner, metric {payload['metric']}, "
+          f"{payload['variant']} -> "
           f"{payload['status']} ({payload['message']})")
     print(f"  steps {payload['steps']}, path {payload['path_length']:.3f} m, duration "
           f"{payload['duration']:.2f} s, planning {payload['planning_seconds']:.2f} s")
@@ -107,7 +116,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: bool,
                 extras: dict[str, Any]) -> None:
     if as_json:
-        _print_json({"rows": rows, "files": [str(f) for f in files], "extras": extras})
+        print_json({"rows": rows, "files": [str(f) for f in files], "extras": extras})
         return
     header = f"{'run':<18}{'status':<21}{'steps':>6}{'length':>9}{'minFAC':>8}{'meanFAC':>8}" \
              f"{'minTip':>8}{'minN':>8}{'plan s':>8}"
@@ -139,7 +148,7 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html)
     if args.json:
-        _print_json({"rows": result.rows, "files": [str(f) for f in result.files],
+        print_json({"rows": result.rows, "files": [str(f) for f in result.files],
                      "extras": result.extras, "seconds": seconds})
         return 0
     _print_rows(result.rows, result.files, False, result.extras)
@@ -152,8 +161,9 @@ def register(commands: Any) -> None:
     """Add ``plan``, ``compare``, ``compare-locked`` and ``demo`` to the ``mm-fac`` parser."""
     plan_parser = commands.add_parser("plan", help="plan a trajectory for a scenario")
     _add_common(plan_parser)
-    plan_parser.add_argument("--planner", choices=sorted(METRICS), default=None,
-                             help="node-selection metric (default: the scenario's, fac)")
+    plan_parser.add_argument("--metric", "--planner", dest="metric", choices=sorted(METRICS),
+                             default=None, help="node-selection metric (default: the "
+                                                "scenario's, fac); --planner is its old name")
     plan_parser.add_argument("--arm", default="free",
                              help="free | none | locked:PHI1_DEG,PHI2_DEG (default: free)")
     plan_parser.add_argument("--robot-arm", default="paper",
@@ -181,3 +191,12 @@ def register(commands: Any) -> None:
     demo_parser.add_argument("--no-html", action="store_true", help="skip the 3D page")
     demo_parser.add_argument("--json", action="store_true")
     demo_parser.set_defaults(run=_cmd_demo)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mm-fac`` console script: every command of mm_fac and planners."""
+    return mm_fac_cli.main(argv, extensions=(register,))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 
 from mm_fac.robot import load_base
+from mm_fac.stability import stability_map
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz import plots
-from planners.runs import fac_along, robot_and_start, run_plan, summary
+from planners.runs import fac_along, run_plan, summary
 from planners.scenario import Scenario
 
 
@@ -127,14 +128,13 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
     """Figs. 14a-c and Table 3 along the first free-arm trajectory."""
     terrain = scenario.terrain()
     free = comparison.trajectories[first]
-    base, _, base_settings, _ = robot_and_start(scenario, "none")
+    base = load_base()
     along = {"mobile manipulator": free.normalized_fac,
-             "base alone on the same states": fac_along(base, terrain, free, base_settings)}
+             "base alone on the same states": fac_along(base, terrain, free)}
     if locked and scenario.locked_configurations:
         robot = scenario.robot()
-        locked_settings = replace(scenario.planner.settings, arm_mode="locked")
         for name, angles in scenario.locked_configurations.items():
-            along[f"locked {name}"] = fac_along(robot, terrain, free, locked_settings, angles)
+            along[f"locked {name}"] = fac_along(robot.locked(angles), terrain, free)
     plots.plot_locked_sweep(along, path=out / "fac_along_free_arm.png")
     comparison.files.append(out / "fac_along_free_arm.png")
     comparison.extras["fac_along_free_arm"] = {
@@ -146,12 +146,12 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
     # the state where its FAC is least (and the table says so)
     k = int(zero[0]) if zero.size else int(np.argmin(base_only))
     state = free.state(k)
+    contact = free.info.contact
     base_state = replace(state, arm_angles=np.zeros(0), arm_rates=np.zeros(0))
-    base_map = base_settings.map(base, terrain, base_state)
+    base_map = stability_map(base, terrain, base_state, contact)
     u_base = free.controls[k][:2]
     table = plots.table3((base_map.forces.normal(u_base), base_map.forces.traction(u_base)),
-                         (free.normal[k], free.traction[k]), float(free.metadata["settings"]
-                                                                   ["rho"]))
+                         (free.normal[k], free.traction[k]), contact.rho)
     heading = (f"State {k} (x = {state.x:.3f} m, y = {state.y:.3f} m): "
                + ("the first state where the base alone loses feasibility"
                   if zero.size else "the base alone never loses feasibility along this "

@@ -20,17 +20,18 @@ from typing import Any
 import numpy as np
 
 from mm_fac import evolution, fac
+from mm_fac.constraints import Constraints
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError, OutOfMapError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.measures import (
-    Settings,
     default_grid,
     flat_ground_fac,
     flat_ground_tipover,
     record_trajectory,
 )
 from mm_fac.robot import Robot
-from mm_fac.stability import StabilityMap
+from mm_fac.stability import StabilityMap, stability_map, stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
@@ -69,8 +70,8 @@ class PlannerConfig:
         Points per axis of the acceleration grid (DESIGN: 100).
     seed : int
         Seed of the candidate draw (the planner is deterministic given it).
-    settings : Settings
-        Contact model, friction, cut-off and arm mode.
+    contact : ContactModel
+        Contact model, friction and cut-off.
     """
 
     metric: str = "fac"
@@ -85,7 +86,7 @@ class PlannerConfig:
     arm_brake_accel: float = 10.0
     grid_points: int = 100
     seed: int = 0
-    settings: Settings = field(default_factory=Settings)
+    contact: ContactModel = field(default_factory=ContactModel)
 
     def __post_init__(self) -> None:
         get_metric(self.metric)
@@ -103,7 +104,7 @@ class PlannerConfig:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         out = asdict(self)
-        out["settings"] = self.settings.as_dict()
+        out["contact"] = self.contact.as_dict()
         return out
 
 
@@ -111,8 +112,7 @@ Progress = Callable[[int, float, float | None], None]
 """Called after each step with (step, distance left [m], normalised FAC of the new state)."""
 
 
-def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: int
-               ) -> tuple[np.ndarray, np.ndarray]:
+def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints:
     """Velocity and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
 
     ``v_min <= v + vdot dt <= v_max``, ``|heading_rate + heading_accel dt| <= max`` and, for
@@ -123,57 +123,60 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig, n_controls: in
     ``|phi_dot'| <= limit``.
     """
     dt = config.dt
-    rows, bounds = [], []
+    n_controls = 2 + robot.n_arm
+    rows, bounds, names = [], [], []
 
-    def add(column: int, coefficient: float, upper: float, lower: float) -> None:
+    def add(column: int, coefficient: float, upper: float, lower: float, what: str) -> None:
         row = np.zeros(n_controls)
         row[column] = coefficient
         rows.extend([row, -row])
         bounds.extend([upper, -lower])
+        names.extend([f"{what} <= max", f"{what} >= min"])
 
-    add(0, dt, config.v_max - state.v, config.v_min - state.v)
+    add(0, dt, config.v_max - state.v, config.v_min - state.v, "v after the step")
     add(1, dt, config.heading_rate_max - state.heading_rate,
-        -config.heading_rate_max - state.heading_rate)
-    if n_controls == 2 + robot.n_arm and robot.has_arm:
-        for j in range(robot.n_arm):
-            rate, angle = state.arm_rates[j], state.arm_angles[j]
-            limit = robot.arm_velocity_limit[j]
-            add(2 + j, dt, limit - rate, -limit - rate)
-            brake = limit / (2.0 * config.arm_brake_accel)
-            row = np.zeros(n_controls)
-            row[2 + j] = 0.5 * dt**2 + dt * brake
-            rows.extend([row, -row])
-            reach = angle + rate * dt
-            bounds.extend([robot.arm_upper[j] - reach - rate * brake,
-                           reach - rate * brake - robot.arm_lower[j]])
-    return np.array(rows), np.array(bounds)
+        -config.heading_rate_max - state.heading_rate, "heading_rate after the step")
+    for j in range(robot.n_arm):
+        joint = robot.arm_joint_names[j]
+        rate, angle = state.arm_rates[j], state.arm_angles[j]
+        limit = robot.arm_velocity_limit[j]
+        add(2 + j, dt, limit - rate, -limit - rate, f"{joint} rate after the step")
+        brake = limit / (2.0 * config.arm_brake_accel)
+        row = np.zeros(n_controls)
+        row[2 + j] = 0.5 * dt**2 + dt * brake
+        rows.extend([row, -row])
+        reach = angle + rate * dt
+        bounds.extend([robot.arm_upper[j] - reach - rate * brake,
+                       reach - rate * brake - robot.arm_lower[j]])
+        names.extend([f"{joint} stops before its upper limit",
+                      f"{joint} stops before its lower limit"])
+    return Constraints(np.array(rows), np.array(bounds), tuple(names))
 
 
 def candidate_rows(robot: Robot, metric: Metric, current: Child, config: PlannerConfig
-                   ) -> tuple[np.ndarray, np.ndarray]:
+                   ) -> Constraints:
     """The metric's feasible set at ``current`` intersected with the limits after one step."""
-    g_set, h_set = metric.candidate_set(current.smap)
-    g_lim, h_lim = limit_rows(robot, current.state, config, g_set.shape[1])
-    return np.vstack([g_set, g_lim]), np.concatenate([h_set, h_lim])
+    return metric.candidate_set(current.smap) & limit_rows(robot, current.state, config)
 
 
 class _Evaluator:
     """Builds children (stability map, FAC, tip-over) for one planning run."""
 
     def __init__(self, robot: Robot, terrain: Terrain, goal: tuple[float, float],
-                 metric: Metric, grid: AccelerationGrid, settings: Settings, lookahead: float):
+                 metric: Metric, grid: AccelerationGrid, contact: ContactModel,
+                 lookahead: float):
         self.robot, self.terrain, self.goal = robot, terrain, goal
         self.lookahead = lookahead
-        self.metric, self.grid, self.settings = metric, grid, settings
-        self.flat_fac = flat_ground_fac(robot, grid, settings)
-        self.flat_tip = flat_ground_tipover(robot, grid, settings)
+        self.metric, self.grid, self.contact = metric, grid, contact
+        self.flat_fac = flat_ground_fac(robot, grid, contact)
+        self.flat_tip = flat_ground_tipover(robot, grid, contact)
 
     def count(self, smap: StabilityMap) -> int:
         return fac.count(smap.G, smap.h, self.grid)
 
     def child(self, state: State, smap: StabilityMap | None = None) -> Child:
         if smap is None:
-            smap = self.settings.map(self.robot, self.terrain, state)
+            smap = stability_map(self.robot, self.terrain, state, self.contact)
         count, normalized = None, None
         if self.metric.needs_fac:
             count = self.count(smap)
@@ -196,17 +199,15 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps.
     """
     config = config or PlannerConfig()
-    settings = config.settings
-    if not robot.has_arm and settings.arm_mode == "free":
-        settings = Settings(settings.contact_model, settings.rho, settings.rcond, "locked")
+    contact = config.contact
     if start.n_arm != robot.n_arm:
         raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
                          f"{robot.n_arm}")
     goal = (float(goal[0]), float(goal[1]))
     terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
     metric = get_metric(config.metric)
-    grid = default_grid(robot, settings.arm_mode, config.grid_points)
-    evaluator = _Evaluator(robot, terrain, goal, metric, grid, settings, config.lookahead)
+    grid = default_grid(robot, config.grid_points)
+    evaluator = _Evaluator(robot, terrain, goal, metric, grid, contact, config.lookahead)
     began = time.perf_counter()
 
     current = evaluator.child(start)
@@ -216,8 +217,9 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         if _at_goal(current.state, goal, config.goal_radius):
             status, message = "reached", f"goal reached in {step} steps"
             break
-        candidates = fac.sample_feasible(*candidate_rows(robot, metric, current, config), grid,
-                                         config.candidates, seed=config.seed + step)
+        rows = candidate_rows(robot, metric, current, config)
+        candidates = fac.sample_feasible(rows.G, rows.h, grid, config.candidates,
+                                         seed=config.seed + step)
         if candidates.shape[0] == 0:
             status = "no_feasible_control"
             message = (f"no stable control within the velocity limits at step {step}, state "
@@ -236,7 +238,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             break
         children = []
         try:
-            smaps = settings.maps(robot, terrain, [s for _, s in options])
+            smaps = stability_maps(robot, terrain, [s for _, s in options], contact)
             children = [(u, evaluator.child(s, m))
                         for (u, s), m in zip(options, smaps, strict=True)]
         except OutOfMapError:
@@ -263,13 +265,14 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     planning_seconds = time.perf_counter() - began
     counts = [evaluator.count(m) if c is None else c for m, c in zip(maps, counts, strict=True)]
     meta = {
-        "status": status, "message": message, "planner": config.metric,
+        "status": status, "message": message, "planner": "incremental",
+        "metric": config.metric,
         "planner_config": config.as_dict(), "start": [start.x, start.y, start.heading],
         "goal": list(goal), "planning_seconds": planning_seconds, "steps": len(states) - 1,
     }
     meta.update(metadata or {})
     times = np.arange(len(states)) * config.dt
-    return record_trajectory(robot, terrain, states, np.array(controls), times, grid, settings,
+    return record_trajectory(robot, terrain, states, np.array(controls), times, grid, contact,
                              metadata=meta, maps=maps, counts=counts)
 
 
@@ -279,9 +282,9 @@ def _final_control(robot: Robot, current: Child, metric: Metric, grid: Accelerat
 
     Within the velocity limits if possible, else any stable one; zero if it has none.
     """
-    for g_rows, h_rows in (candidate_rows(robot, metric, current, config),
-                           metric.candidate_set(current.smap)):
-        options = fac.sample_feasible(g_rows, h_rows, grid, 4 * config.candidates,
+    for rows in (candidate_rows(robot, metric, current, config),
+                 metric.candidate_set(current.smap)):
+        options = fac.sample_feasible(rows.G, rows.h, grid, 4 * config.candidates,
                                       seed=config.seed)
         if options.shape[0]:
             scale = np.asarray(grid.upper) - np.asarray(grid.lower)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mm_fac.constraints import Constraints
 from mm_fac.errors import InputError
 from mm_fac.stability import StabilityMap
 from mm_fac.state import State
@@ -105,9 +106,9 @@ class Metric(ABC):
     needs_fac: bool = False
     needs_tipover: bool = False
 
-    def candidate_set(self, smap: StabilityMap) -> tuple[np.ndarray, np.ndarray]:
-        """The linear feasible set ``(G, h)`` the candidate controls are drawn from."""
-        return smap.G, smap.h
+    def candidate_set(self, smap: StabilityMap) -> Constraints:
+        """The linear feasible set ``G u <= h`` the candidate controls are drawn from."""
+        return smap.constraints
 
     @abstractmethod
     def score(self, child: Child) -> float:
@@ -139,8 +140,8 @@ class TipoverMetric(Metric):
     name = "tipover"
     needs_tipover = True
 
-    def candidate_set(self, smap: StabilityMap) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
-        return smap.tipover_G, smap.tipover_h
+    def candidate_set(self, smap: StabilityMap) -> Constraints:  # noqa: D102
+        return smap.tipover
 
     def score(self, child: Child) -> float:  # noqa: D102
         return float(child.normalized_tipover or 0.0) / max(child.distance, 1e-9)

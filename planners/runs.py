@@ -15,9 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.measures import Settings, default_grid, flat_ground_fac, state_fac
+from mm_fac.measures import default_grid, flat_ground_fac, state_fac
 from mm_fac.robot import Robot, load_base
+from mm_fac.stability import stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
@@ -26,7 +28,7 @@ from planners.scenario import Scenario
 
 
 def parse_arm(arm: str) -> tuple[str, tuple[float, ...] | None]:
-    """``"none" | "free" | "locked:PHI1_DEG,PHI2_DEG"`` -> (mode, locked angles [rad])."""
+    """``"none" | "free" | "locked:PHI1_DEG,PHI2_DEG"`` -> (variant, locked angles [rad])."""
     if arm in ("none", "free"):
         return arm, None
     if arm.startswith("locked:"):
@@ -40,23 +42,25 @@ def parse_arm(arm: str) -> tuple[str, tuple[float, ...] | None]:
 
 
 def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None = None
-                    ) -> tuple[Robot, State, Settings, str]:
-    """Robot, start state, settings and a label for a robot variant of the scenario."""
-    mode, locked = parse_arm(arm)
-    settings = scenario.planner.settings
-    if mode == "none" or scenario.arm is None:
+                    ) -> tuple[Robot, State, str]:
+    """Robot, start state and a label for a robot variant of the scenario.
+
+    ``arm``: ``"none"`` (the base alone), ``"free"`` (the scenario's arm, its accelerations
+    controls) or ``"locked:PHI1_DEG,PHI2_DEG"`` (the arm held there: :meth:`Robot.locked`).
+    """
+    variant, locked = parse_arm(arm)
+    if variant == "none" or scenario.arm is None:
         robot = load_base()
-        return robot, scenario.start_state(robot), replace(settings, arm_mode="locked"), "base"
+        return robot, scenario.start_state(robot), "base"
     robot = scenario.robot()
-    if mode == "free":
-        start = scenario.start_state(robot, arm_start)
-        return robot, start, replace(settings, arm_mode="free"), "free arm"
+    if variant == "free":
+        return robot, scenario.start_state(robot, arm_start), "free arm"
     assert locked is not None
     if len(locked) != robot.n_arm:
         raise InputError(f"locked arm needs {robot.n_arm} angles, got {len(locked)}")
-    start = State(*scenario.start, arm_angles=locked)
+    held = robot.locked(locked)
     label = "locked " + ",".join(f"{math.degrees(a):g}" for a in locked)
-    return robot, start, replace(settings, arm_mode="locked"), label
+    return held, scenario.start_state(held), label
 
 
 def progress_bar(total: int, quiet: bool, description: str) -> tuple[
@@ -78,18 +82,17 @@ def progress_bar(total: int, quiet: bool, description: str) -> tuple[
     return update, bar.close
 
 
-def run_plan(scenario: Scenario, planner: str | None = None, arm: str = "free",
+def run_plan(scenario: Scenario, metric: str | None = None, arm: str = "free",
              arm_start: str | None = None, quiet: bool = True,
              terrain: Terrain | None = None) -> Trajectory:
-    """Plan one robot variant of ``scenario`` with metric ``planner`` (default: the file's)."""
-    robot, start, settings, label = robot_and_start(scenario, arm, arm_start)
-    config = replace(scenario.planner, settings=settings,
-                     metric=planner or scenario.planner.metric)
+    """Plan one robot variant of ``scenario`` with ``metric`` (default: the file's)."""
+    robot, start, label = robot_and_start(scenario, arm, arm_start)
+    config = replace(scenario.planner, metric=metric or scenario.planner.metric)
     terrain = terrain or scenario.terrain()
     update, close = progress_bar(config.max_steps, quiet, f"{config.metric} ({label})")
-    meta = {"scenario": scenario.name, "arm": scenario.arm if robot.has_arm else "none",
-            "variant": label, "arm_start": arm_start or (next(iter(scenario.arm_starts), None)
-                                                         if robot.has_arm else None)}
+    meta = {"scenario": scenario.name, "variant": label,
+            "arm_start": arm_start or (next(iter(scenario.arm_starts), None)
+                                       if robot.has_arm else None)}
     try:
         return plan(robot, terrain, start, scenario.goal, config, progress=update,
                     metadata=meta)
@@ -106,7 +109,7 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     out. ``final_state_stable`` says whether the last state has a stable control.
     """
     meta = trajectory.metadata
-    rho = float(meta["settings"]["rho"])
+    rho = trajectory.info.contact.rho
     slip_all = np.abs(trajectory.traction) + np.abs(trajectory.lateral) - rho * trajectory.normal
     normal_all = trajectory.normal
     final_stable = bool(trajectory.fac[-1] > 0)
@@ -117,6 +120,7 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     return {
         "label": label,
         "planner": meta.get("planner"),
+        "metric": meta.get("metric"),
         "variant": meta.get("variant"),
         "status": trajectory.status,
         "steps": trajectory.n_steps,
@@ -134,20 +138,23 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     }
 
 
-def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory, settings: Settings,
-              arm_angles: tuple[float, ...] | None = None) -> np.ndarray:
+def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory,
+              contact: ContactModel | None = None) -> np.ndarray:
     """Normalised FAC of ``robot`` placed (artificially) at the states of ``trajectory``.
 
-    The base's pose and speeds are the trajectory's; the arm is absent (base robot), or
-    locked at ``arm_angles`` with zero rates (Figs. 14a-c).
+    The base's pose and speeds are the trajectory's; ``robot`` is the base alone, or a locked
+    arm (:meth:`Robot.locked`), or the trajectory's own robot with its free arm (Figs. 14a-c).
+    ``contact`` defaults to the trajectory's.
     """
-    grid = default_grid(robot, settings.arm_mode)
+    contact = trajectory.info.contact if contact is None else contact
+    grid = default_grid(robot)
     states = []
     for k in range(trajectory.n_states):
         s = trajectory.state(k)
-        angles = () if not robot.has_arm else (arm_angles if arm_angles is not None
-                                               else s.arm_angles)
-        states.append(State(s.x, s.y, s.heading, s.v, s.heading_rate, arm_angles=angles))
-    maps = settings.maps(robot, terrain, states)
-    reference = flat_ground_fac(robot, grid, settings)
+        if robot.has_arm:
+            states.append(s)
+        else:
+            states.append(State(s.x, s.y, s.heading, s.v, s.heading_rate))
+    maps = stability_maps(robot, terrain, states, contact)
+    reference = flat_ground_fac(robot, grid, contact)
     return np.array([state_fac(m, grid) for m in maps]) / reference

@@ -13,8 +13,8 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.measures import Settings
 from mm_fac.robot import Robot, load_robot
 from mm_fac.state import State
 from mm_fac.terrain import Terrain, parse_terrain
@@ -22,7 +22,8 @@ from planners.incremental import PlannerConfig
 
 _PLANNER_KEYS = {"metric", "dt", "candidates", "max_steps", "goal_radius", "v_min", "v_max",
                  "heading_rate_max", "lookahead", "arm_brake_accel", "grid_points", "seed"}
-_SETTINGS_KEYS = {"contact_model", "rho", "rcond", "arm_mode"}
+_CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond"}
+"""``[planner]`` keys of a scenario file that set the :class:`ContactModel` (key -> field)."""
 
 
 @dataclass(frozen=True)
@@ -82,10 +83,11 @@ class Scenario:
         return State(*self.start, arm_angles=angles if robot.has_arm else ())
 
     def with_planner(self, **changes: Any) -> Scenario:
-        """A copy with planner settings changed (``settings`` keys allowed too)."""
-        settings_changes = {k: changes.pop(k) for k in list(changes) if k in _SETTINGS_KEYS}
-        settings = replace(self.planner.settings, **settings_changes)
-        return replace(self, planner=replace(self.planner, settings=settings, **changes))
+        """A copy with planner settings changed (``contact_model``, ``rho``, ``rcond`` too)."""
+        contact_changes = {_CONTACT_KEYS[k]: changes.pop(k) for k in list(changes)
+                           if k in _CONTACT_KEYS}
+        contact = replace(self.planner.contact, **contact_changes)
+        return replace(self, planner=replace(self.planner, contact=contact, **changes))
 
 
 def scenario_dir() -> pathlib.Path:
@@ -131,13 +133,13 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
                          f"goal.x/y: {error!r}") from None
     arm = data.get("arm", "none")
     planner_table = dict(data.get("planner", {}))
-    unknown = set(planner_table) - _PLANNER_KEYS - _SETTINGS_KEYS
+    unknown = set(planner_table) - _PLANNER_KEYS - set(_CONTACT_KEYS)
     if unknown:
         raise InputError(f"scenario file {path}: unknown [planner] keys {sorted(unknown)}; "
-                         f"allowed {sorted(_PLANNER_KEYS | _SETTINGS_KEYS)}")
-    settings = Settings(**{k: planner_table.pop(k) for k in list(planner_table)
-                           if k in _SETTINGS_KEYS})
-    planner = PlannerConfig(settings=settings, **planner_table)
+                         f"allowed {sorted(_PLANNER_KEYS | set(_CONTACT_KEYS))}")
+    contact = ContactModel(**{_CONTACT_KEYS[k]: planner_table.pop(k) for k in list(planner_table)
+                              if k in _CONTACT_KEYS})
+    planner = PlannerConfig(contact=contact, **planner_table)
     return Scenario(
         name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
         terrain_spec=terrain_spec, arm=None if arm in (None, "none") else str(arm),

@@ -19,7 +19,6 @@ from mm_fac.timescaling.path import (
     PARAMETERS,
     PathSamples,
     PathSpline,
-    lock_arm,
     path_from_trajectory,
 )
 from mm_fac.timescaling.problem import (
@@ -33,8 +32,6 @@ from mm_fac.timescaling.retiming import (
     RetimeResult,
     planned_path_speed,
     retime,
-    robot_from_metadata,
-    settings_from_metadata,
 )
 from mm_fac.timescaling.solvers import (
     X_MAX,
@@ -59,13 +56,10 @@ __all__ = [
     "TimeScalingProblem",
     "TimeScalingSolution",
     "constraint_coefficients",
-    "lock_arm",
     "max_velocity_curve",
     "path_from_trajectory",
     "planned_path_speed",
     "retime",
-    "robot_from_metadata",
-    "settings_from_metadata",
     "solve_casadi",
     "solve_toppra",
     "stability_row_names",

@@ -8,7 +8,7 @@ terrain. ``s`` is the cumulative generalised arc length of the planned states (d
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -160,15 +160,3 @@ def path_from_trajectory(trajectory: Trajectory, parameter: str = "arclength",
     spline = CubicSpline(knots, values[index], axis=0, bc_type="not-a-knot")
     return PathSpline(knots=knots, state_index=index, parameter=parameter, spline=spline,
                       n_arm=trajectory.arm_angles.shape[1])
-
-
-def lock_arm(samples: PathSamples, tolerance: float = 1e-9) -> PathSamples:
-    """``samples`` with the arm at rest (``arm_mode="locked"``); the path must not move it."""
-    moving = samples.velocity[:, 2:]
-    if moving.size and np.max(np.abs(moving)) > tolerance:
-        raise InputError("arm_mode 'locked' needs a fixed arm, but the path moves the arm "
-                         f"(max |phi'| = {np.max(np.abs(moving)):.3g})")
-    velocity, accel = samples.velocity.copy(), samples.accel.copy()
-    velocity[:, 2:] = 0.0
-    accel[:, 2:] = 0.0
-    return replace(samples, velocity=velocity, accel=accel)

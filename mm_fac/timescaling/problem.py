@@ -28,16 +28,17 @@ from __future__ import annotations
 import os
 import pathlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from mm_fac import contact
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.measures import Settings
 from mm_fac.robot import Robot
+from mm_fac.stability import stability_map
 from mm_fac.terrain import Terrain
-from mm_fac.timescaling.path import PathSamples, lock_arm
+from mm_fac.timescaling.path import PathSamples
 
 
 @dataclass(frozen=True)
@@ -159,19 +160,12 @@ class TimeScalingProblem:
 
 
 def stability_row_names(model: str, wheel_names: Sequence[str]) -> list[str]:
-    """Names of the rows of :func:`mm_fac.contact.constraint_rows`, in its order."""
-    names = []
-    for wheel in wheel_names:
-        names.append(f"{wheel}: N >= N_min")
-        if model == "paper":
-            names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
-        else:
-            names += [f"{wheel}: {st}T {sl}L <= rho N" for st in "+-" for sl in "+-"]
-    return names
+    """Names of the stability rows (:func:`mm_fac.contact.constraint_names`)."""
+    return list(contact.constraint_names(model, tuple(wheel_names)))
 
 
 def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples,
-                            settings: Settings, limits: Limits | None = None
+                            contact_model: ContactModel, limits: Limits | None = None
                             ) -> TimeScalingProblem:
     """Coefficients ``a, b, c`` of every constraint at each sample (module docstring).
 
@@ -181,16 +175,15 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     Ends are free (set them with :meth:`TimeScalingProblem.with_ends`).
     """
     limits = Limits() if limits is None else limits
-    n_u = 2 + robot.n_arm if (settings.arm_mode == "free" and robot.has_arm) else 2
-    if n_u == 2:
-        samples = lock_arm(samples)
-    rows = contact.constraint_rows(settings.contact_model, limits.friction_scale * settings.rho)
+    n_u = 2 + robot.n_arm
+    scaled = replace(contact_model, rho=limits.friction_scale * contact_model.rho)
+    rows = scaled.force_rows()
     normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = stability_row_names(settings.contact_model, robot.wheel_names)
+    names = list(scaled.row_names(robot.wheel_names))
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
-        still = settings.map(robot, terrain, samples.state(k, 0.0))
-        moving = settings.map(robot, terrain, samples.state(k, 1.0))
+        still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
+        moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
         gain = still.forces.gain
         c0 = still.forces.offset
         c2 = moving.forces.offset - c0

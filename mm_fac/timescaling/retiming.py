@@ -8,18 +8,19 @@ from typing import Any
 
 import numpy as np
 
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.fac import AccelerationGrid
-from mm_fac.measures import Settings, default_grid, record_trajectory
-from mm_fac.robot import Robot, load_base, load_robot
-from mm_fac.terrain import Terrain, parse_terrain
+from mm_fac.measures import record_trajectory
+from mm_fac.robot import Robot
+from mm_fac.stability import stability_map
+from mm_fac.terrain import Terrain
 from mm_fac.timescaling.errors import TimeScalingError
-from mm_fac.timescaling.path import PathSamples, PathSpline, lock_arm, path_from_trajectory
+from mm_fac.timescaling.path import PathSamples, PathSpline, path_from_trajectory
 from mm_fac.timescaling.problem import Limits, TimeScalingProblem, constraint_coefficients
 from mm_fac.timescaling.solvers import (
     TimeScalingSolution,
-    _save_failure,
     feasible_range,
+    save_failure,
     solve_casadi,
     solve_toppra,
     traversal_times,
@@ -29,48 +30,6 @@ from mm_fac.trajectory import Trajectory
 BOUNDARY = ("auto", "original", "rest", "free")
 GRID_PER_STEP = 4
 """Default grid points per planned step (``n_grid="auto"``: at least 100)."""
-
-
-def robot_from_metadata(metadata: dict[str, Any]) -> Robot:
-    """The robot a trajectory was planned with, from its metadata.
-
-    ``metadata["arm"]`` (an arm name for :func:`mm_fac.robot.load_robot`) if present; else
-    ``n_arm == 0`` -> :func:`~mm_fac.robot.load_base`, ``n_arm == 2`` with ``"paper_arm"`` in
-    ``metadata["robot"]`` -> ``load_robot("paper")``.
-    """
-    if "arm" in metadata:
-        return load_robot(metadata["arm"])
-    name, n_arm = str(metadata.get("robot", "")), metadata.get("n_arm")
-    if n_arm == 0:
-        return load_base()
-    if n_arm == 2 and "paper_arm" in name:
-        return load_robot("paper")
-    raise InputError(f"cannot rebuild robot {name!r} (n_arm={n_arm!r}) from the trajectory's "
-                     "metadata; pass the robot, or store metadata['arm']")
-
-
-def _arm_name(metadata: dict[str, Any], robot: Robot) -> str | None:
-    if "arm" in metadata:
-        return str(metadata["arm"])
-    if not robot.has_arm:
-        return "none"
-    return "paper" if "paper_arm" in robot.name and robot.n_arm == 2 else None
-
-
-def settings_from_metadata(metadata: dict[str, Any]) -> Settings:
-    """:class:`~mm_fac.measures.Settings` recorded in the metadata (defaults if absent)."""
-    given = metadata.get("settings") or {}
-    allowed = {"contact_model", "rho", "rcond", "arm_mode"}
-    return Settings(**{k: v for k, v in given.items() if k in allowed})
-
-
-def _grid_from_metadata(metadata: dict[str, Any], robot: Robot, settings: Settings
-                        ) -> AccelerationGrid:
-    spec = metadata.get("grid")
-    if spec:
-        return AccelerationGrid(lower=tuple(spec["lower"]), upper=tuple(spec["upper"]),
-                                points=tuple(spec["points"]), names=tuple(spec["names"]))
-    return default_grid(robot, settings.arm_mode)
 
 
 def planned_path_speed(trajectory: Trajectory, path: PathSpline, samples: PathSamples,
@@ -186,19 +145,19 @@ def _auto_ends(problem: TimeScalingProblem, start: str | float, end: str | float
 
 
 def _contact_context(robot: Robot, terrain: Terrain, samples: PathSamples,
-                     settings: Settings, error: TimeScalingError) -> str:
+                     contact_model: ContactModel, error: TimeScalingError) -> str:
     """Why the contact model fails at the diagnosed grid points (rank of ``A`` changes)."""
     points = error.details.get("no_speed_points") or []
     if not points:
         return ""
     k = int(points[0])
-    forces = settings.map(robot, terrain, samples.state(k, 0.0)).forces
+    forces = stability_map(robot, terrain, samples.state(k, 0.0), contact_model).forces
     neighbours = [j for j in (k - 1, k + 1) if 0 <= j < samples.n and j not in points]
-    ranks = [settings.map(robot, terrain, samples.state(j, 0.0)).forces.rank
+    ranks = [stability_map(robot, terrain, samples.state(j, 0.0), contact_model).forces.rank
              for j in neighbours]
     sigma = forces.singular_values
     text = (f". The contact matrix A there has rank {forces.rank} (sigma_min / sigma_max = "
-            f"{sigma[-1] / sigma[0]:.4g}, rcond = {settings.rcond:g}); at rest its wheel "
+            f"{sigma[-1] / sigma[0]:.4g}, rcond = {contact_model.rcond:g}); at rest its wheel "
             f"forces are N = {np.round(forces.offset[4:8], 1).tolist()} N")
     if ranks and any(r != forces.rank for r in ranks):
         text += (f", while the neighbouring grid points have rank {ranks}: the truncated "
@@ -257,33 +216,25 @@ def retime(
     if check not in (None, "toppra"):
         raise InputError(f"check must be None or 'toppra', got {check!r}")
     meta = trajectory.metadata
-    robot = robot_from_metadata(meta) if robot is None else robot
-    if terrain is None:
-        if not meta.get("terrain"):
-            raise InputError("the trajectory's metadata has no terrain spec; pass the terrain")
-        terrain = parse_terrain(meta["terrain"])
-    settings = settings_from_metadata(meta)
-    if trajectory.arm_angles.shape[1] != robot.n_arm:
-        raise InputError(f"trajectory has {trajectory.arm_angles.shape[1]} arm joints but "
-                         f"robot {robot.name!r} has {robot.n_arm}")
+    info = trajectory.info
+    robot, terrain = info.rebuild(robot, terrain)
+    contact_model = info.contact
     limits = Limits() if limits is None else limits
     path = path_from_trajectory(trajectory, parameter)
     if n_grid == "auto":
         n_grid = max(100, GRID_PER_STEP * (path.knots.size - 1) + 1)
     grid_s = np.linspace(0.0, path.length, n_grid)
     samples = path.sample(terrain, robot.wheel_offsets, grid_s)
-    if not (settings.arm_mode == "free" and robot.has_arm):
-        samples = lock_arm(samples)
     at_knots = path.sample(terrain, robot.wheel_offsets, path.knots)
     planned_sd = planned_path_speed(trajectory, path, at_knots)
-    problem = constraint_coefficients(robot, terrain, samples, settings, limits).with_ends(
+    problem = constraint_coefficients(robot, terrain, samples, contact_model, limits).with_ends(
         _boundary_x("start", start, planned_sd[0]), _boundary_x("end", end, planned_sd[-1]))
     notes: list[str] = []
     problem = _auto_ends(problem, start, end, notes)
     try:
         solution = solve_casadi(problem, failure_dir)
     except TimeScalingError as error:
-        extra = _contact_context(robot, terrain, samples, settings, error)
+        extra = _contact_context(robot, terrain, samples, contact_model, error)
         if not extra:
             raise
         raise TimeScalingError(error.reason + extra, error.problem_path, error.status,
@@ -296,21 +247,22 @@ def retime(
             raise TimeScalingError(
                 f"CasADi ({solution.duration:.6g} s) and TOPP-RA ({checked.duration:.6g} s) "
                 f"durations differ by {100 * abs(ratio - 1):.3g} % (> {100 * check_tolerance}"
-                " %)", _save_failure(problem, failure_dir), "check-failed")
+                " %)", save_failure(problem, failure_dir), "check-failed")
 
-    n_u = 2 + robot.n_arm if (settings.arm_mode == "free" and robot.has_arm) else 2
+    n_u = 2 + robot.n_arm
     sd, sdd = solution.sd, problem.controls(solution.x)
     controls = np.array([samples.control(k, sd[k], sdd[k], n_u) for k in range(n_grid)])
     states = [samples.state(k, sd[k]) for k in range(n_grid)]
     times = traversal_times(grid_s, solution.x) + float(trajectory.time[0])
     recorded = controls.copy()
     recorded[-1] = 0.0
-    info = {
+    extra = {
         "status": solution.status,
         "solver": {"name": solution.solver, "solve_seconds": solution.solve_seconds,
                    **solution.stats},
         "retimed_from": {"duration": trajectory.duration, "status": trajectory.status,
-                         "planner": meta.get("planner"), "file": source},
+                         "planner": meta.get("planner"), "metric": meta.get("metric"),
+                         "file": source},
         "timescaling": {"n_grid": n_grid, "parameter": parameter, "limits": asdict(limits),
                         "start": start, "end": end, "duration": solution.duration,
                         "start_sd": float(np.sqrt(problem.x_start))
@@ -320,15 +272,11 @@ def retime(
                         "max_slip": float(np.max(samples.slip)),
                         "toppra_duration": None if checked is None else checked.duration},
     }
-    arm = _arm_name(meta, robot)
-    if arm is not None:
-        info["arm"] = arm
-    for key in ("planner", "scenario", "seed"):
+    for key in ("planner", "metric", "scenario", "seed", "variant"):
         if key in meta:
-            info[key] = meta[key]
-    retimed = record_trajectory(robot, terrain, states, recorded, times,
-                                _grid_from_metadata(meta, robot, settings), settings,
-                                metadata=info)
+            extra[key] = meta[key]
+    retimed = record_trajectory(robot, terrain, states, recorded, times, info.grid,
+                                contact_model, metadata=extra)
     return RetimeResult(trajectory=retimed, original_duration=trajectory.duration,
                         problem=problem, solution=solution, toppra=checked, samples=samples,
                         controls=controls, planned_s=path.knots, planned_sd=planned_sd,

@@ -74,8 +74,9 @@ def traversal_times(gridpoints: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
-def _save_failure(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str] | None
+def save_failure(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str] | None
                   ) -> str:
+    """Save ``problem`` (``.npz``) to reproduce a failure; returns the file's path."""
     folder = pathlib.Path(tempfile.gettempdir() if failure_dir is None else failure_dir)
     folder.mkdir(parents=True, exist_ok=True)
     handle, name = tempfile.mkstemp(prefix="mm_fac_timescaling_", suffix=".npz", dir=folder)
@@ -325,7 +326,7 @@ def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str
     found = diagnose(problem)
     if found is not None:
         status, message, details = found
-        raise TimeScalingError(message, _save_failure(problem, failure_dir), status, details)
+        raise TimeScalingError(message, save_failure(problem, failure_dir), status, details)
     system, _ = _system(problem)
     matrix, offset = system.matrix, system.offset
     lower, upper = _bounds(problem)
@@ -358,11 +359,11 @@ def solve_casadi(problem: TimeScalingProblem, failure_dir: str | os.PathLike[str
     if status is None or violation > 1e-6:
         raise TimeScalingError(
             f"IPOPT failed: {return_status} (max scaled violation {violation:.3g}) although "
-            "an LP found a feasible timing", _save_failure(problem, failure_dir), return_status)
+            "an LP found a feasible timing", save_failure(problem, failure_dir), return_status)
     if np.max(values) > 0.5 * X_MAX:
         raise TimeScalingError(
             "the re-timing is unbounded (sd^2 reached its cap): set a speed limit",
-            _save_failure(problem, failure_dir), "unbounded")
+            save_failure(problem, failure_dir), "unbounded")
     duration = float(traversal_times(problem.gridpoints, values)[-1])
     return TimeScalingSolution(x=values, duration=duration, solver="casadi-ipopt",
                                status=status, solve_seconds=seconds, stats=info)
@@ -428,7 +429,7 @@ def solve_toppra(problem: TimeScalingProblem,
     seconds = time.perf_counter() - t0
     code = str(algorithm.problem_data.return_code)
     if sd is None or np.any(~np.isfinite(sd)):
-        raise TimeScalingError(f"TOPP-RA failed: {code}", _save_failure(problem, failure_dir),
+        raise TimeScalingError(f"TOPP-RA failed: {code}", save_failure(problem, failure_dir),
                                code)
     x = np.asarray(sd, float) ** 2
     return TimeScalingSolution(x=x, duration=float(traversal_times(grid, x)[-1]),

@@ -20,14 +20,14 @@ pixels."""
 PathLike = str | os.PathLike[str]
 
 
-def _figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
     """A figure of ``width x height`` inches on its own Agg canvas."""
     fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _finish(fig: Figure, path: PathLike | None) -> Figure:
+def finish(fig: Figure, path: PathLike | None) -> Figure:
     """Save ``fig`` as a PNG at ``path`` (parent folders created) if given; return it."""
     if path is not None:
         target = pathlib.Path(path)
@@ -36,7 +36,7 @@ def _finish(fig: Figure, path: PathLike | None) -> Figure:
     return fig
 
 
-def _check_trajectory(trajectory: object, name: str = "trajectory") -> Trajectory:
+def check_trajectory(trajectory: object, name: str = "trajectory") -> Trajectory:
     if not isinstance(trajectory, Trajectory):
         raise InputError(f"{name} must be a Trajectory, got {type(trajectory).__name__}")
     if trajectory.n_states == 0:
@@ -44,7 +44,7 @@ def _check_trajectory(trajectory: object, name: str = "trajectory") -> Trajector
     return trajectory
 
 
-def _check_rho(rho: object) -> float:
+def check_rho(rho: object) -> float:
     try:
         value = float(rho)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -54,5 +54,5 @@ def _check_rho(rho: object) -> float:
     return value
 
 
-def _zero_line(ax: Axes) -> None:
+def zero_line(ax: Axes) -> None:
     ax.axhline(0.0, color="0.3", linewidth=0.8, linestyle="--", label="_zero")

@@ -51,7 +51,7 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from mm_fac import posture
 from mm_fac.errors import InputError, MmFacError, RobotModelError
-from mm_fac.robot import Robot, load_base, load_robot
+from mm_fac.robot import Robot
 from mm_fac.terrain import Terrain, parse_terrain
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz.meshcat_animation import (
@@ -131,12 +131,13 @@ def fac_colors(trajectory: Trajectory) -> np.ndarray:
 
 
 def trajectory_name(trajectory: Trajectory, default: str = "trajectory") -> str:
-    """Scene name from the metadata: ``<planner>_<arm mode>`` (arm mode only with an arm)."""
+    """Scene name from the metadata: ``<metric>_<arm mode>`` (arm mode only with an arm)."""
     meta = trajectory.metadata
-    parts = [str(meta["planner"])] if meta.get("planner") else [default]
-    arm_mode = meta.get("arm_mode") or (meta.get("settings") or {}).get("arm_mode")
-    if int(meta.get("n_arm", trajectory.arm_angles.shape[1])) > 0 and arm_mode:
-        parts.append(str(arm_mode))
+    label = meta.get("metric") or meta.get("planner")
+    parts = [str(label)] if label else [default]
+    arm_mode = trajectory.info.arm_mode
+    if arm_mode != "none":
+        parts.append(arm_mode)
     return _clean_name("_".join(parts))
 
 
@@ -150,27 +151,15 @@ def _clean_name(name: str) -> str:
 def robot_for_trajectory(trajectory: Trajectory) -> Robot:
     """Rebuild the robot a trajectory was planned for, from its metadata.
 
-    ``metadata["arm"]`` if present (:func:`~mm_fac.robot.load_robot`); otherwise the bare base
-    when ``n_arm == 0``, the paper robot when ``"paper_arm"`` is in ``metadata["robot"]``.
+    :meth:`~mm_fac.trajectory.TrajectoryInfo.rebuild` of its metadata's robot spec.
 
     Raises
     ------
     RobotModelError
-        If the metadata does not say which robot, or the robot's arm does not match the
-        trajectory's arm columns.
+        If the robot's free arm joints do not match the trajectory's arm columns.
     """
-    meta = trajectory.metadata
     n_arm = trajectory.arm_angles.shape[1]
-    if "arm" in meta:
-        robot = load_robot(meta["arm"])
-    elif int(meta.get("n_arm", n_arm)) == 0:
-        robot = load_base()
-    elif "paper_arm" in str(meta.get("robot", "")):
-        robot = load_robot("paper")
-    else:
-        raise RobotModelError(
-            f"cannot tell the robot of this trajectory: metadata robot={meta.get('robot')!r}, "
-            f"n_arm={meta.get('n_arm')!r} and no 'arm' key; pass the robot explicitly")
+    robot = trajectory.info.robot.load()
     if robot.n_arm != n_arm:
         raise RobotModelError(f"robot {robot.name!r} has {robot.n_arm} arm joints but the "
                               f"trajectory has {n_arm} arm columns")
@@ -519,9 +508,10 @@ class TrajectoryScene:
         for e in self._entries:
             tr, meta = e.trajectory, e.trajectory.metadata
             swatch = f"#{_hex(e.color):06x}" if e.color else "transparent"
-            arm_mode = meta.get("arm_mode") or (meta.get("settings") or {}).get("arm_mode")
-            details = [f"planner {meta['planner']}" if meta.get("planner") else None,
-                       f"arm {arm_mode}" if e.robot.has_arm and arm_mode else None,
+            arm_mode = tr.info.arm_mode
+            metric = meta.get("metric") or meta.get("planner")
+            details = [f"metric {metric}" if metric else None,
+                       f"arm {arm_mode}" if arm_mode != "none" else None,
                        f"{tr.duration:.2f} s", f"{tr.path_length:.2f} m",
                        f"FAC min {np.min(tr.normalized_fac):.2f} "
                        f"mean {np.mean(tr.normalized_fac):.2f}"]

@@ -38,11 +38,11 @@ from mm_fac.trajectory import Trajectory
 from mm_fac.viz._figure import (
     DPI,
     PathLike,
-    _check_rho,
-    _check_trajectory,
-    _figure,
-    _finish,
-    _zero_line,
+    check_rho,
+    check_trajectory,
+    finish,
+    new_figure,
+    zero_line,
 )
 from mm_fac.viz.tables import (
     Table3,
@@ -83,7 +83,7 @@ def _check_trajectories(trajectories: object) -> dict[str, Trajectory]:
                          f"{type(trajectories).__name__}")
     if not trajectories:
         raise InputError("trajectories is empty: give at least one label -> Trajectory")
-    return {str(label): _check_trajectory(t, f"trajectory {label!r}")
+    return {str(label): check_trajectory(t, f"trajectory {label!r}")
             for label, t in trajectories.items()}
 
 
@@ -198,7 +198,7 @@ def plot_paths_on_terrain(
                          np.linspace(ymin, ymax, _GRID_POINTS))
     heights = ground.height(gx, gy)
 
-    fig = _figure(7.0, 6.0)
+    fig = new_figure(7.0, 6.0)
     ax = fig.add_subplot()
     filled = ax.contourf(gx, gy, heights, levels=20, cmap="terrain", alpha=0.85)
     ax.contour(gx, gy, heights, levels=filled.levels, colors="k", linewidths=0.4, alpha=0.5)
@@ -220,7 +220,7 @@ def plot_paths_on_terrain(
     ax.set(xlim=(xmin, xmax), ylim=(ymin, ymax), xlabel="x [m]", ylabel="y [m]", aspect="equal",
            title="paths on the terrain")
     ax.legend(loc="best", fontsize="small")
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- Figs. 5c-d, 8
@@ -263,7 +263,7 @@ def plot_stability_along(
             raise InputError(f"trajectory {label!r} metadata['flat_ground_tipover'] must be a "
                              f"positive number [N rad], got {ref!r}")
         references[label] = float(ref)
-    fig = _figure(8.0, 6.0)
+    fig = new_figure(8.0, 6.0)
     ax_fac, ax_tip = fig.subplots(2, 1, sharex=True)
     zero_label = "FAC = 0"
     xlabel = "step"
@@ -278,13 +278,13 @@ def plot_stability_along(
                         color="k", label=zero_label)
             zero_label = "_FAC = 0"
     for ax in (ax_fac, ax_tip):
-        _zero_line(ax)
+        zero_line(ax)
         ax.grid(alpha=0.3)
     ax_fac.set(ylabel="FAC / flat-ground FAC", title="normalised FAC")
     ax_tip.set(ylabel="margin / flat-ground margin", title="normalised tip-over margin",
                xlabel=xlabel)
     ax_fac.legend(loc="best", fontsize="small")
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- Fig. 9
@@ -308,7 +308,7 @@ def posture_differences(
         :func:`mm_fac.posture.closed_form` at the trajectory's ``(x, y, heading)``, and
         ``max |exact - closed form|`` per quantity: ``"roll"``, ``"pitch"`` [rad], ``"z"`` [m].
     """
-    traj = _check_trajectory(trajectory)
+    traj = check_trajectory(trajectory)
     offsets = getattr(robot_wheel_offsets, "wheel_offsets", robot_wheel_offsets)
     closed = posture.closed_form(_as_terrain(terrain), offsets, traj.x, traj.y, traj.heading)
     diffs = {name: float(np.max(np.abs(getattr(traj, name) - getattr(closed, name))))
@@ -348,7 +348,7 @@ def plot_posture_comparison(
     """
     closed, diffs = posture_differences(terrain, trajectory, robot_wheel_offsets)
     xs, xlabel = _abscissa(trajectory, x_axis)
-    fig = _figure(8.0, 8.0)
+    fig = new_figure(8.0, 8.0)
     axes = fig.subplots(3, 1, sharex=True)
     for ax, name in zip(axes, ("roll", "pitch", "z"), strict=True):
         scale, unit = (1.0, "m") if name == "z" else (180.0 / math.pi, "deg")
@@ -360,7 +360,7 @@ def plot_posture_comparison(
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize="small")
     axes[-1].set_xlabel(xlabel)
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- Figs. 10-11
@@ -381,7 +381,7 @@ def plot_wheel_forces(
     trajectory
         Recorded trajectory.
     rho
-        Friction coefficient [-]; default ``metadata["settings"]["rho"]``.
+        Friction coefficient [-]; default ``metadata["contact"]["rho"]``.
     path
         Where to save the PNG.
     x_axis
@@ -393,11 +393,11 @@ def plot_wheel_forces(
         Two (paper model) or three (lateral model) axes, one line per wheel labelled with its
         name (``"front left"``, ...), a dashed zero line on each.
     """
-    traj = _check_trajectory(trajectory)
-    model = _metadata(traj, "settings", "contact_model")
+    traj = check_trajectory(trajectory)
+    model = _metadata(traj, "contact", "name")
     if rho is None:
-        rho = _metadata(traj, "settings", "rho")
-    rho = _check_rho(rho)
+        rho = _metadata(traj, "contact", "rho")
+    rho = check_rho(rho)
     xs, xlabel = _abscissa(traj, x_axis)
     normal, traction, lateral = traj.normal, traj.traction, traj.lateral
     panels = [(normal, "N_i [N]", "permanent contact: N_i > 0"),
@@ -406,18 +406,18 @@ def plot_wheel_forces(
     if model == "lateral":
         panels.append((np.abs(traction) + np.abs(lateral) - rho * normal,
                        "|T_i| + |L_i| - rho N_i [N]", "friction pyramid: |T_i| + |L_i| <= rho N_i"))
-    fig = _figure(8.0, 2.8 * len(panels) + 0.4)
+    fig = new_figure(8.0, 2.8 * len(panels) + 0.4)
     axes = fig.subplots(len(panels), 1, sharex=True)
     for ax, (values, ylabel, title) in zip(axes, panels, strict=True):
         for i, wheel in enumerate(_WHEEL_LABELS):
             ax.plot(xs, values[:, i], color=f"C{i}", label=wheel)
-        _zero_line(ax)
+        zero_line(ax)
         ax.set(ylabel=ylabel, title=title)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize="small", ncols=2)
     axes[-1].set_xlabel(xlabel)
     fig.suptitle(f"wheel forces ({model} contact model)")
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- Fig. 15c
@@ -446,7 +446,7 @@ def plot_arm_angles(
     InputError
         If the trajectory has no arm, or ``joint_names`` has the wrong length.
     """
-    traj = _check_trajectory(trajectory)
+    traj = check_trajectory(trajectory)
     n_arm = traj.arm_angles.shape[1]
     if n_arm == 0:
         raise InputError("trajectory has no arm (arm_angles has 0 columns): nothing to plot")
@@ -454,14 +454,14 @@ def plot_arm_angles(
     if len(names) != n_arm:
         raise InputError(f"joint_names has {len(names)} names for {n_arm} arm joints")
     xs, xlabel = _abscissa(traj, x_axis)
-    fig = _figure(8.0, 4.0)
+    fig = new_figure(8.0, 4.0)
     ax = fig.add_subplot()
     for j, name in enumerate(names):
         ax.plot(xs, np.degrees(traj.arm_angles[:, j]), color=f"C{j}", label=name)
     ax.set(xlabel=xlabel, ylabel="joint angle [deg]", title="arm joint angles")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- Fig. 14c
@@ -494,14 +494,14 @@ def plot_locked_sweep(results: Mapping[str, ArrayLike], path: PathLike | None = 
     if len(set(lengths.values())) != 1:
         raise InputError(f"results must all have one length (states of one trajectory), got "
                          f"{lengths}")
-    fig = _figure(8.0, 4.5)
+    fig = new_figure(8.0, 4.5)
     ax = fig.add_subplot()
     for i, (label, arr) in enumerate(curves.items()):
         ax.plot(np.arange(arr.size), arr, color=f"C{i % 10}", label=label)
-    _zero_line(ax)
+    zero_line(ax)
     kept = sum(bool(np.all(arr > 0)) for arr in curves.values())
     ax.set(xlabel="step", ylabel="FAC / flat-ground FAC",
            title=f"locked arm: {kept} of {len(curves)} configurations keep FAC > 0 throughout")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    return _finish(fig, path)
+    return finish(fig, path)

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
-from mm_fac.viz._figure import PathLike, _check_rho, _check_trajectory, _figure, _finish, _zero_line
+from mm_fac.viz._figure import PathLike, check_rho, check_trajectory, finish, new_figure, zero_line
 
 
 # ---------------------------------------------------------------------------- Table 3
@@ -71,7 +71,7 @@ def _normal_traction(forces: object, name: str) -> tuple[np.ndarray, np.ndarray]
 
 def first_zero_fac(trajectory: Trajectory) -> int | None:
     """Index of the first state with FAC 0 (where the base alone loses feasibility), or None."""
-    zero = np.flatnonzero(_check_trajectory(trajectory).fac == 0)
+    zero = np.flatnonzero(check_trajectory(trajectory).fac == 0)
     return int(zero[0]) if zero.size else None
 
 
@@ -87,7 +87,7 @@ def table3(base_only_forces: object, manipulator_forces: object, rho: float) -> 
     rho
         Friction coefficient [-], > 0.
     """
-    rho = _check_rho(rho)
+    rho = check_rho(rho)
     nb, tb = _normal_traction(base_only_forces, "base_only_forces")
     nm, tm = _normal_traction(manipulator_forces, "manipulator_forces")
     return Table3(float(rho), float(nb.min()), float(np.max(np.abs(tb) - rho * nb)),
@@ -110,7 +110,7 @@ def plot_table3(table: Table3, path: PathLike | None = None) -> Figure:
         One axes with two bar containers (labels ``"only robot base"``, ``"mobile
         manipulator"``), values annotated, a dashed zero line.
     """
-    fig = _figure(6.0, 4.5)
+    fig = new_figure(6.0, 4.5)
     ax = fig.add_subplot()
     groups = np.arange(2)
     width = 0.38
@@ -118,11 +118,11 @@ def plot_table3(table: Table3, path: PathLike | None = None) -> Figure:
         bars = ax.bar(groups + (i - 0.5) * width, [normal, slip], width, color=f"C{i}",
                       label=case)
         ax.bar_label(bars, fmt="%.4g", fontsize="small")
-    _zero_line(ax)
+    zero_line(ax)
     ax.set_xticks(groups, ["min N_i", f"max(|T_i| - {table.rho:g} N_i)"])
     ax.set(ylabel="force [N]", title="base alone vs mobile manipulator (Table 3)")
     ax.legend(loc="best", fontsize="small")
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 # ---------------------------------------------------------------------------- compare table
