@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from mm_fac import measures
+from mm_fac.contact import ContactModel
 from mm_fac.evolution import integrate
 from mm_fac.robot import load_robot
 from mm_fac.state import State
@@ -44,8 +45,8 @@ def _short_trajectory():
     controls[-1] = 0.0
     grid = measures.default_grid(robot, points=20)
     traj = measures.record_trajectory(robot, terrain, states, controls,
-                                      0.1 * np.arange(len(states)), grid, measures.Settings(),
-                                      {"planner": "constant"})
+                                      0.1 * np.arange(len(states)), grid, ContactModel(),
+                                      {"metric": "constant"})
     return robot, terrain, traj
 
 

@@ -23,7 +23,8 @@ def test_base_comparison_files(tmp_path):
     with open(tmp_path / "summary.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert [r["label"] for r in rows] == ["fac", "distance", "tipover"]
-    assert Trajectory.load(tmp_path / "fac.npz").metadata["planner"] == "fac"
+    saved = Trajectory.load(tmp_path / "fac.npz").metadata
+    assert saved["metric"] == "fac" and saved["planner"] == "incremental"
 
 
 def test_manipulator_comparison_and_table3(tmp_path):
@@ -38,8 +39,9 @@ def test_manipulator_comparison_and_table3(tmp_path):
                           "locked forward"}
     # the base-alone numbers are recomputed independently here
     free = result.trajectories["fac free X_m0"]
-    base, _, settings, _ = robot_and_start(scenario, "none")
-    again = fac_along(base, scenario.terrain(), free, settings)
+    base, _, label = robot_and_start(scenario, "none")
+    assert label == "base" and not base.has_arm
+    again = fac_along(base, scenario.terrain(), free, scenario.planner.contact)
     assert along["base alone on the same states"]["min"] == float(again.min())
     assert json.loads((tmp_path / "extras.json").read_text())["table3"]["state"] == \
         table["state"]
@@ -52,9 +54,13 @@ def test_compare_locked(tmp_path):
     assert result.rows[0]["label"] == "free arm"
     assert len(result.rows) == 1 + len(scenario.locked_configurations)
     locked = result.trajectories["locked left"]
-    np.testing.assert_allclose(locked.arm_angles, np.radians([90.0, 0.0])[None, :].repeat(
-        locked.n_states, 0))
-    assert np.all(locked.arm_rates == 0)
+    # a locked arm is a robot of its own: no arm columns, the held angles in the metadata
+    assert locked.info.arm_mode == "locked"
+    assert locked.arm_angles.shape == locked.arm_rates.shape == (locked.n_states, 0)
+    np.testing.assert_allclose(locked.info.robot.held, np.radians([90.0, 0.0]))
+    robot = locked.info.robot.load()
+    assert robot.is_locked and robot.n_arm == 0
+    np.testing.assert_allclose(robot.held_arm_angles, np.radians([90.0, 0.0]))
 
 
 def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
