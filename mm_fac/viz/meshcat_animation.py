@@ -11,7 +11,7 @@ from meshcat.animation import AnimationClip
 from mm_fac.trajectory import Trajectory
 
 
-def _interp_states(trajectory: Trajectory, times: np.ndarray) -> dict[str, np.ndarray]:
+def interp_states(trajectory: Trajectory, times: np.ndarray) -> dict[str, np.ndarray]:
     """Linear interpolation of the pose, arm angles and normal forces at ``times`` [s]."""
     t = trajectory.time
     out = {k: np.interp(times, t, getattr(trajectory, k))
@@ -23,7 +23,7 @@ def _interp_states(trajectory: Trajectory, times: np.ndarray) -> dict[str, np.nd
     return out
 
 
-def _frame_times(duration: float, fps: float) -> np.ndarray:
+def frame_times(duration: float, fps: float) -> np.ndarray:
     """``j / fps`` for ``j = 0 .. floor(duration fps)``, plus ``duration`` if not on a frame."""
     n = int(np.floor(duration * fps + 1e-9))
     times = np.arange(n + 1) / fps
@@ -32,19 +32,21 @@ def _frame_times(duration: float, fps: float) -> np.ndarray:
     return times
 
 
-def _quat_xyzw(rotation: np.ndarray) -> list[float]:
+def quat_xyzw(rotation: np.ndarray) -> list[float]:
+    """Unit quaternion ``(x, y, z, w)`` of a rotation matrix (three.js order)."""
     return [float(c) for c in pin.Quaternion(np.asarray(rotation)).normalized().coeffs()]
 
 
-def _set_key(clip: AnimationClip, frame: float, position: Sequence[float],
+def set_key(clip: AnimationClip, frame: float, position: Sequence[float],
              quaternion: Sequence[float], scale: Sequence[float] | None = None) -> None:
+    """Key frame ``frame`` of ``clip``: position [m], quaternion (x, y, z, w), scale."""
     clip.set_property(frame, "position", "vector3", [float(p) for p in position])
     clip.set_property(frame, "quaternion", "quaternion", list(quaternion))
     if scale is not None:
         clip.set_property(frame, "scale", "vector3", [float(s) for s in scale])
 
 
-def _rotation_y_to(direction: np.ndarray) -> np.ndarray:
+def rotation_y_to(direction: np.ndarray) -> np.ndarray:
     """A rotation taking the y axis (three.js cylinders) onto the unit ``direction``."""
     y = np.array([0.0, 1.0, 0.0])
     return pin.Quaternion.FromTwoVectors(y, np.asarray(direction, float)).toRotationMatrix()

@@ -1,6 +1,6 @@
 """Recorded meshcat commands (no server needed) and the viewer's exception.
 
-A scene is drawn into a :class:`_RecordingWindow`, which keeps each command as a
+A scene is drawn into a :class:`RecordingWindow`, which keeps each command as a
 :class:`SceneCommand` (msgpack bytes, exactly what a meshcat server would receive); the static
 page (:mod:`mm_fac.viz.meshcat_page`) embeds them, the server (:mod:`mm_fac.viz.meshcat_server`)
 replays them.
@@ -34,24 +34,26 @@ class SceneCommand:
         return umsgpack.unpackb(self.data)
 
 
-class _RecordingWindow:
+class RecordingWindow:
     """Stands in for ``meshcat.visualizer.ViewerWindow``: records commands, no server."""
 
     def __init__(self) -> None:
         self.commands: list[SceneCommand] = []
 
     def send(self, command: Any) -> None:
+        """Record ``command`` (a meshcat command object) instead of sending it."""
         data = command.lower()
         self.commands.append(SceneCommand(data["type"], data["path"], umsgpack.packb(
             data, force_float_precision="single")))
 
 
-class _SetAnimationCommand:
+class SetAnimationCommand:
     """``meshcat.commands.SetAnimation`` that loops (all clips share one duration)."""
 
     def __init__(self, animation: Animation):
         self.animation = animation
 
     def lower(self) -> dict[str, Any]:
+        """The command as meshcat's message dict."""
         return {"type": "set_animation", "animations": self.animation.lower(),
                 "options": {"play": True, "repetitions": 1_000_000}, "path": ""}

@@ -55,17 +55,17 @@ from mm_fac.robot import Robot
 from mm_fac.terrain import Terrain, parse_terrain
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz.meshcat_animation import (
-    _frame_times,
-    _interp_states,
-    _quat_xyzw,
-    _rotation_y_to,
-    _set_key,
+    frame_times,
+    interp_states,
+    quat_xyzw,
+    rotation_y_to,
+    set_key,
 )
 from mm_fac.viz.meshcat_commands import (
+    RecordingWindow,
     SceneCommand,
+    SetAnimationCommand,
     ViewError,
-    _RecordingWindow,
-    _SetAnimationCommand,
 )
 from mm_fac.viz.meshcat_page import decode_static_html, page_html
 from mm_fac.viz.meshcat_server import ServedScene
@@ -362,7 +362,7 @@ class TrajectoryScene:
 
     def commands(self) -> list[SceneCommand]:
         """Every meshcat command of the scene, in the order a viewer must run them."""
-        window = _RecordingWindow()
+        window = RecordingWindow()
         vis = meshcat.Visualizer(window=window)
         root = vis[ROOT]
         vis["/Grid"].set_property("visible", False)
@@ -388,7 +388,7 @@ class TrajectoryScene:
         for entry in self._entries:
             self._add_entry(vis, root[entry.name], entry, animation, total)
         if animation.clips:
-            window.send(_SetAnimationCommand(animation))
+            window.send(SetAnimationCommand(animation))
         return window.commands
 
     def _fps(self, duration: float) -> float:
@@ -417,8 +417,8 @@ class TrajectoryScene:
                     "color", [*map(float, rgb), 0.45 if entry.forces else 1.0])
 
         fps = self._fps(tr.duration)
-        times = _frame_times(tr.duration, fps)
-        states = _interp_states(tr, tr.time[0] + times)
+        times = frame_times(tr.duration, fps)
+        states = interp_states(tr, tr.time[0] + times)
         frames = times * fps
         hold = total * fps if total - tr.duration > 1e-9 else None
         model, data = robot.model, viz.data
@@ -433,7 +433,7 @@ class TrajectoryScene:
             q[:3] = (states["x"][j], states["y"][j], states["z"][j])
             rot = posture.rotation_matrix(states["heading"][j], states["pitch"][j],
                                           states["roll"][j])
-            q[3:7] = _quat_xyzw(rot)
+            q[3:7] = quat_xyzw(rot)
             q[arm_idx] = states["arm"][j]
             pin.forwardKinematics(model, data, q)
             pin.updateGeometryPlacements(model, data, gmodel, gdata)
@@ -442,8 +442,8 @@ class TrajectoryScene:
                 scale = None if np.allclose(geom.meshScale, 1.0) else geom.meshScale
                 keys = [frame] if hold is None or j < len(frames) - 1 else [frame, hold]
                 for key in keys:
-                    _set_key(clips[geom.name], key, placement.translation,
-                             _quat_xyzw(placement.rotation), scale)
+                    set_key(clips[geom.name], key, placement.translation,
+                             quat_xyzw(placement.rotation), scale)
                 if j == 0:  # the static pose, for viewers that do not play the animation
                     matrix = placement.homogeneous @ np.diag([*geom.meshScale, 1.0])
                     vis[viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)].set_transform(
@@ -488,13 +488,13 @@ class TrajectoryScene:
             normals = self.terrain.normal(contacts[:, i, 0], contacts[:, i, 1])
             for j, frame in enumerate(frames):
                 length = max(float(states["normal"][j, i]) * scale, 1e-3)
-                quat = _quat_xyzw(_rotation_y_to(normals[j]))
+                quat = quat_xyzw(rotation_y_to(normals[j]))
                 keys = [frame] if hold is None or j < len(frames) - 1 else [frame, hold]
                 for key in keys:
-                    _set_key(clip, key, contacts[j, i], quat, (1.0, length, 1.0))
+                    set_key(clip, key, contacts[j, i], quat, (1.0, length, 1.0))
                 if j == 0:
                     matrix = np.eye(4)
-                    matrix[:3, :3] = _rotation_y_to(normals[0]) @ np.diag([1.0, length, 1.0])
+                    matrix[:3, :3] = rotation_y_to(normals[0]) @ np.diag([1.0, length, 1.0])
                     matrix[:3, 3] = contacts[0, i]
                     arrow.set_transform(matrix)
 
