@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mm_fac import contact, dynamics
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
 from mm_fac.kinematics import base_motion
 from mm_fac.robot import load_base, load_robot
@@ -113,8 +114,8 @@ def test_side_slope_lateral_limit_at_rest():
                                                                  max_size=2))
 def test_lateral_model_balances_forces(x, y, heading, v, rate, u):
     """A C = D wherever A has full rank (the lateral model's 6 x 12 A on the sinusoid)."""
-    m = stability_map(BASE, WAVES, State(x, y, heading, v, rate), contact_model="lateral",
-                      rcond=1e-12)
+    m = stability_map(BASE, WAVES, State(x, y, heading, v, rate),
+                      contact_model=ContactModel("lateral", rcond=1e-12))
     assert m.forces.rank == 6
     d = m.wrench(u)
     assert np.linalg.norm(m.forces.matrix @ m.forces.forces(u) - d) < 1e-8 * (1 + np.abs(d).max())
@@ -172,6 +173,6 @@ def test_bad_contact_inputs():
     with pytest.raises(InputError, match="contact model"):
         stability_map(BASE, Plane(0.0), State(0, 0, 0), contact_model="soft")
     with pytest.raises(InputError, match="rho"):
-        stability_map(BASE, Plane(0.0), State(0, 0, 0), rho=-1)
+        stability_map(BASE, Plane(0.0), State(0, 0, 0), ContactModel(rho=-1))
     with pytest.raises(InputError, match="arm joints"):
         stability_map(ARM, Plane(0.0), State(0, 0, 0))

@@ -5,9 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import fac
+from mm_fac import dynamics, fac
+from mm_fac.contact import ContactModel
 from mm_fac.fac import AccelerationGrid
-from mm_fac.measures import Settings, default_grid, flat_ground_fac, normalized_fac, state_fac
+from mm_fac.kinematics import base_motion
+from mm_fac.measures import default_grid, flat_ground_fac, normalized_fac, state_fac
 from mm_fac.robot import load_base, load_robot
 from mm_fac.stability import stability_map
 from mm_fac.state import State
@@ -46,7 +48,8 @@ def test_fast_equals_brute_4d(state, phi, rate):
 def test_fac_monotone_in_rho(state, rhos):
     low, high = sorted(rhos)
     grid = AccelerationGrid.base()
-    counts = [state_fac(stability_map(BASE, WAVES, state, rho=r), grid) for r in (low, high)]
+    counts = [state_fac(stability_map(BASE, WAVES, state, ContactModel(rho=r)), grid)
+              for r in (low, high)]
     assert counts[0] <= counts[1]
 
 
@@ -66,7 +69,9 @@ def test_mirror_symmetry(state, phi, rate):
 def test_locked_arm_equals_2d_with_the_arms_mass():
     """A 4D count with arm accelerations fixed at 0 equals the locked-arm 2D count."""
     state = State(0.4, -1.0, 0.7, 1.0, 0.2, arm_angles=[0.8, -0.4])
-    locked = stability_map(ARM, WAVES, state, arm_mode="locked")
+    locked = stability_map(ARM.locked([0.8, -0.4]), WAVES, State(0.4, -1.0, 0.7, 1.0, 0.2))
+    assert locked.n_controls == 2 and locked.robot.is_locked
+    assert default_grid(locked.robot).names == ("vdot", "heading_accel")
     free = stability_map(ARM, WAVES, state)
     base_grid = AccelerationGrid.base(points=60)
     zero_arm = AccelerationGrid((-5.0, -20.0, 0.0, 0.0), (5.0, 20.0, 1.0, 1.0), (60, 60, 2, 2),
@@ -82,12 +87,14 @@ def test_locked_arm_equals_2d_with_the_arms_mass():
 
 
 def test_flat_ground_normalisation():
-    s = Settings()
+    s = ContactModel()
     grid = default_grid(BASE)
     reference = flat_ground_fac(BASE, grid, s)
     assert 0 < reference < grid.size
     rest = stability_map(BASE, Plane(0.0), State(3.0, -2.0, 1.2))
     assert normalized_fac(state_fac(rest, grid), BASE, grid, s) == 1.0
+    # the map's own count and normalisation use the same default grid and contact model
+    assert rest.fac() == state_fac(rest, grid) and rest.normalized_fac() == 1.0
 
 
 def test_flat_ground_fac_matches_the_friction_box():
@@ -122,3 +129,58 @@ def test_lateral_fac_vanishes_beyond_the_side_slope_limit(model):
         assert state_fac(above, grid) == 0
     else:  # the paper model drops the side load (residual) and stays feasible
         assert state_fac(above, grid) > 0
+
+
+LOCKED_STATES = [
+    (State(0.4, -1.0, 0.7, 1.0, 0.2), [0.8, -0.4]),
+    (State(-2.0, 1.5, -2.0, -0.7, -0.5), [2.5, 1.2]),
+    (State(1.0, 2.0, 3.0), [0.0, 0.0]),
+    (State(-0.3, 0.9, 1.4, 1.8, 0.9), [-1.3, 2.9]),
+    (State(2.7, -2.2, -0.6, -1.5, 0.4), [3.0, -2.0]),
+]
+
+
+@pytest.mark.parametrize(("base_state", "angles"), LOCKED_STATES)
+def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, angles):
+    """``robot.locked(phi)`` at a state == the free arm at phi, rates 0, phi_ddot = 0.
+
+    The free map's constraints are affine in ``u = (vdot, heading_accel, phi_ddot)``; with the
+    arm's rates zero and its accelerations zero, only the first two columns act, and the bounds
+    are the same: the locked robot (reduced Pinocchio model, arm joints fixed) must give exactly
+    these rows. And its required wrench still splits into base + arm reaction (eq. 37-38).
+    """
+    locked_robot = ARM.locked(angles)
+    assert locked_robot.n_arm == 0 and locked_robot.is_locked
+    np.testing.assert_allclose(locked_robot.held_arm_angles, angles, atol=1e-15)
+    assert locked_robot.total_mass == pytest.approx(ARM.total_mass, rel=1e-12)
+    np.testing.assert_allclose(locked_robot.com(()), ARM.com(angles), rtol=1e-12, atol=1e-12)
+
+    free_state = base_state.replace(arm_angles=np.array(angles), arm_rates=np.zeros(2))
+    free_map = stability_map(ARM, WAVES, free_state)
+    locked_map = stability_map(locked_robot, WAVES, base_state)
+    assert locked_map.G.shape == (free_map.G.shape[0], 2)
+    for locked_rows, free_g, free_h in ((locked_map.constraints, free_map.G, free_map.h),
+                                        (locked_map.tipover, free_map.tipover_G,
+                                         free_map.tipover_h)):
+        np.testing.assert_allclose(locked_rows.G, free_g[:, :2], rtol=1e-9,
+                                   atol=1e-9 * np.abs(free_g).max())
+        np.testing.assert_allclose(locked_rows.h, free_h, rtol=1e-9,
+                                   atol=1e-9 * np.abs(free_h).max())
+    assert locked_map.constraints.names == free_map.constraints.names
+
+    motion = base_motion(WAVES, locked_robot.wheel_offsets, base_state)
+    whole = dynamics.required_wrench(locked_robot, motion, base_state)
+    parts = (dynamics.base_wrench(locked_robot, motion)
+             + dynamics.arm_reaction_wrench(locked_robot, motion, base_state))
+    assert whole.gain.shape == (6, 2)
+    scale = 1.0 + np.abs(whole.offset).max()
+    np.testing.assert_allclose(whole.offset, parts.offset, rtol=1e-9, atol=1e-9 * scale)
+    np.testing.assert_allclose(whole.gain, parts.gain, rtol=1e-9, atol=1e-9 * scale)
+    # the locked arm's reaction is the free arm's with zero joint accelerations
+    free_motion = base_motion(WAVES, ARM.wheel_offsets, free_state)
+    free_arm = dynamics.arm_reaction_wrench(ARM, free_motion, free_state)
+    locked_arm = dynamics.arm_reaction_wrench(locked_robot, motion, base_state)
+    assert np.abs(locked_arm.offset).max() > 1.0  # the arm's weight at least
+    np.testing.assert_allclose(locked_arm.offset, free_arm.offset, rtol=1e-9, atol=1e-9 * scale)
+    np.testing.assert_allclose(locked_arm.gain, free_arm.gain[:, :2], rtol=1e-9,
+                               atol=1e-9 * scale)

@@ -15,11 +15,13 @@ import pytest
 import umsgpack
 
 from mm_fac import measures, posture
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError, MmFacError, RobotModelError
 from mm_fac.evolution import integrate
 from mm_fac.robot import load_base, load_robot
 from mm_fac.state import State
 from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.trajectory import TrajectoryFileError
 from mm_fac.viz import meshcat_view as mv
 
 TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
@@ -28,8 +30,8 @@ FPS = 20.0
 STEPS = [0.1, 0.15, 0.1, 0.15, 0.1, 0.1, 0.15, 0.1]
 
 
-def _record(robot, steps=STEPS, metadata=None, settings=None):
-    settings = settings or measures.Settings()
+def _record(robot, steps=STEPS, metadata=None, contact=None):
+    contact = contact or ContactModel()
     n_arm = robot.n_arm
     state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(n_arm, 0.2))
     u = np.array([0.3, 0.5, 1.0, -0.5][: 2 + n_arm])
@@ -40,9 +42,10 @@ def _record(robot, steps=STEPS, metadata=None, settings=None):
         times.append(times[-1] + dt)
     controls = np.tile(u, (len(states), 1))
     controls[-1] = 0.0
-    grid = measures.default_grid(robot, settings.arm_mode, points=20)
+    grid = measures.default_grid(robot, points=20)
     return measures.record_trajectory(robot, TERRAIN, states, controls, np.array(times), grid,
-                                      settings, {"planner": "fac", **(metadata or {})})
+                                      contact, {"planner": "incremental", "metric": "fac",
+                                                **(metadata or {})})
 
 
 @pytest.fixture(scope="module")
@@ -192,11 +195,11 @@ def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
 
 
 def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
-    locked = dataclasses.replace(traj, metadata={
-        **traj.metadata, "planner": "distance",
-        "settings": {**traj.metadata["settings"], "arm_mode": "locked"}})
+    # the arm held at 0.2 rad, as the free arm starts: a robot of its own, no arm columns
+    locked = _record(robot.locked([0.2, 0.2]), metadata={"metric": "distance"})
+    assert locked.arm_angles.shape[1] == 0 and locked.info.arm_mode == "locked"
     base = load_base()
-    bare = _record(base, steps=[0.1, 0.1], metadata={"planner": "fac"})
+    bare = _record(base, steps=[0.1, 0.1], metadata={"metric": "fac"})
     scene = mv.TrajectoryScene(TERRAIN)
     assert scene.add_trajectory(robot, traj) == "fac_free"
     assert scene.add_trajectory(None, locked) == "distance_locked"
@@ -208,6 +211,21 @@ def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
         assert f"/meshcat/mm_fac/{name}/robot/visuals/chassis_0" in clips
         assert f"/meshcat/mm_fac/{name}/path_fac" in _by_path(commands, "set_object")
     assert not any("arm_" in p for p in clips if p.startswith("/meshcat/mm_fac/fac/"))
+    # the locked arm is drawn (its reduced visual model keeps the arm's meshes), at its held
+    # angles: the free robot's tool point at (0.2, 0.2), carried by the locked run's chassis
+    import pinocchio as pin
+
+    tool_clip = clips["/meshcat/mm_fac/distance_locked/robot/visuals/arm_tool_0"]
+    positions = {round(k["time"]): k["value"] for k in _track(tool_clip, "position")}
+    data, gdata = robot.model.createData(), robot.visual_model.createData()
+    pin.forwardKinematics(robot.model, data, robot.configuration([0.2, 0.2]))
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata)
+    in_base = gdata.oMg[robot.visual_model.getGeometryId("arm_tool_0")].translation
+    for k in (0, locked.n_states - 1):
+        rot = posture.rotation_matrix(locked.heading[k], locked.pitch[k], locked.roll[k])
+        expected = np.array([locked.x[k], locked.y[k], locked.z[k]]) + rot @ in_base
+        np.testing.assert_allclose(positions[round(locked.time[k] * tool_clip["fps"])],
+                                   expected, atol=1e-5)
     # every clip lasts as long as the longest trajectory (the short one holds its last pose)
     ends = {p: max(k["time"] / c["fps"] for t in c["tracks"] for k in t["keys"])
             for p, c in clips.items()}
@@ -220,16 +238,20 @@ def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
     assert all(f"/meshcat/mm_fac/{n}" in legend for n in scene.names)
 
 
-def test_robot_for_trajectory_from_metadata(traj):
+def test_robot_for_trajectory_from_metadata(robot, traj):
     assert mv.robot_for_trajectory(traj).n_arm == 2
     assert mv.robot_for_trajectory(dataclasses.replace(
-        traj, metadata={**traj.metadata, "arm": "paper"})).n_arm == 2
+        traj, metadata={**traj.metadata, "robot": {"arm": "paper", "base": None,
+                                                   "held": None}})).n_arm == 2
     bare = _record(load_base(), steps=[0.1])
     assert mv.robot_for_trajectory(bare).n_arm == 0
+    held = mv.robot_for_trajectory(_record(robot.locked([0.3, -0.6]), steps=[0.1]))
+    assert held.n_arm == 0 and held.is_locked
+    np.testing.assert_allclose(held.held_arm_angles, [0.3, -0.6])
     unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
-    with pytest.raises(RobotModelError, match="cannot tell the robot"):
+    with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         mv.robot_for_trajectory(unknown)
-    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "arm": None})
+    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {"arm": None}})
     with pytest.raises(RobotModelError, match="0 arm joints but the trajectory has 2"):
         mv.robot_for_trajectory(wrong)
 
@@ -293,8 +315,9 @@ def test_core_never_imports_the_viewer():
 
 
 def _main(argv):
-    """``mm-fac`` itself: the view command is wired into the real parser."""
-    from mm_fac.cli import main
+    """``mm-fac`` itself (``planners.cli.main``): the view command is wired into the real
+    parser."""
+    from planners.cli import main
 
     try:
         return main(argv)
@@ -363,9 +386,9 @@ def test_served_scene_matches_the_static_page(robot, traj):
 
 def test_cli_serves_until_ctrl_c(run_file):
     code = ("import sys; sys.argv = ['mm-fac', 'view', sys.argv[1]]\n"
-            "from mm_fac.cli import _Parser\nfrom mm_fac.cli_view import register\n"
-            "p = _Parser(prog='mm-fac')\n"
-            "register(p.add_subparsers(dest='command', required=True, parser_class=_Parser))\n"
+            "from mm_fac.cli import Parser\nfrom mm_fac.cli_view import register\n"
+            "p = Parser(prog='mm-fac')\n"
+            "register(p.add_subparsers(dest='command', required=True, parser_class=Parser))\n"
             "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
     proc = subprocess.Popen([sys.executable, "-c", code, str(run_file)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -5,14 +5,14 @@ import json
 import numpy as np
 import pytest
 
-from mm_fac.cli import main
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError, OutOfMapError
-from mm_fac.measures import Settings
 from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
 from mm_fac.state import State
 from mm_fac.terrain import Plane, parse_terrain
 from mm_fac.trajectory import Trajectory, TrajectoryFileError
+from planners.cli import main
 from planners.incremental import PlannerConfig, limit_rows, plan
 from planners.metrics import surface_distance
 from planners.runs import robot_and_start, run_plan
@@ -48,15 +48,16 @@ def test_fac_planner_keeps_more_fac_than_distance_on_a_ridge(ridge_runs):
 def test_every_state_of_a_fac_trajectory_is_stable(ridge_runs):
     tr = ridge_runs["fac"]
     terrain = parse_terrain(tr.metadata["terrain"])
-    settings = Settings(**tr.metadata["settings"])
+    assert tr.info.arm_mode == "none" and tr.info.robot.load().n_arm == 0
+    contact = tr.info.contact
+    assert contact == ContactModel.from_dict(tr.metadata["contact"])
     for k in range(tr.n_states):
-        smap = stability_map(BASE, terrain, tr.state(k), settings.contact_model, settings.rho,
-                             settings.rcond, settings.arm_mode)
+        smap = stability_map(BASE, terrain, tr.state(k), contact)
         u = tr.controls[k]
         assert smap.forces.feasible(u), k
         np.testing.assert_allclose(smap.forces.normal(u), tr.normal[k], atol=1e-9)
     assert np.all(tr.normal > 0)
-    assert np.all(np.abs(tr.traction) <= settings.rho * tr.normal + 1e-9)
+    assert np.all(np.abs(tr.traction) <= contact.rho * tr.normal + 1e-9)
 
 
 def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
@@ -66,7 +67,7 @@ def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
     for name, array in tr.arrays().items():
         assert array.dtype == getattr(back, name).dtype
         assert np.array_equal(array, getattr(back, name)), name
-    assert back.metadata == {**tr.metadata, "format_version": 1}
+    assert back.metadata == {**tr.metadata, "format_version": 2}
     with pytest.raises(TrajectoryFileError, match="exists"):
         tr.save(path)
     tr.save(path, overwrite=True)
@@ -93,7 +94,7 @@ def test_an_unreachable_goal_ends_with_a_status():
 def test_leaving_the_map_ends_with_out_of_map():
     """Driving at 3 m/s toward an edge 0.4 m away: no control stops the wheels in time."""
     terrain = parse_terrain("dem:jacksboro,cell=0.3,zscale=0.0018,rows=150:190,cols=180:220")
-    config = PlannerConfig(max_steps=60, v_max=5.0, settings=Settings(contact_model="lateral"))
+    config = PlannerConfig(max_steps=60, v_max=5.0, contact=ContactModel("lateral"))
     tr = plan(BASE, terrain, State(1.0, 5.0, np.pi, v=3.0), (10.0, 5.0), config)
     assert tr.status == "out_of_map" and "leaves the map" in tr.metadata["message"]
     with pytest.raises(OutOfMapError, match="outside the map"):
@@ -104,9 +105,12 @@ def test_velocity_limits_hold_and_are_linear_rows():
     config = PlannerConfig(v_max=0.5, heading_rate_max=0.3, max_steps=40)
     tr = plan(BASE, Plane(0.0), State(0, 0, 0), (3, 2), config)
     assert tr.v.max() <= 0.5 + 1e-12 and np.abs(tr.heading_rate).max() <= 0.3 + 1e-12
-    g, h = limit_rows(BASE, State(0, 0, 0, v=0.4, heading_rate=0.1), config, 2)
+    rows = limit_rows(BASE, State(0, 0, 0, v=0.4, heading_rate=0.1), config)
+    g, h = rows.G, rows.h
+    assert g.shape == (4, 2) and len(rows.names) == 4
     assert np.all(g @ np.array([0.49, 0.99]) <= h)  # v -> 0.498, rate -> 0.298: inside
     assert not np.all(g @ np.array([0.6, 0.0]) <= h)
+    assert rows.feasible([0.49, 0.99]) and rows.violated([0.6, 0.0]) == ["v after the step <= max"]
 
 
 def test_surface_distance_on_a_plane_is_exact():
@@ -120,7 +124,7 @@ def test_scenarios_load():
     assert {"paper_base_1", "paper_base_2", "paper_base_3", "paper_base_4",
             "paper_mobile_manipulator", "jacksboro_dem"} <= set(names)
     mm = load_scenario("paper_mobile_manipulator")
-    assert set(mm.arm_starts) == {"X_m0", "X_m1"} and mm.planner.settings.rho == 0.7
+    assert set(mm.arm_starts) == {"X_m0", "X_m1"} and mm.planner.contact.rho == 0.7
     with pytest.raises(InputError, match="unknown scenario"):
         load_scenario("nope")
 
@@ -142,6 +146,13 @@ def test_cli_plan_json(tmp_path, capsys):
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
+    assert payload["planner"] == "incremental" and payload["metric"] == "fac"
+    # --planner is the old name of --metric
+    old = tmp_path / "old.npz"
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
+                 "none", "--planner", "distance", "--out", str(old), "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["metric"] == "distance"
+    assert Trajectory.load(old).metadata["metric"] == "distance"
 
 
 def test_cli_plan_errors(tmp_path, capsys):
@@ -166,7 +177,10 @@ def test_final_row_is_a_stable_control_when_one_exists():
     a velocity limit: the last row is still one of them, not an unstable zero."""
     scenario = load_scenario("paper_mobile_manipulator")
     tr = run_plan(scenario, "fac", "locked:0,45")
-    robot, _, settings, _ = robot_and_start(scenario, "locked:0,45")
-    last = settings.map(robot, scenario.terrain(), tr.state(tr.n_states - 1))
+    robot, start, label = robot_and_start(scenario, "locked:0,45")
+    assert robot.is_locked and start.n_arm == 0 and label == "locked 0,45"
+    np.testing.assert_allclose(robot.held_arm_angles, np.radians([0.0, 45.0]))
+    last = stability_map(robot, scenario.terrain(), tr.state(tr.n_states - 1),
+                         scenario.planner.contact)
     assert tr.status == "reached" and tr.fac[-1] > 0
     assert last.forces.feasible(tr.controls[-1])

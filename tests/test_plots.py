@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from mm_fac import posture
+from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
 from mm_fac.evolution import integrate
-from mm_fac.measures import Settings, default_grid, record_trajectory
+from mm_fac.measures import default_grid, record_trajectory
 from mm_fac.robot import load_base, load_robot
 from mm_fac.state import State
 from mm_fac.terrain import ElevationMap, Sinusoid
@@ -22,8 +23,8 @@ DT = 0.25
 STEPS = 6
 
 
-def _record(robot, state, control, settings=None):
-    settings = settings or Settings()
+def _record(robot, state, control, contact=None):
+    contact = contact or ContactModel()
     control = np.asarray(control, dtype=float)
     states = [state]
     for _ in range(STEPS):
@@ -32,7 +33,7 @@ def _record(robot, state, control, settings=None):
     controls[-1] = 0.0
     times = DT * np.arange(len(states))
     return record_trajectory(robot, TERRAIN, states, controls, times,
-                             default_grid(robot, points=20), settings, {"planner": "test"})
+                             default_grid(robot, points=20), contact, {"planner": "test"})
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,7 @@ def base_traj(base_robot):
 @pytest.fixture(scope="module")
 def lateral_traj(base_robot):
     return _record(base_robot, State(0.0, 0.0, -0.3, 0.6), [0.2, 0.3],
-                   Settings(contact_model="lateral"))
+                   ContactModel("lateral"))
 
 
 def _png_size(path):
@@ -203,7 +204,8 @@ def test_wheel_forces_paper_model(tmp_path, arm_traj):
     _assert_png(fig, out)
     assert len(fig.axes) == 2
     ax_n, ax_slip = fig.axes
-    rho = arm_traj.metadata["settings"]["rho"]
+    rho = arm_traj.metadata["contact"]["rho"]
+    assert rho == arm_traj.info.contact.rho == 0.7
     labels = ["front left", "rear left", "rear right", "front right"]
     assert _legend_labels(ax_n) == labels
     for i, wheel in enumerate(labels):
@@ -226,8 +228,8 @@ def test_wheel_forces_lateral_model_and_rho(lateral_traj):
 
 
 def test_wheel_forces_errors(base_traj):
-    bare = dataclasses.replace(base_traj, metadata={"settings": {"contact_model": "paper"}})
-    with pytest.raises(InputError, match=r"metadata has no \['settings'\]\['rho'\]"):
+    bare = dataclasses.replace(base_traj, metadata={"contact": {"name": "paper"}})
+    with pytest.raises(InputError, match=r"metadata has no \['contact'\]\['rho'\]"):
         plots.plot_wheel_forces(bare)
     with pytest.raises(InputError, match="rho must be a positive"):
         plots.plot_wheel_forces(base_traj, rho=-0.1)

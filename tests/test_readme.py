@@ -35,7 +35,9 @@ def test_python_example_runs(capsys, tmp_path, monkeypatch):
 
 def test_every_command_in_the_table_exists():
     from mm_fac.cli import build_parser
+    from planners.cli import register
 
     names = set(re.findall(r"^\| `mm-fac ([a-z-]+)", README, flags=re.M))
-    commands = build_parser()._subparsers._group_actions[0].choices
+    # the mm-fac console script (planners.cli.main): mm_fac's commands and the planners'
+    commands = build_parser(extensions=(register,))._subparsers._group_actions[0].choices
     assert names == set(commands)

@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 from mm_fac import contact, timescaling
-from mm_fac.cli import _Parser
+from mm_fac.cli import Parser
 from mm_fac.cli_retime import register
+from mm_fac.contact import ContactModel
 from mm_fac.evolution import integrate
-from mm_fac.measures import Settings, default_grid, record_trajectory
-from mm_fac.robot import load_base, load_robot
+from mm_fac.measures import default_grid, record_trajectory
+from mm_fac.robot import RobotSpec, load_base, load_robot
 from mm_fac.stability import stability_map
 from mm_fac.state import State
 from mm_fac.terrain import Plane, Sinusoid
-from mm_fac.trajectory import Trajectory
+from mm_fac.trajectory import Trajectory, TrajectoryFileError, TrajectoryInfo
 
 TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 RHO = contact.DEFAULT_RHO
@@ -33,7 +34,7 @@ def arm_robot():
     return load_robot("paper")
 
 
-def _planned(robot, settings, steps=40, dt=0.2):
+def _planned(robot, contact_model, steps=40, dt=0.2):
     """A smooth path: ``integrate`` under smooth controls on the sinusoid, then recorded."""
     state = State(0.0, 0.0, 0.3, arm_angles=np.zeros(robot.n_arm))
     states, controls = [state], []
@@ -47,18 +48,18 @@ def _planned(robot, settings, steps=40, dt=0.2):
         states.append(state)
     controls.append([0.0] * len(controls[0]))
     return record_trajectory(robot, TERRAIN, states, np.array(controls),
-                             dt * np.arange(steps + 1), default_grid(robot), settings,
+                             dt * np.arange(steps + 1), default_grid(robot), contact_model,
                              metadata={"planner": "test-integrate"})
 
 
 @pytest.fixture(scope="module")
 def base_path(base):
-    return _planned(base, Settings())
+    return _planned(base, ContactModel())
 
 
 @pytest.fixture(scope="module")
 def arm_path(arm_robot):
-    return _planned(arm_robot, Settings())
+    return _planned(arm_robot, ContactModel())
 
 
 @pytest.fixture(scope="module")
@@ -82,10 +83,10 @@ def arm_result(arm_path):
 def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, base_path,
                                                  arm_path):
     robot, planned = (arm_robot, arm_path) if which == "arm" else (base, base_path)
-    settings = Settings(contact_model=model)
+    contact_model = ContactModel(model)
     path = timescaling.path_from_trajectory(planned)
     samples = path.sample(TERRAIN, robot.wheel_offsets, np.linspace(0, path.length, 7))
-    problem = timescaling.constraint_coefficients(robot, TERRAIN, samples, settings)
+    problem = timescaling.constraint_coefficients(robot, TERRAIN, samples, contact_model)
     rows = contact.constraint_rows(model, RHO)
     n_u = 2 + robot.n_arm
     rng = np.random.default_rng(7)
@@ -138,7 +139,7 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
     xs = np.linspace(0.0, length, 21)
     states = [State(x, 0.0, 0.0, 1.0) for x in xs]
     planned = record_trajectory(base, Plane(0.0), states, np.zeros((21, 2)), xs,
-                                default_grid(base), Settings())
+                                default_grid(base), ContactModel())
     result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
     assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
     assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
@@ -156,12 +157,11 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
 # the optimum on curved terrain
 
 
-def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
+def _assert_feasible_per_state(robot, result, contact_model, rho=RHO, n_min=0.0):
     traj = result.trajectory
     for k in range(traj.n_states):
         state = traj.state(k)
-        smap = stability_map(robot, TERRAIN, state, settings.contact_model, settings.rho,
-                             settings.rcond, settings.arm_mode)
+        smap = stability_map(robot, TERRAIN, state, contact_model)
         u = result.controls[k]  # row k of the trajectory, the arriving control at the end
         if k < traj.n_steps:
             np.testing.assert_array_equal(u, traj.controls[k])
@@ -180,7 +180,7 @@ def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
 def test_every_constraint_holds_at_every_grid_point(which, base, arm_robot, base_result,
                                                     arm_result):
     robot, result = (base, base_result) if which == "base" else (arm_robot, arm_result)
-    _assert_feasible_per_state(robot, result, Settings())
+    _assert_feasible_per_state(robot, result, ContactModel())
     values = result.problem.values(result.solution.x)
     assert np.max(values / np.maximum(np.abs(result.problem.c), 1.0)) < 1e-7
     if which == "arm":
@@ -211,7 +211,7 @@ def test_margins_tighten_the_timing(base, base_path, base_result):
     limits = timescaling.Limits(max_speed=3.0, margin_normal=5.0, friction_scale=0.8)
     result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
     assert result.solution.duration > base_result.solution.duration
-    _assert_feasible_per_state(base, result, Settings(), rho=0.8 * RHO, n_min=5.0)
+    _assert_feasible_per_state(base, result, ContactModel(), rho=0.8 * RHO, n_min=5.0)
 
 
 def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
@@ -241,7 +241,7 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
 def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+                                np.zeros((11, 2)), xs, default_grid(base), ContactModel())
     with pytest.raises(timescaling.TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
@@ -253,7 +253,7 @@ def test_infeasible_problem_raises(base, tmp_path):
     slope = Plane(math.radians(20.0))
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+                                np.zeros((11, 2)), xs, default_grid(base), ContactModel())
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
     with pytest.raises(timescaling.TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
@@ -302,7 +302,7 @@ def test_infeasible_end_speed_is_named_and_auto_clips_it(base, tmp_path):
     # flat, 2 m from rest: the end speed is at most sqrt(2 a_max 2 m) ~ 4 m/s < 5 m/s planned
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
-                                np.zeros((11, 2)), xs / 5.0, default_grid(base), Settings())
+                                np.zeros((11, 2)), xs / 5.0, default_grid(base), ContactModel())
     with pytest.raises(timescaling.TimeScalingError, match=r"end speed sd = 5 is infeasible"
                        r" at s = 2 given the start speed: the feasible end speed is sd in "
                        r"\[0, 4\.0") as info:
@@ -349,21 +349,46 @@ def test_greedy_planned_path_casadi_and_toppra_agree():
     from mm_fac.terrain import parse_terrain
 
     robot, terrain = load_base(), parse_terrain(planned.metadata["terrain"])
-    settings = timescaling.settings_from_metadata(planned.metadata)
+    assert planned.info.robot.load().n_arm == 0
+    contact_model = planned.info.contact
+    assert contact_model == ContactModel.from_dict(planned.metadata["contact"])
     sd, sdd = result.solution.sd, result.problem.controls(result.solution.x)
     for k in range(1, result.problem.n_points - 1, 7):
-        smap = settings.map(robot, terrain, result.samples.state(k, sd[k]))
+        smap = stability_map(robot, terrain, result.samples.state(k, sd[k]), contact_model)
         for u in (result.samples.control(k, sd[k], sdd[k - 1], 2),
                   result.samples.control(k, sd[k], sdd[k], 2)):
             assert np.all(smap.forces.margins(u) >= -TOL), k
 
 
-def test_robot_from_metadata(base_path, arm_path):
-    assert timescaling.robot_from_metadata(base_path.metadata).n_arm == 0
-    assert timescaling.robot_from_metadata(arm_path.metadata).n_arm == 2
-    assert timescaling.robot_from_metadata({"arm": "none"}).n_arm == 0
-    with pytest.raises(timescaling.InputError, match="cannot rebuild robot 'x\\+z1'"):
-        timescaling.robot_from_metadata({"robot": "x+z1", "n_arm": 6})
+def test_robot_from_metadata(base_path, arm_path, base):
+    """The trajectory's metadata rebuilds its robot (``trajectory.info.robot.load()``)."""
+    assert base_path.info.robot.load().n_arm == 0
+    assert arm_path.info.robot.load().n_arm == 2
+    assert RobotSpec.from_dict({"arm": "none"}).load().n_arm == 0
+    with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
+        TrajectoryInfo.from_metadata({"robot": "x+z1", "n_arm": 6})
+    with pytest.raises(timescaling.InputError, match="trajectory has 2 free arm joints"):
+        timescaling.retime(arm_path, n_grid=5, robot=base)
+    robot, terrain = arm_path.info.rebuild()
+    assert robot.n_arm == 2 and terrain.spec == TERRAIN.spec
+
+
+def test_locked_arm_path_retimes_without_arm_columns(arm_robot):
+    """A locked arm is a robot of its own: its path has no arm columns, its metadata rebuilds
+    the locked robot, and the re-timed states are stable with the arm held."""
+    locked = arm_robot.locked([0.4, -0.8])
+    planned = _planned(locked, ContactModel(), steps=12)
+    assert planned.arm_angles.shape == (planned.n_states, 0)
+    assert planned.info.arm_mode == "locked"
+    rebuilt = planned.info.robot.load()
+    assert rebuilt.is_locked and rebuilt.n_arm == 0
+    np.testing.assert_allclose(rebuilt.held_arm_angles, [0.4, -0.8])
+    result = timescaling.retime(planned, n_grid=25, start="rest", end="rest",
+                                limits=timescaling.Limits(max_speed=3.0))
+    assert result.controls.shape == (25, 2)
+    assert result.trajectory.info.arm_mode == "locked"
+    np.testing.assert_allclose(result.trajectory.info.robot.held, [0.4, -0.8])
+    _assert_feasible_per_state(locked, result, ContactModel())
 
 
 def test_bad_options_name_the_input(base_path):
@@ -380,8 +405,8 @@ def test_bad_options_name_the_input(base_path):
 
 
 def _run(argv):
-    parser = _Parser(prog="mm-fac")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = Parser(prog="mm-fac")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     register(commands)
     args = parser.parse_args(argv)
     return args.run(args)
