@@ -39,9 +39,14 @@ def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") 
     return fac.count(smap.G, smap.h, grid, method=method)
 
 
-@lru_cache(maxsize=64)
 def _flat_reference(robot: Robot, grid: AccelerationGrid, contact: ContactModel
                     ) -> tuple[int, float]:
+    return _flat_reference_of(robot.at_home, grid, contact)
+
+
+@lru_cache(maxsize=64)
+def _flat_reference_of(robot: Robot, grid: AccelerationGrid, contact: ContactModel
+                       ) -> tuple[int, float]:
     rest = State(0.0, 0.0, 0.0, arm_angles=robot.arm_home)
     smap = stability_map(robot, Plane(0.0), rest, contact)
     return state_fac(smap, grid), smap.tipover_margin(np.zeros(smap.n_controls))
@@ -49,7 +54,7 @@ def _flat_reference(robot: Robot, grid: AccelerationGrid, contact: ContactModel
 
 def flat_ground_fac(robot: Robot, grid: AccelerationGrid,
                     contact: ContactModel | str | None = None) -> int:
-    """FAC at rest on flat ground, arm at home: the normaliser of FAC."""
+    """FAC at rest on flat ground, arm at home (a locked arm: held at home): the normaliser."""
     return _flat_reference(robot, grid, as_contact_model(contact))[0]
 
 

@@ -16,6 +16,7 @@ coordinates.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib.metadata
 import importlib.resources
 import pathlib
@@ -154,6 +155,8 @@ class Robot:
         Empty for a free arm or no arm.
     spec : RobotSpec
         How to rebuild this robot (:meth:`RobotSpec.load`), recorded in trajectories.
+    free_robot : Robot or None
+        For a locked arm, the robot it was locked from (its arm free); else ``None``.
     """
 
     name: str
@@ -173,6 +176,7 @@ class Robot:
     arm_model: pin.Model | None = None
     held_arm_angles: np.ndarray = dataclasses.field(default_factory=lambda: _readonly([]))
     spec: RobotSpec = dataclasses.field(default_factory=RobotSpec)
+    free_robot: Robot | None = None
 
     @property
     def n_arm(self) -> int:
@@ -252,6 +256,18 @@ class Robot:
         return dataclasses.replace(base, arm_mount=self.arm_mount, spec=RobotSpec(
             None, self.spec.base))
 
+    @functools.cached_property
+    def at_home(self) -> Robot:
+        """The robot whose flat-ground FAC normalises this one's: a locked arm held at home.
+
+        A free arm or a base is its own reference (its state sets the arm at
+        :attr:`arm_home`); a locked arm's reference is the same arm locked at home, so that
+        every locked configuration is compared against one common value.
+        """
+        if self.free_robot is None:
+            return self
+        return self.free_robot.locked(self.free_robot.arm_home)
+
     def locked(self, arm_angles: np.ndarray | tuple[float, ...]) -> Robot:
         """The same robot with its arm held rigidly at ``arm_angles`` [rad] (Fig. 14c).
 
@@ -278,7 +294,7 @@ class Robot:
         return dataclasses.replace(
             self, name=model.name, model=model, visual_model=visual, arm_joint_names=(),
             arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
-            held_arm_angles=_readonly(angles),
+            held_arm_angles=_readonly(angles), free_robot=self,
             spec=dataclasses.replace(self.spec, held=tuple(float(a) for a in angles)))
 
 

@@ -97,11 +97,16 @@ class TrajectoryInfo:
     def from_metadata(cls, meta: dict[str, Any]) -> TrajectoryInfo:
         """Read the info back from a trajectory's metadata.
 
+        Files of format version 1 (``settings`` with an ``arm_mode``) are read too, except
+        locked-arm runs, whose held angles version 1 did not record apart from the states.
+
         Raises
         ------
         TrajectoryFileError
             If an entry is missing or malformed (the message names it).
         """
+        if "settings" in meta and "contact" not in meta:
+            meta = _from_version_1(meta)
         try:
             robot = RobotSpec.from_dict(meta["robot"])
             g = meta["grid"]
@@ -138,6 +143,23 @@ class TrajectoryInfo:
                                  "map); pass the terrain")
             terrain = parse_terrain(self.terrain)
         return robot, terrain
+
+
+def _from_version_1(meta: dict[str, Any]) -> dict[str, Any]:
+    """Version-1 metadata in version 2's terms (robot spec, contact model)."""
+    settings = meta["settings"]
+    name = str(meta.get("robot", ""))
+    arm = meta.get("arm") or ("paper" if "paper_arm" in name else None)
+    if arm == "none" or int(meta.get("n_arm", 0)) == 0 and "arm" not in meta:
+        arm = None
+    if arm is not None and settings.get("arm_mode") == "locked":
+        raise TrajectoryFileError("a version-1 locked-arm trajectory cannot be rebuilt: plan it "
+                                  "again with Robot.locked (mm-fac plan --arm locked:P1,P2)")
+    out = dict(meta)
+    out.update(robot={"arm": arm, "base": None, "held": None}, robot_name=name,
+               contact={"name": settings.get("contact_model", "paper"),
+                        "rho": settings.get("rho", 0.7), "rcond": settings.get("rcond", 1e-2)})
+    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -184,3 +184,16 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
     np.testing.assert_allclose(locked_arm.offset, free_arm.offset, rtol=1e-9, atol=1e-9 * scale)
     np.testing.assert_allclose(locked_arm.gain, free_arm.gain[:, :2], rtol=1e-9,
                                atol=1e-9 * scale)
+
+
+def test_every_locked_configuration_has_one_normaliser_the_arm_held_at_home():
+    grid = AccelerationGrid.base()
+    home = flat_ground_fac(ARM.locked(ARM.arm_home), grid)
+    for angles_deg in ([0, 90], [90, 0], [45, -90]):
+        held = ARM.locked(np.radians(angles_deg))
+        assert flat_ground_fac(held, grid) == home
+        # its own flat-ground count differs: held elsewhere, the arm moves the CoM
+        rest = stability_map(held, Plane(0.0), State(0.0, 0.0, 0.0))
+        assert rest.normalized_fac(grid) == state_fac(rest, grid) / home
+    assert {state_fac(stability_map(ARM.locked(np.radians(a)), Plane(0.0), State(0, 0, 0)),
+                      grid) for a in ([0, 0], [0, 90], [45, -90])} != {home}

@@ -184,3 +184,22 @@ def test_final_row_is_a_stable_control_when_one_exists():
                          scenario.planner.contact)
     assert tr.status == "reached" and tr.fac[-1] > 0
     assert last.forces.feasible(tr.controls[-1])
+
+
+def test_version_1_metadata_still_rebuilds_robot_and_contact(ridge_runs):
+    trajectory = ridge_runs["fac"]
+    meta = dict(trajectory.metadata)
+    info = trajectory.info
+    for key in ("contact", "robot_name"):
+        meta.pop(key)
+    meta.update(robot="paper_base", n_arm=0, format_version=1,
+                settings={"contact_model": "lateral", "rho": 0.5, "rcond": 0.02,
+                          "arm_mode": "locked"})
+    old = Trajectory(**trajectory.arrays(), metadata=meta)
+    assert old.info.contact == ContactModel("lateral", 0.5, 0.02)
+    assert old.info.robot.arm is None and old.info.grid == info.grid
+    robot, _ = old.info.rebuild()
+    assert robot.n_arm == 0 and not robot.is_locked
+    meta.update(robot="paper_base+paper_arm", n_arm=2)
+    with pytest.raises(TrajectoryFileError, match="locked-arm trajectory cannot be rebuilt"):
+        _ = Trajectory(**trajectory.arrays(), metadata=meta).info

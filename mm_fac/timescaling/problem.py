@@ -179,7 +179,7 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     scaled = replace(contact_model, rho=limits.friction_scale * contact_model.rho)
     rows = scaled.force_rows()
     normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = list(scaled.row_names(robot.wheel_names))
+    names = [n.replace(": N >= 0", ": N >= N_min") for n in scaled.row_names(robot.wheel_names)]
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
