@@ -40,23 +40,23 @@ class TipoverAxes:
         (3,) the whole robot's centre of mass [m].
     axes : np.ndarray
         (4, 3) unit tip-over axes ``a_i`` (contact i -> i+1).
-    normals : np.ndarray
-        (4, 3) ``l_i`` from the CoM to each axis, perpendicular to it [m].
+    levers : np.ndarray
+        (4, 3) lever vectors ``l_i`` from the CoM to each axis, perpendicular to it [m].
     """
 
     com: np.ndarray
     axes: np.ndarray
-    normals: np.ndarray
+    levers: np.ndarray
 
 
 def tipover_axes(contact_points: np.ndarray, com: np.ndarray) -> TipoverAxes:
-    """Axes ``a_i`` and axis normals ``l_i`` of the support polygon (contacts in CCW order)."""
+    """Axes ``a_i`` and levers ``l_i`` of the support polygon (contacts in CCW order)."""
     nxt = np.roll(contact_points, -1, axis=0)
     edges = nxt - contact_points
     axes = edges / np.linalg.norm(edges, axis=1, keepdims=True)
     rel = nxt - com
-    normals = rel - np.sum(rel * axes, axis=1, keepdims=True) * axes
-    return TipoverAxes(com=np.asarray(com, float), axes=axes, normals=normals)
+    levers = rel - np.sum(rel * axes, axis=1, keepdims=True) * axes
+    return TipoverAxes(com=np.asarray(com, float), axes=axes, levers=levers)
 
 
 def net_wrench_at_com(required: Wrench, chassis_com: np.ndarray, com: np.ndarray) -> Wrench:
@@ -74,7 +74,7 @@ def net_wrench_at_com(required: Wrench, chassis_com: np.ndarray, com: np.ndarray
 def equivalent_forces(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
     """``f_i^*`` for each axis, shape (4, 3) for a (6,) net wrench or (4, 3, k) for (6, k)."""
     force, moment = net[:3], net[3:]
-    axes, levers = geometry.axes, geometry.normals
+    axes, levers = geometry.axes, geometry.levers
     lengths = np.linalg.norm(levers, axis=1)
     unit_l = levers / lengths[:, None]
     along_f = np.tensordot(axes, force, axes=(1, 0))  # (4,) or (4, k): a_i . f
@@ -93,7 +93,7 @@ def tipover_angles(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
     """Signed angles ``theta_i`` [rad] for a (6,) net wrench at the CoM, shape (4,)."""
     angles = np.empty(4)
     for i, f_star in enumerate(equivalent_forces(geometry, net)):
-        unit_l = geometry.normals[i] / np.linalg.norm(geometry.normals[i])
+        unit_l = geometry.levers[i] / np.linalg.norm(geometry.levers[i])
         norm = np.linalg.norm(f_star)
         if norm == 0.0:
             angles[i] = 0.0
@@ -115,7 +115,7 @@ def tipover_constraints(geometry: TipoverAxes, net: Wrench) -> tuple[np.ndarray,
     f_gain = equivalent_forces(geometry, net.gain)  # (4, 3, k)
     rows_g, rows_h = [], []
     for i in range(4):
-        unit_l = geometry.normals[i] / np.linalg.norm(geometry.normals[i])
+        unit_l = geometry.levers[i] / np.linalg.norm(geometry.levers[i])
         direction = cross(geometry.axes[i], unit_l)  # (l x f) . a == f . (a x l)
         rows_g.append(-(direction @ f_gain[i]))
         rows_h.append(direction @ f_offset[i])
