@@ -158,7 +158,7 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
 
     return BaseMotion(
         posture=derivs.posture,
-        rotation=posture_mod.rotation_matrix(heading, pitch, roll),
+        rotation=posture_mod.rotation_matrix(heading=heading, roll=roll, pitch=pitch),
         com_position=np.array([state.x, state.y, z]),
         com_velocity=com_velocity,
         angular_velocity=angular_velocity,

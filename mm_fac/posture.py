@@ -75,7 +75,7 @@ class Posture:
     @property
     def rotation(self) -> np.ndarray:
         """Rotation B -> W, shape ``S + (3, 3)``."""
-        return rotation_matrix(self.heading, self.pitch, self.roll)
+        return rotation_matrix(heading=self.heading, roll=self.roll, pitch=self.pitch)
 
 
 @dataclass(frozen=True)
@@ -108,8 +108,11 @@ class PostureDerivatives:
                                   self.hessian[index])
 
 
-def rotation_matrix(heading: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> np.ndarray:
-    """``R = Rz(heading) @ Ry(pitch) @ Rx(roll)``, mapping B to W; shape ``S + (3, 3)``."""
+def rotation_matrix(heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> np.ndarray:
+    """``R = Rz(heading) @ Ry(pitch) @ Rx(roll)``, mapping B to W; shape ``S + (3, 3)``.
+
+    The angles come in the pose's order ``(heading, roll, pitch)``, as in :func:`contact_points`.
+    """
     h, p, r = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (heading, pitch, roll)))
     ch, sh, cp, sp, cr, sr = np.cos(h), np.sin(h), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
     rot = np.empty(h.shape + (3, 3))
@@ -130,7 +133,7 @@ def contact_points(
     pitch: ArrayLike, wheel_offsets: np.ndarray,
 ) -> np.ndarray:
     """Wheel contact points in W, ``c_i = p + R o_i`` (eq. 3); shape ``S + (4, 3)`` [m]."""
-    rot = rotation_matrix(heading, pitch, roll)
+    rot = rotation_matrix(heading=heading, roll=roll, pitch=pitch)
     centre = np.stack(np.broadcast_arrays(*(np.asarray(a, float) for a in (x, y, z))), axis=-1)
     return centre[..., None, :] + np.einsum("...jk,ik->...ij", rot, wheel_offsets)
 
@@ -196,7 +199,8 @@ def _posture(
     terrain: Terrain, offsets: np.ndarray, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
     z: np.ndarray, roll: np.ndarray, pitch: np.ndarray, method: str,
 ) -> Posture:
-    contacts = contact_points(x, y, z, heading, roll, pitch, offsets)
+    contacts = contact_points(x, y, z, heading=heading, roll=roll, pitch=pitch,
+                              wheel_offsets=offsets)
     gaps = contacts[..., 2] - terrain.height(contacts[..., 0], contacts[..., 1])
     return Posture(x, y, heading, z, roll, pitch, contacts, gaps, method)
 
@@ -260,7 +264,8 @@ def _evaluate(which: int, terrain: Terrain, offsets: np.ndarray, q: np.ndarray,
     The terrain jet is taken at the current contact points (which raises off a map).
     """
     n = q.shape[0]
-    contacts = contact_points(p[:, 0], p[:, 1], q[:, 0], p[:, 2], q[:, 1], q[:, 2], offsets)
+    contacts = contact_points(p[:, 0], p[:, 1], q[:, 0], heading=p[:, 2], roll=q[:, 1],
+                              pitch=q[:, 2], wheel_offsets=offsets)
     jets = terrain.jet(contacts[..., 0], contacts[..., 1])  # (n, 4, 10)
     packed = np.empty((_PACKED, n))
     packed[0:3] = q.T

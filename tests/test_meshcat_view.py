@@ -125,7 +125,8 @@ def test_chassis_pose_at_each_time_stamp_equals_the_state(page, traj):
         rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-        expected = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        expected = posture.rotation_matrix(heading=traj.heading[k], roll=traj.roll[k],
+                                           pitch=traj.pitch[k])
         np.testing.assert_allclose(rot, expected, atol=1e-5)
 
 
@@ -142,7 +143,8 @@ def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, robot):
         pin.forwardKinematics(model, data, robot.configuration(traj.arm_angles[k]))
         pin.updateGeometryPlacements(model, data, robot.visual_model, gdata)
         in_base = gdata.oMg[tool].translation
-        rot = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        rot = posture.rotation_matrix(heading=traj.heading[k], roll=traj.roll[k],
+                                      pitch=traj.pitch[k])
         expected = np.array([traj.x[k], traj.y[k], traj.z[k]]) + rot @ in_base
         np.testing.assert_allclose(positions[round(traj.time[k] * FPS)], expected, atol=1e-5)
 
@@ -155,8 +157,10 @@ def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, r
         first = _track(clip, "scale")[0]["value"]
         assert first[1] == pytest.approx(traj.normal[0, i] * scale, rel=1e-5)
         start = _track(clip, "position")[0]["value"]
-        contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0], traj.heading[0],
-                                         traj.roll[0], traj.pitch[0], robot.wheel_offsets)[i]
+        contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0],
+                                         heading=traj.heading[0], roll=traj.roll[0],
+                                         pitch=traj.pitch[0],
+                                         wheel_offsets=robot.wheel_offsets)[i]
         np.testing.assert_allclose(start, contact, atol=1e-5)
 
 

@@ -99,10 +99,31 @@ def test_exact_minimises_the_squared_gaps():
     rng = np.random.default_rng(0)
     for _ in range(20):
         dz, dr, dp = rng.normal(scale=1e-3, size=3)
-        contacts = posture.contact_points(1.1, 0.4, best.z + dz, 0.7, best.roll + dr,
-                                          best.pitch + dp, OFFSETS)
+        contacts = posture.contact_points(1.1, 0.4, best.z + dz, heading=0.7,
+                                          roll=best.roll + dr, pitch=best.pitch + dp,
+                                          wheel_offsets=OFFSETS)
         gaps = contacts[:, 2] - terrain.height(contacts[:, 0], contacts[:, 1])
         assert np.sum(gaps**2) > base
+
+
+def test_rotation_and_contacts_take_heading_roll_pitch_in_that_order():
+    """Both take the angles in the pose's order ``(heading, roll, pitch)``, positionally too."""
+    heading, roll, pitch = 0.4, 0.1, -0.25
+    c, s = np.cos, np.sin
+    rz = np.array([[c(heading), -s(heading), 0], [s(heading), c(heading), 0], [0, 0, 1]])
+    ry = np.array([[c(pitch), 0, s(pitch)], [0, 1, 0], [-s(pitch), 0, c(pitch)]])
+    rx = np.array([[1, 0, 0], [0, c(roll), -s(roll)], [0, s(roll), c(roll)]])
+    expected = rz @ ry @ rx
+    np.testing.assert_allclose(posture.rotation_matrix(heading, roll, pitch), expected,
+                               atol=1e-15)
+    np.testing.assert_allclose(posture.rotation_matrix(heading=heading, roll=roll, pitch=pitch),
+                               expected, atol=1e-15)
+    contacts = posture.contact_points(1.0, 2.0, 3.0, heading, roll, pitch, OFFSETS)
+    np.testing.assert_allclose(contacts, [1.0, 2.0, 3.0] + OFFSETS @ expected.T, atol=1e-15)
+    level = posture.contact_points(0.0, 0.0, 0.0, 0.0, roll, 0.0, OFFSETS)
+    assert np.all(level[:2, 2] > level[2:, 2])  # roll > 0: left side (wheels 1, 2) up
+    nose = posture.contact_points(0.0, 0.0, 0.0, 0.0, 0.0, 0.2, OFFSETS)
+    assert nose[0, 2] < nose[1, 2]  # pitch > 0: nose down
 
 
 def test_heading_reversal_symmetry():

@@ -442,8 +442,8 @@ class TrajectoryScene:
         for j, frame in enumerate(frames):
             q = pin.neutral(model)
             q[:3] = (states["x"][j], states["y"][j], states["z"][j])
-            rot = posture.rotation_matrix(states["heading"][j], states["pitch"][j],
-                                          states["roll"][j])
+            rot = posture.rotation_matrix(heading=states["heading"][j], roll=states["roll"][j],
+                                          pitch=states["pitch"][j])
             q[3:7] = _quat_xyzw(rot)
             q[arm_idx] = states["arm"][j]
             pin.forwardKinematics(model, data, q)
@@ -486,8 +486,8 @@ class TrajectoryScene:
         robot = entry.robot
         scale = force_scale(robot)
         contacts = posture.contact_points(states["x"], states["y"], states["z"],
-                                          states["heading"], states["roll"], states["pitch"],
-                                          robot.wheel_offsets)
+                                          heading=states["heading"], roll=states["roll"],
+                                          pitch=states["pitch"], wheel_offsets=robot.wheel_offsets)
         for i, wheel in enumerate(robot.wheel_names):
             arrow = node[wheel]
             shaft = np.eye(4)
