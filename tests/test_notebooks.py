@@ -49,6 +49,9 @@ def _kernel_env(tmp_path, monkeypatch):
     monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
     monkeypatch.setenv("IPYTHONDIR", str(tmp_path / "ipython"))
     monkeypatch.setenv("MPLBACKEND", "Agg")  # the notebooks switch to inline themselves
+    # The kernel runs in a scratch folder: import this checkout, not whichever one is installed.
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, (str(ROOT),
+                                                                   os.environ.get("PYTHONPATH")))))
 
 
 def _execute(name, tmp_path, monkeypatch):
