@@ -1,12 +1,12 @@
 r"""Wheel contact forces and the stability constraints (paper eq. 17-18, 28-33).
 
-At the four contact points, the upward terrain normals ``n_i`` (eq. 17, DESIGN's sign fix) and
-the traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18, ``mu_i`` the wheel axis,
-body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
+At the four contact points, the upward terrain normals ``n_i`` (eq. 17, sign fixed: see
+mm_fac.conventions) and the traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18,
+``mu_i`` the wheel axis, body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
 
 - ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
 - ``lateral`` model: ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12, ``L_i`` along
-  ``mu_i`` (the side force the paper's model cannot produce; DESIGN.md notes).
+  ``mu_i`` (the side force the paper's model cannot produce; see mm_fac.conventions).
 
 The forces are the truncated pseudo-inverse solution ``C = A^+ D`` (singular values below
 ``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the control, so is
@@ -22,12 +22,11 @@ from functools import lru_cache
 import numpy as np
 
 from mm_fac._vec import cross_rows
+from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.dynamics import Wrench
 from mm_fac.errors import InputError
 
 CONTACT_MODELS = ("paper", "lateral")
-DEFAULT_RHO = 0.7
-DEFAULT_RCOND = 1e-2
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 r"""Required wrench ``D(u) = D0 + J u`` at the chassis CoM, in W (paper eq. 19-28, 37-38).
 
 ``D`` is the wrench that the wheel contacts must apply for the commanded motion under
-gravity (DESIGN.md): ``A C = D``. For one state it is affine in the control ``u``.
+gravity (see mm_fac.conventions): ``A C = D``. For one state it is affine in the control ``u``.
 
 Three functions, two independent paths for the mobile manipulator:
 
@@ -23,13 +23,11 @@ import numpy as np
 import pinocchio as pin
 
 from mm_fac._vec import cross
+from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError
 from mm_fac.kinematics import BaseMotion
 from mm_fac.robot import Robot
 from mm_fac.state import State
-
-GRAVITY = np.array([0.0, 0.0, -9.81])
-"""Gravity in W [m/s^2] (DESIGN.md)."""
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from typing import Literal
 import numpy as np
 
 from mm_fac._count_kernels import count_kernel
+from mm_fac.conventions import ARM_ACCEL_BOUNDS, GRID_POINTS, HEADING_ACCEL_BOUNDS, VDOT_BOUNDS
 from mm_fac.errors import InputError
 
 __all__ = [
@@ -137,11 +138,11 @@ class AccelerationGrid:
     @classmethod
     def base(
         cls,
-        points: int = 100,
-        vdot: tuple[float, float] = (-5.0, 5.0),
-        heading_accel: tuple[float, float] = (-20.0, 20.0),
+        points: int = GRID_POINTS,
+        vdot: tuple[float, float] = VDOT_BOUNDS,
+        heading_accel: tuple[float, float] = HEADING_ACCEL_BOUNDS,
     ) -> AccelerationGrid:
-        """The base's 2D grid ``(vdot [m/s^2], heading_accel [rad/s^2])`` (DESIGN defaults)."""
+        """The base's 2D grid ``(vdot [m/s^2], heading_accel [rad/s^2])`` (mm_fac.conventions)."""
         return cls(
             lower=(vdot[0], heading_accel[0]),
             upper=(vdot[1], heading_accel[1]),
@@ -152,11 +153,11 @@ class AccelerationGrid:
     @classmethod
     def with_arm(
         cls,
-        points: int = 100,
+        points: int = GRID_POINTS,
         n_arm: int = 2,
-        vdot: tuple[float, float] = (-5.0, 5.0),
-        heading_accel: tuple[float, float] = (-20.0, 20.0),
-        arm_accel: tuple[float, float] = (-20.0, 20.0),
+        vdot: tuple[float, float] = VDOT_BOUNDS,
+        heading_accel: tuple[float, float] = HEADING_ACCEL_BOUNDS,
+        arm_accel: tuple[float, float] = ARM_ACCEL_BOUNDS,
     ) -> AccelerationGrid:
         """The mobile manipulator's grid: base axes then ``n_arm`` joint accelerations [rad/s^2].
 

@@ -1,7 +1,7 @@
 """Robot models: URDF -> Pinocchio, wheel contact geometry and arm composition.
 
 The URDFs in the package ``mm_fac.urdf`` are the single source of truth for every number of
-the "paper" robot (Singh & Krishna 2015, section 6; DESIGN.md "Default robot"). This module
+the "paper" robot (Singh & Krishna 2015, section 6; see mm_fac.conventions). This module
 reads them; it never repeats them.
 
 Frames
@@ -27,6 +27,7 @@ from typing import Final
 import numpy as np
 import pinocchio as pin
 
+from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError, RobotModelError
 
 __all__ = [
@@ -38,9 +39,6 @@ __all__ = [
     "load_robot",
     "urdf_path",
 ]
-
-WHEEL_NAMES: tuple[str, ...] = ("front_left", "rear_left", "rear_right", "front_right")
-"""Wheel order of the project (DESIGN.md): 1 FL, 2 RL, 3 RR, 4 FR, counter-clockwise."""
 
 WHEEL_CONTACT_FRAMES: tuple[str, ...] = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
 """Names of the base URDF's wheel contact frames, in :data:`WHEEL_NAMES` order."""
@@ -103,7 +101,7 @@ class Robot:
     arm_velocity_limit : numpy.ndarray
         (n_arm,) joint velocity limits [rad/s].
     arm_home : numpy.ndarray
-        (n_arm,) home configuration, zeros (DESIGN.md) [rad].
+        (n_arm,) home configuration, zeros (see mm_fac.conventions) [rad].
     urdf_paths : tuple of str
         The URDF files the model was built from: base first, then the arm if any.
     arm_model : pinocchio.Model or None
