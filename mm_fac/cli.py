@@ -131,7 +131,7 @@ def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
                         help="free: arm accelerations are controls; locked: fixed at 0")
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default="paper",
-                        help="contact model of DESIGN.md (default: paper)")
+                        help="contact model (see mm_fac.conventions; default: paper)")
     parser.add_argument("--rho", type=_finite_float("--rho"), default=0.7,
                         help="friction coefficient (default: 0.7)")
     parser.add_argument("--rcond", type=_finite_float("--rcond"), default=1e-2,

@@ -1,9 +1,10 @@
 """The evolution model: integrate a state over one step under a constant control (eq. 16).
 
 ``v``, ``heading_rate`` and the arm follow exactly (constant accelerations); the horizontal
-position integrates DESIGN's unicycle ``(x, y)' = v cos(pitch) (cos heading, sin heading)``
-with classical Runge-Kutta, the pitch at each stage from the exact posture. Vectorised over
-many candidate controls from one state: the posture solves of all candidates run together.
+position integrates the unicycle ``(x, y)' = v cos(pitch) (cos heading, sin heading)`` (see
+mm_fac.conventions) with classical Runge-Kutta, the pitch at each stage from the exact posture.
+Vectorised over many candidate controls from one state: the posture solves of all candidates
+run together.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 r"""Base kinematics: chassis CoM and angular motion for a state and controls (eq. 16, 34).
 
-The horizontal motion is DESIGN's unicycle with ``v`` along the chassis forward axis
+The horizontal motion is the unicycle of mm_fac.conventions with ``v`` along the forward axis
 ``f = R e_x`` (eq. 34, without eq. 16's singular ``y' = x' tan(alpha)``):
 
 .. math::

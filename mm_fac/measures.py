@@ -1,8 +1,8 @@
 """What is measured at a state: FAC (raw and normalised) and the tip-over margin; recording.
 
 Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home
-(DESIGN.md), with the same grid, contact model, friction and arm mode; the tip-over margin is
-normalised likewise by its flat-ground value at rest.
+(see mm_fac.conventions), with the same grid, contact model, friction and arm mode; the
+tip-over margin is normalised likewise by its flat-ground value at rest.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ class Settings:
 
 
 def default_grid(robot: Robot, arm_mode: str = "free", points: int = 100) -> AccelerationGrid:
-    """DESIGN's grid: 2D for a base or a locked arm, 2 + n_arm dimensions for a free arm."""
+    """The grid of mm_fac.conventions: 2D for a base or locked arm, 2 + n_arm for a free arm."""
     if robot.has_arm and arm_mode == "free":
         return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm)
     return AccelerationGrid.base(points=points)

@@ -2,10 +2,10 @@ r"""The base's 6D pose on a terrain: z, roll and pitch from (x, y, heading) (pap
 
 Two methods:
 
-- ``closed-form``: the paper's linearised solution (eq. 7-15, errata of DESIGN.md fixed): the
-  rotation is linearised in roll and pitch and the terrain in a plane through ``g(x, y)`` at
-  the chassis centre; the four contact equations (eq. 8) are solved in the least-squares
-  sense. With equal leg lengths this is eq. 15.
+- ``closed-form``: the paper's linearised solution (eq. 7-15, errata fixed as listed in
+  mm_fac.conventions): the rotation is linearised in roll and pitch and the terrain in a
+  plane through ``g(x, y)`` at the chassis centre; the four contact equations (eq. 8) are
+  solved in the least-squares sense. With equal leg lengths this is eq. 15.
 - ``exact``: eq. 3 with the full rotation ``R = Rz(heading) Ry(pitch) Rx(roll)``. A rigid
   chassis on a curved surface cannot touch with all four wheels, so ``(z, roll, pitch)``
   minimise the sum of squared wheel gaps ``gap_i = c_iz - g(c_ix, c_iy)``, with the contact
@@ -53,9 +53,9 @@ class Posture:
     x, y, heading : np.ndarray
         Horizontal position of the chassis CoM [m] and heading [rad], shape ``S``.
     z, roll, pitch : np.ndarray
-        CoM height [m], roll and pitch [rad] (DESIGN conventions), shape ``S``.
+        CoM height [m], roll and pitch [rad] (see mm_fac.conventions), shape ``S``.
     contacts : np.ndarray
-        Wheel contact points in W [m], shape ``S + (4, 3)``, DESIGN wheel order.
+        Wheel contact points in W [m], shape ``S + (4, 3)``, wheel order of mm_fac.conventions.
     gaps : np.ndarray
         Height of each contact point above the terrain [m], shape ``S + (4,)``.
     method : str
@@ -305,7 +305,7 @@ def exact(
     terrain : Terrain
         The ground ``z = g(x, y)``.
     wheel_offsets : array (4, 3)
-        Wheel contact points in B from the chassis CoM [m], DESIGN wheel order.
+        Wheel contact points in B from the chassis CoM [m], wheel order of mm_fac.conventions.
     x, y, heading : array_like
         Chassis CoM horizontal position [m] and heading [rad]; broadcast together.
 

@@ -1,7 +1,7 @@
 """One state's stability problem, built once: the affine maps and the linear constraints.
 
 ``stability_map(robot, terrain, state)`` chains posture -> base kinematics -> required wrench
--> contact forces -> constraints (DESIGN.md data flow). Everything in it is exact for the
+-> contact forces -> constraints (see mm_fac.conventions). Everything in it is exact for the
 state and affine in the control ``u``; counting (FAC), plotting and planning read from it.
 """
 
@@ -57,7 +57,7 @@ class StabilityMap:
     tipover_h: np.ndarray
 
     @property
-    def G(self) -> np.ndarray:  # noqa: N802 - the paper's and DESIGN's name
+    def G(self) -> np.ndarray:  # noqa: N802 - the paper's name
         """Stability constraint matrix (m, n_u)."""
         return self.forces.G
 
@@ -92,7 +92,7 @@ def stability_map(
     state : State
         Pose, speeds, arm angles [rad] and rates [rad/s] (``robot.n_arm`` of them).
     contact_model : str
-        ``"paper"`` or ``"lateral"`` (DESIGN.md).
+        ``"paper"`` or ``"lateral"`` (see mm_fac.conventions).
     rho : float
         Friction coefficient.
     rcond : float

@@ -19,7 +19,7 @@ def _vector(name: str, value: object) -> np.ndarray:
 
 @dataclass(frozen=True)
 class State:
-    """State of the base (paper eq. 16 with the unicycle of DESIGN.md) and of the arm.
+    """State of the base (paper eq. 16 with the unicycle of mm_fac.conventions) and of the arm.
 
     Attributes
     ----------

@@ -165,7 +165,7 @@ class Plane(Terrain):
 
     .. math:: g(x, y) = h + \tan(\text{slope}) (x \cos d + y \sin d)
 
-    Facing ``direction`` the robot faces uphill (DESIGN.md, terrains).
+    Facing ``direction`` the robot faces uphill (see mm_fac.conventions).
 
     Parameters
     ----------

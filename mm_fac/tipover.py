@@ -1,10 +1,10 @@
 r"""Force-angle tip-over stability (Papadopoulos & Rey 2000, the paper's ref. [4]).
 
-The support polygon is the four contact points in DESIGN order (counter-clockwise seen from
-above); edge ``i`` is the tip-over axis from contact ``i`` to contact ``i+1``. With ``p_c`` the
-whole robot's centre of mass and ``(f_r, n_r)`` the net force and moment about ``p_c`` of
-gravity, inertia and the arm — the negative of the required contact wrench ``D`` moved to
-``p_c`` — for each axis ``a_i``:
+The support polygon is the four contact points in the wheel order of mm_fac.conventions
+(counter-clockwise seen from above); edge ``i`` is the tip-over axis from contact ``i`` to
+contact ``i+1``. With ``p_c`` the whole robot's centre of mass and ``(f_r, n_r)`` the net
+force and moment about ``p_c`` of gravity, inertia and the arm — the negative of the required
+contact wrench ``D`` moved to ``p_c`` — for each axis ``a_i``:
 
 .. math::
 

@@ -1,9 +1,10 @@
 """The greedy incremental planner of the paper (section 5, Fig. 4).
 
 From the current state: draw candidate controls from the metric's feasible set on the fine
-grid (never a coarse sub-grid: thin feasible sets, DESIGN.md), integrate the evolution model
-(eq. 16 with DESIGN's unicycle, plus the arm) for ``dt`` with each, score every child with the
-metric (eq. 35 for ``fac``), keep the best, repeat until the goal region is reached.
+grid (never a coarse sub-grid: thin feasible sets, see mm_fac.conventions), integrate the
+evolution model (eq. 16 with the unicycle of mm_fac.conventions, plus the arm) for ``dt`` with
+each, score every child with the metric (eq. 35 for ``fac``), keep the best, repeat until the
+goal region is reached.
 
 It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
 current state keeps the velocity and joint limits), ``max_steps`` or
@@ -66,7 +67,7 @@ class PlannerConfig:
         Horizon [s] of the point the distance ``d`` is measured from (see
         :mod:`planners.metrics`); 0 is the paper's ``d`` of the child itself.
     grid_points : int
-        Points per axis of the acceleration grid (DESIGN: 100).
+        Points per axis of the acceleration grid (mm_fac.conventions: 100).
     seed : int
         Seed of the candidate draw (the planner is deterministic given it).
     settings : Settings

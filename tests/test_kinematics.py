@@ -15,7 +15,7 @@ TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 
 
 def _rhs(s, u):
-    """Unicycle of DESIGN.md: s = (x, y, heading, v, heading_rate)."""
+    """Unicycle of mm_fac.conventions: s = (x, y, heading, v, heading_rate)."""
     pose = posture.exact(TERRAIN, OFFSETS, s[0], s[1], s[2])
     cp = np.cos(float(pose.pitch))
     return np.array([s[3] * cp * np.cos(s[2]), s[3] * cp * np.sin(s[2]), s[4], u[0], u[1]])

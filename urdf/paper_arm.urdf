@@ -5,7 +5,7 @@
        joint 2: alpha1 = pi/2, a1 = 0.75, d2 = 0,    theta2 = phi2
        frame 3: alpha2 = 0,    a2 = 0.75 (fixed tool frame)
      Links (0.5 kg, Ixx = 75e-6, Iyy = Izz = 2.5e-3 kg m^2 with x along the link, CoM at the
-     midpoint; inertias used as tabled, see DESIGN.md):
+     midpoint; inertias used as tabled, see mm_fac.conventions):
        arm_link1 = the 0.40 m column (moves with joint 1), D-H frame 1
        arm_link2 = the 0.75 m offset along x1 (moves with joint 1), fixed to frame 1
        arm_link3 = the 0.75 m forearm along x2 (moves with joint 2), D-H frame 2

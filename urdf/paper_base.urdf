@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Base of the "paper" robot (Singh & Krishna 2015, section 6; mm_fac DESIGN.md).
+<!-- Base of the "paper" robot (Singh & Krishna 2015, section 6; see mm_fac.conventions).
      Frame B = link `chassis`: origin at the chassis centre of mass, x forward, y left, z up.
      The chassis carries the base's whole mass; wheels are visuals on massless contact frames. -->
 <robot name="paper_base">

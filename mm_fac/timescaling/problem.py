@@ -1,7 +1,8 @@
 r"""Constraint coefficients ``a(s) sdd + b(s) sd^2 + c(s) <= 0`` of a path (eq. 33).
 
-**Constraint form.** Along the path, with ``sd = ds/dt`` and ``sdd = d^2 s/dt^2``, DESIGN's
-unicycle gives ``v = v_s sd`` with ``v_s = (x' cos heading + y' sin heading) / cos(pitch)``
+**Constraint form.** Along the path, with ``sd = ds/dt`` and ``sdd = d^2 s/dt^2``, the
+unicycle of mm_fac.conventions gives ``v = v_s sd`` with
+``v_s = (x' cos heading + y' sin heading) / cos(pitch)``
 (the path's speed along the chassis forward axis per unit ``s``) and
 
 .. math::
