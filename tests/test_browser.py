@@ -17,9 +17,7 @@ import pytest
 
 from mm_fac import measures
 from mm_fac.evolution import integrate
-from mm_fac.robot import load_robot
 from mm_fac.state import State
-from mm_fac.terrain import Sinusoid
 from mm_fac.viz import meshcat_view as mv
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
@@ -32,8 +30,7 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="needs /usr/bin/chromium")
 
 
-def _short_trajectory():
-    robot, terrain = load_robot("paper"), Sinusoid(0.3, 0.5, 0.3, 0.5)
+def _short_trajectory(robot, terrain):
     state = State(0.0, 0.0, 0.3, v=0.5, arm_angles=np.zeros(2))
     u = np.array([0.2, 0.1, 0.5, -0.3])
     states = [state]
@@ -50,9 +47,9 @@ def _short_trajectory():
 
 
 @pytest.fixture(scope="module")
-def rendered(tmp_path_factory):
+def rendered(tmp_path_factory, arm_robot, waves):
     """Screenshot (RGB array, path) and the scene tree the page reports, from one run."""
-    robot, terrain, traj = _short_trajectory()
+    robot, terrain, traj = _short_trajectory(arm_robot, waves)
     scene = mv.TrajectoryScene(terrain)
     scene.add_trajectory(robot, traj)
     folder = tmp_path_factory.mktemp("browser")

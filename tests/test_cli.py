@@ -48,19 +48,11 @@ def test_main_job_prints_a_table(capsys):
         (["posture", "--method", "magic"], "invalid choice"),
     ],
 )
-def test_bad_input_is_one_line_exit_2(capsys, argv, message):
-    assert _exit_code(argv) == 2
+def test_bad_input_is_one_line_exit_2(cli, capsys, argv, message):
+    assert cli(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err
     assert len(err.splitlines()) == 1
-
-
-def _exit_code(argv):
-    """``main``'s return value, or the code of the ``SystemExit`` argparse raises."""
-    try:
-        return main(argv)
-    except SystemExit as stop:
-        return stop.code
 
 
 def test_forces_json_flat_ground_at_rest(capsys):
@@ -109,7 +101,7 @@ def test_fac_flat_ground_is_invariant_under_moves_and_turns(capsys):
         (["forces", "--rho", "-1", "--no-arm"], "rho must be"),
     ],
 )
-def test_state_command_errors(capsys, argv, message):
-    assert _exit_code(argv) == 2
+def test_state_command_errors(cli, capsys, argv, message):
+    assert cli(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1

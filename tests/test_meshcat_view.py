@@ -14,51 +14,33 @@ import numpy as np
 import pytest
 import umsgpack
 
-from mm_fac import measures, posture
+from mm_fac import posture
 from mm_fac.errors import InputError, MmFacError, RobotModelError
-from mm_fac.evolution import integrate
-from mm_fac.robot import load_base, load_robot
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.terrain import Plane
 from mm_fac.viz import meshcat_view as mv
 
-TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 FPS = 20.0
 # irregular steps, all multiples of 1 / FPS: every time stamp falls on an animation frame
 STEPS = [0.1, 0.15, 0.1, 0.15, 0.1, 0.1, 0.15, 0.1]
 
 
-def _record(robot, steps=STEPS, metadata=None, settings=None):
-    settings = settings or measures.Settings()
-    n_arm = robot.n_arm
-    state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(n_arm, 0.2))
-    u = np.array([0.3, 0.5, 1.0, -0.5][: 2 + n_arm])
-    states, times = [state], [0.0]
-    for dt in steps:
-        state = integrate(TERRAIN, robot.wheel_offsets, state, u[None], dt)[0]
-        states.append(state)
-        times.append(times[-1] + dt)
-    controls = np.tile(u, (len(states), 1))
-    controls[-1] = 0.0
-    grid = measures.default_grid(robot, settings.arm_mode, points=20)
-    return measures.record_trajectory(robot, TERRAIN, states, controls, np.array(times), grid,
-                                      settings, {"planner": "fac", **(metadata or {})})
+def _record(record_constant, terrain, robot, steps=STEPS, metadata=None):
+    """The test trajectory: a constant control from a fixed start, over ``steps`` [s]."""
+    state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(robot.n_arm, 0.2))
+    u = [0.3, 0.5, 1.0, -0.5][: 2 + robot.n_arm]
+    return record_constant(robot, terrain, state, u, steps, {"planner": "fac", **(metadata or {})})
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return load_robot("paper")
+def traj(record_constant, waves, arm_robot):
+    return _record(record_constant, waves, arm_robot)
 
 
 @pytest.fixture(scope="module")
-def traj(robot):
-    return _record(robot)
-
-
-@pytest.fixture(scope="module")
-def page(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN, fps=FPS)
-    name = scene.add_trajectory(robot, traj, forces=True)
+def page(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves, fps=FPS)
+    name = scene.add_trajectory(arm_robot, traj, forces=True)
     assert name == "fac_free"
     html = scene.to_html()
     return html, mv.decode_static_html(html)
@@ -82,7 +64,7 @@ def _floats(ext):
     return np.frombuffer(ext.data, dtype=np.float32)
 
 
-def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, robot):
+def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, arm_robot):
     html, commands = page
     assert "<script src=" not in html and "MeshCat.Viewer" in html
     assert 'id="mm-fac-legend"' in html and "fac_free" in html
@@ -91,11 +73,11 @@ def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, robot):
     (geometry,) = terrain["geometries"]
     assert geometry["type"] == "BufferGeometry"
     assert {"position", "color"} <= geometry["data"]["attributes"].keys()
-    for geom in robot.visual_model.geometryObjects:
+    for geom in arm_robot.visual_model.geometryObjects:
         assert f"/meshcat/mm_fac/fac_free/robot/visuals/{geom.name}" in objects
     assert objects["/meshcat/mm_fac/fac_free/path_fac"]["object"]["object"]["type"] == "Line"
     assert "/meshcat/mm_fac/fac_free/path_ribbon" in objects
-    for wheel in robot.wheel_names:
+    for wheel in arm_robot.wheel_names:
         assert f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}/shaft" in objects
     # the animation comes last, after every object it animates
     assert commands[-1]["type"] == "set_animation"
@@ -130,18 +112,18 @@ def test_chassis_pose_at_each_time_stamp_equals_the_state(page, traj):
         np.testing.assert_allclose(rot, expected, atol=1e-5)
 
 
-def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, robot):
+def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, arm_robot):
     """Independent path: tool point in B from the arm alone, then p + R p_B."""
     import pinocchio as pin
 
     clip = _clips(page[1])["/meshcat/mm_fac/fac_free/robot/visuals/arm_tool_0"]
     positions = {round(k["time"]): k["value"] for k in _track(clip, "position")}
-    model, data = robot.model, robot.model.createData()
-    gdata = robot.visual_model.createData()
-    tool = robot.visual_model.getGeometryId("arm_tool_0")
+    model, data = arm_robot.model, arm_robot.model.createData()
+    gdata = arm_robot.visual_model.createData()
+    tool = arm_robot.visual_model.getGeometryId("arm_tool_0")
     for k in (0, traj.n_states - 1):
-        pin.forwardKinematics(model, data, robot.configuration(traj.arm_angles[k]))
-        pin.updateGeometryPlacements(model, data, robot.visual_model, gdata)
+        pin.forwardKinematics(model, data, arm_robot.configuration(traj.arm_angles[k]))
+        pin.updateGeometryPlacements(model, data, arm_robot.visual_model, gdata)
         in_base = gdata.oMg[tool].translation
         rot = posture.rotation_matrix(heading=traj.heading[k], roll=traj.roll[k],
                                       pitch=traj.pitch[k])
@@ -149,10 +131,10 @@ def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, robot):
         np.testing.assert_allclose(positions[round(traj.time[k] * FPS)], expected, atol=1e-5)
 
 
-def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, robot):
+def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, arm_robot):
     clips = _clips(page[1])
-    scale = mv.force_scale(robot)
-    for i, wheel in enumerate(robot.wheel_names):
+    scale = mv.force_scale(arm_robot)
+    for i, wheel in enumerate(arm_robot.wheel_names):
         clip = clips[f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}"]
         first = _track(clip, "scale")[0]["value"]
         assert first[1] == pytest.approx(traj.normal[0, i] * scale, rel=1e-5)
@@ -160,16 +142,16 @@ def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, r
         contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0],
                                          heading=traj.heading[0], roll=traj.roll[0],
                                          pitch=traj.pitch[0],
-                                         wheel_offsets=robot.wheel_offsets)[i]
+                                         wheel_offsets=arm_robot.wheel_offsets)[i]
         np.testing.assert_allclose(start, contact, atol=1e-5)
 
 
-def test_path_line_is_coloured_by_fac_with_red_for_zero(robot, traj):
+def test_path_line_is_coloured_by_fac_with_red_for_zero(waves, arm_robot, traj):
     fac = traj.fac.copy()
     fac[3] = 0
     marked = dataclasses.replace(traj, fac=fac)
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, marked, "marked")
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, marked, "marked")
     line = _by_path([c.decoded() for c in scene.commands()],
                     "set_object")["/meshcat/mm_fac/marked/path_fac"]["object"]
     (geometry,) = line["geometries"]
@@ -180,9 +162,9 @@ def test_path_line_is_coloured_by_fac_with_red_for_zero(robot, traj):
     assert not np.allclose(colors[2], mv.FAC_ZERO_RGB)
 
 
-def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN, color_by="fac", fac_radius=0.5, resolution=0.25)
-    scene.add_trajectory(robot, traj)
+def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves, color_by="fac", fac_radius=0.5, resolution=0.25)
+    scene.add_trajectory(arm_robot, traj)
     terrain = _by_path([c.decoded() for c in scene.commands()],
                        "set_object")["/meshcat/mm_fac/terrain"]["object"]
     attrs = terrain["geometries"][0]["data"]["attributes"]
@@ -191,21 +173,22 @@ def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
     near = np.min(np.hypot(vertices[:, :1] - traj.x, vertices[:, 1:2] - traj.y), axis=1)
     grey = np.ptp(colors, axis=1) < 1e-6
     assert np.all(grey[near > 0.6]) and not np.any(grey[near < 0.4])
-    np.testing.assert_allclose(vertices[:, 2], TERRAIN.height(vertices[:, 0], vertices[:, 1]),
+    np.testing.assert_allclose(vertices[:, 2], waves.height(vertices[:, 0], vertices[:, 1]),
                                atol=1e-5)
 
 
-def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
+def test_several_trajectories_get_distinct_named_subtrees(record_constant, waves, arm_robot,
+                                                           base_robot, traj):
     locked = dataclasses.replace(traj, metadata={
         **traj.metadata, "planner": "distance",
         "settings": {**traj.metadata["settings"], "arm_mode": "locked"}})
-    base = load_base()
-    bare = _record(base, steps=[0.1, 0.1], metadata={"planner": "fac"})
-    scene = mv.TrajectoryScene(TERRAIN)
-    assert scene.add_trajectory(robot, traj) == "fac_free"
+    bare = _record(record_constant, waves, base_robot, steps=[0.1, 0.1],
+                   metadata={"planner": "fac"})
+    scene = mv.TrajectoryScene(waves)
+    assert scene.add_trajectory(arm_robot, traj) == "fac_free"
     assert scene.add_trajectory(None, locked) == "distance_locked"
     assert scene.add_trajectory(None, bare) == "fac"
-    assert scene.add_trajectory(robot, traj) == "fac_free_2"
+    assert scene.add_trajectory(arm_robot, traj) == "fac_free_2"
     commands = [c.decoded() for c in scene.commands()]
     clips = _clips(commands)
     for name in scene.names:
@@ -224,11 +207,11 @@ def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
     assert all(f"/meshcat/mm_fac/{n}" in legend for n in scene.names)
 
 
-def test_robot_for_trajectory_from_metadata(traj):
+def test_robot_for_trajectory_from_metadata(record_constant, waves, base_robot, traj):
     assert mv.robot_for_trajectory(traj).n_arm == 2
     assert mv.robot_for_trajectory(dataclasses.replace(
         traj, metadata={**traj.metadata, "arm": "paper"})).n_arm == 2
-    bare = _record(load_base(), steps=[0.1])
+    bare = _record(record_constant, waves, base_robot, steps=[0.1])
     assert mv.robot_for_trajectory(bare).n_arm == 0
     unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
     with pytest.raises(RobotModelError, match="cannot tell the robot"):
@@ -238,27 +221,27 @@ def test_robot_for_trajectory_from_metadata(traj):
         mv.robot_for_trajectory(wrong)
 
 
-def test_bad_inputs_raise_clear_errors(robot, traj, tmp_path):
+def test_bad_inputs_raise_clear_errors(waves, arm_robot, base_robot, traj, tmp_path):
     with pytest.raises(InputError, match="color_by must be 'height' or 'fac'"):
-        mv.TrajectoryScene(TERRAIN, color_by="speed")
+        mv.TrajectoryScene(waves, color_by="speed")
     with pytest.raises(InputError, match="terrain must be a mm_fac.terrain.Terrain"):
         mv.TrajectoryScene("sinusoid:A=1,a=1,B=1,b=1")
     with pytest.raises(InputError, match="resolution must be a positive"):
-        mv.TrajectoryScene(TERRAIN, resolution=0.0)
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, traj, "one")
+        mv.TrajectoryScene(waves, resolution=0.0)
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, traj, "one")
     with pytest.raises(InputError, match="'one' is used already"):
-        scene.add_trajectory(robot, traj, "one")
+        scene.add_trajectory(arm_robot, traj, "one")
     with pytest.raises(InputError, match="has no letters"):
-        scene.add_trajectory(robot, traj, "///")
+        scene.add_trajectory(arm_robot, traj, "///")
     with pytest.raises(InputError, match="color must be a colour"):
-        scene.add_trajectory(robot, traj, "two", color="not-a-colour")
+        scene.add_trajectory(arm_robot, traj, "two", color="not-a-colour")
     with pytest.raises(InputError, match="has 0 arm joints, the trajectory 2"):
-        scene.add_trajectory(load_base(), traj, "three")
+        scene.add_trajectory(base_robot, traj, "three")
     with pytest.raises(mv.ViewError, match="planned on terrain 'sinusoid"):
-        mv.TrajectoryScene(Plane(0.1)).add_trajectory(robot, traj)
+        mv.TrajectoryScene(Plane(0.1)).add_trajectory(arm_robot, traj)
     with pytest.raises(InputError, match="trajectory must be a mm_fac Trajectory"):
-        scene.add_trajectory(robot, {"x": [0]})
+        scene.add_trajectory(arm_robot, {"x": [0]})
     with pytest.raises(InputError, match="no embedded command list"):
         mv.decode_static_html("<html></html>")
     with pytest.raises(InputError, match="at least one trajectory"):
@@ -296,34 +279,24 @@ def test_core_never_imports_the_viewer():
 # ---------------------------------------------------------------------------------- CLI
 
 
-def _main(argv):
-    """``mm-fac`` itself: the view command is wired into the real parser."""
-    from mm_fac.cli import main
-
-    try:
-        return main(argv)
-    except SystemExit as stop:
-        return stop.code
-
-
 @pytest.fixture(scope="module")
 def run_file(traj, tmp_path_factory):
     return traj.save(tmp_path_factory.mktemp("runs") / "run.npz")
 
 
-def test_cli_writes_the_static_page_and_never_overwrites(run_file, tmp_path, capsys):
+def test_cli_writes_the_static_page_and_never_overwrites(cli, run_file, tmp_path, capsys):
     out = tmp_path / "view.html"
     argv = ["view", str(run_file), str(run_file), "--names", "free,again", "--html", str(out),
             "--color-by", "fac", "--forces"]
-    assert _main(argv) == 0
+    assert cli(argv) == 0
     printed = capsys.readouterr().out
     assert str(out) in printed and "MB" in printed
     paths = {c["path"] for c in mv.decode_static_html(out.read_text())}
     assert {"/meshcat/mm_fac/free/path_fac", "/meshcat/mm_fac/again/path_fac"} <= paths
-    assert _main(argv) == 2
+    assert cli(argv) == 2
     err = capsys.readouterr().err
     assert "exists; pass overwrite=True (CLI: --overwrite)" in err and err.count("\n") == 1
-    assert _main([*argv, "--overwrite"]) == 0
+    assert cli([*argv, "--overwrite"]) == 0
 
 
 @pytest.mark.parametrize(("extra", "message"), [
@@ -332,23 +305,23 @@ def test_cli_writes_the_static_page_and_never_overwrites(run_file, tmp_path, cap
     (["--fps", "-1"], "--fps must be a positive number"),
     (["--overwrite"], "--overwrite only applies with --html"),
 ])
-def test_cli_bad_arguments_exit_2_with_one_line(run_file, capsys, extra, message):
-    assert _main(["view", str(run_file), *extra]) == 2
+def test_cli_bad_arguments_exit_2_with_one_line(cli, run_file, capsys, extra, message):
+    assert cli(["view", str(run_file), *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
 
 
-def test_cli_missing_file_exits_2(tmp_path, capsys):
-    assert _main(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
+def test_cli_missing_file_exits_2(cli, tmp_path, capsys):
+    assert cli(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
     assert "no trajectory file at" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------------- server
 
 
-def test_served_scene_matches_the_static_page(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, traj)
+def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, traj)
     commands = scene.commands()
     with scene.start_server() as served:
         assert served.web_url.startswith("http://127.0.0.1:")

@@ -8,7 +8,6 @@ import pytest
 from mm_fac.cli import main
 from mm_fac.errors import InputError, OutOfMapError
 from mm_fac.measures import Settings
-from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
 from mm_fac.state import State
 from mm_fac.terrain import Plane, parse_terrain
@@ -18,12 +17,10 @@ from planners.metrics import surface_distance
 from planners.runs import robot_and_start, run_plan
 from planners.scenario import list_scenarios, load_scenario
 
-BASE = load_base()
 
-
-def test_flat_ground_reaches_the_goal_along_a_near_straight_line():
+def test_flat_ground_reaches_the_goal_along_a_near_straight_line(base_robot):
     goal = np.array([4.0, 1.0])
-    tr = plan(BASE, Plane(0.0), State(0, 0, 0.0), goal, PlannerConfig(metric="fac"))
+    tr = plan(base_robot, Plane(0.0), State(0, 0, 0.0), goal, PlannerConfig(metric="fac"))
     assert tr.status == "reached"
     direction = goal / np.linalg.norm(goal)
     offsets = np.abs(tr.x * direction[1] - tr.y * direction[0])
@@ -45,12 +42,12 @@ def test_fac_planner_keeps_more_fac_than_distance_on_a_ridge(ridge_runs):
     assert fac_min > 0.3
 
 
-def test_every_state_of_a_fac_trajectory_is_stable(ridge_runs):
+def test_every_state_of_a_fac_trajectory_is_stable(base_robot, ridge_runs):
     tr = ridge_runs["fac"]
     terrain = parse_terrain(tr.metadata["terrain"])
     settings = Settings(**tr.metadata["settings"])
     for k in range(tr.n_states):
-        smap = stability_map(BASE, terrain, tr.state(k), settings.contact_model, settings.rho,
+        smap = stability_map(base_robot, terrain, tr.state(k), settings.contact_model, settings.rho,
                              settings.rcond, settings.arm_mode)
         u = tr.controls[k]
         assert smap.forces.feasible(u), k
@@ -73,38 +70,38 @@ def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
     assert not list(tmp_path.glob(".run.npz.*"))  # no temporary file left behind
 
 
-def test_planning_is_deterministic_given_the_seed():
+def test_planning_is_deterministic_given_the_seed(base_robot):
     config = PlannerConfig(max_steps=12, seed=3)
-    a = plan(BASE, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
+    a = plan(base_robot, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
              config)
-    b = plan(BASE, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
+    b = plan(base_robot, parse_terrain("sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"), State(-5, 0, 0), (5, 0),
              config)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.controls, b.controls)
 
 
-def test_an_unreachable_goal_ends_with_a_status():
-    far = plan(BASE, Plane(0.0), State(0, 0, 0), (100, 0), PlannerConfig(max_steps=15))
+def test_an_unreachable_goal_ends_with_a_status(base_robot):
+    far = plan(base_robot, Plane(0.0), State(0, 0, 0), (100, 0), PlannerConfig(max_steps=15))
     assert far.status == "max_steps" and far.n_steps == 15
-    steep = plan(BASE, Plane(np.radians(40), 0.0), State(0, 0, 0), (5, 0), PlannerConfig())
+    steep = plan(base_robot, Plane(np.radians(40), 0.0), State(0, 0, 0), (5, 0), PlannerConfig())
     assert steep.status == "no_feasible_control" and steep.n_steps == 0
     assert "no stable control" in steep.metadata["message"]
 
 
-def test_leaving_the_map_ends_with_out_of_map():
+def test_leaving_the_map_ends_with_out_of_map(base_robot):
     """Driving at 3 m/s toward an edge 0.4 m away: no control stops the wheels in time."""
     terrain = parse_terrain("dem:jacksboro,cell=0.3,zscale=0.0018,rows=150:190,cols=180:220")
     config = PlannerConfig(max_steps=60, v_max=5.0, settings=Settings(contact_model="lateral"))
-    tr = plan(BASE, terrain, State(1.0, 5.0, np.pi, v=3.0), (10.0, 5.0), config)
+    tr = plan(base_robot, terrain, State(1.0, 5.0, np.pi, v=3.0), (10.0, 5.0), config)
     assert tr.status == "out_of_map" and "leaves the map" in tr.metadata["message"]
     with pytest.raises(OutOfMapError, match="outside the map"):
-        plan(BASE, terrain, State(1.0, 5.0, 0.0), (50.0, 5.0), config)
+        plan(base_robot, terrain, State(1.0, 5.0, 0.0), (50.0, 5.0), config)
 
 
-def test_velocity_limits_hold_and_are_linear_rows():
+def test_velocity_limits_hold_and_are_linear_rows(base_robot):
     config = PlannerConfig(v_max=0.5, heading_rate_max=0.3, max_steps=40)
-    tr = plan(BASE, Plane(0.0), State(0, 0, 0), (3, 2), config)
+    tr = plan(base_robot, Plane(0.0), State(0, 0, 0), (3, 2), config)
     assert tr.v.max() <= 0.5 + 1e-12 and np.abs(tr.heading_rate).max() <= 0.3 + 1e-12
-    g, h = limit_rows(BASE, State(0, 0, 0, v=0.4, heading_rate=0.1), config, 2)
+    g, h = limit_rows(base_robot, State(0, 0, 0, v=0.4, heading_rate=0.1), config, 2)
     assert np.all(g @ np.array([0.49, 0.99]) <= h)  # v -> 0.498, rate -> 0.298: inside
     assert not np.all(g @ np.array([0.6, 0.0]) <= h)
 
@@ -144,20 +141,14 @@ def test_cli_plan_json(tmp_path, capsys):
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
 
 
-def test_cli_plan_errors(tmp_path, capsys):
-    def code(argv):
-        try:
-            return main(argv)
-        except SystemExit as stop:
-            return stop.code
-
-    assert code(["plan", "--terrain", "flat", "--start", "0,0", "--goal", "3,0", "--out",
-                 str(tmp_path / "a.npz")]) == 2
+def test_cli_plan_errors(cli, tmp_path, capsys):
+    assert cli(["plan", "--terrain", "flat", "--start", "0,0", "--goal", "3,0", "--out",
+                str(tmp_path / "a.npz")]) == 2
     assert "--start must be 3" in capsys.readouterr().err
-    assert code(["plan", "--out", str(tmp_path / "a.npz")]) == 2
+    assert cli(["plan", "--out", str(tmp_path / "a.npz")]) == 2
     assert "give --scenario" in capsys.readouterr().err
-    assert code(["plan", "--scenario", "paper_base_1", "--arm", "wobbly", "--out",
-                 str(tmp_path / "a.npz")]) == 2
+    assert cli(["plan", "--scenario", "paper_base_1", "--arm", "wobbly", "--out",
+                str(tmp_path / "a.npz")]) == 2
     assert "arm must be" in capsys.readouterr().err
 
 

@@ -10,56 +10,31 @@ import pytest
 
 from mm_fac import posture
 from mm_fac.errors import InputError
-from mm_fac.evolution import integrate
-from mm_fac.measures import Settings, default_grid, record_trajectory
-from mm_fac.robot import load_base, load_robot
+from mm_fac.measures import Settings
 from mm_fac.state import State
-from mm_fac.terrain import ElevationMap, Sinusoid
+from mm_fac.terrain import ElevationMap
 from mm_fac.viz import plots
 
-TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
-DT = 0.25
-STEPS = 6
-
-
-def _record(robot, state, control, settings=None):
-    settings = settings or Settings()
-    control = np.asarray(control, dtype=float)
-    states = [state]
-    for _ in range(STEPS):
-        states.append(integrate(TERRAIN, robot.wheel_offsets, states[-1], control[None], DT)[0])
-    controls = np.tile(control, (len(states), 1))
-    controls[-1] = 0.0
-    times = DT * np.arange(len(states))
-    return record_trajectory(robot, TERRAIN, states, controls, times,
-                             default_grid(robot, points=20), settings, {"planner": "test"})
+STEPS = [0.25] * 6  # [s]
 
 
 @pytest.fixture(scope="module")
-def arm_robot():
-    return load_robot("paper")
-
-
-@pytest.fixture(scope="module")
-def base_robot():
-    return load_base()
-
-
-@pytest.fixture(scope="module")
-def arm_traj(arm_robot):
+def arm_traj(record_constant, waves, arm_robot):
     start = State(0.5, 1.0, 0.4, 0.8, 0.1, arm_angles=[0.0, 0.0])
-    return _record(arm_robot, start, [0.3, 0.2, 1.0, -1.0])
+    return record_constant(arm_robot, waves, start, [0.3, 0.2, 1.0, -1.0], STEPS,
+                           {"planner": "test"})
 
 
 @pytest.fixture(scope="module")
-def base_traj(base_robot):
-    return _record(base_robot, State(0.5, 1.0, 0.4, 0.8, 0.1), [0.3, -0.2])
+def base_traj(record_constant, waves, base_robot):
+    return record_constant(base_robot, waves, State(0.5, 1.0, 0.4, 0.8, 0.1), [0.3, -0.2], STEPS,
+                           {"planner": "test"})
 
 
 @pytest.fixture(scope="module")
-def lateral_traj(base_robot):
-    return _record(base_robot, State(0.0, 0.0, -0.3, 0.6), [0.2, 0.3],
-                   Settings(contact_model="lateral"))
+def lateral_traj(record_constant, waves, base_robot):
+    return record_constant(base_robot, waves, State(0.0, 0.0, -0.3, 0.6), [0.2, 0.3], STEPS,
+                           {"planner": "test"}, Settings(contact_model="lateral"))
 
 
 def _png_size(path):
@@ -86,10 +61,10 @@ def _legend_labels(ax):
 
 
 # ---------------------------------------------------------------------------- paths
-def test_paths_on_terrain(tmp_path, arm_traj, base_traj):
+def test_paths_on_terrain(waves, tmp_path, arm_traj, base_traj):
     trajs = {"mobile manipulator": arm_traj, "base only": base_traj}
     out = tmp_path / "sub" / "paths.png"
-    fig = plots.plot_paths_on_terrain(TERRAIN, trajs, start=(0.5, 1.0), goal=(3.0, 3.0),
+    fig = plots.plot_paths_on_terrain(waves, trajs, start=(0.5, 1.0), goal=(3.0, 3.0),
                                       path=out, heading_every=2)
     _assert_png(fig, out)
     ax = fig.axes[0]
@@ -110,8 +85,8 @@ def test_paths_on_terrain(tmp_path, arm_traj, base_traj):
     assert len(fig.axes) == 2  # the map and its colour bar
 
 
-def test_paths_on_spec_string_and_bounded_map(base_traj):
-    fig = plots.plot_paths_on_terrain(TERRAIN.spec, {"a": base_traj})
+def test_paths_on_spec_string_and_bounded_map(waves, base_traj):
+    fig = plots.plot_paths_on_terrain(waves.spec, {"a": base_traj})
     assert _legend_labels(fig.axes[0]) == ["a"]
     xs = np.linspace(-2.0, 6.0, 9)
     dem = ElevationMap(0.05 * np.add.outer(xs, xs) ** 2 / 10, spacing=1.0, origin=(-2.0, -2.0))
@@ -120,15 +95,15 @@ def test_paths_on_spec_string_and_bounded_map(base_traj):
     assert fig.axes[0].get_ylim() == (-2.0, 6.0)
 
 
-def test_paths_errors(base_traj):
+def test_paths_errors(waves, base_traj):
     with pytest.raises(InputError, match="trajectories is empty"):
-        plots.plot_paths_on_terrain(TERRAIN, {})
+        plots.plot_paths_on_terrain(waves, {})
     with pytest.raises(InputError, match="must be a Trajectory"):
-        plots.plot_paths_on_terrain(TERRAIN, {"a": "not a trajectory"})
+        plots.plot_paths_on_terrain(waves, {"a": "not a trajectory"})
     with pytest.raises(InputError, match="goal must be finite"):
-        plots.plot_paths_on_terrain(TERRAIN, {"a": base_traj}, goal=(np.nan, 1.0))
+        plots.plot_paths_on_terrain(waves, {"a": base_traj}, goal=(np.nan, 1.0))
     with pytest.raises(InputError, match="heading_every"):
-        plots.plot_paths_on_terrain(TERRAIN, {"a": base_traj}, heading_every=-1)
+        plots.plot_paths_on_terrain(waves, {"a": base_traj}, heading_every=-1)
 
 
 # ---------------------------------------------------------------------------- stability
@@ -172,13 +147,13 @@ def test_stability_errors(base_traj):
 
 
 # ---------------------------------------------------------------------------- posture
-def test_posture_comparison(tmp_path, arm_robot, arm_traj):
+def test_posture_comparison(waves, tmp_path, arm_robot, arm_traj):
     out = tmp_path / "posture.png"
-    fig = plots.plot_posture_comparison(TERRAIN, arm_traj, arm_robot.wheel_offsets, path=out)
+    fig = plots.plot_posture_comparison(waves, arm_traj, arm_robot.wheel_offsets, path=out)
     _assert_png(fig, out)
-    closed = posture.closed_form(TERRAIN, arm_robot.wheel_offsets, arm_traj.x, arm_traj.y,
+    closed = posture.closed_form(waves, arm_robot.wheel_offsets, arm_traj.x, arm_traj.y,
                                  arm_traj.heading)
-    _, diffs = plots.posture_differences(TERRAIN, arm_traj, arm_robot)
+    _, diffs = plots.posture_differences(waves, arm_traj, arm_robot)
     for ax, name in zip(fig.axes, ("roll", "pitch", "z"), strict=True):
         scale, unit = (1.0, "m") if name == "z" else (180 / math.pi, "deg")
         direct = np.max(np.abs(getattr(arm_traj, name) - getattr(closed, name)))
@@ -191,9 +166,9 @@ def test_posture_comparison(tmp_path, arm_robot, arm_traj):
                                    getattr(closed, name) * scale)
 
 
-def test_posture_comparison_rejects_bad_offsets(arm_traj):
+def test_posture_comparison_rejects_bad_offsets(waves, arm_traj):
     with pytest.raises(InputError, match=r"wheel_offsets must have shape \(4, 3\)"):
-        plots.plot_posture_comparison(TERRAIN, arm_traj, np.zeros((3, 3)))
+        plots.plot_posture_comparison(waves, arm_traj, np.zeros((3, 3)))
 
 
 # ---------------------------------------------------------------------------- forces

@@ -16,7 +16,6 @@ from mm_fac.errors import InputError, RobotModelError
 from mm_fac.robot import (
     WHEEL_CONTACT_FRAMES,
     WHEEL_NAMES,
-    Robot,
     load_base,
     load_robot,
     urdf_path,
@@ -110,18 +109,13 @@ def pin_frame_in_frame(model: pin.Model, q: np.ndarray, target: str, ref: str) -
     return M.homogeneous
 
 
-@pytest.fixture(scope="module")
-def paper() -> Robot:
-    return load_robot("paper")
-
-
 angles = st.floats(-math.pi, math.pi, allow_nan=False, allow_infinity=False)
 
 
 # ---------------------------------------------------------------- kinematics
 @settings(max_examples=60, deadline=None)
 @given(phi1=angles, phi2=angles)
-def test_arm_fk_matches_modified_dh(paper, phi1: float, phi2: float) -> None:
+def test_arm_fk_matches_modified_dh(arm_robot, phi1: float, phi2: float) -> None:
     arm_model = pin.buildModelFromUrdf(str(urdf_path("paper_arm")))
     q = np.array([phi1, phi2])
     T01, T02, T03 = dh_frames(phi1, phi2)
@@ -135,10 +129,10 @@ def test_arm_fk_matches_modified_dh(paper, phi1: float, phi2: float) -> None:
         pin_frame_in_frame(arm_model, q, "arm_link3", "arm_base"), T02, atol=1e-12
     )
     # composed robot: tool in the chassis frame B = TransZ(mount) T03
-    qc = paper.configuration(q)
+    qc = arm_robot.configuration(q)
     expected = trans(*MOUNT_IN_B) @ T03
     np.testing.assert_allclose(
-        pin_frame_in_frame(paper.model, qc, "arm_tool", "chassis"), expected, atol=1e-12
+        pin_frame_in_frame(arm_robot.model, qc, "arm_tool", "chassis"), expected, atol=1e-12
     )
 
 
@@ -172,17 +166,17 @@ def hand_mass_com(phi1: float, phi2: float) -> tuple[float, np.ndarray]:
 @pytest.mark.parametrize(
     "phi", [(0.0, 0.0), (0.5, -1.0), (math.pi / 2, math.pi / 2), (-2.0, 3.0), (3.1, -0.2)]
 )
-def test_total_mass_and_com_match_hand_sum(paper, phi) -> None:
+def test_total_mass_and_com_match_hand_sum(arm_robot, phi) -> None:
     mass, com = hand_mass_com(*phi)
-    assert paper.total_mass == pytest.approx(mass, abs=1e-12)
+    assert arm_robot.total_mass == pytest.approx(mass, abs=1e-12)
     assert mass == pytest.approx(11.5)
-    np.testing.assert_allclose(paper.com(np.array(phi)), com, atol=1e-12)
+    np.testing.assert_allclose(arm_robot.com(np.array(phi)), com, atol=1e-12)
 
 
-def test_home_com_analytic(paper) -> None:
+def test_home_com_analytic(arm_robot) -> None:
     # at home: column CoM (0,0,0.8), offset CoM (0.375,0,1.0), forearm CoM (1.125,0,1.0)
     expected = 0.5 * np.array([0.375 + 1.125, 0.0, 0.8 + 1.0 + 1.0]) / 11.5
-    np.testing.assert_allclose(paper.com(), expected, atol=1e-12)
+    np.testing.assert_allclose(arm_robot.com(), expected, atol=1e-12)
 
 
 def test_arm_link_inertias_in_pinocchio() -> None:
@@ -197,8 +191,8 @@ def test_arm_link_inertias_in_pinocchio() -> None:
 
 
 # ---------------------------------------------------------------- base
-def test_base_reads_urdf(paper) -> None:
-    base = load_base()
+def test_base_reads_urdf(arm_robot, base_robot) -> None:
+    base = base_robot  # short name: this test reads many of its fields
     assert base.base_mass == 10.0
     assert base.total_mass == 10.0
     assert not base.has_arm and base.n_arm == 0
@@ -217,32 +211,31 @@ def test_base_reads_urdf(paper) -> None:
     area2 = sum(xy[i, 0] * xy[(i + 1) % 4, 1] - xy[i, 1] * xy[(i + 1) % 4, 0] for i in range(4))
     assert area2 > 0
     # the composed robot shares the base
-    assert paper.base_mass == base.base_mass
-    np.testing.assert_array_equal(paper.wheel_offsets, base.wheel_offsets)
-    assert paper.model.nq == 9 and paper.model.nv == 8
-    wa = paper.without_arm()
+    assert arm_robot.base_mass == base.base_mass
+    np.testing.assert_array_equal(arm_robot.wheel_offsets, base.wheel_offsets)
+    assert arm_robot.model.nq == 9 and arm_robot.model.nv == 8
+    wa = arm_robot.without_arm()
     assert wa.total_mass == 10.0 and wa.n_arm == 0
-    np.testing.assert_array_equal(wa.arm_mount, paper.arm_mount)
+    np.testing.assert_array_equal(wa.arm_mount, arm_robot.arm_mount)
 
 
-def test_paper_arm_limits_and_home(paper) -> None:
-    assert paper.arm_joint_names == ("arm_joint1", "arm_joint2")
-    np.testing.assert_allclose(paper.arm_lower, [-math.pi, -math.pi])
-    np.testing.assert_allclose(paper.arm_upper, [math.pi, math.pi])
-    assert np.all(paper.arm_velocity_limit > 0)
-    np.testing.assert_array_equal(paper.arm_home, [0.0, 0.0])
-    q = paper.configuration([0.1, 0.2])
+def test_paper_arm_limits_and_home(arm_robot) -> None:
+    assert arm_robot.arm_joint_names == ("arm_joint1", "arm_joint2")
+    np.testing.assert_allclose(arm_robot.arm_lower, [-math.pi, -math.pi])
+    np.testing.assert_allclose(arm_robot.arm_upper, [math.pi, math.pi])
+    assert np.all(arm_robot.arm_velocity_limit > 0)
+    np.testing.assert_array_equal(arm_robot.arm_home, [0.0, 0.0])
+    q = arm_robot.configuration([0.1, 0.2])
     np.testing.assert_allclose(q[:7], [0, 0, 0, 0, 0, 0, 1])
-    np.testing.assert_allclose(q[paper.arm_q_indices()], [0.1, 0.2])
+    np.testing.assert_allclose(q[arm_robot.arm_q_indices()], [0.1, 0.2])
     with pytest.raises(InputError, match=r"shape \(2,\)"):
-        paper.configuration([0.1])
+        arm_robot.configuration([0.1])
     with pytest.raises(ValueError):
-        paper.wheel_offsets[0, 0] = 1.0  # read-only
+        arm_robot.wheel_offsets[0, 0] = 1.0  # read-only
 
 
-def test_wheels_are_massless_visuals() -> None:
-    base = load_base()
-    names = {g.name for g in base.visual_model.geometryObjects}
+def test_wheels_are_massless_visuals(base_robot) -> None:
+    names = {g.name for g in base_robot.visual_model.geometryObjects}
     assert len(names) == 5  # chassis box + four wheels
     for frame in WHEEL_CONTACT_FRAMES:
         link = ET.parse(urdf_path("paper_base")).getroot().find(f"link[@name='{frame}']")
@@ -251,25 +244,28 @@ def test_wheels_are_massless_visuals() -> None:
 
 @settings(max_examples=20, deadline=None)
 @given(phi1=angles, phi2=angles)
-def test_composed_urdf_equals_programmatic(paper, phi1: float, phi2: float) -> None:
+def test_composed_urdf_equals_programmatic(arm_robot, phi1: float, phi2: float) -> None:
     path = urdf_path("paper_mobile_manipulator")
     model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-    assert model.nq == paper.model.nq and model.nv == paper.model.nv
-    assert pin.computeTotalMass(model) == pytest.approx(paper.total_mass, abs=1e-12)
+    assert model.nq == arm_robot.model.nq and model.nv == arm_robot.model.nv
+    assert pin.computeTotalMass(model) == pytest.approx(arm_robot.total_mass, abs=1e-12)
     q = np.zeros(model.nq)
     q[6] = 1.0
-    q[[model.joints[model.getJointId(n)].idx_q for n in paper.arm_joint_names]] = [phi1, phi2]
+    arm_q = [model.joints[model.getJointId(n)].idx_q for n in arm_robot.arm_joint_names]
+    q[arm_q] = [phi1, phi2]
     com = pin.centerOfMass(model, model.createData(), q)
-    np.testing.assert_allclose(com, paper.com([phi1, phi2]), atol=1e-12)
+    np.testing.assert_allclose(com, arm_robot.com([phi1, phi2]), atol=1e-12)
     for frame in ("arm_tool", "arm_link3", *WHEEL_CONTACT_FRAMES):
         np.testing.assert_allclose(
             pin_frame_in_frame(model, q, frame, "chassis"),
-            pin_frame_in_frame(paper.model, paper.configuration([phi1, phi2]), frame, "chassis"),
+            pin_frame_in_frame(arm_robot.model, arm_robot.configuration([phi1, phi2]), frame,
+                               "chassis"),
             atol=1e-12,
         )
     # same inertia at the root joint (whole-body CRBA agrees)
     M1 = pin.crba(model, model.createData(), q)
-    M2 = pin.crba(paper.model, paper.model.createData(), paper.configuration([phi1, phi2]))
+    M2 = pin.crba(arm_robot.model, arm_robot.model.createData(),
+                  arm_robot.configuration([phi1, phi2]))
     np.testing.assert_allclose(np.triu(M1), np.triu(M2), atol=1e-12)
 
 

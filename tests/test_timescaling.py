@@ -12,28 +12,16 @@ from mm_fac.cli import _Parser
 from mm_fac.cli_retime import register
 from mm_fac.evolution import integrate
 from mm_fac.measures import Settings, default_grid, record_trajectory
-from mm_fac.robot import load_base, load_robot
 from mm_fac.stability import stability_map
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.terrain import Plane
 from mm_fac.trajectory import Trajectory
 
-TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 RHO = contact.DEFAULT_RHO
 TOL = 1e-6  # [N] tolerance of the per-state re-check
 
 
-@pytest.fixture(scope="module")
-def base():
-    return load_base()
-
-
-@pytest.fixture(scope="module")
-def arm_robot():
-    return load_robot("paper")
-
-
-def _planned(robot, settings, steps=40, dt=0.2):
+def _planned(robot, terrain, settings, steps=40, dt=0.2):
     """A smooth path: ``integrate`` under smooth controls on the sinusoid, then recorded."""
     state = State(0.0, 0.0, 0.3, arm_angles=np.zeros(robot.n_arm))
     states, controls = [state], []
@@ -43,22 +31,22 @@ def _planned(robot, settings, steps=40, dt=0.2):
         if robot.has_arm:
             u += [math.cos(0.7 * t), -0.8 * math.sin(0.6 * t)]
         controls.append(u)
-        state = integrate(TERRAIN, robot.wheel_offsets, state, np.array([u]), dt)[0]
+        state = integrate(terrain, robot.wheel_offsets, state, np.array([u]), dt)[0]
         states.append(state)
     controls.append([0.0] * len(controls[0]))
-    return record_trajectory(robot, TERRAIN, states, np.array(controls),
+    return record_trajectory(robot, terrain, states, np.array(controls),
                              dt * np.arange(steps + 1), default_grid(robot), settings,
                              metadata={"planner": "test-integrate"})
 
 
 @pytest.fixture(scope="module")
-def base_path(base):
-    return _planned(base, Settings())
+def base_path(waves, base_robot):
+    return _planned(base_robot, waves, Settings())
 
 
 @pytest.fixture(scope="module")
-def arm_path(arm_robot):
-    return _planned(arm_robot, Settings())
+def arm_path(waves, arm_robot):
+    return _planned(arm_robot, waves, Settings())
 
 
 @pytest.fixture(scope="module")
@@ -79,20 +67,20 @@ def arm_result(arm_path):
 
 @pytest.mark.parametrize(("which", "model"), [("arm", "paper"), ("arm", "lateral"),
                                               ("base", "lateral")])
-def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, base_path,
-                                                 arm_path):
-    robot, planned = (arm_robot, arm_path) if which == "arm" else (base, base_path)
+def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot, arm_robot,
+                                                 base_path, arm_path):
+    robot, planned = (arm_robot, arm_path) if which == "arm" else (base_robot, base_path)
     settings = Settings(contact_model=model)
     path = timescaling.path_from_trajectory(planned)
-    samples = path.sample(TERRAIN, robot.wheel_offsets, np.linspace(0, path.length, 7))
-    problem = timescaling.constraint_coefficients(robot, TERRAIN, samples, settings)
+    samples = path.sample(waves, robot.wheel_offsets, np.linspace(0, path.length, 7))
+    problem = timescaling.constraint_coefficients(robot, waves, samples, settings)
     rows = contact.constraint_rows(model, RHO)
     n_u = 2 + robot.n_arm
     rng = np.random.default_rng(7)
     for k in range(samples.n):
         for _ in range(3):
             sd, sdd = rng.uniform(0.0, 3.0), rng.uniform(-4.0, 4.0)
-            smap = stability_map(robot, TERRAIN, samples.state(k, sd), model)
+            smap = stability_map(robot, waves, samples.state(k, sd), model)
             u = samples.control(k, sd, sdd, n_u)
             direct = rows @ smap.forces.forces(u)
             affine = (problem.a[k, :len(rows)] * sdd + problem.b[k, :len(rows)] * sd**2
@@ -104,17 +92,17 @@ def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, 
                 [state.v, state.heading_rate, *state.arm_rates], samples.velocity[k] * sd)
 
 
-def test_path_derivatives_are_consistent(base, base_path):
+def test_path_derivatives_are_consistent(waves, base_robot, base_path):
     path = timescaling.path_from_trajectory(base_path)
     s = np.linspace(0.5, path.length - 0.5, 9)
     h = 1e-5
-    mid, lo, hi = (path.sample(TERRAIN, base.wheel_offsets, s + d) for d in (0.0, -h, h))
+    mid, lo, hi = (path.sample(waves, base_robot.wheel_offsets, s + d) for d in (0.0, -h, h))
     # v_s' against a central difference of v_s (equal up to the spline's tiny side slip)
     fd = (hi.velocity[:, 0] - lo.velocity[:, 0]) / (2 * h)
     np.testing.assert_allclose(mid.accel[:, 0], fd, atol=2e-3)
     assert np.max(mid.slip) < 1e-2
     # the spline passes through the planned states
-    knots = path.sample(TERRAIN, base.wheel_offsets, path.knots)
+    knots = path.sample(waves, base_robot.wheel_offsets, path.knots)
     np.testing.assert_allclose(knots.x, base_path.x[path.state_index], atol=1e-12)
     np.testing.assert_allclose(knots.heading, base_path.heading[path.state_index], atol=1e-12)
 
@@ -123,22 +111,22 @@ def test_path_derivatives_are_consistent(base, base_path):
 # flat ground, straight path: the closed form
 
 
-def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
-    length, mass, g = 4.0, base.total_mass, 9.81
+def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
+    length, mass, g = 4.0, base_robot.total_mass, 9.81
     # Paper model on flat ground: T_i = m vdot / 4; each front wheel unloads by
     # m vdot h / (2 L) = m vdot / 4 (h = 0.6 m, L = 1.2 m), the rear wheels load by as much:
     # N_front = m (g - vdot) / 4. Accelerating, |T| <= rho N_front gives vdot <= rho g / (1 + rho);
     # braking, the rear wheels are critical with the same bound.
     a_max = RHO * g / (1 + RHO)
-    smap = stability_map(base, Plane(0.0), State(0.0, 0.0, 0.0))
+    smap = stability_map(base_robot, Plane(0.0), State(0.0, 0.0, 0.0))
     np.testing.assert_allclose(smap.forces.traction([a_max, 0]), mass * a_max / 4, atol=1e-9)
     np.testing.assert_allclose(smap.forces.normal([a_max, 0]),
                                mass / 4 * np.array([g - a_max, g + a_max, g + a_max,
                                                     g - a_max]), atol=1e-9)
     xs = np.linspace(0.0, length, 21)
     states = [State(x, 0.0, 0.0, 1.0) for x in xs]
-    planned = record_trajectory(base, Plane(0.0), states, np.zeros((21, 2)), xs,
-                                default_grid(base), Settings())
+    planned = record_trajectory(base_robot, Plane(0.0), states, np.zeros((21, 2)), xs,
+                                default_grid(base_robot), Settings())
     result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
     assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
     assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
@@ -156,11 +144,11 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
 # the optimum on curved terrain
 
 
-def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
+def _assert_feasible_per_state(robot, terrain, result, settings, rho=RHO, n_min=0.0):
     traj = result.trajectory
     for k in range(traj.n_states):
         state = traj.state(k)
-        smap = stability_map(robot, TERRAIN, state, settings.contact_model, settings.rho,
+        smap = stability_map(robot, terrain, state, settings.contact_model, settings.rho,
                              settings.rcond, settings.arm_mode)
         u = result.controls[k]  # row k of the trajectory, the arriving control at the end
         if k < traj.n_steps:
@@ -177,10 +165,10 @@ def _assert_feasible_per_state(robot, result, settings, rho=RHO, n_min=0.0):
 
 
 @pytest.mark.parametrize("which", ["base", "arm"])
-def test_every_constraint_holds_at_every_grid_point(which, base, arm_robot, base_result,
-                                                    arm_result):
-    robot, result = (base, base_result) if which == "base" else (arm_robot, arm_result)
-    _assert_feasible_per_state(robot, result, Settings())
+def test_every_constraint_holds_at_every_grid_point(which, waves, base_robot, arm_robot,
+                                                    base_result, arm_result):
+    robot, result = (base_robot, base_result) if which == "base" else (arm_robot, arm_result)
+    _assert_feasible_per_state(robot, waves, result, Settings())
     values = result.problem.values(result.solution.x)
     assert np.max(values / np.maximum(np.abs(result.problem.c), 1.0)) < 1e-7
     if which == "arm":
@@ -207,14 +195,15 @@ def test_casadi_and_toppra_agree_and_the_retiming_is_faster(base_result, arm_res
         assert any("rho N" in result.problem.names[j] for j in active)
 
 
-def test_margins_tighten_the_timing(base, base_path, base_result):
+def test_margins_tighten_the_timing(waves, base_robot, base_path, base_result):
     limits = timescaling.Limits(max_speed=3.0, margin_normal=5.0, friction_scale=0.8)
     result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
     assert result.solution.duration > base_result.solution.duration
-    _assert_feasible_per_state(base, result, Settings(), rho=0.8 * RHO, n_min=5.0)
+    _assert_feasible_per_state(base_robot, waves, result, Settings(), rho=0.8 * RHO,
+                               n_min=5.0)
 
 
-def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
+def test_time_parameter_keeps_the_planned_end_speed(base_robot, base_path):
     result = timescaling.retime(base_path, n_grid=30, parameter="time", start="original",
                                 end="original", limits=timescaling.Limits(max_speed=3.0))
     # s = planned time: sd = 1 is the planned timing (index 0 is at rest, where q'(0) = 0)
@@ -223,12 +212,12 @@ def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
     assert result.trajectory.v[0] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
+def test_retimed_controls_drive_the_unicycle_along_the_path(waves, base_robot, base_result):
     traj = base_result.trajectory
     errors = []
     for k in range(traj.n_steps):
         dt = traj.time[k + 1] - traj.time[k]
-        nxt = integrate(TERRAIN, base.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
+        nxt = integrate(waves, base_robot.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
                         dt)[0]
         errors.append(math.hypot(nxt.x - traj.x[k + 1], nxt.y - traj.y[k + 1]))
     assert max(errors) < 5e-3  # per step of ~0.25 m; constant sdd in s, not in t
@@ -238,10 +227,10 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
 # failures and metadata
 
 
-def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
+def test_unbounded_problem_raises_with_the_problem_saved(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+    planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base_robot), Settings())
     with pytest.raises(timescaling.TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
@@ -249,11 +238,11 @@ def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
     assert saved.n_points == 11 and np.isnan(saved.x_start) and np.isnan(saved.x_end)
 
 
-def test_infeasible_problem_raises(base, tmp_path):
+def test_infeasible_problem_raises(base_robot, tmp_path):
     slope = Plane(math.radians(20.0))
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), Settings())
+    planned = record_trajectory(base_robot, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base_robot), Settings())
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
     with pytest.raises(timescaling.TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
@@ -298,11 +287,11 @@ def test_diagnosis_names_the_grid_point_and_row(tmp_path):
         timescaling.solve_casadi(bad, failure_dir=tmp_path)
 
 
-def test_infeasible_end_speed_is_named_and_auto_clips_it(base, tmp_path):
+def test_infeasible_end_speed_is_named_and_auto_clips_it(base_robot, tmp_path):
     # flat, 2 m from rest: the end speed is at most sqrt(2 a_max 2 m) ~ 4 m/s < 5 m/s planned
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
-                                np.zeros((11, 2)), xs / 5.0, default_grid(base), Settings())
+    planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
+                                np.zeros((11, 2)), xs / 5.0, default_grid(base_robot), Settings())
     with pytest.raises(timescaling.TimeScalingError, match=r"end speed sd = 5 is infeasible"
                        r" at s = 2 given the start speed: the feasible end speed is sd in "
                        r"\[0, 4\.0") as info:
@@ -331,7 +320,7 @@ def test_rest_end_where_the_robot_cannot_stand_is_named(tmp_path):
     assert info.value.details["feasible_sd"][0] == pytest.approx(1.0)
 
 
-def test_greedy_planned_path_casadi_and_toppra_agree():
+def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     # a real planner output: piecewise-constant controls, the spline's curvature changing from
     # step to step. Imposing each grid point with its leaving control only, IPOPT zig-zagged
     # sd(s) to a timing TOPP-RA's greedy pass could not follow (several % apart).
@@ -348,7 +337,7 @@ def test_greedy_planned_path_casadi_and_toppra_agree():
     # broke a wheel constraint by up to 8 N at 43 of the 98 interior points of this path)
     from mm_fac.terrain import parse_terrain
 
-    robot, terrain = load_base(), parse_terrain(planned.metadata["terrain"])
+    robot, terrain = base_robot, parse_terrain(planned.metadata["terrain"])
     settings = timescaling.settings_from_metadata(planned.metadata)
     sd, sdd = result.solution.sd, result.problem.controls(result.solution.x)
     for k in range(1, result.problem.n_points - 1, 7):
