@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import pytest
 
@@ -33,9 +34,42 @@ def test_closed_form_method(capsys):
 
 
 def test_main_job_prints_a_table(capsys):
-    assert main(["posture", "--terrain", "dem:jacksboro", "--heading-deg", "30"]) == 0
+    """The text table shows the same pose and wheels as ``--json``, in the wheel order."""
+    argv = ["posture", "--terrain", "dem:jacksboro", "--heading-deg", "30"]
+    assert main(argv) == 0
     out = capsys.readouterr().out
-    assert "front_left" in out and "gap [mm]" in out and "roll" in out
+    data = _json(capsys, [*argv, "--json"])
+    assert "gap [mm]" in out
+    assert f"roll = {math.degrees(data['roll']):.3f} deg" in out
+    assert f"pitch = {math.degrees(data['pitch']):.3f} deg" in out
+    assert f"z = {data['z']:.4f} m" in out
+    rows = [line.split() for line in out.splitlines()
+            if line.split()[:1] in ([w["name"]] for w in data["wheels"])]
+    assert [r[0] for r in rows] == ["front_left", "rear_left", "rear_right", "front_right"]
+    for row, wheel in zip(rows, data["wheels"], strict=True):
+        assert [float(v) for v in row[1:4]] == pytest.approx(wheel["contact"], abs=5e-5)
+        assert float(row[4]) == pytest.approx(1e3 * wheel["gap"], abs=5e-4)  # [mm]
+
+
+def test_help_lists_every_command_and_version_is_the_package_version(capsys):
+    from mm_fac import __version__
+    from mm_fac.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    assert {"posture", "forces", "fac", "retime", "view"} <= set(commands)
+    with pytest.raises(SystemExit) as stop:
+        main(["--help"])
+    assert stop.value.code == 0
+    listed = capsys.readouterr().out
+    for name, sub in commands.items():
+        assert re.search(rf"^    {re.escape(name)}(\s|$)", listed, re.M), name  # a help line
+        with pytest.raises(SystemExit) as stop:
+            main([name, "--help"])
+        assert stop.value.code == 0 and sub.format_usage() in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out == f"mm-fac {__version__}\n"
 
 
 @pytest.mark.parametrize(

@@ -160,10 +160,13 @@ def test_static_arm_wrench_is_its_weight(arm_robot):
 def test_constraints_match_forces(arm_robot, waves):
     m = stability_map(arm_robot, waves, State(0.5, -0.5, 1.0, 0.8, 0.3, arm_angles=[0.2, 0.1]))
     rng = np.random.default_rng(3)
+    seen = set()
     for u in rng.uniform(-5, 5, size=(20, 4)):
         n, t = m.forces.normal(u), m.forces.traction(u)
-        expected = np.all(n >= 0) and np.all(np.abs(t) <= 0.7 * n)
+        expected = bool(np.all(n >= 0) and np.all(np.abs(t) <= 0.7 * n))
         assert m.forces.feasible(u) == expected
+        seen.add(expected)
+    assert seen == {True, False}  # feasible and infeasible controls were sampled (9 of 20)
 
 
 def test_bad_contact_inputs(base_robot, arm_robot):

@@ -269,11 +269,14 @@ def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
 
 def test_core_never_imports_the_viewer():
     package = pathlib.Path(mv.__file__).parents[1]
+    scanned = set()
     for source in package.rglob("*.py"):
         if source.name.startswith("cli") or "viz" in source.relative_to(package).parts:
             continue
         text = source.read_text()
         assert not re.search(r"^\s*(from|import)\s+(mm_fac\.viz|meshcat)", text, re.M), source
+        scanned.add(source.name)
+    assert {"fac.py", "stability.py", "measures.py", "trajectory.py", "robot.py"} <= scanned
 
 
 # ---------------------------------------------------------------------------------- CLI
@@ -367,9 +370,29 @@ def test_cli_serves_until_ctrl_c(run_file):
             proc.wait(timeout=10)
 
 
-def test_register_returns_the_view_parser():
+def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, capsys):
     from mm_fac.cli_view import register
 
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(prog="mm-fac")
     sub = register(parser.add_subparsers(dest="command"))
-    assert sub.prog.endswith("view")
+    args = parser.parse_args(["view", "a.npz", "b.npz"])
+    assert args.command == "view" and args.runs == ["a.npz", "b.npz"]
+    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+            args.resolution) == (None, False, "height", False, None, 25.0, None)
+    args = parser.parse_args(["view", "a.npz", "--html", "out.html", "--overwrite", "--forces",
+                              "--color-by", "fac", "--names", "free, locked", "--fps", "12.5",
+                              "--resolution", "0.2"])
+    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+            args.resolution) == ("out.html", True, "fac", True, ["free", "locked"], 12.5, 0.2)
+    # the returned parser is the sub-command's own: it parses the arguments after "view"
+    assert sub.parse_args(["a.npz"]).fps == 25.0
+    for bad in (["view"], ["view", "a.npz", "--fps", "0"], ["view", "a.npz", "--names", "a,"],
+                ["view", "a.npz", "--color-by", "speed"]):
+        with pytest.raises(SystemExit):
+            parser.parse_args(bad)
+    # and the command it registers writes the page
+    out = tmp_path / "view.html"
+    args = parser.parse_args(["view", str(run_file), "--html", str(out)])
+    assert args.run(args) == 0 and str(out) in capsys.readouterr().out
+    assert "/meshcat/mm_fac/fac_free/path_fac" in {
+        c["path"] for c in mv.decode_static_html(out.read_text())}

@@ -35,6 +35,9 @@ def test_linear_constraints_match_the_sign_of_the_margin(arm_robot):
     m = stability_map(arm_robot, Plane(np.radians(25), 0.4),
                       State(0, 0, 1.0, 1.0, 0.5, arm_angles=[0.3, 0.4]))
     rng = np.random.default_rng(0)
+    seen = set()
     for u in rng.uniform(-25, 25, size=(200, 4)):
-        inside = np.all(m.tipover_G @ u <= m.tipover_h)
+        inside = bool(np.all(m.tipover_G @ u <= m.tipover_h))
         assert inside == (m.tipover_margin(u) >= 0)
+        seen.add(inside)
+    assert seen == {True, False}  # both sides of the constraints were sampled (60 of 200 inside)
