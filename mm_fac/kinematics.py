@@ -1,6 +1,6 @@
 r"""Base kinematics: chassis CoM and angular motion for a state and controls (eq. 16, 34).
 
-The horizontal motion is DESIGN's unicycle with ``v`` along the chassis forward axis
+The horizontal motion is the unicycle of mm_fac.conventions with ``v`` along the forward axis
 ``f = R e_x`` (eq. 34, without eq. 16's singular ``y' = x' tan(alpha)``):
 
 .. math::
@@ -158,7 +158,7 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
 
     return BaseMotion(
         posture=derivs.posture,
-        rotation=posture_mod.rotation_matrix(heading, pitch, roll),
+        rotation=posture_mod.rotation_matrix(heading=heading, roll=roll, pitch=pitch),
         com_position=np.array([state.x, state.y, z]),
         com_velocity=com_velocity,
         angular_velocity=angular_velocity,

@@ -1,7 +1,7 @@
 """One state's stability problem, built once: the affine maps and the linear constraints.
 
 ``stability_map(robot, terrain, state)`` chains posture -> base kinematics -> required wrench
--> contact forces -> constraints (DESIGN.md data flow). Everything in it is exact for the
+-> contact forces -> constraints (see mm_fac.conventions). Everything in it is exact for the
 state and affine in the control ``u``; counting (FAC), plotting and planning read from it.
 """
 

@@ -10,14 +10,10 @@ from mm_fac.contact import ContactModel
 from mm_fac.fac import AccelerationGrid
 from mm_fac.kinematics import base_motion
 from mm_fac.measures import default_grid, flat_ground_fac, normalized_fac, state_fac
-from mm_fac.robot import load_base, load_robot
 from mm_fac.stability import stability_map
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.terrain import Plane
 
-BASE = load_base()
-ARM = load_robot("paper")
-WAVES = Sinusoid(0.3, 0.5, 0.3, 0.5)
 SMALL_4D = AccelerationGrid.with_arm(points=14)
 
 base_states = st.builds(
@@ -29,50 +25,50 @@ arm_rates = st.lists(st.floats(-1.5, 1.5), min_size=2, max_size=2)
 
 @settings(max_examples=25, deadline=None)
 @given(state=base_states, model=st.sampled_from(["paper", "lateral"]))
-def test_fast_equals_brute_2d(state, model):
-    smap = stability_map(BASE, WAVES, state, contact_model=model)
+def test_fast_equals_brute_2d(base_robot, waves, state, model):
+    smap = stability_map(base_robot, waves, state, contact_model=model)
     grid = AccelerationGrid.base()
     assert fac.count(smap.G, smap.h, grid) == fac.count_brute(smap.G, smap.h, grid)
 
 
 @settings(max_examples=15, deadline=None)
 @given(state=base_states, phi=arm_angles, rate=arm_rates)
-def test_fast_equals_brute_4d(state, phi, rate):
+def test_fast_equals_brute_4d(arm_robot, waves, state, phi, rate):
     state = state.replace(arm_angles=np.array(phi), arm_rates=np.array(rate))
-    smap = stability_map(ARM, WAVES, state)
+    smap = stability_map(arm_robot, waves, state)
     assert fac.count(smap.G, smap.h, SMALL_4D) == fac.count_brute(smap.G, smap.h, SMALL_4D)
 
 
 @settings(max_examples=15, deadline=None)
 @given(state=base_states, rhos=st.lists(st.floats(0.05, 1.5), min_size=2, max_size=2))
-def test_fac_monotone_in_rho(state, rhos):
+def test_fac_monotone_in_rho(base_robot, waves, state, rhos):
     low, high = sorted(rhos)
     grid = AccelerationGrid.base()
-    counts = [state_fac(stability_map(BASE, WAVES, state, ContactModel(rho=r)), grid)
+    counts = [state_fac(stability_map(base_robot, waves, state, ContactModel(rho=r)), grid)
               for r in (low, high)]
     assert counts[0] <= counts[1]
 
 
 @settings(max_examples=15, deadline=None)
 @given(state=base_states, phi=arm_angles, rate=arm_rates)
-def test_mirror_symmetry(state, phi, rate):
+def test_mirror_symmetry(arm_robot, waves, state, phi, rate):
     """Mirroring y (the sinusoid is even in y): y, heading, yaw rate and phi1 change sign."""
     state = state.replace(arm_angles=np.array(phi), arm_rates=np.array(rate))
     mirrored = State(state.x, -state.y, -state.heading, state.v, -state.heading_rate,
                      arm_angles=[-phi[0], phi[1]], arm_rates=[-rate[0], rate[1]])
     grid = AccelerationGrid.with_arm(points=16)
-    a = state_fac(stability_map(ARM, WAVES, state), grid)
-    b = state_fac(stability_map(ARM, WAVES, mirrored), grid)
+    a = state_fac(stability_map(arm_robot, waves, state), grid)
+    b = state_fac(stability_map(arm_robot, waves, mirrored), grid)
     assert a == b
 
 
-def test_locked_arm_equals_2d_with_the_arms_mass():
+def test_locked_arm_equals_2d_with_the_arms_mass(base_robot, arm_robot, waves):
     """A 4D count with arm accelerations fixed at 0 equals the locked-arm 2D count."""
     state = State(0.4, -1.0, 0.7, 1.0, 0.2, arm_angles=[0.8, -0.4])
-    locked = stability_map(ARM.locked([0.8, -0.4]), WAVES, State(0.4, -1.0, 0.7, 1.0, 0.2))
+    locked = stability_map(arm_robot.locked([0.8, -0.4]), waves, State(0.4, -1.0, 0.7, 1.0, 0.2))
     assert locked.n_controls == 2 and locked.robot.is_locked
     assert default_grid(locked.robot).names == ("vdot", "heading_accel")
-    free = stability_map(ARM, WAVES, state)
+    free = stability_map(arm_robot, waves, state)
     base_grid = AccelerationGrid.base(points=60)
     zero_arm = AccelerationGrid((-5.0, -20.0, 0.0, 0.0), (5.0, 20.0, 1.0, 1.0), (60, 60, 2, 2),
                                 ("vdot", "heading_accel", "phi1_ddot", "phi2_ddot"))
@@ -82,29 +78,29 @@ def test_locked_arm_equals_2d_with_the_arms_mass():
     mask = fac.feasible_mask_2d(free.G, free.h, zero_arm, axes=(0, 1), fixed_index={2: 0, 3: 0})
     assert int(mask.sum()) == state_fac(locked, base_grid)
     # and the arm's mass matters: without it the count differs
-    bare = stability_map(BASE, WAVES, State(0.4, -1.0, 0.7, 1.0, 0.2))
+    bare = stability_map(base_robot, waves, State(0.4, -1.0, 0.7, 1.0, 0.2))
     assert state_fac(bare, base_grid) != state_fac(locked, base_grid)
 
 
-def test_flat_ground_normalisation():
+def test_flat_ground_normalisation(base_robot):
     s = ContactModel()
-    grid = default_grid(BASE)
-    reference = flat_ground_fac(BASE, grid, s)
+    grid = default_grid(base_robot)
+    reference = flat_ground_fac(base_robot, grid, s)
     assert 0 < reference < grid.size
-    rest = stability_map(BASE, Plane(0.0), State(3.0, -2.0, 1.2))
-    assert normalized_fac(state_fac(rest, grid), BASE, grid, s) == 1.0
+    rest = stability_map(base_robot, Plane(0.0), State(3.0, -2.0, 1.2))
+    assert normalized_fac(state_fac(rest, grid), base_robot, grid, s) == 1.0
     # the map's own count and normalisation use the same default grid and contact model
     assert rest.fac() == state_fac(rest, grid) and rest.normalized_fac() == 1.0
 
 
-def test_flat_ground_fac_matches_the_friction_box():
+def test_flat_ground_fac_matches_the_friction_box(base_robot):
     """At rest on flat ground (paper model), the feasible set is |vdot| <= rho g (all wheels
     load-shift linearly) intersected with the yaw-traction limit: count it by hand."""
     grid = AccelerationGrid.base()
-    smap = stability_map(BASE, Plane(0.0), State(0, 0, 0))
+    smap = stability_map(base_robot, Plane(0.0), State(0, 0, 0))
     vdot, yaw = np.meshgrid(*grid.axes, indexing="ij")
-    m, g, a = BASE.base_mass, 9.81, 0.6
-    izz = BASE.base_inertia[2, 2]
+    m, g, a = base_robot.base_mass, 9.81, 0.6
+    izz = base_robot.base_inertia[2, 2]
     normal_front = m * g / 4 - m * vdot * a / (4 * a)
     normal_rear = m * g / 4 + m * vdot * a / (4 * a)
     yaw_traction = izz * yaw / (4 * a)
@@ -117,12 +113,12 @@ def test_flat_ground_fac_matches_the_friction_box():
 
 
 @pytest.mark.parametrize("model", ["paper", "lateral"])
-def test_lateral_fac_vanishes_beyond_the_side_slope_limit(model):
+def test_lateral_fac_vanishes_beyond_the_side_slope_limit(base_robot, model):
     limit = np.arctan(0.7 / 1.7)  # derived in test_contact: uphill wheels slip at rest
     grid = AccelerationGrid.base()
-    below = stability_map(BASE, Plane(limit - np.radians(2), np.pi / 2), State(0, 0, 0),
+    below = stability_map(base_robot, Plane(limit - np.radians(2), np.pi / 2), State(0, 0, 0),
                           contact_model=model)
-    above = stability_map(BASE, Plane(limit + np.radians(0.5), np.pi / 2), State(0, 0, 0),
+    above = stability_map(base_robot, Plane(limit + np.radians(0.5), np.pi / 2), State(0, 0, 0),
                           contact_model=model)
     if model == "lateral":
         assert state_fac(below, grid) > 0
@@ -141,7 +137,8 @@ LOCKED_STATES = [
 
 
 @pytest.mark.parametrize(("base_state", "angles"), LOCKED_STATES)
-def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, angles):
+def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, angles, arm_robot,
+                                                                waves):
     """``robot.locked(phi)`` at a state == the free arm at phi, rates 0, phi_ddot = 0.
 
     The free map's constraints are affine in ``u = (vdot, heading_accel, phi_ddot)``; with the
@@ -149,15 +146,15 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
     are the same: the locked robot (reduced Pinocchio model, arm joints fixed) must give exactly
     these rows. And its required wrench still splits into base + arm reaction (eq. 37-38).
     """
-    locked_robot = ARM.locked(angles)
+    locked_robot = arm_robot.locked(angles)
     assert locked_robot.n_arm == 0 and locked_robot.is_locked
     np.testing.assert_allclose(locked_robot.held_arm_angles, angles, atol=1e-15)
-    assert locked_robot.total_mass == pytest.approx(ARM.total_mass, rel=1e-12)
-    np.testing.assert_allclose(locked_robot.com(()), ARM.com(angles), rtol=1e-12, atol=1e-12)
+    assert locked_robot.total_mass == pytest.approx(arm_robot.total_mass, rel=1e-12)
+    np.testing.assert_allclose(locked_robot.com(()), arm_robot.com(angles), rtol=1e-12, atol=1e-12)
 
     free_state = base_state.replace(arm_angles=np.array(angles), arm_rates=np.zeros(2))
-    free_map = stability_map(ARM, WAVES, free_state)
-    locked_map = stability_map(locked_robot, WAVES, base_state)
+    free_map = stability_map(arm_robot, waves, free_state)
+    locked_map = stability_map(locked_robot, waves, base_state)
     assert locked_map.G.shape == (free_map.G.shape[0], 2)
     for locked_rows, free_g, free_h in ((locked_map.constraints, free_map.G, free_map.h),
                                         (locked_map.tipover, free_map.tipover_G,
@@ -168,7 +165,7 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
                                    atol=1e-9 * np.abs(free_h).max())
     assert locked_map.constraints.names == free_map.constraints.names
 
-    motion = base_motion(WAVES, locked_robot.wheel_offsets, base_state)
+    motion = base_motion(waves, locked_robot.wheel_offsets, base_state)
     whole = dynamics.required_wrench(locked_robot, motion, base_state)
     parts = (dynamics.base_wrench(locked_robot, motion)
              + dynamics.arm_reaction_wrench(locked_robot, motion, base_state))
@@ -177,8 +174,8 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
     np.testing.assert_allclose(whole.offset, parts.offset, rtol=1e-9, atol=1e-9 * scale)
     np.testing.assert_allclose(whole.gain, parts.gain, rtol=1e-9, atol=1e-9 * scale)
     # the locked arm's reaction is the free arm's with zero joint accelerations
-    free_motion = base_motion(WAVES, ARM.wheel_offsets, free_state)
-    free_arm = dynamics.arm_reaction_wrench(ARM, free_motion, free_state)
+    free_motion = base_motion(waves, arm_robot.wheel_offsets, free_state)
+    free_arm = dynamics.arm_reaction_wrench(arm_robot, free_motion, free_state)
     locked_arm = dynamics.arm_reaction_wrench(locked_robot, motion, base_state)
     assert np.abs(locked_arm.offset).max() > 1.0  # the arm's weight at least
     np.testing.assert_allclose(locked_arm.offset, free_arm.offset, rtol=1e-9, atol=1e-9 * scale)
@@ -186,14 +183,14 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
                                atol=1e-9 * scale)
 
 
-def test_every_locked_configuration_has_one_normaliser_the_arm_held_at_home():
+def test_every_locked_configuration_has_one_normaliser_the_arm_held_at_home(arm_robot):
     grid = AccelerationGrid.base()
-    home = flat_ground_fac(ARM.locked(ARM.arm_home), grid)
+    home = flat_ground_fac(arm_robot.locked(arm_robot.arm_home), grid)
     for angles_deg in ([0, 90], [90, 0], [45, -90]):
-        held = ARM.locked(np.radians(angles_deg))
+        held = arm_robot.locked(np.radians(angles_deg))
         assert flat_ground_fac(held, grid) == home
         # its own flat-ground count differs: held elsewhere, the arm moves the CoM
         rest = stability_map(held, Plane(0.0), State(0.0, 0.0, 0.0))
         assert rest.normalized_fac(grid) == state_fac(rest, grid) / home
-    assert {state_fac(stability_map(ARM.locked(np.radians(a)), Plane(0.0), State(0, 0, 0)),
+    assert {state_fac(stability_map(arm_robot.locked(np.radians(a)), Plane(0.0), State(0, 0, 0)),
                       grid) for a in ([0, 0], [0, 90], [45, -90])} != {home}

@@ -14,54 +14,35 @@ import numpy as np
 import pytest
 import umsgpack
 
-from mm_fac import measures, posture
-from mm_fac.contact import ContactModel
+from mm_fac import posture
 from mm_fac.errors import InputError, MmFacError, RobotModelError
-from mm_fac.evolution import integrate
-from mm_fac.robot import load_base, load_robot
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.terrain import Plane
 from mm_fac.trajectory import TrajectoryFileError
 from mm_fac.viz import meshcat_view as mv
 
-TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 FPS = 20.0
 # irregular steps, all multiples of 1 / FPS: every time stamp falls on an animation frame
 STEPS = [0.1, 0.15, 0.1, 0.15, 0.1, 0.1, 0.15, 0.1]
 
 
-def _record(robot, steps=STEPS, metadata=None, contact=None):
-    contact = contact or ContactModel()
-    n_arm = robot.n_arm
-    state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(n_arm, 0.2))
-    u = np.array([0.3, 0.5, 1.0, -0.5][: 2 + n_arm])
-    states, times = [state], [0.0]
-    for dt in steps:
-        state = integrate(TERRAIN, robot.wheel_offsets, state, u[None], dt)[0]
-        states.append(state)
-        times.append(times[-1] + dt)
-    controls = np.tile(u, (len(states), 1))
-    controls[-1] = 0.0
-    grid = measures.default_grid(robot, points=20)
-    return measures.record_trajectory(robot, TERRAIN, states, controls, np.array(times), grid,
-                                      contact, {"planner": "incremental", "metric": "fac",
-                                                **(metadata or {})})
+def _record(record_constant, terrain, robot, steps=STEPS, metadata=None):
+    """The test trajectory: a constant control from a fixed start, over ``steps`` [s]."""
+    state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(robot.n_arm, 0.2))
+    u = [0.3, 0.5, 1.0, -0.5][: 2 + robot.n_arm]
+    return record_constant(robot, terrain, state, u, steps,
+                           {"planner": "incremental", "metric": "fac", **(metadata or {})})
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return load_robot("paper")
+def traj(record_constant, waves, arm_robot):
+    return _record(record_constant, waves, arm_robot)
 
 
 @pytest.fixture(scope="module")
-def traj(robot):
-    return _record(robot)
-
-
-@pytest.fixture(scope="module")
-def page(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN, fps=FPS)
-    name = scene.add_trajectory(robot, traj, forces=True)
+def page(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves, fps=FPS)
+    name = scene.add_trajectory(arm_robot, traj, forces=True)
     assert name == "fac_free"
     html = scene.to_html()
     return html, mv.decode_static_html(html)
@@ -85,7 +66,7 @@ def _floats(ext):
     return np.frombuffer(ext.data, dtype=np.float32)
 
 
-def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, robot):
+def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, arm_robot):
     html, commands = page
     assert "<script src=" not in html and "MeshCat.Viewer" in html
     assert 'id="mm-fac-legend"' in html and "fac_free" in html
@@ -94,11 +75,11 @@ def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, robot):
     (geometry,) = terrain["geometries"]
     assert geometry["type"] == "BufferGeometry"
     assert {"position", "color"} <= geometry["data"]["attributes"].keys()
-    for geom in robot.visual_model.geometryObjects:
+    for geom in arm_robot.visual_model.geometryObjects:
         assert f"/meshcat/mm_fac/fac_free/robot/visuals/{geom.name}" in objects
     assert objects["/meshcat/mm_fac/fac_free/path_fac"]["object"]["object"]["type"] == "Line"
     assert "/meshcat/mm_fac/fac_free/path_ribbon" in objects
-    for wheel in robot.wheel_names:
+    for wheel in arm_robot.wheel_names:
         assert f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}/shaft" in objects
     # the animation comes last, after every object it animates
     assert commands[-1]["type"] == "set_animation"
@@ -128,47 +109,51 @@ def test_chassis_pose_at_each_time_stamp_equals_the_state(page, traj):
         rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-        expected = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        expected = posture.rotation_matrix(heading=traj.heading[k], roll=traj.roll[k],
+                                           pitch=traj.pitch[k])
         np.testing.assert_allclose(rot, expected, atol=1e-5)
 
 
-def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, robot):
+def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, arm_robot):
     """Independent path: tool point in B from the arm alone, then p + R p_B."""
     import pinocchio as pin
 
     clip = _clips(page[1])["/meshcat/mm_fac/fac_free/robot/visuals/arm_tool_0"]
     positions = {round(k["time"]): k["value"] for k in _track(clip, "position")}
-    model, data = robot.model, robot.model.createData()
-    gdata = robot.visual_model.createData()
-    tool = robot.visual_model.getGeometryId("arm_tool_0")
+    model, data = arm_robot.model, arm_robot.model.createData()
+    gdata = arm_robot.visual_model.createData()
+    tool = arm_robot.visual_model.getGeometryId("arm_tool_0")
     for k in (0, traj.n_states - 1):
-        pin.forwardKinematics(model, data, robot.configuration(traj.arm_angles[k]))
-        pin.updateGeometryPlacements(model, data, robot.visual_model, gdata)
+        pin.forwardKinematics(model, data, arm_robot.configuration(traj.arm_angles[k]))
+        pin.updateGeometryPlacements(model, data, arm_robot.visual_model, gdata)
         in_base = gdata.oMg[tool].translation
-        rot = posture.rotation_matrix(traj.heading[k], traj.pitch[k], traj.roll[k])
+        rot = posture.rotation_matrix(heading=traj.heading[k], roll=traj.roll[k],
+                                      pitch=traj.pitch[k])
         expected = np.array([traj.x[k], traj.y[k], traj.z[k]]) + rot @ in_base
         np.testing.assert_allclose(positions[round(traj.time[k] * FPS)], expected, atol=1e-5)
 
 
-def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, robot):
+def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, arm_robot):
     clips = _clips(page[1])
-    scale = mv.force_scale(robot)
-    for i, wheel in enumerate(robot.wheel_names):
+    scale = mv.force_scale(arm_robot)
+    for i, wheel in enumerate(arm_robot.wheel_names):
         clip = clips[f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}"]
         first = _track(clip, "scale")[0]["value"]
         assert first[1] == pytest.approx(traj.normal[0, i] * scale, rel=1e-5)
         start = _track(clip, "position")[0]["value"]
-        contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0], traj.heading[0],
-                                         traj.roll[0], traj.pitch[0], robot.wheel_offsets)[i]
+        contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0],
+                                         heading=traj.heading[0], roll=traj.roll[0],
+                                         pitch=traj.pitch[0],
+                                         wheel_offsets=arm_robot.wheel_offsets)[i]
         np.testing.assert_allclose(start, contact, atol=1e-5)
 
 
-def test_path_line_is_coloured_by_fac_with_red_for_zero(robot, traj):
+def test_path_line_is_coloured_by_fac_with_red_for_zero(waves, arm_robot, traj):
     fac = traj.fac.copy()
     fac[3] = 0
     marked = dataclasses.replace(traj, fac=fac)
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, marked, "marked")
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, marked, "marked")
     line = _by_path([c.decoded() for c in scene.commands()],
                     "set_object")["/meshcat/mm_fac/marked/path_fac"]["object"]
     (geometry,) = line["geometries"]
@@ -179,9 +164,9 @@ def test_path_line_is_coloured_by_fac_with_red_for_zero(robot, traj):
     assert not np.allclose(colors[2], mv.FAC_ZERO_RGB)
 
 
-def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN, color_by="fac", fac_radius=0.5, resolution=0.25)
-    scene.add_trajectory(robot, traj)
+def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves, color_by="fac", fac_radius=0.5, resolution=0.25)
+    scene.add_trajectory(arm_robot, traj)
     terrain = _by_path([c.decoded() for c in scene.commands()],
                        "set_object")["/meshcat/mm_fac/terrain"]["object"]
     attrs = terrain["geometries"][0]["data"]["attributes"]
@@ -190,21 +175,23 @@ def test_terrain_coloured_by_fac_near_the_path_and_grey_elsewhere(robot, traj):
     near = np.min(np.hypot(vertices[:, :1] - traj.x, vertices[:, 1:2] - traj.y), axis=1)
     grey = np.ptp(colors, axis=1) < 1e-6
     assert np.all(grey[near > 0.6]) and not np.any(grey[near < 0.4])
-    np.testing.assert_allclose(vertices[:, 2], TERRAIN.height(vertices[:, 0], vertices[:, 1]),
+    np.testing.assert_allclose(vertices[:, 2], waves.height(vertices[:, 0], vertices[:, 1]),
                                atol=1e-5)
 
 
-def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
+def test_several_trajectories_get_distinct_named_subtrees(record_constant, waves, arm_robot,
+                                                           base_robot, traj):
     # the arm held at 0.2 rad, as the free arm starts: a robot of its own, no arm columns
-    locked = _record(robot.locked([0.2, 0.2]), metadata={"metric": "distance"})
+    locked = _record(record_constant, waves, arm_robot.locked([0.2, 0.2]),
+                     metadata={"metric": "distance"})
     assert locked.arm_angles.shape[1] == 0 and locked.info.arm_mode == "locked"
-    base = load_base()
-    bare = _record(base, steps=[0.1, 0.1], metadata={"metric": "fac"})
-    scene = mv.TrajectoryScene(TERRAIN)
-    assert scene.add_trajectory(robot, traj) == "fac_free"
+    bare = _record(record_constant, waves, base_robot, steps=[0.1, 0.1],
+                   metadata={"metric": "fac"})
+    scene = mv.TrajectoryScene(waves)
+    assert scene.add_trajectory(arm_robot, traj) == "fac_free"
     assert scene.add_trajectory(None, locked) == "distance_locked"
     assert scene.add_trajectory(None, bare) == "fac"
-    assert scene.add_trajectory(robot, traj) == "fac_free_2"
+    assert scene.add_trajectory(arm_robot, traj) == "fac_free_2"
     commands = [c.decoded() for c in scene.commands()]
     clips = _clips(commands)
     for name in scene.names:
@@ -217,12 +204,13 @@ def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
 
     tool_clip = clips["/meshcat/mm_fac/distance_locked/robot/visuals/arm_tool_0"]
     positions = {round(k["time"]): k["value"] for k in _track(tool_clip, "position")}
-    data, gdata = robot.model.createData(), robot.visual_model.createData()
-    pin.forwardKinematics(robot.model, data, robot.configuration([0.2, 0.2]))
-    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata)
-    in_base = gdata.oMg[robot.visual_model.getGeometryId("arm_tool_0")].translation
+    data, gdata = arm_robot.model.createData(), arm_robot.visual_model.createData()
+    pin.forwardKinematics(arm_robot.model, data, arm_robot.configuration([0.2, 0.2]))
+    pin.updateGeometryPlacements(arm_robot.model, data, arm_robot.visual_model, gdata)
+    in_base = gdata.oMg[arm_robot.visual_model.getGeometryId("arm_tool_0")].translation
     for k in (0, locked.n_states - 1):
-        rot = posture.rotation_matrix(locked.heading[k], locked.pitch[k], locked.roll[k])
+        rot = posture.rotation_matrix(heading=locked.heading[k], roll=locked.roll[k],
+                                      pitch=locked.pitch[k])
         expected = np.array([locked.x[k], locked.y[k], locked.z[k]]) + rot @ in_base
         np.testing.assert_allclose(positions[round(locked.time[k] * tool_clip["fps"])],
                                    expected, atol=1e-5)
@@ -238,14 +226,15 @@ def test_several_trajectories_get_distinct_named_subtrees(robot, traj):
     assert all(f"/meshcat/mm_fac/{n}" in legend for n in scene.names)
 
 
-def test_robot_for_trajectory_from_metadata(robot, traj):
+def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, base_robot, traj):
     assert mv.robot_for_trajectory(traj).n_arm == 2
     assert mv.robot_for_trajectory(dataclasses.replace(
         traj, metadata={**traj.metadata, "robot": {"arm": "paper", "base": None,
                                                    "held": None}})).n_arm == 2
-    bare = _record(load_base(), steps=[0.1])
+    bare = _record(record_constant, waves, base_robot, steps=[0.1])
     assert mv.robot_for_trajectory(bare).n_arm == 0
-    held = mv.robot_for_trajectory(_record(robot.locked([0.3, -0.6]), steps=[0.1]))
+    held = mv.robot_for_trajectory(_record(record_constant, waves, arm_robot.locked([0.3, -0.6]),
+                                           steps=[0.1]))
     assert held.n_arm == 0 and held.is_locked
     np.testing.assert_allclose(held.held_arm_angles, [0.3, -0.6])
     unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
@@ -256,27 +245,27 @@ def test_robot_for_trajectory_from_metadata(robot, traj):
         mv.robot_for_trajectory(wrong)
 
 
-def test_bad_inputs_raise_clear_errors(robot, traj, tmp_path):
+def test_bad_inputs_raise_clear_errors(waves, arm_robot, base_robot, traj, tmp_path):
     with pytest.raises(InputError, match="color_by must be 'height' or 'fac'"):
-        mv.TrajectoryScene(TERRAIN, color_by="speed")
+        mv.TrajectoryScene(waves, color_by="speed")
     with pytest.raises(InputError, match="terrain must be a mm_fac.terrain.Terrain"):
         mv.TrajectoryScene("sinusoid:A=1,a=1,B=1,b=1")
     with pytest.raises(InputError, match="resolution must be a positive"):
-        mv.TrajectoryScene(TERRAIN, resolution=0.0)
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, traj, "one")
+        mv.TrajectoryScene(waves, resolution=0.0)
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, traj, "one")
     with pytest.raises(InputError, match="'one' is used already"):
-        scene.add_trajectory(robot, traj, "one")
+        scene.add_trajectory(arm_robot, traj, "one")
     with pytest.raises(InputError, match="has no letters"):
-        scene.add_trajectory(robot, traj, "///")
+        scene.add_trajectory(arm_robot, traj, "///")
     with pytest.raises(InputError, match="color must be a colour"):
-        scene.add_trajectory(robot, traj, "two", color="not-a-colour")
+        scene.add_trajectory(arm_robot, traj, "two", color="not-a-colour")
     with pytest.raises(InputError, match="has 0 arm joints, the trajectory 2"):
-        scene.add_trajectory(load_base(), traj, "three")
+        scene.add_trajectory(base_robot, traj, "three")
     with pytest.raises(mv.ViewError, match="planned on terrain 'sinusoid"):
-        mv.TrajectoryScene(Plane(0.1)).add_trajectory(robot, traj)
+        mv.TrajectoryScene(Plane(0.1)).add_trajectory(arm_robot, traj)
     with pytest.raises(InputError, match="trajectory must be a mm_fac Trajectory"):
-        scene.add_trajectory(robot, {"x": [0]})
+        scene.add_trajectory(arm_robot, {"x": [0]})
     with pytest.raises(InputError, match="no embedded command list"):
         mv.decode_static_html("<html></html>")
     with pytest.raises(InputError, match="at least one trajectory"):
@@ -304,25 +293,17 @@ def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
 
 def test_core_never_imports_the_viewer():
     package = pathlib.Path(mv.__file__).parents[1]
+    scanned = set()
     for source in package.rglob("*.py"):
         if source.name.startswith("cli") or "viz" in source.relative_to(package).parts:
             continue
         text = source.read_text()
         assert not re.search(r"^\s*(from|import)\s+(mm_fac\.viz|meshcat)", text, re.M), source
+        scanned.add(source.name)
+    assert {"fac.py", "stability.py", "measures.py", "trajectory.py", "robot.py"} <= scanned
 
 
 # ---------------------------------------------------------------------------------- CLI
-
-
-def _main(argv):
-    """``mm-fac`` itself (``planners.cli.main``): the view command is wired into the real
-    parser."""
-    from planners.cli import main
-
-    try:
-        return main(argv)
-    except SystemExit as stop:
-        return stop.code
 
 
 @pytest.fixture(scope="module")
@@ -330,19 +311,19 @@ def run_file(traj, tmp_path_factory):
     return traj.save(tmp_path_factory.mktemp("runs") / "run.npz")
 
 
-def test_cli_writes_the_static_page_and_never_overwrites(run_file, tmp_path, capsys):
+def test_cli_writes_the_static_page_and_never_overwrites(cli, run_file, tmp_path, capsys):
     out = tmp_path / "view.html"
     argv = ["view", str(run_file), str(run_file), "--names", "free,again", "--html", str(out),
             "--color-by", "fac", "--forces"]
-    assert _main(argv) == 0
+    assert cli(argv) == 0
     printed = capsys.readouterr().out
     assert str(out) in printed and "MB" in printed
     paths = {c["path"] for c in mv.decode_static_html(out.read_text())}
     assert {"/meshcat/mm_fac/free/path_fac", "/meshcat/mm_fac/again/path_fac"} <= paths
-    assert _main(argv) == 2
+    assert cli(argv) == 2
     err = capsys.readouterr().err
     assert "exists; pass overwrite=True (CLI: --overwrite)" in err and err.count("\n") == 1
-    assert _main([*argv, "--overwrite"]) == 0
+    assert cli([*argv, "--overwrite"]) == 0
 
 
 @pytest.mark.parametrize(("extra", "message"), [
@@ -351,23 +332,23 @@ def test_cli_writes_the_static_page_and_never_overwrites(run_file, tmp_path, cap
     (["--fps", "-1"], "--fps must be a positive number"),
     (["--overwrite"], "--overwrite only applies with --html"),
 ])
-def test_cli_bad_arguments_exit_2_with_one_line(run_file, capsys, extra, message):
-    assert _main(["view", str(run_file), *extra]) == 2
+def test_cli_bad_arguments_exit_2_with_one_line(cli, run_file, capsys, extra, message):
+    assert cli(["view", str(run_file), *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
 
 
-def test_cli_missing_file_exits_2(tmp_path, capsys):
-    assert _main(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
+def test_cli_missing_file_exits_2(cli, tmp_path, capsys):
+    assert cli(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
     assert "no trajectory file at" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------------- server
 
 
-def test_served_scene_matches_the_static_page(robot, traj):
-    scene = mv.TrajectoryScene(TERRAIN)
-    scene.add_trajectory(robot, traj)
+def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
+    scene = mv.TrajectoryScene(waves)
+    scene.add_trajectory(arm_robot, traj)
     commands = scene.commands()
     with scene.start_server() as served:
         assert served.web_url.startswith("http://127.0.0.1:")
@@ -413,9 +394,29 @@ def test_cli_serves_until_ctrl_c(run_file):
             proc.wait(timeout=10)
 
 
-def test_register_returns_the_view_parser():
+def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, capsys):
     from mm_fac.cli_view import register
 
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(prog="mm-fac")
     sub = register(parser.add_subparsers(dest="command"))
-    assert sub.prog.endswith("view")
+    args = parser.parse_args(["view", "a.npz", "b.npz"])
+    assert args.command == "view" and args.runs == ["a.npz", "b.npz"]
+    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+            args.resolution) == (None, False, "height", False, None, 25.0, None)
+    args = parser.parse_args(["view", "a.npz", "--html", "out.html", "--overwrite", "--forces",
+                              "--color-by", "fac", "--names", "free, locked", "--fps", "12.5",
+                              "--resolution", "0.2"])
+    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+            args.resolution) == ("out.html", True, "fac", True, ["free", "locked"], 12.5, 0.2)
+    # the returned parser is the sub-command's own: it parses the arguments after "view"
+    assert sub.parse_args(["a.npz"]).fps == 25.0
+    for bad in (["view"], ["view", "a.npz", "--fps", "0"], ["view", "a.npz", "--names", "a,"],
+                ["view", "a.npz", "--color-by", "speed"]):
+        with pytest.raises(SystemExit):
+            parser.parse_args(bad)
+    # and the command it registers writes the page
+    out = tmp_path / "view.html"
+    args = parser.parse_args(["view", str(run_file), "--html", str(out)])
+    assert args.run(args) == 0 and str(out) in capsys.readouterr().out
+    assert "/meshcat/mm_fac/fac_free/path_fac" in {
+        c["path"] for c in mv.decode_static_html(out.read_text())}

@@ -13,28 +13,17 @@ from mm_fac.cli_retime import register
 from mm_fac.contact import ContactModel
 from mm_fac.evolution import integrate
 from mm_fac.measures import default_grid, record_trajectory
-from mm_fac.robot import RobotSpec, load_base, load_robot
+from mm_fac.robot import RobotSpec
 from mm_fac.stability import stability_map
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.terrain import Plane
 from mm_fac.trajectory import Trajectory, TrajectoryFileError, TrajectoryInfo
 
-TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 RHO = contact.DEFAULT_RHO
 TOL = 1e-6  # [N] tolerance of the per-state re-check
 
 
-@pytest.fixture(scope="module")
-def base():
-    return load_base()
-
-
-@pytest.fixture(scope="module")
-def arm_robot():
-    return load_robot("paper")
-
-
-def _planned(robot, contact_model, steps=40, dt=0.2):
+def _planned(robot, terrain, contact_model, steps=40, dt=0.2):
     """A smooth path: ``integrate`` under smooth controls on the sinusoid, then recorded."""
     state = State(0.0, 0.0, 0.3, arm_angles=np.zeros(robot.n_arm))
     states, controls = [state], []
@@ -44,22 +33,22 @@ def _planned(robot, contact_model, steps=40, dt=0.2):
         if robot.has_arm:
             u += [math.cos(0.7 * t), -0.8 * math.sin(0.6 * t)]
         controls.append(u)
-        state = integrate(TERRAIN, robot.wheel_offsets, state, np.array([u]), dt)[0]
+        state = integrate(terrain, robot.wheel_offsets, state, np.array([u]), dt)[0]
         states.append(state)
     controls.append([0.0] * len(controls[0]))
-    return record_trajectory(robot, TERRAIN, states, np.array(controls),
+    return record_trajectory(robot, terrain, states, np.array(controls),
                              dt * np.arange(steps + 1), default_grid(robot), contact_model,
                              metadata={"planner": "test-integrate"})
 
 
 @pytest.fixture(scope="module")
-def base_path(base):
-    return _planned(base, ContactModel())
+def base_path(waves, base_robot):
+    return _planned(base_robot, waves, ContactModel())
 
 
 @pytest.fixture(scope="module")
-def arm_path(arm_robot):
-    return _planned(arm_robot, ContactModel())
+def arm_path(waves, arm_robot):
+    return _planned(arm_robot, waves, ContactModel())
 
 
 @pytest.fixture(scope="module")
@@ -80,20 +69,20 @@ def arm_result(arm_path):
 
 @pytest.mark.parametrize(("which", "model"), [("arm", "paper"), ("arm", "lateral"),
                                               ("base", "lateral")])
-def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, base_path,
-                                                 arm_path):
-    robot, planned = (arm_robot, arm_path) if which == "arm" else (base, base_path)
+def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot, arm_robot,
+                                                 base_path, arm_path):
+    robot, planned = (arm_robot, arm_path) if which == "arm" else (base_robot, base_path)
     contact_model = ContactModel(model)
     path = timescaling.path_from_trajectory(planned)
-    samples = path.sample(TERRAIN, robot.wheel_offsets, np.linspace(0, path.length, 7))
-    problem = timescaling.constraint_coefficients(robot, TERRAIN, samples, contact_model)
+    samples = path.sample(waves, robot.wheel_offsets, np.linspace(0, path.length, 7))
+    problem = timescaling.constraint_coefficients(robot, waves, samples, contact_model)
     rows = contact.constraint_rows(model, RHO)
     n_u = 2 + robot.n_arm
     rng = np.random.default_rng(7)
     for k in range(samples.n):
         for _ in range(3):
             sd, sdd = rng.uniform(0.0, 3.0), rng.uniform(-4.0, 4.0)
-            smap = stability_map(robot, TERRAIN, samples.state(k, sd), model)
+            smap = stability_map(robot, waves, samples.state(k, sd), model)
             u = samples.control(k, sd, sdd, n_u)
             direct = rows @ smap.forces.forces(u)
             affine = (problem.a[k, :len(rows)] * sdd + problem.b[k, :len(rows)] * sd**2
@@ -105,17 +94,17 @@ def test_affine_form_equals_the_per_state_solver(which, model, base, arm_robot, 
                 [state.v, state.heading_rate, *state.arm_rates], samples.velocity[k] * sd)
 
 
-def test_path_derivatives_are_consistent(base, base_path):
+def test_path_derivatives_are_consistent(waves, base_robot, base_path):
     path = timescaling.path_from_trajectory(base_path)
     s = np.linspace(0.5, path.length - 0.5, 9)
     h = 1e-5
-    mid, lo, hi = (path.sample(TERRAIN, base.wheel_offsets, s + d) for d in (0.0, -h, h))
+    mid, lo, hi = (path.sample(waves, base_robot.wheel_offsets, s + d) for d in (0.0, -h, h))
     # v_s' against a central difference of v_s (equal up to the spline's tiny side slip)
     fd = (hi.velocity[:, 0] - lo.velocity[:, 0]) / (2 * h)
     np.testing.assert_allclose(mid.accel[:, 0], fd, atol=2e-3)
     assert np.max(mid.slip) < 1e-2
     # the spline passes through the planned states
-    knots = path.sample(TERRAIN, base.wheel_offsets, path.knots)
+    knots = path.sample(waves, base_robot.wheel_offsets, path.knots)
     np.testing.assert_allclose(knots.x, base_path.x[path.state_index], atol=1e-12)
     np.testing.assert_allclose(knots.heading, base_path.heading[path.state_index], atol=1e-12)
 
@@ -124,22 +113,22 @@ def test_path_derivatives_are_consistent(base, base_path):
 # flat ground, straight path: the closed form
 
 
-def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
-    length, mass, g = 4.0, base.total_mass, 9.81
+def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
+    length, mass, g = 4.0, base_robot.total_mass, 9.81
     # Paper model on flat ground: T_i = m vdot / 4; each front wheel unloads by
     # m vdot h / (2 L) = m vdot / 4 (h = 0.6 m, L = 1.2 m), the rear wheels load by as much:
     # N_front = m (g - vdot) / 4. Accelerating, |T| <= rho N_front gives vdot <= rho g / (1 + rho);
     # braking, the rear wheels are critical with the same bound.
     a_max = RHO * g / (1 + RHO)
-    smap = stability_map(base, Plane(0.0), State(0.0, 0.0, 0.0))
+    smap = stability_map(base_robot, Plane(0.0), State(0.0, 0.0, 0.0))
     np.testing.assert_allclose(smap.forces.traction([a_max, 0]), mass * a_max / 4, atol=1e-9)
     np.testing.assert_allclose(smap.forces.normal([a_max, 0]),
                                mass / 4 * np.array([g - a_max, g + a_max, g + a_max,
                                                     g - a_max]), atol=1e-9)
     xs = np.linspace(0.0, length, 21)
     states = [State(x, 0.0, 0.0, 1.0) for x in xs]
-    planned = record_trajectory(base, Plane(0.0), states, np.zeros((21, 2)), xs,
-                                default_grid(base), ContactModel())
+    planned = record_trajectory(base_robot, Plane(0.0), states, np.zeros((21, 2)), xs,
+                                default_grid(base_robot), ContactModel())
     result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
     assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
     assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
@@ -157,11 +146,11 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base):
 # the optimum on curved terrain
 
 
-def _assert_feasible_per_state(robot, result, contact_model, rho=RHO, n_min=0.0):
+def _assert_feasible_per_state(robot, terrain, result, contact_model, rho=RHO, n_min=0.0):
     traj = result.trajectory
     for k in range(traj.n_states):
         state = traj.state(k)
-        smap = stability_map(robot, TERRAIN, state, contact_model)
+        smap = stability_map(robot, terrain, state, contact_model)
         u = result.controls[k]  # row k of the trajectory, the arriving control at the end
         if k < traj.n_steps:
             np.testing.assert_array_equal(u, traj.controls[k])
@@ -177,10 +166,10 @@ def _assert_feasible_per_state(robot, result, contact_model, rho=RHO, n_min=0.0)
 
 
 @pytest.mark.parametrize("which", ["base", "arm"])
-def test_every_constraint_holds_at_every_grid_point(which, base, arm_robot, base_result,
-                                                    arm_result):
-    robot, result = (base, base_result) if which == "base" else (arm_robot, arm_result)
-    _assert_feasible_per_state(robot, result, ContactModel())
+def test_every_constraint_holds_at_every_grid_point(which, waves, base_robot, arm_robot,
+                                                    base_result, arm_result):
+    robot, result = (base_robot, base_result) if which == "base" else (arm_robot, arm_result)
+    _assert_feasible_per_state(robot, waves, result, ContactModel())
     values = result.problem.values(result.solution.x)
     assert np.max(values / np.maximum(np.abs(result.problem.c), 1.0)) < 1e-7
     if which == "arm":
@@ -207,14 +196,15 @@ def test_casadi_and_toppra_agree_and_the_retiming_is_faster(base_result, arm_res
         assert any("rho N" in result.problem.names[j] for j in active)
 
 
-def test_margins_tighten_the_timing(base, base_path, base_result):
+def test_margins_tighten_the_timing(waves, base_robot, base_path, base_result):
     limits = timescaling.Limits(max_speed=3.0, margin_normal=5.0, friction_scale=0.8)
     result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
     assert result.solution.duration > base_result.solution.duration
-    _assert_feasible_per_state(base, result, ContactModel(), rho=0.8 * RHO, n_min=5.0)
+    _assert_feasible_per_state(base_robot, waves, result, ContactModel(), rho=0.8 * RHO,
+                               n_min=5.0)
 
 
-def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
+def test_time_parameter_keeps_the_planned_end_speed(base_robot, base_path):
     result = timescaling.retime(base_path, n_grid=30, parameter="time", start="original",
                                 end="original", limits=timescaling.Limits(max_speed=3.0))
     # s = planned time: sd = 1 is the planned timing (index 0 is at rest, where q'(0) = 0)
@@ -223,12 +213,12 @@ def test_time_parameter_keeps_the_planned_end_speed(base, base_path):
     assert result.trajectory.v[0] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
+def test_retimed_controls_drive_the_unicycle_along_the_path(waves, base_robot, base_result):
     traj = base_result.trajectory
     errors = []
     for k in range(traj.n_steps):
         dt = traj.time[k + 1] - traj.time[k]
-        nxt = integrate(TERRAIN, base.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
+        nxt = integrate(waves, base_robot.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
                         dt)[0]
         errors.append(math.hypot(nxt.x - traj.x[k + 1], nxt.y - traj.y[k + 1]))
     assert max(errors) < 5e-3  # per step of ~0.25 m; constant sdd in s, not in t
@@ -238,10 +228,10 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(base, base_result):
 # failures and metadata
 
 
-def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
+def test_unbounded_problem_raises_with_the_problem_saved(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), ContactModel())
+    planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
     with pytest.raises(timescaling.TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
@@ -249,11 +239,11 @@ def test_unbounded_problem_raises_with_the_problem_saved(base, tmp_path):
     assert saved.n_points == 11 and np.isnan(saved.x_start) and np.isnan(saved.x_end)
 
 
-def test_infeasible_problem_raises(base, tmp_path):
+def test_infeasible_problem_raises(base_robot, tmp_path):
     slope = Plane(math.radians(20.0))
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base), ContactModel())
+    planned = record_trajectory(base_robot, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
+                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
     with pytest.raises(timescaling.TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
@@ -298,11 +288,12 @@ def test_diagnosis_names_the_grid_point_and_row(tmp_path):
         timescaling.solve_casadi(bad, failure_dir=tmp_path)
 
 
-def test_infeasible_end_speed_is_named_and_auto_clips_it(base, tmp_path):
+def test_infeasible_end_speed_is_named_and_auto_clips_it(base_robot, tmp_path):
     # flat, 2 m from rest: the end speed is at most sqrt(2 a_max 2 m) ~ 4 m/s < 5 m/s planned
     xs = np.linspace(0.0, 2.0, 11)
-    planned = record_trajectory(base, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
-                                np.zeros((11, 2)), xs / 5.0, default_grid(base), ContactModel())
+    planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
+                                np.zeros((11, 2)), xs / 5.0, default_grid(base_robot),
+                                ContactModel())
     with pytest.raises(timescaling.TimeScalingError, match=r"end speed sd = 5 is infeasible"
                        r" at s = 2 given the start speed: the feasible end speed is sd in "
                        r"\[0, 4\.0") as info:
@@ -331,7 +322,7 @@ def test_rest_end_where_the_robot_cannot_stand_is_named(tmp_path):
     assert info.value.details["feasible_sd"][0] == pytest.approx(1.0)
 
 
-def test_greedy_planned_path_casadi_and_toppra_agree():
+def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     # a real planner output: piecewise-constant controls, the spline's curvature changing from
     # step to step. Imposing each grid point with its leaving control only, IPOPT zig-zagged
     # sd(s) to a timing TOPP-RA's greedy pass could not follow (several % apart).
@@ -348,7 +339,7 @@ def test_greedy_planned_path_casadi_and_toppra_agree():
     # broke a wheel constraint by up to 8 N at 43 of the 98 interior points of this path)
     from mm_fac.terrain import parse_terrain
 
-    robot, terrain = load_base(), parse_terrain(planned.metadata["terrain"])
+    robot, terrain = base_robot, parse_terrain(planned.metadata["terrain"])
     assert planned.info.robot.load().n_arm == 0
     contact_model = planned.info.contact
     assert contact_model == ContactModel.from_dict(planned.metadata["contact"])
@@ -360,7 +351,7 @@ def test_greedy_planned_path_casadi_and_toppra_agree():
             assert np.all(smap.forces.margins(u) >= -TOL), k
 
 
-def test_robot_from_metadata(base_path, arm_path, base):
+def test_robot_from_metadata(base_path, arm_path, base_robot, waves):
     """The trajectory's metadata rebuilds its robot (``trajectory.info.robot.load()``)."""
     assert base_path.info.robot.load().n_arm == 0
     assert arm_path.info.robot.load().n_arm == 2
@@ -368,16 +359,16 @@ def test_robot_from_metadata(base_path, arm_path, base):
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         TrajectoryInfo.from_metadata({"robot": "x+z1", "n_arm": 6})
     with pytest.raises(timescaling.InputError, match="trajectory has 2 free arm joints"):
-        timescaling.retime(arm_path, n_grid=5, robot=base)
+        timescaling.retime(arm_path, n_grid=5, robot=base_robot)
     robot, terrain = arm_path.info.rebuild()
-    assert robot.n_arm == 2 and terrain.spec == TERRAIN.spec
+    assert robot.n_arm == 2 and terrain.spec == waves.spec
 
 
-def test_locked_arm_path_retimes_without_arm_columns(arm_robot):
+def test_locked_arm_path_retimes_without_arm_columns(arm_robot, waves):
     """A locked arm is a robot of its own: its path has no arm columns, its metadata rebuilds
     the locked robot, and the re-timed states are stable with the arm held."""
     locked = arm_robot.locked([0.4, -0.8])
-    planned = _planned(locked, ContactModel(), steps=12)
+    planned = _planned(locked, waves, ContactModel(), steps=12)
     assert planned.arm_angles.shape == (planned.n_states, 0)
     assert planned.info.arm_mode == "locked"
     rebuilt = planned.info.robot.load()
@@ -388,7 +379,7 @@ def test_locked_arm_path_retimes_without_arm_columns(arm_robot):
     assert result.controls.shape == (25, 2)
     assert result.trajectory.info.arm_mode == "locked"
     np.testing.assert_allclose(result.trajectory.info.robot.held, [0.4, -0.8])
-    _assert_feasible_per_state(locked, result, ContactModel())
+    _assert_feasible_per_state(locked, waves, result, ContactModel())
 
 
 def test_bad_options_name_the_input(base_path):
