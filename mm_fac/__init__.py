@@ -17,7 +17,7 @@ planners live in the top-level package ``planners`` (``planners.plan``).
 
 __version__ = "0.2.0"
 
-from mm_fac import fac  # noqa: E402
+from mm_fac import conventions, fac  # noqa: E402
 from mm_fac.constraints import Constraints  # noqa: E402
 from mm_fac.contact import CONTACT_MODELS, ContactForces, ContactModel  # noqa: E402
 from mm_fac.errors import (  # noqa: E402
@@ -72,6 +72,7 @@ __all__ = [
     "TrajectoryFileError",
     "TrajectoryInfo",
     "__version__",
+    "conventions",
     "count_brute",
     "count_fac",
     "count_fast",
