@@ -21,14 +21,77 @@ Algorithm, for ``d`` axes, the last one ``e = d - 1`` and the "column" axis ``a 
    from an integer; otherwise (ties, e.g. integer-valued data) they are found by evaluating the
    reference expression and stepping. Rows whose error bound is too large to certify anything
    (tiny coefficient on the last axis) are handled by an exact binary search.
+
+The compiled kernels are cached on disk per user, in ``$XDG_CACHE_HOME/mm_fac/numba`` (else
+``~/.cache/mm_fac/numba``; ``NUMBA_CACHE_DIR`` overrides both), never next to the installed
+source: see :func:`cache_dir`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import pathlib
+import tempfile
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 from numba import njit
+from numba.core import config as _numba_config
+
+
+def cache_dir() -> pathlib.Path:
+    """Where numba caches the compiled kernels: a per-user folder, never the installed source.
+
+    ``$XDG_CACHE_HOME/mm_fac/numba`` if ``XDG_CACHE_HOME`` is an absolute path, else
+    ``~/.cache/mm_fac/numba``. If the user set ``NUMBA_CACHE_DIR``, numba's own choice wins
+    (``NUMBA_CACHE_DIR`` itself). Each source folder gets its own sub-folder (numba names it
+    after the folder and a hash of its path), so several installs or checkouts do not mix.
+
+    numba's default would write ``*.nbi``/``*.nbc`` files into ``mm_fac/__pycache__`` next to
+    the installed package; a folder left behind there by ``pip uninstall`` shadows a later
+    editable install as a namespace package.
+    """
+    if _numba_config.CACHE_DIR:
+        return pathlib.Path(_numba_config.CACHE_DIR)
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if os.path.isabs(xdg):
+        root = pathlib.Path(xdg)
+    else:
+        try:
+            root = pathlib.Path.home() / ".cache"
+        except RuntimeError:  # no home directory: a per-user folder in the temp dir
+            root = pathlib.Path(tempfile.gettempdir()) / f"cache-{os.getuid()}"
+    return root / "mm_fac" / "numba"
+
+
+@contextlib.contextmanager
+def _numba_cache_dir() -> Iterator[None]:
+    """Point numba's ``CACHE_DIR`` at :func:`cache_dir` for the duration of the block.
+
+    numba picks a function's cache folder when caching is enabled, i.e. when ``njit(cache=True)``
+    decorates it (``UserProvidedCacheLocator`` reads ``numba.core.config.CACHE_DIR``); the
+    setting is restored afterwards, so other numba users in the process are not affected.
+    """
+    saved = _numba_config.CACHE_DIR
+    _numba_config.CACHE_DIR = str(cache_dir())
+    try:
+        yield
+    finally:
+        _numba_config.CACHE_DIR = saved
+
+
+def _cached_njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``numba.njit(cache=True, **options)`` with the cache in :func:`cache_dir`."""
+
+    def decorate(func: Callable[..., Any]) -> Any:
+        with _numba_cache_dir():
+            return njit(cache=True, **options)(func)
+
+    return decorate
+
 
 _EPS = 2.0**-52
 _TINY = 1e-290
@@ -36,7 +99,7 @@ _SLOW_MARGIN = 1e-8
 _KEY = np.array([2, 0, 1, 3, 4], dtype=np.int64)  # sort order of the row classes
 
 
-@njit(cache=True)
+@_cached_njit()
 def _sat_rows(s, G, h, e, rows, x):  # noqa: N803
     """True iff every row in ``rows`` holds at last-axis value ``x`` (reference expression)."""
     for q in range(rows.size):
@@ -46,13 +109,13 @@ def _sat_rows(s, G, h, e, rows, x):  # noqa: N803
     return True
 
 
-@njit(cache=True)
+@_cached_njit()
 def _sat_row(s, G, h, e, k, x):  # noqa: N803
     """True iff row ``k`` holds at last-axis value ``x`` (reference expression)."""
     return s[k] + G[k, e] * x <= h[k]
 
 
-@njit(cache=True)
+@_cached_njit()
 def _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf):  # noqa: N803
     """Exact ``(lo, hi)`` last-axis index interval of one column (``hi < lo`` if empty)."""
     for q in range(zr.size):
@@ -130,7 +193,7 @@ def _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf):  # n
     return _refine(s, G, h, e, xe, ps, ns, np.empty(0, dtype=np.int64), lo, hi)
 
 
-@njit(cache=True, inline="always")
+@_cached_njit(inline="always")
 def _safe_steps(diff, dslope, guard, cap):
     """Columns ahead over which a row stays ``>= guard`` away from the active one (<= cap)."""
     if not diff >= guard:
@@ -143,7 +206,7 @@ def _safe_steps(diff, dslope, guard, cap):
     return int(n)
 
 
-@njit(cache=True)
+@_cached_njit()
 def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
     """Intersect ``[lo, hi]`` with the zero-coefficient rows and the slow rows, exactly."""
     for q in range(zr.size):
@@ -182,7 +245,7 @@ def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
     return lo, hi
 
 
-@njit(cache=True)
+@_cached_njit()
 def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
     """Exact number of grid points with every row's reference expression ``<= h``.
 
@@ -199,7 +262,7 @@ def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
     return _count_sorted(gs, hs, axes, npts, col_lo, col_hi, store)
 
 
-@njit(cache=True)
+@_cached_njit()
 def _classify(G, h, axes, npts):  # noqa: N803
     """Per-row magnitude bounds, last-axis scale factors, margins and classes."""
     m = G.shape[0]
@@ -261,7 +324,7 @@ def _classify(G, h, axes, npts):  # noqa: N803
     return plead, pall, delta, inv, marg, cls
 
 
-@njit(cache=True)
+@_cached_njit()
 def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
     """Exact number of grid points with every row's reference expression ``<= h``.
 
