@@ -18,10 +18,19 @@ def test_first_lines_are_the_two_commands():
     assert "pytest" in commands[1]
 
 
-def test_ci_runs_the_readme_test_command():
-    test_command = _blocks("bash")[0].strip().splitlines()[1]
+def test_ci_runs_the_readme_commands_in_order():
+    """Both README lines, verbatim, each on its own line of ``.ci/run``, the first one first."""
+    first, second = _blocks("bash")[0].strip().splitlines()
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
-    assert test_command in ci
+    assert first in ci and second in ci
+    assert ci.index(first) < ci.index(second)
+
+
+def test_demo_folder_is_ignored():
+    """``mm-fac demo`` writes into ``mm-fac-demo/`` of the working folder (CI: the checkout)."""
+    from planners.demo import DEMO_DIR
+
+    assert f"{DEMO_DIR}/" in (ROOT / ".gitignore").read_text().splitlines()
 
 
 def test_python_example_runs(capsys, tmp_path, monkeypatch):
