@@ -94,7 +94,7 @@ class PlannerConfig:
                   ("v_max", self.v_max > self.v_min), ("heading_rate_max",
                                                        self.heading_rate_max > 0),
                   ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0),
-                  ("arm_brake_accel", self.arm_brake_accel > 0))
+                  ("arm_brake_accel", self.arm_brake_accel > 0), ("seed", self.seed >= 0))
         for name, ok in checks:
             if not ok:
                 raise InputError(f"planner setting {name} is out of range: "

@@ -113,3 +113,158 @@ def test_state_command_errors(capsys, argv, message):
     assert _exit_code(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+# -- negative option values: "--opt -2,-2,45" is "--opt=-2,-2,45" --------------------------
+
+_TIMINGS = {"map_seconds", "count_seconds", "planning_seconds", "solve_seconds", "seconds"}
+
+
+def _parsed(argv):
+    from mm_fac.cli import build_parser
+
+    return vars(build_parser().parse_args(argv))
+
+
+def _same_as_with_equals(capsys, prefix, option, value):
+    """``main`` answers ``option value`` exactly as ``option=value``; returns the JSON."""
+    spaced = _json(capsys, [*prefix, option, value])
+    joined = _json(capsys, [*prefix, f"{option}={value}"])
+    strip = lambda out: {k: v for k, v in out.items() if k not in _TIMINGS}  # noqa: E731
+    assert strip(spaced) == strip(joined)
+    return spaced
+
+
+def test_posture_negative_pose(capsys):
+    out = _json(capsys, ["posture", "--terrain", "flat", "--x", "-2.5e-3", "--y", "-1",
+                         "--heading-deg", "-30", "--json"])
+    assert out["x"] == -2.5e-3 and out["y"] == -1.0
+    assert out["heading"] == pytest.approx(math.radians(-30))
+
+
+_FORCES = ["forces", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--json"]
+_FAC = ["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--grid", "10", "--json"]
+
+
+@pytest.mark.parametrize(
+    ("prefix", "option", "value", "dest", "parsed"),
+    [
+        (_FORCES, "--x", "-2.5e-3", "x", -2.5e-3),
+        (_FORCES, "--y", "-1", "y", -1.0),
+        (_FORCES, "--heading-deg", "-30", "heading_deg", -30.0),
+        (_FORCES, "--v", "-0.5", "v", -0.5),
+        (_FORCES, "--heading-rate", "-.2", "heading_rate", -0.2),
+        (_FORCES, "--arm-deg", "-10,20", "arm_deg", [-10.0, 20.0]),
+        (_FORCES, "--arm-rate", "-0.1,0.2", "arm_rate", [-0.1, 0.2]),
+        (_FORCES, "--vdot", "-1.5", "vdot", -1.5),
+        (_FORCES, "--heading-accel", "-2E-1", "heading_accel", -0.2),
+        (_FORCES, "--arm-accel", "-1,-2", "arm_accel", [-1.0, -2.0]),
+        (_FAC, "--x", "-1", "x", -1.0),
+        (_FAC, "--y", "-0.75", "y", -0.75),
+        (_FAC, "--heading-deg", "-45", "heading_deg", -45.0),
+        (_FAC, "--v", "-1", "v", -1.0),
+        (_FAC, "--heading-rate", "-0.3", "heading_rate", -0.3),
+        (_FAC, "--arm-deg", "-20,30", "arm_deg", [-20.0, 30.0]),
+        (_FAC, "--arm-rate", "-0.5,0", "arm_rate", [-0.5, 0.0]),
+    ],
+)
+def test_negative_values_of_state_options(capsys, prefix, option, value, dest, parsed):
+    assert _parsed([*prefix, option, value])[dest] == pytest.approx(parsed)
+    out = _same_as_with_equals(capsys, prefix, option, value)
+    if option == "--arm-accel":
+        assert out["control"] == [0.0, 0.0, -1.0, -2.0]
+    if option == "--vdot":
+        assert out["control"][0] == -1.5
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["forces", "--no-arm", "--rho", "-1"], "rho must be"),
+        (["forces", "--no-arm", "--rcond", "-1e-3"], "rcond must be"),
+        (["forces", "--no-arm", "--x", "-inf"], "--x must be finite"),
+        (["fac", "--grid", "-5"], "--grid must be >= 2"),
+        (["plan", "--terrain", "flat", "--start", "-2,-2", "--goal", "1,1", "--out", "r.npz"],
+         "--start must be 3 comma-separated"),
+        (["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "-1,-1,-1", "--out",
+          "r.npz"], "--goal must be 2 comma-separated"),
+        (["plan", "--scenario", "paper_base_1", "--max-steps", "-1", "--out", "r.npz"],
+         "max_steps is out of range: -1"),
+        (["plan", "--scenario", "paper_base_1", "--candidates", "-3", "--out", "r.npz"],
+         "candidates is out of range: -3"),
+        (["plan", "--scenario", "paper_base_1", "--dt", "-0.1", "--out", "r.npz"],
+         "dt is out of range: -0.1"),
+        (["plan", "--scenario", "paper_base_1", "--seed", "-1", "--out", "r.npz"],
+         "seed is out of range: -1"),
+        (["compare", "--scenario", "paper_base_1", "--start", "-1,-1", "--out", "d"],
+         "--start must be 3 comma-separated"),
+        (["compare-locked", "--scenario", "paper_base_1", "--goal", "-1", "--out", "d"],
+         "--goal must be 2 comma-separated"),
+        (["retime", "run.npz", "--out", "re.npz", "--margin-normal", "-1"],
+         "--margin-normal must be finite and >= 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--friction-scale", "-0.5"],
+         "--friction-scale must be finite and > 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--max-speed", "-1"],
+         "--max-speed must be finite and > 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--max-heading-rate", "-1"],
+         "--max-heading-rate must be finite and > 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--max-vdot", "-2.5e-3"],
+         "--max-vdot must be finite and > 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--grid", "-5"], "--grid must be >= 3"),
+        (["retime", "run.npz", "--out", "re.npz", "--start", "-1"],
+         "path speed must be finite and >= 0"),
+        (["retime", "run.npz", "--out", "re.npz", "--end", "-2.5"],
+         "path speed must be finite and >= 0"),
+        (["view", "run.npz", "--fps", "-5"], "--fps must be a positive number"),
+        (["view", "run.npz", "--resolution", "-0.1"], "--resolution must be a positive number"),
+    ],
+)
+def test_negative_values_reach_the_options_own_check(capsys, tmp_path, monkeypatch, argv,
+                                                     message):
+    """Out-of-range negatives get the option's message, not argparse's 'expected one argument'."""
+    monkeypatch.chdir(tmp_path)
+    assert _exit_code(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "expected one argument" not in err
+    assert len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["plan", "compare", "compare-locked"])
+def test_negative_start_goal_and_settings_parse(command):
+    argv = [command, "--terrain", "flat", "--start", "-2,-2,45", "--goal", "-1,-1.5", "--dt",
+            "0.2", "--seed", "3", "--out", "x"]
+    parsed = _parsed(argv)
+    assert parsed["start"] == (-2.0, -2.0, 45.0) and parsed["goal"] == (-1.0, -1.5)
+    assert parsed["dt"] == 0.2 and parsed["seed"] == 3
+
+
+def test_plan_from_a_negative_start_end_to_end(capsys, tmp_path, monkeypatch):
+    from mm_fac.trajectory import Trajectory
+
+    monkeypatch.chdir(tmp_path)
+    out = _json(capsys, ["plan", "--terrain", "flat", "--start", "-2,-2,45", "--goal", "1,1",
+                         "--arm", "none", "--out", "run.npz", "--json"])
+    assert out["status"] == "reached" and out["out"] == "run.npz"
+    run = Trajectory.load(tmp_path / "run.npz")
+    assert (run.x[0], run.y[0]) == (-2.0, -2.0)
+    assert run.heading[0] == pytest.approx(math.radians(45))
+    assert math.hypot(run.x[-1] - 1, run.y[-1] - 1) < 0.5
+
+
+def test_join_negative_values_rules():
+    from mm_fac.cli import join_negative_values
+
+    values, flags = {"--start", "--x", "--heading-deg", "--heading-rate"}, {"--json"}
+    join = lambda args: join_negative_values(args, values, flags)  # noqa: E731
+    assert join(["--start", "-2,-2,45"]) == ["--start=-2,-2,45"]
+    assert join(["--x", "-2.5e-3", "--json"]) == ["--x=-2.5e-3", "--json"]
+    assert join(["--x", "-inf"]) == ["--x=-inf"]
+    assert join(["--start=-2,1,0"]) == ["--start=-2,1,0"]
+    assert join(["--json", "-2"]) == ["--json", "-2"]  # a flag takes no value
+    assert join(["--x", "-y"]) == ["--x", "-y"]  # not a number: an option
+    assert join(["--x", "--", "--x", "-1"]) == ["--x", "--", "--x", "-1"]  # nothing after --
+    assert join(["--heading-d", "-30"]) == ["--heading-d=-30"]  # unambiguous prefix
+    assert join(["--heading", "-30"]) == ["--heading", "-30"]  # ambiguous: argparse says so
+    assert join_negative_values(["--heading-d", "-30"], values, flags, abbrev=False) == [
+        "--heading-d", "-30"]
