@@ -1,7 +1,8 @@
 """The ``mm-fac`` command line: thin layers over the public Python API.
 
 Every command prints a readable summary, or with ``--json`` one JSON object whose keys are
-documented in the README. Bad input gives a one-line error and exit code 2.
+documented in the README. Bad input gives a one-line error and exit code 2 (so does an FAC
+grid beyond the counter's budget, before any work).
 """
 
 from __future__ import annotations
@@ -266,17 +267,81 @@ def _cmd_forces(args: argparse.Namespace) -> int:
     return 0
 
 
+def _arm_joint_count(arm: str) -> int | None:
+    """Joints of ``arm`` from its kinematic model alone (no meshes; None if unknown).
+
+    Loading a robot builds its visual geometry too (about 1 s for the example-robot-data
+    arms); the grid's dimension is needed earlier, to refuse an oversized count at once.
+    """
+    try:
+        import pinocchio as pin
+
+        from mm_fac import robot as robot_module
+
+        path, locked, _ = robot_module._resolve_arm(arm)
+        model = pin.buildModelFromUrdf(str(path))
+        joints = [model.joints[i] for i in range(1, model.njoints)]
+        if any(j.nq != 1 or j.nv != 1 for j in joints):
+            return None  # load_robot reports it
+        return len(joints) - sum(1 for name in locked if model.existJointName(name))
+    except Exception:  # any problem: load_robot reports it, the budget is checked after
+        return None
+
+
+def _largest_grid(dimensions: int, method: str) -> int | None:
+    """Largest ``--grid`` whose ``dimensions``-axis count is within budget (None: none)."""
+    from mm_fac import fac
+
+    def fits(n: int) -> bool:
+        return fac.count_work((n,) * dimensions, method) <= fac.COUNT_LIMITS[method]
+
+    if not fits(2):
+        return None
+    lo, hi = 2, 4
+    while fits(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return lo
+
+
+def check_fac_budget(points: tuple[int, ...], method: str) -> None:
+    """:func:`mm_fac.fac.check_count_budget`, the error naming the options that fit."""
+    from mm_fac import fac
+    from mm_fac.errors import GridTooLargeError
+
+    try:
+        fac.check_count_budget(points, method)
+    except GridTooLargeError as error:
+        largest = _largest_grid(len(points), method)
+        advice = [f"use --grid {largest} or less"] if largest else []
+        if len(points) > 2:
+            advice.append("--arm-mode locked (2 axes)")
+        if method == "brute" and fac.count_work(points, "fast") <= fac.COUNT_LIMITS["fast"]:
+            advice.append("--method fast")
+        raise GridTooLargeError(error.points, error.work, error.limit, method,
+                                hint=", or ".join(advice)) from None
+
+
 def _cmd_fac(args: argparse.Namespace) -> int:
     import time
+
+    from mm_fac.errors import InputError
+
+    if args.grid < 2:
+        raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    arm = None if args.no_arm else args.arm
+    joints = 0 if arm in (None, "none") or args.arm_mode == "locked" else _arm_joint_count(arm)
+    if joints is not None:  # before loading the robot and building the map
+        check_fac_budget((args.grid,) * (2 + joints), args.method)
 
     from mm_fac import fac
     from mm_fac.measures import default_grid, flat_ground_fac
 
     robot, terrain, state, settings = resolve_state(args)
-    if args.grid < 2:
-        from mm_fac.errors import InputError
-
-        raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    grid_points = (args.grid,) * (2 + robot.n_arm if settings.arm_mode == "free" else 2)
+    check_fac_budget(grid_points, args.method)
     grid = default_grid(robot, settings.arm_mode, points=args.grid)
     start = time.perf_counter()
     smap = settings.map(robot, terrain, state)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 
 class MmFacError(Exception):
     """Root of every error mm_fac raises on purpose."""
@@ -33,3 +35,52 @@ class OutOfMapError(TerrainError):
 
 class PostureError(MmFacError):
     """The exact posture solve did not converge."""
+
+
+class GridTooLargeError(InputError):
+    """An exact count would take far longer than the counter's budget (see :mod:`mm_fac.fac`).
+
+    Attributes
+    ----------
+    points : tuple of int
+        Grid points per axis.
+    size : int
+        Total number of grid points, ``prod(points)``.
+    work : int
+        The counter's cost estimate for this grid (fast: columns to scan plus axis values;
+        brute: grid points).
+    limit : int
+        The largest ``work`` the counter accepts.
+    method : str
+        ``"fast"`` or ``"brute"``.
+    hint : str
+        What to do instead (appended to the message after ``"; "``), e.g. the CLI's options.
+    """
+
+    def __init__(self, points: tuple[int, ...], work: int, limit: int, method: str,
+                 hint: str = ""):
+        self.points = tuple(int(n) for n in points)
+        self.size = 1
+        for n in self.points:
+            self.size *= n
+        self.work, self.limit, self.method = int(work), int(limit), str(method)
+        uniform = len(set(self.points)) == 1
+        shape = (f"{self.points[0]} points per axis" if uniform
+                 else "x".join(map(str, self.points)) + " points")
+        unit = "columns to scan" if self.method == "fast" else "points to evaluate"
+        super().__init__(
+            f"grid too large for the {self.method} count: {shape} in {len(self.points)} "
+            f"dimensions = {_approx(self.size)} points ({_approx(self.work)} {unit}, limit "
+            f"{_approx(self.limit)})" + (f"; {hint}" if hint else "")
+        )
+
+
+def _approx(n: int) -> str:
+    """``n`` exactly below a million, else to 3 digits (``1e20``, ``1.05e8``), any size."""
+    if n < 10**6:
+        return str(n)
+    exponent = int(math.log10(n))
+    mantissa = f"{10 ** (math.log10(n) - exponent):.3g}"
+    if mantissa == "10":
+        mantissa, exponent = "1", exponent + 1
+    return f"{mantissa}e{exponent}"

@@ -13,6 +13,10 @@ with axis values ``(u_0, ..., u_{d-1})`` satisfies row ``k`` iff the float64 exp
 ``s = G[k, 0] * u_0; s = s + G[k, 1] * u_1; ...`` evaluated strictly left to right is
 ``<= h[k]``. :func:`count_brute` evaluates exactly that; :func:`count_fast` returns the same
 integer (see :mod:`mm_fac._count_kernels` for how) in a few milliseconds for ``100**4`` points.
+
+Budget: the exact counters refuse grids whose cost estimate (:func:`count_work`) exceeds
+:data:`COUNT_LIMITS` with :class:`~mm_fac.errors.GridTooLargeError`, before doing any work, so
+that e.g. a free 6-joint arm's ``100**8`` grid fails at once instead of running for days.
 """
 
 from __future__ import annotations
@@ -24,19 +28,64 @@ from typing import Literal
 import numpy as np
 
 from mm_fac._count_kernels import count_kernel
-from mm_fac.errors import InputError
+from mm_fac.errors import GridTooLargeError, InputError
 
 __all__ = [
+    "COUNT_LIMITS",
     "AccelerationGrid",
+    "check_count_budget",
     "count",
     "count_brute",
     "count_fast",
+    "count_work",
     "feasible_mask_2d",
     "sample_feasible",
 ]
 
 _BRUTE_CHUNK = 4_000_000  # grid points evaluated at once by count_brute
 _MAX_ABS = 1e150  # larger |G|, |h| could overflow the reference sums
+
+COUNT_LIMITS: dict[str, int] = {"fast": 10**8, "brute": 10**8}
+"""Largest :func:`count_work` each exact counter accepts (module-level, may be raised).
+
+``fast``: ``10**8`` columns, about 0.1-5 s here (1-40 ns per column, depending on how much
+the kernel can prune); the planners' ``100**4`` grid is ``10**6`` columns (2-6 ms), a free
+3-joint arm's ``100**5`` grid ``10**8``. ``brute``: ``10**8`` points, about 2 s for ``100**4``
+(12 rows)."""
+
+
+def count_work(points: tuple[int, ...] | list[int], method: str = "fast") -> int:
+    """Cost estimate of an exact count on a grid with ``points`` values per axis.
+
+    ``"fast"`` loops over every column, i.e. every combination of all axes but the last
+    (``prod(points[:-1])``; the last axis is solved in closed form per column), after packing
+    the axes (``len(points) * max(points)`` values). ``"brute"`` evaluates every grid point
+    (``prod(points)``). Only integers are multiplied: nothing is allocated.
+    """
+    pts = [int(n) for n in points]
+    if method == "fast":
+        columns = 1
+        for n in pts[:-1]:
+            columns *= n
+        return columns + len(pts) * max(pts, default=0)
+    if method == "brute":
+        size = 1
+        for n in pts:
+            size *= n
+        return size
+    raise InputError(f"method must be 'fast' or 'brute', got {method!r}")
+
+
+def check_count_budget(points: tuple[int, ...] | list[int], method: str = "fast") -> None:
+    """Raise :class:`~mm_fac.errors.GridTooLargeError` if the count would exceed its budget.
+
+    Compares :func:`count_work` with :data:`COUNT_LIMITS`; needs only the points per axis, so
+    callers can check before building the grid or the stability map.
+    """
+    work = count_work(points, method)
+    limit = COUNT_LIMITS[method]
+    if work > limit:
+        raise GridTooLargeError(tuple(points), work, limit, method)
 
 
 @dataclass(frozen=True)
@@ -244,8 +293,14 @@ def count_brute(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> int:  #
     -------
     int
         Number of feasible grid points (FAC).
+
+    Raises
+    ------
+    GridTooLargeError
+        If the grid exceeds the counter's budget (:func:`check_count_budget`).
     """
     g_arr, h_arr = _check(G, h, grid)
+    check_count_budget(grid.points, "brute")
     m = g_arr.shape[0]
     d = grid.ndim
     axes = grid.axes
@@ -313,8 +368,14 @@ def count_fast(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> int:  # 
     -------
     int
         Number of feasible grid points (FAC).
+
+    Raises
+    ------
+    GridTooLargeError
+        If the grid exceeds the counter's budget (:func:`check_count_budget`).
     """
     g_arr, h_arr = _check(G, h, grid)
+    check_count_budget(grid.points, "fast")
     if g_arr.shape[0] == 0:
         return grid.size
     return _run_kernel(g_arr, h_arr, grid, store=False)[0]
@@ -441,6 +502,7 @@ def sample_feasible(
     g_arr, h_arr = _check(G, h, grid)
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
         raise InputError(f"n must be an int >= 0, got {n!r}")
+    check_count_budget(grid.points, "fast")
     d = grid.ndim
     if g_arr.shape[0] == 0:
         g_arr = np.zeros((1, d))

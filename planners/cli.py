@@ -9,8 +9,7 @@ from typing import Any
 
 from mm_fac.cli import _finite_float, _print_json
 from mm_fac.errors import InputError
-from planners.compare import compare, compare_locked
-from planners.demo import DEMO_DIR, run_demo
+from planners.demo import DEMO_DIR
 from planners.metrics import METRICS
 from planners.runs import run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
@@ -121,6 +120,8 @@ def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: 
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from planners.compare import compare  # matplotlib: only when the command runs
+
     scenario = _scenario_from_args(args)
     result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
     _print_rows(result.rows, result.files, args.json, result.extras)
@@ -128,6 +129,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_locked(args: argparse.Namespace) -> int:
+    from planners.compare import compare_locked
+
     scenario = _scenario_from_args(args)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
@@ -137,6 +140,8 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from planners.demo import run_demo
+
     result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html)
     if args.json:
         _print_json({"rows": result.rows, "files": [str(f) for f in result.files],

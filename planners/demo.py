@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import pathlib
 import time
+from typing import TYPE_CHECKING
 
-from planners.compare import Comparison, compare
 from planners.scenario import Scenario, load_scenario
+
+if TYPE_CHECKING:  # planners.compare (matplotlib) is imported when the demo runs
+    from planners.compare import Comparison
 
 DEMO_SCENARIO = "paper_mobile_manipulator"
 DEMO_DIR = "mm-fac-demo"
@@ -25,6 +28,8 @@ def run_demo(out_dir: str | pathlib.Path = DEMO_DIR, quiet: bool = False,
 
     ``scenario`` defaults to the shipped ``paper_mobile_manipulator``.
     """
+    from planners.compare import compare
+
     began = time.perf_counter()
     scenario = scenario or load_scenario(DEMO_SCENARIO)
     out = pathlib.Path(out_dir)

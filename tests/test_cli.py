@@ -268,3 +268,63 @@ def test_join_negative_values_rules():
     assert join(["--heading", "-30"]) == ["--heading", "-30"]  # ambiguous: argparse says so
     assert join_negative_values(["--heading-d", "-30"], values, flags, abbrev=False) == [
         "--heading-d", "-30"]
+
+
+# -- budgets: oversized FAC grids are refused at once ----------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("argv", "shape"),
+    [
+        (["fac", "--terrain", "flat", "--grid", "100000", "--arm-deg", "0,0"],
+         "100000 points per axis in 4 dimensions = 1e20 points"),
+        (["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--x", "1", "--y", "1",
+          "--heading-deg", "30", "--arm", "z1", "--json"],
+         "100 points per axis in 8 dimensions = 1e16 points"),
+        (["fac", "--terrain", "flat", "--grid", "101", "--arm-deg", "0,0", "--method", "brute"],
+         "101 points per axis in 4 dimensions = 1.04e8 points"),
+    ],
+)
+def test_oversized_fac_grid_is_refused_before_any_work(capsys, tmp_path, monkeypatch, argv,
+                                                       shape):
+    import mm_fac.cli as cli
+
+    def no_robot(args):
+        raise AssertionError("the robot was loaded although the grid is known to be too big")
+
+    monkeypatch.setattr(cli, "resolve_state", no_robot)
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert captured.out == "" and len(err.splitlines()) == 1
+    assert err.startswith("mm-fac fac: error: grid too large for the ")
+    assert shape in err and "--grid" in err and "--arm-mode locked" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_fac_budget_error_names_the_largest_grid_that_fits(capsys):
+    from mm_fac import fac
+
+    assert main(["fac", "--terrain", "flat", "--grid", "1000", "--arm-deg", "0,0"]) == 2
+    err = capsys.readouterr().err
+    assert "use --grid 464 or less, or --arm-mode locked" in err
+    assert fac.count_work((464,) * 4) <= fac.COUNT_LIMITS["fast"] < fac.count_work((465,) * 4)
+    assert main(["fac", "--terrain", "flat", "--no-arm", "--grid", "20000", "--method",
+                 "brute"]) == 2
+    assert capsys.readouterr().err.strip().endswith("use --grid 10000 or less, or --method fast")
+
+
+def test_locked_arm_and_base_grids_pass_the_budget(capsys):
+    out = _json(capsys, ["fac", "--terrain", "flat", "--arm", "z1", "--arm-mode", "locked",
+                         "--grid", "20", "--json"])
+    assert out["grid_points"] == 400 and out["axes"] == ["vdot", "heading_accel"]
+
+
+def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
+    from mm_fac.cli import _arm_joint_count
+    from mm_fac.robot import load_robot
+
+    for arm in ("paper", "z1"):
+        assert _arm_joint_count(arm) == load_robot(arm).n_arm
+    assert _arm_joint_count("no_such_arm") is None

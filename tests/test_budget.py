@@ -1,0 +1,76 @@
+"""Budgets instead of hangs: exact counts refuse oversized grids at once, normal use fits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mm_fac import fac
+from mm_fac.errors import GridTooLargeError, InputError
+from mm_fac.fac import AccelerationGrid, count, count_brute, count_fast, sample_feasible
+from mm_fac.measures import Settings, default_grid, flat_ground_fac
+from mm_fac.robot import load_robot
+
+Z1_FREE = AccelerationGrid.with_arm(points=100, n_arm=6)  # a free 6-joint arm: 100**8 points
+ONE_ROW = (np.array([[1.0] + [0.0] * 7]), np.array([0.0]))
+
+
+def test_cost_model():
+    assert fac.count_work((100, 100, 100, 100), "fast") == 100**3 + 4 * 100
+    assert fac.count_work((100, 100), "fast") == 100 + 2 * 100
+    assert fac.count_work((7,), "fast") == 1 + 7
+    assert fac.count_work((100, 100, 100, 100), "brute") == 100**4
+    with pytest.raises(InputError, match="method"):
+        fac.count_work((3, 3), "magic")
+
+
+def test_planner_grids_are_within_budget():
+    """The planners' grids (100**2 base, 100**4 free 2-joint arm) and bench's brute 100**4."""
+    for points in ((100, 100), (100,) * 4):
+        fac.check_count_budget(points, "fast")
+        fac.check_count_budget(points, "brute")
+
+
+@pytest.mark.parametrize("counter", [count_fast, count_brute, count,
+                                     lambda G, h, grid: sample_feasible(G, h, grid, 10)])
+def test_oversized_grid_raises_before_counting(counter):
+    with pytest.raises(GridTooLargeError) as caught:
+        counter(*ONE_ROW, Z1_FREE)
+    error = caught.value
+    assert isinstance(error, InputError)
+    assert error.points == (100,) * 8 and error.size == 100**8
+    assert error.work > error.limit and error.method in ("fast", "brute")
+    message = str(error)
+    assert "100 points per axis in 8 dimensions = 1e16 points" in message
+    assert "\n" not in message
+
+
+def test_message_of_a_mixed_grid_and_a_hint():
+    error = GridTooLargeError((5, 10**9), 10**9 + 5, 10**8, "fast", hint="try fewer")
+    assert str(error) == ("grid too large for the fast count: 5x1000000000 points in 2 "
+                          "dimensions = 5e9 points (1e9 columns to scan, limit 1e8); try fewer")
+
+
+def test_limits_can_be_raised(monkeypatch):
+    grid = AccelerationGrid.with_arm(points=8, n_arm=2)
+    monkeypatch.setitem(fac.COUNT_LIMITS, "brute", 100)
+    with pytest.raises(GridTooLargeError, match="brute count"):
+        count_brute(np.zeros((1, 4)), np.ones(1), grid)
+    monkeypatch.setitem(fac.COUNT_LIMITS, "brute", 8**4)
+    assert count_brute(np.zeros((1, 4)), np.ones(1), grid) == 8**4
+
+
+def test_fast_path_still_counts_100_pow_4():
+    """vdot <= 0 on the default 4D grid: 50 of the 100 vdot values, times 100**3."""
+    G = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -1.0]])  # noqa: N806
+    grid = AccelerationGrid.with_arm()
+    assert grid.size == 100**4
+    assert count_fast(G, np.array([0.0, 20.0]), grid) == 50 * 100**3
+
+
+def test_flat_ground_normaliser_has_the_same_check():
+    robot = load_robot("paper")
+    huge = default_grid(robot, "free", points=100_000)
+    with pytest.raises(GridTooLargeError, match="100000 points per axis in 4 dimensions"):
+        flat_ground_fac(robot, huge, Settings())
+    assert flat_ground_fac(robot, default_grid(robot, "free"), Settings()) > 0
