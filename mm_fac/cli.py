@@ -2,7 +2,7 @@
 
 Every command prints a readable summary, or with ``--json`` one JSON object whose keys are
 documented in the README. Bad input gives a one-line error and exit code 2 (so does an FAC
-grid beyond the counter's budget, before any work).
+grid beyond the counter's budget, before any work); Ctrl-C gives one line and exit code 130.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from mm_fac.errors import MmFacError
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a Ctrl-C
 
 
 _UNSIGNED = r"(?:(?:\d+(?:\.\d*)?|\.\d+)(?:e[+-]?\d+)?|inf(?:inity)?|nan)"
@@ -430,13 +431,20 @@ def _register_extension(commands: Any, module: str) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mm-fac`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("mm-fac: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     try:
         return int(args.run(args))
     except MmFacError as error:
         print(f"mm-fac {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"mm-fac {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

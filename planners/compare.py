@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from mm_fac._files import write_text_atomic
 from mm_fac.robot import load_base
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz import plots
@@ -157,7 +158,7 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
                   if zero.size else "the base alone never loses feasibility along this "
                   f"trajectory; this is its least-FAC state (normalised FAC "
                   f"{base_only[k]:.3f})"))
-    (out / "table3.md").write_text(heading + "\n\n" + plots.table3_markdown(table) + "\n")
+    write_text_atomic(out / "table3.md", heading + "\n\n" + plots.table3_markdown(table) + "\n")
     plots.plot_table3(table, path=out / "table3.png")
     comparison.files.extend([out / "table3.md", out / "table3.png"])
     comparison.extras["table3"] = {
@@ -193,6 +194,6 @@ def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool 
 
 def _finish(comparison: Comparison, out: pathlib.Path) -> Comparison:
     extras_path = out / "extras.json"
-    extras_path.write_text(json.dumps(comparison.extras, indent=2, sort_keys=True) + "\n")
+    write_text_atomic(extras_path, json.dumps(comparison.extras, indent=2, sort_keys=True) + "\n")
     comparison.files.append(extras_path)
     return comparison

@@ -328,3 +328,15 @@ def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
     for arm in ("paper", "z1"):
         assert _arm_joint_count(arm) == load_robot(arm).n_arm
     assert _arm_joint_count("no_such_arm") is None
+
+
+def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
+    import mm_fac.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "resolve_state", interrupted)
+    assert main(["fac", "--terrain", "flat", "--no-arm"]) == 130
+    captured = capsys.readouterr()
+    assert captured.err == "mm-fac fac: interrupted\n" and captured.out == ""

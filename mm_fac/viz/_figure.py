@@ -10,6 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from mm_fac._files import atomic_open
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
 
@@ -28,11 +29,10 @@ def _figure(width: float, height: float) -> Figure:
 
 
 def _finish(fig: Figure, path: PathLike | None) -> Figure:
-    """Save ``fig`` as a PNG at ``path`` (parent folders created) if given; return it."""
+    """Save ``fig`` as a PNG at ``path`` (parent folders created, atomically) if given."""
     if path is not None:
-        target = pathlib.Path(path)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(target, dpi=DPI, format="png")
+        with atomic_open(pathlib.Path(path), "wb") as stream:
+            fig.savefig(stream, dpi=DPI, format="png")
     return fig
 
 

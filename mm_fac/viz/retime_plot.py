@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mm_fac._files import atomic_open  # noqa: E402
 from mm_fac.timescaling import X_MAX, RetimeResult, max_velocity_curve  # noqa: E402
 
 
@@ -61,7 +62,7 @@ def plot_retime(result: RetimeResult, path: str | os.PathLike[str]) -> pathlib.P
     bottom.legend(loc="best", fontsize=8)
     fig.tight_layout()
     target = pathlib.Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(target, dpi=110)
+    with atomic_open(target, "wb") as stream:
+        fig.savefig(stream, dpi=110, format=target.suffix[1:].lower() or "png")
     plt.close(fig)
     return target

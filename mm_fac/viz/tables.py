@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from mm_fac._files import atomic_open, write_text_atomic
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz._figure import PathLike, _check_rho, _check_trajectory, _figure, _finish, _zero_line
@@ -179,8 +180,8 @@ def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: Pat
     lines = ["| " + " | ".join(_markdown_cell(c) for c in columns) + " |",
              "| " + " | ".join("---" for _ in columns) + " |"]
     lines += ["| " + " | ".join(_markdown_cell(v) for v in values) + " |" for values in table]
-    md.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    with csv_target.open("w", newline="", encoding="utf-8") as stream:
+    write_text_atomic(md, "\n".join(lines) + "\n")
+    with atomic_open(csv_target, "w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(columns)
         writer.writerows([["" if v is None else repr(v) if isinstance(v, float) else v
