@@ -1,7 +1,8 @@
 """The ``mm-fac`` command line: thin layers over the public Python API.
 
 Every command prints a readable summary, or with ``--json`` one JSON object whose keys are
-documented in the README. Bad input gives a one-line error and exit code 2.
+documented in the README. Bad input gives a one-line error and exit code 2 (so does an FAC
+grid beyond the counter's budget, before any work); Ctrl-C gives one line and exit code 130.
 """
 
 from __future__ import annotations
@@ -9,8 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any, NoReturn
 
 import numpy as np
@@ -18,14 +20,77 @@ import numpy as np
 from mm_fac.errors import MmFacError
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a Ctrl-C
+
+
+_UNSIGNED = r"(?:(?:\d+(?:\.\d*)?|\.\d+)(?:e[+-]?\d+)?|inf(?:inity)?|nan)"
+_NEGATIVE_VALUE = re.compile(rf"-{_UNSIGNED}\s*(?:,(?:\s*[+-]?{_UNSIGNED}\s*)?)*",
+                             re.IGNORECASE)
+"""A negative number or a comma list of numbers starting with one: ``-2``, ``-2.5e-3``,
+``-2,-2,45``, ``-inf`` (the option's own type then says what is wrong with it, if anything)."""
+
+
+def join_negative_values(args: Sequence[str], value_options: Collection[str],
+                         flag_options: Collection[str] = (), abbrev: bool = True) -> list[str]:
+    """``--opt -2,-2,45`` -> ``--opt=-2,-2,45`` for the options in ``value_options``.
+
+    argparse takes a token starting with ``-`` that is not a plain negative number for an
+    option, so ``--start -2,-2,45`` or ``--x -2.5e-3`` would fail with "expected one
+    argument". A long option of ``value_options`` (or, with ``abbrev``, an unambiguous prefix of
+    one, as argparse accepts; ``flag_options`` are the options taking no value), written without
+    ``=`` and followed by a token matching :data:`_NEGATIVE_VALUE`, is joined to it with ``=``.
+    Everything else, and everything after ``--``, is left alone.
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        token = args[i]
+        if token == "--":
+            out.extend(args[i:])
+            break
+        if (token.startswith("--") and "=" not in token and i + 1 < len(args)
+                and _takes_value(token, value_options, flag_options, abbrev)
+                and _NEGATIVE_VALUE.fullmatch(args[i + 1])):
+            out.append(f"{token}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(token)
+        i += 1
+    return out
+
+
+def _takes_value(token: str, value_options: Collection[str], flag_options: Collection[str],
+                 abbrev: bool) -> bool:
+    if token in value_options or token in flag_options or not abbrev:
+        return token in value_options
+    matches = [o for o in (*value_options, *flag_options) if o.startswith(token)]
+    return len(matches) == 1 and matches[0] in value_options
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr and exit code 2."""
+    """An argument parser whose errors are one line on stderr and exit code 2.
+
+    Option values may be negative numbers or comma lists starting with one, written as
+    ``--start -2,-2,45`` as well as ``--start=-2,-2,45`` (see :func:`join_negative_values`).
+    """
 
     def error(self, message: str) -> NoReturn:
         """Print ``message`` as one line and exit with :data:`EXIT_BAD_INPUT`."""
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+    def parse_known_args(self, args: Sequence[str] | None = None,
+                         namespace: argparse.Namespace | None = None
+                         ) -> tuple[argparse.Namespace, list[str]]:
+        """:meth:`argparse.ArgumentParser.parse_known_args`, negative option values joined."""
+        if args is None:
+            args = sys.argv[1:]
+        value_options, flag_options = set(), set()
+        for action in self._actions:
+            names = {o for o in action.option_strings if o.startswith("--")}
+            (value_options if action.nargs in (None, "?", 1) else flag_options).update(names)
+        args = join_negative_values(list(args), value_options, flag_options,
+                                    abbrev=self.allow_abbrev)
+        return super().parse_known_args(args, namespace)
 
 
 def finite_float(name: str) -> Callable[[str], float]:
@@ -215,18 +280,81 @@ def _cmd_forces(args: argparse.Namespace) -> int:
     return 0
 
 
+def arm_joint_count(arm: str) -> int | None:
+    """Joints of ``arm`` from its kinematic model alone (no meshes; None if unknown).
+
+    Loading a robot builds its visual geometry too (about 1 s for the example-robot-data
+    arms); the grid's dimension is needed earlier, to refuse an oversized count at once.
+    """
+    try:
+        import pinocchio as pin
+
+        from mm_fac import robot as robot_module
+
+        path, locked, _ = robot_module._resolve_arm(arm)
+        model = pin.buildModelFromUrdf(str(path))
+        joints = [model.joints[i] for i in range(1, model.njoints)]
+        if any(j.nq != 1 or j.nv != 1 for j in joints):
+            return None  # load_robot reports it
+        return len(joints) - sum(1 for name in locked if model.existJointName(name))
+    except Exception:  # any problem: load_robot reports it, the budget is checked after
+        return None
+
+
+def _largest_grid(dimensions: int, method: str) -> int | None:
+    """Largest ``--grid`` whose ``dimensions``-axis count is within budget (None: none)."""
+    from mm_fac import fac
+
+    def fits(n: int) -> bool:
+        return fac.count_work((n,) * dimensions, method) <= fac.COUNT_LIMITS[method]
+
+    if not fits(2):
+        return None
+    lo, hi = 2, 4
+    while fits(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return lo
+
+
+def check_fac_budget(points: tuple[int, ...], method: str) -> None:
+    """:func:`mm_fac.fac.check_count_budget`, the error naming the options that fit."""
+    from mm_fac import fac
+    from mm_fac.errors import GridTooLargeError
+
+    try:
+        fac.check_count_budget(points, method)
+    except GridTooLargeError as error:
+        largest = _largest_grid(len(points), method)
+        advice = [f"use --grid {largest} or less"] if largest else []
+        if len(points) > 2:
+            advice.append("--arm-mode locked (2 axes)")
+        if method == "brute" and fac.count_work(points, "fast") <= fac.COUNT_LIMITS["fast"]:
+            advice.append("--method fast")
+        raise GridTooLargeError(error.points, error.work, error.limit, method,
+                                hint=", or ".join(advice)) from None
+
+
 def _cmd_fac(args: argparse.Namespace) -> int:
     import time
+
+    from mm_fac.errors import InputError
+
+    if args.grid < 2:
+        raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    arm = None if args.no_arm else args.arm
+    joints = 0 if arm in (None, "none") or args.arm_mode == "locked" else arm_joint_count(arm)
+    if joints is not None:  # before loading the robot and building the map
+        check_fac_budget((args.grid,) * (2 + joints), args.method)
 
     from mm_fac import fac
     from mm_fac.measures import default_grid, flat_ground_fac
     from mm_fac.stability import stability_map
 
     robot, terrain, state, contact = resolve_state(args)
-    if args.grid < 2:
-        from mm_fac.errors import InputError
-
-        raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    check_fac_budget((args.grid,) * (2 + robot.n_arm), args.method)
     grid = default_grid(robot, points=args.grid)
     start = time.perf_counter()
     smap = stability_map(robot, terrain, state, contact)
@@ -317,13 +445,20 @@ def main(argv: Sequence[str] | None = None,
 
     ``extensions`` add sub-commands (see :func:`build_parser`).
     """
-    parser = build_parser(extensions)
-    args = parser.parse_args(argv)
+    try:
+        parser = build_parser(extensions)
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("mm-fac: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     try:
         return int(args.run(args))
     except MmFacError as error:
         print(f"mm-fac {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"mm-fac {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":
