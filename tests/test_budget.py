@@ -8,7 +8,7 @@ import pytest
 from mm_fac import fac
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.fac import AccelerationGrid, count, count_brute, count_fast, sample_feasible
-from mm_fac.measures import Settings, default_grid, flat_ground_fac
+from mm_fac.measures import default_grid, flat_ground_fac
 from mm_fac.robot import load_robot
 
 Z1_FREE = AccelerationGrid.with_arm(points=100, n_arm=6)  # a free 6-joint arm: 100**8 points
@@ -70,7 +70,7 @@ def test_fast_path_still_counts_100_pow_4():
 
 def test_flat_ground_normaliser_has_the_same_check():
     robot = load_robot("paper")
-    huge = default_grid(robot, "free", points=100_000)
+    huge = default_grid(robot, points=100_000)
     with pytest.raises(GridTooLargeError, match="100000 points per axis in 4 dimensions"):
-        flat_ground_fac(robot, huge, Settings())
-    assert flat_ground_fac(robot, default_grid(robot, "free"), Settings()) > 0
+        flat_ground_fac(robot, huge)
+    assert flat_ground_fac(robot, default_grid(robot)) > 0
