@@ -23,7 +23,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import RectBivariateSpline
 
 from mm_fac.errors import OutOfMapError, TerrainError
 
@@ -319,6 +318,8 @@ class ElevationMap(Terrain):
             float(self._ys[-1]),
         )
         # First spline variable is y (rows), second is x (columns).
+        from scipy.interpolate import RectBivariateSpline  # only elevation maps need scipy
+
         self._spline = RectBivariateSpline(
             self._ys, self._xs, h, kx=self.DEGREE, ky=self.DEGREE, s=0
         )

@@ -11,13 +11,34 @@ One import gives what a script needs::
     held = planners.plan(robot.locked([0.0, 0.8]), terrain, mf.State(-5, -4, 0.5), goal=(5, 4))
 """
 
-from planners.compare import Comparison, compare, compare_locked
-from planners.demo import run_demo
-from planners.incremental import STATUSES, PlannerConfig, limit_rows, plan
-from planners.metrics import METRICS, get_metric
-from planners.runs import fac_along, robot_and_start, run_plan, summary
-from planners.scenario import Scenario, list_scenarios, load_scenario
-from planners.sweep import sweep
+import importlib
+from typing import Any
+
+_HOMES = {
+    "Comparison": "compare", "compare": "compare", "compare_locked": "compare",
+    "run_demo": "demo",
+    "STATUSES": "incremental", "PlannerConfig": "incremental", "limit_rows": "incremental",
+    "plan": "incremental",
+    "METRICS": "metrics", "get_metric": "metrics",
+    "fac_along": "runs", "robot_and_start": "runs", "run_plan": "runs", "summary": "runs",
+    "Scenario": "scenario", "list_scenarios": "scenario", "load_scenario": "scenario",
+    "sweep": "sweep",
+}
+"""Where each name of the flat API lives; imported on first use, so that the ``mm-fac``
+console script does not load matplotlib for a command that plots nothing."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        value = getattr(importlib.import_module(f"planners.{_HOMES[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'planners' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOMES))
+
 
 __all__ = [
     "METRICS",
