@@ -280,27 +280,6 @@ def _cmd_forces(args: argparse.Namespace) -> int:
     return 0
 
 
-def arm_joint_count(arm: str) -> int | None:
-    """Joints of ``arm`` from its kinematic model alone (no meshes; None if unknown).
-
-    Loading a robot builds its visual geometry too (about 1 s for the example-robot-data
-    arms); the grid's dimension is needed earlier, to refuse an oversized count at once.
-    """
-    try:
-        import pinocchio as pin
-
-        from mm_fac import robot as robot_module
-
-        path, locked, _ = robot_module._resolve_arm(arm)
-        model = pin.buildModelFromUrdf(str(path))
-        joints = [model.joints[i] for i in range(1, model.njoints)]
-        if any(j.nq != 1 or j.nv != 1 for j in joints):
-            return None  # load_robot reports it
-        return len(joints) - sum(1 for name in locked if model.existJointName(name))
-    except Exception:  # any problem: load_robot reports it, the budget is checked after
-        return None
-
-
 def _largest_grid(dimensions: int, method: str) -> int | None:
     """Largest ``--grid`` whose ``dimensions``-axis count is within budget (None: none)."""
     from mm_fac import fac
@@ -344,8 +323,10 @@ def _cmd_fac(args: argparse.Namespace) -> int:
 
     if args.grid < 2:
         raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    from mm_fac.robot import arm_joint_count
+
     arm = None if args.no_arm else args.arm
-    joints = 0 if arm in (None, "none") or args.arm_mode == "locked" else arm_joint_count(arm)
+    joints = 0 if args.arm_mode == "locked" else arm_joint_count(arm)
     if joints is not None:  # before loading the robot and building the map
         check_fac_budget((args.grid,) * (2 + joints), args.method)
 

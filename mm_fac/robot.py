@@ -33,6 +33,7 @@ from mm_fac.errors import InputError, RobotModelError
 
 __all__ = [
     "ARM_NAMES",
+    "arm_joint_count",
     "RobotSpec",
     "WHEEL_CONTACT_FRAMES",
     "WHEEL_NAMES",
@@ -512,6 +513,26 @@ def _resolve_arm(arm: str) -> tuple[pathlib.Path, tuple[str, ...], list[str]]:
         f"unknown arm {arm!r}; valid names: {list(ARM_NAMES)}, None/'none' for no arm, "
         "or a path to an arm URDF"
     )
+
+
+def arm_joint_count(arm: str | None) -> int | None:
+    """Movable joints :func:`load_robot` would give ``arm``, from its kinematics alone.
+
+    Loading a robot builds its visual geometry too (about 1 s for the example-robot-data arms);
+    this reads only the URDF's joints, so a caller can size a grid before loading. ``None``
+    if the arm cannot be resolved or has a joint :func:`load_robot` refuses (it says why).
+    """
+    if arm is None or arm == "none":
+        return 0
+    try:
+        path, locked, _ = _resolve_arm(arm)
+        model = pin.buildModelFromUrdf(str(path))
+    except (RobotModelError, RuntimeError, ValueError, OSError):
+        return None
+    joints = [model.joints[i] for i in range(1, model.njoints)]
+    if any(j.nq != 1 or j.nv != 1 for j in joints):
+        return None
+    return len(joints) - sum(1 for name in locked if model.existJointName(name))
 
 
 def load_robot(

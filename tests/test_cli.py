@@ -349,8 +349,7 @@ def test_locked_arm_and_base_grids_pass_the_budget(capsys):
 
 
 def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
-    from mm_fac.cli import arm_joint_count
-    from mm_fac.robot import load_robot
+    from mm_fac.robot import arm_joint_count, load_robot
 
     for arm in ("paper", "z1"):
         assert arm_joint_count(arm) == load_robot(arm).n_arm

@@ -50,6 +50,25 @@ def test_no_private_name_crosses_a_module(path):
             assert not private, f"{_module_name(path)} imports {private} from {node.module}"
 
 
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_private_attribute_of_another_module(path):
+    """``module._name`` of an imported project module: a private name by another road."""
+    tree = _tree(path)
+    modules = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            modules |= {(a.asname or a.name).split(".")[0] for a in node.names
+                        if a.name.split(".")[0] in ("mm_fac", "planners")}
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in (
+                "mm_fac", "planners"):
+            modules |= {a.asname or a.name for a in node.names}
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in modules and node.attr.startswith("_")
+                and not node.attr.startswith("__")):
+            raise AssertionError(f"{_module_name(path)} uses {node.value.id}.{node.attr}")
+
+
 def test_flat_api_has_what_a_script_needs():
     import mm_fac as mf
     import planners
@@ -83,3 +102,10 @@ def test_console_script_lives_in_planners():
     with pytest.raises(SystemExit) as exit_info:
         main(["plan", "--help"])
     assert exit_info.value.code == 0
+
+
+def test_the_checker_sees_a_private_attribute(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("from mm_fac import robot as r\nr._resolve_arm('paper')\n")
+    with pytest.raises(AssertionError, match="r._resolve_arm"):
+        test_no_private_attribute_of_another_module(bad)
