@@ -66,7 +66,7 @@ def test_no_private_attribute_of_another_module(path):
         if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
                 and node.value.id in modules and node.attr.startswith("_")
                 and not node.attr.startswith("__")):
-            raise AssertionError(f"{_module_name(path)} uses {node.value.id}.{node.attr}")
+            raise AssertionError(f"{path.name} uses {node.value.id}.{node.attr}")
 
 
 def test_flat_api_has_what_a_script_needs():
