@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac._files import write_text_atomic
+from mm_fac.files import write_text_atomic
 from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
 from mm_fac.trajectory import Trajectory

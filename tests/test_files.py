@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from mm_fac._files import atomic_open, write_text_atomic
+from mm_fac.files import atomic_open, write_text_atomic
 
 
 def test_atomic_open_replaces_only_when_done(tmp_path):

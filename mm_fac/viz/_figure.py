@@ -10,7 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from mm_fac._files import atomic_open
+from mm_fac.files import atomic_open
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
 

@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mm_fac._files import atomic_open  # noqa: E402
+from mm_fac.files import atomic_open  # noqa: E402
 from mm_fac.timescaling import X_MAX, RetimeResult, max_velocity_curve  # noqa: E402
 
 
