@@ -10,8 +10,8 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from mm_fac.files import atomic_open
 from mm_fac.errors import InputError
+from mm_fac.files import atomic_open
 from mm_fac.trajectory import Trajectory
 
 DPI = 120

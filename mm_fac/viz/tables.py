@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from mm_fac.files import atomic_open, write_text_atomic
 from mm_fac.errors import InputError
+from mm_fac.files import atomic_open, write_text_atomic
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz._figure import PathLike, check_rho, check_trajectory, finish, new_figure, zero_line
 
