@@ -57,12 +57,13 @@ class ContactModel:
 
     def __post_init__(self) -> None:
         _check_model(self.name)
-        if isinstance(self.rho, bool) or not (np.isfinite(self.rho) and self.rho >= 0):
+        rho, rcond = _number("rho", self.rho), _number("rcond", self.rcond)
+        if not (np.isfinite(rho) and rho >= 0):
             raise InputError(f"rho must be a finite number >= 0, got {self.rho!r}")
-        if not (np.isfinite(self.rcond) and 0 <= self.rcond < 1):
+        if not (np.isfinite(rcond) and 0 <= rcond < 1):
             raise InputError(f"rcond must be in [0, 1), got {self.rcond!r}")
-        object.__setattr__(self, "rho", float(self.rho))
-        object.__setattr__(self, "rcond", float(self.rcond))
+        object.__setattr__(self, "rho", rho)
+        object.__setattr__(self, "rcond", rcond)
 
     @property
     def n_forces(self) -> int:
@@ -87,6 +88,15 @@ class ContactModel:
         name = data.get("name", data.get("contact_model", "paper"))
         return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
                    float(data.get("rcond", DEFAULT_RCOND)))
+
+
+def _number(name: str, value: object) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
 
 
 def as_contact_model(contact: ContactModel | str | None) -> ContactModel:

@@ -41,7 +41,7 @@ def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") 
 
 def _flat_reference(robot: Robot, grid: AccelerationGrid, contact: ContactModel
                     ) -> tuple[int, float]:
-    return _flat_reference_of(robot.at_home, grid, contact)
+    return _flat_reference_of(robot.reference_robot, grid, contact)
 
 
 @lru_cache(maxsize=64)

@@ -79,35 +79,47 @@ class RobotSpec:
     Attributes
     ----------
     arm : str or None
-        The ``arm`` of :func:`load_robot` (``"paper"``, an example-robot-data name, a URDF path)
-        or ``None`` for the base alone.
+        The ``arm`` of :func:`load_robot` (``"paper"``, an example-robot-data name, or an
+        absolute URDF path) or ``None`` for the base alone.
     base : str or None
-        Base URDF path, ``None`` for the shipped ``paper_base.urdf``.
+        Absolute base URDF path, ``None`` for the shipped ``paper_base.urdf``.
     held : tuple of float or None
         Arm joint angles [rad] the arm is locked at (:meth:`Robot.locked`), ``None`` if free.
+    mount_frame : str or None
+        Base frame the arm is mounted at (``None``: a base loaded without one).
     """
 
     arm: str | None = None
     base: str | None = None
     held: tuple[float, ...] | None = None
+    mount_frame: str | None = "arm_mount"
 
     def load(self) -> Robot:
         """Build the robot this spec describes."""
-        robot = load_robot(self.arm, self.base)
+        if self.arm is None:
+            return load_base(self.base, mount_frame=self.mount_frame)
+        robot = load_robot(self.arm, self.base, mount_frame=self.mount_frame or "arm_mount")
         return robot if self.held is None else robot.locked(self.held)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {"arm": self.arm, "base": self.base,
-                "held": None if self.held is None else list(self.held)}
+                "held": None if self.held is None else list(self.held),
+                "mount_frame": self.mount_frame}
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> RobotSpec:
         """Inverse of :meth:`as_dict`."""
         arm, base, held = data.get("arm"), data.get("base"), data.get("held")
+        mount = data.get("mount_frame", "arm_mount")
         return cls(None if arm in (None, "none") else str(arm),
                    None if base is None else str(base),
-                   None if held is None else tuple(float(a) for a in held))  # type: ignore[union-attr]
+                   None if held is None else tuple(float(a) for a in held),  # type: ignore[union-attr]
+                   None if mount is None else str(mount))
+
+
+def _absolute(path: str | pathlib.Path | None) -> str | None:
+    return None if path is None else str(pathlib.Path(path).resolve())
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,10 +265,10 @@ class Robot:
             return self
         base = load_base(self.urdf_paths[0], mount_frame=None)
         return dataclasses.replace(base, arm_mount=self.arm_mount, spec=RobotSpec(
-            None, self.spec.base))
+            None, self.spec.base, mount_frame=None))
 
     @functools.cached_property
-    def at_home(self) -> Robot:
+    def reference_robot(self) -> Robot:
         """The robot whose flat-ground FAC normalises this one's: a locked arm held at home.
 
         A free arm or a base is its own reference (its state sets the arm at
@@ -278,13 +290,21 @@ class Robot:
         Raises
         ------
         InputError
-            No free arm to lock, or ``arm_angles`` of the wrong length or not finite.
+            No free arm to lock, or ``arm_angles`` of the wrong length, not finite, or outside
+            the joint position limits.
         """
         if not self.has_arm:
             what = "is locked already" if self.is_locked else "has no arm"
             raise InputError(f"robot {self.name!r} {what}; lock a robot with a free arm")
+        if arm_angles is None:
+            raise InputError(f"locked() needs {self.n_arm} arm angles [rad], got None")
         q = self.configuration(np.asarray(arm_angles, dtype=float).reshape(-1))
         angles = q[self.arm_q_indices()]
+        outside = [f"{name} = {a:.6g} rad not in [{lo:.6g}, {hi:.6g}]" for name, a, lo, hi in zip(
+            self.arm_joint_names, angles, self.arm_lower, self.arm_upper, strict=True)
+            if not lo - 1e-12 <= a <= hi + 1e-12]
+        if outside:
+            raise InputError("arm angles outside the joint limits: " + "; ".join(outside))
         ids = [self.model.getJointId(n) for n in self.arm_joint_names]
         model, visual = pin.buildReducedModel(self.model, self.visual_model, ids, q)
         degrees = ",".join(f"{d:g}" for d in np.round(np.degrees(angles), 6))
@@ -477,7 +497,7 @@ def load_base(
     visual = _build_visual(model, p, [str(p.parent)])
     empty = np.zeros(0)
     return Robot(
-        spec=RobotSpec(None, None if path is None else str(path)),
+        spec=RobotSpec(None, _absolute(path), mount_frame=mount_frame),
         name=model.name,
         model=model,
         visual_model=visual,
@@ -618,5 +638,6 @@ def load_robot(
         arm_home=_readonly(np.zeros(len(names))),
         urdf_paths=(base.urdf_paths[0], str(arm_file)),
         arm_model=arm_model,
-        spec=RobotSpec(arm, None if base_path is None else str(base_path)),
+        spec=RobotSpec(arm if arm in ARM_NAMES else _absolute(arm), _absolute(base_path),
+                       mount_frame=mount_frame),
     )

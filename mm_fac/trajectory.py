@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mm_fac.contact import ContactModel
+from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.errors import InputError, MmFacError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import RobotSpec
@@ -97,16 +98,13 @@ class TrajectoryInfo:
     def from_metadata(cls, meta: dict[str, Any]) -> TrajectoryInfo:
         """Read the info back from a trajectory's metadata.
 
-        Files of format version 1 (``settings`` with an ``arm_mode``) are read too, except
-        locked-arm runs, whose held angles version 1 did not record apart from the states.
+        Files of format version 1 are converted when loaded (:meth:`Trajectory.load`).
 
         Raises
         ------
         TrajectoryFileError
             If an entry is missing or malformed (the message names it).
         """
-        if "settings" in meta and "contact" not in meta:
-            meta = _from_version_1(meta)
         try:
             robot = RobotSpec.from_dict(meta["robot"])
             g = meta["grid"]
@@ -133,33 +131,63 @@ class TrajectoryInfo:
             No terrain spec is recorded and none is given, or the robot does not match the
             trajectory's arm joints.
         """
+        return self.load_robot(robot), self.load_terrain(terrain)
+
+    def load_robot(self, robot: Robot | None = None) -> Robot:
+        """The robot of the trajectory (or ``robot``, checked against its arm joints)."""
         robot = self.robot.load() if robot is None else robot
         if robot.n_arm != self.n_arm:
             raise InputError(f"trajectory has {self.n_arm} free arm joints but robot "
                              f"{robot.name!r} has {robot.n_arm}")
-        if terrain is None:
-            if not self.terrain:
-                raise InputError("the trajectory's metadata has no terrain spec (an in-memory "
-                                 "map); pass the terrain")
-            terrain = parse_terrain(self.terrain)
-        return robot, terrain
+        return robot
+
+    def load_terrain(self, terrain: Terrain | None = None) -> Terrain:
+        """The terrain of the trajectory (or ``terrain``)."""
+        if terrain is not None:
+            return terrain
+        if not self.terrain:
+            raise InputError("the trajectory's metadata has no terrain spec (an in-memory "
+                             "map); pass the terrain")
+        return parse_terrain(self.terrain)
 
 
-def _from_version_1(meta: dict[str, Any]) -> dict[str, Any]:
-    """Version-1 metadata in version 2's terms (robot spec, contact model)."""
-    settings = meta["settings"]
+def upgrade_version_1(meta: dict[str, Any], arrays: dict[str, np.ndarray]
+                      ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """A format-1 trajectory (metadata and arrays) in format 2's terms.
+
+    Format 1 recorded ``settings`` (contact model, rho, rcond, ``arm_mode``) and the robot's
+    name; a locked arm kept its (constant) angles in ``arm_angles``. Format 2 records a
+    :class:`~mm_fac.robot.RobotSpec` and a :class:`~mm_fac.contact.ContactModel`, and a locked
+    arm is a robot of its own: its held angles move into the spec and its arm columns go.
+
+    Raises
+    ------
+    TrajectoryFileError
+        If the format-1 metadata lacks ``settings`` or a locked arm's angles change.
+    """
+    settings = meta.get("settings")
+    if not isinstance(settings, dict):
+        raise TrajectoryFileError("format-1 trajectory metadata has no 'settings' entry")
     name = str(meta.get("robot", ""))
-    arm = meta.get("arm") or ("paper" if "paper_arm" in name else None)
-    if arm == "none" or int(meta.get("n_arm", 0)) == 0 and "arm" not in meta:
-        arm = None
-    if arm is not None and settings.get("arm_mode") == "locked":
-        raise TrajectoryFileError("a version-1 locked-arm trajectory cannot be rebuilt: plan it "
-                                  "again with Robot.locked (mm-fac plan --arm locked:P1,P2)")
+    arm = meta.get("arm")
+    if arm in (None, "none"):
+        arm = "paper" if "paper_arm" in name else None
+    held = None
+    angles, rates = arrays["arm_angles"], arrays["arm_rates"]
+    if arm is not None and settings.get("arm_mode") == "locked" and angles.shape[1]:
+        if not (np.all(angles == angles[0]) and np.all(rates == 0.0)):
+            raise TrajectoryFileError("format-1 locked-arm trajectory whose arm moves")
+        held = [float(a) for a in angles[0]]
+        arrays = {**arrays, "arm_angles": angles[:, :0], "arm_rates": rates[:, :0]}
     out = dict(meta)
-    out.update(robot={"arm": arm, "base": None, "held": None}, robot_name=name,
+    out.update(robot={"arm": arm, "base": None, "held": held, "mount_frame": "arm_mount"},
+               robot_name=name, n_arm=int(arrays["arm_angles"].shape[1]),
                contact={"name": settings.get("contact_model", "paper"),
-                        "rho": settings.get("rho", 0.7), "rcond": settings.get("rcond", 1e-2)})
-    return out
+                        "rho": settings.get("rho", DEFAULT_RHO),
+                        "rcond": settings.get("rcond", DEFAULT_RCOND)},
+               format_version=FORMAT_VERSION)
+    del out["settings"]
+    return out, arrays
 
 
 @dataclass(frozen=True, eq=False)
@@ -310,4 +338,6 @@ class Trajectory:
             raise TrajectoryFileError(
                 f"{source} has format version {version!r}; this mm_fac reads up to "
                 f"{FORMAT_VERSION}")
+        if version == 1:
+            meta, arrays = upgrade_version_1(meta, arrays)
         return cls(metadata=meta, **arrays)

@@ -15,7 +15,7 @@ import pytest
 import umsgpack
 
 from mm_fac import posture
-from mm_fac.errors import InputError, MmFacError, RobotModelError
+from mm_fac.errors import InputError, MmFacError
 from mm_fac.state import State
 from mm_fac.terrain import Plane
 from mm_fac.trajectory import TrajectoryFileError
@@ -241,7 +241,7 @@ def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, b
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         mv.robot_for_trajectory(unknown)
     wrong = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {"arm": None}})
-    with pytest.raises(RobotModelError, match="0 arm joints but the trajectory has 2"):
+    with pytest.raises(InputError, match="trajectory has 2 free arm joints but robot"):
         mv.robot_for_trajectory(wrong)
 
 

@@ -50,10 +50,10 @@ from meshcat.animation import Animation, AnimationClip
 from pinocchio.visualize import MeshcatVisualizer
 
 from mm_fac import posture
-from mm_fac.errors import InputError, MmFacError, RobotModelError
+from mm_fac.errors import InputError, MmFacError
 from mm_fac.robot import Robot
-from mm_fac.terrain import Terrain, parse_terrain
-from mm_fac.trajectory import Trajectory
+from mm_fac.terrain import Terrain, parse_terrain, spec_or_none
+from mm_fac.trajectory import Trajectory, TrajectoryFileError
 from mm_fac.viz.meshcat_animation import (
     frame_times,
     interp_states,
@@ -130,15 +130,35 @@ def fac_colors(trajectory: Trajectory) -> np.ndarray:
     return colors
 
 
-def trajectory_name(trajectory: Trajectory, default: str = "trajectory") -> str:
-    """Scene name from the metadata: ``<metric>_<arm mode>`` (arm mode only with an arm)."""
+def arm_label(robot: Robot) -> str | None:
+    """``"free"``, ``"locked"`` or ``None`` (no arm): how the robot's arm moves."""
+    if robot.is_locked:
+        return "locked"
+    return "free" if robot.has_arm else None
+
+
+def trajectory_name(trajectory: Trajectory, default: str = "trajectory",
+                    robot: Robot | None = None) -> str:
+    """Scene name: ``<metric>_<arm>`` (``arm``: :func:`arm_label` of ``robot``, if any).
+
+    ``robot`` defaults to the one the metadata rebuilds; without a robot spec in the metadata
+    the name is the metric alone.
+    """
     meta = trajectory.metadata
     label = meta.get("metric") or meta.get("planner")
     parts = [str(label)] if label else [default]
-    arm_mode = trajectory.info.arm_mode
-    if arm_mode != "none":
-        parts.append(arm_mode)
+    arm = arm_label(robot) if robot is not None else _recorded_arm(trajectory)
+    if arm is not None:
+        parts.append(arm)
     return _clean_name("_".join(parts))
+
+
+def _recorded_arm(trajectory: Trajectory) -> str | None:
+    try:
+        mode = trajectory.info.arm_mode
+    except TrajectoryFileError:  # metadata without a robot spec: nothing to say
+        return None
+    return None if mode == "none" else mode
 
 
 def _clean_name(name: str) -> str:
@@ -155,15 +175,12 @@ def robot_for_trajectory(trajectory: Trajectory) -> Robot:
 
     Raises
     ------
-    RobotModelError
+    TrajectoryFileError
+        If the metadata has no robot spec (pass the robot explicitly).
+    InputError
         If the robot's free arm joints do not match the trajectory's arm columns.
     """
-    n_arm = trajectory.arm_angles.shape[1]
-    robot = trajectory.info.robot.load()
-    if robot.n_arm != n_arm:
-        raise RobotModelError(f"robot {robot.name!r} has {robot.n_arm} arm joints but the "
-                              f"trajectory has {n_arm} arm columns")
-    return robot
+    return trajectory.info.load_robot()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -259,7 +276,7 @@ class TrajectoryScene:
         if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
             raise InputError("trajectory time stamps must be finite and strictly increasing")
         spec = trajectory.metadata.get("terrain")
-        mine = _spec_or_none(self.terrain)
+        mine = spec_or_none(self.terrain)
         if spec is not None and mine is not None and not _same_terrain(spec, mine):
             raise ViewError(f"trajectory was planned on terrain {spec!r}, the scene shows "
                             f"{mine!r}")
@@ -268,7 +285,8 @@ class TrajectoryScene:
             raise InputError(f"robot {robot.name!r} has {robot.n_arm} arm joints, the "
                              f"trajectory {trajectory.arm_angles.shape[1]}")
         if name is None:
-            base = trajectory_name(trajectory, default=f"trajectory{len(self._entries) + 1}")
+            base = trajectory_name(trajectory, default=f"trajectory{len(self._entries) + 1}",
+                                   robot=robot)
             name, k = base, 2
             while name in self.names:
                 name, k = f"{base}_{k}", k + 1
@@ -508,10 +526,10 @@ class TrajectoryScene:
         for e in self._entries:
             tr, meta = e.trajectory, e.trajectory.metadata
             swatch = f"#{_hex(e.color):06x}" if e.color else "transparent"
-            arm_mode = tr.info.arm_mode
+            arm = arm_label(e.robot)
             metric = meta.get("metric") or meta.get("planner")
             details = [f"metric {metric}" if metric else None,
-                       f"arm {arm_mode}" if arm_mode != "none" else None,
+                       f"arm {arm}" if arm else None,
                        f"{tr.duration:.2f} s", f"{tr.path_length:.2f} m",
                        f"FAC min {np.min(tr.normalized_fac):.2f} "
                        f"mean {np.mean(tr.normalized_fac):.2f}"]
@@ -527,7 +545,7 @@ class TrajectoryScene:
         terrain_note = ("terrain: normalised FAC of the nearest path point within "
                         f"{self.fac_radius:g} m (grey elsewhere)" if self.color_by == "fac"
                         else "terrain: height (matplotlib 'terrain' colormap)")
-        spec = _spec_or_none(self.terrain) or repr(self.terrain)
+        spec = spec_or_none(self.terrain) or repr(self.terrain)
         return f"""<div id="mm-fac-legend">
 <div class="mmfac-title">mm_fac: {esc(spec)}</div>
 {''.join(rows)}
@@ -595,12 +613,6 @@ def _same_terrain(spec: str, scene_spec: str) -> bool:
     except MmFacError:
         return False
 
-
-def _spec_or_none(terrain: Terrain) -> str | None:
-    try:
-        return terrain.spec
-    except MmFacError:
-        return None
 
 
 def _load(item: Trajectory | str | os.PathLike[str]) -> Trajectory:
