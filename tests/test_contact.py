@@ -175,5 +175,12 @@ def test_bad_contact_inputs(base_robot, arm_robot):
         stability_map(base_robot, Plane(0.0), State(0, 0, 0), contact_model="soft")
     with pytest.raises(InputError, match="rho"):
         stability_map(base_robot, Plane(0.0), State(0, 0, 0), ContactModel(rho=-1))
+    for field, value in (("rho", "a"), ("rho", None), ("rcond", "x"), ("rho", True)):
+        with pytest.raises(InputError, match=f"{field} must be a number, got {value!r}"):
+            ContactModel(**{field: value})
+    with pytest.raises(InputError, match=r"rcond must be in \[0, 1\)"):
+        ContactModel(rcond=1.0)
+    assert ContactModel.from_dict(ContactModel("lateral", 0.4, 0.05).as_dict()) == \
+        ContactModel("lateral", 0.4, 0.05)
     with pytest.raises(InputError, match="arm joints"):
         stability_map(arm_robot, Plane(0.0), State(0, 0, 0))

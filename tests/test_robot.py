@@ -399,3 +399,31 @@ def test_shipped_urdfs_validate_with_an_independent_parser(name: str) -> None:
     mass = sum(link.inertial.mass for link in urdf.robot.links if link.inertial is not None)
     model = pin.buildModelFromUrdf(str(urdf_path(name)), pin.JointModelFreeFlyer())
     assert mass == pytest.approx(pin.computeTotalMass(model), abs=1e-12)
+
+
+def test_spec_rebuilds_a_base_without_mount_frame_from_another_folder(tmp_path, monkeypatch
+                                                                      ) -> None:
+    from mm_fac.robot import RobotSpec
+
+    (tmp_path / "robots").mkdir()
+    write(tmp_path / "robots", base_text(drop_mount=True))
+    monkeypatch.chdir(tmp_path)
+    base = load_base("robots/robot.urdf", mount_frame=None)  # a relative path
+    assert base.spec.base == str((tmp_path / "robots" / "robot.urdf").resolve())
+    assert base.spec.mount_frame is None
+    monkeypatch.chdir(tmp_path / "robots")
+    again = RobotSpec.from_dict(base.spec.as_dict()).load()
+    assert again.total_mass == base.total_mass and again.n_arm == 0
+
+
+def test_locked_angles_are_checked(arm_robot) -> None:
+    with pytest.raises(InputError, match=r"arm_joint1 = 4.71239 rad not in \[-3.14159"):
+        arm_robot.locked(np.radians([270.0, 0.0]))
+    with pytest.raises(InputError, match="needs 2 arm angles"):
+        arm_robot.locked(None)
+    with pytest.raises(InputError, match="has no arm"):
+        load_base().locked([0.0])
+    held = arm_robot.locked([0.1, 0.2])
+    with pytest.raises(InputError, match="is locked already"):
+        held.locked([0.1, 0.2])
+    assert held.spec.held == (0.1, 0.2) and held.spec.load().held_arm_angles.tolist() == [0.1, 0.2]
