@@ -74,9 +74,14 @@ class ContactModel:
         """Rows ``S`` of the stability constraints ``S C <= 0`` (see :func:`constraint_rows`)."""
         return constraint_rows(self.name, self.rho)
 
-    def row_names(self, wheel_names: Sequence[str]) -> tuple[str, ...]:
-        """Names of the rows of :meth:`force_rows`, e.g. ``"front_left: +T <= rho N"``."""
-        return constraint_names(self.name, tuple(wheel_names))
+    def row_names(self, wheel_names: Sequence[str], normal_floor: str = "0"
+                  ) -> tuple[str, ...]:
+        """Names of the rows of :meth:`force_rows`, e.g. ``"front_left: +T <= rho N"``.
+
+        ``normal_floor`` names the bound of the normal-force rows (``"N >= 0"``; the time
+        scaling's rows hold ``N >= N_min``).
+        """
+        return constraint_names(self.name, tuple(wheel_names), normal_floor)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (``ContactModel(**d)`` rebuilds it)."""
@@ -207,12 +212,13 @@ def constraint_rows(model: str, rho: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def constraint_names(model: str, wheel_names: tuple[str, ...]) -> tuple[str, ...]:
+def constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: str = "0"
+                     ) -> tuple[str, ...]:
     """Names of the rows of :func:`constraint_rows`, in the same order."""
     _check_model(model)
     names = []
     for wheel in wheel_names:
-        names.append(f"{wheel}: N >= 0")
+        names.append(f"{wheel}: N >= {normal_floor}")
         if model == "paper":
             names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
         else:

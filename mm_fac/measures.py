@@ -1,74 +1,36 @@
-"""What is measured at a state: FAC (raw and normalised) and the tip-over margin; recording.
+"""Recording a trajectory: forces, FAC and tip-over margin at each state, with the metadata.
 
-Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home
-(``mm_fac.conventions``), with the same grid, contact model and friction; the tip-over margin is
-normalised likewise by its flat-ground value at rest.
+The counting and normalising functions live in :mod:`mm_fac.stability` (beside the map they
+read) and are re-exported here: normalised FAC divides by the FAC of the same robot at rest on
+flat ground, arm at home, with the same grid, contact model and friction.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from mm_fac import __version__, fac
+from mm_fac import __version__
 from mm_fac.contact import ContactModel, as_contact_model
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import Robot
-from mm_fac.stability import StabilityMap, stability_map
+from mm_fac.stability import (
+    StabilityMap,
+    default_grid,
+    flat_ground_fac,
+    flat_ground_tipover,
+    normalized_fac,
+    stability_map,
+    state_fac,
+)
 from mm_fac.state import State
-from mm_fac.terrain import Plane, Terrain, spec_or_none
+from mm_fac.terrain import Terrain, spec_or_none
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 
-
-def default_grid(robot: Robot, points: int = 100) -> AccelerationGrid:
-    """The FAC grid of ``robot``: 2-D ``(vdot, heading_accel)``, plus one axis per free joint.
-
-    Bounds (``mm_fac.conventions``): ``vdot`` in [-5, 5] m/s^2, ``heading_accel`` and each arm
-    joint in [-20, 20] rad/s^2, ``points`` values per axis.
-    """
-    if robot.has_arm:
-        return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm)
-    return AccelerationGrid.base(points=points)
-
-
-def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") -> int:
-    """FAC of a state: grid controls with ``G u <= h`` (eq. 33)."""
-    return fac.count(smap.G, smap.h, grid, method=method)
-
-
-def _flat_reference(robot: Robot, grid: AccelerationGrid, contact: ContactModel
-                    ) -> tuple[int, float]:
-    return _flat_reference_of(robot.reference_robot, grid, contact)
-
-
-@lru_cache(maxsize=64)
-def _flat_reference_of(robot: Robot, grid: AccelerationGrid, contact: ContactModel
-                       ) -> tuple[int, float]:
-    rest = State(0.0, 0.0, 0.0, arm_angles=robot.arm_home)
-    smap = stability_map(robot, Plane(0.0), rest, contact)
-    return state_fac(smap, grid), smap.tipover_margin(np.zeros(smap.n_controls))
-
-
-def flat_ground_fac(robot: Robot, grid: AccelerationGrid,
-                    contact: ContactModel | str | None = None) -> int:
-    """FAC at rest on flat ground, arm at home (a locked arm: held at home): the normaliser."""
-    return _flat_reference(robot, grid, as_contact_model(contact))[0]
-
-
-def flat_ground_tipover(robot: Robot, grid: AccelerationGrid,
-                        contact: ContactModel | str | None = None) -> float:
-    """Tip-over margin at rest on flat ground, arm at home [N rad]: its normaliser."""
-    return _flat_reference(robot, grid, as_contact_model(contact))[1]
-
-
-def normalized_fac(count: int, robot: Robot, grid: AccelerationGrid,
-                   contact: ContactModel | str | None = None) -> float:
-    """``count`` / flat-ground FAC (0 if the flat-ground FAC is 0)."""
-    reference = flat_ground_fac(robot, grid, contact)
-    return count / reference if reference else 0.0
+__all__ = ["default_grid", "flat_ground_fac", "flat_ground_tipover", "normalized_fac",
+           "record_trajectory", "state_fac"]
 
 
 def record_trajectory(

@@ -108,7 +108,7 @@ class PostureDerivatives:
                                   self.hessian[index])
 
 
-def rotation_matrix(heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> np.ndarray:
+def rotation_matrix(*, heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> np.ndarray:
     """``R = Rz(heading) @ Ry(pitch) @ Rx(roll)``, mapping B to W; shape ``S + (3, 3)``.
 
     The angles come in the pose's order ``(heading, roll, pitch)``, as in :func:`contact_points`.
@@ -129,7 +129,7 @@ def rotation_matrix(heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> np
 
 
 def contact_points(
-    x: ArrayLike, y: ArrayLike, z: ArrayLike, heading: ArrayLike, roll: ArrayLike,
+    x: ArrayLike, y: ArrayLike, z: ArrayLike, *, heading: ArrayLike, roll: ArrayLike,
     pitch: ArrayLike, wheel_offsets: np.ndarray,
 ) -> np.ndarray:
     """Wheel contact points in W, ``c_i = p + R o_i`` (eq. 3); shape ``S + (4, 3)`` [m]."""

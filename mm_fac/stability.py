@@ -8,21 +8,20 @@ state and affine in the control ``u``; counting (FAC), plotting and planning rea
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
-from mm_fac import contact, dynamics, kinematics, posture, tipover
+from mm_fac import contact, dynamics, fac, kinematics, posture, tipover
 from mm_fac.constraints import Constraints
 from mm_fac.contact import ContactModel, as_contact_model
+from mm_fac.conventions import GRID_POINTS
 from mm_fac.errors import InputError
+from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import Robot
 from mm_fac.state import State
-from mm_fac.terrain import Terrain
-
-if TYPE_CHECKING:
-    from mm_fac.fac import AccelerationGrid
+from mm_fac.terrain import Plane, Terrain
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +59,8 @@ class StabilityMap:
     tipover_geometry: tipover.TipoverAxes
     net_wrench: dynamics.Wrench
     tipover: Constraints
+    _counts: dict[tuple[AccelerationGrid, str], int] = field(
+        default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def constraints(self) -> Constraints:
@@ -96,23 +97,25 @@ class StabilityMap:
         return tipover.tipover_margin(self.tipover_geometry, self.net_wrench(u))
 
     def fac(self, grid: AccelerationGrid | None = None, method: str = "fast") -> int:
-        """FAC: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`."""
-        from mm_fac import measures
+        """FAC: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`.
 
-        return measures.state_fac(self, measures.default_grid(self.robot) if grid is None
-                                  else grid, method)
+        Counted once per grid and method, then remembered.
+        """
+        grid = default_grid(self.robot) if grid is None else grid
+        key = (grid, method)
+        if key not in self._counts:
+            self._counts[key] = state_fac(self, grid, method)
+        return self._counts[key]
 
     def normalized_fac(self, grid: AccelerationGrid | None = None) -> float:
         """FAC / FAC of the same robot at rest on flat ground, arm at home, same grid."""
-        from mm_fac import measures
-
-        grid = measures.default_grid(self.robot) if grid is None else grid
-        return measures.normalized_fac(self.fac(grid), self.robot, grid, self.contact)
+        grid = default_grid(self.robot) if grid is None else grid
+        return normalized_fac(self.fac(grid), self.robot, grid, self.contact)
 
 
 def stability_map(
     robot: Robot, terrain: Terrain, state: State,
-    contact_model: ContactModel | str | None = None,
+    contact_model: ContactModel | str | None = None, *,
     derivs: posture.PostureDerivatives | None = None,
 ) -> StabilityMap:
     """Build the affine stability problem of ``state`` (eq. 16-38).
@@ -174,3 +177,59 @@ def stability_maps(
                                  [s.y for s in states], [s.heading for s in states])
     return [stability_map(robot, terrain, s, model, derivs=derivs.at(i))
             for i, s in enumerate(states)]
+
+
+# ----------------------------------------------------------------------------------------------
+# counting and normalising
+
+
+def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid:
+    """The FAC grid of ``robot``: 2-D ``(vdot, heading_accel)``, plus one axis per free joint.
+
+    Bounds (``mm_fac.conventions``): ``vdot`` in [-5, 5] m/s^2, ``heading_accel`` and each arm
+    joint in [-20, 20] rad/s^2, ``points`` values per axis.
+    """
+    if robot.has_arm:
+        return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm)
+    return AccelerationGrid.base(points=points)
+
+
+def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") -> int:
+    """FAC of a state: grid controls with ``G u <= h`` (eq. 33)."""
+    return fac.count(smap.G, smap.h, grid, method=method)
+
+
+def _flat_reference(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel
+                    ) -> tuple[int, float]:
+    return _flat_reference_of(robot.reference_robot, grid, contact_model)
+
+
+@lru_cache(maxsize=64)
+def _flat_reference_of(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel
+                       ) -> tuple[int, float]:
+    rest = State(0.0, 0.0, 0.0, arm_angles=robot.arm_home)
+    smap = stability_map(robot, Plane(0.0), rest, contact_model)
+    return state_fac(smap, grid), smap.tipover_margin(np.zeros(smap.n_controls))
+
+
+def flat_ground_fac(robot: Robot, grid: AccelerationGrid,
+                    contact_model: ContactModel | str | None = None) -> int:
+    """FAC at rest on flat ground, arm at home (a locked arm: held at home): the normaliser.
+
+    Every locked configuration of one arm shares one reference, the arm locked at home
+    (:attr:`Robot.reference_robot`).
+    """
+    return _flat_reference(robot, grid, as_contact_model(contact_model))[0]
+
+
+def flat_ground_tipover(robot: Robot, grid: AccelerationGrid,
+                        contact_model: ContactModel | str | None = None) -> float:
+    """Tip-over margin at rest on flat ground, arm at home [N rad]: its normaliser."""
+    return _flat_reference(robot, grid, as_contact_model(contact_model))[1]
+
+
+def normalized_fac(count: int, robot: Robot, grid: AccelerationGrid,
+                   contact_model: ContactModel | str | None = None) -> float:
+    """``count`` / flat-ground FAC (0 if the flat-ground FAC is 0)."""
+    reference = flat_ground_fac(robot, grid, contact_model)
+    return count / reference if reference else 0.0

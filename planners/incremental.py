@@ -207,7 +207,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     goal = (float(goal[0]), float(goal[1]))
     terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
     metric = get_metric(config.metric)
-    grid = default_grid(robot, config.grid_points)
+    grid = default_grid(robot, points=config.grid_points)
     evaluator = _Evaluator(robot, terrain, goal, metric, grid, contact, config.lookahead)
     began = time.perf_counter()
 

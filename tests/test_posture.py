@@ -106,22 +106,26 @@ def test_exact_minimises_the_squared_gaps(waves, wheel_offsets):
 
 
 def test_rotation_and_contacts_take_heading_roll_pitch_in_that_order(wheel_offsets):
-    """Both take the angles in the pose's order ``(heading, roll, pitch)``, positionally too."""
+    """Both take the angles by name, in the pose's order ``(heading, roll, pitch)``; positional
+    angles are refused (an old ``(heading, pitch, roll)`` call would swap them silently)."""
     heading, roll, pitch = 0.4, 0.1, -0.25
     c, s = np.cos, np.sin
     rz = np.array([[c(heading), -s(heading), 0], [s(heading), c(heading), 0], [0, 0, 1]])
     ry = np.array([[c(pitch), 0, s(pitch)], [0, 1, 0], [-s(pitch), 0, c(pitch)]])
     rx = np.array([[1, 0, 0], [0, c(roll), -s(roll)], [0, s(roll), c(roll)]])
     expected = rz @ ry @ rx
-    np.testing.assert_allclose(posture.rotation_matrix(heading, roll, pitch), expected,
-                               atol=1e-15)
+    with pytest.raises(TypeError):
+        posture.rotation_matrix(heading, roll, pitch)  # type: ignore[misc]
     np.testing.assert_allclose(posture.rotation_matrix(heading=heading, roll=roll, pitch=pitch),
                                expected, atol=1e-15)
-    contacts = posture.contact_points(1.0, 2.0, 3.0, heading, roll, pitch, wheel_offsets)
+    contacts = posture.contact_points(1.0, 2.0, 3.0, heading=heading, roll=roll, pitch=pitch,
+                                      wheel_offsets=wheel_offsets)
     np.testing.assert_allclose(contacts, [1.0, 2.0, 3.0] + wheel_offsets @ expected.T, atol=1e-15)
-    level = posture.contact_points(0.0, 0.0, 0.0, 0.0, roll, 0.0, wheel_offsets)
+    level = posture.contact_points(0.0, 0.0, 0.0, heading=0.0, roll=roll, pitch=0.0,
+                                   wheel_offsets=wheel_offsets)
     assert np.all(level[:2, 2] > level[2:, 2])  # roll > 0: left side (wheels 1, 2) up
-    nose = posture.contact_points(0.0, 0.0, 0.0, 0.0, 0.0, 0.2, wheel_offsets)
+    nose = posture.contact_points(0.0, 0.0, 0.0, heading=0.0, roll=0.0, pitch=0.2,
+                                  wheel_offsets=wheel_offsets)
     assert nose[0, 2] < nose[1, 2]  # pitch > 0: nose down
 
 

@@ -25,7 +25,6 @@ from mm_fac.timescaling.problem import (
     Limits,
     TimeScalingProblem,
     constraint_coefficients,
-    stability_row_names,
 )
 from mm_fac.timescaling.retiming import (
     BOUNDARY,
@@ -62,6 +61,5 @@ __all__ = [
     "retime",
     "solve_casadi",
     "solve_toppra",
-    "stability_row_names",
     "traversal_times",
 ]

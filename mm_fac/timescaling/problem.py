@@ -28,12 +28,10 @@ from __future__ import annotations
 
 import os
 import pathlib
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mm_fac import contact
 from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
 from mm_fac.robot import Robot
@@ -160,11 +158,6 @@ class TimeScalingProblem:
                                   float(x_start), float(x_end))
 
 
-def stability_row_names(model: str, wheel_names: Sequence[str]) -> list[str]:
-    """Names of the stability rows (:func:`mm_fac.contact.constraint_names`)."""
-    return list(contact.constraint_names(model, tuple(wheel_names)))
-
-
 def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples,
                             contact_model: ContactModel, limits: Limits | None = None
                             ) -> TimeScalingProblem:
@@ -180,7 +173,7 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     scaled = replace(contact_model, rho=limits.friction_scale * contact_model.rho)
     rows = scaled.force_rows()
     normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = [n.replace(": N >= 0", ": N >= N_min") for n in scaled.row_names(robot.wheel_names)]
+    names = list(scaled.row_names(robot.wheel_names, normal_floor="N_min"))
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
