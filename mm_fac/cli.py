@@ -8,105 +8,28 @@ grid beyond the counter's budget, before any work); Ctrl-C gives one line and ex
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import re
 import sys
-from collections.abc import Callable, Collection, Sequence
-from typing import Any, NoReturn
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
+from mm_fac import cli_retime, cli_view
+from mm_fac.cli_args import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    Parser,
+    finite_float,
+    float_list,
+    join_negative_values,
+    print_json,
+)
+from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.errors import MmFacError
 
-EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a Ctrl-C
-
-
-_UNSIGNED = r"(?:(?:\d+(?:\.\d*)?|\.\d+)(?:e[+-]?\d+)?|inf(?:inity)?|nan)"
-_NEGATIVE_VALUE = re.compile(rf"-{_UNSIGNED}\s*(?:,(?:\s*[+-]?{_UNSIGNED}\s*)?)*",
-                             re.IGNORECASE)
-"""A negative number or a comma list of numbers starting with one: ``-2``, ``-2.5e-3``,
-``-2,-2,45``, ``-inf`` (the option's own type then says what is wrong with it, if anything)."""
-
-
-def join_negative_values(args: Sequence[str], value_options: Collection[str],
-                         flag_options: Collection[str] = (), abbrev: bool = True) -> list[str]:
-    """``--opt -2,-2,45`` -> ``--opt=-2,-2,45`` for the options in ``value_options``.
-
-    argparse takes a token starting with ``-`` that is not a plain negative number for an
-    option, so ``--start -2,-2,45`` or ``--x -2.5e-3`` would fail with "expected one
-    argument". A long option of ``value_options`` (or, with ``abbrev``, an unambiguous prefix of
-    one, as argparse accepts; ``flag_options`` are the options taking no value), written without
-    ``=`` and followed by a token matching :data:`_NEGATIVE_VALUE`, is joined to it with ``=``.
-    Everything else, and everything after ``--``, is left alone.
-    """
-    out: list[str] = []
-    i = 0
-    while i < len(args):
-        token = args[i]
-        if token == "--":
-            out.extend(args[i:])
-            break
-        if (token.startswith("--") and "=" not in token and i + 1 < len(args)
-                and _takes_value(token, value_options, flag_options, abbrev)
-                and _NEGATIVE_VALUE.fullmatch(args[i + 1])):
-            out.append(f"{token}={args[i + 1]}")
-            i += 2
-            continue
-        out.append(token)
-        i += 1
-    return out
-
-
-def _takes_value(token: str, value_options: Collection[str], flag_options: Collection[str],
-                 abbrev: bool) -> bool:
-    if token in value_options or token in flag_options or not abbrev:
-        return token in value_options
-    matches = [o for o in (*value_options, *flag_options) if o.startswith(token)]
-    return len(matches) == 1 and matches[0] in value_options
-
-
-class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr and exit code 2.
-
-    Option values may be negative numbers or comma lists starting with one, written as
-    ``--start -2,-2,45`` as well as ``--start=-2,-2,45`` (see :func:`join_negative_values`).
-    """
-
-    def error(self, message: str) -> NoReturn:
-        """Print ``message`` as one line and exit with :data:`EXIT_BAD_INPUT`."""
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-    def parse_known_args(self, args: Sequence[str] | None = None,
-                         namespace: argparse.Namespace | None = None
-                         ) -> tuple[argparse.Namespace, list[str]]:
-        """:meth:`argparse.ArgumentParser.parse_known_args`, negative option values joined."""
-        if args is None:
-            args = sys.argv[1:]
-        value_options, flag_options = set(), set()
-        for action in self._actions:
-            names = {o for o in action.option_strings if o.startswith("--")}
-            (value_options if action.nargs in (None, "?", 1) else flag_options).update(names)
-        args = join_negative_values(list(args), value_options, flag_options,
-                                    abbrev=self.allow_abbrev)
-        return super().parse_known_args(args, namespace)
-
-
-def finite_float(name: str) -> Callable[[str], float]:
-    """An argparse ``type`` for a finite number; errors name the option ``name``."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        return value
-
-    parse.__name__ = name
-    return parse
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "Parser", "build_parser", "finite_float",
+           "float_list", "join_negative_values", "main", "print_json"]
 
 
 def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
@@ -166,23 +89,6 @@ def _cmd_posture(args: argparse.Namespace) -> int:
     return 0
 
 
-def float_list(name: str) -> Callable[[str], list[float]]:
-    """An argparse ``type`` for comma-separated finite numbers; errors name ``name``."""
-
-    def parse(text: str) -> list[float]:
-        try:
-            values = [float(v) for v in text.split(",") if v.strip()]
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be comma-separated numbers, got {text!r}") from None
-        if not all(math.isfinite(v) for v in values):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        return values
-
-    parse.__name__ = name
-    return parse
-
-
 def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     """Pose, speeds, robot and stability-model arguments of the one-state commands."""
     add_pose_arguments(parser)
@@ -199,12 +105,13 @@ def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arm-rate", type=float_list("--arm-rate"), default=None,
                         help="arm joint rates [rad/s], comma-separated (default: 0)")
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
-                        help="free: arm accelerations are controls; locked: fixed at 0")
+                        help="free: arm accelerations are controls; locked: the arm held at "
+                             "--arm-deg (Robot.locked), zero rates, 2-D FAC")
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default="paper",
                         help="contact model (see mm_fac.conventions; default: paper)")
-    parser.add_argument("--rho", type=finite_float("--rho"), default=0.7,
+    parser.add_argument("--rho", type=finite_float("--rho"), default=DEFAULT_RHO,
                         help="friction coefficient (default: 0.7)")
-    parser.add_argument("--rcond", type=finite_float("--rcond"), default=1e-2,
+    parser.add_argument("--rcond", type=finite_float("--rcond"), default=DEFAULT_RCOND,
                         help="pseudo-inverse cut-off relative to sigma_max (default: 1e-2)")
 
 
@@ -234,7 +141,11 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
             raise InputError(f"a locked arm has zero joint rates; got --arm-rate {rates}")
         robot, angles, rates = robot.locked(angles), [], []
     state = State(x, y, heading, args.v, args.heading_rate, arm_angles=angles, arm_rates=rates)
-    return robot, terrain, state, ContactModel(args.contact_model, args.rho, args.rcond)
+    try:
+        contact = ContactModel(args.contact_model, args.rho, args.rcond)
+    except InputError as error:  # "rho must be ..." -> "--rho must be ..."
+        raise InputError(f"--{error}") from None
+    return robot, terrain, state, contact
 
 
 def _cmd_forces(args: argparse.Namespace) -> int:
@@ -363,26 +274,11 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     return 0
 
 
-def print_json(payload: dict[str, Any]) -> None:
-    """Print ``payload`` as one JSON object (numpy arrays and scalars converted)."""
-
-    def default(value: Any) -> Any:
-        if isinstance(value, np.ndarray):
-            return value.tolist()
-        if isinstance(value, np.generic):
-            return value.item()
-        raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-    print(json.dumps(payload, default=default))
-
-
 def build_parser(extensions: Sequence[Callable[[Any], None]] = ()) -> argparse.ArgumentParser:
     """The ``mm-fac`` parser: mm_fac's sub-commands, then each ``register(commands)`` given.
 
     The ``mm-fac`` console script (:func:`planners.cli.main`) adds the planners' commands.
     """
-    from mm_fac import cli_retime, cli_view
-
     parser = Parser(prog="mm-fac", description=__doc__.splitlines()[0])
     from mm_fac import __version__
 
@@ -440,7 +336,3 @@ def main(argv: Sequence[str] | None = None,
     except KeyboardInterrupt:
         print(f"mm-fac {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-
-
-if __name__ == "__main__":
-    sys.exit(main())

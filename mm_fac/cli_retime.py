@@ -14,6 +14,7 @@ import math
 import pathlib
 from typing import Any
 
+from mm_fac.cli_args import print_json
 from mm_fac.errors import InputError
 
 
@@ -144,8 +145,6 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     if result.notes:
         payload["notes"] = list(result.notes)
     if args.json:
-        from mm_fac.cli import print_json
-
         print_json(payload)
         return 0
     unit = "m" if args.parameter == "arclength" else "s"
