@@ -9,7 +9,6 @@ planner and the time scaling read the same rows and report the same names.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,11 +56,6 @@ class Constraints:
         object.__setattr__(self, "h", h)
         object.__setattr__(self, "names", names)
 
-    @classmethod
-    def empty(cls, n_controls: int) -> Constraints:
-        """No rows, for ``n_controls`` controls."""
-        return cls(np.zeros((0, n_controls)), np.zeros(0), ())
-
     @property
     def n_rows(self) -> int:
         """Number of rows ``m``."""
@@ -87,11 +81,6 @@ class Constraints:
             raise InputError(f"Constraints: cannot stack sets over {sorted(widths)} controls")
         return Constraints(np.vstack([c.G for c in sets]), np.concatenate([c.h for c in sets]),
                            tuple(n for c in sets for n in c.names))
-
-    def select(self, rows: Sequence[int] | np.ndarray) -> Constraints:
-        """The rows ``rows`` only (indices or a boolean mask)."""
-        index = np.flatnonzero(rows) if np.asarray(rows).dtype == bool else np.asarray(rows, int)
-        return Constraints(self.G[index], self.h[index], tuple(self.names[i] for i in index))
 
     def margins(self, u: np.ndarray) -> np.ndarray:
         """``h - G u`` (m,): every entry >= 0 iff ``u`` satisfies every row."""

@@ -58,7 +58,7 @@ def record_trajectory(
         rows["z"].append(float(pose.z))
         rows["roll"].append(float(pose.roll))
         rows["pitch"].append(float(pose.pitch))
-        rows["fac"].append(counts[k] if counts is not None else state_fac(smap, grid))
+        rows["fac"].append(counts[k] if counts is not None else smap.fac(grid))
         rows["tipover_margin"].append(smap.tipover_margin(u))
         rows["normal"].append(smap.forces.normal(u))
         rows["traction"].append(smap.forces.traction(u))

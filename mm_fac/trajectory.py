@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import pathlib
-import tempfile
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +19,7 @@ from mm_fac.contact import ContactModel
 from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.errors import InputError, MmFacError
 from mm_fac.fac import AccelerationGrid
+from mm_fac.files import atomic_open
 from mm_fac.robot import RobotSpec
 from mm_fac.state import State
 from mm_fac.terrain import parse_terrain
@@ -307,18 +307,11 @@ class Trajectory:
         if target.exists() and not overwrite:
             raise TrajectoryFileError(
                 f"{target} exists; pass overwrite=True (CLI: --overwrite) to replace it")
-        target.parent.mkdir(parents=True, exist_ok=True)
         meta = dict(self.metadata)
         meta["format_version"] = FORMAT_VERSION
-        handle, temp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".npz")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                np.savez(stream, metadata=np.array(json.dumps(meta, sort_keys=True)),
-                         **self.arrays())
-            os.replace(temp, target)
-        except BaseException:
-            pathlib.Path(temp).unlink(missing_ok=True)
-            raise
+        with atomic_open(target, "wb") as stream:
+            np.savez(stream, metadata=np.array(json.dumps(meta, sort_keys=True)),
+                     **self.arrays())
         return target
 
     @classmethod

@@ -173,7 +173,7 @@ class _Evaluator:
         self.flat_tip = flat_ground_tipover(robot, grid, contact)
 
     def count(self, smap: StabilityMap) -> int:
-        return fac.count(smap.G, smap.h, self.grid)
+        return smap.fac(self.grid)
 
     def child(self, state: State, smap: StabilityMap | None = None) -> Child:
         if smap is None:

@@ -36,7 +36,6 @@ import html
 import os
 import pathlib
 import re
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -51,6 +50,7 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from mm_fac import posture
 from mm_fac.errors import InputError, MmFacError
+from mm_fac.files import write_text_atomic
 from mm_fac.robot import Robot
 from mm_fac.terrain import Terrain, parse_terrain, spec_or_none
 from mm_fac.trajectory import Trajectory, TrajectoryFileError
@@ -666,13 +666,4 @@ def write_static_html(trajectories: Sequence[Trajectory | str | os.PathLike[str]
         raise ViewError(f"{target} exists; pass overwrite=True (CLI: --overwrite) to replace it")
     page = build_scene(trajectories, names, color_by, forces, terrain, robots,
                        **scene_options).to_html()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".html")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(page)
-        os.replace(temp, target)
-    except BaseException:
-        pathlib.Path(temp).unlink(missing_ok=True)
-        raise
-    return target
+    return write_text_atomic(target, page)
