@@ -1,8 +1,9 @@
 """The paper's comparisons for a scenario, with figures and summary tables (sections 6.1-6.4).
 
-- base scenarios: the ``fac``, ``distance`` and ``tipover`` planners (Figs. 5-11);
+- base scenarios: the incremental planner with the ``fac``, ``distance`` and ``tipover``
+  metrics (Figs. 5-11);
 - mobile-manipulator scenarios: the free arm from each initial arm configuration (``X_m0``,
-  ``X_m1``, Fig. 13), the base alone (``X_v``), the tip-over planner with the free arm
+  ``X_m1``, Fig. 13), the base alone (``X_v``), the ``tipover`` metric with the free arm
   (Fig. 16), the base alone placed along ``X_m0`` (Fig. 14a-b), locked arm configurations
   along ``X_m0`` (Fig. 14c), and Table 3 at the first state where the base alone loses
   feasibility.
@@ -84,7 +85,7 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
 
 MANIPULATOR_RUNS = ("free", "base", "tipover", "distance")
 """The mobile-manipulator runs of :func:`compare`: free arm from each arm start, the base
-alone, and the tip-over and distance planners with the free arm."""
+alone, and the ``tipover`` and ``distance`` metrics with the free arm."""
 
 
 def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
@@ -100,8 +101,8 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
     out.mkdir(parents=True, exist_ok=True)
     comparison = Comparison()
     if scenario.arm is None:
-        for planner in ("fac", "distance", "tipover"):
-            _save(comparison, out, planner, run_plan(scenario, planner, "none", quiet=quiet),
+        for metric in ("fac", "distance", "tipover"):
+            _save(comparison, out, metric, run_plan(scenario, metric, "none", quiet=quiet),
                   overwrite)
         _figures(comparison, scenario, out, "fac")
         return _finish(comparison, out)
@@ -115,10 +116,10 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
     if "base" in runs:
         _save(comparison, out, "fac base X_v", run_plan(scenario, "fac", "none", quiet=quiet),
               overwrite)
-    for planner in ("tipover", "distance"):
-        if planner in runs:
-            _save(comparison, out, f"{planner} free",
-                  run_plan(scenario, planner, "free", arm_starts[0], quiet), overwrite)
+    for metric in ("tipover", "distance"):
+        if metric in runs:
+            _save(comparison, out, f"{metric} free",
+                  run_plan(scenario, metric, "free", arm_starts[0], quiet), overwrite)
     _figures(comparison, scenario, out, first)
     _manipulator_analysis(comparison, scenario, out, first, locked)
     return _finish(comparison, out)
