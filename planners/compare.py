@@ -53,6 +53,11 @@ class Comparison:
     extras: dict[str, Any] = field(default_factory=dict)
 
 
+SUMMARY_OMIT_IF_CONSTANT = ("planner",)
+"""Columns of ``summary.md``/``summary.csv`` left out when every run has the same value: the
+algorithm (``"incremental"`` throughout); the ``metric`` column tells the runs apart."""
+
+
 def _save(comparison: Comparison, out: pathlib.Path, label: str, trajectory: Trajectory,
           overwrite: bool) -> None:
     comparison.trajectories[label] = trajectory
@@ -79,7 +84,8 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     if main.arm_angles.shape[1]:
         plots.plot_arm_angles(main, path=out / "arm_angles.png")
         files.append(out / "arm_angles.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     files.extend([out / "summary.md", out / "summary.csv"])
 
 
@@ -187,7 +193,8 @@ def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool 
                                 start=scenario.start[:2], goal=scenario.goal,
                                 path=out / "paths.png")
     plots.plot_stability_along(comparison.trajectories, path=out / "stability.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     comparison.files.extend([out / "paths.png", out / "stability.png", out / "summary.md",
                              out / "summary.csv"])
     return _finish(comparison, out)

@@ -23,6 +23,11 @@ def test_base_comparison_files(tmp_path):
     with open(tmp_path / "summary.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert [r["label"] for r in rows] == ["fac", "distance", "tipover"]
+    # the algorithm is the same for every run: the table shows the metric, not "planner"
+    assert [r["metric"] for r in rows] == ["fac", "distance", "tipover"]
+    assert "planner" not in rows[0] and {r["planner"] for r in result.rows} == {"incremental"}
+    header = (tmp_path / "summary.md").read_text().splitlines()[0]
+    assert "| metric |" in header and "planner" not in header
     saved = Trajectory.load(tmp_path / "fac.npz").metadata
     assert saved["metric"] == "fac" and saved["planner"] == "incremental"
 

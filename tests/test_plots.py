@@ -337,6 +337,33 @@ def test_summary_table_parses_back(tmp_path):
     assert "stuck\\|fac0" in lines[3] and "1.235e+04" in lines[3]
 
 
+def test_summary_table_omits_a_constant_planner_column(tmp_path):
+    md, cs = tmp_path / "s.md", tmp_path / "s.csv"
+    rows = [{"label": m, "planner": "incremental", "metric": m, "steps": k}
+            for k, m in enumerate(("fac", "distance"))]
+
+    def header():
+        with cs.open(newline="") as stream:
+            columns = next(csv.reader(stream))
+        assert [c.strip() for c in md.read_text().splitlines()[0].strip("|").split("|")] == \
+            columns
+        return columns
+
+    plots.write_summary_table(rows, md, cs)  # by default every column is written
+    assert header() == ["label", "planner", "metric", "steps"]
+    plots.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
+    assert header() == ["label", "metric", "steps"]
+    assert md.read_text().splitlines()[2] == "| fac | fac | 0 |"
+    rows[1]["planner"] = "other"  # rows that differ keep the column
+    plots.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
+    assert header() == ["label", "planner", "metric", "steps"]
+    plots.write_summary_table([{"planner": "incremental"}], md, cs,
+                              omit_if_constant=("planner",))
+    assert header() == ["planner"]  # never an empty table
+    with pytest.raises(InputError, match="collection of column names"):
+        plots.write_summary_table(rows, md, cs, omit_if_constant="planner")
+
+
 def test_summary_table_errors(tmp_path):
     md, cs = tmp_path / "a.md", tmp_path / "a.csv"
     with pytest.raises(InputError, match="non-empty list"):

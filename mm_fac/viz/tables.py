@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 import pathlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -145,25 +145,35 @@ def _markdown_cell(value: object) -> str:
 
 
 def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: PathLike,
-                        csv_path: PathLike) -> None:
+                        csv_path: PathLike, omit_if_constant: Collection[str] = ()) -> None:
     """Write the ``mm-fac compare`` summary as Markdown and CSV.
 
     Columns are the keys of the first row, in order; every row must have exactly these keys.
-    Markdown shows floats to 4 significant digits; the CSV keeps their full ``repr`` (it
-    parses back to the same float). ``None`` is an empty cell.
+    A column named in ``omit_if_constant`` is left out of both files when every row has the
+    same value in it (and other columns remain), e.g. ``("planner",)`` for rows of
+    :func:`planners.runs.summary`, whose ``planner`` is ``"incremental"`` throughout while
+    ``metric`` tells the runs apart. Markdown shows floats to 4 significant digits; the CSV
+    keeps their full ``repr`` (it parses back to the same float). ``None`` is an empty cell.
 
     Parameters
     ----------
     rows
-        One dict per run, e.g. ``planner, arm, status, steps, path_length, planning_seconds,
-        min_normalized_fac, mean_normalized_fac, min_tipover_margin, min_N, max_T_minus_rhoN``.
+        One dict per run, e.g. the rows of :func:`planners.runs.summary`: ``label, planner,
+        metric, variant, status, steps, path_length, duration, planning_seconds,
+        min_normalized_fac, mean_normalized_fac, min_tipover_margin, min_normalized_tipover,
+        min_N, max_T_minus_rhoN, final_state_stable``.
     markdown_path, csv_path
         Output files (parent folders are created).
+    omit_if_constant
+        Columns to leave out when they hold one value only (default: none).
     """
     if isinstance(rows, Mapping) or not isinstance(rows, Sequence) or not rows:
         raise InputError("rows must be a non-empty list of dicts (one per run)")
     if not all(isinstance(row, Mapping) for row in rows):
         raise InputError("every entry of rows must be a dict column -> value")
+    if isinstance(omit_if_constant, str):
+        raise InputError("omit_if_constant must be a collection of column names, got the "
+                         f"string {omit_if_constant!r}")
     columns = [str(k) for k in rows[0]]
     if not columns:
         raise InputError("rows[0] has no columns")
@@ -173,6 +183,13 @@ def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: Pat
         if set(keys) != set(columns) or len(keys) != len(columns):
             raise InputError(f"rows[{r}] has columns {keys}, expected {columns}")
         table.append([_cell(row[k], k, r) for k in columns])
+    omit = {str(c) for c in omit_if_constant}
+    constant = {c for i, c in enumerate(columns)
+                if c in omit and all(values[i] == table[0][i] for values in table)}
+    if constant and len(constant) < len(columns):
+        keep = [i for i, c in enumerate(columns) if c not in constant]
+        columns = [columns[i] for i in keep]
+        table = [[values[i] for i in keep] for values in table]
     md = pathlib.Path(markdown_path)
     csv_target = pathlib.Path(csv_path)
     for target in (md, csv_target):
