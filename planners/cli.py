@@ -10,16 +10,21 @@ import argparse
 import math
 import pathlib
 import sys
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
 
 from mm_fac import cli as mm_fac_cli
+from mm_fac import fac
 from mm_fac.cli import finite_float, print_json
-from mm_fac.errors import InputError
+from mm_fac.errors import GridTooLargeError, InputError
+from mm_fac.robot import arm_joint_count
+from mm_fac.trajectory import TrajectoryFileError
 from planners.demo import DEMO_DIR
 from planners.metrics import METRICS
-from planners.runs import run_plan, summary
+from planners.runs import parse_arm, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
+
+_T = TypeVar("_T")
 
 
 def _pair(name: str, count: int) -> Any:
@@ -62,7 +67,7 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
                             arm=getattr(args, "robot_arm", None),
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
     changes: dict[str, Any] = {}
-    for key in ("contact_model", "max_steps", "seed", "dt", "candidates"):
+    for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates"):
         value = getattr(args, key, None)
         if value is not None:
             changes[key] = value
@@ -75,7 +80,13 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--terrain", help="terrain spec (overrides the scenario's)")
     parser.add_argument("--start", type=_pair("--start", 3), help="X,Y,HEADING_DEG [m, m, deg]")
     parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
-    parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None)
+    parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None,
+                        help="contact model (default: the scenario's, paper)")
+    parser.add_argument("--rho", type=finite_float("--rho"), default=None,
+                        help="friction coefficient (default: the scenario's, 0.7)")
+    parser.add_argument("--rcond", type=finite_float("--rcond"), default=None,
+                        help="pseudo-inverse cut-off relative to sigma_max (default: the "
+                             "scenario's, 1e-2)")
     parser.add_argument("--max-steps", type=int, default=None)
     parser.add_argument("--seed", type=int, default=None)
     parser.add_argument("--dt", type=finite_float("--dt"), default=None, help="step [s]")
@@ -86,9 +97,76 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _free_arm_joints(scenario: Scenario) -> int | None:
+    """Joints of the scenario's free arm (0 without an arm), None if they cannot be read."""
+    return 0 if scenario.arm is None else arm_joint_count(scenario.arm)
+
+
+def _held_arm(joints: int | None) -> str:
+    """``locked:P1,...,Pn`` for an arm of ``joints`` joints (``Pn`` if unknown)."""
+    if joints is None:
+        return "locked:P1,...,Pn"
+    if joints <= 3:
+        return "locked:" + ",".join(f"P{i}" for i in range(1, joints + 1))
+    return f"locked:P1,...,P{joints}"
+
+
+def _budget_hint(command: str, joints: int | None, dimensions: int) -> str:
+    """What to do when a run's FAC grid (``dimensions`` axes) is beyond the counter's budget."""
+    if dimensions <= 2:  # the base or a held arm: only an absurd grid_points gets here
+        return "use a smaller grid_points in the scenario's [planner] table"
+    count = f"{joints} joint angles" if joints is not None else "one angle per arm joint"
+    held = f"--arm {_held_arm(joints)} ({count} [deg])"
+    if command == "plan":
+        return f"hold the arm with {held}, or plan the base alone with --arm none"
+    return (f"{command} plans with the free arm; plan the scenario with the arm held, "
+            f"mm-fac plan {held}, or the base alone, mm-fac plan --arm none")
+
+
+def _check_budget(scenario: Scenario, command: str, joints: int | None) -> None:
+    """Refuse a run whose FAC grid the planner could not count, before loading the robot.
+
+    ``joints``: free arm joints of the largest run (0: the base or a held arm; None: unknown,
+    the planning call is then guarded by :func:`_planning`).
+    """
+    if joints is None:
+        return
+    points = (scenario.planner.grid_points,) * (2 + joints)
+    try:
+        fac.check_count_budget(points, "fast")
+    except GridTooLargeError as error:
+        raise GridTooLargeError(error.points, error.work, error.limit, error.method,
+                                hint=_budget_hint(command, joints, len(points))) from None
+
+
+def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
+    """``run()``, a grid too large for the counter re-raised with :func:`_budget_hint`."""
+    try:
+        return run()
+    except GridTooLargeError as error:  # e.g. an arm whose joints _check_budget could not read
+        raise GridTooLargeError(error.points, error.work, error.limit, error.method,
+                                hint=_budget_hint(command, _free_arm_joints(scenario),
+                                                  len(error.points))) from None
+
+
+def _check_out_file(path: str, overwrite: bool) -> None:
+    """:meth:`Trajectory.save`'s refusals, before planning instead of after."""
+    target = pathlib.Path(path)
+    if target.suffix != ".npz":
+        raise InputError(f"--out: trajectory files end in .npz, got {path!r}")
+    if target.is_dir():
+        raise InputError(f"--out {path!r} is a folder; give a trajectory file (.npz)")
+    if target.exists() and not overwrite:
+        raise TrajectoryFileError(f"{target} exists; pass --overwrite to replace it")
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
-    trajectory = run_plan(scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet)
+    variant, _ = parse_arm(args.arm)
+    _check_out_file(args.out, args.overwrite)
+    _check_budget(scenario, "plan", _free_arm_joints(scenario) if variant == "free" else 0)
+    trajectory = _planning("plan", scenario, lambda: run_plan(
+        scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet))
     out = trajectory.save(args.out, overwrite=args.overwrite)
     row = summary(args.metric or scenario.planner.metric, trajectory)
     payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
@@ -132,7 +210,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from planners.compare import compare  # matplotlib: only when the command runs
 
     scenario = _scenario_from_args(args)
-    result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
+    _check_budget(scenario, "compare", _free_arm_joints(scenario))
+    result = _planning("compare", scenario, lambda: compare(
+        scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
     _print_rows(result.rows, result.files, args.json, result.extras)
     return 0
 
@@ -143,7 +223,9 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
-    result = compare_locked(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
+    _check_budget(scenario, "compare-locked", _free_arm_joints(scenario))
+    result = _planning("compare-locked", scenario, lambda: compare_locked(
+        scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
     _print_rows(result.rows, result.files, args.json, result.extras)
     return 0
 

@@ -366,3 +366,141 @@ def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
     assert main(["fac", "--terrain", "flat", "--no-arm"]) == 130
     captured = capsys.readouterr()
     assert captured.err == "mm-fac fac: interrupted\n" and captured.out == ""
+
+
+# -- planners' commands: budgets before any planning, --rho / --rcond ------------------------
+
+_Z1_SCENARIO = """name = "z1_free"
+terrain = "flat"
+arm = "z1"
+start = { x = 0.0, y = 0.0 }
+goal = { x = 3.0, y = 0.0 }
+[locked]
+zero = [0, 0, 0, 0, 0, 0]
+"""
+
+
+def _no_planning(monkeypatch):
+    """Fail the test if a robot is loaded (meshes) or a plan is started."""
+    import planners.cli
+    import planners.compare
+    import planners.scenario
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("planned or loaded a robot although the grid is known to be too big")
+
+    for module, name in ((planners.cli, "run_plan"), (planners.compare, "run_plan"),
+                         (planners.scenario, "load_robot")):
+        monkeypatch.setattr(module, name, refuse)
+
+
+@pytest.mark.parametrize(
+    ("argv", "hint"),
+    [
+        (["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--robot-arm", "z1",
+          "--arm", "free", "--out", "run.npz"],
+         "; hold the arm with --arm locked:P1,...,P6 (6 joint angles [deg]), or plan the base "
+         "alone with --arm none"),
+        (["plan", "--scenario", "z1.toml", "--out", "run.npz"], "--arm locked:P1,...,P6"),
+        (["compare", "--scenario", "z1.toml", "--out", "cmp"],
+         "; compare plans with the free arm; plan the scenario with the arm held, mm-fac plan "
+         "--arm locked:P1,...,P6 (6 joint angles [deg]), or the base alone, mm-fac plan --arm "
+         "none"),
+        (["compare-locked", "--scenario", "z1.toml", "--out", "cmp"],
+         "compare-locked plans with the free arm"),
+    ],
+)
+def test_planning_a_free_arm_beyond_the_budget_is_refused_first(capsys, tmp_path, monkeypatch,
+                                                               argv, hint):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "z1.toml").write_text(_Z1_SCENARIO)
+    _no_planning(monkeypatch)
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert captured.out == "" and len(err.splitlines()) == 1
+    assert err.startswith(f"mm-fac {argv[0]}: error: grid too large for the fast count: ")
+    assert "100 points per axis in 8 dimensions = 1e16 points" in err and hint in err
+    assert [p.name for p in tmp_path.iterdir()] == ["z1.toml"]
+
+
+def test_planning_budget_error_from_the_planner_gets_the_hint_too(capsys, tmp_path, monkeypatch):
+    """An arm whose joints cannot be read beforehand: the planner's own refusal is explained."""
+    import planners.cli
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(planners.cli, "arm_joint_count", lambda arm: None)
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
+                 "--robot-arm", "z1", "--out", "run.npz", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "8 dimensions = 1e16 points" in err
+    assert "hold the arm with --arm locked:P1,...,Pn (one angle per arm joint [deg])" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_held_or_absent_arm_passes_the_planning_budget(tmp_path, monkeypatch):
+    import planners.cli
+
+    class Planned(Exception):
+        pass
+
+    arms = []
+
+    def planned(scenario, metric, arm, *args, **kwargs):
+        arms.append(arm)
+        raise Planned
+
+    monkeypatch.setattr(planners.cli, "run_plan", planned)
+    for arm in ("none", "locked:0,0,0,0,0,0"):
+        with pytest.raises(Planned):
+            main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
+                  "--robot-arm", "z1", "--arm", arm, "--out", str(tmp_path / "r.npz")])
+    assert arms == ["none", "locked:0,0,0,0,0,0"]
+
+
+@pytest.mark.parametrize("command", ["plan", "compare", "compare-locked"])
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--rho", "-1", "rho must be a finite number >= 0, got -1.0"),
+        ("--rho", "abc", "--rho must be a number, got 'abc'"),
+        ("--rho", "inf", "--rho must be finite"),
+        ("--rcond", "-1e-3", "rcond must be in [0, 1), got -0.001"),
+        ("--rcond", "1.5", "rcond must be in [0, 1), got 1.5"),
+    ],
+)
+def test_rho_and_rcond_of_the_planning_commands(cli, capsys, tmp_path, monkeypatch, command,
+                                                option, value, message):
+    monkeypatch.chdir(tmp_path)
+    _no_planning(monkeypatch)
+    out = "run.npz" if command == "plan" else "out"
+    assert cli([command, "--scenario", "paper_mobile_manipulator", option, value, "--out",
+                out]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "expected one argument" not in err
+    assert len(err.splitlines()) == 1 and list(tmp_path.iterdir()) == []
+
+
+def test_rho_and_rcond_reach_the_planner(capsys, tmp_path):
+    from mm_fac.contact import ContactModel
+    from mm_fac.trajectory import Trajectory
+
+    out = _json(capsys, ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0",
+                         "--arm", "none", "--rho", "0.5", "--rcond", "0.02", "--contact-model",
+                         "lateral", "--out", str(tmp_path / "run.npz"), "--quiet", "--json"])
+    assert out["status"] == "reached"
+    assert Trajectory.load(tmp_path / "run.npz").info.contact == ContactModel("lateral", 0.5,
+                                                                              0.02)
+    parsed = _parsed(["compare-locked", "--scenario", "x", "--rho", "0.4", "--rcond", "0"])
+    assert (parsed["rho"], parsed["rcond"]) == (0.4, 0.0)
+
+
+def test_an_absurd_base_grid_is_refused_with_its_own_hint(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _no_planning(monkeypatch)
+    (tmp_path / "huge.toml").write_text(_Z1_SCENARIO.replace('"z1"', '"none"') +
+                                        "[planner]\ngrid_points = 100000000\n")
+    assert main(["plan", "--scenario", "huge.toml", "--out", "run.npz"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "in 2 dimensions" in err and "--arm" not in err
+    assert err.endswith("; use a smaller grid_points in the scenario's [planner] table")
