@@ -22,10 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from mm_fac.errors import InputError
 from mm_fac.files import write_text_atomic
 from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
-from mm_fac.trajectory import Trajectory
+from mm_fac.trajectory import Trajectory, TrajectoryFileError
 from mm_fac.viz import plots
 from planners.runs import fac_along, run_plan, summary
 from planners.scenario import Scenario
@@ -58,12 +59,38 @@ SUMMARY_OMIT_IF_CONSTANT = ("planner",)
 algorithm (``"incremental"`` throughout); the ``metric`` column tells the runs apart."""
 
 
+def _file_name(label: str) -> str:
+    return label.replace(" ", "_").replace(",", "_") + ".npz"
+
+
 def _save(comparison: Comparison, out: pathlib.Path, label: str, trajectory: Trajectory,
           overwrite: bool) -> None:
     comparison.trajectories[label] = trajectory
     comparison.rows.append(summary(label, trajectory))
-    name = label.replace(" ", "_").replace(",", "_")
-    comparison.files.append(trajectory.save(out / f"{name}.npz", overwrite=overwrite))
+    comparison.files.append(trajectory.save(out / _file_name(label), overwrite=overwrite))
+
+
+Run = tuple[str, str, str, str | None]
+"""One planning run of a comparison: (label, metric, arm variant, arm start)."""
+
+
+def _prepare(out_dir: str | pathlib.Path, runs: list[Run], overwrite: bool) -> pathlib.Path:
+    """The output folder, created, after the checks that need no planning.
+
+    Refuses a folder that is a file, and (unless ``overwrite``) one already holding a
+    trajectory file of ``runs``.
+    """
+    out = pathlib.Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output folder {str(out)!r} exists and is not a folder")
+    if not overwrite:
+        existing = [name for name in (_file_name(r[0]) for r in runs) if (out / name).exists()]
+        if existing:
+            raise TrajectoryFileError(
+                f"{out} already holds {', '.join(existing)}; pass overwrite=True (CLI: "
+                "--overwrite) to replace them")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
@@ -94,6 +121,25 @@ MANIPULATOR_RUNS = ("free", "base", "tipover", "distance")
 alone, and the ``tipover`` and ``distance`` metrics with the free arm."""
 
 
+def compare_runs(scenario: Scenario, runs: tuple[str, ...] = MANIPULATOR_RUNS) -> list[Run]:
+    """The planning runs :func:`compare` makes, in order: (label, metric, arm, arm start).
+
+    The label names the run in the rows, the figures and the trajectory file
+    (``label.npz``, spaces and commas as ``_``).
+    """
+    if scenario.arm is None:
+        return [(metric, metric, "none", None) for metric in ("fac", "distance", "tipover")]
+    arm_starts = list(scenario.arm_starts) or [None]
+    planned: list[Run] = [(f"fac free {s}" if s else "fac free", "fac", "free", s)
+                          for s in arm_starts]
+    if "base" in runs:
+        planned.append(("fac base X_v", "fac", "none", None))
+    for metric in ("tipover", "distance"):
+        if metric in runs:
+            planned.append((f"{metric} free", metric, "free", arm_starts[0]))
+    return planned
+
+
 def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
             overwrite: bool = False, locked: bool = True,
             runs: tuple[str, ...] = MANIPULATOR_RUNS) -> Comparison:
@@ -101,33 +147,19 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
 
     ``runs`` selects the mobile-manipulator runs (a subset of :data:`MANIPULATOR_RUNS`;
     ``"free"`` is always run); ``locked`` adds the locked configurations along the free-arm
-    trajectory (Fig. 14c).
+    trajectory (Fig. 14c). Without ``overwrite``, an existing trajectory file of one of the
+    runs (:func:`compare_runs`) is refused before any planning.
     """
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    planned = compare_runs(scenario, runs)
+    out = _prepare(out_dir, planned, overwrite)
     comparison = Comparison()
-    if scenario.arm is None:
-        for metric in ("fac", "distance", "tipover"):
-            _save(comparison, out, metric, run_plan(scenario, metric, "none", quiet=quiet),
-                  overwrite)
-        _figures(comparison, scenario, out, "fac")
-        return _finish(comparison, out)
-
-    arm_starts = list(scenario.arm_starts) or [None]
-    for arm_start in arm_starts:
-        label = f"fac free {arm_start}" if arm_start else "fac free"
-        _save(comparison, out, label, run_plan(scenario, "fac", "free", arm_start, quiet),
+    for label, metric, arm, arm_start in planned:
+        _save(comparison, out, label, run_plan(scenario, metric, arm, arm_start, quiet=quiet),
               overwrite)
-    first = f"fac free {arm_starts[0]}" if arm_starts[0] else "fac free"
-    if "base" in runs:
-        _save(comparison, out, "fac base X_v", run_plan(scenario, "fac", "none", quiet=quiet),
-              overwrite)
-    for metric in ("tipover", "distance"):
-        if metric in runs:
-            _save(comparison, out, f"{metric} free",
-                  run_plan(scenario, metric, "free", arm_starts[0], quiet), overwrite)
+    first = planned[0][0]
     _figures(comparison, scenario, out, first)
-    _manipulator_analysis(comparison, scenario, out, first, locked)
+    if scenario.arm is not None:
+        _manipulator_analysis(comparison, scenario, out, first, locked)
     return _finish(comparison, out)
 
 
@@ -176,18 +208,27 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
         "manipulator_max_T_minus_rhoN": table.manipulator_max_slip}
 
 
-def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
-                   overwrite: bool = False) -> Comparison:
-    """Plan with each locked arm configuration of ``scenario`` and with the free arm."""
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    comparison = Comparison()
-    arm_start = next(iter(scenario.arm_starts), None)
-    _save(comparison, out, "free arm", run_plan(scenario, "fac", "free", arm_start, quiet),
-          overwrite)
+def compare_locked_runs(scenario: Scenario) -> list[Run]:
+    """The planning runs :func:`compare_locked` makes: the free arm, then each locked one."""
+    planned: list[Run] = [("free arm", "fac", "free", next(iter(scenario.arm_starts), None))]
     for name, angles in scenario.locked_configurations.items():
         spec = "locked:" + ",".join(f"{math.degrees(a):.12g}" for a in angles)
-        _save(comparison, out, f"locked {name}", run_plan(scenario, "fac", spec, quiet=quiet),
+        planned.append((f"locked {name}", "fac", spec, None))
+    return planned
+
+
+def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
+                   overwrite: bool = False) -> Comparison:
+    """Plan with each locked arm configuration of ``scenario`` and with the free arm.
+
+    Without ``overwrite``, an existing trajectory file of one of the runs
+    (:func:`compare_locked_runs`) is refused before any planning.
+    """
+    planned = compare_locked_runs(scenario)
+    out = _prepare(out_dir, planned, overwrite)
+    comparison = Comparison()
+    for label, metric, arm, arm_start in planned:
+        _save(comparison, out, label, run_plan(scenario, metric, arm, arm_start, quiet=quiet),
               overwrite)
     plots.plot_paths_on_terrain(scenario.terrain(), comparison.trajectories,
                                 start=scenario.start[:2], goal=scenario.goal,

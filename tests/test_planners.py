@@ -163,6 +163,70 @@ def test_cli_plan_errors(cli, tmp_path, capsys):
     assert "arm must be" in capsys.readouterr().err
 
 
+def _refuse_planning(monkeypatch):
+    import planners.cli
+    import planners.compare
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("planned although the output is refused")
+
+    monkeypatch.setattr(planners.cli, "run_plan", refuse)
+    monkeypatch.setattr(planners.compare, "run_plan", refuse)
+
+
+def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys, monkeypatch):
+    existing = tmp_path / "old.npz"
+    existing.write_bytes(b"keep me")
+    argv = ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0", "--arm", "none",
+            "--quiet"]
+    with monkeypatch.context() as patch:
+        _refuse_planning(patch)
+        assert cli([*argv, "--out", str(existing)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err == f"mm-fac plan: error: {existing} exists; pass --overwrite to replace it"
+        assert cli([*argv, "--out", str(tmp_path / "run.txt")]) == 2
+        assert "trajectory files end in .npz" in capsys.readouterr().err
+        (tmp_path / "dir.npz").mkdir()
+        assert cli([*argv, "--out", str(tmp_path / "dir.npz")]) == 2
+        assert "is a folder" in capsys.readouterr().err
+        (tmp_path / "dir.npz").rmdir()
+    assert existing.read_bytes() == b"keep me" and len(list(tmp_path.iterdir())) == 1
+    assert cli([*argv, "--out", str(existing), "--overwrite"]) == 0
+    assert Trajectory.load(existing).status == "reached"
+
+
+@pytest.mark.parametrize("command", ["compare", "compare-locked"])
+def test_cli_compare_refuses_existing_trajectories_before_planning(cli, tmp_path, capsys,
+                                                                  monkeypatch, command):
+    _refuse_planning(monkeypatch)
+    scenario = "paper_base_4" if command == "compare" else "paper_mobile_manipulator"
+    name = "distance.npz" if command == "compare" else "locked_left.npz"
+    (tmp_path / name).write_bytes(b"keep me")
+    assert cli([command, "--scenario", scenario, "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"{tmp_path} already holds {name}; pass overwrite=True (CLI: --overwrite)" in err
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+    blocker = tmp_path / name
+    assert cli([command, "--scenario", scenario, "--out", str(blocker), "--quiet"]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+
+
+def test_compare_runs_name_the_files_compare_writes():
+    from planners.compare import compare_locked_runs, compare_runs
+
+    base = load_scenario("paper_base_4")
+    assert compare_runs(base) == [(m, m, "none", None) for m in ("fac", "distance", "tipover")]
+    mm = load_scenario("paper_mobile_manipulator")
+    assert [r[0] for r in compare_runs(mm)] == ["fac free X_m0", "fac free X_m1",
+                                                "fac base X_v", "tipover free", "distance free"]
+    assert [r[0] for r in compare_runs(mm, ("free",))] == ["fac free X_m0", "fac free X_m1"]
+    locked = compare_locked_runs(mm)
+    assert locked[0] == ("free arm", "fac", "free", "X_m0")
+    assert [r[0] for r in locked[1:]] == [f"locked {n}" for n in mm.locked_configurations]
+    assert locked[1][2].startswith("locked:")
+
+
 def test_final_row_is_a_stable_control_when_one_exists():
     """The arm locked forward-up reaches the goal at a state whose stable controls all break
     a velocity limit: the last row is still one of them, not an unstable zero."""
