@@ -12,7 +12,18 @@ One import gives what a script needs::
 """
 
 import importlib
-from typing import Any
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the real types for static analysis; at run time they load on first use
+    from planners.compare import Comparison, compare, compare_locked
+    from planners.demo import run_demo
+    from planners.incremental import STATUSES, PlannerConfig, limit_rows, plan
+    from planners.metrics import METRICS, get_metric
+    from planners.runs import fac_along, robot_and_start, run_plan, summary
+    from planners.scenario import Scenario, list_scenarios, load_scenario
+    from planners.sweep import sweep
 
 _HOMES = {
     "Comparison": "compare", "compare": "compare", "compare_locked": "compare",
@@ -38,6 +49,26 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_HOMES))
+
+
+class _FlatAPI(types.ModuleType):
+    """The package module: a flat-API name always means the function, not its submodule.
+
+    Importing a submodule binds it as an attribute of the package; ``planners.compare`` and
+    ``planners.sweep`` would then be the modules or the functions depending on what was
+    imported first. The binding is skipped for those names: the attribute is the function
+    (loaded by ``__getattr__``), as with eager imports; the module is
+    ``sys.modules["planners.compare"]``, and ``from planners.compare import ...`` works as usual.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if (name in _HOMES and isinstance(value, types.ModuleType)
+                and value.__name__ == f"{__name__}.{name}"):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _FlatAPI
 
 
 __all__ = [

@@ -382,14 +382,18 @@ zero = [0, 0, 0, 0, 0, 0]
 
 def _no_planning(monkeypatch):
     """Fail the test if a robot is loaded (meshes) or a plan is started."""
+    import importlib
+
     import planners.cli
-    import planners.compare
     import planners.scenario
+
+    # the module: the attribute planners.compare may be the flat API's function
+    compare_module = importlib.import_module("planners.compare")
 
     def refuse(*args, **kwargs):
         raise AssertionError("planned or loaded a robot although the grid is known to be too big")
 
-    for module, name in ((planners.cli, "run_plan"), (planners.compare, "run_plan"),
+    for module, name in ((planners.cli, "run_plan"), (compare_module, "run_plan"),
                          (planners.scenario, "load_robot")):
         monkeypatch.setattr(module, name, refuse)
 

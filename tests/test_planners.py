@@ -164,14 +164,16 @@ def test_cli_plan_errors(cli, tmp_path, capsys):
 
 
 def _refuse_planning(monkeypatch):
+    import importlib
+
     import planners.cli
-    import planners.compare
 
     def refuse(*args, **kwargs):
         raise AssertionError("planned although the output is refused")
 
     monkeypatch.setattr(planners.cli, "run_plan", refuse)
-    monkeypatch.setattr(planners.compare, "run_plan", refuse)
+    # the module: the attribute planners.compare may be the flat API's function
+    monkeypatch.setattr(importlib.import_module("planners.compare"), "run_plan", refuse)
 
 
 def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys, monkeypatch):
@@ -258,3 +260,57 @@ def test_version_1_metadata_still_rebuilds_robot_and_contact(ridge_runs):
     meta.update(robot="paper_base+paper_arm", n_arm=2)
     with pytest.raises(TrajectoryFileError, match="locked-arm trajectory cannot be rebuilt"):
         _ = Trajectory(**trajectory.arrays(), metadata=meta).info
+
+
+# -- the flat API: lazy at run time, typed for static analysis -------------------------------
+
+def test_console_script_import_does_not_load_matplotlib():
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    code = ("import sys, planners.cli\n"
+            "try:\n"
+            "    planners.cli.main(['plan', '--help'])\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            "loaded = sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib')\n"
+            "assert not loaded, loaded\n"
+            "print(planners.cli.__file__)\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        filter(None, (str(root), os.environ.get("PYTHONPATH"))))}
+    done = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert pathlib.Path(done.stdout.splitlines()[-1]).resolve() == root / "planners" / "cli.py"
+
+
+def test_every_name_of_the_flat_api_resolves_to_its_module():
+    import ast
+    import importlib
+    import inspect
+
+    import planners
+
+    homes = planners._HOMES
+    assert sorted(planners.__all__) == sorted(homes) == sorted(set(planners.__all__))
+    modules = {home: importlib.import_module(f"planners.{home}") for home in homes.values()}
+    for name in planners.__all__:  # a function named like its module is still the function
+        assert getattr(planners, name) is getattr(modules[homes[name]], name), name
+    assert callable(planners.compare) and callable(planners.sweep)
+    import planners.compare as compare_function  # as with eager imports: the function
+
+    assert compare_function is modules["compare"].compare
+    assert set(dir(planners)) >= set(planners.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = planners.nope
+    # the TYPE_CHECKING block imports exactly these names from these modules
+    tree = ast.parse(inspect.getsource(planners))
+    blocks = [n for n in tree.body if isinstance(n, ast.If)
+              and isinstance(n.test, ast.Name) and n.test.id == "TYPE_CHECKING"]
+    assert len(blocks) == 1
+    typed = {alias.name: node.module for node in blocks[0].body
+             if isinstance(node, ast.ImportFrom) for alias in node.names}
+    assert typed == {name: f"planners.{home}" for name, home in homes.items()}
