@@ -3,8 +3,10 @@
 Times, in one process and on the same fixed set of states of the paper's robot on the
 paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
 and constraints), the 2D 100^2 count (base), the 4D 100^4 count (base + 2-DOF arm), and the
-brute-force 4D count on the first ``K`` states. Prints medians and ratios; the counts of the
-fast and brute-force methods must be identical. Not a test: timings vary by machine.
+brute-force 4D count on the first ``K`` states (``--brute 0``: none; its time and ratio are
+then ``null`` in the JSON). Prints medians and ratios; the counts of the fast and brute-force
+methods must be identical (the 2D counts are checked against brute force on every state, a
+cheap 100^2 grid; the 4D ones on the ``K`` states). Not a test: timings vary by machine.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from mm_fac import fac
+from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import load_base, load_robot
 from mm_fac.stability import stability_map
@@ -44,7 +47,17 @@ def _time(fn: Callable[[], Any], repeat: int = 3) -> tuple[float, Any]:
 
 
 def run(n_states: int = 20, n_brute: int = 1, seed: int = 0) -> dict[str, Any]:
-    """Run the benchmark; returns medians [ms] and the consistency check."""
+    """Run the benchmark; returns medians [ms] and the consistency check.
+
+    ``n_brute`` states (the first ones, at most ``n_states``; 0: none) are also counted by
+    brute force in 4D; without any, ``fac4d_brute_ms`` and ``ratio_brute_over_fast_4d`` are
+    None.
+    """
+    if n_states < 1:
+        raise InputError(f"n_states must be >= 1, got {n_states}")
+    if n_brute < 0:
+        raise InputError(f"n_brute must be >= 0, got {n_brute}")
+    n_brute = min(n_brute, n_states)
     terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
     base, arm = load_base(), load_robot("paper")
     grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
@@ -71,13 +84,17 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0) -> dict[str, Any]:
             tb, cb = _time(lambda m=smap: fac.count_brute(m.G, m.h, grid4), repeat=1)
             brute_times.append(tb)
             identical &= cb == c4
-    ms = {name: 1e3 * statistics.median(values) for name, values in (
-        ("map_ms", map_times), ("fac2d_count_ms", count2_times),
-        ("fac4d_count_ms", count4_times), ("fac4d_brute_ms", brute_times))}
-    return {**ms, "counts_identical": bool(identical), "states": n_states, "brute_states": n_brute,
-            "fac4d_counts": counts4,
-            "ratio_brute_over_fast_4d": ms["fac4d_brute_ms"] / ms["fac4d_count_ms"],
-            "ratio_map_over_count2d": ms["map_ms"] / ms["fac2d_count_ms"]}
+    def median_ms(values: list[float]) -> float:
+        return 1e3 * statistics.median(values)
+
+    map_ms, count2_ms, count4_ms = (median_ms(v) for v in (map_times, count2_times,
+                                                            count4_times))
+    brute_ms = median_ms(brute_times) if brute_times else None
+    return {"map_ms": map_ms, "fac2d_count_ms": count2_ms, "fac4d_count_ms": count4_ms,
+            "fac4d_brute_ms": brute_ms, "counts_identical": bool(identical),
+            "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
+            "ratio_brute_over_fast_4d": None if brute_ms is None else brute_ms / count4_ms,
+            "ratio_map_over_count2d": map_ms / count2_ms}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -85,11 +102,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mm_fac.bench", description=__doc__)
     parser.add_argument("--states", type=int, default=20, help="number of states (default 20)")
     parser.add_argument("--brute", type=int, default=1,
-                        help="states also counted by brute force at 100^4 (default 1)")
+                        help="states also counted by brute force at 100^4 (default 1; 0: none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    result = run(max(args.states, 1), max(min(args.brute, args.states), 1), args.seed)
+    if args.brute < 0:
+        parser.error(f"--brute must be >= 0, got {args.brute}")
+    states = max(args.states, 1)
+    result = run(states, min(args.brute, states), args.seed)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
         return 0
@@ -98,11 +118,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  affine map (posture .. G, h), base + arm : {result['map_ms']:9.3f} ms")
     print(f"  FAC 2D 100^2 count (base)                : {result['fac2d_count_ms']:9.3f} ms")
     print(f"  FAC 4D 100^4 count (base + arm)          : {result['fac4d_count_ms']:9.3f} ms")
-    print(f"  FAC 4D 100^4 brute force ({result['brute_states']} states)      : "
-          f"{result['fac4d_brute_ms']:9.1f} ms")
-    print(f"  brute / fast (4D) = {result['ratio_brute_over_fast_4d']:.0f}x; "
-          f"map / 2D count = {result['ratio_map_over_count2d']:.0f}x; "
-          f"counts identical: {result['counts_identical']}")
+    if result["brute_states"]:
+        print(f"  FAC 4D 100^4 brute force ({result['brute_states']} states)      : "
+              f"{result['fac4d_brute_ms']:9.1f} ms")
+        brute = f"brute / fast (4D) = {result['ratio_brute_over_fast_4d']:.0f}x; "
+        checked = "2D and 4D"
+    else:
+        print("  FAC 4D 100^4 brute force                 :   skipped (--brute 0)")
+        brute, checked = "", "2D only"
+    print(f"  {brute}map / 2D count = {result['ratio_map_over_count2d']:.0f}x; "
+          f"counts identical ({checked}): {result['counts_identical']}")
     return 0
 
 
