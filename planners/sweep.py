@@ -41,10 +41,6 @@ SWEEP_METRICS: tuple[str, ...] = tuple(METRICS)
 order: ``fac``, ``distance``, ``tipover``); the pairwise claims need ``fac`` and
 ``distance``."""
 
-PLANNER = "incremental"
-"""The planning algorithm every run of the sweep uses (``summary(...)["planner"]``)."""
-
-
 def random_pairs(n: int, seed: int, half_width: float = 5.0, min_distance: float = 6.0
                  ) -> list[tuple[tuple[float, float, float], tuple[float, float]]]:
     """``n`` seeded (start (x, y, heading), goal (x, y)) pairs in ``[-w, w]^2``."""
@@ -79,7 +75,9 @@ def sweep(scenario: Scenario, n_pairs: int = 30, seed: int = 0, quiet: bool = Tr
             row = summary(metric, run_plan(variant, metric, "none", quiet=quiet))
             row.update(pair=i, start=list(start), goal=list(goal))
             rows.append(row)
-    return {"planner": PLANNER, "metrics": list(SWEEP_METRICS), "rows": rows,
+    algorithms = sorted({str(r["planner"]) for r in rows})  # "incremental"
+    return {"planner": algorithms[0] if len(algorithms) == 1 else algorithms,
+            "metrics": list(SWEEP_METRICS), "rows": rows,
             "aggregate": aggregate(rows, int(n_pairs)),
             "seconds": time.perf_counter() - began, "scenario": scenario.name,
             "terrain": scenario.terrain_spec, "pairs": int(n_pairs), "seed": int(seed)}
