@@ -1,7 +1,10 @@
 """The ``mm-fac`` console script: mm_fac's commands plus the planners' commands.
 
 ``plan | compare | compare-locked | demo`` are thin layers over :mod:`planners`; imports go
-one way, planners -> mm_fac.
+one way, planners -> mm_fac. What can be refused without planning is refused first: a free
+arm whose FAC grid is beyond the counter's budget (checked from the URDF's joints, before the
+robot and its meshes are loaded; the error says how to hold the arm or drop it) and output
+files that exist (without ``--overwrite``).
 """
 
 from __future__ import annotations
