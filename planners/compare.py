@@ -1,8 +1,9 @@
 """The paper's comparisons for a scenario, with figures and summary tables (sections 6.1-6.4).
 
-- base scenarios: the ``fac``, ``distance`` and ``tipover`` planners (Figs. 5-11);
+- base scenarios: the incremental planner with the ``fac``, ``distance`` and ``tipover``
+  metrics (Figs. 5-11);
 - mobile-manipulator scenarios: the free arm from each initial arm configuration (``X_m0``,
-  ``X_m1``, Fig. 13), the base alone (``X_v``), the tip-over planner with the free arm
+  ``X_m1``, Fig. 13), the base alone (``X_v``), the ``tipover`` metric with the free arm
   (Fig. 16), the base alone placed along ``X_m0`` (Fig. 14a-b), locked arm configurations
   along ``X_m0`` (Fig. 14c), and Table 3 at the first state where the base alone loses
   feasibility.
@@ -21,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from mm_fac.errors import InputError
 from mm_fac.files import write_text_atomic
 from mm_fac.robot import load_base
 from mm_fac.stability import stability_map
-from mm_fac.trajectory import Trajectory
-from mm_fac.viz import plots
+from mm_fac.trajectory import Trajectory, TrajectoryFileError
 from planners.runs import fac_along, run_plan, summary
 from planners.scenario import Scenario
 
@@ -52,16 +53,49 @@ class Comparison:
     extras: dict[str, Any] = field(default_factory=dict)
 
 
+SUMMARY_OMIT_IF_CONSTANT = ("planner",)
+"""Columns of ``summary.md``/``summary.csv`` left out when every run has the same value: the
+algorithm (``"incremental"`` throughout); the ``metric`` column tells the runs apart."""
+
+
+def _file_name(label: str) -> str:
+    return label.replace(" ", "_").replace(",", "_") + ".npz"
+
+
 def _save(comparison: Comparison, out: pathlib.Path, label: str, trajectory: Trajectory,
           overwrite: bool) -> None:
     comparison.trajectories[label] = trajectory
     comparison.rows.append(summary(label, trajectory))
-    name = label.replace(" ", "_").replace(",", "_")
-    comparison.files.append(trajectory.save(out / f"{name}.npz", overwrite=overwrite))
+    comparison.files.append(trajectory.save(out / _file_name(label), overwrite=overwrite))
+
+
+Run = tuple[str, str, str, str | None]
+"""One planning run of a comparison: (label, metric, arm variant, arm start)."""
+
+
+def _prepare(out_dir: str | pathlib.Path, runs: list[Run], overwrite: bool) -> pathlib.Path:
+    """The output folder, created, after the checks that need no planning.
+
+    Refuses a folder that is a file, and (unless ``overwrite``) one already holding a
+    trajectory file of ``runs``.
+    """
+    out = pathlib.Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output folder {str(out)!r} exists and is not a folder")
+    if not overwrite:
+        existing = [name for name in (_file_name(r[0]) for r in runs) if (out / name).exists()]
+        if existing:
+            raise TrajectoryFileError(
+                f"{out} already holds {', '.join(existing)}; pass overwrite=True (CLI: "
+                "--overwrite) to replace them")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
              main_label: str) -> None:
+    from mm_fac.viz import plots  # matplotlib: only when figures are drawn
+
     terrain = scenario.terrain()
     trajectories = comparison.trajectories
     files = comparison.files
@@ -78,13 +112,33 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     if main.arm_angles.shape[1]:
         plots.plot_arm_angles(main, path=out / "arm_angles.png")
         files.append(out / "arm_angles.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     files.extend([out / "summary.md", out / "summary.csv"])
 
 
 MANIPULATOR_RUNS = ("free", "base", "tipover", "distance")
 """The mobile-manipulator runs of :func:`compare`: free arm from each arm start, the base
-alone, and the tip-over and distance planners with the free arm."""
+alone, and the ``tipover`` and ``distance`` metrics with the free arm."""
+
+
+def compare_runs(scenario: Scenario, runs: tuple[str, ...] = MANIPULATOR_RUNS) -> list[Run]:
+    """The planning runs :func:`compare` makes, in order: (label, metric, arm, arm start).
+
+    The label names the run in the rows, the figures and the trajectory file
+    (``label.npz``, spaces and commas as ``_``).
+    """
+    if scenario.arm is None:
+        return [(metric, metric, "none", None) for metric in ("fac", "distance", "tipover")]
+    arm_starts = list(scenario.arm_starts) or [None]
+    planned: list[Run] = [(f"fac free {s}" if s else "fac free", "fac", "free", s)
+                          for s in arm_starts]
+    if "base" in runs:
+        planned.append(("fac base X_v", "fac", "none", None))
+    for metric in ("tipover", "distance"):
+        if metric in runs:
+            planned.append((f"{metric} free", metric, "free", arm_starts[0]))
+    return planned
 
 
 def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
@@ -94,39 +148,27 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
 
     ``runs`` selects the mobile-manipulator runs (a subset of :data:`MANIPULATOR_RUNS`;
     ``"free"`` is always run); ``locked`` adds the locked configurations along the free-arm
-    trajectory (Fig. 14c).
+    trajectory (Fig. 14c). Without ``overwrite``, an existing trajectory file of one of the
+    runs (:func:`compare_runs`) is refused before any planning.
     """
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    planned = compare_runs(scenario, runs)
+    out = _prepare(out_dir, planned, overwrite)
     comparison = Comparison()
-    if scenario.arm is None:
-        for planner in ("fac", "distance", "tipover"):
-            _save(comparison, out, planner, run_plan(scenario, planner, "none", quiet=quiet),
-                  overwrite)
-        _figures(comparison, scenario, out, "fac")
-        return _finish(comparison, out)
-
-    arm_starts = list(scenario.arm_starts) or [None]
-    for arm_start in arm_starts:
-        label = f"fac free {arm_start}" if arm_start else "fac free"
-        _save(comparison, out, label, run_plan(scenario, "fac", "free", arm_start, quiet),
+    for label, metric, arm, arm_start in planned:
+        _save(comparison, out, label, run_plan(scenario, metric, arm, arm_start, quiet=quiet),
               overwrite)
-    first = f"fac free {arm_starts[0]}" if arm_starts[0] else "fac free"
-    if "base" in runs:
-        _save(comparison, out, "fac base X_v", run_plan(scenario, "fac", "none", quiet=quiet),
-              overwrite)
-    for planner in ("tipover", "distance"):
-        if planner in runs:
-            _save(comparison, out, f"{planner} free",
-                  run_plan(scenario, planner, "free", arm_starts[0], quiet), overwrite)
+    first = planned[0][0]
     _figures(comparison, scenario, out, first)
-    _manipulator_analysis(comparison, scenario, out, first, locked)
+    if scenario.arm is not None:
+        _manipulator_analysis(comparison, scenario, out, first, locked)
     return _finish(comparison, out)
 
 
 def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
                           first: str, locked: bool) -> None:
     """Figs. 14a-c and Table 3 along the first free-arm trajectory."""
+    from mm_fac.viz import plots  # matplotlib: only when figures are drawn
+
     terrain = scenario.terrain()
     free = comparison.trajectories[first]
     base = load_base()
@@ -169,24 +211,36 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
         "manipulator_max_T_minus_rhoN": table.manipulator_max_slip}
 
 
-def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
-                   overwrite: bool = False) -> Comparison:
-    """Plan with each locked arm configuration of ``scenario`` and with the free arm."""
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    comparison = Comparison()
-    arm_start = next(iter(scenario.arm_starts), None)
-    _save(comparison, out, "free arm", run_plan(scenario, "fac", "free", arm_start, quiet),
-          overwrite)
+def compare_locked_runs(scenario: Scenario) -> list[Run]:
+    """The planning runs :func:`compare_locked` makes: the free arm, then each locked one."""
+    planned: list[Run] = [("free arm", "fac", "free", next(iter(scenario.arm_starts), None))]
     for name, angles in scenario.locked_configurations.items():
         spec = "locked:" + ",".join(f"{math.degrees(a):.12g}" for a in angles)
-        _save(comparison, out, f"locked {name}", run_plan(scenario, "fac", spec, quiet=quiet),
+        planned.append((f"locked {name}", "fac", spec, None))
+    return planned
+
+
+def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
+                   overwrite: bool = False) -> Comparison:
+    """Plan with each locked arm configuration of ``scenario`` and with the free arm.
+
+    Without ``overwrite``, an existing trajectory file of one of the runs
+    (:func:`compare_locked_runs`) is refused before any planning.
+    """
+    from mm_fac.viz import plots  # matplotlib: only when figures are drawn
+
+    planned = compare_locked_runs(scenario)
+    out = _prepare(out_dir, planned, overwrite)
+    comparison = Comparison()
+    for label, metric, arm, arm_start in planned:
+        _save(comparison, out, label, run_plan(scenario, metric, arm, arm_start, quiet=quiet),
               overwrite)
     plots.plot_paths_on_terrain(scenario.terrain(), comparison.trajectories,
                                 start=scenario.start[:2], goal=scenario.goal,
                                 path=out / "paths.png")
     plots.plot_stability_along(comparison.trajectories, path=out / "stability.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv")
+    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     comparison.files.extend([out / "paths.png", out / "stability.png", out / "summary.md",
                              out / "summary.csv"])
     return _finish(comparison, out)
