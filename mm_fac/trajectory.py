@@ -299,14 +299,30 @@ class Trajectory:
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "metadata"}
 
     # ------------------------------------------------------------------------------------
-    def save(self, path: str | os.PathLike[str], overwrite: bool = False) -> pathlib.Path:
-        """Write to ``path`` (``.npz``) atomically; refuse to overwrite unless ``overwrite``."""
+    @staticmethod
+    def check_target(path: str | os.PathLike[str], overwrite: bool = False) -> pathlib.Path:
+        """The refusals of :meth:`save`, without writing: a caller can check before working.
+
+        Raises
+        ------
+        InputError
+            ``path`` does not end in ``.npz`` or is a folder.
+        TrajectoryFileError
+            ``path`` exists and ``overwrite`` is false.
+        """
         target = pathlib.Path(path)
         if target.suffix != ".npz":
             raise InputError(f"trajectory files end in .npz, got {str(target)!r}")
+        if target.is_dir():
+            raise InputError(f"{str(target)!r} is a folder; give a trajectory file (.npz)")
         if target.exists() and not overwrite:
             raise TrajectoryFileError(
                 f"{target} exists; pass overwrite=True (CLI: --overwrite) to replace it")
+        return target
+
+    def save(self, path: str | os.PathLike[str], overwrite: bool = False) -> pathlib.Path:
+        """Write to ``path`` (``.npz``) atomically; refuse to overwrite unless ``overwrite``."""
+        target = self.check_target(path, overwrite)
         meta = dict(self.metadata)
         meta["format_version"] = FORMAT_VERSION
         with atomic_open(target, "wb") as stream:

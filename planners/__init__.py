@@ -1,4 +1,4 @@
-"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios, studies.
+"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios, comparisons.
 
 One import gives what a script needs::
 
@@ -17,7 +17,6 @@ from planners.incremental import STATUSES, PlannerConfig, limit_rows, plan
 from planners.metrics import METRICS, get_metric
 from planners.runs import fac_along, robot_and_start, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
-from planners.sweep import sweep
 
 __all__ = [
     "METRICS",
@@ -37,5 +36,7 @@ __all__ = [
     "run_demo",
     "run_plan",
     "summary",
-    "sweep",
 ]
+
+# ``python -m planners.sweep`` is the sweep's command line; its engine is
+# ``planners.sweep.sweep`` (not imported here, so that ``-m`` runs the module only once).

@@ -21,7 +21,7 @@ from mm_fac import fac
 from mm_fac.cli_args import finite_float, print_json
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
-from mm_fac.trajectory import TrajectoryFileError
+from mm_fac.trajectory import Trajectory
 from planners.compare import compare, compare_locked
 from planners.demo import DEMO_DIR, run_demo
 from planners.metrics import METRICS
@@ -50,8 +50,10 @@ def _pair(name: str, count: int) -> Any:
 def _scenario_from_args(args: argparse.Namespace) -> Scenario:
     if args.scenario:
         scenario = load_scenario(args.scenario)
-        if args.terrain or args.start or args.goal:
+        if args.terrain or args.start or args.goal or getattr(args, "robot_arm", None):
             changes = {}
+            if getattr(args, "robot_arm", None):
+                changes["arm"] = None if args.robot_arm == "none" else args.robot_arm
             if args.terrain:
                 changes["terrain_spec"] = args.terrain
             if args.start:
@@ -68,7 +70,7 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
                              f"(shipped scenarios: {', '.join(list_scenarios())})")
         x, y, heading_deg = args.start
         scenario = Scenario(name="command_line", description="", terrain_spec=args.terrain,
-                            arm=getattr(args, "robot_arm", None),
+                            arm=getattr(args, "robot_arm", None) or "paper",
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
     changes: dict[str, Any] = {}
     for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates"):
@@ -153,21 +155,10 @@ def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
                                                   len(error.points))) from None
 
 
-def _check_out_file(path: str, overwrite: bool) -> None:
-    """:meth:`Trajectory.save`'s refusals, before planning instead of after."""
-    target = pathlib.Path(path)
-    if target.suffix != ".npz":
-        raise InputError(f"--out: trajectory files end in .npz, got {path!r}")
-    if target.is_dir():
-        raise InputError(f"--out {path!r} is a folder; give a trajectory file (.npz)")
-    if target.exists() and not overwrite:
-        raise TrajectoryFileError(f"{target} exists; pass --overwrite to replace it")
-
-
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
     variant, _ = parse_arm(args.arm)
-    _check_out_file(args.out, args.overwrite)
+    Trajectory.check_target(args.out, args.overwrite)  # before planning, not after
     _check_budget(scenario, "plan", _free_arm_joints(scenario) if variant == "free" else 0)
     trajectory = _planning("plan", scenario, lambda: run_plan(
         scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet))
@@ -251,8 +242,9 @@ def register(commands: Any) -> None:
                                                 "scenario's, fac); --planner is its old name")
     plan_parser.add_argument("--arm", default="free",
                              help="free | none | locked:PHI1_DEG,PHI2_DEG (default: free)")
-    plan_parser.add_argument("--robot-arm", default="paper",
-                             help="arm model without a scenario (default: paper)")
+    plan_parser.add_argument("--robot-arm", default=None,
+                             help="arm model: paper, none, z1, ... or a URDF (default: the "
+                                  "scenario's, paper without a scenario)")
     plan_parser.add_argument("--arm-start", default=None,
                              help="named initial arm configuration of the scenario (X_m0, ...)")
     plan_parser.add_argument("--out", required=True, help="trajectory file (.npz)")

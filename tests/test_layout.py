@@ -78,7 +78,7 @@ def test_flat_api_has_what_a_script_needs():
                  "Trajectory", "AccelerationGrid", "default_grid", "count_fac"):
         assert name in mf.__all__ and hasattr(mf, name), name
     for name in ("plan", "PlannerConfig", "compare", "compare_locked", "load_scenario",
-                 "run_demo", "sweep"):
+                 "run_demo"):
         assert name in planners.__all__ and hasattr(planners, name), name
     assert sorted(mf.__all__) == sorted(set(mf.__all__))
 

@@ -185,7 +185,8 @@ def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys,
         _refuse_planning(patch)
         assert cli([*argv, "--out", str(existing)]) == 2
         err = capsys.readouterr().err.strip()
-        assert err == f"mm-fac plan: error: {existing} exists; pass --overwrite to replace it"
+        assert err == (f"mm-fac plan: error: {existing} exists; pass overwrite=True "
+                       "(CLI: --overwrite) to replace it")
         assert cli([*argv, "--out", str(tmp_path / "run.txt")]) == 2
         assert "trajectory files end in .npz" in capsys.readouterr().err
         (tmp_path / "dir.npz").mkdir()
@@ -302,13 +303,22 @@ def test_console_script_import_does_not_load_matplotlib():
 
 def test_every_name_of_the_flat_api_resolves():
     import importlib
+    import sys
 
     import planners
 
     assert sorted(planners.__all__) == sorted(set(planners.__all__))
     for name in planners.__all__:
         assert getattr(planners, name) is not None, name
-    importlib.import_module("planners.compare")  # importing the modules rebinds nothing
-    importlib.import_module("planners.sweep")
+    importlib.import_module("planners.compare")  # importing the module rebinds nothing
     assert planners.compare is importlib.import_module("planners.compare").compare
-    assert planners.sweep is importlib.import_module("planners.sweep").sweep
+    assert "planners.sweep" not in sys.modules or "sweep" not in planners.__all__
+
+
+def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
+    out = tmp_path / "z1.npz"
+    code = main(["plan", "--scenario", "paper_base_1", "--robot-arm", "z1", "--arm", "free",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "in 8 dimensions" in err and "--arm locked:P1,...,P6" in err
+    assert not out.exists()

@@ -9,7 +9,6 @@ from mm_fac.errors import InputError
 from planners.metrics import METRICS
 from planners.scenario import load_scenario
 
-# the module, not the function ``planners.sweep`` of the flat API (the names clash)
 sweep_module = importlib.import_module("planners.sweep")
 
 TINY = """name = "tiny"
