@@ -126,8 +126,8 @@ def test_plan_and_compare(tmp_path, monkeypatch):
     pages = [o.data["text/html"] for o in _outputs(notebook) if "text/html" in o.get("data", {})]
     assert any("<iframe srcdoc=" in page and "meshcat" in page.lower() for page in pages)
     text = _text(notebook)
-    for planner in ("fac", "distance", "tipover"):
-        assert re.search(rf"^\| {planner} \|", text, flags=re.M), f"no summary row {planner}"
+    for metric in ("fac", "distance", "tipover"):
+        assert re.search(rf"^\| {metric} \|", text, flags=re.M), f"no summary row {metric}"
 
 
 def test_mobile_manipulator(tmp_path, monkeypatch):
