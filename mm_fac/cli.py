@@ -24,9 +24,9 @@ from mm_fac.cli_args import (
     float_list,
     join_negative_values,
     print_json,
+    run_command,
 )
 from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
-from mm_fac.errors import MmFacError
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "Parser", "build_parser", "finite_float",
            "float_list", "join_negative_values", "main", "print_json"]
@@ -328,11 +328,4 @@ def main(argv: Sequence[str] | None = None,
     except KeyboardInterrupt:
         print("mm-fac: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    try:
-        return int(args.run(args))
-    except MmFacError as error:
-        print(f"mm-fac {args.command}: error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"mm-fac {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    return run_command(f"mm-fac {args.command}", lambda: args.run(args))

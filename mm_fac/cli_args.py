@@ -17,6 +17,8 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from mm_fac.errors import MmFacError
+
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a Ctrl-C
 
@@ -135,3 +137,20 @@ def print_json(payload: dict[str, Any]) -> None:
         raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
     print(json.dumps(payload, default=default))
+
+
+def run_command(prog: str, command: Callable[[], int]) -> int:
+    """Run ``command()`` and return its exit code, the way every ``mm-fac`` command ends.
+
+    An :class:`~mm_fac.errors.MmFacError` prints ``PROG: error: MESSAGE`` on one line and gives
+    :data:`EXIT_BAD_INPUT`; Ctrl-C prints ``PROG: interrupted`` and gives
+    :data:`EXIT_INTERRUPTED` (file writers are atomic, so nothing partial is left).
+    """
+    try:
+        return int(command())
+    except MmFacError as error:
+        print(f"{prog}: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
@@ -29,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac.cli_args import EXIT_BAD_INPUT, EXIT_INTERRUPTED, Parser
-from mm_fac.errors import InputError, MmFacError
+from mm_fac.cli_args import Parser, run_command
+from mm_fac.errors import InputError
 from mm_fac.files import write_text_atomic
 from planners.metrics import METRICS
 from planners.runs import run_plan, summary
@@ -179,28 +178,24 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="print the result (without the per-run rows) as one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
-    try:
+
+    def run() -> int:
         scenario = load_scenario(args.scenario)
         folder = pathlib.Path(args.out) if args.out else None
         if folder is not None and folder.exists() and not folder.is_dir():
             raise InputError(f"--out {args.out!r} exists and is not a folder")
         result = sweep(scenario, args.pairs, args.seed, args.quiet)
-        if folder is not None:
-            written = write_text_atomic(folder / "sweep.json", json.dumps(result, indent=2) + "\n")
-    except MmFacError as error:
-        print(f"{parser.prog}: error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if args.json:
-        print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=2))
-    else:
+        written = None if folder is None else write_text_atomic(
+            folder / "sweep.json", json.dumps(result, indent=2) + "\n")
+        if args.json:
+            print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=2))
+            return 0
         print(format_table(result))
-        if folder is not None:
+        if written is not None:
             print(f"wrote {written}")
-    return 0
+        return 0
 
+    return run_command(parser.prog, run)
 
 if __name__ == "__main__":
     raise SystemExit(main())
