@@ -371,8 +371,11 @@ def test_cli_serves_until_ctrl_c(run_file):
             "p = Parser(prog='mm-fac')\n"
             "register(p.add_subparsers(dest='command', required=True, parser_class=Parser))\n"
             "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
+    # a shell running the tests in the background ignores SIGINT, and children inherit that;
+    # restore the default so the child (like a terminal user's) sees Ctrl-C
     proc = subprocess.Popen([sys.executable, "-c", code, str(run_file)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         url, deadline = None, time.monotonic() + 60
         while url is None and time.monotonic() < deadline:
