@@ -223,8 +223,7 @@ def check_fac_budget(points: tuple[int, ...], method: str) -> None:
             advice.append("--arm-mode locked (2 axes)")
         if method == "brute" and fac.count_work(points, "fast") <= fac.COUNT_LIMITS["fast"]:
             advice.append("--method fast")
-        raise GridTooLargeError(error.points, error.work, error.limit, method,
-                                hint=", or ".join(advice)) from None
+        raise error.with_hint(", or ".join(advice)) from None
 
 
 def _cmd_fac(args: argparse.Namespace) -> int:
@@ -241,27 +240,26 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     if joints is not None:  # before loading the robot and building the map
         check_fac_budget((args.grid,) * (2 + joints), args.method)
 
-    from mm_fac import fac
-    from mm_fac.measures import default_grid, flat_ground_fac
-    from mm_fac.stability import stability_map
+    from mm_fac.stability import default_grid, flat_ground_fac, normalized_fac, stability_map
 
     robot, terrain, state, contact = resolve_state(args)
-    check_fac_budget((args.grid,) * (2 + robot.n_arm), args.method)
+    if joints != robot.n_arm:  # the URDF could not be read ahead: check the loaded robot
+        check_fac_budget((args.grid,) * (2 + robot.n_arm), args.method)
     grid = default_grid(robot, points=args.grid)
     start = time.perf_counter()
     smap = stability_map(robot, terrain, state, contact)
     map_seconds = time.perf_counter() - start
     start = time.perf_counter()
-    count = fac.count(smap.G, smap.h, grid, method=args.method)
+    count = smap.fac(grid, args.method)
     count_seconds = time.perf_counter() - start
     reference = flat_ground_fac(robot, grid, contact)
     payload = {
-        "count": count, "normalized": count / reference if reference else 0.0,
+        "count": count, "normalized": normalized_fac(count, robot, grid, contact),
         "grid_points": grid.size, "method": args.method,
         "contact_model": contact.name, "map_seconds": map_seconds,
         "count_seconds": count_seconds, "flat_ground_count": reference,
         "axes": list(grid.names), "rho": contact.rho,
-        "arm_mode": "locked" if robot.is_locked or not robot.has_arm else "free",
+        "arm_mode": robot.arm_mode,
     }
     if args.json:
         print_json(payload)

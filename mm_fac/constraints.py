@@ -48,7 +48,7 @@ class Constraints:
     def __post_init__(self) -> None:
         G = _readonly(self.G, 2, "G")  # noqa: N806
         h = _readonly(self.h, 1, "h")
-        names = tuple(str(n) for n in self.names)
+        names = self.names if type(self.names) is tuple else tuple(map(str, self.names))
         if not (G.shape[0] == h.shape[0] == len(names)):
             raise InputError(f"Constraints: G has {G.shape[0]} rows, h {h.shape[0]} and names "
                              f"{len(names)}; they must agree")

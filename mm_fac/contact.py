@@ -107,7 +107,7 @@ def _number(name: str, value: object) -> float:
 def as_contact_model(contact: ContactModel | str | None) -> ContactModel:
     """``contact`` as a :class:`ContactModel`: a model name gets the default friction."""
     if contact is None:
-        return ContactModel()
+        return _DEFAULT_MODEL
     if isinstance(contact, ContactModel):
         return contact
     if isinstance(contact, str):
@@ -323,3 +323,7 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
     constraints = Constraints(rows @ gain, -(rows @ offset), contact.row_names(wheel_names))
     return ContactForces(contact=contact, matrix=matrix, rank=rank, singular_values=sigma,
                          wrench=wrench, offset=offset, gain=gain, constraints=constraints)
+
+
+_DEFAULT_MODEL = ContactModel()
+"""What ``contact_model=None`` means (built once: a map is built for every planner child)."""

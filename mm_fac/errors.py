@@ -74,6 +74,10 @@ class GridTooLargeError(InputError):
             f"{_approx(self.limit)})" + (f"; {hint}" if hint else "")
         )
 
+    def with_hint(self, hint: str) -> GridTooLargeError:
+        """The same refusal with ``hint`` (what to do instead) in its message."""
+        return GridTooLargeError(self.points, self.work, self.limit, self.method, hint)
+
 
 def _approx(n: int) -> str:
     """``n`` exactly below a million, else to 3 digits (``1e20``, ``1.05e8``), any size."""

@@ -22,7 +22,7 @@ that e.g. a free 6-joint arm's ``100**8`` grid fails at once instead of running 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
@@ -77,13 +77,18 @@ def count_work(points: tuple[int, ...] | list[int], method: str = "fast") -> int
     raise InputError(f"method must be 'fast' or 'brute', got {method!r}")
 
 
+@lru_cache(maxsize=256)
+def _work(points: tuple[int, ...], method: str) -> int:
+    return count_work(points, method)  # a grid is counted for every state: estimate it once
+
+
 def check_count_budget(points: tuple[int, ...] | list[int], method: str = "fast") -> None:
     """Raise :class:`~mm_fac.errors.GridTooLargeError` if the count would exceed its budget.
 
     Compares :func:`count_work` with :data:`COUNT_LIMITS`; needs only the points per axis, so
     callers can check before building the grid or the stability map.
     """
-    work = count_work(points, method)
+    work = _work(tuple(points), method)
     limit = COUNT_LIMITS[method]
     if work > limit:
         raise GridTooLargeError(tuple(points), work, limit, method)

@@ -94,6 +94,13 @@ class RobotSpec:
     held: tuple[float, ...] | None = None
     mount_frame: str | None = "arm_mount"
 
+    @property
+    def arm_mode(self) -> str:
+        """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
+        if self.arm is None:
+            return "none"
+        return "free" if self.held is None else "locked"
+
     def load(self) -> Robot:
         """Build the robot this spec describes."""
         if self.arm is None:
@@ -198,6 +205,13 @@ class Robot:
     def has_arm(self) -> bool:
         """Whether an arm is attached."""
         return self.n_arm > 0
+
+    @property
+    def arm_mode(self) -> str:
+        """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
+        if self.is_locked:
+            return "locked"
+        return "free" if self.has_arm else "none"
 
     @property
     def is_locked(self) -> bool:

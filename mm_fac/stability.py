@@ -158,11 +158,16 @@ def stability_map(
     geometry = tipover.tipover_axes(pose.contacts, com)
     net = tipover.net_wrench_at_com(wrench, motion.com_position, com)
     tip_g, tip_h = tipover.tipover_constraints(geometry, net)
-    tip_names = tuple(f"tip-over axis {a}-{b}" for a, b in zip(
-        robot.wheel_names, robot.wheel_names[1:] + robot.wheel_names[:1], strict=True))
     return StabilityMap(robot=robot, state=state, contact=model, motion=motion, wrench=wrench,
                         forces=forces, tipover_geometry=geometry, net_wrench=net,
-                        tipover=Constraints(tip_g, tip_h, tip_names))
+                        tipover=Constraints(tip_g, tip_h, _tipover_names(robot.wheel_names)))
+
+
+@lru_cache(maxsize=8)
+def _tipover_names(wheel_names: tuple[str, ...]) -> tuple[str, ...]:
+    """Names of the tip-over rows: one per support-polygon edge, contact i -> i + 1."""
+    following = wheel_names[1:] + wheel_names[:1]
+    return tuple(f"tip-over axis {a}-{b}" for a, b in zip(wheel_names, following, strict=True))
 
 
 def stability_maps(

@@ -79,10 +79,8 @@ class TrajectoryInfo:
 
     @property
     def arm_mode(self) -> str:
-        """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
-        if self.robot.arm is None:
-            return "none"
-        return "locked" if self.robot.held is not None else "free"
+        """``"none"``, ``"free"`` or ``"locked"`` (:attr:`RobotSpec.arm_mode`)."""
+        return self.robot.arm_mode
 
     def as_metadata(self) -> dict[str, Any]:
         """The JSON-ready metadata entries of this info."""

@@ -141,8 +141,7 @@ def _check_budget(scenario: Scenario, command: str, joints: int | None) -> None:
     try:
         fac.check_count_budget(points, "fast")
     except GridTooLargeError as error:
-        raise GridTooLargeError(error.points, error.work, error.limit, error.method,
-                                hint=_budget_hint(command, joints, len(points))) from None
+        raise error.with_hint(_budget_hint(command, joints, len(points))) from None
 
 
 def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
@@ -150,9 +149,8 @@ def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
     try:
         return run()
     except GridTooLargeError as error:  # e.g. an arm whose joints _check_budget could not read
-        raise GridTooLargeError(error.points, error.work, error.limit, error.method,
-                                hint=_budget_hint(command, _free_arm_joints(scenario),
-                                                  len(error.points))) from None
+        raise error.with_hint(_budget_hint(command, _free_arm_joints(scenario),
+                                           len(error.points))) from None
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:

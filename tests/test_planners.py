@@ -1,6 +1,7 @@
 """The incremental planner: flat ground, a ridge, stability of every state, statuses."""
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -303,7 +304,6 @@ def test_console_script_import_does_not_load_matplotlib():
 
 def test_every_name_of_the_flat_api_resolves():
     import importlib
-    import sys
 
     import planners
 
@@ -312,7 +312,18 @@ def test_every_name_of_the_flat_api_resolves():
         assert getattr(planners, name) is not None, name
     importlib.import_module("planners.compare")  # importing the module rebinds nothing
     assert planners.compare is importlib.import_module("planners.compare").compare
-    assert "planners.sweep" not in sys.modules or "sweep" not in planners.__all__
+
+
+def test_python_m_planners_sweep_runs_its_module_once():
+    """The flat API does not import ``planners.sweep``, so ``-m`` gives no runpy warning."""
+    import pathlib
+    import subprocess
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "planners.sweep",
+                           "--help"], cwd=root, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "usage: python -m planners.sweep" in done.stdout
 
 
 def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):

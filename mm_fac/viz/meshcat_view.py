@@ -130,16 +130,9 @@ def fac_colors(trajectory: Trajectory) -> np.ndarray:
     return colors
 
 
-def arm_label(robot: Robot) -> str | None:
-    """``"free"``, ``"locked"`` or ``None`` (no arm): how the robot's arm moves."""
-    if robot.is_locked:
-        return "locked"
-    return "free" if robot.has_arm else None
-
-
 def trajectory_name(trajectory: Trajectory, default: str = "trajectory",
                     robot: Robot | None = None) -> str:
-    """Scene name: ``<metric>_<arm>`` (``arm``: :func:`arm_label` of ``robot``, if any).
+    """Scene name: ``<metric>_<arm>`` (``arm``: ``robot.arm_mode``, left out without an arm).
 
     ``robot`` defaults to the one the metadata rebuilds; without a robot spec in the metadata
     the name is the metric alone.
@@ -147,18 +140,17 @@ def trajectory_name(trajectory: Trajectory, default: str = "trajectory",
     meta = trajectory.metadata
     label = meta.get("metric") or meta.get("planner")
     parts = [str(label)] if label else [default]
-    arm = arm_label(robot) if robot is not None else _recorded_arm(trajectory)
-    if arm is not None:
+    arm = robot.arm_mode if robot is not None else _recorded_arm(trajectory)
+    if arm != "none":
         parts.append(arm)
     return _clean_name("_".join(parts))
 
 
-def _recorded_arm(trajectory: Trajectory) -> str | None:
+def _recorded_arm(trajectory: Trajectory) -> str:
     try:
-        mode = trajectory.info.arm_mode
+        return trajectory.info.arm_mode
     except TrajectoryFileError:  # metadata without a robot spec: nothing to say
-        return None
-    return None if mode == "none" else mode
+        return "none"
 
 
 def _clean_name(name: str) -> str:
@@ -526,10 +518,10 @@ class TrajectoryScene:
         for e in self._entries:
             tr, meta = e.trajectory, e.trajectory.metadata
             swatch = f"#{_hex(e.color):06x}" if e.color else "transparent"
-            arm = arm_label(e.robot)
+            arm = e.robot.arm_mode
             metric = meta.get("metric") or meta.get("planner")
             details = [f"metric {metric}" if metric else None,
-                       f"arm {arm}" if arm else None,
+                       f"arm {arm}" if arm != "none" else None,
                        f"{tr.duration:.2f} s", f"{tr.path_length:.2f} m",
                        f"FAC min {np.min(tr.normalized_fac):.2f} "
                        f"mean {np.mean(tr.normalized_fac):.2f}"]
