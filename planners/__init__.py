@@ -1,4 +1,8 @@
-"""Planners on top of mm_fac: the incremental FAC planner, its metrics, scenarios, comparisons.
+"""Planners on top of mm_fac: the stable-control search, the paper's greedy planner, OMPL peers.
+
+``plan`` runs the algorithm ``PlannerConfig.planner`` names (``search`` by default, ``greedy``
+for the paper's incremental planner, ``ompl-rrt``/``ompl-kpiece``/``ompl-est`` with the
+``[ompl]`` extra); scenarios, comparisons and the demo build on it.
 
 One import gives what a script needs::
 
@@ -11,15 +15,17 @@ One import gives what a script needs::
     held = planners.plan(robot.locked([0.0, 0.8]), terrain, mf.State(-5, -4, 0.5), goal=(5, 4))
 """
 
+from planners.algorithms import STATUSES, plan
 from planners.compare import Comparison, compare, compare_locked
+from planners.config import PLANNER_NAMES, PlannerConfig, limit_rows
 from planners.demo import run_demo
-from planners.incremental import STATUSES, PlannerConfig, limit_rows, plan
 from planners.metrics import METRICS, get_metric
 from planners.runs import fac_along, robot_and_start, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
 
 __all__ = [
     "METRICS",
+    "PLANNER_NAMES",
     "STATUSES",
     "Comparison",
     "PlannerConfig",

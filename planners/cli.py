@@ -23,7 +23,8 @@ from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
 from mm_fac.trajectory import Trajectory
 from planners.compare import compare, compare_locked
-from planners.demo import DEMO_DIR, run_demo
+from planners.config import PLANNER_NAMES
+from planners.demo import DEMO_DIR, DEMO_SCENARIO, run_demo
 from planners.metrics import METRICS
 from planners.runs import parse_arm, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
@@ -73,7 +74,8 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
                             arm=getattr(args, "robot_arm", None) or "paper",
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
     changes: dict[str, Any] = {}
-    for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates"):
+    for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates",
+                "planner", "time_limit", "min_fac", "first_solution"):
         value = getattr(args, key, None)
         if value is not None:
             changes[key] = value
@@ -98,9 +100,44 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt", type=finite_float("--dt"), default=None, help="step [s]")
     parser.add_argument("--candidates", type=int, default=None,
                         help="candidate controls per step")
+    _add_planner(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--overwrite", action="store_true", help="replace existing files")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _planner_name(text: str) -> str:
+    """``--planner``: an algorithm of PLANNER_NAMES; a metric name is the old ``--metric``."""
+    if text in PLANNER_NAMES or text in METRICS:
+        return text
+    raise argparse.ArgumentTypeError(f"--planner must be one of {', '.join(PLANNER_NAMES)}, "
+                                     f"got {text!r}")
+
+
+def _add_planner(parser: argparse.ArgumentParser) -> None:
+    """The algorithm and the search's options (plan, compare, compare-locked, demo)."""
+    parser.add_argument("--planner", type=_planner_name, default=None,
+                        help=f"algorithm: {' | '.join(PLANNER_NAMES)} (default: the "
+                             "scenario's, search; ompl-* need the [ompl] extra)")
+    parser.add_argument("--time-limit", type=finite_float("--time-limit"), default=None,
+                        help="wall-clock limit of search and OMPL [s] (default: 10)")
+    parser.add_argument("--min-fac", type=finite_float("--min-fac"), default=None,
+                        help="search: least normalised FAC of every state, in [0, 1] "
+                             "(default: 0, FAC > 0 only)")
+    parser.add_argument("--first-solution", action="store_const", const=True, default=None,
+                        help="search: stop at the first path instead of improving it")
+
+
+def _legacy_metric(args: argparse.Namespace) -> None:
+    """``--planner fac|distance|tipover`` (the metric's old option name) -> ``--metric``."""
+    if getattr(args, "planner", None) in METRICS:
+        if getattr(args, "metric", None) not in (None, args.planner):
+            raise InputError(f"--planner {args.planner} is the old name of --metric; it "
+                             f"contradicts --metric {args.metric}")
+        print(f"note: --planner {args.planner} is read as --metric {args.planner} (node "
+              f"metric); --planner now selects the algorithm ({', '.join(PLANNER_NAMES)})",
+              file=sys.stderr)
+        args.metric, args.planner = args.planner, None
 
 
 def _free_arm_joints(scenario: Scenario) -> int | None:
@@ -154,6 +191,7 @@ def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    _legacy_metric(args)
     scenario = _scenario_from_args(args)
     variant, _ = parse_arm(args.arm)
     Trajectory.check_target(args.out, args.overwrite)  # before planning, not after
@@ -200,6 +238,7 @@ def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: 
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    _legacy_metric(args)
     scenario = _scenario_from_args(args)
     _check_budget(scenario, "compare", _free_arm_joints(scenario))
     result = _planning("compare", scenario, lambda: compare(
@@ -209,6 +248,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_locked(args: argparse.Namespace) -> int:
+    _legacy_metric(args)
     scenario = _scenario_from_args(args)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
@@ -220,7 +260,13 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html)
+    _legacy_metric(args)
+    scenario = load_scenario(DEMO_SCENARIO)
+    changes = {key: getattr(args, key) for key in ("planner", "time_limit", "min_fac",
+                                                   "first_solution")
+               if getattr(args, key) is not None}
+    result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html,
+                               scenario=scenario.with_planner(**changes))
     if args.json:
         print_json({"rows": result.rows, "files": [str(f) for f in result.files],
                      "extras": result.extras, "seconds": seconds})
@@ -235,9 +281,9 @@ def register(commands: Any) -> None:
     """Add ``plan``, ``compare``, ``compare-locked`` and ``demo`` to the ``mm-fac`` parser."""
     plan_parser = commands.add_parser("plan", help="plan a trajectory for a scenario")
     _add_common(plan_parser)
-    plan_parser.add_argument("--metric", "--planner", dest="metric", choices=sorted(METRICS),
-                             default=None, help="node-selection metric (default: the "
-                                                "scenario's, fac); --planner is its old name")
+    plan_parser.add_argument("--metric", choices=sorted(METRICS), default=None,
+                             help="node metric: candidate controls and stability measure "
+                                  "(default: the scenario's, fac)")
     plan_parser.add_argument("--arm", default="free",
                              help="free | none | locked:PHI1_DEG,PHI2_DEG (default: free)")
     plan_parser.add_argument("--robot-arm", default=None,
@@ -262,6 +308,7 @@ def register(commands: Any) -> None:
     demo_parser = commands.add_parser("demo", help="the mobile-manipulator scenario end to end")
     demo_parser.add_argument("--out", default=DEMO_DIR, help="output folder (default: "
                                                              "%(default)s)")
+    _add_planner(demo_parser)
     demo_parser.add_argument("--quiet", action="store_true")
     demo_parser.add_argument("--no-html", action="store_true", help="skip the 3D page")
     demo_parser.add_argument("--json", action="store_true")

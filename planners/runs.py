@@ -23,7 +23,7 @@ from mm_fac.stability import stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
-from planners.incremental import plan
+from planners.algorithms import plan
 from planners.scenario import Scenario
 
 
@@ -63,14 +63,17 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
     return held, scenario.start_state(held), label
 
 
-def progress_bar(total: int, quiet: bool, description: str) -> tuple[
-        Callable[[int, float, float | None], None], Callable[[], None]]:
-    """A tqdm progress callback (steps, distance left, FAC) and its closer."""
+def progress_bar(total: int | None, quiet: bool, description: str, unit: str = "step"
+                 ) -> tuple[Callable[[int, float, float | None], None], Callable[[], None]]:
+    """A tqdm progress callback (steps or expansions, distance left, FAC) and its closer.
+
+    ``total`` None: a counter without an end (the search stops on its time limit).
+    """
     if quiet:
         return (lambda step, distance, fac: None), (lambda: None)
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=description, unit="step", file=sys.stderr, leave=False)
+    bar = tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
 
     def update(step: int, distance: float, fac: float | None) -> None:
         bar.update(step - bar.n)
@@ -85,11 +88,17 @@ def progress_bar(total: int, quiet: bool, description: str) -> tuple[
 def run_plan(scenario: Scenario, metric: str | None = None, arm: str = "free",
              arm_start: str | None = None, quiet: bool = True,
              terrain: Terrain | None = None) -> Trajectory:
-    """Plan one robot variant of ``scenario`` with ``metric`` (default: the file's)."""
+    """Plan one robot variant of ``scenario`` with ``metric`` (default: the file's).
+
+    The algorithm is the scenario's ``planner`` (:meth:`Scenario.with_planner` changes it).
+    """
     robot, start, label = robot_and_start(scenario, arm, arm_start)
     config = replace(scenario.planner, metric=metric or scenario.planner.metric)
     terrain = terrain or scenario.terrain()
-    update, close = progress_bar(config.max_steps, quiet, f"{config.metric} ({label})")
+    greedy = config.planner == "greedy"
+    update, close = progress_bar(config.max_steps if greedy else None, quiet,
+                                 f"{config.planner} {config.metric} ({label})",
+                                 "step" if greedy else "node")
     meta = {"scenario": scenario.name, "variant": label,
             "arm_start": arm_start or (next(iter(scenario.arm_starts), None)
                                        if robot.has_arm else None)}

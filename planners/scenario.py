@@ -10,7 +10,7 @@ import importlib.resources
 import math
 import pathlib
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from mm_fac.contact import ContactModel
@@ -18,10 +18,10 @@ from mm_fac.errors import InputError
 from mm_fac.robot import Robot, load_robot
 from mm_fac.state import State
 from mm_fac.terrain import Terrain, parse_terrain
-from planners.incremental import PlannerConfig
+from planners.config import PlannerConfig
 
-_PLANNER_KEYS = {"metric", "dt", "candidates", "max_steps", "goal_radius", "v_min", "v_max",
-                 "heading_rate_max", "lookahead", "arm_brake_accel", "grid_points", "seed"}
+_PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
+"""``[planner]`` keys of a scenario file: the fields of :class:`PlannerConfig`."""
 _CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond"}
 """``[planner]`` keys of a scenario file that set the :class:`ContactModel` (key -> field)."""
 

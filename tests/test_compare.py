@@ -10,7 +10,7 @@ from planners.compare import compare, compare_locked
 from planners.runs import fac_along, robot_and_start
 from planners.scenario import load_scenario
 
-SMALL = dict(max_steps=8, candidates=6, grid_points=20)
+SMALL = dict(max_steps=8, candidates=6, grid_points=20, planner="greedy")
 
 
 def test_base_comparison_files(tmp_path):
@@ -25,11 +25,11 @@ def test_base_comparison_files(tmp_path):
     assert [r["label"] for r in rows] == ["fac", "distance", "tipover"]
     # the algorithm is the same for every run: the table shows the metric, not "planner"
     assert [r["metric"] for r in rows] == ["fac", "distance", "tipover"]
-    assert "planner" not in rows[0] and {r["planner"] for r in result.rows} == {"incremental"}
+    assert "planner" not in rows[0] and {r["planner"] for r in result.rows} == {"greedy"}
     header = (tmp_path / "summary.md").read_text().splitlines()[0]
     assert "| metric |" in header and "planner" not in header
     saved = Trajectory.load(tmp_path / "fac.npz").metadata
-    assert saved["metric"] == "fac" and saved["planner"] == "incremental"
+    assert saved["metric"] == "fac" and saved["planner"] == "greedy"
 
 
 def test_manipulator_comparison_and_table3(tmp_path):

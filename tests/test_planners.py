@@ -32,7 +32,7 @@ def test_flat_ground_reaches_the_goal_along_a_near_straight_line(base_robot):
 
 @pytest.fixture(scope="module")
 def ridge_runs():
-    scenario = load_scenario("paper_base_1").with_planner(max_steps=150)
+    scenario = load_scenario("paper_base_1").with_planner(max_steps=150, planner="greedy")
     return {p: run_plan(scenario, p, "none") for p in ("fac", "distance")}
 
 
@@ -144,7 +144,7 @@ def test_cli_plan_json(tmp_path, capsys):
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
-    assert payload["planner"] == "incremental" and payload["metric"] == "fac"
+    assert payload["planner"] == "greedy" and payload["metric"] == "fac"
     # --planner is the old name of --metric
     old = tmp_path / "old.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
@@ -234,7 +234,7 @@ def test_compare_runs_name_the_files_compare_writes():
 def test_final_row_is_a_stable_control_when_one_exists():
     """The arm locked forward-up reaches the goal at a state whose stable controls all break
     a velocity limit: the last row is still one of them, not an unstable zero."""
-    scenario = load_scenario("paper_mobile_manipulator")
+    scenario = load_scenario("paper_mobile_manipulator").with_planner(planner="greedy")
     tr = run_plan(scenario, "fac", "locked:0,45")
     robot, start, label = robot_and_start(scenario, "locked:0,45")
     assert robot.is_locked and start.n_arm == 0 and label == "locked 0,45"

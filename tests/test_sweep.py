@@ -58,10 +58,10 @@ def test_rows_carry_planner_and_metric_and_the_file_is_written_atomically(
     assert written == [out / "sweep.json"]
     assert [p.name for p in out.iterdir()] == ["sweep.json"]  # no temporary file left
     result = json.loads((out / "sweep.json").read_text())
-    assert result["planner"] == "incremental" and result["metrics"] == list(METRICS)
+    assert result["planner"] == "greedy" and result["metrics"] == list(METRICS)
     rows = result["rows"]
     assert len(rows) == 2 * len(METRICS)
-    assert {r["planner"] for r in rows} == {"incremental"}
+    assert {r["planner"] for r in rows} == {"greedy"}
     assert [r["metric"] for r in rows] == [*METRICS] * 2
     assert all(r["label"] == r["metric"] for r in rows)
     assert [r["pair"] for r in rows] == [0, 0, 0, 1, 1, 1]

@@ -330,7 +330,8 @@ def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     from planners.scenario import load_scenario
 
     planned = run_plan(load_scenario("paper_base_1").with_planner(max_steps=20,
-                                                                  grid_points=20))
+                                                                  grid_points=20,
+                                                                  planner="greedy"))
     result = timescaling.retime(planned, check="toppra")
     assert result.problem.n_points == 100  # auto grid: >= 4 per planned step, >= 100
     assert result.solution.status == "optimal"

@@ -1,0 +1,295 @@
+"""Anytime best-first search over stable controls on a state lattice: ``planner = "search"``.
+
+The greedy planner of the paper (:mod:`planners.incremental`) keeps one child per step and
+never backs up; on curved ground it walks into states with FAC 0. This planner grows a tree
+over the same evolution model and the same stable-control sampling
+(:meth:`planners.expansion.Evaluator.expand`) and keeps every alternative:
+
+- **Nodes** are states; a node's children are the states one step ``dt`` later under its
+  ``candidates`` stable controls (drawn on the fine grid from the metric's feasible set within
+  the velocity and joint limits). Children with FAC 0, or a normalised FAC below ``min_fac``,
+  are dead ends and are dropped at once, so every state of a returned path has FAC > 0 and its
+  applied control in its stable set.
+- **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 - min(1, s)))``
+  [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
+  ``s = 1`` for ``distance``: the duration, plus a penalty on low stability.
+- **Heuristic**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
+  the remaining cost (every step costs at least ``dt`` and moves at most ``v_max dt``).
+- **Order**: weighted A*, ``f = g + heuristic_weight h``; the first path found costs at most
+  ``heuristic_weight`` times the best one within the lattice.
+- **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
+  arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
+  is dropped.
+- **Anytime** (anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes
+  on with the same order, dropping every node with ``g + h`` at least the incumbent's cost,
+  until ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent
+  is the cheapest path within the lattice); ``first_solution`` stops at the first.
+
+It ends with a status (:data:`STATUSES`): ``reached`` (the cheapest path found; why it stopped
+is ``metadata["stopped_by"]``), ``timeout`` (no path yet: the partial path closest to the
+goal), ``exhausted`` (every stable path within the lattice's resolution and ``max_steps`` was
+tried), ``start_unstable`` (the start has FAC 0, or less than ``min_fac``), ``out_of_map``
+(every child left the map), ``interrupted`` (Ctrl-C before any path: the closest partial
+path). Deterministic for a seed when stopped by anything but the wall clock.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError
+from mm_fac.measures import record_trajectory
+from mm_fac.robot import Robot
+from mm_fac.state import State
+from mm_fac.terrain import Terrain
+from mm_fac.trajectory import Trajectory
+from planners.config import PlannerConfig
+from planners.expansion import Evaluator, at_goal
+from planners.metrics import Child
+
+STATUSES = ("reached", "timeout", "exhausted", "start_unstable", "out_of_map", "interrupted")
+"""How a search ends (see the module docstring)."""
+
+Progress = Callable[[int, float, float | None], None]
+"""Called after each expansion with (expansions, best distance to the goal so far [m], least
+normalised FAC along the best path so far)."""
+
+
+@dataclass
+class Node:
+    """A state of the search tree.
+
+    Attributes
+    ----------
+    child : Child
+        The state with its stability map and measures.
+    parent : int
+        Index of the parent node (-1 for the start).
+    control : np.ndarray or None
+        Control applied at the parent to reach this node (None for the start).
+    cost : float
+        Path cost ``g`` from the start [s].
+    depth : int
+        Steps from the start.
+    least_fac : float
+        Least normalised FAC along the path from the start.
+    """
+
+    child: Child
+    parent: int
+    control: np.ndarray | None
+    cost: float
+    depth: int
+    least_fac: float
+
+
+def step_cost(child: Child, config: PlannerConfig) -> float:
+    """Cost [s] of the step into ``child``: ``dt (1 + stability_weight (1 - min(1, s)))``."""
+    if child.normalized_tipover is not None:
+        stability = child.normalized_tipover
+    elif config.metric == "distance" or child.normalized_fac is None:
+        stability = 1.0
+    else:
+        stability = child.normalized_fac
+    return config.dt * (1.0 + config.stability_weight * (1.0 - min(1.0, max(0.0, stability))))
+
+
+def time_to_go(state: State, goal: tuple[float, float], config: PlannerConfig) -> float:
+    """Lower bound [s] of the remaining cost: horizontal distance past the goal radius / v_max."""
+    distance = math.hypot(goal[0] - state.x, goal[1] - state.y) - config.goal_radius
+    return max(0.0, distance) / config.v_max
+
+
+def lattice_cell(state: State, config: PlannerConfig) -> tuple[int, ...]:
+    """The lattice cell of ``state`` (see :class:`PlannerConfig`'s cell sizes)."""
+    turns = round(state.heading / config.heading_cell)
+    headings = max(1, round(2 * math.pi / config.heading_cell))
+    cell = [round(state.x / config.cell_size), round(state.y / config.cell_size),
+            turns % headings, round(state.v / config.speed_cell),
+            round(state.heading_rate / config.rate_cell)]
+    cell.extend(round(a / config.arm_cell) for a in state.arm_angles)
+    cell.extend(round(r / config.arm_rate_cell) for r in state.arm_rates)
+    return tuple(int(c) for c in cell)
+
+
+@dataclass
+class SearchStats:
+    """Counters of one search (recorded in the trajectory's metadata)."""
+
+    expansions: int = 0
+    nodes: int = 1
+    dropped_unstable: int = 0
+    dropped_by_lattice: int = 0
+    dropped_by_bound: int = 0
+    left_map: int = 0
+    at_max_steps: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        """JSON-ready form."""
+        return dict(vars(self))
+
+
+def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
+         config: PlannerConfig | None = None, progress: Progress | None = None,
+         metadata: dict[str, Any] | None = None) -> Trajectory:
+    """Search a stable path from ``start`` to the goal region around ``goal`` = (x, y) [m].
+
+    Returns the :class:`Trajectory` (status in ``metadata["status"]``, see :data:`STATUSES`;
+    the counters of the search in ``metadata["search"]``). Bounded by ``config.time_limit``
+    [s] and ``config.max_expansions``; Ctrl-C returns the best path so far.
+    """
+    config = config or PlannerConfig()
+    if start.n_arm != robot.n_arm:
+        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
+                         f"{robot.n_arm}")
+    goal = (float(goal[0]), float(goal[1]))
+    terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
+    evaluator = Evaluator(robot, terrain, goal, config, always_count=True)
+    began = time.perf_counter()
+    deadline = began + config.time_limit
+    stats = SearchStats()
+    solutions: list[dict[str, float]] = []
+
+    root = evaluator.child(start)
+    nodes = [Node(root, -1, None, 0.0, 0, float(root.normalized_fac or 0.0))]
+    best_goal: int | None = None
+    closest = 0
+    status, stopped_by, message = "exhausted", "exhausted", ""
+    if not root.fac or nodes[0].least_fac < config.min_fac:
+        status = stopped_by = "start_unstable"
+        message = (f"the start has FAC {root.fac} (normalised {nodes[0].least_fac:.4f}, "
+                   f"required > 0 and >= min_fac {config.min_fac})")
+    elif at_goal(start, goal, config.goal_radius):
+        best_goal, stopped_by, message = 0, "start_at_goal", "the start is in the goal region"
+    else:
+        cells: dict[tuple[int, ...], int] = {lattice_cell(start, config): 0}
+        frontier: list[tuple[float, int]] = [(config.heuristic_weight
+                                              * time_to_go(start, goal, config), 0)]
+
+        def horizontal(index: int) -> float:
+            state = nodes[index].child.state
+            return math.hypot(goal[0] - state.x, goal[1] - state.y)
+
+        def incumbent() -> float:
+            return math.inf if best_goal is None else nodes[best_goal].cost
+
+        try:
+            while True:
+                if not frontier:
+                    stopped_by = "exhausted"
+                    break
+                if time.perf_counter() >= deadline:
+                    stopped_by = "time_limit"
+                    break
+                if config.max_expansions and stats.expansions >= config.max_expansions:
+                    stopped_by = "max_expansions"
+                    break
+                _, index = heapq.heappop(frontier)
+                node = nodes[index]
+                state = node.child.state
+                if cells.get(lattice_cell(state, config)) != index:
+                    continue  # a cheaper node took its cell after it was queued
+                if node.cost + time_to_go(state, goal, config) >= incumbent():
+                    stats.dropped_by_bound += 1
+                    continue
+                if node.depth >= config.max_steps:
+                    stats.at_max_steps += 1
+                    continue
+                expansion = evaluator.expand(node.child, seed=config.seed + stats.expansions)
+                stats.expansions += 1
+                stats.left_map += expansion.left_map
+                for control, child in expansion.children:
+                    normalized = float(child.normalized_fac or 0.0)
+                    if not child.fac or normalized < config.min_fac:
+                        stats.dropped_unstable += 1
+                        continue
+                    cost = node.cost + step_cost(child, config)
+                    cell = lattice_cell(child.state, config)
+                    holder = cells.get(cell)
+                    if holder is not None and nodes[holder].cost <= cost:
+                        stats.dropped_by_lattice += 1
+                        continue
+                    nodes.append(Node(child, index, control, cost, node.depth + 1,
+                                      min(node.least_fac, normalized)))
+                    new = len(nodes) - 1
+                    cells[cell] = new
+                    stats.nodes += 1
+                    if horizontal(new) < horizontal(closest):
+                        closest = new
+                    if at_goal(child.state, goal, config.goal_radius):
+                        if cost < incumbent():
+                            best_goal = new
+                            solutions.append({"seconds": time.perf_counter() - began,
+                                              "cost": cost, "expansions": stats.expansions})
+                        continue
+                    remaining = time_to_go(child.state, goal, config)
+                    if cost + remaining >= incumbent():
+                        stats.dropped_by_bound += 1
+                        continue
+                    heapq.heappush(frontier, (cost + config.heuristic_weight * remaining, new))
+                if progress is not None:
+                    shown = closest if best_goal is None else best_goal
+                    progress(stats.expansions, horizontal(closest), nodes[shown].least_fac)
+                if best_goal is not None and config.first_solution:
+                    stopped_by = "first_solution"
+                    break
+        except KeyboardInterrupt:
+            stopped_by = "interrupted"
+        if best_goal is not None:
+            message = (f"goal reached: cost {nodes[best_goal].cost:.3f} s after "
+                       f"{len(solutions)} improving path(s); stopped by {stopped_by}")
+        elif stopped_by == "time_limit" or stopped_by == "max_expansions":
+            status = "timeout"
+            message = (f"no path within {stopped_by.replace('_', ' ')} "
+                       f"({stats.expansions} expansions); the partial path ends "
+                       f"{horizontal(closest):.2f} m from the goal")
+        elif stopped_by == "interrupted":
+            status = "interrupted"
+            message = (f"interrupted after {stats.expansions} expansions; the partial path "
+                       f"ends {horizontal(closest):.2f} m from the goal")
+        elif stats.nodes == 1 and stats.left_map:
+            status = "out_of_map"
+            message = "every candidate of the start leaves the map"
+        else:
+            message = (f"no stable path within the lattice's resolution: {stats.expansions} "
+                       f"expansions, {stats.nodes} nodes, {stats.dropped_unstable} children "
+                       f"with FAC 0 or below min_fac, {stats.left_map} off the map, "
+                       f"{stats.at_max_steps} at max_steps")
+    if best_goal is not None:
+        status = "reached"
+    path = _path(nodes, closest if best_goal is None else best_goal)
+    return _record(robot, terrain, start, goal, config, evaluator, path, {
+        "status": status, "message": message, "stopped_by": stopped_by,
+        "planning_seconds": time.perf_counter() - began, "cost": nodes[path[-1]].cost,
+        "search": stats.as_dict(), "solutions": solutions, **(metadata or {})}, nodes)
+
+
+def _path(nodes: list[Node], last: int) -> list[int]:
+    """Node indices from the start to ``last``."""
+    path = [last]
+    while nodes[path[-1]].parent >= 0:
+        path.append(nodes[path[-1]].parent)
+    return path[::-1]
+
+
+def _record(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
+            config: PlannerConfig, evaluator: Evaluator, path: list[int],
+            meta: dict[str, Any], nodes: list[Node]) -> Trajectory:
+    states = [nodes[i].child.state for i in path]
+    controls = [nodes[i].control for i in path[1:]]
+    controls.append(evaluator.final_control(nodes[path[-1]].child))
+    info = {"planner": "search", "metric": config.metric, "planner_config": config.as_dict(),
+            "start": [start.x, start.y, start.heading], "goal": list(goal),
+            "steps": len(states) - 1}
+    times = np.arange(len(states)) * config.dt
+    return record_trajectory(robot, terrain, states, np.array(controls), times, evaluator.grid,
+                             config.contact, metadata={**info, **meta},
+                             maps=[nodes[i].child.smap for i in path],
+                             counts=[nodes[i].child.fac for i in path])
