@@ -89,6 +89,9 @@ class PlannerConfig:
         most ``w`` times the best one within the lattice.
     max_expansions : int
         ``search``'s node budget (0: none; then ``time_limit`` bounds it).
+    guide_cell : float
+        ``search``'s cost-to-go map around ground the robot cannot stand on
+        (:mod:`planners.cost_to_go`): its cell [m]; 0 guides by the straight line only.
     cell_size, heading_cell, speed_cell, rate_cell, arm_cell, arm_rate_cell : float
         ``search``'s state lattice: one node per cell of ``(x, y)`` [m], heading [rad], ``v``
         [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s].
@@ -114,6 +117,7 @@ class PlannerConfig:
     stability_weight: float = 1.0
     heuristic_weight: float = 2.0
     max_expansions: int = 0
+    guide_cell: float = 0.5
     cell_size: float = 0.25
     heading_cell: float = math.pi / 12
     speed_cell: float = 0.2
@@ -138,6 +142,7 @@ class PlannerConfig:
                   ("stability_weight", self.stability_weight >= 0),
                   ("heuristic_weight", self.heuristic_weight >= 1),
                   ("max_expansions", self.max_expansions >= 0),
+                  ("guide_cell", self.guide_cell >= 0),
                   *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))
         for name, ok in checks:
             if not ok:

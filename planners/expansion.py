@@ -16,7 +16,7 @@ import numpy as np
 
 from mm_fac import evolution, fac
 from mm_fac.constraints import Constraints
-from mm_fac.errors import OutOfMapError
+from mm_fac.errors import OutOfMapError, PostureError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.measures import default_grid, flat_ground_fac, flat_ground_tipover
 from mm_fac.robot import Robot
@@ -46,11 +46,15 @@ class Expansion:
         The controls whose child stays on the map, with the child.
     left_map : int
         Candidates whose step leaves the map.
+    no_posture : int
+        Candidates whose step ends where the chassis has no exact posture (ground too rough
+        or steep for it): dead ends, like a child with FAC 0.
     """
 
     controls: np.ndarray
     children: list[tuple[np.ndarray, Child]]
-    left_map: int
+    left_map: int = 0
+    no_posture: int = 0
 
 
 class Evaluator:
@@ -90,18 +94,22 @@ class Evaluator:
         return Child(state, smap, surface_distance(self.terrain, origin, self.goal),
                      count, normalized, tip)
 
-    def children(self, states: list[State]) -> list[Child | None]:
-        """:meth:`child` of many states with one batch of maps; None for one off the map."""
+    def children(self, states: list[State]) -> list[Child | str]:
+        """:meth:`child` of many states with one batch of maps.
+
+        A state off the map is ``"off the map"`` in the list, one without a posture
+        ``"no posture"``.
+        """
         try:
             maps = stability_maps(self.robot, self.terrain, states, self.contact)
             return [self.child(s, m) for s, m in zip(states, maps, strict=True)]
-        except OutOfMapError:
-            out: list[Child | None] = []
+        except (OutOfMapError, PostureError):
+            out: list[Child | str] = []
             for s in states:
                 try:
                     out.append(self.child(s))
-                except OutOfMapError:
-                    out.append(None)
+                except (OutOfMapError, PostureError) as error:
+                    out.append(_failure(error))
             return out
 
     def candidates(self, current: Child, seed: int, n: int | None = None) -> np.ndarray:
@@ -118,13 +126,17 @@ class Evaluator:
         """
         controls = self.candidates(current, seed)
         if controls.shape[0] == 0:
-            return Expansion(controls, [], 0)
+            return Expansion(controls, [])
         states = integrate_each(self.terrain, self.robot, current.state, controls,
                                 self.config.dt)
-        on_map = [(u, s) for u, s in zip(controls, states, strict=True) if s is not None]
-        children = self.children([s for _, s in on_map])
-        pairs = [(u, c) for (u, _), c in zip(on_map, children, strict=True) if c is not None]
-        return Expansion(controls, pairs, controls.shape[0] - len(pairs))
+        failures = [s for s in states if isinstance(s, str)]
+        stepped = [(u, s) for u, s in zip(controls, states, strict=True)
+                   if isinstance(s, State)]
+        measured = self.children([s for _, s in stepped])
+        failures += [c for c in measured if isinstance(c, str)]
+        pairs = [(u, c) for (u, _), c in zip(stepped, measured, strict=True)
+                 if isinstance(c, Child)]
+        return Expansion(controls, pairs, failures.count(OFF_MAP), failures.count(NO_POSTURE))
 
     def final_control(self, current: Child) -> np.ndarray:
         """The last state's row: its smallest (grid-scaled) stable control.
@@ -147,20 +159,29 @@ def at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:
     return bool(np.hypot(state.x - goal[0], state.y - goal[1]) <= radius)
 
 
-def integrate_each(terrain: Terrain, robot: Robot, state: State, controls: np.ndarray,
-                   dt: float) -> list[State | None]:
-    """:func:`mm_fac.evolution.integrate` of every control, ``None`` for one off the map.
+OFF_MAP, NO_POSTURE = "off the map", "no posture"
+"""Why a candidate has no child."""
 
-    One batch; only when some candidate leaves the map are they integrated one by one.
+
+def _failure(error: Exception) -> str:
+    return OFF_MAP if isinstance(error, OutOfMapError) else NO_POSTURE
+
+
+def integrate_each(terrain: Terrain, robot: Robot, state: State, controls: np.ndarray,
+                   dt: float) -> list[State | str]:
+    """:func:`mm_fac.evolution.integrate` of every control.
+
+    One batch; only when some candidate leaves the map (``"off the map"`` in its place) or
+    meets ground without a posture (``"no posture"``) are they integrated one by one.
     """
     try:
         return list(evolution.integrate(terrain, robot.wheel_offsets, state, controls, dt))
-    except OutOfMapError:
+    except (OutOfMapError, PostureError):
         pass
-    out: list[State | None] = []
+    out: list[State | str] = []
     for u in controls:
         try:
             out.append(evolution.integrate(terrain, robot.wheel_offsets, state, u[None], dt)[0])
-        except OutOfMapError:
-            out.append(None)
+        except (OutOfMapError, PostureError) as error:
+            out.append(_failure(error))
     return out

@@ -13,13 +13,19 @@ over the same evolution model and the same stable-control sampling
 - **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 - min(1, s)))``
   [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
   ``s = 1`` for ``distance``: the duration, plus a penalty on low stability.
-- **Heuristic**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
+- **Bound**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
   the remaining cost (every step costs at least ``dt`` and moves at most ``v_max dt``).
-- **Order**: weighted A*, ``f = g + heuristic_weight h``; the first path found costs at most
-  ``heuristic_weight`` times the best one within the lattice.
+- **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse
+  cost-to-go around ground the robot cannot stand on (:mod:`planners.cost_to_go`, hybrid A*'s
+  second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after
+  ``T`` [s] at constant speed and heading rate (:func:`planners.metrics.lookahead_point`;
+  ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading
+  the wrong way, too slowly, or at a wall, looks ahead to a worse place. ``c`` is informed,
+  not admissible: it orders, the bound ``h`` prunes.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
-  is dropped.
+  is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
+  taking the cell, for up to :data:`MAX_DWELL` steps in a row.
 - **Anytime** (anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes
   on with the same order, dropping every node with ``g + h`` at least the incumbent's cost,
   until ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent
@@ -51,8 +57,13 @@ from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
 from planners.config import PlannerConfig
+from planners.cost_to_go import CostToGo
 from planners.expansion import Evaluator, at_goal
-from planners.metrics import Child
+from planners.metrics import Child, lookahead_point
+
+MAX_DWELL = 4
+"""Steps a path may stay within one lattice cell: a step (``v dt``) can be shorter than a
+cell, and its child would otherwise be dropped as a costlier copy of its parent."""
 
 STATUSES = ("reached", "timeout", "exhausted", "start_unstable", "out_of_map", "interrupted")
 """How a search ends (see the module docstring)."""
@@ -80,6 +91,9 @@ class Node:
         Steps from the start.
     least_fac : float
         Least normalised FAC along the path from the start.
+    dwell : int
+        Consecutive steps this node's path has stayed in one lattice cell (0: it holds or
+        held its own cell).
     """
 
     child: Child
@@ -88,6 +102,7 @@ class Node:
     cost: float
     depth: int
     least_fac: float
+    dwell: int = 0
 
 
 def step_cost(child: Child, config: PlannerConfig) -> float:
@@ -129,6 +144,7 @@ class SearchStats:
     dropped_by_lattice: int = 0
     dropped_by_bound: int = 0
     left_map: int = 0
+    no_posture: int = 0
     at_max_steps: int = 0
 
     def as_dict(self) -> dict[str, int]:
@@ -153,6 +169,21 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True)
     began = time.perf_counter()
+    guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
+    guide_seconds = time.perf_counter() - began
+    unguided = 0.0 if guide is None else guide(start.x, start.y)
+    unguided = unguided if math.isfinite(unguided) else 0.0  # added where the guide is inf
+
+    def order(state: State, cost: float) -> float:
+        bound = time_to_go(state, goal, config)
+        if guide is not None:
+            distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
+            horizon = min(config.lookahead, distance / max(abs(state.v), 1e-6))
+            x, y = lookahead_point(state, horizon, terrain.bounds)
+            ahead = horizon + guide(x, y)
+            bound = max(bound, ahead) if math.isfinite(ahead) else bound + unguided
+        return cost + config.heuristic_weight * bound
+
     deadline = began + config.time_limit
     stats = SearchStats()
     solutions: list[dict[str, float]] = []
@@ -170,8 +201,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         best_goal, stopped_by, message = 0, "start_at_goal", "the start is in the goal region"
     else:
         cells: dict[tuple[int, ...], int] = {lattice_cell(start, config): 0}
-        frontier: list[tuple[float, int]] = [(config.heuristic_weight
-                                              * time_to_go(start, goal, config), 0)]
+        frontier: list[tuple[float, int]] = [(order(start, 0.0), 0)]
 
         def horizontal(index: int) -> float:
             state = nodes[index].child.state
@@ -185,8 +215,9 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 if not frontier:
                     stopped_by = "exhausted"
                     break
-                if time.perf_counter() >= deadline:
-                    stopped_by = "time_limit"
+                now = time.perf_counter()
+                if now + (now - began) / max(1, stats.expansions) >= deadline:
+                    stopped_by = "time_limit"  # the next expansion would end past it
                     break
                 if config.max_expansions and stats.expansions >= config.max_expansions:
                     stopped_by = "max_expansions"
@@ -194,7 +225,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 _, index = heapq.heappop(frontier)
                 node = nodes[index]
                 state = node.child.state
-                if cells.get(lattice_cell(state, config)) != index:
+                if not node.dwell and cells.get(lattice_cell(state, config)) != index:
                     continue  # a cheaper node took its cell after it was queued
                 if node.cost + time_to_go(state, goal, config) >= incumbent():
                     stats.dropped_by_bound += 1
@@ -205,6 +236,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 expansion = evaluator.expand(node.child, seed=config.seed + stats.expansions)
                 stats.expansions += 1
                 stats.left_map += expansion.left_map
+                stats.no_posture += expansion.no_posture
                 for control, child in expansion.children:
                     normalized = float(child.normalized_fac or 0.0)
                     if not child.fac or normalized < config.min_fac:
@@ -213,13 +245,17 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                     cost = node.cost + step_cost(child, config)
                     cell = lattice_cell(child.state, config)
                     holder = cells.get(cell)
-                    if holder is not None and nodes[holder].cost <= cost:
+                    dwell = 0
+                    if cell == lattice_cell(state, config) and node.dwell < MAX_DWELL:
+                        dwell = node.dwell + 1  # a short step: it may stay, not take the cell
+                    elif holder is not None and nodes[holder].cost <= cost:
                         stats.dropped_by_lattice += 1
                         continue
                     nodes.append(Node(child, index, control, cost, node.depth + 1,
-                                      min(node.least_fac, normalized)))
+                                      min(node.least_fac, normalized), dwell))
                     new = len(nodes) - 1
-                    cells[cell] = new
+                    if not dwell:
+                        cells[cell] = new
                     stats.nodes += 1
                     if horizontal(new) < horizontal(closest):
                         closest = new
@@ -233,7 +269,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                     if cost + remaining >= incumbent():
                         stats.dropped_by_bound += 1
                         continue
-                    heapq.heappush(frontier, (cost + config.heuristic_weight * remaining, new))
+                    heapq.heappush(frontier, (order(child.state, cost), new))
                 if progress is not None:
                     shown = closest if best_goal is None else best_goal
                     progress(stats.expansions, horizontal(closest), nodes[shown].least_fac)
@@ -260,7 +296,8 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         else:
             message = (f"no stable path within the lattice's resolution: {stats.expansions} "
                        f"expansions, {stats.nodes} nodes, {stats.dropped_unstable} children "
-                       f"with FAC 0 or below min_fac, {stats.left_map} off the map, "
+                       f"with FAC 0 or below min_fac, {stats.no_posture} without a posture, "
+                       f"{stats.left_map} off the map, "
                        f"{stats.at_max_steps} at max_steps")
     if best_goal is not None:
         status = "reached"
@@ -268,6 +305,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     return _record(robot, terrain, start, goal, config, evaluator, path, {
         "status": status, "message": message, "stopped_by": stopped_by,
         "planning_seconds": time.perf_counter() - began, "cost": nodes[path[-1]].cost,
+        "guide_seconds": guide_seconds, "guide_cells": 0 if guide is None else guide.tested,
         "search": stats.as_dict(), "solutions": solutions, **(metadata or {})}, nodes)
 
 

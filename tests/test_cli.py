@@ -271,7 +271,7 @@ def test_plan_from_a_negative_start_end_to_end(capsys, tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     out = _json(capsys, ["plan", "--terrain", "flat", "--start", "-2,-2,45", "--goal", "1,1",
-                         "--arm", "none", "--out", "run.npz", "--json"])
+                         "--arm", "none", "--out", "run.npz", "--json", "--first-solution"])
     assert out["status"] == "reached" and out["out"] == "run.npz"
     run = Trajectory.load(tmp_path / "run.npz")
     assert (run.x[0], run.y[0]) == (-2.0, -2.0)
@@ -491,7 +491,8 @@ def test_rho_and_rcond_reach_the_planner(capsys, tmp_path):
 
     out = _json(capsys, ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0",
                          "--arm", "none", "--rho", "0.5", "--rcond", "0.02", "--contact-model",
-                         "lateral", "--out", str(tmp_path / "run.npz"), "--quiet", "--json"])
+                         "lateral", "--out", str(tmp_path / "run.npz"), "--quiet", "--json",
+                         "--time-limit", "1.5"])
     assert out["status"] == "reached"
     assert Trajectory.load(tmp_path / "run.npz").info.contact == ContactModel("lateral", 0.5,
                                                                               0.02)

@@ -138,19 +138,30 @@ def test_bad_scenario_file(tmp_path):
 def test_cli_plan_json(tmp_path, capsys):
     out = tmp_path / "flat.npz"
     code = main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
-                 "none", "--out", str(out), "--json", "--quiet"])
+                 "none", "--out", str(out), "--json", "--quiet", "--time-limit", "2"])
     assert code == 0
     payload = json.loads(capsys.readouterr().out)
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
-    assert payload["planner"] == "greedy" and payload["metric"] == "fac"
-    # --planner is the old name of --metric
+    assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
+    assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted")
+    # --planner selects the algorithm; a metric name there is the old --metric
     old = tmp_path / "old.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
-                 "none", "--planner", "distance", "--out", str(old), "--json", "--quiet"]) == 0
-    assert json.loads(capsys.readouterr().out)["metric"] == "distance"
+                 "none", "--planner", "distance", "--out", str(old), "--json", "--quiet",
+                 "--first-solution"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["metric"] == "distance"
+    assert "--planner distance is read as --metric distance" in captured.err
     assert Trajectory.load(old).metadata["metric"] == "distance"
+    greedy = tmp_path / "greedy.npz"
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
+                 "none", "--planner", "greedy", "--out", str(greedy), "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["planner"] == "greedy"
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
+                 "--planner", "astar", "--out", str(greedy), "--overwrite"]) == 2
+    assert "--planner must be one of search, greedy" in capsys.readouterr().err
 
 
 def test_cli_plan_errors(cli, tmp_path, capsys):
