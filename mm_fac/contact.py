@@ -325,5 +325,72 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
                          wrench=wrench, offset=offset, gain=gain, constraints=constraints)
 
 
+def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
+                     rotation: np.ndarray, model: str = "paper") -> np.ndarray:
+    """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 8 or 12).
+
+    The batched :func:`contact_frames` then :func:`contact_matrix`: ``terrain_normals`` and
+    ``points`` (k, 4, 3), ``com`` (k, 3), ``rotation`` (k, 3, 3).
+    """
+    _check_model(model)
+    axle = rotation[:, :, 1]  # (k, 3)
+    cross = _cross_last(np.broadcast_to(axle[:, None, :], terrain_normals.shape),
+                        terrain_normals)
+    tractions = cross / np.linalg.norm(cross, axis=2, keepdims=True)
+    levers = points - com[:, None, :]
+    directions = [tractions, terrain_normals]
+    if model == "lateral":
+        directions.append(np.broadcast_to(axle[:, None, :], terrain_normals.shape))
+    forces = np.concatenate(directions, axis=1)  # (k, n_C, 3) in C order
+    lever_rows = np.concatenate([levers] * len(directions), axis=1)
+    return np.concatenate([forces, _cross_last(lever_rows, forces)], axis=2).transpose(0, 2, 1)
+
+
+def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product along the last axis (same formula as :func:`mm_fac._vec.cross`)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def truncated_pinvs(matrices: np.ndarray, rcond: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`truncated_pinv` of a stack (k, 6, n): inverses (k, n, 6), ranks (k,), sigmas (k, 6).
+
+    Each matrix keeps its own singular values above ``rcond * sigma_max`` (its own rank).
+    """
+    u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
+    keep = sigma > rcond * sigma[:, :1]
+    divisor = np.where(keep, sigma, np.inf)  # a dropped value contributes exactly 0
+    inverse = (vt.transpose(0, 2, 1) / divisor[:, None, :]) @ u.transpose(0, 2, 1)
+    return inverse, np.count_nonzero(keep, axis=1), sigma
+
+
+def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
+                   wheel_names: Sequence[str]) -> list[ContactForces]:
+    """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
+
+    ``matrices`` (k, 6, n_C) from :func:`contact_matrices`, one required wrench per state.
+    """
+    if matrices.shape[1:] != (6, contact.n_forces):
+        raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
+                         f"got {matrices.shape[1:]}")
+    inverse, ranks, sigma = truncated_pinvs(matrices, contact.rcond)
+    wrench_offsets = np.stack([w.offset for w in wrenches])
+    wrench_gains = np.stack([w.gain for w in wrenches])
+    offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
+    gains = inverse @ wrench_gains
+    rows = contact.force_rows()
+    g_rows = rows @ gains  # (k, m, n_u)
+    h_rows = -np.einsum("rc,kc->kr", rows, offsets)
+    names = contact.row_names(wheel_names)
+    return [ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
+                          singular_values=sigma[i],
+                          wrench=wrenches[i],
+                          offset=offsets[i], gain=gains[i],
+                          constraints=Constraints(g_rows[i], h_rows[i], names))
+            for i in range(matrices.shape[0])]
+
+
 _DEFAULT_MODEL = ContactModel()
 """What ``contact_model=None`` means (built once: a map is built for every planner child)."""

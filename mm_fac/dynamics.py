@@ -16,6 +16,7 @@ Three functions, two independent paths for the mobile manipulator:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -25,7 +26,7 @@ import pinocchio as pin
 from mm_fac._vec import cross
 from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError
-from mm_fac.kinematics import BaseMotion
+from mm_fac.kinematics import BaseMotion, BaseMotions
 from mm_fac.robot import Robot
 from mm_fac.state import State
 
@@ -121,11 +122,17 @@ def _free_flyer_wrench(model: pin.Model, q: np.ndarray, arm_v: np.ndarray,
 def _rnea_affine(model: pin.Model, q: np.ndarray, v: np.ndarray, a_offset: np.ndarray,
                  a_gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Free-flyer part of RNEA, ``tau[:6] = M[:6] a + b``, affine in ``u``."""
-    data = model.createData()
+    data = _scratch_data(model)
     tau0 = pin.rnea(model, data, q, v, a_offset)[:6].copy()
     mass_matrix = pin.crba(model, data, q)
     mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
     return tau0, mass_matrix[:6] @ a_gain
+
+
+@lru_cache(maxsize=32)
+def _scratch_data(model: pin.Model) -> pin.Data:
+    """Pinocchio work space of ``model``, made once (``createData`` costs more than RNEA)."""
+    return model.createData()
 
 
 def _to_world(rotation: np.ndarray, local: np.ndarray) -> np.ndarray:
@@ -191,3 +198,60 @@ def arm_reaction_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrenc
         return _free_flyer_wrench(floating, q, np.zeros(0, dtype=int), motion, state)
     q[7:] = state.arm_angles
     return _free_flyer_wrench(floating, q, 6 + np.arange(robot.n_arm), motion, state)
+
+
+def required_wrenches(robot: Robot, motions: BaseMotions, states: Sequence[State]
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`required_wrench` of many states: offsets ``D0`` (k, 6) and gains ``J`` (k, 6, n_u).
+
+    The free-flyer motions are computed for all states at once; RNEA and CRBA run per state
+    (each about a microsecond) on one reused work space.
+    """
+    for state in states:
+        _check(robot, state)
+    model = robot.model
+    n_u = motions.n_controls
+    k = len(states)
+    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motions(motions)
+    arm_v, arm_q = _arm_v_indices(robot), robot.arm_q_indices()
+    n_arm = robot.n_arm
+    q = np.tile(robot.configuration(None), (k, 1))
+    q[:, :3] = motions.com_position
+    v = np.zeros((k, model.nv))
+    a_offset = np.zeros((k, model.nv))
+    a_gain = np.zeros((k, model.nv, n_u))
+    v[:, :6], a_offset[:, :6], a_gain[:, :6] = v_ff, a_ff_offset, a_ff_gain
+    if n_arm:
+        q[:, arm_q] = [s.arm_angles for s in states]
+        v[:, arm_v] = [s.arm_rates for s in states]
+        if n_u >= 2 + n_arm:
+            a_gain[:, arm_v, 2:2 + n_arm] = np.eye(n_arm)
+    tau0 = np.empty((k, 6))
+    gain_local = np.empty((k, 6, n_u))
+    for i in range(k):
+        q[i, 3:7] = pin.Quaternion(motions.rotation[i]).coeffs()
+        tau0[i], gain_local[i] = _rnea_affine(model, q[i], v[i], a_offset[i], a_gain[i])
+    return _to_world_batch(motions.rotation, tau0), _to_world_batch(motions.rotation, gain_local)
+
+
+def _free_flyer_motions(motions: BaseMotions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_free_flyer_motion` of a batch: (k, 6), (k, 6), (k, 6, n_u)."""
+    rt = motions.rotation.transpose(0, 2, 1)
+    v_local = np.einsum("kij,kj->ki", rt, motions.com_velocity)
+    w_local = np.einsum("kij,kj->ki", rt, motions.angular_velocity)
+    lin_offset = (np.einsum("kij,kj->ki", rt, motions.com_accel_offset)
+                  - cross(w_local.T, v_local.T).T)
+    return (
+        np.concatenate([v_local, w_local], axis=1),
+        np.concatenate([lin_offset, np.einsum("kij,kj->ki", rt, motions.angular_accel_offset)],
+                       axis=1),
+        np.concatenate([rt @ motions.com_accel_gain, rt @ motions.angular_accel_gain], axis=1),
+    )
+
+
+def _to_world_batch(rotation: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """:func:`_to_world` of a batch: ``rotation`` (k, 3, 3), ``local`` (k, 6) or (k, 6, n)."""
+    if local.ndim == 2:
+        return np.concatenate([np.einsum("kij,kj->ki", rotation, local[:, :3]),
+                               np.einsum("kij,kj->ki", rotation, local[:, 3:])], axis=1)
+    return np.concatenate([rotation @ local[:, :3], rotation @ local[:, 3:]], axis=1)

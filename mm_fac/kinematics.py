@@ -168,3 +168,133 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
         angular_accel_offset=angular_accel_offset,
         angular_accel_gain=angular_accel_gain,
     )
+
+
+@dataclass(frozen=True)
+class BaseMotions:
+    """:class:`BaseMotion` of ``k`` states at once: every field with a leading axis ``k``.
+
+    Attributes
+    ----------
+    posture : Posture
+        Exact postures of the states, fields of shape ``(k,)``.
+    rotation : np.ndarray
+        (k, 3, 3) ``R`` (B -> W).
+    com_position, com_velocity, angular_velocity, posture_rates : np.ndarray
+        (k, 3) each, as in :class:`BaseMotion`.
+    com_accel_offset, angular_accel_offset : np.ndarray
+        (k, 3).
+    com_accel_gain, angular_accel_gain : np.ndarray
+        (k, 3, n_u).
+    """
+
+    posture: Posture
+    rotation: np.ndarray
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    angular_velocity: np.ndarray
+    posture_rates: np.ndarray
+    com_accel_offset: np.ndarray
+    com_accel_gain: np.ndarray
+    angular_accel_offset: np.ndarray
+    angular_accel_gain: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.rotation.shape[0])
+
+    @property
+    def n_controls(self) -> int:
+        """Length of the control vector ``u``."""
+        return int(self.com_accel_gain.shape[2])
+
+    def at(self, index: int, posture: Posture) -> BaseMotion:
+        """The motion of state ``index``, with that state's ``posture`` (scalar fields)."""
+        return BaseMotion(
+            posture, self.rotation[index], self.com_position[index],
+            self.com_velocity[index], self.angular_velocity[index], self.posture_rates[index],
+            self.com_accel_offset[index], self.com_accel_gain[index],
+            self.angular_accel_offset[index], self.angular_accel_gain[index])
+
+
+def base_motions(states: list[State], n_controls: int,
+                 derivs: posture_mod.PostureDerivatives) -> BaseMotions:
+    """:func:`base_motion` of many states at once (eq. 16, 34), vectorised over the states.
+
+    Parameters
+    ----------
+    states : list of State
+        ``k`` states.
+    n_controls : int
+        Length of ``u`` (>= 2); arm columns are zero.
+    derivs : PostureDerivatives
+        Exact posture derivatives of the states, a batch of shape ``(k,)`` (in state order).
+    """
+    n_u = int(n_controls)
+    if n_u < 2:
+        raise InputError(f"n_controls must be >= 2, got {n_u}")
+    k = len(states)
+    heading = np.array([s.heading for s in states])
+    v = np.array([s.v for s in states])
+    heading_rate = np.array([s.heading_rate for s in states])
+    q_jac, q_hess = derivs.jacobian, derivs.hessian
+    pitch = derivs.value[:, 2]
+    ch, sh, cp, sp = np.cos(heading), np.sin(heading), np.cos(pitch), np.sin(pitch)
+
+    p_dot = np.stack([v * cp * ch, v * cp * sh, heading_rate], axis=1)
+    q_dot = np.einsum("kia,ka->ki", q_jac, p_dot)
+    pitch_dot = q_dot[:, 2]
+
+    p_ddot_offset = np.stack([
+        v * (-sp * pitch_dot * ch - cp * sh * heading_rate),
+        v * (-sp * pitch_dot * sh + cp * ch * heading_rate),
+        np.zeros(k),
+    ], axis=1)
+    p_ddot_gain = np.zeros((k, 3, n_u))
+    p_ddot_gain[:, 0, 0] = cp * ch
+    p_ddot_gain[:, 1, 0] = cp * sh
+    p_ddot_gain[:, 2, 1] = 1.0
+
+    quad = np.einsum("kiab,ka,kb->ki", q_hess, p_dot, p_dot)
+    q_ddot_offset = np.einsum("kia,ka->ki", q_jac, p_ddot_offset) + quad
+    q_ddot_gain = q_jac @ p_ddot_gain
+
+    com_velocity = np.stack([p_dot[:, 0], p_dot[:, 1], q_dot[:, 0]], axis=1)
+    com_accel_offset = np.stack([p_ddot_offset[:, 0], p_ddot_offset[:, 1],
+                                 q_ddot_offset[:, 0]], axis=1)
+    com_accel_gain = np.stack([p_ddot_gain[:, 0], p_ddot_gain[:, 1], q_ddot_gain[:, 0]], axis=1)
+
+    zero = np.zeros(k)
+    axes = np.stack([
+        np.stack([ch * cp, -sh, zero], axis=1),
+        np.stack([sh * cp, ch, zero], axis=1),
+        np.stack([-sp, zero, zero + 1.0], axis=1),
+    ], axis=1)
+    eta_dot = np.stack([q_dot[:, 1], q_dot[:, 2], heading_rate], axis=1)
+    axes_dot = np.stack([
+        np.stack([-sh * cp * heading_rate - ch * sp * pitch_dot, -ch * heading_rate, zero], 1),
+        np.stack([ch * cp * heading_rate - sh * sp * pitch_dot, -sh * heading_rate, zero], 1),
+        np.stack([-cp * pitch_dot, zero, zero], 1),
+    ], axis=1)
+    eta_ddot_offset = np.stack([q_ddot_offset[:, 1], q_ddot_offset[:, 2],
+                                p_ddot_offset[:, 2]], axis=1)
+    eta_ddot_gain = np.stack([q_ddot_gain[:, 1], q_ddot_gain[:, 2], p_ddot_gain[:, 2]], axis=1)
+    angular_velocity = np.einsum("kia,ka->ki", axes, eta_dot)
+    angular_accel_offset = (np.einsum("kia,ka->ki", axes, eta_ddot_offset)
+                            + np.einsum("kia,ka->ki", axes_dot, eta_dot))
+    angular_accel_gain = axes @ eta_ddot_gain
+
+    x = np.array([s.x for s in states])
+    y = np.array([s.y for s in states])
+    return BaseMotions(
+        posture=derivs.posture,
+        rotation=posture_mod.rotation_matrix(heading=heading, roll=derivs.value[:, 1],
+                                             pitch=pitch),
+        com_position=np.stack([x, y, derivs.value[:, 0]], axis=1),
+        com_velocity=com_velocity,
+        angular_velocity=angular_velocity,
+        posture_rates=q_dot,
+        com_accel_offset=com_accel_offset,
+        com_accel_gain=com_accel_gain,
+        angular_accel_offset=angular_accel_offset,
+        angular_accel_gain=angular_accel_gain,
+    )

@@ -101,11 +101,14 @@ class PostureDerivatives:
 
     def at(self, index: int) -> PostureDerivatives:
         """The derivatives of one pose of a 1-D batch."""
+        return PostureDerivatives(self.posture_at(index), self.value[index],
+                                  self.jacobian[index], self.hessian[index])
+
+    def posture_at(self, index: int) -> Posture:
+        """The posture of one pose of a 1-D batch (scalar fields)."""
         pose = self.posture
-        one = Posture(*(np.asarray(getattr(pose, name))[index] for name in (
+        return Posture(*(np.asarray(getattr(pose, name))[index] for name in (
             "x", "y", "heading", "z", "roll", "pitch", "contacts", "gaps")), method=pose.method)
-        return PostureDerivatives(one, self.value[index], self.jacobian[index],
-                                  self.hessian[index])
 
 
 def rotation_matrix(*, heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) -> np.ndarray:

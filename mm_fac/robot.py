@@ -270,7 +270,7 @@ class Robot:
         numpy.ndarray
             (3,) centre of mass of base and arm, in ``B``, from the chassis centre of mass.
         """
-        data = self.model.createData()
+        data = _scratch_data(self.model)
         return np.array(pin.centerOfMass(self.model, data, self.configuration(arm_angles)))
 
     def without_arm(self) -> Robot:
@@ -329,6 +329,12 @@ class Robot:
             arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
             held_arm_angles=_readonly(angles), free_robot=self,
             spec=dataclasses.replace(self.spec, held=tuple(float(a) for a in angles)))
+
+
+@functools.lru_cache(maxsize=32)
+def _scratch_data(model: pin.Model) -> pin.Data:
+    """Pinocchio work space of ``model``, made once (``createData`` costs more than the CoM)."""
+    return model.createData()
 
 
 # ----------------------------------------------------------------------------------------------

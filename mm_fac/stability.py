@@ -139,11 +139,7 @@ def stability_map(
     [rad/s^2])``, of length ``2 + robot.n_arm``.
     """
     model = as_contact_model(contact_model)
-    if state.n_arm != robot.n_arm:
-        held = " (its arm is locked: give the state no arm angles)" if robot.is_locked else ""
-        raise InputError(
-            f"state has {state.n_arm} arm joints but robot {robot.name!r} has {robot.n_arm}"
-            + held)
+    _check_state(robot, state)
     n_u = 2 + robot.n_arm
     motion = kinematics.base_motion(terrain, robot.wheel_offsets, state, n_controls=n_u,
                                     derivs=derivs)
@@ -163,6 +159,14 @@ def stability_map(
                         tipover=Constraints(tip_g, tip_h, _tipover_names(robot.wheel_names)))
 
 
+def _check_state(robot: Robot, state: State) -> None:
+    if state.n_arm != robot.n_arm:
+        held = " (its arm is locked: give the state no arm angles)" if robot.is_locked else ""
+        raise InputError(
+            f"state has {state.n_arm} arm joints but robot {robot.name!r} has {robot.n_arm}"
+            + held)
+
+
 @lru_cache(maxsize=8)
 def _tipover_names(wheel_names: tuple[str, ...]) -> tuple[str, ...]:
     """Names of the tip-over rows: one per support-polygon edge, contact i -> i + 1."""
@@ -174,14 +178,48 @@ def stability_maps(
     robot: Robot, terrain: Terrain, states: Sequence[State],
     contact_model: ContactModel | str | None = None,
 ) -> list[StabilityMap]:
-    """:func:`stability_map` of many states, with one batched posture solve for all."""
+    """:func:`stability_map` of many states, computed together (a planner node's children).
+
+    One batched posture solve for all, then kinematics, contact matrices, truncated
+    pseudo-inverses (each state its own rank), constraints and tip-over rows vectorised over
+    the states; only RNEA runs per state. The maps equal those of :func:`stability_map`.
+    """
     if not states:
         return []
     model = as_contact_model(contact_model)
+    for state in states:
+        _check_state(robot, state)
+    states = list(states)
+    n_u = 2 + robot.n_arm
     derivs = posture.derivatives(terrain, robot.wheel_offsets, [s.x for s in states],
                                  [s.y for s in states], [s.heading for s in states])
-    return [stability_map(robot, terrain, s, model, derivs=derivs.at(i))
-            for i, s in enumerate(states)]
+    motions = kinematics.base_motions(states, n_u, derivs)
+    offsets, gains = dynamics.required_wrenches(robot, motions, states)
+    contacts = derivs.posture.contacts  # (k, 4, 3)
+    normals = terrain.normal(contacts[..., 0], contacts[..., 1])
+    matrices = contact.contact_matrices(normals, contacts, motions.com_position,
+                                        motions.rotation, model.name)
+    wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
+    forces = contact.solve_contacts(matrices, wrenches, model, robot.wheel_names)
+    body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
+                else robot.com(None)[None, :])
+    com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
+                                           np.broadcast_to(body_com, (len(states), 3)))
+    axes, levers = tipover.tipover_axes_batch(contacts, com)
+    net_offsets, net_gains = tipover.net_wrenches_at_com(offsets, gains, motions.com_position,
+                                                        com)
+    tip_g, tip_h = tipover.tipover_constraints_batch(axes, levers, net_offsets, net_gains)
+    tip_names = _tipover_names(robot.wheel_names)
+    maps = []
+    for i, state in enumerate(states):
+        motion = motions.at(i, derivs.posture_at(i))
+        maps.append(StabilityMap(
+            robot=robot, state=state, contact=model, motion=motion, wrench=wrenches[i],
+            forces=forces[i],
+            tipover_geometry=tipover.TipoverAxes(com=com[i], axes=axes[i], levers=levers[i]),
+            net_wrench=dynamics.Wrench(net_offsets[i], net_gains[i]),
+            tipover=Constraints(tip_g[i], tip_h[i], tip_names)))
+    return maps
 
 
 # ----------------------------------------------------------------------------------------------

@@ -120,3 +120,58 @@ def tipover_constraints(geometry: TipoverAxes, net: Wrench) -> tuple[np.ndarray,
         rows_g.append(-(direction @ f_gain[i]))
         rows_h.append(direction @ f_offset[i])
     return np.array(rows_g), np.array(rows_h)
+
+
+# ----------------------------------------------------------------------------------------------
+# many states at once (leading axis k), same formulas
+
+
+def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def tipover_axes_batch(contact_points: np.ndarray, com: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`tipover_axes` of ``k`` states: axes and levers (k, 4, 3) from (k, 4, 3), (k, 3)."""
+    nxt = np.roll(contact_points, -1, axis=1)
+    edges = nxt - contact_points
+    axes = edges / np.linalg.norm(edges, axis=2, keepdims=True)
+    rel = nxt - com[:, None, :]
+    levers = rel - np.sum(rel * axes, axis=2, keepdims=True) * axes
+    return axes, levers
+
+
+def net_wrenches_at_com(offsets: np.ndarray, gains: np.ndarray, chassis_com: np.ndarray,
+                        com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`net_wrench_at_com` of ``k`` states: ``-D`` (k, 6), (k, 6, n_u) moved to ``com``."""
+    shift = chassis_com - com  # (k, 3)
+    off_force, gain_force = offsets[:, :3], gains[:, :3]
+    net_offset = -np.concatenate([off_force, offsets[:, 3:] + _cross_last(shift, off_force)],
+                                 axis=1)
+    gain_shift = _cross_last(shift[:, None, :], gain_force.transpose(0, 2, 1)).transpose(0, 2, 1)
+    net_gain = -np.concatenate([gain_force, gains[:, 3:] + gain_shift], axis=1)
+    return net_offset, net_gain
+
+
+def tipover_constraints_batch(axes: np.ndarray, levers: np.ndarray, net_offsets: np.ndarray,
+                              net_gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`tipover_constraints` of ``k`` states: ``G`` (k, 4, n_u) and ``h`` (k, 4).
+
+    ``axes``, ``levers`` (k, 4, 3) of :func:`tipover_axes_batch`, the net wrenches (k, 6) and
+    (k, 6, n_u) of :func:`net_wrenches_at_com`.
+    """
+    net = np.concatenate([net_offsets[:, :, None], net_gains], axis=2)  # (k, 6, 1 + n_u)
+    force, moment = net[:, :3], net[:, 3:]
+    lengths = np.linalg.norm(levers, axis=2)  # (k, 4)
+    unit_l = levers / lengths[..., None]
+    along_f = np.einsum("kij,kjc->kic", axes, force)  # (k, 4, 1 + n_u)
+    along_n = np.einsum("kij,kjc->kic", axes, moment)
+    f_perp = force[:, None, :, :] - along_f[:, :, None, :] * axes[..., None]
+    couple = (along_n[:, :, None, :] * _cross_last(unit_l, axes)[..., None]
+              / lengths[:, :, None, None])
+    f_star = f_perp + couple  # (k, 4, 3, 1 + n_u)
+    direction = _cross_last(axes, unit_l)  # (l x f) . a == f . (a x l)
+    rows = np.einsum("kij,kijc->kic", direction, f_star)
+    return -rows[:, :, 1:], rows[:, :, 0]
