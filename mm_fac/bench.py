@@ -7,6 +7,13 @@ brute-force 4D count on the first ``K`` states (``--brute 0``: none; its time an
 then ``null`` in the JSON). Prints medians and ratios; the counts of the fast and brute-force
 methods must be identical (the 2D counts are checked against brute force on every state, a
 cheap 100^2 grid; the 4D ones on the ``K`` states). Not a test: timings vary by machine.
+
+A planner node (``--nodes P`` parents): from a parent state, 24 candidate controls sampled
+from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 s
+(:func:`mm_fac.evolution.integrate`), the children's maps built together
+(:func:`mm_fac.stability.stability_maps`) and each child's FAC counted on the default grid;
+``base_node_ms`` (base, 2D) and ``arm_node_ms`` (free arm, 4D) are the node's time per child,
+medians over the parents.
 """
 
 from __future__ import annotations
@@ -20,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac import fac
+from mm_fac import evolution, fac
 from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
-from mm_fac.robot import load_base, load_robot
-from mm_fac.stability import stability_map
+from mm_fac.robot import Robot, load_base, load_robot
+from mm_fac.stability import default_grid, stability_map, stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Sinusoid
 
@@ -46,17 +53,58 @@ def _time(fn: Callable[[], Any], repeat: int = 3) -> tuple[float, Any]:
     return best, result
 
 
-def run(n_states: int = 20, n_brute: int = 1, seed: int = 0) -> dict[str, Any]:
+NODE_CHILDREN = 24
+"""Candidate controls of a planner node."""
+NODE_DT = 0.2
+"""Integration step of a node's children [s]."""
+
+
+def _parents(robot: Robot, n: int, seed: int) -> list[State]:
+    """``n`` parent states at moderate speeds (so that 24 stable controls exist)."""
+    rng = np.random.default_rng(seed)
+    return [State(*rng.uniform(-4, 4, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-0.8, 0.8),
+                  rng.uniform(-0.3, 0.3), arm_angles=rng.uniform(-1, 1, robot.n_arm),
+                  arm_rates=rng.uniform(-0.5, 0.5, robot.n_arm)) for _ in range(n)]
+
+
+def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.ndarray,
+                  grid: AccelerationGrid) -> list[int]:
+    """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
+    children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
+    return [fac.count(m.G, m.h, grid) for m in stability_maps(robot, terrain, children)]
+
+
+def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int) -> float:
+    """Median over ``n_parents`` parents of a node's best-of-3 time per child [ms]."""
+    grid = default_grid(robot)
+    per_child = []
+    for k, parent in enumerate(_parents(robot, n_parents, seed)):
+        smap = stability_map(robot, terrain, parent)
+        controls = fac.sample_feasible(smap.G, smap.h, grid, NODE_CHILDREN, seed=seed + k)
+        if controls.shape[0] == 0:
+            continue
+        node_children(robot, terrain, parent, controls, grid)  # warm-up (compilation, caches)
+        t, _ = _time(lambda p=parent, u=controls: node_children(robot, terrain, p, u, grid))
+        per_child.append(t / controls.shape[0])
+    if not per_child:
+        raise InputError("no parent state has a stable control")
+    return 1e3 * statistics.median(per_child)
+
+
+def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
+        ) -> dict[str, Any]:
     """Run the benchmark; returns medians [ms] and the consistency check.
 
     ``n_brute`` states (the first ones, at most ``n_states``; 0: none) are also counted by
     brute force in 4D; without any, ``fac4d_brute_ms`` and ``ratio_brute_over_fast_4d`` are
-    None.
+    None. ``n_parents`` planner nodes of each robot are timed (:func:`node_ms`).
     """
     if n_states < 1:
         raise InputError(f"n_states must be >= 1, got {n_states}")
     if n_brute < 0:
         raise InputError(f"n_brute must be >= 0, got {n_brute}")
+    if n_parents < 1:
+        raise InputError(f"n_parents must be >= 1, got {n_parents}")
     n_brute = min(n_brute, n_states)
     terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
     base, arm = load_base(), load_robot("paper")
@@ -94,7 +142,10 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0) -> dict[str, Any]:
             "fac4d_brute_ms": brute_ms, "counts_identical": bool(identical),
             "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
             "ratio_brute_over_fast_4d": None if brute_ms is None else brute_ms / count4_ms,
-            "ratio_map_over_count2d": map_ms / count2_ms}
+            "ratio_map_over_count2d": map_ms / count2_ms,
+            "base_node_ms": node_ms(base, terrain, n_parents, seed),
+            "arm_node_ms": node_ms(arm, terrain, n_parents, seed), "node_parents": n_parents,
+            "node_children": NODE_CHILDREN}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -103,13 +154,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--states", type=int, default=20, help="number of states (default 20)")
     parser.add_argument("--brute", type=int, default=1,
                         help="states also counted by brute force at 100^4 (default 1; 0: none)")
+    parser.add_argument("--nodes", type=int, default=5,
+                        help="parent states of the planner-node timing (default 5)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.brute < 0:
         parser.error(f"--brute must be >= 0, got {args.brute}")
+    if args.nodes < 1:
+        parser.error(f"--nodes must be >= 1, got {args.nodes}")
     states = max(args.states, 1)
-    result = run(states, min(args.brute, states), args.seed)
+    result = run(states, min(args.brute, states), args.seed, args.nodes)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
         return 0
@@ -128,6 +183,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         brute, checked = "", "2D only"
     print(f"  {brute}map / 2D count = {result['ratio_map_over_count2d']:.0f}x; "
           f"counts identical ({checked}): {result['counts_identical']}")
+    print(f"planner node ({result['node_children']} children, integrate + maps + counts), per "
+          f"child, median over {result['node_parents']} parents")
+    print(f"  base node (2D FAC)                       : {result['base_node_ms']:9.3f} ms")
+    print(f"  free-arm node (4D FAC)                   : {result['arm_node_ms']:9.3f} ms")
     return 0
 
 

@@ -1,14 +1,18 @@
-"""``python -m mm_fac.bench``: ``--brute 0`` means no brute-force 4D count, and says so."""
+"""``python -m mm_fac.bench``: ``--brute 0`` means no brute-force 4D count, and says so; the
+planner-node timing reports its keys and counts every child."""
 
 import json
 
+import numpy as np
 import pytest
 
-from mm_fac import bench
+from mm_fac import bench, evolution
 from mm_fac.errors import InputError
+from mm_fac.stability import stability_map
 
 KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_brute_ms", "counts_identical",
-        "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d"}
+        "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
+        "base_node_ms", "arm_node_ms", "node_parents", "node_children"}
 
 
 def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
@@ -22,15 +26,18 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
         return real(G, h, grid, *args, **kwargs)
 
     monkeypatch.setattr(bench.fac, "count_brute", spy)
-    assert bench.main(["--states", "1", "--brute", "0", "--json"]) == 0
+    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) == KEYS
     assert result["brute_states"] == 0 and result["states"] == 1
+    assert result["node_parents"] == 1 and result["node_children"] == 24
+    assert result["base_node_ms"] > 0 and result["arm_node_ms"] > 0
     assert result["fac4d_brute_ms"] is None and result["ratio_brute_over_fast_4d"] is None
     assert result["counts_identical"] is True and result["fac4d_count_ms"] > 0
     assert set(sizes) == {2}  # the 2D check only
-    assert bench.main(["--states", "1", "--brute", "0"]) == 0
+    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1"]) == 0
     text = capsys.readouterr().out
+    assert "base node (2D FAC)" in text and "free-arm node (4D FAC)" in text
     assert "brute force                 :   skipped (--brute 0)" in text
     assert "counts identical (2D only): True" in text and "brute / fast" not in text
 
@@ -43,3 +50,22 @@ def test_bad_brute_values():
         bench.run(1, -1)
     with pytest.raises(InputError, match="n_states must be >= 1"):
         bench.run(0, 0)
+    with pytest.raises(SystemExit) as stop:
+        bench.main(["--nodes", "0"])
+    assert stop.value.code == 2
+    with pytest.raises(InputError, match="n_parents must be >= 1"):
+        bench.run(1, 0, n_parents=0)
+
+
+def test_a_node_counts_every_child(base_robot, waves):
+    from mm_fac.stability import default_grid
+    from mm_fac.state import State
+
+    parent = State(0.5, -0.3, 0.4, 0.3, 0.1)
+    controls = np.array([[0.0, 0.0], [1.0, -2.0], [-1.0, 3.0]])
+    grid = default_grid(base_robot)
+    counts = bench.node_children(base_robot, waves, parent, controls, grid)
+    children = evolution.integrate(waves, base_robot.wheel_offsets, parent, controls,
+                                   bench.NODE_DT)
+    assert counts == [stability_map(base_robot, waves, c).fac(grid) for c in children]
+    assert len(set(counts)) > 1
