@@ -97,6 +97,7 @@ _EPS = 2.0**-52
 _TINY = 1e-290
 _SLOW_MARGIN = 1e-8
 _KEY = np.array([2, 0, 1, 3, 4], dtype=np.int64)  # sort order of the row classes
+_BLOCK_MIN = 4  # cheap columns worth one vectorised pass
 
 
 @_cached_njit()
@@ -243,6 +244,40 @@ def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
                 a = mid
         lo = b
     return lo, hi
+
+
+@_cached_njit()
+def _cheap_run(xa, start, stop, pl, ga, h, inv, kup, klo, off, mu, ne):  # noqa: N803
+    """Points of the cheap columns ``start .. stop - 1`` and whether every end is certified.
+
+    Evaluates exactly what the column-by-column loop of :func:`_count_sorted` evaluates (the
+    two active rows, prefix ``pl``), for every column, without stopping at the first column
+    whose end is too close to an integer: if there is none (``certified``), the total is the
+    loop's; else the caller discards it and runs the loop. No early exit, so LLVM vectorises
+    it.
+    """
+    has_up = kup >= 0
+    has_lo = klo >= 0
+    ku = kup if has_up else 0
+    kl = klo if has_lo else 0
+    pu, gu, hu, iu = pl[ku], ga[ku], h[ku], inv[ku]
+    pw, gw, hw, iw = pl[kl], ga[kl], h[kl], inv[kl]
+    top = ne - 1.0
+    total = 0
+    bad = 0
+    for ja in range(start, stop):
+        x = xa[ja]
+        t = (hu - (pu + gu * x)) * iu - off
+        fl = np.floor(t)  # a float: exact where certified (|t| < 2**52)
+        near_u = (t - fl < mu) | ((fl + 1.0) - t < mu)
+        hi = max(fl, -1.0) if has_up else top
+        t2 = (hw - (pw + gw * x)) * iw - off
+        fl2 = np.floor(t2)
+        near_l = (t2 - fl2 < mu) | ((fl2 + 1.0) - t2 < mu)
+        lo = min(fl2 + 1.0, float(ne)) if has_lo else 0.0
+        bad += (near_u & has_up) | (near_l & has_lo)
+        total += np.int32(max(hi - lo + 1.0, 0.0))  # <= ne: int32 converts packed
+    return total, bad == 0
 
 
 @_cached_njit()
@@ -625,6 +660,12 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                     safe = _safe_steps(tlo_v - buf[k], blo - slope[k], guard, safe)
             ja += 1
             stop = ja + safe
+            if nlead > 0 and nextra == 0 and not store and stop - ja >= _BLOCK_MIN:
+                # the same columns in one branch-free pass; kept if no end needs the slow path
+                run, certified = _cheap_run(xa, ja, stop, pl, ga, h, inv, kup, klo, off, mu, ne)
+                if certified:
+                    total += run
+                    ja = stop
             # cheap columns: only the two active rows are evaluated, each end certified
             while ja < stop:
                 x = xa[ja]
