@@ -4,7 +4,7 @@
 position integrates the unicycle ``(x, y)' = v cos(pitch) (cos heading, sin heading)`` (see
 mm_fac.conventions) with classical Runge-Kutta, the pitch at each stage from the exact posture.
 Vectorised over many candidate controls from one state: the posture solves of all candidates
-run together.
+run together (the first stage, the start pose, is solved once for all).
 """
 
 from __future__ import annotations
@@ -59,7 +59,11 @@ def integrate(terrain: Terrain, wheel_offsets: np.ndarray, state: State, control
         return (v * np.cos(pitch))[:, None] * np.stack([np.cos(heading), np.sin(heading)], 1)
 
     xy = np.tile([state.x, state.y], (controls.shape[0], 1))
-    k1 = velocity(xy, 0.0)
+    # the first stage is the start pose for every control: one posture solve serves them all
+    start_pitch = posture.exact(terrain, wheel_offsets, xy[:1, 0], xy[:1, 1],
+                                np.array([state.heading])).pitch
+    k1 = (state.v * np.cos(start_pitch))[:, None] * np.tile(
+        [np.cos(state.heading), np.sin(state.heading)], (controls.shape[0], 1))
     k2 = velocity(xy + 0.5 * dt * k1, 0.5 * dt)
     k3 = velocity(xy + 0.5 * dt * k2, 0.5 * dt)
     k4 = velocity(xy + dt * k3, dt)

@@ -250,7 +250,9 @@ def _residual_functions() -> tuple[ca.Function, ca.Function]:
     f_ww = ca.vertcat(*[ca.vec(ca.hessian(optimality[k], w)[0]).T for k in range(3)])
     newton = ca.Function("posture_newton", [packed],
                          [ca.vertcat(gap, optimality, ca.vec(f_w[:, :3]))])
-    derivs = ca.Function("posture_derivs", [packed], [ca.vertcat(ca.vec(f_w), ca.vec(f_ww))])
+    # common subexpressions merged: a third fewer operations, the same values
+    derivs = ca.Function("posture_derivs", [packed], [ca.vertcat(ca.vec(f_w), ca.vec(f_ww))],
+                         {"cse": True})
     return newton, derivs
 
 
