@@ -4,8 +4,9 @@ The straight-line time to the goal knows nothing of a ridge in the way: a best-f
 guided by it fills the whole basin in front of the ridge before it tries the way round. This
 map tells it the way round. Over a grid of ``cell`` [m] cells, a cell is passable when the
 robot at rest there is stable (FAC > 0) for at least one of :data:`HEADINGS`; the cost-to-go
-of a cell is its 8-connected path length to the goal's cells through passable cells [m],
-divided by ``v_max`` [s].
+of a cell is its 8-connected path length to the goal's cells through passable cells [m]
+(steps out of a cell next to an impassable one count :data:`WALL_SLOWDOWN` times), divided by
+``v_max`` [s].
 
 It is computed lazily, by a reverse resumable A* (Silver, "Cooperative pathfinding", 2005):
 an A* from the goal towards the start, resumed whenever a cell it has not closed yet is asked
@@ -36,6 +37,11 @@ from planners.config import PlannerConfig
 
 HEADINGS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
 """Headings [rad] a cell is tried with."""
+
+WALL_SLOWDOWN = 3.0
+"""Length factor of a step out of a cell next to an impassable one (or the map's edge): the
+robot, longer than a cell, seldom fits through such a cell in every direction, so the guide
+keeps a cell away from walls where it can."""
 
 Cell = tuple[int, int]
 
@@ -137,10 +143,12 @@ class CostToGo:
             fresh = [(i, j) for i, j, _ in neighbours
                      if (i, j) not in self.closed and self._inside((i, j))]
             passable = dict(zip(fresh, self._is_passable(fresh), strict=True))
+            walled = not all(self.passable.get((i, j), False) for i, j, _ in neighbours)
+            factor = WALL_SLOWDOWN if walled else 1.0
             for i, j, step in neighbours:
                 if not passable.get((i, j), False):
                     continue
-                reached = metres + step * self.cell
+                reached = metres + step * self.cell * factor
                 if reached < self.distance.get((i, j), math.inf):
                     self.distance[(i, j)] = reached
                     heapq.heappush(self.frontier,
