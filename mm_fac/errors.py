@@ -13,6 +13,26 @@ class InputError(MmFacError, ValueError):
     """An argument is outside what the function accepts; the message names it."""
 
 
+class MissingExtraError(InputError):
+    """A feature needs an optional extra of the package that is not installed.
+
+    Attributes
+    ----------
+    extra : str
+        Name of the extra, e.g. ``"ompl"`` (``pip install 'mm_fac[ompl]'``).
+    feature : str
+        What asked for it, e.g. ``"planner 'ompl-rrt'"``.
+    """
+
+    def __init__(self, extra: str, feature: str):
+        self.extra, self.feature = str(extra), str(feature)
+        super().__init__(
+            f"{self.feature} needs the optional extra [{self.extra}], which is not installed: "
+            f"pip install 'mm_fac[{self.extra}]' (from a checkout: pip install "
+            f"'.[{self.extra}]')"
+        )
+
+
 class RobotModelError(MmFacError):
     """A URDF is missing, malformed, or lacks the inertia or frames mm_fac needs."""
 
