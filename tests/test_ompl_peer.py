@@ -1,5 +1,6 @@
 """The OMPL peers (the [ompl] extra): reaching, stability of every step, repeatability, errors."""
 
+import json
 import math
 import signal
 import sys
@@ -145,3 +146,18 @@ def test_a_missing_extra_is_a_clear_input_error(base_robot, monkeypatch):
 def test_only_the_ompl_planners_run_here(base_robot):
     with pytest.raises(InputError, match="ompl-rrt"):
         ompl_peer.plan(base_robot, FLAT, State(0, 0, 0), GOAL, PlannerConfig(planner="search"))
+
+
+@needs_ompl
+def test_pair_runs_plans_the_sweeps_first_pairs(capsys):
+    from planners.pair_runs import main
+    from planners.sweep import random_pairs
+
+    assert main(["--pairs", "2", "--time-limit", "0.3", "--quiet", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["planner"] == "ompl-rrt" and result["pairs"] == len(result["rows"]) == 2
+    assert sum(result["statuses"].values()) == 2
+    assert result["reached"] == result["statuses"].get("reached", 0)
+    for row, (start, goal) in zip(result["rows"], random_pairs(30, 0), strict=False):
+        assert row["planner"] == "ompl-rrt" and row["start"] == list(start)
+        assert row["goal"] == list(goal)
