@@ -36,6 +36,12 @@ project step OMPL propagated with, so the recorded trajectory is exactly the evo
 FAC and applied control are then checked again on its own stability map
 (``metadata["ompl"]["verified"]``). Headings are recorded continuous (OMPL's SO2 wraps them).
 
+Settings read: ``planner``, ``metric`` (its stable set), ``dt``, ``v_min``, ``v_max``,
+``heading_rate_max``, ``arm_brake_accel``, ``goal_radius``, ``grid_points``, ``contact``,
+``seed``, ``time_limit``, ``max_expansions``; the search's lattice, cost and ``min_fac``,
+``candidates`` (the projection draws :data:`PROJECTION_CANDIDATES`), ``lookahead`` and
+``max_steps`` (OMPL's paths have no step bound) are not used.
+
 Ends with a status (:data:`STATUSES`): ``reached``, ``timeout`` (no exact solution within the
 limits: OMPL's approximate solution, the path to the state closest to the goal, is the partial
 path), ``interrupted`` (Ctrl-C, the same partial path), ``exhausted`` (OMPL reports the problem
