@@ -75,7 +75,7 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
     changes: dict[str, Any] = {}
     for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates",
-                "planner", "time_limit", "min_fac", "first_solution"):
+                "planner", "time_limit", "min_fac", "first_solution", "max_expansions"):
         value = getattr(args, key, None)
         if value is not None:
             changes[key] = value
@@ -126,6 +126,9 @@ def _add_planner(parser: argparse.ArgumentParser) -> None:
                              "(default: 0, FAC > 0 only)")
     parser.add_argument("--first-solution", action="store_const", const=True, default=None,
                         help="search: stop at the first path instead of improving it")
+    parser.add_argument("--max-expansions", type=int, default=None,
+                        help="search: node budget; OMPL: propagation budget (default: none; "
+                             "a run bounded by it repeats exactly for a seed)")
 
 
 def _legacy_metric(args: argparse.Namespace) -> None:
@@ -263,7 +266,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     _legacy_metric(args)
     scenario = load_scenario(DEMO_SCENARIO)
     changes = {key: getattr(args, key) for key in ("planner", "time_limit", "min_fac",
-                                                   "first_solution")
+                                                   "first_solution", "max_expansions")
                if getattr(args, key) is not None}
     result, seconds = run_demo(args.out, quiet=args.quiet, overwrite=True, html=not args.no_html,
                                scenario=scenario.with_planner(**changes))

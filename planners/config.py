@@ -81,20 +81,30 @@ class PlannerConfig:
     min_fac : float
         ``search``: least normalised FAC of every state of the path (0: FAC > 0 only).
     stability_weight : float
-        ``search``'s cost of a step is ``dt (1 + stability_weight (1 - min(1, s)))`` [s], ``s``
-        the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``); 0 with
-        ``distance``.
+        ``search``'s cost of a step is ``dt (1 + stability_weight (1 / s - 1))`` [s], ``s``
+        the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``) in
+        ``[0.01, 1]``; 1 with ``distance`` (:func:`planners.search.step_cost`).
     heuristic_weight : float
         ``search``'s weight ``w >= 1`` on its time-to-go lower bound: the first path costs at
         most ``w`` times the best one within the lattice.
     max_expansions : int
-        ``search``'s node budget (0: none; then ``time_limit`` bounds it).
+        ``search``'s node budget, the OMPL planners' propagation budget (0: none; then
+        ``time_limit`` bounds them). A run it stops repeats exactly for a seed.
+    children : int
+        ``search``: candidate controls per node (0: ``candidates``). A free-arm node costs
+        about five base nodes (4-D counts): fewer children let the search go deeper.
+    hold_steps : int
+        ``search``: steps of ``dt`` each child's control is held for; every state on the way
+        is recorded and must be stable under it (2: a node reaches twice as far, the tree is
+        shallower; 1: a node per step, like the greedy planner).
     guide_cell : float
         ``search``'s cost-to-go map around ground the robot cannot stand on
         (:mod:`planners.cost_to_go`): its cell [m]; 0 guides by the straight line only.
     cell_size, heading_cell, speed_cell, rate_cell, arm_cell, arm_rate_cell : float
         ``search``'s state lattice: one node per cell of ``(x, y)`` [m], heading [rad], ``v``
-        [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s].
+        [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
+        rate cell (10 rad/s) is wider than the joints' velocity limits: arm rates do not
+        split cells, else nearly every free-arm node has a cell of its own.
     """
 
     planner: str = "search"
@@ -114,16 +124,18 @@ class PlannerConfig:
     time_limit: float = 10.0
     first_solution: bool = False
     min_fac: float = 0.0
-    stability_weight: float = 1.0
-    heuristic_weight: float = 2.0
+    stability_weight: float = 0.2
+    heuristic_weight: float = 5.0
     max_expansions: int = 0
+    children: int = 0
+    hold_steps: int = 2
     guide_cell: float = 0.5
     cell_size: float = 0.25
-    heading_cell: float = math.pi / 12
-    speed_cell: float = 0.2
-    rate_cell: float = 0.25
-    arm_cell: float = 0.25
-    arm_rate_cell: float = 0.5
+    heading_cell: float = math.pi / 8
+    speed_cell: float = 0.25
+    rate_cell: float = 0.5
+    arm_cell: float = 0.5
+    arm_rate_cell: float = 10.0
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNER_NAMES:
@@ -142,6 +154,7 @@ class PlannerConfig:
                   ("stability_weight", self.stability_weight >= 0),
                   ("heuristic_weight", self.heuristic_weight >= 1),
                   ("max_expansions", self.max_expansions >= 0),
+                  ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
                   ("guide_cell", self.guide_cell >= 0),
                   *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))
         for name, ok in checks:

@@ -2,11 +2,13 @@
 
 The straight-line time to the goal knows nothing of a ridge in the way: a best-first search
 guided by it fills the whole basin in front of the ridge before it tries the way round. This
-map tells it the way round. Over a grid of ``cell`` [m] cells, a cell is passable when the
-robot at rest there is stable (FAC > 0) for at least one of :data:`HEADINGS`; the cost-to-go
-of a cell is its 8-connected path length to the goal's cells through passable cells [m]
-(steps out of a cell next to an impassable one count :data:`WALL_SLOWDOWN` times), divided by
-``v_max`` [s].
+map tells it the way round. Over a grid of ``cell`` [m] cells, a step from a cell to one of
+its 8 neighbours is open when the robot at rest in the cell, facing the neighbour (the
+unicycle drives forward: ``v_min >= 0``), is stable (FAC > 0); the cost-to-go of a cell is
+its path length over open steps to the goal's cells [m] (steps out of a cell with a closed
+step count :data:`WALL_SLOWDOWN` times), divided by ``v_max`` [s]. The grid covers the map
+less the robot's reach, or on an unbounded terrain the box around start and goal with a
+margin of half their distance (at least :data:`MARGIN`).
 
 It is computed lazily, by a reverse resumable A* (Silver, "Cooperative pathfinding", 2005):
 an A* from the goal towards the start, resumed whenever a cell it has not closed yet is asked
@@ -27,21 +29,20 @@ import math
 
 import numpy as np
 
-from mm_fac.errors import OutOfMapError, PostureError
 from mm_fac.measures import default_grid
 from mm_fac.robot import Robot
-from mm_fac.stability import stability_maps, state_fac
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from planners.config import PlannerConfig
+from planners.expansion import stable_states
 
-HEADINGS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
-"""Headings [rad] a cell is tried with."""
+MARGIN = 3.0
+"""Least margin [m] of the guide's box around start and goal on an unbounded terrain."""
 
 WALL_SLOWDOWN = 3.0
 """Length factor of a step out of a cell next to an impassable one (or the map's edge): the
-robot, longer than a cell, seldom fits through such a cell in every direction, so the guide
-keeps a cell away from walls where it can."""
+robot, longer than a cell, seldom turns freely there, so the guide keeps a cell away from
+walls where it can."""
 
 Cell = tuple[int, int]
 
@@ -59,7 +60,7 @@ class CostToGo:
     Attributes
     ----------
     tested : int
-        Cells tested for passability so far (each costs ``len(HEADINGS)`` stability maps).
+        Steps tested so far (one stability map each).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, start: State,
@@ -70,11 +71,16 @@ class CostToGo:
         self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
         reach = float(np.max(np.linalg.norm(robot.wheel_offsets[:, :2], axis=1)))
-        self.extent = None if terrain.bounds is None else (
-            terrain.bounds[0] + reach, terrain.bounds[1] - reach,
-            terrain.bounds[2] + reach, terrain.bounds[3] - reach)
+        if terrain.bounds is not None:
+            xmin, xmax, ymin, ymax = terrain.bounds
+            self.extent = (xmin + reach, xmax - reach, ymin + reach, ymax - reach)
+        else:
+            margin = max(MARGIN, 0.5 * math.hypot(goal[0] - start.x, goal[1] - start.y))
+            self.extent = (min(start.x, goal[0]) - margin, max(start.x, goal[0]) + margin,
+                           min(start.y, goal[1]) - margin, max(start.y, goal[1]) + margin)
         self.target = self._index(start.x, start.y)
-        self.passable: dict[Cell, bool] = {}
+        self.goal = (float(goal[0]), float(goal[1]))
+        self.open_steps: dict[tuple[Cell, Cell], bool] = {}
         self.distance: dict[Cell, float] = {}
         self.closed: set[Cell] = set()
         self.frontier: list[tuple[float, float, Cell]] = []
@@ -109,6 +115,26 @@ class CostToGo:
                     best = min(best, (metres + math.hypot(x - cx, y - cy)) / self.v_max)
         return best
 
+    def descent(self, x: float, y: float) -> float:
+        """Direction [rad] from ``(x, y)`` to the neighbouring cell nearest the goal.
+
+        The way the map leads, for the time a unicycle needs to turn that way; nan where no
+        neighbouring cell leads to the goal.
+        """
+        i, j = self._index(x, y)
+        best, target = math.inf, None
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                metres = self._settle((i + di, j + dj))
+                if metres < best:
+                    best, target = metres, (i + di, j + dj)
+        if target is None:
+            return math.nan
+        if target == (i, j) and best == self.distance.get(target) and best <= self.cell:
+            return math.atan2(self.goal[1] - y, self.goal[0] - x)  # at the goal's cells
+        cx, cy = self._centre(target)
+        return math.atan2(cy - y, cx - x)
+
     def _index(self, x: float, y: float) -> Cell:
         return int(round(x / self.cell)), int(round(y / self.cell))
 
@@ -116,8 +142,6 @@ class CostToGo:
         return np.array([cell[0] * self.cell, cell[1] * self.cell])
 
     def _inside(self, cell: Cell) -> bool:
-        if self.extent is None:
-            return True
         x, y = self._centre(cell)
         xmin, xmax, ymin, ymax = self.extent
         return bool(xmin <= x <= xmax and ymin <= y <= ymax)
@@ -128,59 +152,45 @@ class CostToGo:
     def _settle(self, cell: Cell) -> float:
         """Exact distance [m] of ``cell`` to the goal, from the reverse A* resumed till it closes.
 
-        ``inf`` if it is impassable or no passable path reaches it.
+        ``inf`` if no open path leads from it to the goal.
         """
         if cell in self.closed:
             return self.distance[cell]
-        if not self._inside(cell) or not self._is_passable([cell])[0]:
+        if not self._inside(cell):
             return math.inf
         while self.frontier:
             _, metres, current = heapq.heappop(self.frontier)
             if current in self.closed or metres > self.distance[current]:
                 continue
             self.closed.add(current)
-            neighbours = [(current[0] + di, current[1] + dj, step) for di, dj, step in _MOVES]
-            fresh = [(i, j) for i, j, _ in neighbours
-                     if (i, j) not in self.closed and self._inside((i, j))]
-            passable = dict(zip(fresh, self._is_passable(fresh), strict=True))
-            walled = not all(self.passable.get((i, j), False) for i, j, _ in neighbours)
-            factor = WALL_SLOWDOWN if walled else 1.0
-            for i, j, step in neighbours:
-                if not passable.get((i, j), False):
-                    continue
+            around = [((current[0] + di, current[1] + dj), step) for di, dj, step in _MOVES]
+            sources = [(c, step) for c, step in around if c not in self.closed and self._inside(c)]
+            opened = self._open([(c, current) for c, _ in sources])
+            edge = not all(self._inside(c) for c, _ in around)
+            factor = WALL_SLOWDOWN if edge or not all(opened) else 1.0
+            for (source, step), is_open in zip(sources, opened, strict=True):
                 reached = metres + step * self.cell * factor
-                if reached < self.distance.get((i, j), math.inf):
-                    self.distance[(i, j)] = reached
+                if is_open and reached < self.distance.get(source, math.inf):
+                    self.distance[source] = reached
                     heapq.heappush(self.frontier,
-                                   (reached + self._to_target((i, j)), reached, (i, j)))
+                                   (reached + self._to_target(source), reached, source))
             if current == cell:
                 return metres
         self.closed.add(cell)
         self.distance.setdefault(cell, math.inf)
         return self.distance[cell]
 
-    def _is_passable(self, cells: list[Cell]) -> list[bool]:
-        """Whether the robot at rest in each cell is stable for some heading (memoised)."""
-        unknown = [c for c in dict.fromkeys(cells) if c not in self.passable]
-        if unknown:
-            states = [State(*self._centre(c), heading) for c in unknown for heading in HEADINGS]
-            stable = self._stable(states)
-            for k, c in enumerate(unknown):
-                self.passable[c] = any(stable[k * len(HEADINGS):(k + 1) * len(HEADINGS)])
-            self.tested += len(unknown)
-        return [self.passable[c] for c in cells]
+    def _open(self, steps: list[tuple[Cell, Cell]]) -> list[bool]:
+        """Whether each step is open: the robot at rest in its first cell, facing the second.
 
-    def _stable(self, states: list[State]) -> list[bool]:
-        try:
-            maps = stability_maps(self.robot, self.terrain, states, self.contact)
-            return [state_fac(m, self.grid) > 0 for m in maps]
-        except (OutOfMapError, PostureError):
-            out = []
-            for state in states:
-                try:
-                    smap = stability_maps(self.robot, self.terrain, [state], self.contact)[0]
-                except (OutOfMapError, PostureError):
-                    out.append(False)
-                    continue
-                out.append(state_fac(smap, self.grid) > 0)
-            return out
+        Memoised.
+        """
+        unknown = [s for s in dict.fromkeys(steps) if s not in self.open_steps]
+        if unknown:
+            states = [State(*self._centre(a), math.atan2(b[1] - a[1], b[0] - a[0]))
+                      for a, b in unknown]
+            stable = stable_states(self.robot, self.terrain, states, self.contact, self.grid)
+            for step, is_stable in zip(unknown, stable, strict=True):
+                self.open_steps[step] = is_stable
+            self.tested += len(unknown)
+        return [self.open_steps[s] for s in steps]

@@ -10,9 +10,12 @@ over the same evolution model and the same stable-control sampling
   the velocity and joint limits). Children with FAC 0, or a normalised FAC below ``min_fac``,
   are dead ends and are dropped at once, so every state of a returned path has FAC > 0 and its
   applied control in its stable set.
-- **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 - min(1, s)))``
+- **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 / s - 1))``
   [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
-  ``s = 1`` for ``distance``: the duration, plus a penalty on low stability.
+  clipped to ``[STABILITY_FLOOR, 1]``, ``s = 1`` for ``distance``: the duration, plus a
+  penalty that grows without bound as the state nears FAC 0 (with the default weight 0.2: 0.2
+  dt at half the flat-ground FAC, 1.8 dt at a tenth), so that the least FAC along the path
+  counts, not only its mean.
 - **Bound**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
   the remaining cost (every step costs at least ``dt`` and moves at most ``v_max dt``).
 - **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse
@@ -61,6 +64,15 @@ from planners.cost_to_go import CostToGo
 from planners.expansion import Evaluator, at_goal
 from planners.metrics import Child, lookahead_point
 
+TURN_WEIGHT = 0.5
+"""Weight of the time to turn towards the way to the goal [s] in the search's order: at rest,
+a state facing away from the goal is that much further from it (the unicycle cannot move
+sideways nor backwards)."""
+
+STABILITY_FLOOR = 0.01
+"""Least normalised stability in the step cost (a state at 1 % of flat ground's FAC costs as
+much as one at 0.5 %)."""
+
 MAX_DWELL = 4
 """Steps a path may stay within one lattice cell: a step (``v dt``) can be shorter than a
 cell, and its child would otherwise be dropped as a costlier copy of its parent."""
@@ -92,8 +104,11 @@ class Node:
     least_fac : float
         Least normalised FAC along the path from the start.
     dwell : int
-        Consecutive steps this node's path has stayed in one lattice cell (0: it holds or
-        held its own cell).
+        Consecutive expansions this node's path has stayed in one lattice cell (0: it holds
+        or held its own cell).
+    via : tuple of Child
+        The states between the parent and this node, passed with the same control (see
+        ``hold_steps``).
     """
 
     child: Child
@@ -103,17 +118,23 @@ class Node:
     depth: int
     least_fac: float
     dwell: int = 0
+    via: tuple[Child, ...] = ()
 
 
 def step_cost(child: Child, config: PlannerConfig) -> float:
-    """Cost [s] of the step into ``child``: ``dt (1 + stability_weight (1 - min(1, s)))``."""
+    """Cost [s] of the step into ``child``: ``dt (1 + stability_weight (1 / s' - 1))``.
+
+    ``s' = min(1, max(s, STABILITY_FLOOR))``, ``s`` the child's normalised FAC (or tip-over
+    margin with the ``tipover`` metric; 1 with ``distance``).
+    """
     if child.normalized_tipover is not None:
         stability = child.normalized_tipover
     elif config.metric == "distance" or child.normalized_fac is None:
         stability = 1.0
     else:
         stability = child.normalized_fac
-    return config.dt * (1.0 + config.stability_weight * (1.0 - min(1.0, max(0.0, stability))))
+    stability = min(1.0, max(stability, STABILITY_FLOOR))
+    return config.dt * (1.0 + config.stability_weight * (1.0 / stability - 1.0))
 
 
 def time_to_go(state: State, goal: tuple[float, float], config: PlannerConfig) -> float:
@@ -167,7 +188,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                          f"{robot.n_arm}")
     goal = (float(goal[0]), float(goal[1]))
     terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
-    evaluator = Evaluator(robot, terrain, goal, config, always_count=True)
+    evaluator = Evaluator(robot, terrain, goal, config, always_count=True, surface=False)
     began = time.perf_counter()
     guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
     guide_seconds = time.perf_counter() - began
@@ -176,13 +197,18 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
     def order(state: State, cost: float) -> float:
         bound = time_to_go(state, goal, config)
+        direction = math.atan2(goal[1] - state.y, goal[0] - state.x)
         if guide is not None:
             distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
             horizon = min(config.lookahead, distance / max(abs(state.v), 1e-6))
             x, y = lookahead_point(state, horizon, terrain.bounds)
             ahead = horizon + guide(x, y)
             bound = max(bound, ahead) if math.isfinite(ahead) else bound + unguided
-        return cost + config.heuristic_weight * bound
+            descent = guide.descent(state.x, state.y)
+            direction = direction if math.isnan(descent) else descent
+        turn = abs(math.remainder(state.heading - direction, 2 * math.pi))
+        return cost + config.heuristic_weight * (bound + TURN_WEIGHT * turn
+                                                 / config.heading_rate_max)
 
     deadline = began + config.time_limit
     stats = SearchStats()
@@ -233,16 +259,23 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 if node.depth >= config.max_steps:
                     stats.at_max_steps += 1
                     continue
-                expansion = evaluator.expand(node.child, seed=config.seed + stats.expansions)
+                expansion = evaluator.expand(node.child, seed=config.seed + stats.expansions,
+                                             varied=True, hold=config.hold_steps,
+                                             n=config.children or config.candidates)
                 stats.expansions += 1
                 stats.left_map += expansion.left_map
                 stats.no_posture += expansion.no_posture
-                for control, child in expansion.children:
-                    normalized = float(child.normalized_fac or 0.0)
+                stats.dropped_unstable += expansion.unstable_via
+                for (control, last), passed in zip(expansion.children, expansion.via,
+                                                   strict=True):
+                    way = _until_goal([*passed, last], goal, config.goal_radius)
+                    child, via = way[-1], tuple(way[:-1])
+                    fac_on_way = [float(c.normalized_fac or 0.0) for c in way]
+                    normalized = min(fac_on_way)
                     if not child.fac or normalized < config.min_fac:
                         stats.dropped_unstable += 1
                         continue
-                    cost = node.cost + step_cost(child, config)
+                    cost = node.cost + sum(step_cost(c, config) for c in way)
                     cell = lattice_cell(child.state, config)
                     holder = cells.get(cell)
                     dwell = 0
@@ -251,8 +284,8 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                     elif holder is not None and nodes[holder].cost <= cost:
                         stats.dropped_by_lattice += 1
                         continue
-                    nodes.append(Node(child, index, control, cost, node.depth + 1,
-                                      min(node.least_fac, normalized), dwell))
+                    nodes.append(Node(child, index, control, cost, node.depth + len(way),
+                                      min(node.least_fac, normalized), dwell, via))
                     new = len(nodes) - 1
                     if not dwell:
                         cells[cell] = new
@@ -317,17 +350,30 @@ def _path(nodes: list[Node], last: int) -> list[int]:
     return path[::-1]
 
 
+def _until_goal(way: list[Child], goal: tuple[float, float], radius: float) -> list[Child]:
+    """``way`` up to its first state in the goal region (all of it if none is)."""
+    for k, child in enumerate(way):
+        if at_goal(child.state, goal, radius):
+            return way[:k + 1]
+    return way
+
+
 def _record(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
             config: PlannerConfig, evaluator: Evaluator, path: list[int],
             meta: dict[str, Any], nodes: list[Node]) -> Trajectory:
-    states = [nodes[i].child.state for i in path]
-    controls = [nodes[i].control for i in path[1:]]
-    controls.append(evaluator.final_control(nodes[path[-1]].child))
+    children = [nodes[path[0]].child]
+    controls: list[np.ndarray] = []
+    for i in path[1:]:
+        node = nodes[i]
+        assert node.control is not None
+        controls.extend([node.control] * (len(node.via) + 1))
+        children.extend([*node.via, node.child])
+    controls.append(evaluator.final_control(children[-1]))
+    states = [c.state for c in children]
     info = {"planner": "search", "metric": config.metric, "planner_config": config.as_dict(),
             "start": [start.x, start.y, start.heading], "goal": list(goal),
             "steps": len(states) - 1}
     times = np.arange(len(states)) * config.dt
     return record_trajectory(robot, terrain, states, np.array(controls), times, evaluator.grid,
                              config.contact, metadata={**info, **meta},
-                             maps=[nodes[i].child.smap for i in path],
-                             counts=[nodes[i].child.fac for i in path])
+                             maps=[c.smap for c in children], counts=[c.fac for c in children])

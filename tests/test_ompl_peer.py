@@ -149,15 +149,16 @@ def test_only_the_ompl_planners_run_here(base_robot):
 
 
 @needs_ompl
-def test_pair_runs_plans_the_sweeps_first_pairs(capsys):
-    from planners.pair_runs import main
-    from planners.sweep import random_pairs
+def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
+    from planners.sweep import main, random_pairs
 
-    assert main(["--pairs", "2", "--time-limit", "0.3", "--quiet", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert result["planner"] == "ompl-rrt" and result["pairs"] == len(result["rows"]) == 2
-    assert sum(result["statuses"].values()) == 2
-    assert result["reached"] == result["statuses"].get("reached", 0)
-    for row, (start, goal) in zip(result["rows"], random_pairs(30, 0), strict=False):
-        assert row["planner"] == "ompl-rrt" and row["start"] == list(start)
-        assert row["goal"] == list(goal)
+    assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
+                 "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "sweep.json").read_text())
+    (row,) = result["rows"]
+    assert row["planner"] == "ompl-rrt" and row["pairs"] == len(result["runs"]) == 2
+    assert sum(row["statuses"].values()) == 2
+    assert row["reached"] == row["statuses"].get("reached", 0)
+    for run, (start, goal) in zip(result["runs"], random_pairs(30, 0), strict=False):
+        assert run["planner"] == "ompl-rrt" and run["start"] == list(start)
+        assert run["goal"] == list(goal)

@@ -159,8 +159,10 @@ def test_cli_plan_json(tmp_path, capsys):
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
                  "none", "--planner", "greedy", "--out", str(greedy), "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["planner"] == "greedy"
-    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
-                 "--planner", "astar", "--out", str(greedy), "--overwrite"]) == 2
+    with pytest.raises(SystemExit) as stop:
+        main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
+              "--planner", "astar", "--out", str(greedy), "--overwrite"])
+    assert stop.value.code == 2
     assert "--planner must be one of search, greedy" in capsys.readouterr().err
 
 

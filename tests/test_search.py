@@ -120,13 +120,15 @@ def test_anytime_improves_on_its_first_path(base_robot):
                                          + 150, time_limit=600))
     assert quick.status == longer.status == "reached"
     costs = [s["cost"] for s in longer.metadata["solutions"]]
-    assert costs[0] == pytest.approx(quick.metadata["cost"])
+    first = [s["cost"] for s in quick.metadata["solutions"]]  # found in one expansion
+    assert costs[:len(first)] == pytest.approx(first)
+    assert quick.metadata["cost"] == pytest.approx(first[-1])
     assert all(b < a for a, b in zip(costs, costs[1:], strict=False))
     assert longer.metadata["cost"] == pytest.approx(costs[-1])
     assert longer.metadata["cost"] <= quick.metadata["cost"]
     # the recorded cost is the path's: the sum of its steps' costs
     config = PlannerConfig()
-    total = sum(config.dt * (1 + config.stability_weight * (1 - min(1.0, f)))
+    total = sum(config.dt * (1 + config.stability_weight * (1 / min(1.0, max(f, 0.01)) - 1))
                 for f in longer.normalized_fac[1:])
     assert longer.metadata["cost"] == pytest.approx(total)
 
@@ -198,7 +200,7 @@ def test_lattice_cost_and_bound():
     state = State(1.01, -0.49, 2 * math.pi + 0.01, v=0.41, heading_rate=-0.3,
                   arm_angles=[0.26, -0.1], arm_rates=[0.0, 0.6])
     assert lattice_cell(state, config) == lattice_cell(replace_heading(state, 0.01), config)
-    assert lattice_cell(state, config) == (4, -2, 0, 2, -1, 1, 0, 0, 1)
+    assert lattice_cell(state, config) == (4, -2, 0, 2, -1, 1, 0, 0, 0)
     assert time_to_go(State(3.0, 4.0, 0.0), (0.0, 0.0), config) == pytest.approx(
         (5.0 - config.goal_radius) / config.v_max)
     assert time_to_go(State(0.1, 0.0, 0.0), (0.0, 0.0), config) == 0.0
@@ -219,7 +221,8 @@ def test_step_cost_rewards_stability():
 
     assert step_cost(child(1.0), config) == pytest.approx(config.dt)
     assert step_cost(child(1.3), config) == pytest.approx(config.dt)
-    assert step_cost(child(0.25), config) == pytest.approx(config.dt * (1 + 2 * 0.75))
+    assert step_cost(child(0.25), config) == pytest.approx(config.dt * (1 + 2 * 3))
+    assert step_cost(child(0.0), config) == pytest.approx(config.dt * (1 + 2 * 99))
     assert step_cost(child(0.25), replace(config, metric="distance")) == pytest.approx(config.dt)
 
 

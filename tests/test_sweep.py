@@ -1,12 +1,13 @@
-"""``python -m planners.sweep``: rows keyed by metric, one-line errors, an atomic file."""
+"""``python -m planners.sweep``: a row per planner, one-line errors, an atomic file."""
 
 import importlib
 import json
 
+import numpy as np
 import pytest
 
 from mm_fac.errors import InputError
-from planners.metrics import METRICS
+from planners.config import PLANNER_NAMES
 from planners.scenario import load_scenario
 
 sweep_module = importlib.import_module("planners.sweep")
@@ -37,12 +38,12 @@ def tiny(tmp_path):
     return path
 
 
-def test_sweep_metrics_follow_the_metric_registry():
-    assert sweep_module.SWEEP_METRICS == tuple(METRICS) == ("fac", "distance", "tipover")
-    assert not hasattr(sweep_module, "PLANNERS")
+def test_default_planners_follow_the_registry():
+    assert set(sweep_module.DEFAULT_PLANNERS) <= set(PLANNER_NAMES)
+    assert sweep_module.default_planners()[:2] == ("search", "greedy")
 
 
-def test_rows_carry_planner_and_metric_and_the_file_is_written_atomically(
+def test_table_rows_per_planner_and_the_file_is_written_atomically(
         tiny, tmp_path, capsys, monkeypatch):
     written = []
     real = sweep_module.write_text_atomic
@@ -53,35 +54,59 @@ def test_rows_carry_planner_and_metric_and_the_file_is_written_atomically(
 
     monkeypatch.setattr(sweep_module, "write_text_atomic", spy)
     out = tmp_path / "out"
-    assert _run(["--scenario", str(tiny), "--pairs", "2", "--quiet", "--out", str(out)]) == 0
+    assert _run(["--scenario", str(tiny), "--pairs", "2", "--planners", "search,greedy",
+                 "--quiet", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert written == [out / "sweep.json"]
     assert [p.name for p in out.iterdir()] == ["sweep.json"]  # no temporary file left
     result = json.loads((out / "sweep.json").read_text())
-    assert result["planner"] == "greedy" and result["metrics"] == list(METRICS)
+    assert result["planners"] == ["search", "greedy"] and result["metrics"] == ["fac"]
+    runs = result["runs"]
+    assert [(r["pair"], r["planner"]) for r in runs] == [
+        (0, "search"), (0, "greedy"), (1, "search"), (1, "greedy")]
+    assert all(r["metric"] == "fac" and r["label"] == r["planner"] for r in runs)
     rows = result["rows"]
-    assert len(rows) == 2 * len(METRICS)
-    assert {r["planner"] for r in rows} == {"greedy"}
-    assert [r["metric"] for r in rows] == [*METRICS] * 2
-    assert all(r["label"] == r["metric"] for r in rows)
-    assert [r["pair"] for r in rows] == [0, 0, 0, 1, 1, 1]
-    aggregate = result["aggregate"]
-    assert list(aggregate["by_metric"]) == list(METRICS)
-    for stats in aggregate["by_metric"].values():
-        assert sum(stats["statuses"].values()) == 2 and 0 <= stats["reach_rate"] <= 1
-    assert 0 <= aggregate["share_fac_beats_distance_on_min_fac"] <= 1
-    # the printed table: one line per metric, the claims, the file
+    assert [r["planner"] for r in rows] == ["search", "greedy"]
+    for row in rows:
+        mine = [r for r in runs if r["planner"] == row["planner"]]
+        assert row["pairs"] == 2 and sum(row["statuses"].values()) == 2
+        assert row["reached"] == sum(r["status"] == "reached" for r in mine)
+        seconds = [r["planning_seconds"] for r in mine]
+        assert row["median_planning_seconds"] == pytest.approx(float(np.median(seconds)))
+        assert row["max_planning_seconds"] == max(seconds)
+    assert result["comparisons"][0]["first"] == "search"
+    # the printed table: one line per planner, then the comparison, then the file
     lines = printed.splitlines()
-    assert lines[1].split()[0] == "metric"
-    assert [line.split()[0] for line in lines[2:2 + len(METRICS)]] == list(METRICS)
-    assert "incremental planner" in lines[0] and f"wrote {out / 'sweep.json'}" in printed
+    assert lines[1].split()[0] == "planner"
+    assert [line.split()[0] for line in lines[2:4]] == ["search", "greedy"]
+    assert "search vs greedy" in printed and f"wrote {out / 'sweep.json'}" in printed
 
 
-def test_json_output_has_no_rows(tiny, capsys):
-    assert _run(["--scenario", str(tiny), "--pairs", "1", "--quiet", "--json"]) == 0
+def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
+    def run(label, pair, status, least):
+        return {"label": label, "planner": label, "metric": "fac", "pair": pair,
+                "status": status, "min_normalized_fac": least, "path_length": 1.0,
+                "duration": 2.0, "planning_seconds": 0.5, "first_path_seconds": None}
+
+    runs = [run("a", 0, "reached", 0.5), run("b", 0, "reached", 0.3),
+            run("a", 1, "reached", 0.9), run("b", 1, "max_steps", 0.0)]
+    rows = sweep_module.table(runs, ["a", "b"], 2)
+    assert [r["mean_min_normalized_fac"] for r in rows] == [0.5, 0.3]
+    assert rows[0]["mean_min_normalized_fac_all_runs"] == pytest.approx(0.7)
+    assert rows[1]["share_hitting_fac_0"] == 0.5
+    (versus,) = sweep_module.compare_to_first(runs, ["a", "b"])
+    assert versus["pairs_both_reached"] == 1 and versus["first_higher_or_equal"] == 1
+
+
+def test_json_output_has_no_runs(tiny, capsys):
+    assert _run(["--scenario", str(tiny), "--pairs", "1", "--planners", "greedy",
+                 "--metrics", "fac,distance", "--quiet", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert "rows" not in payload and payload["pairs"] == 1
-    assert set(payload["aggregate"]["by_metric"]) == set(METRICS)
+    assert "runs" not in payload and payload["pairs"] == 1
+    assert [r["label"] for r in payload["rows"]] == ["greedy fac", "greedy distance"]
+    for key in ("planner", "reached", "pairs", "median_planning_seconds",
+                "mean_min_normalized_fac"):
+        assert key in payload["rows"][0]
 
 
 @pytest.mark.parametrize(
@@ -93,6 +118,9 @@ def test_json_output_has_no_rows(tiny, capsys):
         (["--seed", "-1"], "--seed must be >= 0, got -1"),
         (["--scenario", "no_such_scenario", "--pairs", "1"], "unknown scenario 'no_such_scenario'"),
         (["--scenario", "missing.toml", "--pairs", "1"], "no scenario file at missing.toml"),
+        (["--planners", "search,astar", "--pairs", "1"], "sweep planners must be among"),
+        (["--metrics", "fac,speed", "--pairs", "1"], "sweep metrics must be among"),
+        (["--arm", "both", "--pairs", "1"], "arm must be 'free', 'none'"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, message):
@@ -118,3 +146,22 @@ def test_sweep_function_refuses_no_pairs():
         sweep_module.sweep(scenario, 0)
     with pytest.raises(InputError, match="seed must be an integer >= 0"):
         sweep_module.sweep(scenario, 1, seed=-1)
+
+
+def test_misses_are_told_apart():
+    from mm_fac.robot import load_base
+    from mm_fac.terrain import Plane
+
+    base = load_base()
+    from mm_fac.contact import ContactModel
+
+    assert sweep_module.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0
+    steep = Plane(np.radians(60.0), 0.0)  # stable only across the slope
+    share = sweep_module.goal_stability(base, steep, (0.0, 0.0), ContactModel())
+    assert 0 < share < 1
+    assert sweep_module.goal_stability(base, Plane(np.radians(80.0), 0.0), (0.0, 0.0),
+                                       ContactModel()) == 0.0
+    why = sweep_module.why_missed
+    assert why({"status": "start_unstable", "goal_stable_share": 1.0}) == "start unstable"
+    assert why({"status": "timeout", "goal_stable_share": 0.0}) == "goal region unstable"
+    assert why({"status": "timeout", "goal_stable_share": 0.5}) == "planner"
