@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 
 from mm_fac import cli as mm_fac_cli
 from mm_fac import fac
-from mm_fac.cli_args import finite_float, print_json
+from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, print_json
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
 from mm_fac.trajectory import Trajectory
@@ -209,9 +209,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     payload.update(out=str(out), message=trajectory.metadata.get("message"),
                    scenario=scenario.name, planner=row["planner"], metric=row["metric"],
                    variant=row["variant"])
+    stopped = trajectory.metadata.get("stopped_by") == "interrupted"
+    if stopped:
+        print(f"interrupted: the best path so far is saved in {out}", file=sys.stderr)
     if args.json:
         print_json(payload)
-        return 0
+        return EXIT_INTERRUPTED if stopped else 0
     print(f"{scenario.name}: {payload['planner']} planner, metric {payload['metric']}, "
           f"{payload['variant']} -> "
           f"{payload['status']} ({payload['message']})")
@@ -221,7 +224,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"{payload['mean_normalized_fac']:.4f}; min tip-over margin "
           f"{payload['min_tipover_margin']:.4g} N rad")
     print(f"  saved {out}")
-    return 0
+    return EXIT_INTERRUPTED if stopped else 0
 
 
 def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: bool,

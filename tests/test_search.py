@@ -245,3 +245,25 @@ def test_planner_names_are_checked():
     assert PlannerConfig().planner == "search"
     assert set(planners.STATUSES) >= {"reached", "timeout", "exhausted", "start_unstable",
                                       "out_of_map", "no_feasible_control"}
+
+
+def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, capsys):
+    from mm_fac.trajectory import Trajectory
+    from planners import search
+    from planners.cli import main
+
+    real, calls = search.Evaluator.expand, []
+
+    def expand(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(search.Evaluator, "expand", expand)
+    out = tmp_path / "run.npz"
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "30,0", "--arm",
+                 "none", "--out", str(out), "--quiet"]) == 130
+    assert "interrupted: the best path so far is saved" in capsys.readouterr().err
+    saved = Trajectory.load(out)
+    assert saved.status == "interrupted" and saved.n_states > 1
