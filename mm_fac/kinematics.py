@@ -114,60 +114,9 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
     if derivs is None:
         derivs = posture_mod.derivatives(terrain, wheel_offsets, state.x, state.y,
                                          state.heading)
-    q_jac, q_hess = derivs.jacobian, derivs.hessian
-    z, roll, pitch = (float(v) for v in derivs.value)
-    heading, v, heading_rate = state.heading, state.v, state.heading_rate
-    ch, sh, cp, sp = np.cos(heading), np.sin(heading), np.cos(pitch), np.sin(pitch)
-
-    # p_dot = (x_dot, y_dot, heading_dot); pitch_dot needs p_dot first (it uses Q only).
-    p_dot = np.array([v * cp * ch, v * cp * sh, heading_rate])
-    q_dot = q_jac @ p_dot
-    pitch_dot = q_dot[2]
-
-    # p_ddot = p_ddot_offset + p_ddot_gain @ u
-    p_ddot_offset = np.array([
-        v * (-sp * pitch_dot * ch - cp * sh * heading_rate),
-        v * (-sp * pitch_dot * sh + cp * ch * heading_rate),
-        0.0,
-    ])
-    p_ddot_gain = np.zeros((3, n_u))
-    p_ddot_gain[:, 0] = [cp * ch, cp * sh, 0.0]
-    p_ddot_gain[2, 1] = 1.0
-
-    quad = np.einsum("iab,a,b->i", q_hess, p_dot, p_dot)
-    q_ddot_offset = q_jac @ p_ddot_offset + quad
-    q_ddot_gain = q_jac @ p_ddot_gain
-
-    com_velocity = np.array([p_dot[0], p_dot[1], q_dot[0]])
-    com_accel_offset = np.array([p_ddot_offset[0], p_ddot_offset[1], q_ddot_offset[0]])
-    com_accel_gain = np.vstack([p_ddot_gain[0], p_ddot_gain[1], q_ddot_gain[0]])
-
-    # Omega = E (roll_dot, pitch_dot, heading_dot); Omega_dot = E eta_ddot + E_dot eta_dot
-    axes = euler_rate_axes(heading, pitch)
-    eta_dot = np.array([q_dot[1], q_dot[2], heading_rate])
-    axes_dot = np.array([
-        [-sh * cp * heading_rate - ch * sp * pitch_dot, -ch * heading_rate, 0.0],
-        [ch * cp * heading_rate - sh * sp * pitch_dot, -sh * heading_rate, 0.0],
-        [-cp * pitch_dot, 0.0, 0.0],
-    ])
-    eta_ddot_offset = np.array([q_ddot_offset[1], q_ddot_offset[2], p_ddot_offset[2]])
-    eta_ddot_gain = np.vstack([q_ddot_gain[1], q_ddot_gain[2], p_ddot_gain[2]])
-    angular_velocity = axes @ eta_dot
-    angular_accel_offset = axes @ eta_ddot_offset + axes_dot @ eta_dot
-    angular_accel_gain = axes @ eta_ddot_gain
-
-    return BaseMotion(
-        posture=derivs.posture,
-        rotation=posture_mod.rotation_matrix(heading=heading, roll=roll, pitch=pitch),
-        com_position=np.array([state.x, state.y, z]),
-        com_velocity=com_velocity,
-        angular_velocity=angular_velocity,
-        posture_rates=q_dot,
-        com_accel_offset=com_accel_offset,
-        com_accel_gain=com_accel_gain,
-        angular_accel_offset=angular_accel_offset,
-        angular_accel_gain=angular_accel_gain,
-    )
+    batch = posture_mod.PostureDerivatives(derivs.posture, derivs.value[None],
+                                           derivs.jacobian[None], derivs.hessian[None])
+    return base_motions([state], n_u, batch).at(0, derivs.posture)
 
 
 @dataclass(frozen=True)
