@@ -5,11 +5,15 @@ never backs up; on curved ground it walks into states with FAC 0. This planner g
 over the same evolution model and the same stable-control sampling
 (:meth:`planners.expansion.Evaluator.expand`) and keeps every alternative:
 
-- **Nodes** are states; a node's children are the states one step ``dt`` later under its
-  ``candidates`` stable controls (drawn on the fine grid from the metric's feasible set within
-  the velocity and joint limits). Children with FAC 0, or a normalised FAC below ``min_fac``,
-  are dead ends and are dropped at once, so every state of a returned path has FAC > 0 and its
-  applied control in its stable set.
+- **Nodes** are states; a node's children are the states ``hold_steps`` steps of ``dt``
+  later under each of its ``children`` (default ``candidates``) stable controls, drawn on the
+  fine grid from the metric's feasible set within the velocity and joint limits: a quarter
+  slow (turning on the spot, braking), with a free arm a quarter with the arm kept calm, the
+  rest from the whole set (:meth:`planners.expansion.Evaluator.candidates`). A control is held
+  only while it stays in the stable set of every state it passes, and every state passed is
+  part of the path. Children with FAC 0, or a normalised FAC below ``min_fac`` anywhere on the
+  way, are dead ends and are dropped at once, so every state of a returned path has FAC > 0
+  and its applied control in its stable set.
 - **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 / s - 1))``
   [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
   clipped to ``[STABILITY_FLOOR, 1]``, ``s = 1`` for ``distance``: the duration, plus a
@@ -23,12 +27,14 @@ over the same evolution model and the same stable-control sampling
   second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after
   ``T`` [s] at constant speed and heading rate (:func:`planners.metrics.lookahead_point`;
   ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading
-  the wrong way, too slowly, or at a wall, looks ahead to a worse place. ``c`` is informed,
-  not admissible: it orders, the bound ``h`` prunes.
+  the wrong way, too slowly, or at a wall, looks ahead to a worse place; plus
+  :data:`TURN_WEIGHT` times the time to turn towards where ``c`` leads (at rest a state
+  facing away from the goal sees no worse place ahead). ``c`` is informed, not admissible: it
+  orders, the bound ``h`` prunes.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
-  taking the cell, for up to :data:`MAX_DWELL` steps in a row.
+  taking the cell, for up to :data:`MAX_DWELL` expansions in a row.
 - **Anytime** (anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes
   on with the same order, dropping every node with ``g + h`` at least the incumbent's cost,
   until ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent
