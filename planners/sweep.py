@@ -112,10 +112,12 @@ def goal_stability(robot: Robot, terrain: Terrain, goal: tuple[float, float],
 def why_missed(run: dict[str, Any]) -> str:
     """Why a run did not reach: the start, the goal region, or the planner.
 
-    ``start unstable``; ``goal region unstable`` (no heading at rest at the goal has FAC > 0);
-    ``planner`` (the goal can be stood on: the planner's limits).
+    ``start unstable`` (also a run that never left a start with FAC 0); ``goal region
+    unstable`` (no heading at rest at the goal has FAC > 0); ``planner`` (the goal can be
+    stood on: the planner's limits).
     """
-    if run["status"] == "start_unstable":
+    if run["status"] == "start_unstable" or (run["steps"] == 0
+                                             and run["min_normalized_fac"] == 0):
         return "start unstable"
     if run["goal_stable_share"] == 0:
         return "goal region unstable"

@@ -162,6 +162,10 @@ def test_misses_are_told_apart():
     assert sweep_module.goal_stability(base, Plane(np.radians(80.0), 0.0), (0.0, 0.0),
                                        ContactModel()) == 0.0
     why = sweep_module.why_missed
-    assert why({"status": "start_unstable", "goal_stable_share": 1.0}) == "start unstable"
-    assert why({"status": "timeout", "goal_stable_share": 0.0}) == "goal region unstable"
-    assert why({"status": "timeout", "goal_stable_share": 0.5}) == "planner"
+    moved = {"steps": 5, "min_normalized_fac": 0.3}
+    assert why({"status": "start_unstable", "goal_stable_share": 1.0, "steps": 0,
+                "min_normalized_fac": 0.0}) == "start unstable"
+    assert why({"status": "no_feasible_control", "goal_stable_share": 1.0, "steps": 0,
+                "min_normalized_fac": 0.0}) == "start unstable"  # greedy's word for it
+    assert why({"status": "timeout", "goal_stable_share": 0.0, **moved}) == "goal region unstable"
+    assert why({"status": "timeout", "goal_stable_share": 0.5, **moved}) == "planner"
