@@ -97,6 +97,9 @@ class PlannerConfig:
         ``search``: steps of ``dt`` each child's control is held for; every state on the way
         is recorded and must be stable under it (2: a node reaches twice as far, the tree is
         shallower; 1: a node per step, like the greedy planner).
+    turn_weight : float
+        ``search``: weight of the time to turn towards the way to the goal [s] in its order
+        (:mod:`planners.search`); 0 leaves it out.
     guide_cell : float
         ``search``'s cost-to-go map around ground the robot cannot stand on
         (:mod:`planners.cost_to_go`): its cell [m]; 0 guides by the straight line only.
@@ -129,6 +132,7 @@ class PlannerConfig:
     max_expansions: int = 0
     children: int = 0
     hold_steps: int = 2
+    turn_weight: float = 0.5
     guide_cell: float = 0.5
     cell_size: float = 0.25
     heading_cell: float = math.pi / 8
@@ -155,6 +159,7 @@ class PlannerConfig:
                   ("heuristic_weight", self.heuristic_weight >= 1),
                   ("max_expansions", self.max_expansions >= 0),
                   ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
+                  ("turn_weight", self.turn_weight >= 0),
                   ("guide_cell", self.guide_cell >= 0),
                   *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))
         for name, ok in checks:

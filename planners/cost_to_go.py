@@ -79,6 +79,7 @@ class CostToGo:
             self.extent = (min(start.x, goal[0]) - margin, max(start.x, goal[0]) + margin,
                            min(start.y, goal[1]) - margin, max(start.y, goal[1]) + margin)
         self.target = self._index(start.x, start.y)
+        self.goal = (float(goal[0]), float(goal[1]))
         self.open_steps: dict[tuple[Cell, Cell], bool] = {}
         self.distance: dict[Cell, float] = {}
         self.closed: set[Cell] = set()
@@ -113,6 +114,26 @@ class CostToGo:
                     cx, cy = self._centre(cell)
                     best = min(best, (metres + math.hypot(x - cx, y - cy)) / self.v_max)
         return best
+
+    def descent(self, x: float, y: float) -> float:
+        """Direction [rad] from ``(x, y)`` to the neighbouring cell nearest the goal.
+
+        The way the map leads, for the time a unicycle needs to turn that way; nan where no
+        neighbouring cell leads to the goal.
+        """
+        i, j = self._index(x, y)
+        best, target = math.inf, None
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                metres = self._settle((i + di, j + dj))
+                if metres < best:
+                    best, target = metres, (i + di, j + dj)
+        if target is None:
+            return math.nan
+        if target == (i, j) and best == self.distance.get(target) and best <= self.cell:
+            return math.atan2(self.goal[1] - y, self.goal[0] - x)  # at the goal's cells
+        cx, cy = self._centre(target)
+        return math.atan2(cy - y, cx - x)
 
     def _index(self, x: float, y: float) -> Cell:
         return int(round(x / self.cell)), int(round(y / self.cell))

@@ -27,8 +27,10 @@ over the same evolution model and the same stable-control sampling
   second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after
   ``T`` [s] at constant speed and heading rate (:func:`planners.metrics.lookahead_point`;
   ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading
-  the wrong way, too slowly, or at a wall, looks ahead to a worse place. ``c`` is informed,
-  not admissible: it orders, the bound ``h`` prunes.
+  the wrong way, too slowly, or at a wall, looks ahead to a worse place; plus ``turn_weight``
+  times the time to turn towards where ``c`` leads (at rest, a state facing away from the
+  goal sees no worse place ahead). ``c`` is informed, not admissible: it orders, the bound
+  ``h`` prunes.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
@@ -196,13 +198,19 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
     def order(state: State, cost: float) -> float:
         bound = time_to_go(state, goal, config)
+        direction = math.atan2(goal[1] - state.y, goal[0] - state.x)
         if guide is not None:
             distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
             horizon = min(config.lookahead, distance / max(abs(state.v), 1e-6))
             x, y = lookahead_point(state, horizon, terrain.bounds)
             ahead = horizon + guide(x, y)
             bound = max(bound, ahead) if math.isfinite(ahead) else bound + unguided
-        return cost + config.heuristic_weight * bound
+            if config.turn_weight:
+                descent = guide.descent(state.x, state.y)
+                direction = direction if math.isnan(descent) else descent
+        turn = abs(math.remainder(state.heading - direction, 2 * math.pi))
+        return cost + config.heuristic_weight * (bound + config.turn_weight * turn
+                                                 / config.heading_rate_max)
 
     deadline = began + config.time_limit
     stats = SearchStats()
