@@ -1,7 +1,7 @@
 """The paper's comparisons for a scenario, with figures and summary tables (sections 6.1-6.4).
 
-- base scenarios: the incremental planner with the ``fac``, ``distance`` and ``tipover``
-  metrics (Figs. 5-11);
+- base scenarios: the scenario's planner (``search`` by default, ``greedy`` for the paper's
+  incremental one) with the ``fac``, ``distance`` and ``tipover`` metrics (Figs. 5-11);
 - mobile-manipulator scenarios: the free arm from each initial arm configuration (``X_m0``,
   ``X_m1``, Fig. 13), the base alone (``X_v``), the ``tipover`` metric with the free arm
   (Fig. 16), the base alone placed along ``X_m0`` (Fig. 14a-b), locked arm configurations
@@ -55,7 +55,8 @@ class Comparison:
 
 SUMMARY_OMIT_IF_CONSTANT = ("planner",)
 """Columns of ``summary.md``/``summary.csv`` left out when every run has the same value: the
-algorithm (``"incremental"`` throughout); the ``metric`` column tells the runs apart."""
+algorithm (the scenario's, the same throughout); the ``metric`` column tells the runs
+apart."""
 
 
 def _file_name(label: str) -> str:

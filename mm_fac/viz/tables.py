@@ -151,7 +151,7 @@ def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: Pat
     Columns are the keys of the first row, in order; every row must have exactly these keys.
     A column named in ``omit_if_constant`` is left out of both files when every row has the
     same value in it (and other columns remain), e.g. ``("planner",)`` for rows of
-    :func:`planners.runs.summary`, whose ``planner`` is ``"incremental"`` throughout while
+    :func:`planners.runs.summary`, whose ``planner`` is one algorithm throughout while
     ``metric`` tells the runs apart. Markdown shows floats to 4 significant digits; the CSV
     keeps their full ``repr`` (it parses back to the same float). ``None`` is an empty cell.
 
