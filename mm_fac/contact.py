@@ -32,6 +32,9 @@ from mm_fac.errors import InputError
 CONTACT_MODELS = ("paper", "lateral")
 """Names of the contact models (see :class:`ContactModel`)."""
 
+INVERSES = ("truncated", "smooth")
+"""How ``A`` is inverted (see :class:`ContactModel`)."""
+
 
 @dataclass(frozen=True)
 class ContactModel:
@@ -48,12 +51,23 @@ class ContactModel:
         Friction coefficient (dimensionless, >= 0).
     rcond : float
         Cut-off of the truncated pseudo-inverse ``C = A^+ D``: singular values below
-        ``rcond * sigma_max`` are dropped (in [0, 1)).
+        ``rcond * sigma_max`` are dropped (in [0, 1)); the cut-off of the smooth one too.
+    inverse : str
+        ``"truncated"`` (the paper's, eq. 29-30): ``A^+`` keeps the singular values above
+        ``c = rcond sigma_max``, so where the smallest one crosses the cut-off the forces jump
+        (rank 5 <-> 6), and just above it ``1 / sigma_min`` is large. ``"smooth"``: each
+        singular value ``s`` is inverted as ``w(s / c) / s``, ``w`` rising as a smoothstep
+        from 0 at ``s = c`` to 1 at ``s = 2 c``: the same inverse as the truncated one
+        wherever no singular value lies within ``[c, 2 c]``, and continuous in ``A`` (no
+        jump at the cut-off). A damped least-squares inverse (``s / (s^2 + c^2)``) is
+        continuous too but inverts ``s = c`` as ``1 / (2 c)``, the largest gain there is:
+        on the paper-type sinusoids it made FAC 0 where the truncated inverse has 2500.
     """
 
     name: str = "paper"
     rho: float = DEFAULT_RHO
     rcond: float = DEFAULT_RCOND
+    inverse: str = "truncated"
 
     def __post_init__(self) -> None:
         _check_model(self.name)
@@ -62,6 +76,10 @@ class ContactModel:
             raise InputError(f"rho must be a finite number >= 0, got {self.rho!r}")
         if not (np.isfinite(rcond) and 0 <= rcond < 1):
             raise InputError(f"rcond must be in [0, 1), got {self.rcond!r}")
+        if self.inverse not in INVERSES:
+            raise InputError(f"inverse must be one of {INVERSES}, got {self.inverse!r}")
+        if self.inverse == "smooth" and rcond == 0:
+            raise InputError("the smooth inverse needs rcond > 0 (its cut-off)")
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "rcond", rcond)
 
@@ -85,14 +103,16 @@ class ContactModel:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (``ContactModel(**d)`` rebuilds it)."""
-        return {"name": self.name, "rho": self.rho, "rcond": self.rcond}
+        return {"name": self.name, "rho": self.rho, "rcond": self.rcond,
+                "inverse": self.inverse}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContactModel:
         """Inverse of :meth:`as_dict` (also reads the older ``contact_model`` key)."""
         name = data.get("name", data.get("contact_model", "paper"))
         return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
-                   float(data.get("rcond", DEFAULT_RCOND)))
+                   float(data.get("rcond", DEFAULT_RCOND)),
+                   str(data.get("inverse", "truncated")))
 
 
 def _number(name: str, value: object) -> float:
@@ -177,10 +197,8 @@ def _check_model(model: str) -> None:
 
 def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, np.ndarray]:
     """Pseudo-inverse dropping singular values below ``rcond * sigma_max``; also rank, sigmas."""
-    u, sigma, vt = np.linalg.svd(matrix, full_matrices=False)
-    keep = sigma > rcond * sigma[0]
-    inverse = (vt[keep].T / sigma[keep]) @ u[:, keep].T
-    return inverse, int(np.count_nonzero(keep)), sigma
+    inverses, ranks, sigmas = truncated_pinvs(np.asarray(matrix)[None], rcond)
+    return inverses[0], int(ranks[0]), sigmas[0]
 
 
 @lru_cache(maxsize=64)
@@ -316,7 +334,8 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
     if matrix.shape != (6, contact.n_forces):
         raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
                          f"got {matrix.shape}")
-    inverse, rank, sigma = truncated_pinv(matrix, contact.rcond)
+    inverses, ranks, sigmas = pseudo_inverses(matrix[None], contact)
+    inverse, rank, sigma = inverses[0], int(ranks[0]), sigmas[0]
     offset = inverse @ wrench.offset
     gain = inverse @ wrench.gain
     rows = contact.force_rows()
@@ -366,6 +385,31 @@ def truncated_pinvs(matrices: np.ndarray, rcond: float
     return inverse, np.count_nonzero(keep, axis=1), sigma
 
 
+def smooth_pinvs(matrices: np.ndarray, rcond: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothly truncated pseudo-inverses of a stack (k, 6, n) (see :class:`ContactModel`).
+
+    Singular value ``s`` is inverted as ``w / s``, ``w = 3 t^2 - 2 t^3`` with ``t = s / c - 1``
+    clipped to ``[0, 1]``, ``c = rcond * sigma_max``. The "rank" returned counts ``s > c``.
+    Returns inverses (k, n, 6), ranks (k,), sigmas (k, 6).
+    """
+    u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
+    cut = rcond * sigma[:, :1]
+    t = np.clip(sigma / cut - 1.0, 0.0, 1.0)
+    weight = t * t * (3.0 - 2.0 * t)
+    gains = np.divide(weight, sigma, out=np.zeros_like(sigma), where=weight > 0)
+    inverse = (vt.transpose(0, 2, 1) * gains[:, None, :]) @ u.transpose(0, 2, 1)
+    return inverse, np.count_nonzero(sigma > cut, axis=1), sigma
+
+
+def pseudo_inverses(matrices: np.ndarray, contact: ContactModel
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inverses of ``contact.inverse`` (:func:`truncated_pinvs` or :func:`smooth_pinvs`)."""
+    if contact.inverse == "smooth":
+        return smooth_pinvs(matrices, contact.rcond)
+    return truncated_pinvs(matrices, contact.rcond)
+
+
 def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
                    wheel_names: Sequence[str]) -> list[ContactForces]:
     """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
@@ -375,7 +419,7 @@ def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: Co
     if matrices.shape[1:] != (6, contact.n_forces):
         raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
                          f"got {matrices.shape[1:]}")
-    inverse, ranks, sigma = truncated_pinvs(matrices, contact.rcond)
+    inverse, ranks, sigma = pseudo_inverses(matrices, contact)
     wrench_offsets = np.stack([w.offset for w in wrenches])
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)

@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 from mm_fac import cli as mm_fac_cli
 from mm_fac import fac
 from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, print_json
+from mm_fac.contact import INVERSES
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
 from mm_fac.trajectory import Trajectory
@@ -74,7 +75,8 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
                             arm=getattr(args, "robot_arm", None) or "paper",
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
     changes: dict[str, Any] = {}
-    for key in ("contact_model", "rho", "rcond", "max_steps", "seed", "dt", "candidates",
+    for key in ("contact_model", "inverse", "rho", "rcond", "max_steps", "seed", "dt",
+                "candidates",
                 "planner", "time_limit", "min_fac", "first_solution", "max_expansions"):
         value = getattr(args, key, None)
         if value is not None:
@@ -90,6 +92,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None,
                         help="contact model (default: the scenario's, paper)")
+    parser.add_argument("--inverse", choices=INVERSES, default=None,
+                        help="how A is inverted: truncated (the paper's) or smooth (a smooth "
+                             "cut-off, continuous; default: the scenario's, truncated)")
     parser.add_argument("--rho", type=finite_float("--rho"), default=None,
                         help="friction coefficient (default: the scenario's, 0.7)")
     parser.add_argument("--rcond", type=finite_float("--rcond"), default=None,

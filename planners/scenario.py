@@ -22,7 +22,7 @@ from planners.config import PlannerConfig
 
 _PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
 """``[planner]`` keys of a scenario file: the fields of :class:`PlannerConfig`."""
-_CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond"}
+_CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond", "inverse": "inverse"}
 """``[planner]`` keys of a scenario file that set the :class:`ContactModel` (key -> field)."""
 
 

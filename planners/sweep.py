@@ -127,7 +127,7 @@ def why_missed(run: dict[str, Any]) -> str:
 def sweep(scenario: Scenario, n_pairs: int = 30, seed: int = 0,
           planners: Sequence[str] | None = None, metrics: Sequence[str] = ("fac",),
           arm: str = "none", time_limit: float | None = None, quiet: bool = True,
-          contact_model: str | None = None) -> dict[str, Any]:
+          contact_model: str | None = None, inverse: str | None = None) -> dict[str, Any]:
     """Plan every pair with every planner and metric; the table and the runs.
 
     Returns ``{"rows": [...], "comparisons": [...], "runs": [...], "scenario", "terrain",
@@ -136,7 +136,8 @@ def sweep(scenario: Scenario, n_pairs: int = 30, seed: int = 0,
     :func:`planners.runs.summary` per plan plus ``pair``, ``start``, ``goal``,
     ``first_path_seconds`` (the search's time to its first path, else None),
     ``goal_stable_share`` (:func:`goal_stability`) and, if it did not reach, ``why``
-    (:func:`why_missed`). ``contact_model`` (``paper``, ``lateral``) replaces the scenario's.
+    (:func:`why_missed`). ``contact_model`` (``paper``, ``lateral``) and ``inverse``
+    (``truncated``, ``smooth``) replace the scenario's.
     """
     if isinstance(n_pairs, bool) or not isinstance(n_pairs, int | np.integer) or n_pairs < 1:
         raise InputError(f"the sweep needs at least one start/goal pair, got {n_pairs!r}")
@@ -149,6 +150,8 @@ def sweep(scenario: Scenario, n_pairs: int = 30, seed: int = 0,
     settings = scenario if time_limit is None else scenario.with_planner(time_limit=time_limit)
     if contact_model is not None:
         settings = settings.with_planner(contact_model=contact_model)
+    if inverse is not None:
+        settings = settings.with_planner(inverse=inverse)
     robot = robot_and_start(settings, arm)[0]
     terrain = settings.terrain()
     runs: list[dict[str, Any]] = []
@@ -175,6 +178,7 @@ def sweep(scenario: Scenario, n_pairs: int = 30, seed: int = 0,
             "pairs": int(n_pairs), "seed": int(seed), "arm": arm, "planners": list(planners),
             "metrics": list(metrics), "time_limit": settings.planner.time_limit,
             "contact_model": settings.planner.contact.name,
+            "inverse": settings.planner.contact.inverse,
             "seconds": time.perf_counter() - began}
 
 
@@ -255,7 +259,8 @@ def format_table(result: dict[str, Any]) -> str:
     def number(value: float | None, fmt: str) -> str:
         return "-" if value is None else format(value, fmt)
 
-    lines = [f"{result['scenario']} ({result['terrain']}, {result['contact_model']} model), "
+    lines = [f"{result['scenario']} ({result['terrain']}, {result['contact_model']} model, "
+             f"{result.get('inverse', 'truncated')} inverse), "
              f"arm {result['arm']}: "
              f"{result['pairs']} pairs, seed {result['seed']}, time limit "
              f"{result['time_limit']:g} s, {result['seconds']:.0f} s in all",
@@ -335,6 +340,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="per plan, search and OMPL [s] (default: the scenario's, 10)")
     parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None,
                         help="contact model (default: the scenario's)")
+    parser.add_argument("--inverse", choices=("truncated", "smooth"), default=None,
+                        help="how A is inverted (default: the scenario's)")
     parser.add_argument("--out", default=None, help="write sweep.json into this folder")
     parser.add_argument("--json", action="store_true",
                         help="print the result (without the per-run entries) as one JSON object")
@@ -350,7 +357,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print("note: ompl-rrt left out (pip install '.[ompl]' to include it)",
                   file=sys.stderr)
         result = sweep(scenario, args.pairs, args.seed, args.planners, args.metrics, args.arm,
-                       args.time_limit, args.quiet, args.contact_model)
+                       args.time_limit, args.quiet, args.contact_model, args.inverse)
         written = None if folder is None else write_text_atomic(
             folder / "sweep.json", json.dumps(result, indent=2) + "\n")
         if args.json:
