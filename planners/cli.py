@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 from mm_fac import cli as mm_fac_cli
 from mm_fac import fac
 from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, print_json
-from mm_fac.contact import INVERSES
+from mm_fac.contact import CONTACT_MODELS, INVERSES
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
 from mm_fac.trajectory import Trajectory
@@ -90,7 +90,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--terrain", help="terrain spec (overrides the scenario's)")
     parser.add_argument("--start", type=_pair("--start", 3), help="X,Y,HEADING_DEG [m, m, deg]")
     parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
-    parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None,
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="contact model (default: the scenario's, paper)")
     parser.add_argument("--inverse", choices=INVERSES, default=None,
                         help="how A is inverted: truncated (the paper's) or smooth (a smooth "

@@ -83,6 +83,7 @@ class Evaluator:
         self.contact = config.contact
         self.counts = always_count or self.metric.needs_fac
         self.surface = surface
+        self._held: dict[int, PlannerConfig] = {1: config}
         self.flat_fac = flat_ground_fac(robot, self.grid, self.contact)
         self.flat_tip = flat_ground_tipover(robot, self.grid, self.contact)
 
@@ -164,7 +165,9 @@ class Evaluator:
         construction (linear rows of the candidate set for ``hold dt``, exact) and so, speeds
         being linear in time, at every state on the way. ``varied``: see :meth:`candidates`.
         """
-        config = self.config if hold == 1 else replace(self.config, dt=hold * self.config.dt)
+        if hold not in self._held:  # the settings whose limits hold after hold * dt
+            self._held[hold] = replace(self.config, dt=hold * self.config.dt)
+        config = self._held[hold]
         controls = self.candidates(current, seed, n, varied=varied, config=config)
         if controls.shape[0] == 0:
             return Expansion(controls, [])

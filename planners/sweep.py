@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from mm_fac.cli_args import Parser, finite_float, run_command
-from mm_fac.contact import ContactModel
+from mm_fac.contact import CONTACT_MODELS, INVERSES, ContactModel
 from mm_fac.errors import InputError
 from mm_fac.files import write_text_atomic
 from mm_fac.robot import Robot
@@ -338,9 +338,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="none | free | locked:PHI1_DEG,PHI2_DEG (default: none)")
     parser.add_argument("--time-limit", type=finite_float("--time-limit"), default=None,
                         help="per plan, search and OMPL [s] (default: the scenario's, 10)")
-    parser.add_argument("--contact-model", choices=("paper", "lateral"), default=None,
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="contact model (default: the scenario's)")
-    parser.add_argument("--inverse", choices=("truncated", "smooth"), default=None,
+    parser.add_argument("--inverse", choices=INVERSES, default=None,
                         help="how A is inverted (default: the scenario's)")
     parser.add_argument("--out", default=None, help="write sweep.json into this folder")
     parser.add_argument("--json", action="store_true",
