@@ -26,7 +26,7 @@ from mm_fac.cli_args import (
     print_json,
     run_command,
 )
-from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
+from mm_fac.conventions import CONTACT_MODELS, DEFAULT_RCOND, DEFAULT_RHO, INVERSES
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "Parser", "build_parser", "finite_float",
            "float_list", "join_negative_values", "main", "print_json"]
@@ -107,8 +107,11 @@ def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
                         help="free: arm accelerations are controls; locked: the arm held at "
                              "--arm-deg (Robot.locked), zero rates, 2-D FAC")
-    parser.add_argument("--contact-model", choices=("paper", "lateral"), default="paper",
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default="paper",
                         help="contact model (see mm_fac.conventions; default: paper)")
+    parser.add_argument("--inverse", choices=INVERSES, default="truncated",
+                        help="how A is inverted: truncated (the paper's) or smooth "
+                             "(continuous; default: truncated)")
     parser.add_argument("--rho", type=finite_float("--rho"), default=DEFAULT_RHO,
                         help="friction coefficient (default: 0.7)")
     parser.add_argument("--rcond", type=finite_float("--rcond"), default=DEFAULT_RCOND,
@@ -142,7 +145,7 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         robot, angles, rates = robot.locked(angles), [], []
     state = State(x, y, heading, args.v, args.heading_rate, arm_angles=angles, arm_rates=rates)
     try:
-        contact = ContactModel(args.contact_model, args.rho, args.rcond)
+        contact = ContactModel(args.contact_model, args.rho, args.rcond, args.inverse)
     except InputError as error:  # "rho must be ..." -> "--rho must be ..."
         raise InputError(f"--{error}") from None
     return robot, terrain, state, contact
@@ -166,7 +169,7 @@ def _cmd_forces(args: argparse.Namespace) -> int:
         "N": forces.normal(u).tolist(), "T": forces.traction(u).tolist(),
         "residual": forces.residual(u), "rank": forces.rank, "feasible": forces.feasible(u),
         "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
-        "contact_model": contact.name, "rho": contact.rho,
+        "contact_model": contact.name, "inverse": contact.inverse, "rho": contact.rho,
         "z": float(smap.motion.posture.z), "roll": float(smap.motion.posture.roll),
         "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheel_names),
     }
@@ -256,7 +259,7 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     payload = {
         "count": count, "normalized": normalized_fac(count, robot, grid, contact),
         "grid_points": grid.size, "method": args.method,
-        "contact_model": contact.name, "map_seconds": map_seconds,
+        "contact_model": contact.name, "inverse": contact.inverse, "map_seconds": map_seconds,
         "count_seconds": count_seconds, "flat_ground_count": reference,
         "axes": list(grid.names), "rho": contact.rho,
         "arm_mode": robot.arm_mode,

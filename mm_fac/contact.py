@@ -25,15 +25,9 @@ import numpy as np
 
 from mm_fac._vec import cross_rows
 from mm_fac.constraints import Constraints
-from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
+from mm_fac.conventions import CONTACT_MODELS, DEFAULT_RCOND, DEFAULT_RHO, INVERSES
 from mm_fac.dynamics import Wrench
 from mm_fac.errors import InputError
-
-CONTACT_MODELS = ("paper", "lateral")
-"""Names of the contact models (see :class:`ContactModel`)."""
-
-INVERSES = ("truncated", "smooth")
-"""How ``A`` is inverted (see :class:`ContactModel`)."""
 
 
 @dataclass(frozen=True)

@@ -143,11 +143,13 @@ import numpy as np
 
 __all__ = [
     "ARM_ACCEL_BOUNDS",
+    "CONTACT_MODELS",
     "DEFAULT_RCOND",
     "DEFAULT_RHO",
     "GRAVITY",
     "GRID_POINTS",
     "HEADING_ACCEL_BOUNDS",
+    "INVERSES",
     "VDOT_BOUNDS",
     "WHEEL_NAMES",
 ]
@@ -164,6 +166,13 @@ DEFAULT_RHO: Final = 0.7
 
 DEFAULT_RCOND: Final = 1e-2
 """Default pseudo-inverse cut-off: singular values below ``rcond * sigma_max`` dropped [-]."""
+
+CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral")
+"""Contact models (``mm_fac.contact.ContactModel.name``): the paper's ``T, N``, or ``T, N, L``."""
+
+INVERSES: Final[tuple[str, ...]] = ("truncated", "smooth")
+"""How ``A`` is inverted (``ContactModel.inverse``): the paper's truncated pseudo-inverse, or
+its continuous variant with a smooth cut-off."""
 
 GRID_POINTS: Final = 100
 """Default number of FAC grid points per axis (``numpy.linspace``, bounds inclusive)."""

@@ -78,3 +78,19 @@ def test_smooth_inverse_on_flat_ground_and_its_settings():
         ContactModel("paper", inverse="exact")
     with pytest.raises(InputError, match="needs rcond > 0"):
         ContactModel("paper", rcond=0.0, inverse="smooth")
+
+
+def test_mm_fac_fac_takes_the_inverse(capsys):
+    import json
+
+    from mm_fac.cli import main
+
+    state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--x", "-1.4", "--y", "5",
+             "--heading-deg", "-35", "--arm", "none", "--json"]
+    counts = {}
+    for inverse in ("truncated", "smooth"):
+        assert main(["fac", *state, "--inverse", inverse]) == 0
+        payload = json.loads(capsys.readouterr().out)
+        assert payload["inverse"] == inverse
+        counts[inverse] = payload["count"]
+    assert counts["truncated"] == 0 < counts["smooth"]  # rank 6 just above the cut-off
