@@ -375,8 +375,12 @@ def truncated_pinvs(matrices: np.ndarray, rcond: float
     u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
     keep = sigma > rcond * sigma[:, :1]
     divisor = np.where(keep, sigma, np.inf)  # a dropped value contributes exactly 0
-    inverse = (vt.transpose(0, 2, 1) / divisor[:, None, :]) @ u.transpose(0, 2, 1)
-    return inverse, np.count_nonzero(keep, axis=1), sigma
+    return _compose(u, divisor, vt), np.count_nonzero(keep, axis=1), sigma
+
+
+def _compose(u: np.ndarray, divisor: np.ndarray, vt: np.ndarray) -> np.ndarray:
+    """``V diag(1 / divisor) U^T`` for a stack of SVDs (``inf``: the value is dropped)."""
+    return (vt.transpose(0, 2, 1) / divisor[:, None, :]) @ u.transpose(0, 2, 1)
 
 
 def smooth_pinvs(matrices: np.ndarray, rcond: float
@@ -391,9 +395,8 @@ def smooth_pinvs(matrices: np.ndarray, rcond: float
     cut = rcond * sigma[:, :1]
     t = np.clip(sigma / cut - 1.0, 0.0, 1.0)
     weight = t * t * (3.0 - 2.0 * t)
-    gains = np.divide(weight, sigma, out=np.zeros_like(sigma), where=weight > 0)
-    inverse = (vt.transpose(0, 2, 1) * gains[:, None, :]) @ u.transpose(0, 2, 1)
-    return inverse, np.count_nonzero(sigma > cut, axis=1), sigma
+    divisor = np.divide(sigma, weight, out=np.full_like(sigma, np.inf), where=weight > 0)
+    return _compose(u, divisor, vt), np.count_nonzero(sigma > cut, axis=1), sigma
 
 
 def pseudo_inverses(matrices: np.ndarray, contact: ContactModel

@@ -17,7 +17,7 @@ import numpy as np
 from mm_fac import evolution, fac
 from mm_fac.constraints import Constraints
 from mm_fac.contact import ContactModel
-from mm_fac.errors import OutOfMapError, PostureError
+from mm_fac.errors import InputError, OutOfMapError, PostureError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.measures import default_grid, flat_ground_fac, flat_ground_tipover
 from mm_fac.robot import Robot
@@ -259,6 +259,21 @@ def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: 
                 continue
             out.append(smap.fac(grid) > 0)
         return out
+
+
+def checked_problem(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
+                    ) -> tuple[float, float]:
+    """``goal`` as floats, after the checks every planner makes before it starts.
+
+    Raises :class:`InputError` if ``start`` has another number of arm joints than ``robot``,
+    :class:`OutOfMapError` if the start or the goal lies off the map.
+    """
+    if start.n_arm != robot.n_arm:
+        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
+                         f"{robot.n_arm}")
+    xy = (float(goal[0]), float(goal[1]))
+    terrain.check_inside(np.array([start.x, xy[0]]), np.array([start.y, xy[1]]))
+    return xy
 
 
 def at_goal(state: State, goal: tuple[float, float], radius: float) -> bool:

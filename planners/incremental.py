@@ -18,14 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac.errors import InputError
 from mm_fac.measures import record_trajectory
 from mm_fac.robot import Robot
 from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
 from planners.config import PlannerConfig, limit_rows
-from planners.expansion import Evaluator, at_goal, candidate_rows
+from planners.expansion import Evaluator, at_goal, candidate_rows, checked_problem
 
 STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
 """How a greedy run ends."""
@@ -49,11 +48,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     """
     config = config or PlannerConfig()
     contact = config.contact
-    if start.n_arm != robot.n_arm:
-        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
-                         f"{robot.n_arm}")
-    goal = (float(goal[0]), float(goal[1]))
-    terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
+    goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config)
     metric, grid = evaluator.metric, evaluator.grid
     began = time.perf_counter()

@@ -74,7 +74,7 @@ from mm_fac.state import State
 from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
 from planners.config import PlannerConfig, limit_rows
-from planners.expansion import Evaluator, at_goal, candidate_rows
+from planners.expansion import Evaluator, at_goal, candidate_rows, checked_problem
 from planners.metrics import Child
 
 OMPL_PLANNERS: dict[str, str] = {"ompl-rrt": "RRT", "ompl-kpiece": "KPIECE1", "ompl-est": "EST"}
@@ -487,11 +487,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         raise InputError(f"planners.ompl_peer runs {sorted(OMPL_PLANNERS)}, got "
                          f"{config.planner!r}")
     import_ompl(f"planner {config.planner!r}")
-    if start.n_arm != robot.n_arm:
-        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
-                         f"{robot.n_arm}")
-    goal = (float(goal[0]), float(goal[1]))
-    terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
+    goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True)
     began = time.perf_counter()
     root = evaluator.child(start)

@@ -59,7 +59,6 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac.errors import InputError
 from mm_fac.measures import record_trajectory
 from mm_fac.robot import Robot
 from mm_fac.state import State
@@ -67,7 +66,7 @@ from mm_fac.terrain import Terrain
 from mm_fac.trajectory import Trajectory
 from planners.config import PlannerConfig
 from planners.cost_to_go import CostToGo
-from planners.expansion import Evaluator, at_goal
+from planners.expansion import Evaluator, at_goal, checked_problem
 from planners.metrics import Child, lookahead_point
 
 STABILITY_FLOOR = 0.01
@@ -184,11 +183,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     [s] and ``config.max_expansions``; Ctrl-C returns the best path so far.
     """
     config = config or PlannerConfig()
-    if start.n_arm != robot.n_arm:
-        raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
-                         f"{robot.n_arm}")
-    goal = (float(goal[0]), float(goal[1]))
-    terrain.check_inside(np.array([start.x, goal[0]]), np.array([start.y, goal[1]]))
+    goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True, surface=False)
     began = time.perf_counter()
     guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
@@ -253,7 +248,8 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 _, index = heapq.heappop(frontier)
                 node = nodes[index]
                 state = node.child.state
-                if not node.dwell and cells.get(lattice_cell(state, config)) != index:
+                home = lattice_cell(state, config)
+                if not node.dwell and cells.get(home) != index:
                     continue  # a cheaper node took its cell after it was queued
                 if node.cost + time_to_go(state, goal, config) >= incumbent():
                     stats.dropped_by_bound += 1
@@ -281,7 +277,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                     cell = lattice_cell(child.state, config)
                     holder = cells.get(cell)
                     dwell = 0
-                    if cell == lattice_cell(state, config) and node.dwell < MAX_DWELL:
+                    if cell == home and node.dwell < MAX_DWELL:
                         dwell = node.dwell + 1  # a short step: it may stay, not take the cell
                     elif holder is not None and nodes[holder].cost <= cost:
                         stats.dropped_by_lattice += 1

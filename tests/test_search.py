@@ -233,7 +233,7 @@ def test_cost_to_go_goes_round_the_ridge(base_robot):
     across = guide(-2.5, -1.5)
     assert across > 5.0 / PlannerConfig().v_max * 1.2  # longer than straight across
     assert guide(2.5, -1.5) == pytest.approx(0.0, abs=0.5)
-    assert not math.isfinite(guide(0.0, -3.0)) or guide(0.0, -3.0) > across / 2
+    assert guide(0.0, -3.0) > across / 2  # on the ridge: far round it, or no way at all
 
 
 def test_planner_names_are_checked():
