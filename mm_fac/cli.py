@@ -26,7 +26,13 @@ from mm_fac.cli_args import (
     print_json,
     run_command,
 )
-from mm_fac.conventions import CONTACT_MODELS, DEFAULT_RCOND, DEFAULT_RHO, INVERSES
+from mm_fac.conventions import (
+    CONTACT_MODELS,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_RCOND,
+    DEFAULT_RHO,
+    INVERSES,
+)
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "Parser", "build_parser", "finite_float",
            "float_list", "join_negative_values", "main", "print_json"]
@@ -107,8 +113,10 @@ def add_state_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
                         help="free: arm accelerations are controls; locked: the arm held at "
                              "--arm-deg (Robot.locked), zero rates, 2-D FAC")
-    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default="paper",
-                        help="contact model (see mm_fac.conventions; default: paper)")
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=DEFAULT_CONTACT_MODEL,
+                        help="contact model: lateral (T, N, L; continuous), paper (T, N as "
+                             "published), cwc (some distribution within the friction pyramids "
+                             "exists); see mm_fac.conventions (default: %(default)s)")
     parser.add_argument("--inverse", choices=INVERSES, default="truncated",
                         help="how A is inverted: truncated (the paper's) or smooth "
                              "(continuous; default: truncated)")
@@ -165,16 +173,22 @@ def _cmd_forces(args: argparse.Namespace) -> int:
                          f"{len(arm_accel)}")
     u = np.array([args.vdot, args.heading_accel, *arm_accel])
     forces = smap.forces
+    wheel_forces = forces.forces(u)
     payload = {
-        "N": forces.normal(u).tolist(), "T": forces.traction(u).tolist(),
-        "residual": forces.residual(u), "rank": forces.rank, "feasible": forces.feasible(u),
+        "N": wheel_forces[4:8].tolist(), "T": wheel_forces[:4].tolist(),
+        "residual": float(np.linalg.norm(forces.matrix @ wheel_forces - smap.wrench(u))),
+        "rank": forces.rank, "feasible": forces.feasible(u),
         "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
         "contact_model": contact.name, "inverse": contact.inverse, "rho": contact.rho,
         "z": float(smap.motion.posture.z), "roll": float(smap.motion.posture.roll),
         "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheel_names),
     }
-    if contact.name == "lateral":
-        payload["L"] = forces.lateral(u).tolist()
+    if contact.name != "paper":
+        payload["L"] = wheel_forces[8:12].tolist()
+    if contact.name == "cwc":  # which of the many distributions is shown
+        payload["distribution"] = ("least-norm within the friction pyramids"
+                                   if payload["feasible"] else
+                                   "minimum-norm (none within the friction pyramids)")
     if args.json:
         print_json(payload)
         return 0
@@ -188,6 +202,8 @@ def _cmd_forces(args: argparse.Namespace) -> int:
         line = f"{name:<13}{payload['N'][i]:>11.3f}{payload['T'][i]:>11.3f}"
         line += f"{payload['L'][i]:>11.3f}" if "L" in payload else ""
         print(line)
+    if "distribution" in payload:
+        print(f"distribution: {payload['distribution']}")
     print(f"residual ||A C - D|| = {payload['residual']:.4g}, rank(A) = {forces.rank}")
     print(f"feasible (eq. 33): {payload['feasible']}, tip-over margin = "
           f"{payload['tipover_margin']:.4g} N rad")

@@ -91,10 +91,29 @@ def test_bad_input_is_one_line_exit_2(cli, capsys, argv, message):
 
 def test_forces_json_flat_ground_at_rest(capsys):
     out = _json(capsys, ["forces", "--terrain", "flat", "--no-arm", "--json"])
-    assert {"N", "T", "residual", "rank", "feasible", "tipover_margin"} <= out.keys()
+    assert {"N", "T", "L", "residual", "rank", "feasible", "tipover_margin"} <= out.keys()
+    assert out["contact_model"] == "lateral"  # the default
     assert out["N"] == pytest.approx([9.81 * 10 / 4] * 4)
     assert out["T"] == pytest.approx([0.0] * 4, abs=1e-9)
-    assert out["feasible"] is True and out["rank"] == 5 and "L" not in out
+    assert out["feasible"] is True and out["rank"] == 6
+    paper = _json(capsys, ["forces", "--terrain", "flat", "--no-arm", "--contact-model", "paper",
+                           "--json"])
+    assert paper["N"] == pytest.approx(out["N"]) and paper["rank"] == 5 and "L" not in paper
+
+
+def test_forces_cwc_reports_a_distribution_within_the_pyramids(capsys):
+    """vdot 3 m/s^2 and heading_accel 10 rad/s^2 on flat ground: beyond the minimum-norm
+    distribution's reach (lateral is infeasible), within the cone's (the closed form of
+    tests/test_wrench_cone.py); the least-norm distribution inside it is reported."""
+    argv = ["forces", "--terrain", "flat", "--no-arm", "--vdot", "3", "--heading-accel", "10",
+            "--json"]
+    lateral = _json(capsys, argv)
+    cone = _json(capsys, [*argv, "--contact-model", "cwc"])
+    assert lateral["feasible"] is False and cone["feasible"] is True
+    assert cone["distribution"] == "least-norm within the friction pyramids"
+    assert cone["residual"] < 1e-6 and sum(cone["N"]) == pytest.approx(98.1)
+    for t, n, lat in zip(cone["T"], cone["N"], cone["L"], strict=True):
+        assert n >= -1e-6 and abs(t) + abs(lat) <= 0.7 * n + 1e-6
 
 
 def test_forces_lateral_model_reports_L(capsys):

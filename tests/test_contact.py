@@ -58,7 +58,7 @@ def test_flat_ground_load_transfer(base_robot, vdot):
 
 def test_flat_ground_yaw_acceleration(base_robot):
     """A pure yaw acceleration: tractions form a couple I_zz heading_accel, loads unchanged."""
-    m = stability_map(base_robot, Plane(0.0), State(0, 0, 0.0))
+    m = stability_map(base_robot, Plane(0.0), State(0, 0, 0.0), "paper")
     traction = m.forces.traction([0.0, 3.0])
     izz = base_robot.base_inertia[2, 2]
     # right wheels push forward, left backward; moment = sum(T_i * (-y_i)) = 4 * T * 0.6
@@ -83,7 +83,7 @@ def test_side_slope_residual(base_robot, slope_deg):
     """The paper's A cannot push sideways: residual m g sin(theta); the lateral model's ~0."""
     theta = np.radians(slope_deg)
     terrain = Plane(theta, np.pi / 2)  # rises to the north; facing east it rises to the left
-    paper = stability_map(base_robot, terrain, State(0, 0, 0.0))
+    paper = stability_map(base_robot, terrain, State(0, 0, 0.0), "paper")
     lateral = stability_map(base_robot, terrain, State(0, 0, 0.0), contact_model="lateral")
     u = np.zeros(2)
     assert paper.forces.residual(u) == pytest.approx(MASS * G0 * np.sin(theta), rel=1e-9)
@@ -159,7 +159,8 @@ def test_static_arm_wrench_is_its_weight(arm_robot):
 
 
 def test_constraints_match_forces(arm_robot, waves):
-    m = stability_map(arm_robot, waves, State(0.5, -0.5, 1.0, 0.8, 0.3, arm_angles=[0.2, 0.1]))
+    m = stability_map(arm_robot, waves, State(0.5, -0.5, 1.0, 0.8, 0.3, arm_angles=[0.2, 0.1]),
+                      "paper")
     rng = np.random.default_rng(3)
     seen = set()
     for u in rng.uniform(-5, 5, size=(20, 4)):

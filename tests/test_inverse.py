@@ -55,7 +55,7 @@ def test_forces_along_a_fine_heading_sweep_across_a_rank_switch():
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     line = [State(-1.4, 5.0, math.radians(h)) for h in np.linspace(-22.0, -24.0, 41)]
     smooth = [stability_map(base, terrain, s, SMOOTH) for s in line]
-    truncated = [stability_map(base, terrain, s) for s in line]
+    truncated = [stability_map(base, terrain, s, "paper") for s in line]
     u0 = np.zeros(2)
     ranks = {m.forces.rank for m in truncated}
     assert ranks == {5, 6}  # the truncated inverse switches rank on this line
@@ -71,7 +71,7 @@ def test_smooth_inverse_on_flat_ground_and_its_settings():
     base = load_base()
     rest = State(0.0, 0.0, 0.0)
     assert stability_map(base, Plane(0.0), rest, SMOOTH).fac() == stability_map(
-        base, Plane(0.0), rest).fac() == 3408
+        base, Plane(0.0), rest, "paper").fac() == 3408
     assert ContactModel.from_dict(SMOOTH.as_dict()) == SMOOTH
     assert ContactModel.from_dict({"name": "paper"}).inverse == "truncated"  # older files
     with pytest.raises(InputError, match="inverse must be one of"):
@@ -86,7 +86,7 @@ def test_mm_fac_fac_takes_the_inverse(capsys):
     from mm_fac.cli import main
 
     state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--x", "-1.4", "--y", "5",
-             "--heading-deg", "-35", "--arm", "none", "--json"]
+             "--heading-deg", "-35", "--arm", "none", "--contact-model", "paper", "--json"]
     counts = {}
     for inverse in ("truncated", "smooth"):
         assert main(["fac", *state, "--inverse", inverse]) == 0

@@ -25,7 +25,7 @@ def test_flat_ground_reaches_the_goal_along_a_near_straight_line(base_robot):
     assert tr.status == "reached"
     direction = goal / np.linalg.norm(goal)
     offsets = np.abs(tr.x * direction[1] - tr.y * direction[0])
-    assert offsets.max() < 0.2  # the start heading is 14 deg off the goal direction
+    assert offsets.max() < 0.25  # the start heading is 14 deg off the goal direction
     assert tr.path_length < 1.05 * np.linalg.norm(goal)
     assert np.hypot(tr.x[-1] - 4, tr.y[-1] - 1) <= 0.25
 

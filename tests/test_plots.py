@@ -22,7 +22,7 @@ STEPS = [0.25] * 6  # [s]
 def arm_traj(record_constant, waves, arm_robot):
     start = State(0.5, 1.0, 0.4, 0.8, 0.1, arm_angles=[0.0, 0.0])
     return record_constant(arm_robot, waves, start, [0.3, 0.2, 1.0, -1.0], STEPS,
-                           {"planner": "test"})
+                           {"planner": "test"}, ContactModel("paper"))
 
 
 @pytest.fixture(scope="module")

@@ -156,8 +156,8 @@ def test_misses_are_told_apart():
     from mm_fac.contact import ContactModel
 
     assert sweep_module.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0
-    steep = Plane(np.radians(60.0), 0.0)  # stable only across the slope
-    share = sweep_module.goal_stability(base, steep, (0.0, 0.0), ContactModel())
+    steep = Plane(np.radians(60.0), 0.0)  # paper model: stable only across the slope
+    share = sweep_module.goal_stability(base, steep, (0.0, 0.0), ContactModel("paper"))
     assert 0 < share < 1
     assert sweep_module.goal_stability(base, Plane(np.radians(80.0), 0.0), (0.0, 0.0),
                                        ContactModel()) == 0.0

@@ -120,7 +120,7 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
     # N_front = m (g - vdot) / 4. Accelerating, |T| <= rho N_front gives vdot <= rho g / (1 + rho);
     # braking, the rear wheels are critical with the same bound.
     a_max = RHO * g / (1 + RHO)
-    smap = stability_map(base_robot, Plane(0.0), State(0.0, 0.0, 0.0))
+    smap = stability_map(base_robot, Plane(0.0), State(0.0, 0.0, 0.0), "paper")
     np.testing.assert_allclose(smap.forces.traction([a_max, 0]), mass * a_max / 4, atol=1e-9)
     np.testing.assert_allclose(smap.forces.normal([a_max, 0]),
                                mass / 4 * np.array([g - a_max, g + a_max, g + a_max,
@@ -128,7 +128,7 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
     xs = np.linspace(0.0, length, 21)
     states = [State(x, 0.0, 0.0, 1.0) for x in xs]
     planned = record_trajectory(base_robot, Plane(0.0), states, np.zeros((21, 2)), xs,
-                                default_grid(base_robot), ContactModel())
+                                default_grid(base_robot), ContactModel("paper"))
     result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
     assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
     assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
@@ -141,6 +141,22 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
     assert result.tightest()["name"].endswith("T <= rho N")
     assert result.trajectory.duration == pytest.approx(result.solution.duration)
 
+
+
+@pytest.mark.parametrize(("model", "a_max"), [("lateral", RHO * 9.81 / (1 + RHO)),
+                                              ("cwc", RHO * 9.81)])
+def test_flat_straight_bang_bang_per_model(base_robot, model, a_max):
+    """Lateral: the paper's bound (no side load on a straight line). cwc: the four wheels may
+    share the traction as their loads allow, T_i <= rho N_i with sum N_i = m g whatever the load
+    transfer, so the bound is the total friction, vdot <= rho g."""
+    length = 4.0
+    xs = np.linspace(0.0, length, 21)
+    planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
+                                np.zeros((21, 2)), xs, default_grid(base_robot),
+                                ContactModel(model))
+    result = timescaling.retime(planned, n_grid=41, start="rest", end="rest", check="toppra")
+    assert result.solution.duration == pytest.approx(2 * math.sqrt(length / a_max), rel=1e-6)
+    assert result.toppra.duration == pytest.approx(result.solution.duration, rel=1e-6)
 
 # -------------------------------------------------------------------------------------------
 # the optimum on curved terrain

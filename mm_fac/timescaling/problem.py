@@ -22,6 +22,13 @@ curvature), all proportional to ``sd``. Hence every stability row ``S C <= 0`` (
 ``a = S K u_s``, ``b = S (c0(1) - c0(0) + K u_ss)``, ``c = S c0(0)``: two stability maps per
 grid point (``sd = 0`` and ``sd = 1``) give it exactly. Speed and acceleration limits have
 the same form.
+
+With the ``cwc`` model the rows are the contact wrench cone's facets ``F`` on the required
+wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.wrench_cone`), the same form with ``D`` in place of
+``C``; ``N_i >= N_min`` is asked of the cone through ``D - N_min sum_i A n_i`` (every wheel
+keeps ``N_min`` along its normal, the rest within its pyramid: sufficient, slightly
+conservative). The facet count varies along the path (26 on flat ground, about 80 on curved
+ground); samples with fewer facets repeat their last one.
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from mm_fac.robot import Robot
 from mm_fac.stability import stability_map
 from mm_fac.terrain import Terrain
 from mm_fac.timescaling.path import PathSamples
+from mm_fac.wrench_cone import cone_facets
 
 
 @dataclass(frozen=True)
@@ -171,22 +179,12 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     limits = Limits() if limits is None else limits
     n_u = 2 + robot.n_arm
     scaled = replace(contact_model, rho=limits.friction_scale * contact_model.rho)
-    rows = scaled.force_rows()
-    normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = list(scaled.row_names(robot.wheel_names, normal_floor="N_min"))
-    a_rows, b_rows, c_rows = [], [], []
-    for k in range(samples.n):
-        still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
-        moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
-        gain = still.forces.gain
-        c0 = still.forces.offset
-        c2 = moving.forces.offset - c0
-        u_s = samples.velocity[k, :n_u]
-        u_ss = samples.accel[k, :n_u]
-        a_rows.append(rows @ (gain @ u_s))
-        b_rows.append(rows @ (c2 + gain @ u_ss))
-        c_rows.append(rows @ c0 + np.where(normal_rows, limits.margin_normal, 0.0))
-    a, b, c = np.array(a_rows), np.array(b_rows), np.array(c_rows)
+    if contact_model.name == "cwc":
+        a, b, c, names = _cone_rows(robot, terrain, samples, contact_model, scaled.rho,
+                                    limits.margin_normal)
+    else:
+        a, b, c, names = _force_rows(robot, terrain, samples, contact_model, scaled,
+                                     limits.margin_normal)
 
     extra_a, extra_b, extra_c = [], [], []
 
@@ -226,3 +224,53 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     problem = TimeScalingProblem(gridpoints=samples.s.copy(), a=a, b=b, c=c, names=tuple(names))
     problem.check_finite()
     return problem
+
+
+def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
+                scaled: ContactModel, margin_normal: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """``a, b, c`` (n, m) of the pyramid rows ``S C <= 0`` and their names (paper, lateral)."""
+    n_u = 2 + robot.n_arm
+    rows = scaled.force_rows()
+    normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
+    names = list(scaled.row_names(robot.wheel_names, normal_floor="N_min"))
+    a_rows, b_rows, c_rows = [], [], []
+    for k in range(samples.n):
+        still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
+        moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
+        gain = still.forces.gain
+        c0 = still.forces.offset
+        c2 = moving.forces.offset - c0
+        u_s = samples.velocity[k, :n_u]
+        u_ss = samples.accel[k, :n_u]
+        a_rows.append(rows @ (gain @ u_s))
+        b_rows.append(rows @ (c2 + gain @ u_ss))
+        c_rows.append(rows @ c0 + np.where(normal_rows, margin_normal, 0.0))
+    return np.array(a_rows), np.array(b_rows), np.array(c_rows), names
+
+
+def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
+               rho: float, margin_normal: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """``a, b, c`` (n, m) of the cone's facet rows ``F D <= 0`` and their names (cwc)."""
+    n_u = 2 + robot.n_arm
+    a_rows, b_rows, c_rows = [], [], []
+    for k in range(samples.n):
+        still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
+        moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
+        matrix = still.forces.matrix
+        facets = cone_facets(matrix, rho)
+        kept = matrix[:, 4:8].sum(axis=1) * margin_normal  # N_min along every normal
+        gain = still.wrench.gain
+        d0 = still.wrench.offset
+        d2 = moving.wrench.offset - d0
+        a_rows.append(facets @ (gain @ samples.velocity[k, :n_u]))
+        b_rows.append(facets @ (d2 + gain @ samples.accel[k, :n_u]))
+        c_rows.append(facets @ (d0 - kept))
+    width = max(len(r) for r in a_rows)
+
+    def padded(rows: list[np.ndarray]) -> np.ndarray:
+        return np.array([np.concatenate([r, np.repeat(r[-1:], width - len(r))]) for r in rows])
+
+    names = [f"wrench cone facet {j}" for j in range(width)]
+    return padded(a_rows), padded(b_rows), padded(c_rows), names

@@ -1,0 +1,142 @@
+"""The contact wrench cone (cwc model): facets, an LP cross-check, a closed form, bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+
+from mm_fac import fac
+from mm_fac.contact import ContactModel, cone_distribution, constraint_rows
+from mm_fac.errors import InputError
+from mm_fac.fac import AccelerationGrid
+from mm_fac.robot import load_base, load_robot
+from mm_fac.stability import stability_map
+from mm_fac.state import State
+from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.wrench_cone import cone_facets, cone_facets_enumerated
+
+BASE = load_base()
+ARM = load_robot("paper")
+SINUSOIDS = (Sinusoid(0.45, 0.8, 0.35, 0.6), Sinusoid(0.3, 1.1, 0.4, 0.7),
+             Sinusoid(0.5, 0.6, 0.2, 1.2), Sinusoid(0.25, 0.6, 0.2, 0.8),
+             Sinusoid(0.7, 0.5, 0.7, 0.5))
+states = st.builds(
+    lambda terrain, x, y, heading, v, rate: (terrain, State(x, y, heading, v, rate)),
+    st.sampled_from(SINUSOIDS), st.floats(-5, 5), st.floats(-5, 5), st.floats(-np.pi, np.pi),
+    st.floats(0.0, 1.0), st.floats(-1.0, 1.0))
+
+
+def _lp_feasible(matrix: np.ndarray, wrench: np.ndarray, rho: float) -> bool:
+    """Some C within the pyramids with A C = D: scipy's HiGHS LP, independently of the facets."""
+    rows = constraint_rows("lateral", rho)
+    result = linprog(np.zeros(12), A_ub=rows, b_ub=np.zeros(rows.shape[0]), A_eq=matrix,
+                     b_eq=wrench, bounds=[(None, None)] * 12, method="highs")
+    return result.status == 0
+
+
+def test_qhull_facets_equal_the_enumerated_ones():
+    """Two independent face enumerations (qhull on a section; every 5 edges) agree."""
+    rng = np.random.default_rng(4)
+    cases = [(Plane(0.0), State(0.0, 0.0, 0.0)), (Plane(np.radians(15), 0.7), State(1, 2, 0.3))]
+    cases += [(t, State(*rng.uniform(-4, 4, 2), rng.uniform(-3, 3), 0.5, 0.2))
+              for t in SINUSOIDS for _ in range(2)]
+    for terrain, state in cases:
+        matrix = stability_map(BASE, terrain, state, "cwc").forces.matrix
+        qhull, enumerated = cone_facets(matrix, 0.7), cone_facets_enumerated(matrix, 0.7)
+        assert qhull.shape == enumerated.shape
+        distance = np.abs(qhull[:, None, :] - enumerated[None, :, :]).max(axis=2)
+        assert distance.min(axis=1).max() < 1e-7
+    flat = stability_map(BASE, Plane(0.0), State(0.0, 0.0, 0.0), "cwc")
+    assert flat.constraints.n_rows == 26  # flat ground's cone, before any curvature
+
+
+@settings(max_examples=30, deadline=None)
+@given(states, st.integers(0, 2**32 - 1))
+def test_facets_agree_with_an_lp_at_random_controls(case, seed):
+    terrain, state = case
+    smap = stability_map(BASE, terrain, state, "cwc")
+    rng = np.random.default_rng(seed)
+    for u in np.column_stack([rng.uniform(-5, 5, 12), rng.uniform(-20, 20, 12)]):
+        margins = smap.constraints.margins(u)
+        if np.min(np.abs(margins)) < 1e-6:  # on a facet: either answer is right
+            continue
+        wrench = smap.wrench(u)
+        assert smap.forces.feasible(u) == _lp_feasible(smap.forces.matrix, wrench, 0.7)
+        inside = cone_distribution(smap.forces.matrix, wrench, 0.7)
+        assert (inside is not None) == smap.forces.feasible(u)
+        if inside is not None:  # the reported distribution applies D within the pyramids
+            np.testing.assert_allclose(smap.forces.matrix @ inside, wrench, atol=1e-6)
+            assert np.max(constraint_rows("cwc", 0.7) @ inside) < 1e-6
+
+
+def test_flat_ground_at_rest_has_the_hand_derived_count():
+    """Base at rest on flat ground, X = m |vdot|, Y = I_zz |heading_accel| / 0.6 (yaw moment over
+    the 0.6 m half track), P = rho m g. With the load transfer N_rear - N_front = m vdot, the
+    equal left and right loads, the free diagonal warp and sum L = 0, some distribution exists
+    iff, for the traction split Delta = T_right - T_left chosen as min(Y, P - X):
+    X <= P and [Y <= P - X, or Y <= Q + P - X with Q = rho m (g - |vdot|) (each axle carries
+    the side forces L of the yaw couple) and (Y <= 2 (P - X) if P - X <= X else Y <= P)]."""
+    mass, g, rho, izz, half = 10.0, 9.81, 0.7, 2.4, 0.6
+    assert BASE.total_mass == mass and BASE.base_inertia[2, 2] == izz
+    grid = AccelerationGrid.base()
+    vdot, heading_accel = np.meshgrid(*grid.axes, indexing="ij")
+    x, y = mass * np.abs(vdot), izz * np.abs(heading_accel) / half
+    p, q = rho * mass * g, rho * mass * (g - np.abs(vdot))
+    rest = p - x
+    closed_form = (x <= p) & ((y <= rest) | ((y <= q + rest) & np.where(
+        rest <= x, y <= 2 * rest, y <= p)))
+    smap = stability_map(BASE, Plane(0.0), State(0.0, 0.0, 0.0), "cwc")
+    mask = fac.feasible_mask_2d(smap.G, smap.h, grid)
+    np.testing.assert_array_equal(mask, closed_form)
+    assert smap.fac() == int(closed_form.sum()) == 7792
+    lateral = stability_map(BASE, Plane(0.0), State(0.0, 0.0, 0.0), "lateral").fac()
+    assert lateral == 3408  # the minimum-norm distribution: less than half of it
+
+
+@settings(max_examples=25, deadline=None)
+@given(states)
+def test_cwc_count_is_at_least_the_lateral_count(case):
+    """No distribution model has a larger set: every lateral-stable control is cwc-stable."""
+    terrain, state = case
+    cone = stability_map(BASE, terrain, state, "cwc")
+    lateral = stability_map(BASE, terrain, state, "lateral")
+    grid = AccelerationGrid.base()
+    cone_mask = fac.feasible_mask_2d(cone.G, cone.h, grid)
+    lateral_mask = fac.feasible_mask_2d(lateral.G, lateral.h, grid)
+    # a lateral point the cone misses must sit on a facet (rounding): none at 1e-9 N
+    missed = np.argwhere(lateral_mask & ~cone_mask)
+    for i, j in missed:
+        u = grid.point((i, j))
+        assert np.min(cone.constraints.margins(u)) > -1e-9
+    assert cone.fac() >= lateral.fac() - len(missed)
+
+
+def test_cwc_4d_count_bounds_the_lateral_count_with_the_arm():
+    grid = AccelerationGrid.with_arm(points=20)
+    rng = np.random.default_rng(2)
+    for terrain in SINUSOIDS[:3]:
+        state = State(*rng.uniform(-4, 4, 2), rng.uniform(-3, 3), 0.6, 0.3,
+                      arm_angles=rng.uniform(-1, 1, 2), arm_rates=rng.uniform(-0.5, 0.5, 2))
+        cone = stability_map(ARM, terrain, state, "cwc")
+        lateral = stability_map(ARM, terrain, state, "lateral")
+        assert cone.fac(grid) >= lateral.fac(grid)
+        assert fac.count(cone.G, cone.h, grid) == fac.count_brute(cone.G, cone.h, grid)
+
+
+def test_cwc_count_is_monotone_in_rho():
+    terrain, state = SINUSOIDS[0], State(1.0, -2.0, 0.4, 0.6, 0.2)
+    counts = [stability_map(BASE, terrain, state, ContactModel("cwc", rho)).fac()
+              for rho in (0.0, 0.2, 0.4, 0.7, 1.0)]
+    assert counts == sorted(counts) and counts[0] == 0 and counts[-1] > 0
+
+
+def test_cone_inputs():
+    with pytest.raises(InputError, match="6 x 12"):
+        cone_facets(np.zeros((6, 8)), 0.7)
+    with pytest.raises(InputError, match="rho"):
+        cone_facets(np.eye(6, 12), -0.1)
+    matrix = stability_map(BASE, Plane(0.0), State(0, 0, 0), "cwc").forces.matrix
+    assert cone_facets(matrix, 0.0).shape == (8, 6)  # 4 rays: lambda >= 0 and 2 equalities
