@@ -14,7 +14,7 @@ import time
 from planners.compare import Comparison, compare
 from planners.scenario import Scenario, load_scenario
 
-DEMO_SCENARIO = "paper_mobile_manipulator"
+DEMO_SCENARIO = "mobile_manipulator"
 DEMO_DIR = "mm-fac-demo"
 
 
@@ -23,7 +23,7 @@ def run_demo(out_dir: str | pathlib.Path = DEMO_DIR, quiet: bool = False,
              scenario: Scenario | None = None) -> tuple[Comparison, float]:
     """Run the demo into ``out_dir``; returns the comparison and the wall time [s].
 
-    ``scenario`` defaults to the shipped ``paper_mobile_manipulator``.
+    ``scenario`` defaults to the shipped ``mobile_manipulator`` (the lateral model).
     """
     began = time.perf_counter()
     scenario = scenario or load_scenario(DEMO_SCENARIO)
