@@ -167,6 +167,7 @@ class SearchStats:
     left_map: int = 0
     no_posture: int = 0
     at_max_steps: int = 0
+    without_control: int = 0
 
     def as_dict(self) -> dict[str, int]:
         """JSON-ready form."""
@@ -261,6 +262,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                                              varied=True, hold=config.hold_steps,
                                              n=config.children or config.candidates)
                 stats.expansions += 1
+                stats.without_control += expansion.controls.shape[0] == 0
                 stats.left_map += expansion.left_map
                 stats.no_posture += expansion.no_posture
                 stats.dropped_unstable += expansion.unstable_via
@@ -324,12 +326,17 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         elif stats.nodes == 1 and stats.left_map:
             status = "out_of_map"
             message = "every candidate of the start leaves the map"
+        elif stats.nodes == 1 and stats.without_control:
+            message = ("the start is stable (FAC > 0) but none of its stable controls keeps "
+                       "the limits (v_min <= v <= v_max, heading rate, joints) after a step: "
+                       "e.g. at rest facing up a slope it can only roll back, below v_min")
         else:
             message = (f"no stable path within the lattice's resolution: {stats.expansions} "
                        f"expansions, {stats.nodes} nodes, {stats.dropped_unstable} children "
                        f"with FAC 0 or below min_fac, {stats.no_posture} without a posture, "
                        f"{stats.left_map} off the map, "
-                       f"{stats.at_max_steps} at max_steps")
+                       f"{stats.at_max_steps} at max_steps, {stats.without_control} "
+                       f"without a stable control within the limits")
     if best_goal is not None:
         status = "reached"
     path = _path(nodes, closest if best_goal is None else best_goal)

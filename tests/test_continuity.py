@@ -1,0 +1,51 @@
+"""The default contact model is continuous: forces along fine lines, re-timing planned paths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import planners
+from mm_fac import timescaling
+from mm_fac.contact import ContactModel
+from mm_fac.model_survey import TERRAINS, line_states, max_force_step
+from mm_fac.robot import load_base
+from mm_fac.state import State
+
+ISSUE_SINUSOIDS = ("rough_1", "rough_2", "rough_3", "gentle")
+STEP_BOUND = 0.05
+"""Largest change of a wheel force between states 1 mm apart [N] (measured: 0.012 N at most,
+``python -m mm_fac.model_survey``; the paper model's rank switch jumps by hundreds)."""
+
+
+@pytest.mark.parametrize("name", ISSUE_SINUSOIDS)
+def test_default_forces_change_little_between_states_1_mm_apart(name):
+    assert ContactModel().name == "lateral"
+    line = line_states(spacing=1e-3, length=0.5)
+    assert max_force_step(TERRAINS[name], ContactModel(), line) < STEP_BOUND
+
+
+def test_the_paper_model_jumps_on_the_same_kind_of_line():
+    """The contrast: on the sweep's terrain the truncated inverse switches rank along a line."""
+    from mm_fac.terrain import Sinusoid
+
+    line = [State(-1.4, 5.0, np.radians(h)) for h in np.linspace(-22.0, -24.0, 41)]
+    terrain = Sinusoid(0.7, 0.5, 0.7, 0.5)
+    assert max_force_step(terrain, ContactModel("paper"), line) > 100.0
+    assert max_force_step(terrain, ContactModel("paper", inverse="smooth"), line) < 1.0
+    assert max_force_step(terrain, ContactModel(), line) < STEP_BOUND
+
+
+PAIRS = {"rough_1": ((-4.0, 0.0, 0.0), (4.0, 0.0)), "rough_2": ((-4.0, -3.0, 0.6), (4.0, 3.0)),
+         "rough_3": ((-4.0, -3.0, 0.6), (4.0, 3.0)), "gentle": ((-4.0, -3.0, 0.6), (4.0, 3.0))}
+
+
+@pytest.mark.parametrize("name", ISSUE_SINUSOIDS)
+def test_paths_planned_with_the_default_model_retime_with_casadi_and_toppra(name):
+    start, goal = PAIRS[name]
+    config = planners.PlannerConfig(first_solution=True, time_limit=60.0)
+    planned = planners.plan(load_base(), TERRAINS[name], State(*start), goal, config)
+    assert planned.status == "reached"
+    result = timescaling.retime(planned, start="rest", end="rest", check="toppra")
+    assert result.solution.duration == pytest.approx(result.toppra.duration, rel=0.01)
+    assert result.solution.duration < planned.duration
