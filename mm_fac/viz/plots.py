@@ -373,8 +373,9 @@ def plot_wheel_forces(
 ) -> Figure:
     """Permanent contact ``N_i > 0`` and no-slip ``|T_i| - rho N_i <= 0`` along a trajectory.
 
-    Figs. 10-11 (eq. 33). For the ``lateral`` contact model a third panel shows the friction
-    pyramid ``|T_i| + |L_i| - rho N_i <= 0``.
+    Figs. 10-11 (eq. 33). For the ``lateral`` and ``cwc`` contact models a third panel shows
+    the friction pyramid ``|T_i| + |L_i| - rho N_i <= 0`` (``cwc``: of the least-norm
+    distribution within the pyramids that the trajectory recorded).
 
     Parameters
     ----------
@@ -390,7 +391,7 @@ def plot_wheel_forces(
     Returns
     -------
     matplotlib.figure.Figure
-        Two (paper model) or three (lateral model) axes, one line per wheel labelled with its
+        Two (paper model) or three (lateral, cwc) axes, one line per wheel labelled with its
         name (``"front left"``, ...), a dashed zero line on each.
     """
     traj = check_trajectory(trajectory)
@@ -403,7 +404,7 @@ def plot_wheel_forces(
     panels = [(normal, "N_i [N]", "permanent contact: N_i > 0"),
               (np.abs(traction) - rho * normal, "|T_i| - rho N_i [N]",
                f"no slip: |T_i| - rho N_i <= 0 (rho = {rho:g})")]
-    if model == "lateral":
+    if model != "paper":
         panels.append((np.abs(traction) + np.abs(lateral) - rho * normal,
                        "|T_i| + |L_i| - rho N_i [N]", "friction pyramid: |T_i| + |L_i| <= rho N_i"))
     fig = new_figure(8.0, 2.8 * len(panels) + 0.4)
