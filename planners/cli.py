@@ -91,7 +91,8 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", type=_pair("--start", 3), help="X,Y,HEADING_DEG [m, m, deg]")
     parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
-                        help="contact model (default: the scenario's, paper)")
+                        help="contact model: lateral, paper, cwc (default: the scenario's; "
+                             "lateral without one)")
     parser.add_argument("--inverse", choices=INVERSES, default=None,
                         help="how A is inverted: truncated (the paper's) or smooth (a smooth "
                              "cut-off, continuous; default: the scenario's, truncated)")
