@@ -23,6 +23,7 @@ from mm_fac.cli_args import (
     finite_float,
     float_list,
     join_negative_values,
+    joint_list,
     print_json,
     run_command,
 )
@@ -110,6 +111,10 @@ def add_state_arguments(parser: argparse.ArgumentParser) -> None:
                         help="arm joint angles [deg], comma-separated (default: home)")
     parser.add_argument("--arm-rate", type=float_list("--arm-rate"), default=None,
                         help="arm joint rates [rad/s], comma-separated (default: 0)")
+    parser.add_argument("--free-joints", type=joint_list, default=None,
+                        help="arm joints whose accelerations are controls, names or 1-based "
+                             "numbers, comma-separated (default: all); the others are held "
+                             "at --arm-deg")
     parser.add_argument("--arm-mode", choices=("free", "locked"), default="free",
                         help="free: arm accelerations are controls; locked: the arm held at "
                              "--arm-deg (Robot.locked), zero rates, 2-D FAC")
@@ -151,6 +156,16 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         if any(r != 0 for r in rates):
             raise InputError(f"a locked arm has zero joint rates; got --arm-rate {rates}")
         robot, angles, rates = robot.locked(angles), [], []
+    elif robot.has_arm and getattr(args, "free_joints", None) is not None:
+        selected = robot.with_free_joints(args.free_joints, angles)
+        keep = [robot.arm_joint_names.index(n) for n in selected.arm_joint_names]
+        held = [i for i in range(n_arm) if i not in keep]
+        if any(rates[i] != 0 for i in held):
+            names = [robot.arm_joint_names[i] for i in held]
+            raise InputError(f"held joints have zero rates; got --arm-rate "
+                             f"{[rates[i] for i in held]} for {names}")
+        robot = selected
+        angles, rates = [angles[i] for i in keep], [rates[i] for i in keep]
     state = State(x, y, heading, args.v, args.heading_rate, arm_angles=angles, arm_rates=rates)
     try:
         contact = ContactModel(args.contact_model, args.rho, args.rcond, args.inverse)
@@ -255,7 +270,8 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     from mm_fac.robot import arm_joint_count
 
     arm = None if args.no_arm else args.arm
-    joints = 0 if args.arm_mode == "locked" else arm_joint_count(arm)
+    joints = (0 if args.arm_mode == "locked" else
+              len(args.free_joints) if args.free_joints is not None else arm_joint_count(arm))
     if joints is not None:  # before loading the robot and building the map
         check_fac_budget((args.grid,) * (2 + joints), args.method)
 

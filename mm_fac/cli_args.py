@@ -109,6 +109,15 @@ def finite_float(name: str) -> Callable[[str], float]:
     return parse
 
 
+def joint_list(text: str) -> list[str]:
+    """An argparse ``type`` for ``--free-joints``: comma-separated joint names or numbers."""
+    joints = [v.strip() for v in text.split(",") if v.strip()]
+    if not joints:
+        raise argparse.ArgumentTypeError("--free-joints needs joint names or 1-based numbers, "
+                                         f"got {text!r}")
+    return joints
+
+
 def float_list(name: str) -> Callable[[str], list[float]]:
     """An argparse ``type`` for comma-separated finite numbers; errors name ``name``."""
 

@@ -212,13 +212,23 @@ class AccelerationGrid:
         vdot: tuple[float, float] = VDOT_BOUNDS,
         heading_accel: tuple[float, float] = HEADING_ACCEL_BOUNDS,
         arm_accel: tuple[float, float] = ARM_ACCEL_BOUNDS,
+        joint_names: tuple[str, ...] | None = None,
     ) -> AccelerationGrid:
         """The mobile manipulator's grid: base axes then ``n_arm`` joint accelerations [rad/s^2].
 
-        Axis order ``(vdot, heading_accel, phi1_ddot, phi2_ddot, ...)``, ``points`` per axis.
+        Axis order ``(vdot, heading_accel, phi1_ddot, phi2_ddot, ...)``, ``points`` per axis;
+        with ``joint_names`` the arm axes are named ``<joint>_ddot``.
         """
         if isinstance(n_arm, bool) or not isinstance(n_arm, int) or n_arm < 0:
             raise InputError(f"AccelerationGrid.with_arm: n_arm must be an int >= 0, got {n_arm!r}")
+        if joint_names is not None:
+            if len(joint_names) != n_arm:
+                raise InputError(f"AccelerationGrid.with_arm: {len(joint_names)} joint names "
+                                 f"for {n_arm} arm axes")
+            return cls(lower=(vdot[0], heading_accel[0]) + (arm_accel[0],) * n_arm,
+                       upper=(vdot[1], heading_accel[1]) + (arm_accel[1],) * n_arm,
+                       points=(points,) * (2 + n_arm),
+                       names=("vdot", "heading_accel") + tuple(f"{n}_ddot" for n in joint_names))
         return cls(
             lower=(vdot[0], heading_accel[0]) + (arm_accel[0],) * n_arm,
             upper=(vdot[1], heading_accel[1]) + (arm_accel[1],) * n_arm,
@@ -500,6 +510,11 @@ def sample_feasible(
     seed : int
         Seed of the offset ``q``.
 
+    Beyond the exact counter's budget (:data:`COUNT_LIMITS`, e.g. a 6-joint arm's 100^8
+    grid) the points are drawn instead: grid points uniformly at random (seeded), kept when
+    feasible, until ``n`` distinct ones or :data:`REJECTION_DRAWS` draws (a feasible set
+    thinner than about ``n / REJECTION_DRAWS`` of the grid may return fewer).
+
     Returns
     -------
     numpy.ndarray, shape (k, d)
@@ -508,7 +523,8 @@ def sample_feasible(
     g_arr, h_arr = _check(G, h, grid)
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
         raise InputError(f"n must be an int >= 0, got {n!r}")
-    check_count_budget(grid.points, "fast")
+    if _work(grid.points, "fast") > COUNT_LIMITS["fast"]:
+        return _sample_by_rejection(g_arr, h_arr, grid, int(n), seed)
     d = grid.ndim
     if g_arr.shape[0] == 0:
         g_arr = np.zeros((1, d))
@@ -531,3 +547,29 @@ def sample_feasible(
         out[:, j] = grid.axes[j][lead[j]]
     out[:, d - 1] = grid.axes[d - 1][last]
     return out
+
+
+REJECTION_DRAWS = 1_000_000
+"""Most grid points :func:`sample_feasible` draws beyond the exact budget."""
+
+
+def _sample_by_rejection(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid, n: int,  # noqa: N803
+                         seed: int) -> np.ndarray:
+    """Up to ``n`` distinct feasible grid points drawn uniformly (C order of their indices)."""
+    rng = np.random.default_rng(seed)
+    points = np.array(grid.points)
+    found: np.ndarray = np.zeros((0, grid.ndim), dtype=np.int64)
+    drawn = 0
+    batch = 20_000
+    while found.shape[0] < n and drawn < REJECTION_DRAWS:
+        index = rng.integers(0, points, size=(batch, grid.ndim))
+        drawn += batch
+        values = [grid.axes[j][index[:, j]] for j in range(grid.ndim)]
+        ok = np.ones(batch, dtype=bool)
+        for k in range(G.shape[0]):
+            ok &= _row_sums(G, k, values) <= h[k]
+        found = np.unique(np.concatenate([found, index[ok]]), axis=0)
+    if found.shape[0] > n:  # evenly spaced in C order, like the exact path
+        found = found[(np.arange(n) * found.shape[0]) // n]
+    return np.column_stack([grid.axes[j][found[:, j]] for j in range(grid.ndim)]) \
+        if found.shape[0] else np.zeros((0, grid.ndim))

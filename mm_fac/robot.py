@@ -22,6 +22,7 @@ import importlib.resources
 import pathlib
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Final
 
@@ -85,44 +86,54 @@ class RobotSpec:
         Absolute base URDF path, ``None`` for the shipped ``paper_base.urdf``.
     held : tuple of float or None
         Arm joint angles [rad] the arm is locked at (:meth:`Robot.locked`), ``None`` if free.
+        With ``free_joints``, the angles of every arm joint, the held ones at theirs.
     mount_frame : str or None
         Base frame the arm is mounted at (``None``: a base loaded without one).
+    free_joints : tuple of str or None
+        The arm joints whose accelerations are controls (:meth:`Robot.with_free_joints`);
+        ``None``: all of them (or none, when ``held`` locks the arm).
     """
 
     arm: str | None = None
     base: str | None = None
     held: tuple[float, ...] | None = None
     mount_frame: str | None = "arm_mount"
+    free_joints: tuple[str, ...] | None = None
 
     @property
     def arm_mode(self) -> str:
         """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
         if self.arm is None:
             return "none"
-        return "free" if self.held is None else "locked"
+        return "free" if self.held is None or self.free_joints else "locked"
 
     def load(self) -> Robot:
         """Build the robot this spec describes."""
         if self.arm is None:
             return load_base(self.base, mount_frame=self.mount_frame)
         robot = load_robot(self.arm, self.base, mount_frame=self.mount_frame or "arm_mount")
+        if self.free_joints is not None:
+            return robot.with_free_joints(self.free_joints, self.held)
         return robot if self.held is None else robot.locked(self.held)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {"arm": self.arm, "base": self.base,
                 "held": None if self.held is None else list(self.held),
-                "mount_frame": self.mount_frame}
+                "mount_frame": self.mount_frame,
+                "free_joints": None if self.free_joints is None else list(self.free_joints)}
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> RobotSpec:
         """Inverse of :meth:`as_dict`."""
         arm, base, held = data.get("arm"), data.get("base"), data.get("held")
         mount = data.get("mount_frame", "arm_mount")
+        free = data.get("free_joints")
         return cls(None if arm in (None, "none") else str(arm),
                    None if base is None else str(base),
                    None if held is None else tuple(float(a) for a in held),  # type: ignore[union-attr]
-                   None if mount is None else str(mount))
+                   None if mount is None else str(mount),
+                   None if free is None else tuple(str(n) for n in free))  # type: ignore[union-attr]
 
 
 def _absolute(path: str | pathlib.Path | None) -> str | None:
@@ -174,7 +185,11 @@ class Robot:
     spec : RobotSpec
         How to rebuild this robot (:meth:`RobotSpec.load`), recorded in trajectories.
     free_robot : Robot or None
-        For a locked arm, the robot it was locked from (its arm free); else ``None``.
+        For a locked arm or a selection of free joints, the robot it was made from (its whole
+        arm free); else ``None``.
+    held_joints : tuple of (str, float)
+        Arm joints held at an angle [rad] while the others are free
+        (:meth:`with_free_joints`); empty otherwise.
     """
 
     name: str
@@ -195,6 +210,7 @@ class Robot:
     held_arm_angles: np.ndarray = dataclasses.field(default_factory=lambda: _readonly([]))
     spec: RobotSpec = dataclasses.field(default_factory=RobotSpec)
     free_robot: Robot | None = None
+    held_joints: tuple[tuple[str, float], ...] = ()
 
     @property
     def n_arm(self) -> int:
@@ -291,7 +307,88 @@ class Robot:
         """
         if self.free_robot is None:
             return self
+        if self.held_joints:  # the same selection, the held joints at home
+            return self.free_robot.with_free_joints(self.arm_joint_names,
+                                                    self.free_robot.arm_home)
         return self.free_robot.locked(self.free_robot.arm_home)
+
+    def arm_joint_index(self, joint: str | int) -> int:
+        """Index in :attr:`arm_joint_names` of a joint name, or of a 1-based joint number."""
+        if isinstance(joint, bool):
+            raise InputError(f"an arm joint is a name or a 1-based number, got {joint!r}")
+        if isinstance(joint, int | np.integer) or (isinstance(joint, str) and joint.isdigit()):
+            number = int(joint)
+            if not 1 <= number <= self.n_arm:
+                raise InputError(f"arm joint number {number} outside 1..{self.n_arm} of "
+                                 f"{self.name!r} (joints {list(self.arm_joint_names)})")
+            return number - 1
+        if joint not in self.arm_joint_names:
+            raise InputError(f"robot {self.name!r} has no arm joint {joint!r}; its joints: "
+                             f"{list(self.arm_joint_names)} (or numbers 1..{self.n_arm})")
+        return self.arm_joint_names.index(joint)
+
+    def with_free_joints(self, joints: Sequence[str | int],
+                         arm_angles: Sequence[float] | np.ndarray | None = None) -> Robot:
+        """The same robot with only ``joints`` free; the other arm joints held (a partial lock).
+
+        ``joints`` are names or 1-based numbers in :attr:`arm_joint_names` order (kept in that
+        order); ``arm_angles`` (n_arm,) [rad] gives every arm joint's angle, of which the held
+        joints' are used (default :attr:`arm_home`). Built with ``pinocchio.buildReducedModel``
+        like :meth:`locked`: the held joints become fixed (their mass and pose stay, they move
+        with the chassis), the free joints' accelerations are the controls 2.. Selecting every
+        joint gives the robot back; selecting none is :meth:`locked`.
+
+        Raises
+        ------
+        InputError
+            No free arm, an unknown or repeated joint, or held angles outside the limits.
+        """
+        if not self.has_arm or self.held_joints:
+            what = ("has joints held already: select from its free_robot"
+                    if self.held_joints else "has no free arm")
+            raise InputError(f"robot {self.name!r} {what}")
+        indices = [self.arm_joint_index(j) for j in joints]
+        if len(set(indices)) != len(indices):
+            raise InputError(f"free joints repeat a joint: {list(joints)}")
+        angles = self.arm_home if arm_angles is None else np.asarray(arm_angles, dtype=float)
+        q = self.configuration(angles)
+        if not indices:
+            return self.locked(q[self.arm_q_indices()])
+        free = sorted(indices)
+        if len(free) == self.n_arm:
+            return self
+        held = [i for i in range(self.n_arm) if i not in free]
+        held_angles = q[self.arm_q_indices()][held]
+        outside = [f"{self.arm_joint_names[i]} = {a:.6g} rad not in [{self.arm_lower[i]:.6g}, "
+                   f"{self.arm_upper[i]:.6g}]" for i, a in zip(held, held_angles, strict=True)
+                   if not self.arm_lower[i] - 1e-12 <= a <= self.arm_upper[i] + 1e-12]
+        if outside:
+            raise InputError("held angles outside the joint limits: " + "; ".join(outside))
+        held_names = [self.arm_joint_names[i] for i in held]
+        model, visual = pin.buildReducedModel(
+            self.model, self.visual_model, [self.model.getJointId(n) for n in held_names], q)
+        assert self.arm_model is not None
+        arm_q = pin.neutral(self.arm_model)
+        for name, angle in zip(held_names, held_angles, strict=True):
+            arm_q[self.arm_model.joints[self.arm_model.getJointId(name)].idx_q] = angle
+        arm_model = pin.buildReducedModel(
+            self.arm_model, [self.arm_model.getJointId(n) for n in held_names], arm_q)
+        degrees = ",".join(f"{n}={d:g}" for n, d in zip(
+            held_names, np.round(np.degrees(held_angles), 6), strict=True))
+        model.name = f"{self.name}[held {degrees} deg]"
+        arm_model.name = self.arm_model.name
+        pick = np.array(free)
+        return dataclasses.replace(
+            self, name=model.name, model=model, visual_model=visual,
+            arm_joint_names=tuple(self.arm_joint_names[i] for i in free),
+            arm_lower=_readonly(self.arm_lower[pick]), arm_upper=_readonly(self.arm_upper[pick]),
+            arm_velocity_limit=_readonly(self.arm_velocity_limit[pick]),
+            arm_home=_readonly(self.arm_home[pick]), arm_model=arm_model, free_robot=self,
+            held_joints=tuple((n, float(a)) for n, a in zip(held_names, held_angles,
+                                                             strict=True)),
+            spec=dataclasses.replace(
+                self.spec, held=tuple(float(a) for a in q[self.arm_q_indices()]),
+                free_joints=tuple(self.arm_joint_names[i] for i in free)))
 
     def locked(self, arm_angles: np.ndarray | tuple[float, ...]) -> Robot:
         """The same robot with its arm held rigidly at ``arm_angles`` [rad] (Fig. 14c).
@@ -324,11 +421,15 @@ class Robot:
         degrees = ",".join(f"{d:g}" for d in np.round(np.degrees(angles), 6))
         model.name = f"{self.name}[locked {degrees} deg]"
         empty = _readonly(np.zeros(0))
+        spec = dataclasses.replace(self.spec, held=tuple(float(a) for a in angles))
+        if self.held_joints and self.free_robot is not None:  # every arm joint held now
+            full = dict(self.held_joints) | dict(zip(self.arm_joint_names, angles, strict=True))
+            spec = dataclasses.replace(self.spec, free_joints=(), held=tuple(
+                float(full[n]) for n in self.free_robot.arm_joint_names))
         return dataclasses.replace(
             self, name=model.name, model=model, visual_model=visual, arm_joint_names=(),
             arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
-            held_arm_angles=_readonly(angles), free_robot=self,
-            spec=dataclasses.replace(self.spec, held=tuple(float(a) for a in angles)))
+            held_arm_angles=_readonly(angles), free_robot=self, spec=spec)
 
 
 @functools.lru_cache(maxsize=32)

@@ -230,10 +230,14 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     """The FAC grid of ``robot``: 2-D ``(vdot, heading_accel)``, plus one axis per free joint.
 
     Bounds (``mm_fac.conventions``): ``vdot`` in [-5, 5] m/s^2, ``heading_accel`` and each arm
-    joint in [-20, 20] rad/s^2, ``points`` values per axis.
+    joint in [-20, 20] rad/s^2, ``points`` values per axis. URDFs carry no acceleration limits,
+    so every arm's joints share these bounds; the paper arm's axes are named ``phi1_ddot``,
+    ``phi2_ddot``, other arms' ``<joint>_ddot`` (the free joints of
+    :meth:`~mm_fac.robot.Robot.with_free_joints`).
     """
     if robot.has_arm:
-        return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm)
+        names = None if robot.spec.arm == "paper" else robot.arm_joint_names
+        return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm, joint_names=names)
     return AccelerationGrid.base(points=points)
 
 
