@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 
 from mm_fac import cli as mm_fac_cli
 from mm_fac import fac
-from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, print_json
+from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, joint_list, print_json
 from mm_fac.contact import CONTACT_MODELS, INVERSES
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.robot import arm_joint_count
@@ -56,6 +56,8 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
             changes = {}
             if getattr(args, "robot_arm", None):
                 changes["arm"] = None if args.robot_arm == "none" else args.robot_arm
+                if changes["arm"] != scenario.arm:  # the scenario's angles are another arm's
+                    changes.update(arm_starts={}, locked_configurations={}, free_joints=None)
             if args.terrain:
                 changes["terrain_spec"] = args.terrain
             if args.start:
@@ -74,6 +76,10 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
         scenario = Scenario(name="command_line", description="", terrain_spec=args.terrain,
                             arm=getattr(args, "robot_arm", None) or "paper",
                             start=(x, y, math.radians(heading_deg)), goal=args.goal)
+    if getattr(args, "free_joints", None) is not None:
+        from dataclasses import replace as replaced
+
+        scenario = replaced(scenario, free_joints=tuple(args.free_joints))
     changes: dict[str, Any] = {}
     for key in ("contact_model", "inverse", "rho", "rcond", "max_steps", "seed", "dt",
                 "candidates",
@@ -90,6 +96,10 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--terrain", help="terrain spec (overrides the scenario's)")
     parser.add_argument("--start", type=_pair("--start", 3), help="X,Y,HEADING_DEG [m, m, deg]")
     parser.add_argument("--goal", type=_pair("--goal", 2), help="X,Y [m]")
+    parser.add_argument("--free-joints", type=joint_list, default=None,
+                        help="arm joints whose accelerations are controls, names or 1-based "
+                             "numbers, comma-separated (default: the scenario's, all); the "
+                             "others are held at the arm start's angles")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="contact model: lateral, paper, cwc (default: the scenario's; "
                              "lateral without one)")
@@ -150,8 +160,11 @@ def _legacy_metric(args: argparse.Namespace) -> None:
 
 
 def _free_arm_joints(scenario: Scenario) -> int | None:
-    """Joints of the scenario's free arm (0 without an arm), None if they cannot be read."""
-    return 0 if scenario.arm is None else arm_joint_count(scenario.arm)
+    """Free joints of the scenario's arm (0 without an arm), None if they cannot be read."""
+    if scenario.arm is None:
+        return 0
+    return len(scenario.free_joints) if scenario.free_joints is not None else \
+        arm_joint_count(scenario.arm)
 
 
 def _held_arm(joints: int | None) -> str:

@@ -54,7 +54,10 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
         return robot, scenario.start_state(robot), "base"
     robot = scenario.robot()
     if variant == "free":
-        return robot, scenario.start_state(robot, arm_start), "free arm"
+        selected = scenario.free_robot(arm_start)
+        label = ("free arm" if selected is robot else
+                 "free " + ",".join(selected.arm_joint_names))
+        return selected, scenario.start_state(selected, arm_start), label
     assert locked is not None
     if len(locked) != robot.n_arm:
         raise InputError(f"locked arm needs {robot.n_arm} angles, got {len(locked)}")

@@ -50,6 +50,10 @@ class Scenario:
         Planner settings.
     source : str
         File it was read from.
+    free_joints : tuple of str or None
+        The arm joints whose accelerations are controls (names or 1-based numbers); the others
+        are held at the arm start's angles (:meth:`Robot.with_free_joints`). ``None``: all.
+        Arm starts and locked configurations give every joint's angle.
     """
 
     name: str
@@ -62,6 +66,7 @@ class Scenario:
     locked_configurations: dict[str, tuple[float, ...]] = field(default_factory=dict)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     source: str = ""
+    free_joints: tuple[str, ...] | None = None
 
     def terrain(self) -> Terrain:
         """The scenario's terrain."""
@@ -71,16 +76,44 @@ class Scenario:
         """The scenario's robot."""
         return load_robot(self.arm)
 
+    def arm_angles(self, robot: Robot, arm_start: str | None = None) -> tuple[float, ...]:
+        """Every arm joint's start angle [rad]: ``arm_starts[arm_start]``.
+
+        Default: the first arm start, or home without any.
+        """
+        full = robot.free_robot if robot.held_joints and robot.free_robot else robot
+        if not (full.has_arm and self.arm_starts):
+            return tuple(full.arm_home)
+        key = arm_start or next(iter(self.arm_starts))
+        if key not in self.arm_starts:
+            raise InputError(f"scenario {self.name!r} has no arm start {key!r}; "
+                             f"choose from {sorted(self.arm_starts)}")
+        angles = self.arm_starts[key]
+        if len(angles) != full.n_arm:
+            raise InputError(f"scenario {self.name!r}: arm start {key!r} has {len(angles)} "
+                             f"angles, the arm {full.n_arm} joints {list(full.arm_joint_names)}")
+        return angles
+
     def start_state(self, robot: Robot, arm_start: str | None = None) -> State:
-        """Start state at rest; arm at ``arm_starts[arm_start]`` (default: the first, or home)."""
-        angles: tuple[float, ...] = tuple(robot.arm_home)
-        if robot.has_arm and self.arm_starts:
-            key = arm_start or next(iter(self.arm_starts))
-            if key not in self.arm_starts:
-                raise InputError(f"scenario {self.name!r} has no arm start {key!r}; "
-                                 f"choose from {sorted(self.arm_starts)}")
-            angles = self.arm_starts[key]
-        return State(*self.start, arm_angles=angles if robot.has_arm else ())
+        """Start state at rest; arm at ``arm_starts[arm_start]`` (default: the first, or home).
+
+        For a selection of free joints (``robot.held_joints``) the state holds the free
+        joints' angles only.
+        """
+        if not robot.has_arm:
+            return State(*self.start)
+        angles = self.arm_angles(robot, arm_start)
+        if robot.held_joints and robot.free_robot is not None:
+            names = robot.free_robot.arm_joint_names
+            angles = tuple(angles[names.index(n)] for n in robot.arm_joint_names)
+        return State(*self.start, arm_angles=angles)
+
+    def free_robot(self, arm_start: str | None = None) -> Robot:
+        """The scenario's robot with its free joints selected (held at the arm start's angles)."""
+        robot = self.robot()
+        if self.free_joints is None or not robot.has_arm:
+            return robot
+        return robot.with_free_joints(self.free_joints, self.arm_angles(robot, arm_start))
 
     def with_planner(self, **changes: Any) -> Scenario:
         """A copy with planner settings changed (``contact_model``, ``rho``, ``rcond`` too)."""
@@ -132,6 +165,11 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
         raise InputError(f"scenario file {path} needs terrain, start.x/y[/heading_deg] and "
                          f"goal.x/y: {error!r}") from None
     arm = data.get("arm", "none")
+    free_joints = data.get("free_joints")
+    if free_joints is not None and not (isinstance(free_joints, list) and all(
+            isinstance(j, str | int) and not isinstance(j, bool) for j in free_joints)):
+        raise InputError(f"scenario file {path}: free_joints must be a list of joint names or "
+                         f"1-based numbers, got {free_joints!r}")
     planner_table = dict(data.get("planner", {}))
     unknown = set(planner_table) - _PLANNER_KEYS - set(_CONTACT_KEYS)
     if unknown:
@@ -149,4 +187,5 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
         locked_configurations={k: _angles(f"locked.{k}", v)
                                for k, v in data.get("locked", {}).items()},
         planner=planner, source=str(path),
+        free_joints=None if free_joints is None else tuple(str(j) for j in free_joints),
     )
