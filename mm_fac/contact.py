@@ -5,13 +5,17 @@ mm_fac.conventions) and the traction directions ``t_i = mu_i x n_i / |mu_i x n_i
 ``mu_i`` the wheel axis, body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
 
 - ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
-- ``lateral`` model: ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12, ``L_i`` along
-  ``mu_i`` (the side force the paper's model cannot produce; see mm_fac.conventions).
+- ``lateral`` model (the default): ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12,
+  ``L_i`` along ``mu_i`` (the side force the paper's model cannot produce; see
+  mm_fac.conventions);
+- ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
+  pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.wrench_cone`).
 
-The forces are the truncated pseudo-inverse solution ``C = A^+ D`` (singular values below
-``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the control, so is
-``C(u) = c0 + K u``, and the stability constraints (eq. 31-33; the friction pyramid
-``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <= h``.
+The forces of ``paper`` and ``lateral`` are the truncated pseudo-inverse solution ``C = A^+ D``
+(singular values below ``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the
+control, so is ``C(u) = c0 + K u``, and the stability constraints (eq. 31-33; the friction
+pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <= h``. For
+``cwc`` the rows are the cone's facets on the wrench, ``F D(u) <= 0``: linear too.
 """
 
 from __future__ import annotations
@@ -25,9 +29,16 @@ import numpy as np
 
 from mm_fac._vec import cross_rows
 from mm_fac.constraints import Constraints
-from mm_fac.conventions import CONTACT_MODELS, DEFAULT_RCOND, DEFAULT_RHO, INVERSES
+from mm_fac.conventions import (
+    CONTACT_MODELS,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_RCOND,
+    DEFAULT_RHO,
+    INVERSES,
+)
 from mm_fac.dynamics import Wrench
 from mm_fac.errors import InputError
+from mm_fac.wrench_cone import cone_facets
 
 
 @dataclass(frozen=True)
@@ -37,10 +48,13 @@ class ContactModel:
     Attributes
     ----------
     name : str
-        ``"paper"``: eq. 28 as published, traction ``T_i`` and normal ``N_i`` forces (``A`` 6 x
-        8), stable when ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"lateral"``: adds a
-        side force ``L_i`` along each wheel axis (``A`` 6 x 12) and the friction pyramid
-        ``|T_i| + |L_i| <= rho N_i``.
+        ``"lateral"`` (default): traction ``T_i``, normal ``N_i`` and a side force ``L_i``
+        along each wheel axis (``A`` 6 x 12), the minimum-norm ``C = A^+ D``, stable when
+        ``N_i >= 0`` and ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on
+        smooth terrain. ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x
+        8), stable when ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable
+        when some ``C`` within the friction pyramids applies ``D`` (the contact wrench cone,
+        :mod:`mm_fac.wrench_cone`); its forces are the least-norm such ``C``.
     rho : float
         Friction coefficient (dimensionless, >= 0).
     rcond : float
@@ -58,7 +72,7 @@ class ContactModel:
         on the paper-type sinusoids it made FAC 0 where the truncated inverse has 2500.
     """
 
-    name: str = "paper"
+    name: str = DEFAULT_CONTACT_MODEL
     rho: float = DEFAULT_RHO
     rcond: float = DEFAULT_RCOND
     inverse: str = "truncated"
@@ -79,7 +93,7 @@ class ContactModel:
 
     @property
     def n_forces(self) -> int:
-        """Length of ``C``: 8 (paper) or 12 (lateral)."""
+        """Length of ``C``: 8 (paper) or 12 (lateral, cwc)."""
         return 8 if self.name == "paper" else 12
 
     def force_rows(self) -> np.ndarray:
@@ -102,7 +116,8 @@ class ContactModel:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContactModel:
-        """Inverse of :meth:`as_dict` (also reads the older ``contact_model`` key)."""
+        """Inverse of :meth:`as_dict` (also reads the older ``contact_model`` key; a file
+        without a name predates the default's change and means ``paper``)."""
         name = data.get("name", data.get("contact_model", "paper"))
         return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
                    float(data.get("rcond", DEFAULT_RCOND)),
@@ -177,7 +192,7 @@ def contact_matrix(frames: ContactFrames, model: str = "paper") -> np.ndarray:
     """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order."""
     _check_model(model)
     directions = [frames.tractions, frames.normals]
-    if model == "lateral":
+    if model != "paper":
         directions.append(frames.axles)
     forces = np.concatenate(directions)  # (n_C, 3) in C order
     levers = np.tile(frames.levers, (len(directions), 1))
@@ -199,8 +214,8 @@ def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, n
 def constraint_rows(model: str, rho: float) -> np.ndarray:
     """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 33), shape (12 or 20, n_C).
 
-    Per wheel: ``-N_i <= 0``, ``+-T_i - rho N_i <= 0`` (paper); for the lateral model the
-    friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` replaces the two traction rows.
+    Per wheel: ``-N_i <= 0``, ``+-T_i - rho N_i <= 0`` (paper); for the lateral and cwc
+    models the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` replaces the two traction rows.
     """
     _check_model(model)
     n_c = 8 if model == "paper" else 12
@@ -240,7 +255,12 @@ def constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: str
 
 @dataclass(frozen=True)
 class ContactForces:
-    """Wheel forces at one state, affine in the control: ``C(u) = offset + gain @ u``.
+    """Wheel forces at one state and the stability constraints ``G u <= h``.
+
+    For ``paper`` and ``lateral`` the forces are affine in the control:
+    ``C(u) = offset + gain @ u``. For ``cwc``, ``offset + gain @ u`` is the minimum-norm
+    distribution (the lateral model's) and :meth:`forces` the least-norm one within the friction
+    pyramids (:func:`cone_distribution`) where one exists.
 
     Attributes
     ----------
@@ -258,6 +278,8 @@ class ContactForces:
         ``c0`` (n_C,) [N] and ``K`` (n_C, n_u).
     constraints : Constraints
         Stability constraints ``G u <= h`` (eq. 33) with their row names.
+    facets : np.ndarray or None
+        ``cwc``: the cone's unit facet rows ``F`` (m, 6), ``G = F J``, ``h = -F D0``.
     """
 
     contact: ContactModel
@@ -268,6 +290,7 @@ class ContactForces:
     offset: np.ndarray
     gain: np.ndarray
     constraints: Constraints
+    facets: np.ndarray | None = None
 
     @property
     def G(self) -> np.ndarray:  # noqa: N802 - the name of the math
@@ -276,7 +299,7 @@ class ContactForces:
 
     @property
     def h(self) -> np.ndarray:
-        """Stability constraint bounds (m,) [N]."""
+        """Stability constraint bounds (m,) [N] (``cwc``: [N] or [N m], see ``facets``)."""
         return self.constraints.h
 
     @property
@@ -289,9 +312,21 @@ class ContactForces:
         """Friction coefficient."""
         return self.contact.rho
 
-    def forces(self, u: np.ndarray) -> np.ndarray:
-        """``C(u)`` in the model's order ``[T, N(, L)]`` [N]."""
+    def minimum_norm(self, u: np.ndarray) -> np.ndarray:
+        """``A^+ D(u)`` in the model's order ``[T, N(, L)]`` [N] (affine in ``u``)."""
         return self.offset + self.gain @ np.asarray(u, dtype=float)
+
+    def forces(self, u: np.ndarray) -> np.ndarray:
+        """``C(u)`` in the model's order ``[T, N(, L)]`` [N].
+
+        ``cwc``: the least-norm ``C`` within the friction pyramids with ``A C = D(u)`` when
+        ``u`` is stable, else the minimum-norm one (which then leaves a pyramid).
+        """
+        if self.facets is not None:
+            inside = cone_distribution(self.matrix, self.wrench(u), self.rho)
+            if inside is not None:
+                return inside
+        return self.minimum_norm(u)
 
     def traction(self, u: np.ndarray) -> np.ndarray:
         """``T_i`` (4,) [N], positive pushes the robot forward."""
@@ -303,7 +338,7 @@ class ContactForces:
 
     def lateral(self, u: np.ndarray) -> np.ndarray:
         """``L_i`` (4,) [N] along the wheel axes (zeros for the paper model)."""
-        return self.forces(u)[8:12] if self.model == "lateral" else np.zeros(4)
+        return self.forces(u)[8:12] if self.model != "paper" else np.zeros(4)
 
     def residual(self, u: np.ndarray) -> float:
         """``||A C(u) - D(u)||`` [N, N m mixed]: the part of ``D`` the contacts cannot apply."""
@@ -318,6 +353,61 @@ class ContactForces:
         return self.constraints.feasible(u)
 
 
+def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float,
+                      tolerance: float = 1e-6) -> np.ndarray | None:
+    """The least-norm ``C = [T, N, L]`` [N] with ``A C = D`` within the friction pyramids.
+
+    A QP (daqp through :func:`casadi.conic`): minimise ``|C|^2`` subject to ``A C = wrench``
+    and the pyramid rows of :func:`constraint_rows`. Returns None when no such ``C`` exists
+    (the QP fails, or its answer misses ``A C = D`` or a row by more than ``tolerance`` times
+    the wrench's size).
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    rows = constraint_rows("cwc", float(rho))
+    solver = _distribution_qp()
+    bounds = np.concatenate([wrench, np.zeros(rows.shape[0])])
+    lower = np.concatenate([wrench, np.full(rows.shape[0], -np.inf)])
+    try:
+        solution = solver(h=np.eye(12), g=np.zeros(12), a=np.vstack([matrix, rows]),
+                          lba=lower, uba=bounds)
+    except RuntimeError:
+        return None
+    if not solver.stats().get("success", False):
+        return None
+    forces = np.asarray(solution["x"], dtype=float).ravel()
+    size = tolerance * (1.0 + float(np.linalg.norm(wrench)))
+    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces) > size):
+        return None
+    return forces
+
+
+@lru_cache(maxsize=1)
+def _distribution_qp() -> Any:
+    import casadi
+
+    return casadi.conic("cwc_distribution", "daqp",
+                        {"h": casadi.Sparsity.dense(12, 12), "a": casadi.Sparsity.dense(26, 12)},
+                        {"error_on_fail": False})
+
+
+@lru_cache(maxsize=16)
+def _facet_names(count: int) -> tuple[str, ...]:
+    return tuple(f"wrench cone facet {k}" for k in range(count))
+
+
+def _constraints(contact: ContactModel, matrix: np.ndarray, wrench_offset: np.ndarray,
+                 wrench_gain: np.ndarray, offset: np.ndarray, gain: np.ndarray,
+                 wheel_names: Sequence[str]) -> tuple[Constraints, np.ndarray | None]:
+    """``G u <= h`` of one state: pyramid rows on ``C(u)``, or (cwc) facet rows on ``D(u)``."""
+    if contact.name == "cwc":
+        facets = cone_facets(matrix, contact.rho)
+        return (Constraints(facets @ wrench_gain, -(facets @ wrench_offset),
+                            _facet_names(facets.shape[0])), facets)
+    rows = contact.force_rows()
+    return Constraints(rows @ gain, -(rows @ offset), contact.row_names(wheel_names)), None
+
+
 def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
                   wheel_names: Sequence[str]) -> ContactForces:
     """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
@@ -325,17 +415,7 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
     ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name``; ``wheel_names`` name
     the constraint rows.
     """
-    if matrix.shape != (6, contact.n_forces):
-        raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
-                         f"got {matrix.shape}")
-    inverses, ranks, sigmas = pseudo_inverses(matrix[None], contact)
-    inverse, rank, sigma = inverses[0], int(ranks[0]), sigmas[0]
-    offset = inverse @ wrench.offset
-    gain = inverse @ wrench.gain
-    rows = contact.force_rows()
-    constraints = Constraints(rows @ gain, -(rows @ offset), contact.row_names(wheel_names))
-    return ContactForces(contact=contact, matrix=matrix, rank=rank, singular_values=sigma,
-                         wrench=wrench, offset=offset, gain=gain, constraints=constraints)
+    return solve_contacts(np.asarray(matrix)[None], [wrench], contact, wheel_names)[0]
 
 
 def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
@@ -352,7 +432,7 @@ def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.nd
     tractions = cross / np.linalg.norm(cross, axis=2, keepdims=True)
     levers = points - com[:, None, :]
     directions = [tractions, terrain_normals]
-    if model == "lateral":
+    if model != "paper":
         directions.append(np.broadcast_to(axle[:, None, :], terrain_normals.shape))
     forces = np.concatenate(directions, axis=1)  # (k, n_C, 3) in C order
     lever_rows = np.concatenate([levers] * len(directions), axis=1)
@@ -413,7 +493,7 @@ def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: Co
 
     ``matrices`` (k, 6, n_C) from :func:`contact_matrices`, one required wrench per state.
     """
-    if matrices.shape[1:] != (6, contact.n_forces):
+    if matrices.ndim != 3 or matrices.shape[1:] != (6, contact.n_forces):
         raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
                          f"got {matrices.shape[1:]}")
     inverse, ranks, sigma = pseudo_inverses(matrices, contact)
@@ -421,16 +501,15 @@ def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: Co
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
     gains = inverse @ wrench_gains
-    rows = contact.force_rows()
-    g_rows = rows @ gains  # (k, m, n_u)
-    h_rows = -np.einsum("rc,kc->kr", rows, offsets)
-    names = contact.row_names(wheel_names)
-    return [ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
-                          singular_values=sigma[i],
-                          wrench=wrenches[i],
-                          offset=offsets[i], gain=gains[i],
-                          constraints=Constraints(g_rows[i], h_rows[i], names))
-            for i in range(matrices.shape[0])]
+    out = []
+    for i in range(matrices.shape[0]):
+        constraints, facets = _constraints(contact, matrices[i], wrench_offsets[i],
+                                           wrench_gains[i], offsets[i], gains[i], wheel_names)
+        out.append(ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
+                                 singular_values=sigma[i], wrench=wrenches[i],
+                                 offset=offsets[i], gain=gains[i], constraints=constraints,
+                                 facets=facets))
+    return out
 
 
 _DEFAULT_MODEL = ContactModel()

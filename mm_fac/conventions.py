@@ -47,13 +47,18 @@ required wrench   ``D`` [N, N m]: the wrench, at the chassis centre of mass and 
                   the arm's reaction ``F0, M0``): ``A C = D``.
 stability         ``N_i > 0`` and ``|T_i| <= rho N_i`` for every wheel (eq. 31-33), friction
                   coefficient ``rho =`` :data:`DEFAULT_RHO` ``= 0.7`` by default.
-contact models    ``paper`` (default): the 6 x 8 ``A`` of eq. 28, normals at each contact
-                  (eq. 17), pseudo-inverse truncated at singular values below
+contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T, N, L]``, a
+                  lateral friction force ``L_i`` [N] along ``mu_i`` per wheel (6 x 12 ``A``),
+                  the minimum-norm distribution ``C = A^+ D``, friction pyramid
+                  ``|T_i| + |L_i| <= rho N_i``. ``paper``: the 6 x 8 ``A`` of eq. 28 as
+                  published, pseudo-inverse truncated at singular values below
                   ``rcond * sigma_max`` with ``rcond =`` :data:`DEFAULT_RCOND` ``= 1e-2``
-                  (configurable). ``lateral``: adds a lateral friction force ``L_i`` [N] along
-                  ``mu_i`` per wheel (6 x 12 ``A``), friction pyramid
-                  ``|T_i| + |L_i| <= rho N_i``. Both report the residual ``||A C - D||`` and
-                  the rank of ``A``. Why both: see the notes on the paper's model below.
+                  (configurable); ``inverse = "smooth"`` is its continuous variant.
+                  ``cwc``: stable when *some* distribution within the friction pyramids
+                  applies ``D`` (the contact wrench cone, :mod:`mm_fac.wrench_cone`): the
+                  largest feasible set any distribution model can have. All report the
+                  residual ``||A C - D||`` and the rank of ``A``. Why several: see the notes
+                  on the paper's model below.
 FAC grid          ``numpy.linspace(lo, hi, n)`` on each axis, inclusive,
                   ``n =`` :data:`GRID_POINTS` ``= 100`` by default. Bounds: ``vdot`` in
                   :data:`VDOT_BOUNDS` ``= [-5, 5]`` m/s^2, ``heading_accel`` in
@@ -124,10 +129,14 @@ Notes on the paper's model
   (``rcond = 1e-2``) of the ``paper`` model.
 - **The truncation is not continuous.** On the paper-type sinusoids ``sigma_min / sigma_max``
   sits near 0.010, so the truncation flips the rank along ordinary paths, FAC jumps to 0 and
-  back, and such paths cannot be re-timed. Prefer ``lateral`` for planning and re-timing;
-  ``paper`` stays for reproducing the paper.
+  back, and such paths cannot be re-timed. The smooth inverse (``inverse = "smooth"``) removes
+  the jump but not the near-singularity. The ``lateral`` model's ``A`` is well conditioned
+  (``sigma_min / sigma_max`` >= 0.35 on 1200 random states of four sinusoids with slopes up to
+  23 deg), far from any cut-off: its forces are continuous, hence the default for planning and
+  re-timing; ``paper`` stays for reproducing the paper's figures.
 - **Force distribution.** Four wheels on a rigid chassis admit infinitely many force
-  distributions for one wrench; the pseudo-inverse picks the minimum-norm one.
+  distributions for one wrench; the pseudo-inverse picks the minimum-norm one. ``cwc`` asks
+  only that one within the friction pyramids exists: an upper bound on every model's set.
 - **Thin feasible sets.** With the arm the feasible set can be a thin slab (the arm cancelling
   a centripetal load): a 20^4 grid can count 0 where the 100^4 grid counts 2.8e5. A coarse
   grid is no proxy for FAC.
@@ -144,6 +153,7 @@ import numpy as np
 __all__ = [
     "ARM_ACCEL_BOUNDS",
     "CONTACT_MODELS",
+    "DEFAULT_CONTACT_MODEL",
     "DEFAULT_RCOND",
     "DEFAULT_RHO",
     "GRAVITY",
@@ -167,8 +177,12 @@ DEFAULT_RHO: Final = 0.7
 DEFAULT_RCOND: Final = 1e-2
 """Default pseudo-inverse cut-off: singular values below ``rcond * sigma_max`` dropped [-]."""
 
-CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral")
-"""Contact models (``mm_fac.contact.ContactModel.name``): the paper's ``T, N``, or ``T, N, L``."""
+CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc")
+"""Contact models (``mm_fac.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``; or
+the contact wrench cone (some ``T, N, L`` within the friction pyramids)."""
+
+DEFAULT_CONTACT_MODEL: Final = "lateral"
+"""The contact model used where none is named: continuous on smooth terrain (module notes)."""
 
 INVERSES: Final[tuple[str, ...]] = ("truncated", "smooth")
 """How ``A`` is inverted (``ContactModel.inverse``): the paper's truncated pseudo-inverse, or
