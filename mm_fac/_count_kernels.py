@@ -377,6 +377,14 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
         filled with each column's last-axis interval when ``store`` is True (empty: ``hi < lo``).
     store : bool
         Whether to fill ``col_lo`` and ``col_hi``.
+
+    Row screening: at every level of the odometer (and once before it), a row whose reference
+    sum is certified ``<= h`` on the whole remaining box (the prefix plus the box maximum of
+    the remaining terms, at most ``h - delta``; ``delta`` bounds every rounding error of the
+    reference and of this bound) is dropped for that sub-box: it cannot change any decision.
+    A row certified ``> h`` on the whole sub-box (box minimum at least ``h + delta``) empties
+    it. The 2D slice of each leading tuple is then solved on its remaining rows only, copied
+    into compact arrays (in the same class order).
     """
     m = G.shape[0]
     d = G.shape[1]
@@ -401,11 +409,9 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
     ns = np.where(cls == 4)[0]
     zr = np.where(cls == 0)[0]
     buf = np.zeros(m)
-    buf2 = np.zeros(m)
     s = np.zeros(m)
     npos = pf.size
     nfast = npos + nf.size
-    nextra = zr.size + ps.size + ns.size
     total = 0
     if d == 1:
         lo, hi = _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf)
@@ -415,6 +421,27 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
         if hi >= lo:
             total += hi - lo + 1
         return total
+    # class boundaries of the sorted rows: pos fast, neg fast, zero, pos slow, neg slow
+    b_pos = npos
+    b_fast = nfast
+    b_zero = nfast + zr.size
+    b_ps = b_zero + ps.size
+
+    # box bounds of the remaining terms: rem_max[l, k] = max over axes l .. d-1 of
+    # sum_j G[k, j] u_j (computed; its rounding error is within delta / 4)
+    rem_max = np.zeros((d + 1, m))
+    rem_min = np.zeros((d + 1, m))
+    for k in range(m):
+        for j in range(d - 1, -1, -1):
+            p_lo = G[k, j] * axes[j, 0]
+            p_hi = G[k, j] * axes[j, npts[j] - 1]
+            rem_max[j, k] = rem_max[j + 1, k] + max(p_lo, p_hi)
+            rem_min[j, k] = rem_min[j + 1, k] + min(p_lo, p_hi)
+    h_sat = np.empty(m)  # prefix + rem_max <= h_sat: the row holds on the whole sub-box
+    h_dead = np.empty(m)  # prefix + rem_min >= h_dead: the row fails on the whole sub-box
+    for k in range(m):
+        h_sat[k] = h[k] - delta[k]
+        h_dead[k] = h[k] + delta[k]
 
     # Fourier-Motzkin data for eliminating u_e from the (u_a, u_e) slice
     ia = d - 2
@@ -425,7 +452,6 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
     step_a = (ua - la) / (na - 1)
     inv_step_a = 1.0 / step_a
     slack_a = 64.0 * _EPS * (abs(la) + 2.0 * xmax[ia] + (ua - la)) / step_a + 1e-9
-    ga = np.ascontiguousarray(G[:, ia])
     # slope of each fast row's crossing index per column step, and the activity guard
     slope = np.zeros(m)
     bmax = 0.0
@@ -451,23 +477,12 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             amag[k] = mag
     amag[m] = abs(ue)
     amag[m + 1] = abs(le)
-    n_up = 1
-    n_low = 1
-    n_zero = 0
-    for k in range(m):
-        if G[k, e] > 0.0:
-            n_up += 1
-        elif G[k, e] < 0.0:
-            n_low += 1
-        else:
-            n_zero += 1
-    nq = n_up * n_low + n_zero
-    qi = np.zeros(nq, dtype=np.int64)
-    qj = np.zeros(nq, dtype=np.int64)
-    qinv = np.zeros(nq)
-    qsg = np.zeros(nq, dtype=np.int64)  # 1: lower bound on u_a, -1: upper bound, 0: test, 2: skip
-    qerr = np.zeros(nq)
-    nn = 0
+    # pair (i, j): i an upper bound on u_e (row with G[i, e] > 0, or m: the box), j a lower
+    # bound (G[j, e] < 0, or m + 1: the box); qsg 1: lower bound on u_a, -1: upper bound,
+    # 0: test, 2: skip
+    qsg = np.full((m + 1, m + 2), 2, dtype=np.int64)
+    qinv = np.zeros((m + 1, m + 2))
+    qerr = np.zeros((m + 1, m + 2))
     for i in range(m + 1):
         if i < m and not G[i, e] > 0.0:
             continue
@@ -477,141 +492,257 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             if j == m:
                 continue
             dd = beta[i] - beta[j]
-            qi[nn] = i
-            qj[nn] = j
-            qerr[nn] = (
+            err = (
                 16.0 * _EPS * (amag[i] + amag[j])
                 + 8.0 * _EPS * (abs(beta[i]) + abs(beta[j])) * xmax[ia]
                 + _TINY
             )
+            qerr[i, j] = err
             if dd > 0.0:
-                qsg[nn] = 1
-                qinv[nn] = 1.0 / dd
+                qsg[i, j] = 1
+                qinv[i, j] = 1.0 / dd
             elif dd < 0.0:
-                qsg[nn] = -1
-                qinv[nn] = 1.0 / dd
+                qsg[i, j] = -1
+                qinv[i, j] = 1.0 / dd
             elif dd == 0.0:
-                qsg[nn] = 0
-            else:
-                qsg[nn] = 2
-            nn += 1
+                qsg[i, j] = 0
+            if not (math.isfinite(err) and math.isfinite(qinv[i, j])):
+                qsg[i, j] = 2
+    zsg = np.full(m, 2, dtype=np.int64)  # the zero-coefficient rows' bounds on u_a
+    zinv = np.zeros(m)
+    zerr = np.zeros(m)
     for k in range(m):
         if G[k, e] == 0.0:
             dd = -G[k, ia]
-            qi[nn] = k
-            qj[nn] = m + 2
-            qerr[nn] = 16.0 * _EPS * amag[k] + _TINY
+            err = 16.0 * _EPS * amag[k] + _TINY
+            zerr[k] = err
             if dd > 0.0:
-                qsg[nn] = 1
-                qinv[nn] = 1.0 / dd
+                zsg[k] = 1
+                zinv[k] = 1.0 / dd
             elif dd < 0.0:
-                qsg[nn] = -1
-                qinv[nn] = 1.0 / dd
+                zsg[k] = -1
+                zinv[k] = 1.0 / dd
             else:
-                qsg[nn] = 0
-            nn += 1
-    for q in range(nq):
-        if not (math.isfinite(qerr[q]) and math.isfinite(qinv[q])):
-            qsg[q] = 2
+                zsg[k] = 0
+            if not (math.isfinite(err) and math.isfinite(zinv[k])):
+                zsg[k] = 2
     alpha = np.zeros(nalpha)
     alpha[m] = ue
     alpha[m + 1] = le
 
-    # odometer over the leading axes 0 .. d - 3
+    # compact copies of one slice's remaining rows (same class order)
+    ar = np.arange(m)
+    corig = np.zeros(m, dtype=np.int64)
+    cga = np.zeros(m)
+    cg2 = np.zeros((m, 2))  # columns: G[k, ia], G[k, e]
+    ch = np.zeros(m)
+    cpl = np.zeros(m)
+    cinv = np.zeros(m)
+    cmarg = np.zeros(m)
+    cslope = np.zeros(m)
+    cs = np.zeros(m)
+    cbuf = np.zeros(m)
+    cbuf2 = np.zeros(m)
+    upl = np.zeros(m + 1, dtype=np.int64)
+    lowl = np.zeros(m + 1, dtype=np.int64)
+
+    # odometer over the leading axes 0 .. d - 3, depth first, screening rows at every level
     nlead = d - 2
-    lead_idx = np.zeros(max(nlead, 1), dtype=np.int64)
-    pref = np.zeros((nlead + 1, m))  # pref[l]: prefix over the first l axes
-    for lvl in range(nlead):
-        x = axes[lvl, 0]
-        for k in range(m):
-            if lvl == 0:
-                pref[1, k] = G[k, 0] * x
-            else:
-                pref[lvl + 1, k] = pref[lvl, k] + G[k, lvl] * x
     n_tuples = 1
     for lvl in range(nlead):
         n_tuples *= npts[lvl]
-    for tup in range(n_tuples):
-        if tup > 0:
-            lvl = nlead - 1
-            while lead_idx[lvl] + 1 == npts[lvl]:
-                lead_idx[lvl] = 0
-                lvl -= 1
+    tstride = np.ones(max(nlead, 1), dtype=np.int64)  # tuples per index step of each level
+    for lvl in range(nlead - 2, -1, -1):
+        tstride[lvl] = tstride[lvl + 1] * npts[lvl + 1]
+    lead_idx = np.zeros(max(nlead, 1), dtype=np.int64)
+    pref = np.zeros((nlead + 1, m))  # pref[l]: prefix over the first l axes
+    act = np.zeros((nlead + 1, m), dtype=np.int64)  # rows left after level l
+    nact = np.zeros(nlead + 1, dtype=np.int64)
+    if store:
+        for c in range(n_tuples * na):
+            col_lo[c] = 0
+            col_hi[c] = -1
+    n0 = 0
+    for k in range(m):
+        if rem_max[0, k] <= h_sat[k]:
+            continue
+        if rem_min[0, k] >= h_dead[k]:
+            return 0
+        act[0, n0] = k
+        n0 += 1
+    nact[0] = n0
+    lvl = 0
+    if nlead > 0:
+        lead_idx[0] = -1
+    while True:
+        if nlead > 0:
+            # advance the odometer to the next leaf whose sub-boxes are not certified empty
             lead_idx[lvl] += 1
-            for ll in range(lvl, nlead):
-                x = axes[ll, lead_idx[ll]]
-                for k in range(m):
-                    if ll == 0:
-                        pref[1, k] = G[k, 0] * x
-                    else:
-                        pref[ll + 1, k] = pref[ll, k] + G[k, ll] * x
+            if lead_idx[lvl] == npts[lvl]:
+                if lvl == 0:
+                    break
+                lvl -= 1
+                continue
+            x = axes[lvl, lead_idx[lvl]]
+            n1 = 0
+            dead = False
+            for q in range(nact[lvl]):
+                k = act[lvl, q]
+                if lvl == 0:
+                    p = G[k, 0] * x
+                else:
+                    p = pref[lvl, k] + G[k, lvl] * x
+                pref[lvl + 1, k] = p
+                if p + rem_max[lvl + 1, k] <= h_sat[k]:
+                    continue
+                if p + rem_min[lvl + 1, k] >= h_dead[k]:
+                    dead = True
+                    break
+                act[lvl + 1, n1] = k
+                n1 += 1
+            if dead:
+                continue
+            nact[lvl + 1] = n1
+            if lvl + 1 < nlead:
+                lvl += 1
+                lead_idx[lvl] = -1
+                continue
+            tup = 0
+            for ll in range(nlead):
+                tup += lead_idx[ll] * tstride[ll]
+        else:
+            tup = 0
         base_col = tup * na
-        pl = pref[nlead]
-        # range of u_a that can hold a feasible point (conservative)
-        for k in range(m):
-            r = hd[k] - pref[nlead, k]
+        # the slice's rows, compact
+        ma = nact[nlead]
+        cpos = 0
+        cfast = 0
+        czero = 0
+        cps = 0
+        nup = 0
+        nlow = 0
+        for q in range(ma):
+            k = act[nlead, q]
+            corig[q] = k
+            cga[q] = G[k, ia]
+            cg2[q, 0] = G[k, ia]
+            cg2[q, 1] = G[k, e]
+            ch[q] = h[k]
+            pk = pref[nlead, k]
+            cpl[q] = pk
+            cinv[q] = inv[k]
+            cmarg[q] = marg[k]
+            cslope[q] = slope[k]
+            if k < b_pos:
+                cpos += 1
+            if k < b_fast:
+                cfast += 1
+            if k < b_zero:
+                czero += 1
+            if k < b_ps:
+                cps += 1
+            r = hd[k] - pk
             alpha[k] = r * invb[k] if G[k, e] != 0.0 else r
+            if G[k, e] > 0.0:
+                upl[nup] = k
+                nup += 1
+            elif G[k, e] < 0.0:
+                lowl[nlow] = k
+                nlow += 1
+        upl[nup] = m
+        nup += 1
+        lowl[nlow] = m + 1
+        nlow += 1
+        # range of u_a that can hold a feasible point (conservative)
         lo2 = la
         hi2 = ua
         empty = False
-        for q in range(nq):
-            sg = qsg[q]
-            if sg == 2:
-                continue
-            num = alpha[qj[q]] - alpha[qi[q]] - qerr[q]
-            if sg == 1:
-                t = num * qinv[q]
-                t = t - 4.0 * _EPS * abs(t)
-                if t > lo2:
-                    lo2 = t
-            elif sg == -1:
-                t = num * qinv[q]
-                t = t + 4.0 * _EPS * abs(t)
-                if t < hi2:
-                    hi2 = t
-            elif num > 0.0:
-                empty = True
-            if empty or lo2 > hi2:
-                empty = True
+        for ii in range(nup):
+            i = upl[ii]
+            ai = alpha[i]
+            for jj in range(nlow):
+                j = lowl[jj]
+                sg = qsg[i, j]
+                if sg == 2:
+                    continue
+                num = alpha[j] - ai - qerr[i, j]
+                if sg == 1:
+                    t = num * qinv[i, j]
+                    t = t - 4.0 * _EPS * abs(t)
+                    if t > lo2:
+                        lo2 = t
+                elif sg == -1:
+                    t = num * qinv[i, j]
+                    t = t + 4.0 * _EPS * abs(t)
+                    if t < hi2:
+                        hi2 = t
+                elif num > 0.0:
+                    empty = True
+                if empty or lo2 > hi2:
+                    empty = True
+                    break
+            if empty:
                 break
+        if not empty:
+            for q in range(cfast, czero):
+                k = corig[q]
+                sg = zsg[k]
+                if sg == 2:
+                    continue
+                num = 0.0 - alpha[k] - zerr[k]
+                if sg == 1:
+                    t = num * zinv[k]
+                    t = t - 4.0 * _EPS * abs(t)
+                    if t > lo2:
+                        lo2 = t
+                elif sg == -1:
+                    t = num * zinv[k]
+                    t = t + 4.0 * _EPS * abs(t)
+                    if t < hi2:
+                        hi2 = t
+                elif num > 0.0:
+                    empty = True
+                if empty or lo2 > hi2:
+                    empty = True
+                    break
         if empty:
-            if store:
-                for ja in range(na):
-                    col_lo[base_col + ja] = 0
-                    col_hi[base_col + ja] = -1
+            if nlead == 0:
+                break
             continue
         jlo = int(math.ceil((lo2 - la) * inv_step_a - slack_a))
         jhi = int(math.floor((hi2 - la) * inv_step_a + slack_a))
         jlo = max(jlo, 0)
         jhi = min(jhi, na - 1)
-        if store:
-            for ja in range(na):
-                col_lo[base_col + ja] = 0
-                col_hi[base_col + ja] = -1
+        pf_c = ar[0:cpos]
+        nf_c = ar[cpos:cfast]
+        zr_c = ar[cfast:czero]
+        ps_c = ar[czero:cps]
+        ns_c = ar[cps:ma]
+        nextra = ma - cfast
         ja = jlo
         while ja <= jhi:
             # full evaluation of column ja: every row, both ends certified or found exactly
             x = xa[ja]
             if nlead == 0:
-                for k in range(m):
-                    s[k] = ga[k] * x
+                for q in range(ma):
+                    cs[q] = cga[q] * x
             else:
-                for k in range(m):
-                    s[k] = pl[k] + ga[k] * x
-            for k in range(nfast):
-                buf[k] = (h[k] - s[k]) * inv[k] - off
+                for q in range(ma):
+                    cs[q] = cpl[q] + cga[q] * x
+            for q in range(cfast):
+                cbuf[q] = (ch[q] - cs[q]) * cinv[q] - off
             kup = -1
             tup_v = ne - 1.0
-            for k in range(npos):
-                if buf[k] < tup_v:
-                    tup_v = buf[k]
-                    kup = k
+            for q in range(cpos):
+                if cbuf[q] < tup_v:
+                    tup_v = cbuf[q]
+                    kup = q
             klo = -1
             tlo_v = 0.0
-            for k in range(npos, nfast):
-                if buf[k] > tlo_v:
-                    tlo_v = buf[k]
-                    klo = k
+            for q in range(cpos, cfast):
+                if cbuf[q] > tlo_v:
+                    tlo_v = cbuf[q]
+                    klo = q
             ok = True
             if kup >= 0:
                 fl = math.floor(tup_v)
@@ -620,8 +751,8 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             else:
                 hi = ne - 1
             if hi >= 0:
-                for k in range(npos):
-                    if buf[k] - hi < mu:
+                for q in range(cpos):
+                    if cbuf[q] - hi < mu:
                         ok = False
             if klo >= 0:
                 fl = math.floor(tlo_v)
@@ -630,13 +761,15 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             else:
                 lo = 0
             if lo <= ne - 1:
-                for k in range(npos, nfast):
-                    if lo - buf[k] < mu:
+                for q in range(cpos, cfast):
+                    if lo - cbuf[q] < mu:
                         ok = False
             if not ok:
-                lo, hi = _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf2)
+                lo, hi = _interval(
+                    cs, cg2, ch, 1, xe, ne, pf_c, nf_c, ps_c, ns_c, zr_c, cinv, off, cmarg, cbuf2
+                )
             elif hi >= lo and nextra > 0:
-                lo, hi = _refine(s, G, h, e, xe, ps, ns, zr, lo, hi)
+                lo, hi = _refine(cs, cg2, ch, 1, xe, ps_c, ns_c, zr_c, lo, hi)
             if hi >= lo:
                 total += hi - lo + 1
                 if store:
@@ -646,23 +779,25 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             safe = jhi - ja
             if not ok:
                 safe = 0
-            bup = slope[kup] if kup >= 0 else 0.0
-            blo = slope[klo] if klo >= 0 else 0.0
+            bup = cslope[kup] if kup >= 0 else 0.0
+            blo = cslope[klo] if klo >= 0 else 0.0
             if kup >= 0:  # the box (t = ne - 1, slope 0) must stay above the active row
                 safe = _safe_steps(ne - 1.0 - tup_v, 0.0 - bup, guard, safe)
-            for k in range(npos):
-                if k != kup:
-                    safe = _safe_steps(buf[k] - tup_v, slope[k] - bup, guard, safe)
+            for q in range(cpos):
+                if q != kup:
+                    safe = _safe_steps(cbuf[q] - tup_v, cslope[q] - bup, guard, safe)
             if klo >= 0:
                 safe = _safe_steps(tlo_v, blo, guard, safe)
-            for k in range(npos, nfast):
-                if k != klo:
-                    safe = _safe_steps(tlo_v - buf[k], blo - slope[k], guard, safe)
+            for q in range(cpos, cfast):
+                if q != klo:
+                    safe = _safe_steps(tlo_v - cbuf[q], blo - cslope[q], guard, safe)
             ja += 1
             stop = ja + safe
             if nlead > 0 and nextra == 0 and not store and stop - ja >= _BLOCK_MIN:
                 # the same columns in one branch-free pass; kept if no end needs the slow path
-                run, certified = _cheap_run(xa, ja, stop, pl, ga, h, inv, kup, klo, off, mu, ne)
+                run, certified = _cheap_run(
+                    xa, ja, stop, cpl, cga, ch, cinv, kup, klo, off, mu, ne
+                )
                 if certified:
                     total += run
                     ja = stop
@@ -670,8 +805,8 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             while ja < stop:
                 x = xa[ja]
                 if kup >= 0:
-                    sv = pl[kup] + ga[kup] * x if nlead > 0 else ga[kup] * x
-                    t = (h[kup] - sv) * inv[kup] - off
+                    sv = cpl[kup] + cga[kup] * x if nlead > 0 else cga[kup] * x
+                    t = (ch[kup] - sv) * cinv[kup] - off
                     fl = math.floor(t)
                     if t - fl < mu or (fl + 1.0) - t < mu:
                         break
@@ -679,8 +814,8 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                 else:
                     hi = ne - 1
                 if klo >= 0:
-                    sv = pl[klo] + ga[klo] * x if nlead > 0 else ga[klo] * x
-                    t = (h[klo] - sv) * inv[klo] - off
+                    sv = cpl[klo] + cga[klo] * x if nlead > 0 else cga[klo] * x
+                    t = (ch[klo] - sv) * cinv[klo] - off
                     fl = math.floor(t)
                     if t - fl < mu or (fl + 1.0) - t < mu:
                         break
@@ -689,16 +824,18 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                     lo = 0
                 if hi >= lo and nextra > 0:
                     if nlead == 0:
-                        for k in range(m):
-                            s[k] = ga[k] * x
+                        for q in range(ma):
+                            cs[q] = cga[q] * x
                     else:
-                        for k in range(m):
-                            s[k] = pl[k] + ga[k] * x
-                    lo, hi = _refine(s, G, h, e, xe, ps, ns, zr, lo, hi)
+                        for q in range(ma):
+                            cs[q] = cpl[q] + cga[q] * x
+                    lo, hi = _refine(cs, cg2, ch, 1, xe, ps_c, ns_c, zr_c, lo, hi)
                 if hi >= lo:
                     total += hi - lo + 1
                     if store:
                         col_lo[base_col + ja] = lo
                         col_hi[base_col + ja] = hi
                 ja += 1
+        if nlead == 0:
+            break
     return total
