@@ -116,8 +116,11 @@ class ContactModel:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContactModel:
-        """Inverse of :meth:`as_dict` (also reads the older ``contact_model`` key; a file
-        without a name predates the default's change and means ``paper``)."""
+        """Inverse of :meth:`as_dict`.
+
+        Also reads the older ``contact_model`` key; a file without a name predates the
+        default's change and means ``paper``.
+        """
         name = data.get("name", data.get("contact_model", "paper"))
         return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
                    float(data.get("rcond", DEFAULT_RCOND)),

@@ -98,6 +98,94 @@ def test_fast_equals_brute_3d(problem):
     assert count_fast(G, h, grid) == count_brute(G, h, grid)
 
 
+def _corner_value(g, corner):
+    """The reference sum ``((g0 * c0 + g1 * c1) + ...)`` at one point, left to right."""
+    s = g[0] * corner[0]
+    for j in range(1, len(g)):
+        s = s + g[j] * corner[j]
+    return s
+
+
+@st.composite
+def many_rows(draw, d: int, n_range: tuple[int, int]):
+    """30-90 rows, most redundant on the grid's box: far inside it, tangent to it at a corner
+    (``h`` the reference sum there, or one ulp either side), or cutting it; some families on
+    integer grids with integer rows (exact ties)."""
+    n = draw(st.integers(*n_range))
+    seed = draw(st.integers(0, 2**31 - 1))
+    integer = draw(st.booleans())
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(30, 91))
+    if integer:
+        grid = _grid(d, 11 if d == 4 else 21 if d == 3 else 101, -5.0, 5.0)
+        G = rng.integers(-3, 4, size=(m, d)).astype(float)  # noqa: N806
+    else:
+        grid = _grid(d, n)
+        G = rng.normal(size=(m, d)) * rng.choice([1e-3, 1.0, 30.0], size=(m, 1))  # noqa: N806
+    lo = np.array([ax[0] for ax in grid.axes])
+    hi = np.array([ax[-1] for ax in grid.axes])
+    h = np.empty(m)
+    n_cut = int(rng.integers(0, 9))
+    lone = int(rng.integers(n_cut, 8 * m))  # the row (if any) holding at one corner only
+    for k in range(m):
+        top = np.where(G[k] > 0, hi, lo)  # the box corner maximising row k
+        bottom = np.where(G[k] > 0, lo, hi)
+        s_top, s_bottom = _corner_value(G[k], top), _corner_value(G[k], bottom)
+        if k < n_cut:  # cuts the box
+            h[k] = s_bottom + (s_top - s_bottom) * rng.uniform(0.45, 0.95)
+            if integer:
+                h[k] = np.round(h[k])
+        elif k == lone:  # holds at the opposite corner only
+            h[k] = s_bottom
+        else:
+            kind = rng.integers(0, 4)
+            if kind == 0:  # tangent at the corner (equality there)
+                h[k] = s_top
+            elif kind == 1:  # fails at that corner only (one ulp below)
+                h[k] = np.nextafter(s_top, -np.inf)
+            elif kind == 2:
+                h[k] = np.nextafter(s_top, np.inf)
+            else:  # well inside
+                h[k] = s_top + abs(s_top - s_bottom) * rng.uniform(0.0, 0.5)
+    perm = rng.permutation(m)
+    return G[perm], h[perm], grid
+
+
+@SETTINGS
+@given(many_rows(4, (8, 16)))
+def test_fast_equals_brute_many_rows_4d(problem):
+    G, h, grid = problem  # noqa: N806
+    assert count_fast(G, h, grid) == count_brute(G, h, grid)
+
+
+@SETTINGS
+@given(many_rows(3, (10, 30)))
+def test_fast_equals_brute_many_rows_3d(problem):
+    G, h, grid = problem  # noqa: N806
+    assert count_fast(G, h, grid) == count_brute(G, h, grid)
+
+
+@SETTINGS
+@given(many_rows(2, (60, 100)))
+def test_fast_equals_brute_many_rows_2d(problem):
+    G, h, grid = problem  # noqa: N806
+    assert count_fast(G, h, grid) == count_brute(G, h, grid)
+
+
+def test_rows_tangent_to_the_box_at_a_corner():
+    # integer rows on the integer grid: each row's reference sum equals h at exactly one
+    # corner of the box (tangent: holds everywhere) or exceeds it there by 1 (fails there only)
+    grid = _grid(4, 11)
+    G = np.array([[1.0, 2.0, -1.0, 3.0], [-2.0, 1.0, 1.0, -1.0], [0.0, 0.0, 1.0, 1.0]])  # noqa: N806
+    top = np.abs(G).sum(axis=1) * 5.0
+    assert count_fast(G, top, grid) == 11**4 == count_brute(G, top, grid)
+    assert count_fast(G, top - 1.0, grid) == count_brute(G, top - 1.0, grid)
+    assert count_fast(G[:2], top[:2] - 1.0, grid) == 11**4 - 2
+    bottom = -top  # holds at the opposite corner only
+    assert count_fast(G[:1], bottom[:1], grid) == 1 == count_brute(G[:1], bottom[:1], grid)
+    assert count_fast(G[:1], bottom[:1] - 0.5, grid) == 0
+
+
 def test_brute_matches_independent_mask():
     rng = np.random.default_rng(3)
     grid = _grid(4, 9)

@@ -39,6 +39,37 @@ def test_fast_equals_brute_4d(arm_robot, waves, state, phi, rate):
     assert fac.count(smap.G, smap.h, SMALL_4D) == fac.count_brute(smap.G, smap.h, SMALL_4D)
 
 
+CWC_4D = AccelerationGrid.with_arm(points=30)
+
+
+@settings(max_examples=10, deadline=None)
+@given(state=base_states)
+def test_fast_equals_brute_2d_cwc(base_robot, waves, state):
+    smap = stability_map(base_robot, waves, state, contact_model="cwc")
+    grid = AccelerationGrid.base()
+    assert smap.G.shape[0] >= 26
+    assert fac.count(smap.G, smap.h, grid) == fac.count_brute(smap.G, smap.h, grid)
+
+
+@settings(max_examples=8, deadline=None)
+@given(state=base_states, phi=arm_angles, rate=arm_rates)
+def test_fast_equals_brute_4d_cwc(arm_robot, waves, state, phi, rate):
+    state = state.replace(arm_angles=np.array(phi), arm_rates=np.array(rate))
+    smap = stability_map(arm_robot, waves, state, contact_model="cwc")
+    assert fac.count(smap.G, smap.h, CWC_4D) == fac.count_brute(smap.G, smap.h, CWC_4D)
+
+
+def test_fast_equals_brute_4d_cwc_bench_states(arm_robot, waves):
+    """The benchmark's first states (76-84 rows) at 30 points per axis, and flat ground."""
+    from mm_fac.bench import _states
+
+    maps = [stability_map(arm_robot, waves, s, contact_model="cwc") for s in _states(4, 0)]
+    maps.append(stability_map(arm_robot, Plane(0.0, 0.0, 0.0), _states(1, 0)[0], "cwc"))
+    for smap in maps:
+        assert fac.count(smap.G, smap.h, CWC_4D) == fac.count_brute(smap.G, smap.h, CWC_4D)
+    assert max(m.G.shape[0] for m in maps) >= 76
+
+
 @settings(max_examples=15, deadline=None)
 @given(state=base_states, rhos=st.lists(st.floats(0.05, 1.5), min_size=2, max_size=2))
 def test_fac_monotone_in_rho(base_robot, waves, state, rhos):
