@@ -4,9 +4,11 @@ Times, in one process and on the same fixed set of states of the paper's robot o
 paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
 and constraints), the 2D 100^2 count (base), the 4D 100^4 count (base + 2-DOF arm), and the
 brute-force 4D count on the first ``K`` states (``--brute 0``: none; its time and ratio are
-then ``null`` in the JSON). Prints medians and ratios; the counts of the fast and brute-force
-methods must be identical (the 2D counts are checked against brute force on every state, a
-cheap 100^2 grid; the 4D ones on the ``K`` states). Not a test: timings vary by machine.
+then ``null`` in the JSON). Also the 4D count of the same states with the ``cwc`` contact
+model (contact wrench cone, 26-84 rows; ``fac4d_cwc_count_ms``). Prints medians and ratios; the
+counts of the fast and brute-force methods must be identical (the 2D counts are checked
+against brute force on every state, a cheap 100^2 grid; the 4D ones, default and ``cwc``
+model, on the ``K`` states). Not a test: timings vary by machine.
 
 A planner node (``--nodes P`` parents): from a parent state, 24 candidate controls sampled
 from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 s
@@ -116,6 +118,7 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
     fac.count(warm.G[:, :2], warm.h, grid2)
 
     map_times, count2_times, count4_times, brute_times = [], [], [], []
+    cwc_times = []
     identical = True
     counts4 = []
     for k, (state, base_state) in enumerate(zip(states, base_states, strict=True)):
@@ -128,10 +131,14 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
         t4, c4 = _time(lambda m=smap: fac.count(m.G, m.h, grid4))
         count4_times.append(t4)
         counts4.append(c4)
+        cmap = stability_map(arm, terrain, state, "cwc")
+        tc, cc = _time(lambda m=cmap: fac.count(m.G, m.h, grid4))
+        cwc_times.append(tc)
         if k < n_brute:
             tb, cb = _time(lambda m=smap: fac.count_brute(m.G, m.h, grid4), repeat=1)
             brute_times.append(tb)
             identical &= cb == c4
+            identical &= fac.count_brute(cmap.G, cmap.h, grid4) == cc
     def median_ms(values: list[float]) -> float:
         return 1e3 * statistics.median(values)
 
@@ -139,6 +146,7 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
                                                             count4_times))
     brute_ms = median_ms(brute_times) if brute_times else None
     return {"map_ms": map_ms, "fac2d_count_ms": count2_ms, "fac4d_count_ms": count4_ms,
+            "fac4d_cwc_count_ms": median_ms(cwc_times),
             "fac4d_brute_ms": brute_ms, "counts_identical": bool(identical),
             "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
             "ratio_brute_over_fast_4d": None if brute_ms is None else brute_ms / count4_ms,
@@ -173,6 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  affine map (posture .. G, h), base + arm : {result['map_ms']:9.3f} ms")
     print(f"  FAC 2D 100^2 count (base)                : {result['fac2d_count_ms']:9.3f} ms")
     print(f"  FAC 4D 100^4 count (base + arm)          : {result['fac4d_count_ms']:9.3f} ms")
+    print(f"  FAC 4D 100^4 count, cwc model            : {result['fac4d_cwc_count_ms']:9.3f} ms")
     if result["brute_states"]:
         print(f"  FAC 4D 100^4 brute force ({result['brute_states']} states)      : "
               f"{result['fac4d_brute_ms']:9.1f} ms")

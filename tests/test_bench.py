@@ -10,7 +10,8 @@ from mm_fac import bench, evolution
 from mm_fac.errors import InputError
 from mm_fac.stability import stability_map
 
-KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_brute_ms", "counts_identical",
+KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac4d_brute_ms",
+        "counts_identical",
         "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
         "base_node_ms", "arm_node_ms", "node_parents", "node_children"}
 
@@ -34,6 +35,7 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert result["base_node_ms"] > 0 and result["arm_node_ms"] > 0
     assert result["fac4d_brute_ms"] is None and result["ratio_brute_over_fast_4d"] is None
     assert result["counts_identical"] is True and result["fac4d_count_ms"] > 0
+    assert result["fac4d_cwc_count_ms"] > 0
     assert set(sizes) == {2}  # the 2D check only
     assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1"]) == 0
     text = capsys.readouterr().out
