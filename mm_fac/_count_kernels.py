@@ -281,6 +281,52 @@ def _cheap_run(xa, start, stop, pl, ga, h, inv, kup, klo, off, mu, ne):  # noqa:
 
 
 @_cached_njit()
+def _extra_band(pl, ga, xa, jlo, jhi, rmax, rmin, hs, hdd, nlead):  # noqa: C901
+    """Columns ``[jlo, jhi]`` where one zero or slow row can matter, by its last-axis box.
+
+    A column's reference prefix ``v = pl + ga * x`` (``ga * x`` without leading axes) is
+    monotone in the column (rounding is monotone); the row holds on the whole column if
+    ``v + rmax <= hs`` and fails on all of it if ``v + rmin >= hdd`` (``rmax``/``rmin`` the
+    extremes of its last-axis term, ``hs = h - delta``, ``hdd = h + delta``), so those columns
+    are a prefix and a suffix (or the reverse). Returns ``(jlo', jhi', b_lo, b_hi)``: columns
+    outside ``[jlo', jhi']`` hold no feasible point, and the row holds on every column of
+    ``[jlo', jhi']`` outside ``[b_lo, b_hi]`` (``b_hi < b_lo``: on all of them).
+    """
+    if ga == 0.0:
+        v = pl + ga * xa[jlo] if nlead > 0 else ga * xa[jlo]
+        if v + rmin >= hdd:
+            return 0, -1, 0, -1
+        if v + rmax <= hs:
+            return jlo, jhi, 0, -1
+        return jlo, jhi, jlo, jhi
+    up = ga > 0.0
+    # prefix part (up: the row holds, down: it fails), its last column a, by bisection
+    lo_, hi_ = jlo - 1, jhi + 1  # pred(lo_) true (virtual), pred(hi_) false (virtual)
+    while hi_ - lo_ > 1:
+        mid = (lo_ + hi_) // 2
+        v = pl + ga * xa[mid] if nlead > 0 else ga * xa[mid]
+        pred = (v + rmax <= hs) if up else (v + rmin >= hdd)
+        if pred:
+            lo_ = mid
+        else:
+            hi_ = mid
+    a = lo_
+    lo_, hi_ = a, jhi + 1  # suffix part (up: fails, down: holds), its first column b
+    while hi_ - lo_ > 1:
+        mid = (lo_ + hi_) // 2
+        v = pl + ga * xa[mid] if nlead > 0 else ga * xa[mid]
+        pred = (v + rmin >= hdd) if up else (v + rmax <= hs)
+        if pred:
+            hi_ = mid
+        else:
+            lo_ = mid
+    b = hi_
+    if up:
+        return jlo, b - 1, a + 1, b - 1
+    return a + 1, jhi, a + 1, b - 1
+
+
+@_cached_njit()
 def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
     """Exact number of grid points with every row's reference expression ``<= h``.
 
@@ -544,6 +590,9 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
     cbuf = np.zeros(m)
     cbuf2 = np.zeros(m)
     upl = np.zeros(m + 1, dtype=np.int64)
+    needx = np.zeros(na, dtype=np.bool_)  # the column needs the zero and slow rows
+    nextneed = np.zeros(na, dtype=np.int64)  # first column >= j that needs them
+    bands = np.zeros((m, 2), dtype=np.int64)
     lowl = np.zeros(m + 1, dtype=np.int64)
 
     # odometer over the leading axes 0 .. d - 3, depth first, screening rows at every level
@@ -719,6 +768,42 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
         ps_c = ar[czero:cps]
         ns_c = ar[cps:ma]
         nextra = ma - cfast
+        if nextra > 0:
+            # columns where a zero or slow row can change a decision (needx), the others
+            # certified satisfied by them; columns they certify empty are cut off
+            bl0 = na
+            bh0 = -1
+            nb = 0
+            for q in range(cfast, ma):
+                k = corig[q]
+                jlo, jhi, b_lo, b_hi = _extra_band(
+                    cpl[q], cga[q], xa, jlo, jhi, rem_max[e, k], rem_min[e, k], h_sat[k],
+                    h_dead[k], nlead
+                )
+                if jhi < jlo:
+                    break
+                if b_hi >= b_lo:
+                    bands[nb, 0] = b_lo
+                    bands[nb, 1] = b_hi
+                    nb += 1
+                    bl0 = min(bl0, b_lo)
+                    bh0 = max(bh0, b_hi)
+            if jhi < jlo:
+                if nlead == 0:
+                    break
+                continue
+            for j in range(jlo, jhi + 1):
+                needx[j] = False
+            for r in range(nb):
+                for j in range(max(bands[r, 0], jlo), min(bands[r, 1], jhi) + 1):
+                    needx[j] = True
+            nxt = na
+            for j in range(jhi, jlo - 1, -1):
+                if needx[j]:
+                    nxt = j
+                nextneed[j] = nxt
+            if bh0 < bl0:
+                nextra = 0  # every zero or slow row holds on every remaining column
         ja = jlo
         while ja <= jhi:
             # full evaluation of column ja: every row, both ends certified or found exactly
@@ -768,7 +853,7 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                 lo, hi = _interval(
                     cs, cg2, ch, 1, xe, ne, pf_c, nf_c, ps_c, ns_c, zr_c, cinv, off, cmarg, cbuf2
                 )
-            elif hi >= lo and nextra > 0:
+            elif hi >= lo and nextra > 0 and needx[ja]:
                 lo, hi = _refine(cs, cg2, ch, 1, xe, ps_c, ns_c, zr_c, lo, hi)
             if hi >= lo:
                 total += hi - lo + 1
@@ -793,14 +878,17 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                     safe = _safe_steps(tlo_v - cbuf[q], blo - cslope[q], guard, safe)
             ja += 1
             stop = ja + safe
-            if nlead > 0 and nextra == 0 and not store and stop - ja >= _BLOCK_MIN:
+            cstop = stop
+            if nextra > 0 and ja < stop:
+                cstop = min(stop, nextneed[ja])
+            if nlead > 0 and not store and cstop - ja >= _BLOCK_MIN:
                 # the same columns in one branch-free pass; kept if no end needs the slow path
                 run, certified = _cheap_run(
-                    xa, ja, stop, cpl, cga, ch, cinv, kup, klo, off, mu, ne
+                    xa, ja, cstop, cpl, cga, ch, cinv, kup, klo, off, mu, ne
                 )
                 if certified:
                     total += run
-                    ja = stop
+                    ja = cstop
             # cheap columns: only the two active rows are evaluated, each end certified
             while ja < stop:
                 x = xa[ja]
@@ -822,7 +910,7 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                     lo = int(min(fl + 1.0, float(ne)))
                 else:
                     lo = 0
-                if hi >= lo and nextra > 0:
+                if hi >= lo and nextra > 0 and needx[ja]:
                     if nlead == 0:
                         for q in range(ma):
                             cs[q] = cga[q] * x

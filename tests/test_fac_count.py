@@ -110,7 +110,8 @@ def _corner_value(g, corner):
 def many_rows(draw, d: int, n_range: tuple[int, int]):
     """30-90 rows, most redundant on the grid's box: far inside it, tangent to it at a corner
     (``h`` the reference sum there, or one ulp either side), or cutting it; some families on
-    integer grids with integer rows (exact ties)."""
+    integer grids with integer rows (exact ties); a fifth of the rows with a zero or tiny
+    last-axis coefficient."""
     n = draw(st.integers(*n_range))
     seed = draw(st.integers(0, 2**31 - 1))
     integer = draw(st.booleans())
@@ -122,6 +123,10 @@ def many_rows(draw, d: int, n_range: tuple[int, int]):
     else:
         grid = _grid(d, n)
         G = rng.normal(size=(m, d)) * rng.choice([1e-3, 1.0, 30.0], size=(m, 1))  # noqa: N806
+    # rows the kernel cannot certify per column: a zero or tiny last-axis coefficient
+    odd = rng.random(m)
+    G[odd < 0.1, -1] = 0.0
+    G[(odd >= 0.1) & (odd < 0.2), -1] *= 1e-11
     lo = np.array([ax[0] for ax in grid.axes])
     hi = np.array([ax[-1] for ax in grid.axes])
     h = np.empty(m)

@@ -18,7 +18,7 @@ def _dispatchers():
 def test_kernels_cache_outside_the_package():
     package = pathlib.Path(mm_fac.__file__).resolve().parent
     root = _count_kernels.cache_dir()
-    assert len(_dispatchers()) == 9
+    assert len(_dispatchers()) == 10
     for dispatcher in _dispatchers():
         path = pathlib.Path(dispatcher._cache.cache_path).resolve()
         assert path.is_relative_to(root.resolve()) and not path.is_relative_to(package)
