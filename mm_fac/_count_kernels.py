@@ -7,7 +7,15 @@ reassociation), so every product and sum is rounded exactly as the reference rou
 
 Algorithm, for ``d`` axes, the last one ``e = d - 1`` and the "column" axis ``a = d - 2``:
 
-1. Loop over the leading axes ``0 .. d - 3`` (an odometer), keeping the reference prefix sums.
+1. Loop over the leading axes ``0 .. d - 3`` (an odometer, depth first), keeping the reference
+   prefix sums. At every level (and once for the whole box) each remaining row is screened
+   against the box of the axes not fixed yet: if the prefix plus the box maximum of the other
+   terms is at most ``h - delta`` (``delta``, from :func:`_classify`, bounds the reference's
+   rounding error and that of the bound itself), the reference decides "holds" at every point
+   of the sub-box and the row is dropped there; if the prefix plus the box minimum is at least
+   ``h + delta``, it fails everywhere and the sub-box is skipped. A dropped row cannot change
+   any decision, so the count is unchanged; with many rows (the ``cwc`` model's 76-84) only a
+   handful remain per 2D slice, which is then solved on compact copies of those rows.
 2. For each leading tuple, bound the range of column values ``u_a`` whose 2D slice
    ``(u_a, u_e)`` can hold a feasible point, by Fourier-Motzkin elimination of ``u_e`` over the
    polytope relaxed by a bound on the reference's rounding error, with every floating-point error
@@ -20,7 +28,10 @@ Algorithm, for ``d`` axes, the last one ``e = d - 1`` and the "column" axis ``a 
    real crossing point and *certified* when the estimate is further than a rigorous error bound
    from an integer; otherwise (ties, e.g. integer-valued data) they are found by evaluating the
    reference expression and stepping. Rows whose error bound is too large to certify anything
-   (tiny coefficient on the last axis) are handled by an exact binary search.
+   (tiny coefficient on the last axis) are handled by an exact binary search, only on the
+   columns where they can matter: the same box screening over the last axis, per column
+   (:func:`_extra_band`), marks the columns where such a row (or one with a zero last-axis
+   coefficient) certifiably holds, and cuts off those where it certifiably fails.
 
 The compiled kernels are cached on disk per user, in ``$XDG_CACHE_HOME/mm_fac/numba`` (else
 ``~/.cache/mm_fac/numba``; ``NUMBA_CACHE_DIR`` overrides both), never next to the installed
@@ -483,6 +494,12 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
             p_hi = G[k, j] * axes[j, npts[j] - 1]
             rem_max[j, k] = rem_max[j + 1, k] + max(p_lo, p_hi)
             rem_min[j, k] = rem_min[j + 1, k] + min(p_lo, p_hi)
+    # margins: delta = 4 d eps (sum_j |G[k, j]| max|u_j| + |h|) + tiny. The reference's own
+    # rounding error (2d - 1 roundings) is at most d eps sum_j |G[k, j] u_j| <= delta / 4, and
+    # so is that of rem_max and of adding it to the (exact, reference) prefix, together: with
+    # U = fl(prefix + rem_max) <= fl(h - delta), every reference sum of the sub-box is
+    # <= U + 3 delta / 4 <= h - delta / 4 + eps |h| < h (delta / 4 >= 4 eps |h|); likewise
+    # fl(prefix + rem_min) >= fl(h + delta) makes every reference sum > h
     h_sat = np.empty(m)  # prefix + rem_max <= h_sat: the row holds on the whole sub-box
     h_dead = np.empty(m)  # prefix + rem_min >= h_dead: the row fails on the whole sub-box
     for k in range(m):

@@ -358,8 +358,10 @@ def count_fast(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> int:  # 
     Column by column: for fixed values of all axes but the last, the feasible last-axis
     indices form an interval whose ends are computed in closed form and certified against the
     reference expression (re-evaluated at ties); columns that cannot hold a feasible point are
-    pruned by a conservative Fourier-Motzkin bound. About 1-5 ms for a realistic ``100**4``
-    grid after the one-off numba compilation.
+    pruned by a conservative Fourier-Motzkin bound, and rows certified to hold on a whole
+    sub-box of the grid (with a rigorous rounding-error margin) are dropped there, so that
+    many-row models (``cwc``: 26-84 rows) cost little more than few-row ones. About 1-4 ms for
+    a realistic ``100**4`` grid after the one-off numba compilation.
 
     Parameters
     ----------
