@@ -30,6 +30,8 @@ from typing import Any
 import numpy as np
 
 from mm_fac import evolution, fac
+from mm_fac.contact import ContactModel, as_contact_model
+from mm_fac.conventions import CONTACT_MODELS
 from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.robot import Robot, load_base, load_robot
@@ -70,32 +72,38 @@ def _parents(robot: Robot, n: int, seed: int) -> list[State]:
 
 
 def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.ndarray,
-                  grid: AccelerationGrid) -> list[int]:
+                  grid: AccelerationGrid, contact: ContactModel | None = None) -> list[int]:
     """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
     children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
-    return [fac.count(m.G, m.h, grid) for m in stability_maps(robot, terrain, children)]
+    return [fac.count(m.G, m.h, grid) for m in stability_maps(robot, terrain, children,
+                                                               contact)]
 
 
-def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int) -> float:
+def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,
+            contact: ContactModel | None = None) -> float:
     """Median over ``n_parents`` parents of a node's best-of-3 time per child [ms]."""
     grid = default_grid(robot)
     per_child = []
     for k, parent in enumerate(_parents(robot, n_parents, seed)):
-        smap = stability_map(robot, terrain, parent)
+        smap = stability_map(robot, terrain, parent, contact)
         controls = fac.sample_feasible(smap.G, smap.h, grid, NODE_CHILDREN, seed=seed + k)
         if controls.shape[0] == 0:
             continue
-        node_children(robot, terrain, parent, controls, grid)  # warm-up (compilation, caches)
-        t, _ = _time(lambda p=parent, u=controls: node_children(robot, terrain, p, u, grid))
+        node_children(robot, terrain, parent, controls, grid, contact)  # warm-up
+        t, _ = _time(lambda p=parent, u=controls: node_children(robot, terrain, p, u, grid,
+                                                                 contact))
         per_child.append(t / controls.shape[0])
     if not per_child:
         raise InputError("no parent state has a stable control")
     return 1e3 * statistics.median(per_child)
 
 
-def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
-        ) -> dict[str, Any]:
+def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
+        contact_model: str | None = None) -> dict[str, Any]:
     """Run the benchmark; returns medians [ms] and the consistency check.
+
+    ``contact_model`` (default: the project's, lateral) is the model of every key but
+    ``fac4d_cwc_count_ms``; the JSON names it (``contact_model``).
 
     ``n_brute`` states (the first ones, at most ``n_states``; 0: none) are also counted by
     brute force in 4D; without any, ``fac4d_brute_ms`` and ``ratio_brute_over_fast_4d`` are
@@ -113,7 +121,8 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
     grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
     states = _states(n_states, seed)
     base_states = [s.replace(arm_angles=np.zeros(0), arm_rates=np.zeros(0)) for s in states]
-    warm = stability_map(arm, terrain, states[0])
+    contact = as_contact_model(contact_model)
+    warm = stability_map(arm, terrain, states[0], contact)
     fac.count(warm.G, warm.h, grid4)
     fac.count(warm.G[:, :2], warm.h, grid2)
 
@@ -122,9 +131,9 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
     identical = True
     counts4 = []
     for k, (state, base_state) in enumerate(zip(states, base_states, strict=True)):
-        t_map, smap = _time(lambda s=state: stability_map(arm, terrain, s))
+        t_map, smap = _time(lambda s=state: stability_map(arm, terrain, s, contact))
         map_times.append(t_map)
-        bmap = stability_map(base, terrain, base_state)
+        bmap = stability_map(base, terrain, base_state, contact)
         t2, c2 = _time(lambda m=bmap: fac.count(m.G, m.h, grid2), repeat=5)
         count2_times.append(t2)
         identical &= c2 == fac.count_brute(bmap.G, bmap.h, grid2)
@@ -151,9 +160,10 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5
             "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
             "ratio_brute_over_fast_4d": None if brute_ms is None else brute_ms / count4_ms,
             "ratio_map_over_count2d": map_ms / count2_ms,
-            "base_node_ms": node_ms(base, terrain, n_parents, seed),
-            "arm_node_ms": node_ms(arm, terrain, n_parents, seed), "node_parents": n_parents,
-            "node_children": NODE_CHILDREN}
+            "base_node_ms": node_ms(base, terrain, n_parents, seed, contact),
+            "arm_node_ms": node_ms(arm, terrain, n_parents, seed, contact),
+            "node_parents": n_parents, "node_children": NODE_CHILDREN,
+            "contact_model": contact.name}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -165,6 +175,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--nodes", type=int, default=5,
                         help="parent states of the planner-node timing (default 5)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
+                        help="model of every timing but the cwc count's (default: lateral)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.brute < 0:
@@ -172,7 +184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.nodes < 1:
         parser.error(f"--nodes must be >= 1, got {args.nodes}")
     states = max(args.states, 1)
-    result = run(states, min(args.brute, states), args.seed, args.nodes)
+    result = run(states, min(args.brute, states), args.seed, args.nodes, args.contact_model)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
         return 0
