@@ -13,7 +13,7 @@ from mm_fac.stability import stability_map
 KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac4d_brute_ms",
         "counts_identical",
         "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
-        "base_node_ms", "arm_node_ms", "node_parents", "node_children"}
+        "base_node_ms", "arm_node_ms", "node_parents", "node_children", "contact_model"}
 
 
 def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
@@ -32,6 +32,7 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert set(result) == KEYS
     assert result["brute_states"] == 0 and result["states"] == 1
     assert result["node_parents"] == 1 and result["node_children"] == 24
+    assert result["contact_model"] == "lateral"  # the default
     assert result["base_node_ms"] > 0 and result["arm_node_ms"] > 0
     assert result["fac4d_brute_ms"] is None and result["ratio_brute_over_fast_4d"] is None
     assert result["counts_identical"] is True and result["fac4d_count_ms"] > 0
