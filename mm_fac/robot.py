@@ -676,6 +676,27 @@ def arm_joint_count(arm: str | None) -> int | None:
     return len(joints) - sum(1 for name in locked if model.existJointName(name))
 
 
+UNLIMITED_JOINT_RANGE: Final = (-np.pi, np.pi)
+"""Position range [rad] of an arm joint whose URDF gives none (``lower = upper``)."""
+
+
+def _position_limits(names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray,
+                     path: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
+    """The URDF's joint ranges, [rad] or [m].
+
+    A joint without one (urdfdom reads ``lower = upper = 0``) gets
+    :data:`UNLIMITED_JOINT_RANGE`, with a warning.
+    """
+    lower, upper = np.array(lower, dtype=float), np.array(upper, dtype=float)
+    missing = ~(upper > lower)
+    if np.any(missing):
+        lower[missing], upper[missing] = UNLIMITED_JOINT_RANGE
+        joints = [n for n, m in zip(names, missing, strict=True) if m]
+        warnings.warn(f"arm URDF {path}: joints {joints} have no position range (lower = "
+                      "upper); using [-pi, pi] rad", stacklevel=3)
+    return lower, upper
+
+
 def load_robot(
     arm: str | None = "paper",
     base_path: str | pathlib.Path | None = None,
@@ -743,6 +764,13 @@ def load_robot(
     names = tuple(arm_model.names[i] for i in range(1, arm_model.njoints))
     idx_q = [model.joints[model.getJointId(n)].idx_q for n in names]
     idx_v = [model.joints[model.getJointId(n)].idx_v for n in names]
+    lower, upper = _position_limits(names, model.lowerPositionLimit[idx_q],
+                                    model.upperPositionLimit[idx_q], arm_file)
+    velocity = np.array(model.velocityLimit[idx_v], dtype=float)
+    still = [n for n, v in zip(names, velocity, strict=True) if not v > 0]
+    if still:
+        warnings.warn(f"arm URDF {arm_file}: joints {still} have velocity limit 0: the planners "
+                      "keep them still (set <limit velocity=...> to move them)", stacklevel=2)
     return Robot(
         name=model.name,
         model=model,
@@ -753,9 +781,9 @@ def load_robot(
         wheel_offsets=base.wheel_offsets,
         arm_mount=base.arm_mount,
         arm_joint_names=names,
-        arm_lower=_readonly(model.lowerPositionLimit[idx_q]),
-        arm_upper=_readonly(model.upperPositionLimit[idx_q]),
-        arm_velocity_limit=_readonly(model.velocityLimit[idx_v]),
+        arm_lower=_readonly(lower),
+        arm_upper=_readonly(upper),
+        arm_velocity_limit=_readonly(velocity),
         arm_home=_readonly(np.zeros(len(names))),
         urdf_paths=(base.urdf_paths[0], str(arm_file)),
         arm_model=arm_model,
