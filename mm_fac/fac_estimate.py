@@ -1,0 +1,435 @@
+r"""Estimating FAC on grids too large to count: a sampled count with a confidence interval.
+
+Exact counting (:mod:`mm_fac.fac`) is feasible up to about ``100**4`` points; an arm with
+more joints gives ``100**6`` to ``100**8`` points. :func:`estimate_count` then returns an
+estimate with a confidence interval that covers the true count with probability at least the
+stated confidence, whatever the polytope:
+
+1. **Bounding box** (:func:`feasible_box`, :func:`count_upper_bound`). One LP per axis
+   direction (``scipy.optimize.linprog(method="highs")``) bounds each coordinate over the
+   polytope ``{u in the grid's box : G u <= h + delta}``, where ``delta`` covers the rounding
+   error of the reference sums (a grid point the float64 reference accepts satisfies the real
+   inequalities up to ``delta``). The LP's solution is not trusted: each bound is recomputed
+   from the LP's dual multipliers ``y >= 0`` by weak duality,
+   ``min c.u >= sum_j min(r_j lower_j, r_j upper_j) - y.(h + delta)`` with ``r = c + G^T y``
+   (valid for *any* ``y >= 0``, so solver tolerances cannot make it wrong), then widened by
+   ``1e-9`` times the magnitude of its terms against the float error of that evaluation. The
+   grid points inside the widened box are therefore a superset of the feasible grid points:
+   their number is an exact upper bound on the count. An infeasible LP gives the bound 0 only
+   when a phase-1 LP's duals certify it (``min over the box of y.G u > y.(h + delta)``);
+   otherwise the whole grid is kept.
+2. **Sampling inside the box.** Grid points are drawn i.i.d. uniformly from the box (each axis
+   an index uniform over the box's index range on that axis, independently), and decided with
+   the reference expression of :func:`mm_fac.fac.count_brute` (``s = G[k, 0] * u0;
+   s = s + G[k, 1] * u1; ...; s <= h[k]``, float64, left to right). The feasible fraction
+   ``q`` of the box is a Bernoulli mean; the count is ``q * box_size`` exactly, because no
+   feasible point lies outside the box.
+3. **Interval.** Clopper-Pearson (exact binomial, via ``scipy.stats.beta``) on ``q``, scaled by
+   the box size. Sampling stops at the first *look* whose half-width on the grid fraction is
+   ``<= half_width``; the looks are fixed in advance at ``batch, 2 batch, ...`` samples up to
+   ``max_samples`` (``K = ceil(max_samples / batch)`` looks), and each look's interval is taken
+   at level ``1 - (1 - confidence) / K``. By the union bound, the probability that *any* look's
+   interval misses the true count is at most ``1 - confidence``, so the interval reported at the
+   (data-dependent) stopping look covers with probability ``>= confidence`` (Bonferroni over the
+   looks; a Clopper-Pearson interval at a fixed sample size covers with probability at least its
+   level for every true fraction).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError
+from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, count_fast, count_work
+
+__all__ = [
+    "FacEstimate",
+    "count_upper_bound",
+    "estimate_count",
+    "feasible_box",
+]
+
+_EPS = 2.0**-52  # float64 machine epsilon (twice the unit roundoff)
+_TINY = 1e-300  # absolute slack for underflowed products
+_WIDEN = 1e-9  # relative widening of each certified LP bound
+_MAX_ABS = 1e150  # as mm_fac.fac: larger |G|, |h| could overflow the reference sums
+
+
+@dataclass(frozen=True)
+class FacEstimate:
+    """An estimated (or exact) FAC with a confidence interval, in grid points.
+
+    Attributes
+    ----------
+    count : float
+        Estimated number of feasible grid points (exact if ``exact``).
+    interval : tuple of float
+        ``(low, high)``: covers the true count with probability ``>= confidence``; within
+        ``[0, upper_bound]``. ``(count, count)`` if ``exact``.
+    confidence : float
+        Coverage probability of ``interval``, e.g. ``0.95``.
+    samples : int
+        Grid points evaluated (0 for an exact result).
+    exact : bool
+        True if ``count`` is the exact count (small grid, empty box or no rows).
+    upper_bound : int
+        Exact upper bound on the count: the grid points inside the certified bounding box of
+        the feasible polytope (:func:`count_upper_bound`).
+    grid_size : int
+        Number of grid points, ``prod(points)``.
+    """
+
+    count: float
+    interval: tuple[float, float]
+    confidence: float
+    samples: int
+    exact: bool
+    upper_bound: int
+    grid_size: int
+
+    @property
+    def fraction(self) -> float:
+        """The count as a share of the grid, ``count / grid_size``."""
+        return self.count / self.grid_size
+
+    @property
+    def fraction_interval(self) -> tuple[float, float]:
+        """``interval / grid_size``: the confidence interval on the share of the grid."""
+        lo, hi = self.interval
+        return lo / self.grid_size, hi / self.grid_size
+
+    @property
+    def half_width(self) -> float:
+        """Half the interval's width as a share of the grid (0 if exact)."""
+        lo, hi = self.fraction_interval
+        return (hi - lo) / 2.0
+
+    def normalized(self, reference: int) -> tuple[float, tuple[float, float]]:
+        """``(count / reference, (low / reference, high / reference))``, e.g. flat-ground FAC.
+
+        Raises
+        ------
+        InputError
+            If ``reference`` is not an int ``> 0``.
+        """
+        if isinstance(reference, bool) or not isinstance(reference, int | np.integer) or (
+                reference <= 0):
+            raise InputError(f"reference must be an int > 0, got {reference!r}")
+        ref = int(reference)
+        lo, hi = self.interval
+        return self.count / ref, (lo / ref, hi / ref)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of the fields plus ``fraction`` and ``fraction_interval``."""
+        return {
+            "count": float(self.count),
+            "interval": [float(self.interval[0]), float(self.interval[1])],
+            "confidence": float(self.confidence),
+            "samples": int(self.samples),
+            "exact": bool(self.exact),
+            "upper_bound": int(self.upper_bound),
+            "grid_size": int(self.grid_size),
+            "fraction": float(self.fraction),
+            "fraction_interval": list(self.fraction_interval),
+        }
+
+
+def _check_problem(G: Any, h: Any, grid: Any) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
+    """Validate ``(G, h, grid)``; C-contiguous float64 copies of ``G`` and ``h``."""
+    if not isinstance(grid, AccelerationGrid):
+        raise InputError(f"grid must be an AccelerationGrid, got {type(grid).__name__}")
+    try:
+        g_arr = np.array(G, dtype=np.float64, order="C")
+        h_arr = np.array(h, dtype=np.float64, order="C")
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"G and h must be numeric arrays: {exc}") from exc
+    if g_arr.ndim != 2 or g_arr.shape[1] != grid.ndim:
+        raise InputError(f"G must have shape (m, {grid.ndim}) for a {grid.ndim}-axis grid, "
+                         f"got {g_arr.shape}")
+    if h_arr.shape != (g_arr.shape[0],):
+        raise InputError(f"h must have shape ({g_arr.shape[0]},), got {h_arr.shape}")
+    if not (np.all(np.isfinite(g_arr)) and np.all(np.isfinite(h_arr))):
+        raise InputError("G and h must be finite (no NaN or inf)")
+    if g_arr.size and max(np.max(np.abs(g_arr)), np.max(np.abs(h_arr))) > _MAX_ABS:
+        raise InputError(f"G and h entries must be within +-{_MAX_ABS:g}")
+    return g_arr, h_arr
+
+
+def _relaxed_h(g_arr: np.ndarray, h_arr: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """``h + delta``: every grid point the reference accepts satisfies ``G u <= h + delta``.
+
+    The reference sum of ``d`` products differs from the real ``G[k] . u`` by at most
+    ``gamma_d * sum_j |G[k, j]| |u_j|`` (``gamma_d = d u / (1 - d u)``, ``u = 2**-53``), and
+    ``|u_j| <= bound[j]`` on the grid; ``4 d eps`` over-covers it, the ``|h|`` term covers
+    the rounding of ``h + delta`` itself, ``_TINY`` underflow.
+    """
+    d = g_arr.shape[1]
+    slack = 4.0 * d * _EPS * (np.abs(g_arr) @ bound) + 4.0 * _EPS * np.abs(h_arr) + _TINY
+    return h_arr + slack
+
+
+def _certified_min(c: np.ndarray, y: np.ndarray, g_arr: np.ndarray, h_rel: np.ndarray,
+                   lo: np.ndarray, hi: np.ndarray) -> float:
+    """A rigorous lower bound of ``c . u`` over ``{lo <= u <= hi, G u <= h_rel}``.
+
+    Weak duality: for ``y >= 0`` and any such ``u``, ``c.u >= c.u + y.(G u - h_rel)
+    = r.u - y.h_rel >= sum_j min(r_j lo_j, r_j hi_j) - y.h_rel``, ``r = c + G^T y``. Widened
+    by ``_WIDEN`` times the magnitude of the terms, far above the float error of evaluating it
+    (``~ (m + d) eps`` of that magnitude).
+    """
+    y = np.where(np.isfinite(y), np.maximum(y, 0.0), 0.0)
+    r = c + g_arr.T @ y
+    value = float(np.sum(np.minimum(r * lo, r * hi)) - y @ h_rel)
+    mag = np.maximum(np.abs(lo), np.abs(hi))
+    scale = float(np.abs(y) @ np.abs(h_rel) + (np.abs(c) + np.abs(g_arr).T @ y) @ mag)
+    if not (np.isfinite(value) and np.isfinite(scale)):
+        return -math.inf
+    return value - _WIDEN * scale - _TINY
+
+
+def _duals(res: Any, m: int) -> np.ndarray:
+    """``y >= 0`` from a linprog result's inequality marginals (zeros if unavailable)."""
+    marg = getattr(getattr(res, "ineqlin", None), "marginals", None)
+    if marg is None or np.shape(marg) != (m,):
+        return np.zeros(m)
+    return -np.asarray(marg, dtype=float)  # minimisation: marginals <= 0
+
+
+def _certified_infeasible(g_arr: np.ndarray, h_rel: np.ndarray, lo: np.ndarray,
+                          hi: np.ndarray) -> bool:
+    """True only if ``{lo <= u <= hi, G u <= h_rel}`` is empty, by a dual certificate.
+
+    Phase 1: ``min t`` s.t. ``G u - t <= h_rel``, ``u`` in the box. Its duals ``y >= 0``
+    certify emptiness when ``min over the box of (G^T y).u > y.h_rel`` (any feasible ``u``
+    would give ``y.G u <= y.h_rel``).
+    """
+    from scipy.optimize import linprog
+
+    m, d = g_arr.shape
+    a_ub = np.hstack([g_arr, -np.ones((m, 1))])
+    res = linprog(np.r_[np.zeros(d), 1.0], A_ub=a_ub, b_ub=h_rel,
+                  bounds=[*zip(lo, hi, strict=True), (None, None)], method="highs")
+    if res.status != 0:
+        return False
+    # a certified lower bound > 0 on the constant 0 over the polytope: the polytope is empty
+    return _certified_min(np.zeros(d), _duals(res, m), g_arr, h_rel, lo, hi) > 0.0
+
+
+def _box(g_arr: np.ndarray, h_arr: np.ndarray,
+         grid: AccelerationGrid) -> tuple[tuple[int, int], ...] | None:
+    """Certified index box ``((first_0, last_0), ...)`` of the feasible grid points, or None.
+
+    The grid values lie in ``[lower, upper]`` exactly (``numpy.linspace`` starts at ``lower``,
+    ends at ``upper`` and increases strictly), so a reference-feasible grid point is a point of
+    the real polytope ``{lower <= u <= upper, G u <= h + delta}`` (:func:`_relaxed_h`); its
+    coordinate ``j`` lies between the certified bounds of ``min u_j`` and ``max u_j``
+    (:func:`_certified_min`), hence its index between ``first_j`` and ``last_j`` (exact float
+    comparisons of the axis values with those bounds).
+    """
+    from scipy.optimize import linprog
+
+    m, d = g_arr.shape
+    lo = np.asarray(grid.lower, dtype=float)
+    hi = np.asarray(grid.upper, dtype=float)
+    full = tuple((0, n - 1) for n in grid.points)
+    if m == 0:
+        return full
+    h_rel = _relaxed_h(g_arr, h_arr, np.maximum(np.abs(lo), np.abs(hi)))
+    bounds = list(zip(lo, hi, strict=True))
+    out = []
+    for j, ax in enumerate(grid.axes):
+        ends = []
+        for sign in (1.0, -1.0):  # min u_j, then min -u_j (= -max u_j)
+            c = np.zeros(d)
+            c[j] = sign
+            res = linprog(c, A_ub=g_arr, b_ub=h_rel, bounds=bounds, method="highs")
+            if res.status == 2:  # infeasible: believe it only with a certificate
+                if _certified_infeasible(g_arr, h_rel, lo, hi):
+                    return None
+                return full
+            y = _duals(res, m) if res.status == 0 else np.zeros(m)
+            ends.append(sign * _certified_min(c, y, g_arr, h_rel, lo, hi))
+        first = int(np.searchsorted(ax, ends[0], side="left"))  # first value >= lower end
+        last = int(np.searchsorted(ax, ends[1], side="right")) - 1  # last value <= upper end
+        if first > last:
+            return None
+        out.append((first, last))
+    return tuple(out)
+
+
+def _box_size(box: tuple[tuple[int, int], ...] | None) -> int:
+    if box is None:
+        return 0
+    size = 1
+    for first, last in box:
+        size *= last - first + 1
+    return size
+
+
+def feasible_box(G: np.ndarray, h: np.ndarray,  # noqa: N803
+                 grid: AccelerationGrid) -> tuple[tuple[int, int], ...] | None:
+    """Index box holding every feasible grid point: ``((first_j, last_j), ...)`` or None.
+
+    Every grid point the reference expression accepts has, on each axis ``j``, an index in
+    ``[first_j, last_j]`` (inclusive); None means no grid point is feasible (certified). See
+    the module docstring for why no feasible point can fall outside (a certified LP bound per
+    axis direction on the polytope relaxed by the reference's rounding error).
+    """
+    g_arr, h_arr = _check_problem(G, h, grid)
+    return _box(g_arr, h_arr, grid)
+
+
+def count_upper_bound(G: np.ndarray, h: np.ndarray,  # noqa: N803
+                      grid: AccelerationGrid) -> int:
+    """Exact upper bound on FAC: the number of grid points in :func:`feasible_box` (0 if None).
+
+    ``2 d`` small LPs (a few ms each), whatever the grid size.
+    """
+    return _box_size(feasible_box(G, h, grid))
+
+
+def _feasible(g_arr: np.ndarray, h_arr: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Reference feasibility of the points ``u`` ``(n, d)``: ``(n,)`` bool.
+
+    Row ``k``: ``s = G[k, 0] * u0; s = s + G[k, 1] * u1; ...; s <= h[k]`` in float64, left to
+    right (numpy's elementwise ``*`` and ``+`` round each operation, no contraction), exactly
+    as :func:`mm_fac.fac.count_brute`. Points are dropped once a row rejects them.
+    """
+    n, d = u.shape
+    alive = np.arange(n)
+    cols = [u[:, j] for j in range(d)]
+    for k in range(g_arr.shape[0]):
+        s = g_arr[k, 0] * cols[0]
+        for j in range(1, d):
+            s = s + g_arr[k, j] * cols[j]
+        keep = s <= h_arr[k]
+        if not keep.all():
+            alive = alive[keep]
+            cols = [c[keep] for c in cols]
+            if alive.size == 0:
+                break
+    out = np.zeros(n, dtype=bool)
+    out[alive] = True
+    return out
+
+
+def _clopper_pearson(x: int, n: int, alpha: float) -> tuple[float, float]:
+    """Two-sided exact binomial interval of level ``1 - alpha`` on a proportion."""
+    from scipy.stats import beta
+
+    lo = 0.0 if x == 0 else float(beta.ppf(alpha / 2.0, x, n - x + 1))
+    hi = 1.0 if x == n else float(beta.ppf(1.0 - alpha / 2.0, x + 1, n - x))
+    return lo, hi
+
+
+def _positive_int(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise InputError(f"{name} must be an int >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _open_unit(name: str, value: Any, upper: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a number in (0, {upper}), got {value!r}") from exc
+    if isinstance(value, bool) or not 0.0 < v < upper:
+        raise InputError(f"{name} must be a number in (0, {upper}), got {value!r}")
+    return v
+
+
+def estimate_count(
+    G: np.ndarray,  # noqa: N803
+    h: np.ndarray,
+    grid: AccelerationGrid,
+    *,
+    half_width: float = 0.002,
+    confidence: float = 0.95,
+    seed: int = 0,
+    max_samples: int = 2_000_000,
+    batch: int = 100_000,
+    force_estimate: bool = False,
+) -> FacEstimate:
+    """FAC of ``G u <= h`` on ``grid``: exact if cheap, else sampled with a confidence interval.
+
+    Parameters
+    ----------
+    G : array_like, shape (m, d)
+        Constraint matrix (see :func:`mm_fac.fac.count_brute`).
+    h : array_like, shape (m,)
+        Right-hand sides.
+    grid : AccelerationGrid
+        The ``d``-dimensional control grid.
+    half_width : float
+        Target half-width of the interval as a share of the grid, in ``(0, 0.5)``.
+    confidence : float
+        Coverage probability of the interval, in ``(0, 1)``.
+    seed : int
+        Seed of the sampler (``numpy.random.default_rng``), ``>= 0``; equal seeds (and
+        ``batch``) give equal results.
+    max_samples : int
+        Most grid points evaluated; the interval may be wider than ``half_width`` if reached.
+    batch : int
+        Samples per look; the looks are at ``batch, 2 batch, ...`` up to ``max_samples``, and
+        each is taken at level ``1 - (1 - confidence) / ceil(max_samples / batch)``.
+    force_estimate : bool
+        Sample even when an exact count would be cheap (for tests).
+
+    Returns
+    -------
+    FacEstimate
+        Exact (``exact=True``, ``samples=0``) if ``count_work(grid.points) <=
+        COUNT_LIMITS["fast"]`` (unless ``force_estimate``), if the certified bounding box is
+        empty (count 0) or if there are no rows (count ``grid.size``); otherwise the sampled
+        estimate (see the module docstring for the method and its coverage).
+
+    Raises
+    ------
+    InputError
+        On malformed ``G``, ``h``, ``grid`` or options (the message names the argument).
+    """
+    g_arr, h_arr = _check_problem(G, h, grid)
+    half_width = _open_unit("half_width", half_width, 0.5)
+    confidence = _open_unit("confidence", confidence, 1.0)
+    seed = _positive_int("seed", seed, 0)
+    max_samples = _positive_int("max_samples", max_samples, 1)
+    batch = min(_positive_int("batch", batch, 1), max_samples)
+    size = grid.size
+    box = _box(g_arr, h_arr, grid)
+    bound = _box_size(box)
+
+    def exact(value: int) -> FacEstimate:
+        return FacEstimate(float(value), (float(value), float(value)), confidence, 0, True,
+                           bound, size)
+
+    if box is None:
+        return exact(0)
+    if g_arr.shape[0] == 0:
+        return exact(size)
+    if not force_estimate and count_work(grid.points) <= COUNT_LIMITS["fast"]:
+        return exact(count_fast(g_arr, h_arr, grid))
+
+    looks = -(-max_samples // batch)
+    alpha = (1.0 - confidence) / looks
+    rng = np.random.default_rng(seed)
+    axes = [ax[first:last + 1] for ax, (first, last) in zip(grid.axes, box, strict=True)]
+    n = hits = 0
+    while True:
+        k = min(batch, max_samples - n)
+        u = np.empty((k, grid.ndim))
+        for j, ax in enumerate(axes):
+            u[:, j] = ax[rng.integers(0, ax.size, size=k)]
+        hits += int(np.count_nonzero(_feasible(g_arr, h_arr, u)))
+        n += k
+        lo_q, hi_q = _clopper_pearson(hits, n, alpha)
+        low = min(max(lo_q * bound, 0.0), float(bound))
+        high = min(max(hi_q * bound, low), float(bound))
+        est = min(max(hits / n * bound, low), high)
+        result = FacEstimate(float(est), (float(low), float(high)), confidence, n, False,
+                             bound, size)
+        if result.half_width <= half_width or n >= max_samples:
+            return result
