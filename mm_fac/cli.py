@@ -272,13 +272,18 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     arm = None if args.no_arm else args.arm
     joints = (0 if args.arm_mode == "locked" else
               len(args.free_joints) if args.free_joints is not None else arm_joint_count(arm))
-    if joints is not None:  # before loading the robot and building the map
+    if joints is not None and args.method == "brute":  # before loading the robot
         check_fac_budget((args.grid,) * (2 + joints), args.method)
 
-    from mm_fac.stability import default_grid, flat_ground_fac, normalized_fac, stability_map
+    from mm_fac.stability import (
+        default_grid,
+        flat_ground_fac,
+        normalized_estimate,
+        stability_map,
+    )
 
     robot, terrain, state, contact = resolve_state(args)
-    if joints != robot.n_arm:  # the URDF could not be read ahead: check the loaded robot
+    if args.method == "brute":
         check_fac_budget((args.grid,) * (2 + robot.n_arm), args.method)
     grid = default_grid(robot, points=args.grid)
     start = time.perf_counter()
@@ -286,22 +291,35 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     map_seconds = time.perf_counter() - start
     start = time.perf_counter()
     count = smap.fac(grid, args.method)
+    normalized, interval, exact = normalized_estimate(
+        smap, grid, half_width=args.half_width, confidence=args.confidence) \
+        if args.method == "fast" else (None, None, True)
     count_seconds = time.perf_counter() - start
     reference = flat_ground_fac(robot, grid, contact)
+    if normalized is None:
+        normalized = count / reference if reference else 0.0
+        interval = (normalized, normalized)
     payload = {
-        "count": count, "normalized": normalized_fac(count, robot, grid, contact),
+        "count": count, "normalized": normalized, "exact": exact,
         "grid_points": grid.size, "method": args.method,
         "contact_model": contact.name, "inverse": contact.inverse, "map_seconds": map_seconds,
         "count_seconds": count_seconds, "flat_ground_count": reference,
         "axes": list(grid.names), "rho": contact.rho,
-        "arm_mode": robot.arm_mode,
+        "arm_mode": robot.arm_mode, "arm_joints": list(robot.arm_joint_names),
+        "held_joints": {name: angle for name, angle in robot.held_joints},
     }
+    if not exact:
+        payload.update(normalized_interval=list(interval), confidence=args.confidence)
     if args.json:
         print_json(payload)
         return 0
-    print(f"FAC = {count} of {grid.size} grid points ({'x'.join(map(str, grid.points))}, "
+    what = "FAC" if exact else "FAC (estimated)"
+    print(f"{what} = {count} of {grid.size} grid points ({'x'.join(map(str, grid.points))}, "
           f"axes {', '.join(grid.names)})")
-    print(f"normalised FAC = {payload['normalized']:.4f} (flat ground at rest: {reference})")
+    print(f"normalised FAC = {normalized:.4f} (flat ground at rest: {reference})")
+    if not exact:
+        print(f"  {100 * args.confidence:g} % interval [{interval[0]:.4f}, {interval[1]:.4f}] "
+              f"(sampled: {len(grid.points)} axes, beyond the exact counter's budget)")
     print(f"method {args.method}: map {1e3 * map_seconds:.2f} ms, count "
           f"{1e3 * count_seconds:.2f} ms")
     return 0
@@ -342,6 +360,12 @@ def build_parser(extensions: Sequence[Callable[[Any], None]] = ()) -> argparse.A
                             help="exact fast count (default) or the brute-force reference")
     fac_parser.add_argument("--grid", type=int, default=100,
                             help="points per axis of the acceleration grid (default: 100)")
+    fac_parser.add_argument("--half-width", type=finite_float("--half-width"), default=0.002,
+                            help="beyond the exact counter's budget (more than two free arm "
+                                 "joints): the estimate's interval half-width as a share of "
+                                 "the grid (default: %(default)s)")
+    fac_parser.add_argument("--confidence", type=finite_float("--confidence"), default=0.95,
+                            help="the estimate's confidence (default: %(default)s)")
     fac_parser.set_defaults(run=_cmd_fac)
 
     for register in (cli_retime.register, cli_view.register, *extensions):

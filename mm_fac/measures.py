@@ -19,6 +19,7 @@ from mm_fac.robot import Robot
 from mm_fac.stability import (
     StabilityMap,
     default_grid,
+    fac_is_exact,
     flat_ground_fac,
     flat_ground_tipover,
     normalized_fac,
@@ -72,6 +73,7 @@ def record_trajectory(
                           flat_ground_tipover=flat_ground_tipover(robot, grid, contact))
     meta = info.as_metadata()
     meta["mm_fac_version"] = __version__
+    meta["fac_exact"] = fac_is_exact(grid)  # else estimated (more than two free arm joints)
     meta.update(metadata or {})
     n = len(states)
     n_arm = robot.n_arm

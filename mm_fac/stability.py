@@ -7,6 +7,7 @@ state and affine in the control ``u``; counting (FAC), plotting and planning rea
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -18,10 +19,16 @@ from mm_fac.constraints import Constraints
 from mm_fac.contact import ContactModel, as_contact_model
 from mm_fac.conventions import GRID_POINTS
 from mm_fac.errors import InputError
-from mm_fac.fac import AccelerationGrid
+from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, count_work
+from mm_fac.fac_estimate import FacEstimate, estimate_count
 from mm_fac.robot import Robot
 from mm_fac.state import State
 from mm_fac.terrain import Plane, Terrain
+
+ESTIMATE_HALF_WIDTH = 0.002
+"""Default half-width of an estimated FAC's interval, as a share of the grid."""
+ESTIMATE_CONFIDENCE = 0.95
+"""Default confidence of an estimated FAC's interval."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,7 +66,7 @@ class StabilityMap:
     tipover_geometry: tipover.TipoverAxes
     net_wrench: dynamics.Wrench
     tipover: Constraints
-    _counts: dict[tuple[AccelerationGrid, str], int] = field(
+    _counts: dict[tuple[AccelerationGrid, str, float | None], int] = field(
         default_factory=dict, init=False, repr=False, compare=False)
 
     @property
@@ -96,16 +103,37 @@ class StabilityMap:
         """Force-angle measure for control ``u`` [N rad] (> 0 stable)."""
         return tipover.tipover_margin(self.tipover_geometry, self.net_wrench(u))
 
-    def fac(self, grid: AccelerationGrid | None = None, method: str = "fast") -> int:
+    def fac(self, grid: AccelerationGrid | None = None, method: str = "fast",
+            half_width: float = ESTIMATE_HALF_WIDTH) -> int:
         """FAC: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`.
 
-        Counted once per grid and method, then remembered.
+        Exact within the counter's budget (:data:`mm_fac.fac.COUNT_LIMITS`, e.g. 100^4: two
+        free arm joints); beyond it (``method="fast"``), the rounded estimate of
+        :meth:`fac_estimate` at ``half_width`` (:func:`fac_is_exact` tells which). Counted
+        once per grid, method and half-width, then remembered.
         """
         grid = default_grid(self.robot) if grid is None else grid
-        key = (grid, method)
+        exact = method != "fast" or fac_is_exact(grid)
+        key = (grid, method, None if exact else half_width)
         if key not in self._counts:
-            self._counts[key] = state_fac(self, grid, method)
+            if not exact:
+                self._counts[key] = round(self.fac_estimate(grid, half_width=half_width).count)
+            else:
+                self._counts[key] = state_fac(self, grid, method)
         return self._counts[key]
+
+    def fac_estimate(self, grid: AccelerationGrid | None = None, *,
+                     half_width: float = ESTIMATE_HALF_WIDTH,
+                     confidence: float = ESTIMATE_CONFIDENCE, seed: int = 0) -> FacEstimate:
+        """FAC with its confidence interval (:func:`mm_fac.fac_estimate.estimate_count`).
+
+        Exact (``exact=True``, a zero-width interval) within the counter's budget; else a
+        sampled estimate whose interval covers the count with probability ``>= confidence``,
+        ``half_width`` its half-width as a share of the grid.
+        """
+        grid = default_grid(self.robot) if grid is None else grid
+        return estimate_count(self.G, self.h, grid, half_width=half_width,
+                              confidence=confidence, seed=seed)
 
     def normalized_fac(self, grid: AccelerationGrid | None = None) -> float:
         """FAC / FAC of the same robot at rest on flat ground, arm at home, same grid."""
@@ -241,6 +269,11 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     return AccelerationGrid.base(points=points)
 
 
+def fac_is_exact(grid: AccelerationGrid) -> bool:
+    """Whether FACs on ``grid`` are counted exactly (else estimated): within the budget."""
+    return count_work(grid.points, "fast") <= COUNT_LIMITS["fast"]
+
+
 def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") -> int:
     """FAC of a state: grid controls with ``G u <= h`` (eq. 33)."""
     return fac.count(smap.G, smap.h, grid, method=method)
@@ -254,9 +287,42 @@ def _flat_reference(robot: Robot, grid: AccelerationGrid, contact_model: Contact
 @lru_cache(maxsize=64)
 def _flat_reference_of(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel
                        ) -> tuple[int, float]:
+    smap = _flat_map(robot, contact_model)
+    return smap.fac(grid), smap.tipover_margin(np.zeros(smap.n_controls))
+
+
+@lru_cache(maxsize=64)
+def _flat_map(robot: Robot, contact_model: ContactModel) -> StabilityMap:
+    """``robot`` at rest on flat ground, arm at home (``robot`` already the reference)."""
     rest = State(0.0, 0.0, 0.0, arm_angles=robot.arm_home)
-    smap = stability_map(robot, Plane(0.0), rest, contact_model)
-    return state_fac(smap, grid), smap.tipover_margin(np.zeros(smap.n_controls))
+    return stability_map(robot, Plane(0.0), rest, contact_model)
+
+
+def normalized_estimate(smap: StabilityMap, grid: AccelerationGrid | None = None, *,
+                        half_width: float = ESTIMATE_HALF_WIDTH,
+                        confidence: float = ESTIMATE_CONFIDENCE, seed: int = 0
+                        ) -> tuple[float, tuple[float, float], bool]:
+    """Normalised FAC of ``smap``, its interval and whether it is exact.
+
+    Exact within the counter's budget (a zero-width interval). Beyond it, the state's count
+    and the flat-ground reference's are both estimated (:meth:`StabilityMap.fac_estimate`), each
+    at confidence ``1 - (1 - confidence) / 2``, and the interval is ``[low / reference_high,
+    high / reference_low]``: it covers the normalised FAC with probability ``>= confidence``
+    (union bound).
+    """
+    grid = default_grid(smap.robot) if grid is None else grid
+    if fac_is_exact(grid):
+        value = smap.normalized_fac(grid)
+        return value, (value, value), True
+    each = 1.0 - (1.0 - confidence) / 2.0
+    count = smap.fac_estimate(grid, half_width=half_width, confidence=each, seed=seed)
+    reference = _flat_map(smap.robot.reference_robot, smap.contact).fac_estimate(
+        grid, half_width=half_width, confidence=each, seed=seed)
+    if reference.interval[0] <= 0:
+        return 0.0, (0.0, math.inf), False
+    return (count.count / reference.count,
+            (count.interval[0] / reference.interval[1], count.interval[1] / reference.interval[0]),
+            False)
 
 
 def flat_ground_fac(robot: Robot, grid: AccelerationGrid,

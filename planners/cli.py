@@ -17,11 +17,9 @@ from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 from mm_fac import cli as mm_fac_cli
-from mm_fac import fac
 from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, joint_list, print_json
 from mm_fac.contact import CONTACT_MODELS, INVERSES
 from mm_fac.errors import GridTooLargeError, InputError
-from mm_fac.robot import arm_joint_count
 from mm_fac.trajectory import Trajectory
 from planners.compare import compare, compare_locked
 from planners.config import PLANNER_NAMES
@@ -159,57 +157,13 @@ def _legacy_metric(args: argparse.Namespace) -> None:
         args.metric, args.planner = args.planner, None
 
 
-def _free_arm_joints(scenario: Scenario) -> int | None:
-    """Free joints of the scenario's arm (0 without an arm), None if they cannot be read."""
-    if scenario.arm is None:
-        return 0
-    return len(scenario.free_joints) if scenario.free_joints is not None else \
-        arm_joint_count(scenario.arm)
-
-
-def _held_arm(joints: int | None) -> str:
-    """``locked:P1,...,Pn`` for an arm of ``joints`` joints (``Pn`` if unknown)."""
-    if joints is None:
-        return "locked:P1,...,Pn"
-    if joints <= 3:
-        return "locked:" + ",".join(f"P{i}" for i in range(1, joints + 1))
-    return f"locked:P1,...,P{joints}"
-
-
-def _budget_hint(command: str, joints: int | None, dimensions: int) -> str:
-    """What to do when a run's FAC grid (``dimensions`` axes) is beyond the counter's budget."""
-    if dimensions <= 2:  # the base or a held arm: only an absurd grid_points gets here
-        return "use a smaller grid_points in the scenario's [planner] table"
-    count = f"{joints} joint angles" if joints is not None else "one angle per arm joint"
-    held = f"--arm {_held_arm(joints)} ({count} [deg])"
-    if command == "plan":
-        return f"hold the arm with {held}, or plan the base alone with --arm none"
-    return (f"{command} plans with the free arm; plan the scenario with the arm held, "
-            f"mm-fac plan {held}, or the base alone, mm-fac plan --arm none")
-
-
-def _check_budget(scenario: Scenario, command: str, joints: int | None) -> None:
-    """Refuse a run whose FAC grid the planner could not count, before loading the robot.
-
-    ``joints``: free arm joints of the largest run (0: the base or a held arm; None: unknown,
-    the planning call is then guarded by :func:`_planning`).
-    """
-    if joints is None:
-        return
-    points = (scenario.planner.grid_points,) * (2 + joints)
-    try:
-        fac.check_count_budget(points, "fast")
-    except GridTooLargeError as error:
-        raise error.with_hint(_budget_hint(command, joints, len(points))) from None
-
-
 def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
-    """``run()``, a grid too large for the counter re-raised with :func:`_budget_hint`."""
+    """``run()``; a grid too large for the counter re-raised with what to change."""
     try:
         return run()
-    except GridTooLargeError as error:  # e.g. an arm whose joints _check_budget could not read
-        raise error.with_hint(_budget_hint(command, _free_arm_joints(scenario),
-                                           len(error.points))) from None
+    except GridTooLargeError as error:
+        raise error.with_hint("use a smaller grid_points in the scenario's [planner] "
+                              "table") from None
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -217,7 +171,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
     variant, _ = parse_arm(args.arm)
     Trajectory.check_target(args.out, args.overwrite)  # before planning, not after
-    _check_budget(scenario, "plan", _free_arm_joints(scenario) if variant == "free" else 0)
     trajectory = _planning("plan", scenario, lambda: run_plan(
         scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet))
     out = trajectory.save(args.out, overwrite=args.overwrite)
@@ -225,6 +178,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
                                          "min_normalized_fac", "mean_normalized_fac",
                                          "min_tipover_margin", "planning_seconds")}
+    payload.update(fac_exact=trajectory.metadata.get("fac_exact", True))
     payload.update(out=str(out), message=trajectory.metadata.get("message"),
                    scenario=scenario.name, planner=row["planner"], metric=row["metric"],
                    variant=row["variant"])
@@ -265,7 +219,6 @@ def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: 
 def _cmd_compare(args: argparse.Namespace) -> int:
     _legacy_metric(args)
     scenario = _scenario_from_args(args)
-    _check_budget(scenario, "compare", _free_arm_joints(scenario))
     result = _planning("compare", scenario, lambda: compare(
         scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
     _print_rows(result.rows, result.files, args.json, result.extras)
@@ -277,7 +230,6 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
-    _check_budget(scenario, "compare-locked", _free_arm_joints(scenario))
     result = _planning("compare-locked", scenario, lambda: compare_locked(
         scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
     _print_rows(result.rows, result.files, args.json, result.extras)

@@ -27,6 +27,10 @@ from mm_fac.terrain import Terrain
 from planners.config import PlannerConfig, limit_rows
 from planners.metrics import Child, Metric, get_metric, lookahead_point, surface_distance
 
+PLANNING_HALF_WIDTH = 0.01
+"""Half-width (share of the grid) of the FAC estimates the planners use beyond the exact
+counter's budget (more than two free arm joints): about 25000 sampled grid points a child."""
+
 
 def candidate_rows(robot: Robot, metric: Metric, current: Child, config: PlannerConfig
                    ) -> Constraints:
@@ -88,8 +92,11 @@ class Evaluator:
         self.flat_tip = flat_ground_tipover(robot, self.grid, self.contact)
 
     def count(self, smap: StabilityMap) -> int:
-        """FAC of a map on the planner's grid (remembered by the map)."""
-        return smap.fac(self.grid)
+        """FAC of a map on the planner's grid (remembered by the map).
+
+        Beyond the exact counter's budget, an estimate to :data:`PLANNING_HALF_WIDTH`.
+        """
+        return smap.fac(self.grid, half_width=PLANNING_HALF_WIDTH)
 
     def child(self, state: State, smap: StabilityMap | None = None) -> Child:
         """``state`` measured: distance to the goal, FAC and tip-over as the metric needs."""

@@ -31,8 +31,7 @@ def test_planner_grids_are_within_budget():
         fac.check_count_budget(points, "brute")
 
 
-@pytest.mark.parametrize("counter", [count_fast, count_brute, count,
-                                     lambda G, h, grid: sample_feasible(G, h, grid, 10)])
+@pytest.mark.parametrize("counter", [count_fast, count_brute, count])
 def test_oversized_grid_raises_before_counting(counter):
     with pytest.raises(GridTooLargeError) as caught:
         counter(*ONE_ROW, Z1_FREE)
@@ -43,6 +42,18 @@ def test_oversized_grid_raises_before_counting(counter):
     message = str(error)
     assert "100 points per axis in 8 dimensions = 1e16 points" in message
     assert "\n" not in message
+
+
+def test_sampling_beyond_the_budget_draws_feasible_grid_points():
+    """Beyond the exact counter's budget sample_feasible draws (rejection) instead of raising."""
+    G, h = ONE_ROW  # u0 <= 0: half the grid  # noqa: N806
+    drawn = sample_feasible(G, h, Z1_FREE, 10, seed=3)
+    assert drawn.shape == (10, 8) and np.all(drawn[:, 0] <= 0)
+    axes = Z1_FREE.axes
+    assert all(np.isin(drawn[:, j], axes[j]).all() for j in range(8))  # on the grid
+    assert len({tuple(r) for r in drawn}) == 10
+    np.testing.assert_array_equal(drawn, sample_feasible(G, h, Z1_FREE, 10, seed=3))
+    assert sample_feasible(G, h - 1e9, Z1_FREE, 10).shape == (0, 8)  # none feasible
 
 
 def test_message_of_a_mixed_grid_and_a_hint():
@@ -68,9 +79,12 @@ def test_fast_path_still_counts_100_pow_4():
     assert count_fast(G, np.array([0.0, 20.0]), grid) == 50 * 100**3
 
 
-def test_flat_ground_normaliser_has_the_same_check():
+def test_flat_ground_normaliser_beyond_the_budget_is_estimated():
+    """A 100000^4 grid cannot be counted: its normaliser is estimated, and the feasible share
+    of so fine a grid is the 100^4 grid's to the estimate's half-width (0.002) and the 100^4
+    grid's own discretisation (about 0.01)."""
     robot = load_robot("paper")
     huge = default_grid(robot, points=100_000)
-    with pytest.raises(GridTooLargeError, match="100000 points per axis in 4 dimensions"):
-        flat_ground_fac(robot, huge)
-    assert flat_ground_fac(robot, default_grid(robot)) > 0
+    share = flat_ground_fac(robot, huge) / huge.size
+    exact = flat_ground_fac(robot, default_grid(robot)) / 100**4
+    assert exact > 0 and abs(share - exact) < 0.015

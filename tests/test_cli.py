@@ -4,6 +4,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 
 from planners.cli import main
@@ -316,17 +317,12 @@ def test_join_negative_values_rules():
         "--heading-d", "-30"]
 
 
-# -- budgets: oversized FAC grids are refused at once ----------------------------------------
+# -- budgets: oversized brute-force grids are refused at once, fast ones estimated -----------
 
 
 @pytest.mark.parametrize(
     ("argv", "shape"),
     [
-        (["fac", "--terrain", "flat", "--grid", "100000", "--arm-deg", "0,0"],
-         "100000 points per axis in 4 dimensions = 1e20 points"),
-        (["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--x", "1", "--y", "1",
-          "--heading-deg", "30", "--arm", "z1", "--json"],
-         "100 points per axis in 8 dimensions = 1e16 points"),
         (["fac", "--terrain", "flat", "--grid", "101", "--arm-deg", "0,0", "--method", "brute"],
          "101 points per axis in 4 dimensions = 1.04e8 points"),
     ],
@@ -350,15 +346,23 @@ def test_oversized_fac_grid_is_refused_before_any_work(capsys, tmp_path, monkeyp
 
 
 def test_fac_budget_error_names_the_largest_grid_that_fits(capsys):
-    from mm_fac import fac
-
-    assert main(["fac", "--terrain", "flat", "--grid", "1000", "--arm-deg", "0,0"]) == 2
-    err = capsys.readouterr().err
-    assert "use --grid 464 or less, or --arm-mode locked" in err
-    assert fac.count_work((464,) * 4) <= fac.COUNT_LIMITS["fast"] < fac.count_work((465,) * 4)
     assert main(["fac", "--terrain", "flat", "--no-arm", "--grid", "20000", "--method",
                  "brute"]) == 2
     assert capsys.readouterr().err.strip().endswith("use --grid 10000 or less, or --method fast")
+
+
+def test_fac_json_says_exact_or_estimated(capsys):
+    """z1: two free joints count exactly (4-D); all six are estimated (8-D) with an interval."""
+    state = ["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--x", "1", "--y", "-2",
+             "--arm", "z1", "--arm-deg", "10,20,-30,5,15,25", "--json"]
+    two = _json(capsys, [*state, "--free-joints", "joint2,3"])
+    assert two["exact"] is True and "normalized_interval" not in two
+    assert two["arm_joints"] == ["joint2", "joint3"] and len(two["held_joints"]) == 4
+    assert two["axes"][2:] == ["joint2_ddot", "joint3_ddot"]
+    six = _json(capsys, state)
+    assert six["exact"] is False and six["confidence"] == 0.95
+    low, high = six["normalized_interval"]
+    assert low <= six["normalized"] <= high and high - low < 0.05
 
 
 def test_locked_arm_and_base_grids_pass_the_budget(capsys):
@@ -417,48 +421,18 @@ def _no_planning(monkeypatch):
         monkeypatch.setattr(module, name, refuse)
 
 
-@pytest.mark.parametrize(
-    ("argv", "hint"),
-    [
-        (["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--robot-arm", "z1",
-          "--arm", "free", "--out", "run.npz"],
-         "; hold the arm with --arm locked:P1,...,P6 (6 joint angles [deg]), or plan the base "
-         "alone with --arm none"),
-        (["plan", "--scenario", "z1.toml", "--out", "run.npz"], "--arm locked:P1,...,P6"),
-        (["compare", "--scenario", "z1.toml", "--out", "cmp"],
-         "; compare plans with the free arm; plan the scenario with the arm held, mm-fac plan "
-         "--arm locked:P1,...,P6 (6 joint angles [deg]), or the base alone, mm-fac plan --arm "
-         "none"),
-        (["compare-locked", "--scenario", "z1.toml", "--out", "cmp"],
-         "compare-locked plans with the free arm"),
-    ],
-)
-def test_planning_a_free_arm_beyond_the_budget_is_refused_first(capsys, tmp_path, monkeypatch,
-                                                               argv, hint):
+def test_planning_a_free_arm_beyond_the_budget_uses_estimates(capsys, tmp_path, monkeypatch):
+    """z1 with all six joints free: 8-D FACs, estimated (the planners accept the estimate)."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "z1.toml").write_text(_Z1_SCENARIO)
-    _no_planning(monkeypatch)
-    assert main(argv) == 2
-    captured = capsys.readouterr()
-    err = captured.err.strip()
-    assert captured.out == "" and len(err.splitlines()) == 1
-    assert err.startswith(f"mm-fac {argv[0]}: error: grid too large for the fast count: ")
-    assert "100 points per axis in 8 dimensions = 1e16 points" in err and hint in err
-    assert [p.name for p in tmp_path.iterdir()] == ["z1.toml"]
+    out = _json(capsys, ["plan", "--scenario", "z1.toml", "--out", "run.npz", "--quiet",
+                         "--max-expansions", "2", "--json"])
+    assert out["fac_exact"] is False and out["steps"] >= 1
+    from mm_fac.trajectory import Trajectory
 
-
-def test_planning_budget_error_from_the_planner_gets_the_hint_too(capsys, tmp_path, monkeypatch):
-    """An arm whose joints cannot be read beforehand: the planner's own refusal is explained."""
-    import planners.cli
-
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(planners.cli, "arm_joint_count", lambda arm: None)
-    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
-                 "--robot-arm", "z1", "--out", "run.npz", "--quiet"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "8 dimensions = 1e16 points" in err
-    assert "hold the arm with --arm locked:P1,...,Pn (one angle per arm joint [deg])" in err
-    assert list(tmp_path.iterdir()) == []
+    run = Trajectory.load(tmp_path / "run.npz")
+    assert run.metadata["fac_exact"] is False and run.controls.shape[1] == 8
+    assert np.all(run.fac[:-1] > 0)
 
 
 def test_a_held_or_absent_arm_passes_the_planning_budget(tmp_path, monkeypatch):
@@ -519,12 +493,3 @@ def test_rho_and_rcond_reach_the_planner(capsys, tmp_path):
     assert (parsed["rho"], parsed["rcond"]) == (0.4, 0.0)
 
 
-def test_an_absurd_base_grid_is_refused_with_its_own_hint(capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    _no_planning(monkeypatch)
-    (tmp_path / "huge.toml").write_text(_Z1_SCENARIO.replace('"z1"', '"none"') +
-                                        "[planner]\ngrid_points = 100000000\n")
-    assert main(["plan", "--scenario", "huge.toml", "--out", "run.npz"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "in 2 dimensions" in err and "--arm" not in err
-    assert err.endswith("; use a smaller grid_points in the scenario's [planner] table")

@@ -103,3 +103,19 @@ def test_bad_selections():
         Z1.with_free_joints([1], [0, 0, 1.0, 0, 0, 0])  # joint3 only goes down to 0
     with pytest.raises(InputError, match="held already"):
         Z1.with_free_joints([1, 2]).with_free_joints([1])
+
+
+def test_planning_z1_with_two_free_joints_records_a_rebuildable_selection(tmp_path):
+    from mm_fac.trajectory import Trajectory
+    from planners import load_scenario
+    from planners.runs import run_plan
+
+    scenario = load_scenario("z1_mobile_manipulator").with_planner(max_expansions=30)
+    planned = run_plan(scenario, "fac", "free")
+    assert planned.metadata["fac_exact"] is True and planned.controls.shape[1] == 4
+    planned.save(tmp_path / "z1.npz")
+    robot = Trajectory.load(tmp_path / "z1.npz").info.rebuild()[0]
+    assert robot.arm_joint_names == ("joint2", "joint3") and len(robot.held_joints) == 4
+    for k in range(planned.n_steps):  # every state stable under its recorded control
+        smap = stability_map(robot, TERRAIN, planned.state(k))
+        assert smap.fac() > 0 and smap.constraints.feasible(planned.controls[k])

@@ -340,9 +340,13 @@ def test_python_m_planners_sweep_runs_its_module_once():
 
 
 def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
+    """--robot-arm z1 on a base scenario; --free-joints picks its controls (held at home)."""
+    from mm_fac.trajectory import Trajectory
+
     out = tmp_path / "z1.npz"
     code = main(["plan", "--scenario", "paper_base_1", "--robot-arm", "z1", "--arm", "free",
-                 "--out", str(out)])
-    err = capsys.readouterr().err
-    assert code == 2 and "in 8 dimensions" in err and "--arm locked:P1,...,P6" in err
-    assert not out.exists()
+                 "--free-joints", "2,3", "--max-expansions", "3", "--quiet", "--out",
+                 str(out)])
+    assert code == 0
+    robot = Trajectory.load(out).info.rebuild()[0]
+    assert robot.arm_joint_names == ("joint2", "joint3") and "z1" in robot.name
