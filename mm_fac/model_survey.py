@@ -10,7 +10,9 @@ rate in [-0.5, 0.5] rad/s):
   on a 2 m line across the terrain (x from -1 to 1 m at y = 0.7 m, heading 30 deg, v = 0.5
   m/s, at u = 0): what a continuous model keeps small;
 - ``count4d_ms``: the median time of the 4-D count (base + 2-DOF arm, 100^4) over the first
-  ``--arm-states`` states.
+  ``--arm-states`` states;
+- ``cwc`` rows also: ``facets`` (least and most over the states) and ``facets_ms``, the
+  median time of :func:`mm_fac.wrench_cone.cone_facets`.
 
 Not a test: the numbers are what the note of the contact-model issue quotes.
 """
@@ -33,6 +35,7 @@ from mm_fac.robot import load_base, load_robot
 from mm_fac.stability import normalized_fac, stability_map, stability_maps
 from mm_fac.state import State
 from mm_fac.terrain import Sinusoid
+from mm_fac.wrench_cone import cone_facets
 
 TERRAINS: dict[str, Sinusoid] = {
     "rough_1": Sinusoid(0.45, 0.8, 0.35, 0.6),
@@ -83,8 +86,18 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
     rows = []
     for terrain_name, terrain in TERRAINS.items():
         for model_name, contact in MODELS.items():
-            counts = [fac.count(m.G, m.h, grid2)
-                      for m in stability_maps(base, terrain, states, contact)]
+            maps = stability_maps(base, terrain, states, contact)
+            counts = [fac.count(m.G, m.h, grid2) for m in maps]
+            cone: dict[str, Any] = {}
+            if contact.name == "cwc":
+                sizes = [m.constraints.n_rows for m in maps]
+                seconds = []
+                for m in maps:
+                    began = time.perf_counter()
+                    cone_facets(m.forces.matrix, contact.rho)
+                    seconds.append(time.perf_counter() - began)
+                cone = {"facets": [min(sizes), max(sizes)],
+                        "facets_ms": 1e3 * statistics.median(seconds)}
             times = []
             for state in states[:n_arm_states]:
                 smap = stability_map(arm, terrain, state.replace(arm_angles=[0.0, 0.0],
@@ -100,7 +113,7 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
                     [normalized_fac(c, base, grid2, contact) for c in counts])),
                 "max_force_step": max_force_step(terrain, contact, line),
                 "count4d_ms": 1e3 * statistics.median(times) if times else None,
-                "states": n_states,
+                "states": n_states, **cone,
             })
     return rows
 
@@ -124,7 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for row in rows:
         print(f"{row['terrain']:<20}{row['model']:<14}{row['fac0_share']:>12.3f}"
               f"{row['mean_normalized_fac']:>16.3f}{row['max_force_step']:>19.4g}"
-              f"{row['count4d_ms']:>16.2f}")
+              f"{row['count4d_ms']:>16.2f}"
+              + (f"  facets {row['facets'][0]}-{row['facets'][1]} in {row['facets_ms']:.2f} ms"
+                 if "facets" in row else ""))
     return 0
 
 

@@ -11,6 +11,7 @@ from mm_fac.contact import ContactModel
 from mm_fac.model_survey import TERRAINS, line_states, max_force_step
 from mm_fac.robot import load_base
 from mm_fac.state import State
+from planners.retime_survey import PAIRS
 
 ISSUE_SINUSOIDS = ("rough_1", "rough_2", "rough_3", "gentle")
 STEP_BOUND = 0.05
@@ -34,10 +35,6 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
     assert max_force_step(terrain, ContactModel("paper"), line) > 100.0
     assert max_force_step(terrain, ContactModel("paper", inverse="smooth"), line) < 1.0
     assert max_force_step(terrain, ContactModel(), line) < STEP_BOUND
-
-
-PAIRS = {"rough_1": ((-4.0, 0.0, 0.0), (4.0, 0.0)), "rough_2": ((-4.0, -3.0, 0.6), (4.0, 3.0)),
-         "rough_3": ((-4.0, -3.0, 0.6), (4.0, 3.0)), "gentle": ((-4.0, -3.0, 0.6), (4.0, 3.0))}
 
 
 @pytest.mark.parametrize("name", ISSUE_SINUSOIDS)
