@@ -7,7 +7,8 @@ the angles of :data:`ARMS`), with the default contact model:
 - two free joints (the arm's :data:`ARMS` pair, the others held): the exact 4-D count, its
   normalised value and time;
 - every joint free: the estimate (:func:`mm_fac.stability.normalized_estimate`, half-width
-  0.002, 95 %), its interval, samples and time; and the exact 4-D slice count of the pair
+  0.002, 95 %), its interval, the samples of the state's and the reference's estimates and the
+  time; and the exact 4-D slice count of the pair
   above for comparison (a different quantity: the others held, not free).
 
 Not a test: the numbers of the arms issue's note.
@@ -58,11 +59,13 @@ def survey_arm(name: str) -> dict[str, Any]:
     full = stability_map(robot, TERRAIN, State(*pose, arm_angles=angles,
                                                arm_rates=np.zeros(robot.n_arm)))
     began = time.perf_counter()
-    value, interval, is_exact = normalized_estimate(full)
-    row.update(all_free_axes=2 + robot.n_arm, all_free_normalized=value,
-               all_free_interval=list(interval), all_free_exact=is_exact,
-               all_free_samples=full.fac_estimate().samples,
-               all_free_seconds=time.perf_counter() - began)
+    estimate = normalized_estimate(full)
+    seconds = time.perf_counter() - began
+    samples = 0 if estimate.count is None or estimate.reference is None else (
+        estimate.count.samples + estimate.reference.samples)
+    row.update(all_free_axes=2 + robot.n_arm, all_free_normalized=estimate.value,
+               all_free_interval=list(estimate.interval), all_free_exact=estimate.exact,
+               all_free_samples=samples, all_free_seconds=seconds)
     return row
 
 

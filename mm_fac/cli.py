@@ -142,6 +142,7 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     from mm_fac.robot import load_robot
     from mm_fac.state import State
 
+    _check_free_joints(args)
     terrain, x, y, heading = resolve_pose(args)
     robot = load_robot(None if args.no_arm else args.arm)
     n_arm = robot.n_arm
@@ -174,6 +175,19 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     return robot, terrain, state, contact
 
 
+def _check_free_joints(args: argparse.Namespace) -> None:
+    """``--free-joints`` selects among a free arm's joints: refuse it without one."""
+    from mm_fac.errors import InputError
+
+    if getattr(args, "free_joints", None) is None:
+        return
+    if args.no_arm or args.arm == "none":
+        raise InputError("--free-joints selects arm joints; it cannot go with --no-arm")
+    if args.arm_mode == "locked":
+        raise InputError("--free-joints selects the free joints; with --arm-mode locked none "
+                         "is free (drop one of them)")
+
+
 def _cmd_forces(args: argparse.Namespace) -> int:
     from mm_fac.errors import InputError
     from mm_fac.stability import stability_map
@@ -202,7 +216,7 @@ def _cmd_forces(args: argparse.Namespace) -> int:
         payload["L"] = wheel_forces[8:12].tolist()
     if contact.name == "cwc":  # which of the many distributions is shown
         payload["distribution"] = ("least-norm within the friction pyramids"
-                                   if payload["feasible"] else
+                                   if forces.distribution(u) is not None else
                                    "minimum-norm (none within the friction pyramids)")
     if args.json:
         print_json(payload)
@@ -269,6 +283,7 @@ def _cmd_fac(args: argparse.Namespace) -> int:
         raise InputError(f"--grid must be >= 2 points per axis, got {args.grid}")
     from mm_fac.robot import arm_joint_count
 
+    _check_free_joints(args)
     arm = None if args.no_arm else args.arm
     joints = (0 if args.arm_mode == "locked" else
               len(args.free_joints) if args.free_joints is not None else arm_joint_count(arm))
@@ -277,6 +292,7 @@ def _cmd_fac(args: argparse.Namespace) -> int:
 
     from mm_fac.stability import (
         default_grid,
+        fac_is_exact,
         flat_ground_fac,
         normalized_estimate,
         stability_map,
@@ -290,15 +306,20 @@ def _cmd_fac(args: argparse.Namespace) -> int:
     smap = stability_map(robot, terrain, state, contact)
     map_seconds = time.perf_counter() - start
     start = time.perf_counter()
-    count = smap.fac(grid, args.method)
-    normalized, interval, exact = normalized_estimate(
-        smap, grid, half_width=args.half_width, confidence=args.confidence) \
-        if args.method == "fast" else (None, None, True)
-    count_seconds = time.perf_counter() - start
-    reference = flat_ground_fac(robot, grid, contact)
-    if normalized is None:
+    estimate = normalized_estimate(smap, grid, half_width=args.half_width,
+                                   confidence=args.confidence) \
+        if args.method == "fast" and not fac_is_exact(grid) else None
+    if estimate is None:  # exact: counted
+        count = smap.fac(grid, args.method)
+        count_seconds = time.perf_counter() - start
+        reference = flat_ground_fac(robot, grid, contact)
         normalized = count / reference if reference else 0.0
-        interval = (normalized, normalized)
+        interval, exact = (normalized, normalized), True
+    else:  # the count, the reference and the ratio of one estimate
+        count_seconds = time.perf_counter() - start
+        assert estimate.count is not None and estimate.reference is not None
+        count, reference = round(estimate.count.count), round(estimate.reference.count)
+        normalized, interval, exact = estimate.value, estimate.interval, False
     payload = {
         "count": count, "normalized": normalized, "exact": exact,
         "grid_points": grid.size, "method": args.method,

@@ -6,7 +6,8 @@ mm_fac.conventions) and the traction directions ``t_i = mu_i x n_i / |mu_i x n_i
 
 - ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
 - ``lateral`` model (the default): ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12,
-  ``L_i`` along ``mu_i`` (the side force the paper's model cannot produce; see
+  ``L_i`` along ``l_i = n_i x t_i``, the wheel axis projected onto the contact plane (the
+  side force the paper's model cannot produce; see
   mm_fac.conventions);
 - ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
   pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.wrench_cone`).
@@ -21,7 +22,7 @@ pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <=
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -49,11 +50,12 @@ class ContactModel:
     ----------
     name : str
         ``"lateral"`` (default): traction ``T_i``, normal ``N_i`` and a side force ``L_i``
-        along each wheel axis (``A`` 6 x 12), the minimum-norm ``C = A^+ D``, stable when
-        ``N_i >= 0`` and ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on
-        smooth terrain. ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x
-        8), stable when ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable
-        when some ``C`` within the friction pyramids applies ``D`` (the contact wrench cone,
+        along each wheel axis projected onto its contact plane (``A`` 6 x 12), the
+        minimum-norm ``C = A^+ D``, stable when ``N_i >= 0`` and
+        ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on smooth terrain.
+        ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 8), stable when
+        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable when some ``C``
+        within the friction pyramids applies ``D`` (the contact wrench cone,
         :mod:`mm_fac.wrench_cone`); its forces are the least-norm such ``C``.
     rho : float
         Friction coefficient (dimensionless, >= 0).
@@ -159,6 +161,9 @@ class ContactFrames:
         (4, 3) ``r_i`` from the chassis CoM to each contact point [m] (eq. 21).
     normals, tractions, axles : np.ndarray
         (4, 3) unit vectors ``n_i`` (eq. 17), ``t_i`` (eq. 18), ``mu_i`` (body y).
+    laterals : np.ndarray
+        (4, 3) unit side directions ``l_i = n_i x t_i``: ``mu_i`` projected onto the contact
+        plane (tangent to the ground, unlike ``mu_i`` where the ground curves under a wheel).
     """
 
     points: np.ndarray
@@ -166,6 +171,7 @@ class ContactFrames:
     normals: np.ndarray
     tractions: np.ndarray
     axles: np.ndarray
+    laterals: np.ndarray
 
 
 def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
@@ -187,15 +193,16 @@ def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndar
     cross = cross_rows(axle[None, :], terrain_normals)
     tractions = cross / np.linalg.norm(cross, axis=1, keepdims=True)
     return ContactFrames(points=points, levers=points - com, normals=terrain_normals,
-                         tractions=tractions, axles=np.tile(axle, (4, 1)))
+                         tractions=tractions, axles=np.tile(axle, (4, 1)),
+                         laterals=cross_rows(terrain_normals, tractions))
 
 
-def contact_matrix(frames: ContactFrames, model: str = "paper") -> np.ndarray:
+def contact_matrix(frames: ContactFrames, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
     """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order."""
     _check_model(model)
     directions = [frames.tractions, frames.normals]
     if model != "paper":
-        directions.append(frames.axles)
+        directions.append(frames.laterals)
     forces = np.concatenate(directions)  # (n_C, 3) in C order
     levers = np.tile(frames.levers, (len(directions), 1))
     return np.concatenate([forces, cross_rows(levers, forces)], axis=1).T
@@ -293,6 +300,8 @@ class ContactForces:
     gain: np.ndarray
     constraints: Constraints
     facets: np.ndarray | None = None
+    _inside: dict[bytes, np.ndarray | None] = field(
+        default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def G(self) -> np.ndarray:  # noqa: N802 - the name of the math
@@ -324,11 +333,22 @@ class ContactForces:
         ``cwc``: the least-norm ``C`` within the friction pyramids with ``A C = D(u)`` when
         ``u`` is stable, else the minimum-norm one (which then leaves a pyramid).
         """
-        if self.facets is not None:
-            inside = cone_distribution(self.matrix, self.wrench(u), self.rho)
-            if inside is not None:
-                return inside
-        return self.minimum_norm(u)
+        inside = self.distribution(u) if self.facets is not None else None
+        return self.minimum_norm(u) if inside is None else inside
+
+    def distribution(self, u: np.ndarray) -> np.ndarray | None:
+        """``cwc``: the least-norm ``C`` within the pyramids for ``u``, or None.
+
+        :func:`cone_distribution`, solved once per control; None if the QP finds none. For
+        the other models, the minimum-norm forces :meth:`minimum_norm`.
+        """
+        if self.facets is None:
+            return self.minimum_norm(u)
+        u = np.asarray(u, dtype=float)
+        key = u.tobytes()
+        if key not in self._inside:
+            self._inside[key] = cone_distribution(self.matrix, self.wrench(u), self.rho)
+        return self._inside[key]
 
     def traction(self, u: np.ndarray) -> np.ndarray:
         """``T_i`` (4,) [N], positive pushes the robot forward."""
@@ -421,7 +441,7 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
 
 
 def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
-                     rotation: np.ndarray, model: str = "paper") -> np.ndarray:
+                     rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
     """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 8 or 12).
 
     The batched :func:`contact_frames` then :func:`contact_matrix`: ``terrain_normals`` and
@@ -435,7 +455,7 @@ def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.nd
     levers = points - com[:, None, :]
     directions = [tractions, terrain_normals]
     if model != "paper":
-        directions.append(np.broadcast_to(axle[:, None, :], terrain_normals.shape))
+        directions.append(_cross_last(terrain_normals, tractions))
     forces = np.concatenate(directions, axis=1)  # (k, n_C, 3) in C order
     lever_rows = np.concatenate([levers] * len(directions), axis=1)
     return np.concatenate([forces, _cross_last(lever_rows, forces)], axis=2).transpose(0, 2, 1)

@@ -48,7 +48,8 @@ required wrench   ``D`` [N, N m]: the wrench, at the chassis centre of mass and 
 stability         ``N_i > 0`` and ``|T_i| <= rho N_i`` for every wheel (eq. 31-33), friction
                   coefficient ``rho =`` :data:`DEFAULT_RHO` ``= 0.7`` by default.
 contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T, N, L]``, a
-                  lateral friction force ``L_i`` [N] along ``mu_i`` per wheel (6 x 12 ``A``),
+                  lateral friction force ``L_i`` [N] along ``n_i x t_i`` (``mu_i`` projected onto
+                  the contact plane) per wheel (6 x 12 ``A``),
                   the minimum-norm distribution ``C = A^+ D``, friction pyramid
                   ``|T_i| + |L_i| <= rho N_i``. ``paper``: the 6 x 8 ``A`` of eq. 28 as
                   published, pseudo-inverse truncated at singular values below
@@ -130,10 +131,11 @@ Notes on the paper's model
 - **The truncation is not continuous.** On the paper-type sinusoids ``sigma_min / sigma_max``
   sits near 0.010, so the truncation flips the rank along ordinary paths, FAC jumps to 0 and
   back, and such paths cannot be re-timed. The smooth inverse (``inverse = "smooth"``) removes
-  the jump but not the near-singularity. The ``lateral`` model's ``A`` is well conditioned
-  (``sigma_min / sigma_max`` >= 0.35 on 1200 random states of four sinusoids with slopes up to
-  23 deg), far from any cut-off: its forces are continuous, hence the default for planning and
-  re-timing; ``paper`` stays for reproducing the paper's figures.
+  the jump but not the near-singularity. The ``lateral`` model's ``A`` is well conditioned:
+  its three directions per wheel are orthonormal, so ``A A^T`` depends on the contact points
+  alone and ``sigma_min / sigma_max`` is 0.4065 on every state of the 1.2 m chassis, far from
+  any cut-off: its forces are continuous, hence the default for planning and re-timing;
+  ``paper`` stays for reproducing the paper's figures.
 - **Force distribution.** Four wheels on a rigid chassis admit infinitely many force
   distributions for one wrench; the pseudo-inverse picks the minimum-norm one. ``cwc`` asks
   only that one within the friction pyramids exists: an upper bound on every model's set.

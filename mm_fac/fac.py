@@ -557,14 +557,24 @@ REJECTION_DRAWS = 1_000_000
 
 def _sample_by_rejection(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid, n: int,  # noqa: N803
                          seed: int) -> np.ndarray:
-    """Up to ``n`` distinct feasible grid points drawn uniformly (C order of their indices)."""
+    """Up to ``n`` distinct feasible grid points, in C order of their indices.
+
+    Drawn uniformly from the certified bounding box of the feasible set
+    (:func:`mm_fac.fac_estimate.feasible_box`).
+    """
+    from mm_fac.fac_estimate import feasible_box  # it imports this module
+
+    box = feasible_box(G, h, grid)
+    if box is None or n == 0:
+        return np.zeros((0, grid.ndim))
+    low = np.array([b[0] for b in box])
+    high = np.array([b[1] for b in box]) + 1
     rng = np.random.default_rng(seed)
-    points = np.array(grid.points)
     found: np.ndarray = np.zeros((0, grid.ndim), dtype=np.int64)
     drawn = 0
     batch = 20_000
     while found.shape[0] < n and drawn < REJECTION_DRAWS:
-        index = rng.integers(0, points, size=(batch, grid.ndim))
+        index = rng.integers(low, high, size=(batch, grid.ndim))
         drawn += batch
         values = [grid.axes[j][index[:, j]] for j in range(grid.ndim)]
         ok = np.ones(batch, dtype=bool)

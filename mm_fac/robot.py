@@ -172,7 +172,8 @@ class Robot:
     arm_velocity_limit : numpy.ndarray
         (n_arm,) joint velocity limits [rad/s].
     arm_home : numpy.ndarray
-        (n_arm,) home configuration, zeros (see mm_fac.conventions) [rad].
+        (n_arm,) home configuration [rad]: zeros (see mm_fac.conventions), each clipped into
+        its joint's limits (the panda's joint 4 only goes up to -0.07 rad).
     urdf_paths : tuple of str
         The URDF files the model was built from: base first, then the arm if any.
     arm_model : pinocchio.Model or None
@@ -426,10 +427,11 @@ class Robot:
             full = dict(self.held_joints) | dict(zip(self.arm_joint_names, angles, strict=True))
             spec = dataclasses.replace(self.spec, free_joints=(), held=tuple(
                 float(full[n]) for n in self.free_robot.arm_joint_names))
+        full = self.free_robot if self.held_joints and self.free_robot is not None else self
         return dataclasses.replace(
             self, name=model.name, model=model, visual_model=visual, arm_joint_names=(),
             arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
-            held_arm_angles=_readonly(angles), free_robot=self, spec=spec)
+            held_arm_angles=_readonly(angles), free_robot=full, held_joints=(), spec=spec)
 
 
 @functools.lru_cache(maxsize=32)
@@ -784,7 +786,7 @@ def load_robot(
         arm_lower=_readonly(lower),
         arm_upper=_readonly(upper),
         arm_velocity_limit=_readonly(velocity),
-        arm_home=_readonly(np.zeros(len(names))),
+        arm_home=_readonly(np.clip(np.zeros(len(names)), lower, upper)),
         urdf_paths=(base.urdf_paths[0], str(arm_file)),
         arm_model=arm_model,
         spec=RobotSpec(arm if arm in ARM_NAMES else _absolute(arm), _absolute(base_path),

@@ -11,6 +11,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -260,11 +261,12 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     Bounds (``mm_fac.conventions``): ``vdot`` in [-5, 5] m/s^2, ``heading_accel`` and each arm
     joint in [-20, 20] rad/s^2, ``points`` values per axis. URDFs carry no acceleration limits,
     so every arm's joints share these bounds; the paper arm's axes are named ``phi1_ddot``,
-    ``phi2_ddot``, other arms' ``<joint>_ddot`` (the free joints of
+    ``phi2_ddot``, other arms' and any selection's ``<joint>_ddot`` (the free joints of
     :meth:`~mm_fac.robot.Robot.with_free_joints`).
     """
     if robot.has_arm:
-        names = None if robot.spec.arm == "paper" else robot.arm_joint_names
+        paper = robot.spec.arm == "paper" and not robot.held_joints
+        names = None if paper else robot.arm_joint_names
         return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm, joint_names=names)
     return AccelerationGrid.base(points=points)
 
@@ -298,10 +300,22 @@ def _flat_map(robot: Robot, contact_model: ContactModel) -> StabilityMap:
     return stability_map(robot, Plane(0.0), rest, contact_model)
 
 
+class NormalizedEstimate(NamedTuple):
+    """A normalised FAC, its interval, whether it is exact, and the estimates behind it."""
+
+    value: float
+    interval: tuple[float, float]
+    exact: bool
+    count: FacEstimate | None
+    """The state's estimated count (None when exact)."""
+    reference: FacEstimate | None
+    """The flat-ground reference's estimated count (None when exact)."""
+
+
 def normalized_estimate(smap: StabilityMap, grid: AccelerationGrid | None = None, *,
                         half_width: float = ESTIMATE_HALF_WIDTH,
                         confidence: float = ESTIMATE_CONFIDENCE, seed: int = 0
-                        ) -> tuple[float, tuple[float, float], bool]:
+                        ) -> NormalizedEstimate:
     """Normalised FAC of ``smap``, its interval and whether it is exact.
 
     Exact within the counter's budget (a zero-width interval). Beyond it, the state's count
@@ -313,16 +327,17 @@ def normalized_estimate(smap: StabilityMap, grid: AccelerationGrid | None = None
     grid = default_grid(smap.robot) if grid is None else grid
     if fac_is_exact(grid):
         value = smap.normalized_fac(grid)
-        return value, (value, value), True
+        return NormalizedEstimate(value, (value, value), True, None, None)
     each = 1.0 - (1.0 - confidence) / 2.0
     count = smap.fac_estimate(grid, half_width=half_width, confidence=each, seed=seed)
     reference = _flat_map(smap.robot.reference_robot, smap.contact).fac_estimate(
         grid, half_width=half_width, confidence=each, seed=seed)
     if reference.interval[0] <= 0:
-        return 0.0, (0.0, math.inf), False
-    return (count.count / reference.count,
-            (count.interval[0] / reference.interval[1], count.interval[1] / reference.interval[0]),
-            False)
+        return NormalizedEstimate(0.0, (0.0, math.inf), False, count, reference)
+    return NormalizedEstimate(
+        count.count / reference.count,
+        (count.interval[0] / reference.interval[1], count.interval[1] / reference.interval[0]),
+        False, count, reference)
 
 
 def flat_ground_fac(robot: Robot, grid: AccelerationGrid,

@@ -54,9 +54,9 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
         return robot, scenario.start_state(robot), "base"
     robot = scenario.robot()
     if variant == "free":
-        selected = scenario.free_robot(arm_start)
-        label = ("free arm" if selected is robot else
-                 "free " + ",".join(selected.arm_joint_names))
+        selected = scenario.free_robot(arm_start, robot)
+        label = ("free " + ",".join(selected.arm_joint_names) if selected.held_joints
+                 else "free arm")
         return selected, scenario.start_state(selected, arm_start), label
     assert locked is not None
     if len(locked) != robot.n_arm:

@@ -108,9 +108,13 @@ class Scenario:
             angles = tuple(angles[names.index(n)] for n in robot.arm_joint_names)
         return State(*self.start, arm_angles=angles)
 
-    def free_robot(self, arm_start: str | None = None) -> Robot:
-        """The scenario's robot with its free joints selected (held at the arm start's angles)."""
-        robot = self.robot()
+    def free_robot(self, arm_start: str | None = None, robot: Robot | None = None) -> Robot:
+        """The scenario's robot with its free joints selected.
+
+        The other joints are held at the arm start's angles; ``robot``: :meth:`robot`'s
+        result if already loaded.
+        """
+        robot = self.robot() if robot is None else robot
         if self.free_joints is None or not robot.has_arm:
             return robot
         return robot.with_free_joints(self.free_joints, self.arm_angles(robot, arm_start))

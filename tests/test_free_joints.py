@@ -119,3 +119,48 @@ def test_planning_z1_with_two_free_joints_records_a_rebuildable_selection(tmp_pa
     for k in range(planned.n_steps):  # every state stable under its recorded control
         smap = stability_map(robot, TERRAIN, planned.state(k))
         assert smap.fac() > 0 and smap.constraints.feasible(planned.controls[k])
+
+
+def test_a_locked_selection_normalises_against_the_whole_arm_locked_at_home():
+    angles = np.radians([10, 30, -60, 0, 0, 0])
+    locked = Z1.with_free_joints(["joint2", "joint3"], angles).locked(angles[1:3])
+    assert locked.free_robot is Z1 and locked.held_joints == ()
+    state = State(1.0, -2.0, 0.4, 0.6, 0.2)
+    smap = stability_map(locked, TERRAIN, state)
+    direct = stability_map(Z1.locked(angles), TERRAIN, state)
+    assert smap.fac() == direct.fac() > 0
+    assert smap.normalized_fac() == direct.normalized_fac()  # one reference: z1 locked at home
+
+
+def test_a_home_outside_the_limits_is_clipped_into_them():
+    """The panda's joint 4 only goes up to -0.07 rad: its home (and a reference) too."""
+    panda = load_robot("panda")
+    assert np.all(panda.arm_lower <= panda.arm_home) and np.all(panda.arm_home <= panda.arm_upper)
+    assert panda.arm_home[3] == panda.arm_upper[3] < 0
+    angles = np.radians([0, 20, 0, -90, 0, 100, 45])
+    robot = panda.with_free_joints(["panda_joint2"], angles)
+    state = State(1.0, -2.0, 0.4, 0.6, 0.2, arm_angles=angles[1:2], arm_rates=[0.0])
+    assert stability_map(robot, TERRAIN, state).normalized_fac(default_grid(robot)) > 0
+
+
+def test_the_normalised_estimate_covers_the_exact_value(monkeypatch):
+    """With the exact budget lowered, a 4-D FAC is estimated: its interval (the state's and
+    the reference's estimates each at 97.5 %) holds the exact normalised FAC, and its count is
+    the one mm-fac fac reports."""
+    from mm_fac import fac
+    from mm_fac.stability import fac_is_exact, normalized_estimate
+
+    robot = Z1.with_free_joints(["joint2", "joint3"], np.radians([10, 30, -60, 0, 0, 0]))
+    grid = default_grid(robot, points=30)
+    state = State(1.0, -2.0, 0.4, 0.6, 0.2, arm_angles=np.radians([30, -60]), arm_rates=[0, 0])
+    exact = stability_map(robot, TERRAIN, state).normalized_fac(grid)
+    monkeypatch.setitem(fac.COUNT_LIMITS, "fast", 10)
+    assert not fac_is_exact(grid)
+    misses = 0
+    for seed in range(20):
+        estimate = normalized_estimate(stability_map(robot, TERRAIN, state), grid, seed=seed)
+        assert not estimate.exact and estimate.count is not None
+        low, high = estimate.interval
+        misses += not low <= exact <= high
+        assert estimate.value == pytest.approx(estimate.count.count / estimate.reference.count)
+    assert misses <= 3  # at 95 %: P(4 or more of 20) < 0.016

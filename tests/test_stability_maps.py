@@ -21,9 +21,12 @@ MODELS = [
     ContactModel("paper"),
     ContactModel("lateral"),
     ContactModel("paper", rcond=0.002),  # the 6th singular value is 1e-4 .. 7e-3 sigma_max
-    ContactModel("lateral", rcond=0.401),  # the 5th and 6th are 0.395 .. 0.41 sigma_max
+    # the lateral model's frames (t, n, l) are orthonormal: A A^T depends on the contact points
+    # alone, its singular values barely change (5th and 6th 0.4065 sigma_max): a cut-off
+    # above them drops both everywhere
+    ContactModel("lateral", rcond=0.41),
 ]
-SWITCHING = {0.002, 0.401}
+SWITCHING = {0.002}
 
 
 def _random_states(n_arm, n, seed):
