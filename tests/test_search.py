@@ -136,8 +136,8 @@ def test_anytime_improves_on_its_first_path(base_robot):
 def test_min_fac_holds_along_the_path(base_robot):
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     start, goal = State(-2.0, -1.0, 0.3), (1.5, -3.0)
-    at_start = stability_map(base_robot, terrain, start).normalized_fac()  # 0.753
-    config = PlannerConfig(first_solution=True)
+    at_start = stability_map(base_robot, terrain, start, "paper").normalized_fac()  # 0.753
+    config = PlannerConfig(first_solution=True, contact=ContactModel("paper"))
     free = planners.plan(base_robot, terrain, start, goal, config)
     assert free.status == "reached" and free.normalized_fac.min() < 0.74  # 0.727
     bounded = replace(config, min_fac=0.74)
