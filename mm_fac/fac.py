@@ -35,6 +35,7 @@ __all__ = [
     "COUNT_LIMITS",
     "AccelerationGrid",
     "check_count_budget",
+    "check_problem",
     "count",
     "count_brute",
     "count_fast",
@@ -257,8 +258,13 @@ class AccelerationGrid:
         return np.array([ax[int(i)] for ax, i in zip(self.axes, idx, strict=True)])
 
 
-def _check(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
-    """Validate ``(G, h, grid)`` and return C-contiguous float64 copies of ``G`` and ``h``."""
+def check_problem(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid  # noqa: N803
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Validate ``(G, h, grid)`` and return C-contiguous float64 copies of ``G`` and ``h``.
+
+    Raises :class:`InputError` for a non-grid, shapes that do not match ``grid.ndim``, or
+    non-finite or huge (beyond ``1e150``, the reference sums could overflow) entries.
+    """
     if not isinstance(grid, AccelerationGrid):
         raise InputError(f"grid must be an AccelerationGrid, got {type(grid).__name__}")
     try:
@@ -315,7 +321,7 @@ def count_brute(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> int:  #
     GridTooLargeError
         If the grid exceeds the counter's budget (:func:`check_count_budget`).
     """
-    g_arr, h_arr = _check(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     check_count_budget(grid.points, "brute")
     m = g_arr.shape[0]
     d = grid.ndim
@@ -392,7 +398,7 @@ def count_fast(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid) -> int:  # 
     GridTooLargeError
         If the grid exceeds the counter's budget (:func:`check_count_budget`).
     """
-    g_arr, h_arr = _check(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     check_count_budget(grid.points, "fast")
     if g_arr.shape[0] == 0:
         return grid.size
@@ -447,7 +453,7 @@ def feasible_mask_2d(
         ``mask[i, j]`` is True iff the point with index ``i`` on axis ``a``, ``j`` on axis ``b``
         and the fixed indices elsewhere satisfies every row (reference expression).
     """
-    g_arr, h_arr = _check(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     d = grid.ndim
     try:
         a, b = (int(v) for v in axes)
@@ -522,7 +528,7 @@ def sample_feasible(
     numpy.ndarray, shape (k, d)
         Control values (axis units), in enumeration order.
     """
-    g_arr, h_arr = _check(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
         raise InputError(f"n must be an int >= 0, got {n!r}")
     if _work(grid.points, "fast") > COUNT_LIMITS["fast"]:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from mm_fac.errors import InputError
-from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, count_fast, count_work
+from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, check_problem, count_fast, count_work
 
 __all__ = [
     "FacEstimate",
@@ -56,7 +56,6 @@ __all__ = [
 _EPS = 2.0**-52  # float64 machine epsilon (twice the unit roundoff)
 _TINY = 1e-300  # absolute slack for underflowed products
 _WIDEN = 1e-9  # relative widening of each certified LP bound
-_MAX_ABS = 1e150  # as mm_fac.fac: larger |G|, |h| could overflow the reference sums
 
 
 @dataclass(frozen=True)
@@ -136,27 +135,6 @@ class FacEstimate:
             "fraction": float(self.fraction),
             "fraction_interval": list(self.fraction_interval),
         }
-
-
-def _check_problem(G: Any, h: Any, grid: Any) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
-    """Validate ``(G, h, grid)``; C-contiguous float64 copies of ``G`` and ``h``."""
-    if not isinstance(grid, AccelerationGrid):
-        raise InputError(f"grid must be an AccelerationGrid, got {type(grid).__name__}")
-    try:
-        g_arr = np.array(G, dtype=np.float64, order="C")
-        h_arr = np.array(h, dtype=np.float64, order="C")
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"G and h must be numeric arrays: {exc}") from exc
-    if g_arr.ndim != 2 or g_arr.shape[1] != grid.ndim:
-        raise InputError(f"G must have shape (m, {grid.ndim}) for a {grid.ndim}-axis grid, "
-                         f"got {g_arr.shape}")
-    if h_arr.shape != (g_arr.shape[0],):
-        raise InputError(f"h must have shape ({g_arr.shape[0]},), got {h_arr.shape}")
-    if not (np.all(np.isfinite(g_arr)) and np.all(np.isfinite(h_arr))):
-        raise InputError("G and h must be finite (no NaN or inf)")
-    if g_arr.size and max(np.max(np.abs(g_arr)), np.max(np.abs(h_arr))) > _MAX_ABS:
-        raise InputError(f"G and h entries must be within +-{_MAX_ABS:g}")
-    return g_arr, h_arr
 
 
 def _relaxed_h(g_arr: np.ndarray, h_arr: np.ndarray, bound: np.ndarray) -> np.ndarray:
@@ -279,7 +257,7 @@ def feasible_box(G: np.ndarray, h: np.ndarray,  # noqa: N803
     the module docstring for why no feasible point can fall outside (a certified LP bound per
     axis direction on the polytope relaxed by the reference's rounding error).
     """
-    g_arr, h_arr = _check_problem(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     return _box(g_arr, h_arr, grid)
 
 
@@ -392,7 +370,7 @@ def estimate_count(
     InputError
         On malformed ``G``, ``h``, ``grid`` or options (the message names the argument).
     """
-    g_arr, h_arr = _check_problem(G, h, grid)
+    g_arr, h_arr = check_problem(G, h, grid)
     half_width = _open_unit("half_width", half_width, 0.5)
     confidence = _open_unit("confidence", confidence, 1.0)
     seed = _positive_int("seed", seed, 0)
