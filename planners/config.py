@@ -84,6 +84,10 @@ class PlannerConfig:
         ``search``'s cost of a step is ``dt (1 + stability_weight (1 / s - 1))`` [s], ``s``
         the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``) in
         ``[0.01, 1]``; 1 with ``distance`` (:func:`planners.search.step_cost`).
+    floor_step : float
+        ``search`` with the ``fac`` metric: after its first path it plans again with higher
+        floors on the normalised FAC of every state (``min_fac``), bisecting up to the start's
+        to this resolution (:mod:`planners.search`); 0: improves the cost instead.
     heuristic_weight : float
         ``search``'s weight ``w >= 1`` on its time-to-go lower bound: the first path costs at
         most ``w`` times the best one within the lattice.
@@ -128,6 +132,7 @@ class PlannerConfig:
     first_solution: bool = False
     min_fac: float = 0.0
     stability_weight: float = 0.2
+    floor_step: float = 0.02
     heuristic_weight: float = 5.0
     max_expansions: int = 0
     children: int = 0
@@ -156,6 +161,7 @@ class PlannerConfig:
                   ("arm_brake_accel", self.arm_brake_accel > 0), ("seed", self.seed >= 0),
                   ("time_limit", self.time_limit > 0), ("min_fac", 0 <= self.min_fac <= 1),
                   ("stability_weight", self.stability_weight >= 0),
+                  ("floor_step", 0 <= self.floor_step <= 1),
                   ("heuristic_weight", self.heuristic_weight >= 1),
                   ("max_expansions", self.max_expansions >= 0),
                   ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),

@@ -35,17 +35,28 @@ over the same evolution model and the same stable-control sampling
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
   taking the cell, for up to :data:`MAX_DWELL` expansions in a row.
-- **Anytime** (anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes
-  on with the same order, dropping every node with ``g + h`` at least the incumbent's cost,
-  until ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent
-  is the cheapest path within the lattice); ``first_solution`` stops at the first.
+- **Anytime, raising the floor** (the default, ``floor_step`` 0.02, metric ``fac``): after the
+  first path the search plans again with a floor (``min_fac``) halfway between the incumbent's
+  least normalised FAC and the start's (no path's floor can exceed its start's), keeps each
+  path it finds and halves the rise after a search that finds none (within the lattice, or
+  within :data:`ATTEMPT_BUDGET` times the first path's planning time), until the rise is below
+  ``floor_step``, ``time_limit``, ``max_expansions`` or Ctrl-C. The objective is
+  lexicographic: first the least normalised FAC along the path (to ``floor_step``), then the
+  cost. On the sweep's pairs (cwc model) the first path's least FAC was often half the greedy
+  planner's; the raised floors cost a few tenths of a second of duration.
+- **Anytime on the cost** (``floor_step = 0``, or the ``tipover`` and ``distance`` metrics;
+  anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes on with the
+  same order, dropping every node with ``g + h`` at least the incumbent's cost, until
+  ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent is the
+  cheapest path within the lattice). ``first_solution`` stops at the first path either way.
 
-It ends with a status (:data:`STATUSES`): ``reached`` (the cheapest path found; why it stopped
-is ``metadata["stopped_by"]``), ``timeout`` (no path yet: the partial path closest to the
-goal), ``exhausted`` (every stable path within the lattice's resolution and ``max_steps`` was
-tried), ``start_unstable`` (the start has FAC 0, or less than ``min_fac``), ``out_of_map``
-(every child left the map), ``interrupted`` (Ctrl-C before any path: the closest partial
-path). Deterministic for a seed when stopped by anything but the wall clock.
+It ends with a status (:data:`STATUSES`): ``reached`` (the best path found; why it stopped is
+``metadata["stopped_by"]``: ``floor`` when no higher floor was found, ``time_limit``, ...),
+``timeout`` (no path yet: the partial path closest to the goal), ``exhausted`` (every stable
+path within the lattice's resolution and ``max_steps`` was tried), ``start_unstable`` (the
+start has FAC 0, or less than ``min_fac``), ``out_of_map`` (every child left the map),
+``interrupted`` (Ctrl-C before any path: the closest partial path). Deterministic for a seed
+when stopped by anything but the wall clock.
 """
 
 from __future__ import annotations
@@ -54,7 +65,7 @@ import heapq
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -72,6 +83,10 @@ from planners.metrics import Child, lookahead_point
 STABILITY_FLOOR = 0.01
 """Least normalised stability in the step cost (a state at 1 % of flat ground's FAC costs as
 much as one at 0.5 %)."""
+
+ATTEMPT_BUDGET = 2.0
+"""A search at a raised floor gets at most this many times the first path's planning time
+(at least 1 s): one that finds no path by then counts as failed, and the rise is halved."""
 
 MAX_DWELL = 4
 """Steps a path may stay within one lattice cell: a step (``v dt``) can be shorter than a
@@ -182,12 +197,77 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     Returns the :class:`Trajectory` (status in ``metadata["status"]``, see :data:`STATUSES`;
     the counters of the search in ``metadata["search"]``). Bounded by ``config.time_limit``
     [s] and ``config.max_expansions``; Ctrl-C returns the best path so far.
+
+    With the ``fac`` metric and ``floor_step > 0`` (the default) the anytime phase raises
+    the path's floor (module docstring): the first path, then searches with a higher
+    ``min_fac``, bisecting between the incumbent's least FAC and the start's, each path found
+    replacing the incumbent; ``metadata["floors"]`` lists the least FAC of each path in turn.
     """
     config = config or PlannerConfig()
+    if config.first_solution or config.floor_step <= 0 or config.metric != "fac":
+        return _search(robot, terrain, start, goal, config, progress, metadata)
+    began = time.perf_counter()
+    goal = checked_problem(robot, terrain, start, goal)
+    guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
+    best = _search(robot, terrain, start, goal, replace(config, first_solution=True),
+                   progress, metadata, guide)
+    if best.status != "reached":
+        return best
+    floors = [float(best.normalized_fac.min())]
+    first_seconds = float(best.metadata["planning_seconds"])
+    ceiling = float(best.normalized_fac[0])  # the start is on every path: no floor above it
+    solutions = list(best.metadata["solutions"])
+    used = int(best.metadata["search"]["expansions"])
+    stopped_by = "floor"
+    rise = (ceiling - floors[-1]) / 2.0  # bisect between the incumbent's least FAC and the start's
+    while rise >= config.floor_step:
+        left = config.time_limit - (time.perf_counter() - began)
+        if left <= 0 or (config.max_expansions and used >= config.max_expansions):
+            stopped_by = "time_limit" if left <= 0 else "max_expansions"
+            break
+        floor = max(config.min_fac, floors[-1] + rise)
+        budget = min(left, max(1.0, ATTEMPT_BUDGET * first_seconds))
+        attempt = _search(robot, terrain, start, goal, replace(
+            config, first_solution=True, min_fac=floor, time_limit=budget,
+            max_expansions=config.max_expansions - used if config.max_expansions else 0),
+            progress, metadata, guide)  # one cost-to-go map: it does not depend on the floor
+        used += int(attempt.metadata["search"]["expansions"])
+        if attempt.status == "interrupted" or attempt.metadata["stopped_by"] == "interrupted":
+            stopped_by = "interrupted"
+            break
+        if attempt.status == "reached":
+            best = attempt
+            floors.append(float(best.normalized_fac.min()))
+            solutions += [dict(s, floor=floor) for s in attempt.metadata["solutions"]]
+            rise = (ceiling - floors[-1]) / 2.0
+        elif attempt.status == "timeout" and budget >= left:
+            stopped_by = attempt.metadata["stopped_by"]
+            break
+        else:  # no path at that floor (within the lattice, or its budget): half the rise
+            rise /= 2.0
+    best.metadata.update(
+        stopped_by=stopped_by, floors=floors, solutions=solutions,
+        planning_seconds=time.perf_counter() - began,
+        message=(f"goal reached: least normalised FAC {floors[-1]:.3f} after {len(floors)} "
+                 f"floor(s) ({', '.join(f'{f:.3f}' for f in floors)}), cost "
+                 f"{best.metadata['cost']:.3f} s; stopped by {stopped_by}"))
+    best.metadata["search"] = dict(best.metadata["search"], expansions_all_floors=used)
+    return best
+
+
+def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
+            config: PlannerConfig, progress: Progress | None,
+            metadata: dict[str, Any] | None, guide: CostToGo | None = None) -> Trajectory:
+    """One anytime weighted A* (the module docstring), at ``config.min_fac``.
+
+    ``guide``: the cost-to-go map of an earlier search of the same problem (it grows as it is
+    asked), else a new one.
+    """
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True, surface=False)
     began = time.perf_counter()
-    guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
+    if guide is None and config.guide_cell:
+        guide = CostToGo(robot, terrain, start, goal, config)
     guide_seconds = time.perf_counter() - began
     unguided = 0.0 if guide is None else guide(start.x, start.y)
     unguided = unguided if math.isfinite(unguided) else 0.0  # added where the guide is inf

@@ -145,7 +145,7 @@ def test_cli_plan_json(tmp_path, capsys):
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
     assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
-    assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted")
+    assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted", "floor")
     # --planner selects the algorithm; a metric name there is the old --metric
     old = tmp_path / "old.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",

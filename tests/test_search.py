@@ -111,13 +111,13 @@ def test_same_seed_same_path_and_the_seed_matters(base_robot):
                 and np.array_equal(first.controls, other.controls))
 
 
-def test_anytime_improves_on_its_first_path(base_robot):
+def test_anytime_on_the_cost_improves_on_its_first_path(base_robot):
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     start, goal = State(-2.0, -1.0, 0.3), (1.5, 1.0)
     quick = planners.plan(base_robot, terrain, start, goal, PlannerConfig(first_solution=True))
     longer = planners.plan(base_robot, terrain, start, goal,
                            PlannerConfig(max_expansions=quick.metadata["search"]["expansions"]
-                                         + 150, time_limit=600))
+                                         + 150, time_limit=600, floor_step=0.0))
     assert quick.status == longer.status == "reached"
     costs = [s["cost"] for s in longer.metadata["solutions"]]
     first = [s["cost"] for s in quick.metadata["solutions"]]  # found in one expansion
@@ -180,6 +180,25 @@ def test_ctrl_c_returns_the_best_path_so_far(base_robot):
     assert seen[-1][1] <= seen[0][1] < 30  # the best distance to the goal, never worse
     end = math.hypot(30 - trajectory.x[-1], trajectory.y[-1])
     assert end == pytest.approx(seen[-1][1], abs=1e-9)
+
+
+def test_anytime_raises_the_floor_of_its_first_path(base_robot):
+    """The default anytime phase: each path found has a higher least normalised FAC than the
+    one before, every state keeps it, and none exceeds the start's."""
+    terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
+    start, goal = State(2.96, -2.69, -1.89), (-4.48, -0.95)  # pair 5 of the sweep
+    config = PlannerConfig(max_expansions=600, time_limit=600, contact=ContactModel("cwc"))
+    quick = planners.plan(base_robot, terrain, start, goal, replace(config, first_solution=True))
+    raised = planners.plan(base_robot, terrain, start, goal, config)
+    floors = raised.metadata["floors"]
+    assert raised.status == "reached" and len(floors) >= 2
+    assert floors[0] == pytest.approx(quick.normalized_fac.min())
+    assert all(b > a for a, b in zip(floors, floors[1:], strict=False))
+    assert raised.normalized_fac.min() == pytest.approx(floors[-1])
+    assert floors[-1] <= raised.normalized_fac[0]
+    assert_stable_path(base_robot, terrain, raised, replace(config, min_fac=floors[-1] - 1e-9))
+    again = planners.plan(base_robot, terrain, start, goal, config)  # a budget, not the clock
+    np.testing.assert_array_equal(raised.controls, again.controls)
 
 
 def test_free_and_locked_arms(arm_robot):
