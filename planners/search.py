@@ -227,10 +227,16 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             break
         floor = max(config.min_fac, floors[-1] + rise)
         budget = min(left, max(1.0, ATTEMPT_BUDGET * first_seconds))
+
+        def counted(expansions: int, distance: float, least: float | None,
+                    before: int = used) -> None:  # the expansions of every floor, in one count
+            if progress is not None:
+                progress(before + expansions, distance, least)
+
         attempt = _search(robot, terrain, start, goal, replace(
             config, first_solution=True, min_fac=floor, time_limit=budget,
             max_expansions=config.max_expansions - used if config.max_expansions else 0),
-            progress, metadata, guide)  # one cost-to-go map: it does not depend on the floor
+            counted, metadata, guide)  # one cost-to-go map: it does not depend on the floor
         used += int(attempt.metadata["search"]["expansions"])
         if attempt.status == "interrupted" or attempt.metadata["stopped_by"] == "interrupted":
             stopped_by = "interrupted"
