@@ -39,7 +39,7 @@ over the same evolution model and the same stable-control sampling
   first path the search plans again with a floor (``min_fac``) halfway between the incumbent's
   least normalised FAC and the start's (no path's floor can exceed its start's), keeps each
   path it finds and halves the rise after a search that finds none (within the lattice, or
-  within :data:`ATTEMPT_BUDGET` times the first path's planning time), until the rise is below
+  within :data:`ATTEMPT_BUDGET` times the first path's expansions), until the rise is below
   ``floor_step``, ``time_limit``, ``max_expansions`` or Ctrl-C. The objective is
   lexicographic: first the least normalised FAC along the path (to ``floor_step``), then the
   cost. On the sweep's pairs (cwc model) the first path's least FAC was often half the greedy
@@ -85,8 +85,12 @@ STABILITY_FLOOR = 0.01
 much as one at 0.5 %)."""
 
 ATTEMPT_BUDGET = 2.0
-"""A search at a raised floor gets at most this many times the first path's planning time
-(at least 1 s): one that finds no path by then counts as failed, and the rise is halved."""
+"""A search at a raised floor gets at most this many times the first path's expansions (and
+at least :data:`MIN_ATTEMPT_EXPANSIONS`): one that finds no path by then counts as failed, and
+the rise is halved. A budget of expansions, not seconds: the floors repeat for a seed."""
+
+MIN_ATTEMPT_EXPANSIONS = 20
+"""Least expansions of a search at a raised floor."""
 
 MAX_DWELL = 4
 """Steps a path may stay within one lattice cell: a step (``v dt``) can be shorter than a
@@ -214,7 +218,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     if best.status != "reached":
         return best
     floors = [float(best.normalized_fac.min())]
-    first_seconds = float(best.metadata["planning_seconds"])
+    first_expansions = int(best.metadata["search"]["expansions"])
     ceiling = float(best.normalized_fac[0])  # the start is on every path: no floor above it
     solutions = list(best.metadata["solutions"])
     used = int(best.metadata["search"]["expansions"])
@@ -226,7 +230,9 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             stopped_by = "time_limit" if left <= 0 else "max_expansions"
             break
         floor = max(config.min_fac, floors[-1] + rise)
-        budget = min(left, max(1.0, ATTEMPT_BUDGET * first_seconds))
+        budget = max(MIN_ATTEMPT_EXPANSIONS, int(ATTEMPT_BUDGET * first_expansions))
+        if config.max_expansions:
+            budget = min(budget, config.max_expansions - used)
 
         def counted(expansions: int, distance: float, least: float | None,
                     before: int = used) -> None:  # the expansions of every floor, in one count
@@ -234,8 +240,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
                 progress(before + expansions, distance, least)
 
         attempt = _search(robot, terrain, start, goal, replace(
-            config, first_solution=True, min_fac=floor, time_limit=budget,
-            max_expansions=config.max_expansions - used if config.max_expansions else 0),
+            config, first_solution=True, min_fac=floor, time_limit=left, max_expansions=budget),
             counted, metadata, guide)  # one cost-to-go map: it does not depend on the floor
         used += int(attempt.metadata["search"]["expansions"])
         if attempt.status == "interrupted" or attempt.metadata["stopped_by"] == "interrupted":
@@ -246,8 +251,10 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             floors.append(float(best.normalized_fac.min()))
             solutions += [dict(s, floor=floor) for s in attempt.metadata["solutions"]]
             rise = (ceiling - floors[-1]) / 2.0
-        elif attempt.status == "timeout" and budget >= left:
-            stopped_by = attempt.metadata["stopped_by"]
+        elif attempt.metadata["stopped_by"] == "time_limit" or (
+                config.max_expansions and used >= config.max_expansions):
+            stopped_by = "time_limit" if attempt.metadata["stopped_by"] == "time_limit" \
+                else "max_expansions"
             break
         else:  # no path at that floor (within the lattice, or its budget): half the rise
             rise /= 2.0
