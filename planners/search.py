@@ -84,7 +84,7 @@ STABILITY_FLOOR = 0.01
 """Least normalised stability in the step cost (a state at 1 % of flat ground's FAC costs as
 much as one at 0.5 %)."""
 
-ATTEMPT_BUDGET = 2.0
+ATTEMPT_BUDGET = 3.0
 """A search at a raised floor gets at most this many times the first path's expansions (and
 at least :data:`MIN_ATTEMPT_EXPANSIONS`): one that finds no path by then counts as failed, and
 the rise is halved. A budget of expansions, not seconds: the floors repeat for a seed."""
