@@ -418,18 +418,6 @@ def _facet_names(count: int) -> tuple[str, ...]:
     return tuple(f"wrench cone facet {k}" for k in range(count))
 
 
-def _constraints(contact: ContactModel, matrix: np.ndarray, wrench_offset: np.ndarray,
-                 wrench_gain: np.ndarray, offset: np.ndarray, gain: np.ndarray,
-                 wheel_names: Sequence[str]) -> tuple[Constraints, np.ndarray | None]:
-    """``G u <= h`` of one state: pyramid rows on ``C(u)``, or (cwc) facet rows on ``D(u)``."""
-    if contact.name == "cwc":
-        facets = cone_facets(matrix, contact.rho)
-        return (Constraints(facets @ wrench_gain, -(facets @ wrench_offset),
-                            _facet_names(facets.shape[0])), facets)
-    rows = contact.force_rows()
-    return Constraints(rows @ gain, -(rows @ offset), contact.row_names(wheel_names)), None
-
-
 def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
                   wheel_names: Sequence[str]) -> ContactForces:
     """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
@@ -523,15 +511,21 @@ def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: Co
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
     gains = inverse @ wrench_gains
-    out = []
-    for i in range(matrices.shape[0]):
-        constraints, facets = _constraints(contact, matrices[i], wrench_offsets[i],
-                                           wrench_gains[i], offsets[i], gains[i], wheel_names)
-        out.append(ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
-                                 singular_values=sigma[i], wrench=wrenches[i],
-                                 offset=offsets[i], gain=gains[i], constraints=constraints,
-                                 facets=facets))
-    return out
+    if contact.name == "cwc":  # the cone's facets on D(u): rows differ in number per state
+        facets = [cone_facets(m, contact.rho) for m in matrices]
+        constraints = [Constraints(f @ wrench_gains[i], -(f @ wrench_offsets[i]),
+                                   _facet_names(f.shape[0])) for i, f in enumerate(facets)]
+    else:  # the pyramid rows on C(u), every state at once
+        rows = contact.force_rows()
+        g_rows = rows @ gains  # (k, m, n_u)
+        h_rows = -np.einsum("rc,kc->kr", rows, offsets)
+        names = contact.row_names(wheel_names)
+        facets = [None] * len(wrenches)
+        constraints = [Constraints(g_rows[i], h_rows[i], names) for i in range(len(wrenches))]
+    return [ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
+                          singular_values=sigma[i], wrench=wrenches[i], offset=offsets[i],
+                          gain=gains[i], constraints=constraints[i], facets=facets[i])
+            for i in range(matrices.shape[0])]
 
 
 _DEFAULT_MODEL = ContactModel()

@@ -41,6 +41,7 @@ __all__ = [
     "count_fast",
     "count_work",
     "feasible_mask_2d",
+    "feasible_points",
     "sample_feasible",
 ]
 
@@ -557,6 +558,32 @@ def sample_feasible(
     return out
 
 
+def feasible_points(g_arr: np.ndarray, h_arr: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Reference feasibility of the points ``u`` ``(n, d)``: ``(n,)`` bool.
+
+    Row ``k``: ``s = G[k, 0] * u0; s = s + G[k, 1] * u1; ...; s <= h[k]`` in float64, left to
+    right (numpy's elementwise ``*`` and ``+`` round each operation, no contraction), exactly
+    as :func:`count_brute`; ``g_arr``, ``h_arr`` as :func:`check_problem` returns them. Points
+    are dropped once a row rejects them.
+    """
+    n, d = u.shape
+    alive = np.arange(n)
+    cols = [u[:, j] for j in range(d)]
+    for k in range(g_arr.shape[0]):
+        s = g_arr[k, 0] * cols[0]
+        for j in range(1, d):
+            s = s + g_arr[k, j] * cols[j]
+        keep = s <= h_arr[k]
+        if not keep.all():
+            alive = alive[keep]
+            cols = [c[keep] for c in cols]
+            if alive.size == 0:
+                break
+    out = np.zeros(n, dtype=bool)
+    out[alive] = True
+    return out
+
+
 REJECTION_DRAWS = 1_000_000
 """Most grid points :func:`sample_feasible` draws beyond the exact budget."""
 
@@ -582,10 +609,8 @@ def _sample_by_rejection(G: np.ndarray, h: np.ndarray, grid: AccelerationGrid, n
     while found.shape[0] < n and drawn < REJECTION_DRAWS:
         index = rng.integers(low, high, size=(batch, grid.ndim))
         drawn += batch
-        values = [grid.axes[j][index[:, j]] for j in range(grid.ndim)]
-        ok = np.ones(batch, dtype=bool)
-        for k in range(G.shape[0]):
-            ok &= _row_sums(G, k, values) <= h[k]
+        values = np.column_stack([grid.axes[j][index[:, j]] for j in range(grid.ndim)])
+        ok = feasible_points(G, h, values)
         found = np.unique(np.concatenate([found, index[ok]]), axis=0)
     if found.shape[0] > n:  # evenly spaced in C order, like the exact path
         found = found[(np.arange(n) * found.shape[0]) // n]

@@ -44,7 +44,14 @@ from typing import Any
 import numpy as np
 
 from mm_fac.errors import InputError
-from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, check_problem, count_fast, count_work
+from mm_fac.fac import (
+    COUNT_LIMITS,
+    AccelerationGrid,
+    check_problem,
+    count_fast,
+    count_work,
+    feasible_points,
+)
 
 __all__ = [
     "FacEstimate",
@@ -270,31 +277,6 @@ def count_upper_bound(G: np.ndarray, h: np.ndarray,  # noqa: N803
     return _box_size(feasible_box(G, h, grid))
 
 
-def _feasible(g_arr: np.ndarray, h_arr: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Reference feasibility of the points ``u`` ``(n, d)``: ``(n,)`` bool.
-
-    Row ``k``: ``s = G[k, 0] * u0; s = s + G[k, 1] * u1; ...; s <= h[k]`` in float64, left to
-    right (numpy's elementwise ``*`` and ``+`` round each operation, no contraction), exactly
-    as :func:`mm_fac.fac.count_brute`. Points are dropped once a row rejects them.
-    """
-    n, d = u.shape
-    alive = np.arange(n)
-    cols = [u[:, j] for j in range(d)]
-    for k in range(g_arr.shape[0]):
-        s = g_arr[k, 0] * cols[0]
-        for j in range(1, d):
-            s = s + g_arr[k, j] * cols[j]
-        keep = s <= h_arr[k]
-        if not keep.all():
-            alive = alive[keep]
-            cols = [c[keep] for c in cols]
-            if alive.size == 0:
-                break
-    out = np.zeros(n, dtype=bool)
-    out[alive] = True
-    return out
-
-
 def _clopper_pearson(x: int, n: int, alpha: float) -> tuple[float, float]:
     """Two-sided exact binomial interval of level ``1 - alpha`` on a proportion."""
     from scipy.stats import beta
@@ -401,7 +383,7 @@ def estimate_count(
         u = np.empty((k, grid.ndim))
         for j, ax in enumerate(axes):
             u[:, j] = ax[rng.integers(0, ax.size, size=k)]
-        hits += int(np.count_nonzero(_feasible(g_arr, h_arr, u)))
+        hits += int(np.count_nonzero(feasible_points(g_arr, h_arr, u)))
         n += k
         lo_q, hi_q = _clopper_pearson(hits, n, alpha)
         low = min(max(lo_q * bound, 0.0), float(bound))

@@ -13,13 +13,13 @@ import argparse
 import math
 import pathlib
 import sys
-from collections.abc import Callable, Sequence
-from typing import Any, TypeVar
+from collections.abc import Sequence
+from typing import Any
 
 from mm_fac import cli as mm_fac_cli
 from mm_fac.cli_args import EXIT_INTERRUPTED, finite_float, joint_list, print_json
 from mm_fac.contact import CONTACT_MODELS, INVERSES
-from mm_fac.errors import GridTooLargeError, InputError
+from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
 from planners.compare import compare, compare_locked
 from planners.config import PLANNER_NAMES
@@ -27,8 +27,6 @@ from planners.demo import DEMO_DIR, DEMO_SCENARIO, run_demo
 from planners.metrics import METRICS
 from planners.runs import parse_arm, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
-
-_T = TypeVar("_T")
 
 
 def _pair(name: str, count: int) -> Any:
@@ -157,22 +155,12 @@ def _legacy_metric(args: argparse.Namespace) -> None:
         args.metric, args.planner = args.planner, None
 
 
-def _planning(command: str, scenario: Scenario, run: Callable[[], _T]) -> _T:
-    """``run()``; a grid too large for the counter re-raised with what to change."""
-    try:
-        return run()
-    except GridTooLargeError as error:
-        raise error.with_hint("use a smaller grid_points in the scenario's [planner] "
-                              "table") from None
-
-
 def _cmd_plan(args: argparse.Namespace) -> int:
     _legacy_metric(args)
     scenario = _scenario_from_args(args)
-    variant, _ = parse_arm(args.arm)
+    parse_arm(args.arm)  # a bad --arm fails before anything is checked or planned
     Trajectory.check_target(args.out, args.overwrite)  # before planning, not after
-    trajectory = _planning("plan", scenario, lambda: run_plan(
-        scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet))
+    trajectory = run_plan(scenario, args.metric, args.arm, args.arm_start, quiet=args.quiet)
     out = trajectory.save(args.out, overwrite=args.overwrite)
     row = summary(args.metric or scenario.planner.metric, trajectory)
     payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
@@ -219,8 +207,7 @@ def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: 
 def _cmd_compare(args: argparse.Namespace) -> int:
     _legacy_metric(args)
     scenario = _scenario_from_args(args)
-    result = _planning("compare", scenario, lambda: compare(
-        scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
+    result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
     _print_rows(result.rows, result.files, args.json, result.extras)
     return 0
 
@@ -230,8 +217,7 @@ def _cmd_compare_locked(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
-    result = _planning("compare-locked", scenario, lambda: compare_locked(
-        scenario, args.out, quiet=args.quiet, overwrite=args.overwrite))
+    result = compare_locked(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
     _print_rows(result.rows, result.files, args.json, result.extras)
     return 0
 

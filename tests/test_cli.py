@@ -391,7 +391,7 @@ def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
     assert captured.err == "mm-fac fac: interrupted\n" and captured.out == ""
 
 
-# -- planners' commands: budgets before any planning, --rho / --rcond ------------------------
+# -- planners' commands: arms beyond the exact budget, --rho / --rcond -----------------------
 
 _Z1_SCENARIO = """name = "z1_free"
 terrain = "flat"
@@ -414,7 +414,7 @@ def _no_planning(monkeypatch):
     compare_module = importlib.import_module("planners.compare")
 
     def refuse(*args, **kwargs):
-        raise AssertionError("planned or loaded a robot although the grid is known to be too big")
+        raise AssertionError("planned or loaded a robot although the input is known to be bad")
 
     for module, name in ((planners.cli, "run_plan"), (compare_module, "run_plan"),
                          (planners.scenario, "load_robot")):
@@ -435,7 +435,7 @@ def test_planning_a_free_arm_beyond_the_budget_uses_estimates(capsys, tmp_path, 
     assert np.all(run.fac[:-1] > 0)
 
 
-def test_a_held_or_absent_arm_passes_the_planning_budget(tmp_path, monkeypatch):
+def test_held_and_absent_arms_reach_the_planner(tmp_path, monkeypatch):
     import planners.cli
 
     class Planned(Exception):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grids import reference_mask, uniform_grid
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -20,20 +21,6 @@ from mm_fac.fac import (
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def _grid(d: int, n: int, lo: float = -5.0, hi: float = 5.0) -> AccelerationGrid:
-    return AccelerationGrid((lo,) * d, (hi,) * d, (n,) * d, tuple(f"a{i}" for i in range(d)))
-
-
-def _reference_mask(G, h, grid):  # noqa: N803
-    """Full-grid feasibility, evaluated independently of count_brute's chunking."""
-    mesh = np.meshgrid(*grid.axes, indexing="ij")
-    ok = np.ones(mesh[0].shape, dtype=bool)
-    for k in range(len(h)):
-        s = G[k, 0] * mesh[0]
-        for j in range(1, grid.ndim):
-            s = s + G[k, j] * mesh[j]
-        ok &= s <= h[k]
-    return ok
 
 
 @st.composite
@@ -45,13 +32,13 @@ def polytopes(draw, d: int, n_range: tuple[int, int]):
         st.sampled_from(["random", "integer", "slab", "zeros", "box", "empty", "unbounded"])
     )
     rng = np.random.default_rng(seed)
-    grid = _grid(d, n)
+    grid = uniform_grid(d, n)
     m = int(rng.integers(1, 13))
     if kind == "random":
         G = rng.normal(size=(m, d))  # noqa: N806
         h = rng.normal(size=m) * 4.0
     elif kind == "integer":  # exact ties on the odd/integer grids
-        grid = _grid(d, int(rng.choice([3, 5, 11, 21])) if d == 4 else 101)
+        grid = uniform_grid(d, int(rng.choice([3, 5, 11, 21])) if d == 4 else 101)
         G = rng.integers(-2, 3, size=(m, d)).astype(float)  # noqa: N806
         h = rng.integers(-6, 7, size=m).astype(float) / rng.choice([1.0, 2.0])
     elif kind == "slab":  # two nearly parallel opposite rows
@@ -78,23 +65,10 @@ def polytopes(draw, d: int, n_range: tuple[int, int]):
 
 
 @SETTINGS
-@given(polytopes(2, (100, 100)))
-def test_fast_equals_brute_2d(problem):
-    G, h, grid = problem  # noqa: N806
-    assert count_fast(G, h, grid) == count_brute(G, h, grid)
-
-
-@SETTINGS
-@given(polytopes(4, (12, 20)))
-def test_fast_equals_brute_4d(problem):
-    G, h, grid = problem  # noqa: N806
-    assert count_fast(G, h, grid) == count_brute(G, h, grid)
-
-
-@SETTINGS
-@given(polytopes(3, (8, 30)))
-def test_fast_equals_brute_3d(problem):
-    G, h, grid = problem  # noqa: N806
+@pytest.mark.parametrize(("d", "n_range"), [(2, (100, 100)), (4, (12, 20)), (3, (8, 30))])
+@given(data=st.data())
+def test_fast_equals_brute(d, n_range, data):
+    G, h, grid = data.draw(polytopes(d, n_range))  # noqa: N806
     assert count_fast(G, h, grid) == count_brute(G, h, grid)
 
 
@@ -118,10 +92,10 @@ def many_rows(draw, d: int, n_range: tuple[int, int]):
     rng = np.random.default_rng(seed)
     m = int(rng.integers(30, 91))
     if integer:
-        grid = _grid(d, 11 if d == 4 else 21 if d == 3 else 101, -5.0, 5.0)
+        grid = uniform_grid(d, 11 if d == 4 else 21 if d == 3 else 101, -5.0, 5.0)
         G = rng.integers(-3, 4, size=(m, d)).astype(float)  # noqa: N806
     else:
-        grid = _grid(d, n)
+        grid = uniform_grid(d, n)
         G = rng.normal(size=(m, d)) * rng.choice([1e-3, 1.0, 30.0], size=(m, 1))  # noqa: N806
     # rows the kernel cannot certify per column: a zero or tiny last-axis coefficient
     odd = rng.random(m)
@@ -157,30 +131,17 @@ def many_rows(draw, d: int, n_range: tuple[int, int]):
 
 
 @SETTINGS
-@given(many_rows(4, (8, 16)))
-def test_fast_equals_brute_many_rows_4d(problem):
-    G, h, grid = problem  # noqa: N806
-    assert count_fast(G, h, grid) == count_brute(G, h, grid)
-
-
-@SETTINGS
-@given(many_rows(3, (10, 30)))
-def test_fast_equals_brute_many_rows_3d(problem):
-    G, h, grid = problem  # noqa: N806
-    assert count_fast(G, h, grid) == count_brute(G, h, grid)
-
-
-@SETTINGS
-@given(many_rows(2, (60, 100)))
-def test_fast_equals_brute_many_rows_2d(problem):
-    G, h, grid = problem  # noqa: N806
+@pytest.mark.parametrize(("d", "n_range"), [(4, (8, 16)), (3, (10, 30)), (2, (60, 100))])
+@given(data=st.data())
+def test_fast_equals_brute_many_rows(d, n_range, data):
+    G, h, grid = data.draw(many_rows(d, n_range))  # noqa: N806
     assert count_fast(G, h, grid) == count_brute(G, h, grid)
 
 
 def test_rows_tangent_to_the_box_at_a_corner():
     # integer rows on the integer grid: each row's reference sum equals h at exactly one
     # corner of the box (tangent: holds everywhere) or exceeds it there by 1 (fails there only)
-    grid = _grid(4, 11)
+    grid = uniform_grid(4, 11)
     G = np.array([[1.0, 2.0, -1.0, 3.0], [-2.0, 1.0, 1.0, -1.0], [0.0, 0.0, 1.0, 1.0]])  # noqa: N806
     top = np.abs(G).sum(axis=1) * 5.0
     assert count_fast(G, top, grid) == 11**4 == count_brute(G, top, grid)
@@ -193,15 +154,15 @@ def test_rows_tangent_to_the_box_at_a_corner():
 
 def test_brute_matches_independent_mask():
     rng = np.random.default_rng(3)
-    grid = _grid(4, 9)
+    grid = uniform_grid(4, 9)
     G = rng.normal(size=(12, 4))  # noqa: N806
     h = rng.normal(size=12) * 3.0
-    assert count_brute(G, h, grid) == int(_reference_mask(G, h, grid).sum())
+    assert count_brute(G, h, grid) == int(reference_mask(G, h, grid).sum())
 
 
 def test_ties_on_grid_points_exactly():
     # linspace(-5, 5, 11) holds the integers; u0 <= 2 keeps the 8 values -5..2 on axis 0
-    grid = _grid(4, 11)
+    grid = uniform_grid(4, 11)
     G = np.array([[1.0, 0.0, 0.0, 0.0]])  # noqa: N806
     assert count_fast(G, np.array([2.0]), grid) == 8 * 11**3
     G = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, -1.0]])  # noqa: N806
@@ -213,7 +174,7 @@ def test_ties_on_grid_points_exactly():
 
 @pytest.mark.parametrize("d", [1, 2, 3, 4])
 def test_box_constraint_product_of_axis_counts(d):
-    grid = AccelerationGrid.with_arm(points=16, n_arm=d - 2) if d >= 2 else _grid(1, 16)
+    grid = AccelerationGrid.with_arm(points=16, n_arm=d - 2) if d >= 2 else uniform_grid(1, 16)
     c = np.array([2.0, 7.5, 3.3, 11.0])[:d]
     G = np.vstack([np.eye(d), -np.eye(d)])  # noqa: N806
     h = np.concatenate([c, c])
@@ -228,7 +189,7 @@ def test_half_space_through_centre(d, n):
     # sum of coordinates <= 0 on a symmetric odd grid: by the symmetry u -> -u the points are
     # split into a strict half and the hyperplane; on the integer-valued grid the hyperplane
     # count is the number of zero-sum index tuples (coefficient of x^0 in (sum_i x^i)^d)
-    grid = _grid(d, n, -(n // 2), n // 2)
+    grid = uniform_grid(d, n, -(n // 2), n // 2)
     G = np.ones((1, d))  # noqa: N806
     poly = np.ones(n, dtype=np.int64)
     coef = np.array([1], dtype=np.int64)
@@ -259,8 +220,8 @@ def test_relaxing_h_never_decreases(problem, dh):
     assert count_fast(G, h + dh, grid) >= count_fast(G, h, grid)
 
 
-def test_empty_constraint_set_counts_whole_grid():
-    grid = _grid(3, 7)
+def test_empty_constraint_set_counts_wholeuniform_grid():
+    grid = uniform_grid(3, 7)
     assert count_fast(np.zeros((0, 3)), np.zeros(0), grid) == 7**3 == grid.size
     assert count_brute(np.zeros((0, 3)), np.zeros(0), grid) == 7**3
 
@@ -300,10 +261,10 @@ def test_grid_validation_and_accessors():
 
 def test_feasible_mask_2d_matches_brute_slice():
     rng = np.random.default_rng(7)
-    grid = _grid(4, 13)
+    grid = uniform_grid(4, 13)
     G = rng.normal(size=(10, 4))  # noqa: N806
     h = rng.normal(size=10) * 3.0 + 2.0
-    full = _reference_mask(G, h, grid)
+    full = reference_mask(G, h, grid)
     mask = feasible_mask_2d(G, h, grid, axes=(1, 3), fixed_index={0: 4, 2: 9})
     np.testing.assert_array_equal(mask, full[4, :, 9, :])
     default = feasible_mask_2d(G, h, grid)  # others at the value nearest 0 (index 6)

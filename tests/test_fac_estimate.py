@@ -6,14 +6,14 @@ import json
 
 import numpy as np
 import pytest
+from grids import reference_mask, uniform_grid
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mm_fac.errors import InputError
-from mm_fac.fac import AccelerationGrid, count_brute, count_fast
+from mm_fac.fac import AccelerationGrid, count_brute, count_fast, feasible_points
 from mm_fac.fac_estimate import (
     FacEstimate,
-    _feasible,
     count_upper_bound,
     estimate_count,
     feasible_box,
@@ -24,20 +24,6 @@ SEEDS = range(100)
 MAX_MISSES = 12
 
 
-def _grid(d: int, n: int, lo: float = -5.0, hi: float = 5.0) -> AccelerationGrid:
-    return AccelerationGrid((lo,) * d, (hi,) * d, (n,) * d, tuple(f"a{i}" for i in range(d)))
-
-
-def _reference_mask(G, h, grid):  # noqa: N803
-    """Full-grid feasibility by the reference expression, independent of the estimator."""
-    mesh = np.meshgrid(*grid.axes, indexing="ij")
-    ok = np.ones(mesh[0].shape, dtype=bool)
-    for k in range(len(h)):
-        s = G[k, 0] * mesh[0]
-        for j in range(1, grid.ndim):
-            s = s + G[k, j] * mesh[j]
-        ok &= s <= h[k]
-    return ok
 
 
 def _random_4d(seed: int, rows: int, radius: float, points: int):
@@ -47,7 +33,7 @@ def _random_4d(seed: int, rows: int, radius: float, points: int):
     G /= np.linalg.norm(G, axis=1, keepdims=True)
     centre = rng.uniform(-2.0, 2.0, size=4)
     h = G @ centre + radius * rng.uniform(0.5, 1.5, size=rows)
-    return G, h, _grid(4, points)
+    return G, h, uniform_grid(4, points)
 
 
 @pytest.fixture(scope="module")
@@ -125,8 +111,8 @@ def test_interval_covers_a_known_8d_count():
     G[0, :2] = (1.0, 0.7)
     G[1, :2] = (-1.0, 1.0)
     h = np.array([0.3, 2.0])
-    exact = count_brute(G[:, :2], h, _grid(2, 100)) * 100**6
-    grid = _grid(d, 100)
+    exact = count_brute(G[:, :2], h, uniform_grid(2, 100)) * 100**6
+    grid = uniform_grid(d, 100)
     misses = 0
     for seed in range(40):
         est = estimate_count(G, h, grid, seed=seed)
@@ -141,7 +127,7 @@ def test_feasible_matches_count_brute():
         G, h, grid = _random_4d(seed, 12, 2.0, 12)  # noqa: N806
         mesh = np.meshgrid(*grid.axes, indexing="ij")
         u = np.column_stack([a.ravel() for a in mesh])
-        assert int(_feasible(G, h, u).sum()) == count_brute(G, h, grid)
+        assert int(feasible_points(G, h, u).sum()) == count_brute(G, h, grid)
 
 
 @st.composite
@@ -152,13 +138,13 @@ def polytopes(draw):
     seed = draw(st.integers(0, 2**31 - 1))
     kind = draw(st.sampled_from(["random", "integer", "slab", "empty", "point", "none"]))
     rng = np.random.default_rng(seed)
-    grid = _grid(d, n)
+    grid = uniform_grid(d, n)
     m = int(rng.integers(1, 13))
     if kind == "random":
         G = rng.normal(size=(m, d))  # noqa: N806
         h = rng.normal(size=m) * 4.0
     elif kind == "integer":  # rows through grid points: ties on the odd grids
-        grid = _grid(d, int(rng.choice([3, 5, 11, 21])))
+        grid = uniform_grid(d, int(rng.choice([3, 5, 11, 21])))
         G = rng.integers(-2, 3, size=(m, d)).astype(float)  # noqa: N806
         h = rng.integers(-6, 7, size=m).astype(float) / rng.choice([1.0, 2.0])
     elif kind == "slab":  # two nearly parallel opposite rows
@@ -171,7 +157,7 @@ def polytopes(draw):
         G = np.vstack([g, -g])  # noqa: N806
         h = np.array([-0.5, -0.5])
     elif kind == "point":  # exactly one grid value per axis: u_j <= v_j and -u_j <= -v_j
-        grid = _grid(d, 11)
+        grid = uniform_grid(d, 11)
         v = rng.integers(-5, 6, size=d).astype(float)
         G = np.vstack([np.eye(d), -np.eye(d)])  # noqa: N806
         h = np.r_[v, -v]
@@ -184,7 +170,7 @@ def polytopes(draw):
 @given(polytopes())
 def test_every_feasible_point_lies_in_the_box(problem):
     G, h, grid = problem  # noqa: N806
-    mask = _reference_mask(G, h, grid) if len(h) else np.ones(grid.points, dtype=bool)
+    mask = reference_mask(G, h, grid) if len(h) else np.ones(grid.points, dtype=bool)
     box = feasible_box(G, h, grid)
     bound = count_upper_bound(G, h, grid)
     assert bound >= int(mask.sum()) == count_brute(G, h, grid)
@@ -199,7 +185,7 @@ def test_every_feasible_point_lies_in_the_box(problem):
 
 
 def test_upper_bound_is_zero_for_an_infeasible_problem():
-    grid = _grid(3, 20)
+    grid = uniform_grid(3, 20)
     G = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])  # noqa: N806
     h = np.array([-1.0, -1.0])  # u0 <= -1 and u0 >= 1
     assert feasible_box(G, h, grid) is None
@@ -207,13 +193,13 @@ def test_upper_bound_is_zero_for_an_infeasible_problem():
     est = estimate_count(G, h, grid, force_estimate=True)
     assert est.exact and est.count == 0.0 and est.interval == (0.0, 0.0)
     assert est.samples == 0 and est.upper_bound == 0
-    est8 = estimate_count(np.c_[G, np.zeros((2, 5))], h, _grid(8, 100))
+    est8 = estimate_count(np.c_[G, np.zeros((2, 5))], h, uniform_grid(8, 100))
     assert est8.exact and est8.count == 0.0 and est8.upper_bound == 0
 
 
 def test_box_keeps_boundary_ties():
     """Rows through grid values exactly (``u0 = 0``, ``u1 <= 1``): the box keeps those values."""
-    grid = _grid(2, 11)
+    grid = uniform_grid(2, 11)
     G = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])  # noqa: N806
     h = np.array([0.0, 0.0, 1.0])
     assert feasible_box(G, h, grid) == ((5, 5), (0, 6))
@@ -241,7 +227,7 @@ def test_half_width_target_on_8d():
     d = 8
     G = np.vstack([rng.normal(size=(8, d)), np.eye(d), -np.eye(d)])  # noqa: N806
     h = np.r_[rng.uniform(1, 6, size=8), rng.uniform(1, 5, size=2 * d)]
-    grid = _grid(d, 100)
+    grid = uniform_grid(d, 100)
     for half_width in (0.002, 1e-4):
         est = estimate_count(G, h, grid, half_width=half_width)
         assert not est.exact and est.half_width <= half_width
@@ -279,7 +265,7 @@ def test_exact_path_for_small_grids(stability_problem):
     est = estimate_count(G, h, big)
     assert est.exact and est.count == count_fast(G, h, big)
     # no rows: the whole grid, exactly, even on an 8-D grid
-    est = estimate_count(np.zeros((0, 8)), np.zeros(0), _grid(8, 100))
+    est = estimate_count(np.zeros((0, 8)), np.zeros(0), uniform_grid(8, 100))
     assert est.exact and est.count == 100**8 == est.upper_bound
 
 
@@ -322,7 +308,7 @@ def test_fraction_normalized_and_dict(stability_problem):
     ],
 )
 def test_input_errors(kwargs, match):
-    args = dict(G=np.ones((3, 4)), h=np.ones(3), grid=_grid(4, 10))
+    args = dict(G=np.ones((3, 4)), h=np.ones(3), grid=uniform_grid(4, 10))
     args.update(kwargs)
     G, h, grid = args.pop("G"), args.pop("h"), args.pop("grid")  # noqa: N806
     with pytest.raises(InputError, match=match):

@@ -254,10 +254,11 @@ def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mod
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """``a, b, c`` (n, m) of the cone's facet rows ``F D <= 0`` and their names (cwc)."""
     n_u = 2 + robot.n_arm
+    lateral = replace(contact_model, name="lateral")  # the same A and D, without facets
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
-        still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
-        moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
+        still = stability_map(robot, terrain, samples.state(k, 0.0), lateral)
+        moving = stability_map(robot, terrain, samples.state(k, 1.0), lateral)
         matrix = still.forces.matrix
         facets = cone_facets(matrix, rho)
         kept = matrix[:, 4:8].sum(axis=1) * margin_normal  # N_min along every normal
