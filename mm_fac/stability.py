@@ -271,7 +271,6 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     return AccelerationGrid.base(points=points)
 
 
-@lru_cache(maxsize=64)
 def fac_is_exact(grid: AccelerationGrid) -> bool:
     """Whether FACs on ``grid`` are counted exactly (else estimated): within the budget."""
     return count_work(grid.points, "fast") <= COUNT_LIMITS["fast"]
