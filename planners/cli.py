@@ -241,7 +241,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def register(commands: Any) -> None:
-    """Add ``plan``, ``compare``, ``compare-locked`` and ``demo`` to the ``mm-fac`` parser."""
+    """Add ``plan``, ``compare``, ``compare-locked``, ``sweep`` and ``demo`` to ``mm-fac``."""
     plan_parser = commands.add_parser("plan", help="plan a trajectory for a scenario")
     _add_common(plan_parser)
     plan_parser.add_argument("--metric", choices=sorted(METRICS), default=None,
@@ -267,6 +267,15 @@ def register(commands: Any) -> None:
     _add_common(locked_parser)
     locked_parser.add_argument("--out", default="mm-fac-compare-locked", help="output folder")
     locked_parser.set_defaults(run=_cmd_compare_locked)
+
+    from planners import sweep
+
+    sweep_parser = commands.add_parser(
+        "sweep", help="a study: many plans (terrains x pairs x planners x models x arms), "
+                      "resumable, in process or on Ray",
+        description=sweep.__doc__.split("\n\n")[1] if sweep.__doc__ else None)
+    sweep.add_arguments(sweep_parser)
+    sweep_parser.set_defaults(run=sweep.run_args)
 
     demo_parser = commands.add_parser("demo", help="the mobile-manipulator scenario end to end")
     demo_parser.add_argument("--out", default=DEMO_DIR, help="output folder (default: "

@@ -90,12 +90,18 @@ def progress_bar(total: int | None, quiet: bool, description: str, unit: str = "
 
 def run_plan(scenario: Scenario, metric: str | None = None, arm: str = "free",
              arm_start: str | None = None, quiet: bool = True,
-             terrain: Terrain | None = None) -> Trajectory:
+             terrain: Terrain | None = None,
+             variant: tuple[Robot, str] | None = None) -> Trajectory:
     """Plan one robot variant of ``scenario`` with ``metric`` (default: the file's).
 
     The algorithm is the scenario's ``planner`` (:meth:`Scenario.with_planner` changes it).
+    ``terrain`` and ``variant`` (the robot and label :func:`robot_and_start` gives for ``arm``)
+    skip building them again.
     """
-    robot, start, label = robot_and_start(scenario, arm, arm_start)
+    if variant is None:
+        robot, start, label = robot_and_start(scenario, arm, arm_start)
+    else:
+        (robot, label), start = variant, scenario.start_state(variant[0], arm_start)
     config = replace(scenario.planner, metric=metric or scenario.planner.metric)
     terrain = terrain or scenario.terrain()
     greedy = config.planner == "greedy"

@@ -43,29 +43,21 @@ def test_default_planners_follow_the_registry():
     assert sweep_module.default_planners()[:2] == ("search", "greedy")
 
 
-def test_table_rows_per_planner_and_the_file_is_written_atomically(
-        tiny, tmp_path, capsys, monkeypatch):
-    written = []
-    real = sweep_module.write_text_atomic
-
-    def spy(path, text):
-        written.append(path)
-        return real(path, text)
-
-    monkeypatch.setattr(sweep_module, "write_text_atomic", spy)
+def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
     out = tmp_path / "out"
     assert _run(["--scenario", str(tiny), "--pairs", "2", "--planners", "search,greedy",
-                 "--quiet", "--out", str(out)]) == 0
+                 "--quiet", "--out", str(out), "--max-expansions", "3"]) == 0
     printed = capsys.readouterr().out
-    assert written == [out / "sweep.json"]
-    assert [p.name for p in out.iterdir()] == ["sweep.json"]  # no temporary file left
-    result = json.loads((out / "sweep.json").read_text())
-    assert result["planners"] == ["search", "greedy"] and result["metrics"] == ["fac"]
-    runs = result["runs"]
-    assert [(r["pair"], r["planner"]) for r in runs] == [
-        (0, "search"), (0, "greedy"), (1, "search"), (1, "greedy")]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "figures", "jobs", "rows.csv", "rows.parquet", "study.json", "summary.json",
+        "summary.txt"]
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]  # atomic writes
+    summary = json.loads((out / "summary.json").read_text())
+    runs = [json.loads(p.read_text()) for p in sorted((out / "jobs").glob("*.json"))]
+    assert sorted((r["pair"], r["planner"]) for r in runs) == [
+        (0, "greedy"), (0, "search"), (1, "greedy"), (1, "search")]
     assert all(r["metric"] == "fac" and r["label"] == r["planner"] for r in runs)
-    rows = result["rows"]
+    rows = summary["summary"]
     assert [r["planner"] for r in rows] == ["search", "greedy"]
     for row in rows:
         mine = [r for r in runs if r["planner"] == row["planner"]]
@@ -74,12 +66,12 @@ def test_table_rows_per_planner_and_the_file_is_written_atomically(
         seconds = [r["planning_seconds"] for r in mine]
         assert row["median_planning_seconds"] == pytest.approx(float(np.median(seconds)))
         assert row["max_planning_seconds"] == max(seconds)
-    assert result["comparisons"][0]["first"] == "search"
-    # the printed table: one line per planner, then the comparison, then the file
+    assert summary["comparisons"][0]["first"] == "search"
+    # the printed table: two header lines, the columns, one line per planner, the comparison
     lines = printed.splitlines()
-    assert lines[1].split()[0] == "planner"
-    assert [line.split()[0] for line in lines[2:4]] == ["search", "greedy"]
-    assert "search vs greedy" in printed and f"wrote {out / 'sweep.json'}" in printed
+    assert lines[2].split()[0] == "planner"
+    assert [line.split()[0] for line in lines[3:5]] == ["search", "greedy"]
+    assert "search vs greedy" in printed and f"into {out}" in printed
 
 
 def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
@@ -90,7 +82,7 @@ def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
 
     runs = [run("a", 0, "reached", 0.5), run("b", 0, "reached", 0.3),
             run("a", 1, "reached", 0.9), run("b", 1, "max_steps", 0.0)]
-    rows = sweep_module.table(runs, ["a", "b"], 2)
+    rows = sweep_module.table(runs, ["a", "b"])
     assert [r["mean_min_normalized_fac"] for r in rows] == [0.5, 0.3]
     assert rows[0]["mean_min_normalized_fac_all_runs"] == pytest.approx(0.7)
     assert rows[1]["share_hitting_fac_0"] == 0.5
@@ -98,15 +90,19 @@ def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
     assert versus["pairs_both_reached"] == 1 and versus["first_higher_or_equal"] == 1
 
 
-def test_json_output_has_no_runs(tiny, capsys):
+def test_json_output_has_a_row_per_job_and_the_summary(tiny, capsys):
     assert _run(["--scenario", str(tiny), "--pairs", "1", "--planners", "greedy",
                  "--metrics", "fac,distance", "--quiet", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert "runs" not in payload and payload["pairs"] == 1
+    assert payload["jobs"] == payload["finished"] == 2
     assert [r["label"] for r in payload["rows"]] == ["greedy fac", "greedy distance"]
+    for key in ("job", "planner", "status", "path_length", "min_normalized_fac",
+                "planning_seconds"):
+        assert key in payload["rows"][0]
+    assert [r["label"] for r in payload["summary"]] == ["greedy fac", "greedy distance"]
     for key in ("planner", "reached", "pairs", "median_planning_seconds",
                 "mean_min_normalized_fac"):
-        assert key in payload["rows"][0]
+        assert key in payload["summary"][0]
 
 
 @pytest.mark.parametrize(
@@ -118,9 +114,12 @@ def test_json_output_has_no_runs(tiny, capsys):
         (["--seed", "-1"], "--seed must be >= 0, got -1"),
         (["--scenario", "no_such_scenario", "--pairs", "1"], "unknown scenario 'no_such_scenario'"),
         (["--scenario", "missing.toml", "--pairs", "1"], "no scenario file at missing.toml"),
-        (["--planners", "search,astar", "--pairs", "1"], "sweep planners must be among"),
-        (["--metrics", "fac,speed", "--pairs", "1"], "sweep metrics must be among"),
-        (["--arm", "both", "--pairs", "1"], "arm must be 'free', 'none'"),
+        (["--planners", "search,astar", "--pairs", "1"],
+         "study key 'planners': unknown 'astar'; accepted: search, greedy"),
+        (["--metrics", "fac,speed", "--pairs", "1"],
+         "study key 'metrics': unknown 'speed'; accepted: "),
+        (["--arm", "both", "--pairs", "1"], "study key 'arms': unknown arm 'both'; accepted: "),
+        (["--workers", "0", "--pairs", "1"], "--workers must be >= 1, got 0"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, message):
