@@ -44,7 +44,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from mm_fac.contact import CONTACT_MODELS
-from mm_fac.errors import InputError
+from mm_fac.errors import InputError, MmFacError
 from mm_fac.terrain import parse_terrain
 from planners.config import PLANNER_NAMES
 from planners.metrics import METRICS
@@ -341,7 +341,7 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
     for terrain in terrains:
         try:
             parse_terrain(terrain)
-        except InputError as error:
+        except MmFacError as error:  # TerrainError, also a map file that cannot be read
             raise InputError(f"{_where(source, 'terrains')}: {error}") from None
     if len(set(terrains)) != len(terrains):
         raise InputError(f"{_where(source, 'terrains')} names one terrain more than once")

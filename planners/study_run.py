@@ -31,7 +31,7 @@ from mm_fac.trajectory import Trajectory
 from planners.runs import robot_and_start, run_plan, summary
 from planners.scenario import Scenario
 from planners.study import Job, Study, job_label
-from planners.study_results import ResultsFolder
+from planners.study_results import ROW_COLUMNS, ResultsFolder
 
 _CACHE: dict[Any, Any] = {}
 """Per process: scenarios, robot variants and terrains already built (:func:`run_job`)."""
@@ -114,7 +114,8 @@ def _finite(value: Any) -> Any:
 
 
 def _base_row(study: Study, job: Job) -> dict[str, Any]:
-    return {"job": job.id, "label": job_label(study, job), "terrain": job.terrain,
+    return dict.fromkeys(ROW_COLUMNS) | {
+            "job": job.id, "label": job_label(study, job), "terrain": job.terrain,
             "pair": job.pair, "start_x": job.start[0], "start_y": job.start[1],
             "start_heading": job.start[2], "goal_x": job.goal[0], "goal_y": job.goal[1],
             "planner": job.planner, "metric": job.metric, "contact_model": job.contact_model,
@@ -142,7 +143,7 @@ def run_job(study: Study, job: Job) -> tuple[dict[str, Any], Trajectory | None]:
                 trajectory.metadata.get("stopped_by") == "interrupted":
             raise KeyboardInterrupt
         row.update({k: v for k, v in summary(row["label"], trajectory).items()
-                    if k not in row})
+                    if k not in ("label", "planner", "metric")})
         solutions = trajectory.metadata.get("solutions") or []
         row.update(stopped_by=trajectory.metadata.get("stopped_by"),
                    message=trajectory.metadata.get("message"),

@@ -1,0 +1,280 @@
+"""Studies (``mm-fac sweep``): validation, jobs, results kept as they finish, resume, Ray."""
+
+import csv
+import importlib.util
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from mm_fac.errors import InputError
+from mm_fac.trajectory import Trajectory
+from planners import study_run
+from planners.study import TIMING_COLUMNS, load_study, study_from_dict
+from planners.study_results import ROW_COLUMNS
+from planners.study_run import run_study
+
+SCENARIO = """name = "tiny_arm"
+terrain = "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5"
+arm = "paper"
+start = { x = -5.0, y = -4.0, heading_deg = 30.0 }
+goal = { x = 5.0, y = 4.0 }
+[arm_starts]
+X_m0 = [0.0, 0.0]
+[locked]
+forward = [0.0, 0.0]
+left = [90.0, 0.0]
+[planner]
+max_steps = 6
+candidates = 4
+grid_points = 20
+"""
+
+STUDY = """name = "tiny_study"
+scenario = "tiny_arm.toml"
+planners = ["greedy", "search"]
+arms = ["none", "locked:left"]
+max_expansions = 3
+time_limit = 300.0
+[pairs]
+count = 2
+seed = 3
+"""
+
+
+@pytest.fixture()
+def files(tmp_path):
+    (tmp_path / "tiny_arm.toml").write_text(SCENARIO)
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    return study
+
+
+def _plans(rows):
+    """The rows without what measures the machine (it differs between runs)."""
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+
+def _main(argv):
+    from planners.cli import main
+
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
+def test_a_study_expands_to_one_job_per_combination(files):
+    study = load_study(files)
+    assert study.name == "tiny_study" and study.arm_labels == ("base", "locked left")
+    assert study.arms == ("none", "locked:90,0")
+    jobs = study.jobs()
+    assert len(jobs) == 1 * 2 * 2 * 1 * 2 * 1  # terrains x pairs x arms x models x planners
+    assert len({j.id for j in jobs}) == len(jobs)
+    assert jobs[0].id == "t0-p000-base-lateral-greedy"
+    assert {j.planner for j in jobs} == {"greedy", "search"}
+    assert study.labels() == ["greedy base", "search base", "greedy locked left",
+                              "search locked left"]
+    every = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
+                             "arms": ["locked", "free"], "contact_models": ["lateral", "cwc"],
+                             "terrains": ["flat", "sinusoid:A=0.1,a=1,B=0,b=1"],
+                             "pair": [{"start": [0, 0, 90.0], "goal": [5, 0]}]})
+    assert every.arm_labels == ("locked forward", "locked left", "free arm")
+    assert every.pairs == (((0.0, 0.0, pytest.approx(1.5707963)), (5.0, 0.0)),)
+    assert len(every.jobs()) == 2 * 1 * 3 * 2 * len(every.planners)
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ('planners = ["greedy", "astar"]',
+         "key 'planners': unknown 'astar'; accepted: search, greedy, ompl-rrt"),
+        ('terrains = ["hills:A=1"]', "key 'terrains': bad terrain spec 'hills:A=1'"),
+        ('contact_models = ["soft"]',
+         "key 'contact_models': unknown 'soft'; accepted: paper, lateral, cwc"),
+        ('arms = ["locked:up"]', "key 'arms': unknown arm 'locked:up'; accepted: none, free"),
+        ('metrics = ["speed"]', "key 'metrics': unknown 'speed'; accepted: fac, distance"),
+        ("planets = 3", "unknown key(s) 'planets'; accepted: name, scenario, terrains"),
+        ('scenario = "nowhere"', "key 'scenario': unknown scenario 'nowhere'"),
+        ("max_expansions = -1", "key 'max_expansions' must be an integer >= 0, got -1"),
+    ],
+)
+def test_a_bad_study_file_fails_before_any_job(files, capsys, line, message):
+    key = line.split("=")[0].strip()
+    kept = [k for k in STUDY.splitlines() if not k.startswith(key + " ")]
+    files.write_text("\n".join([kept[0], line, *kept[1:]]) + "\n")
+    out = files.parent / "out"
+    assert _main(["sweep", str(files), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(files) in err and message in err, err
+    assert not out.exists()
+
+
+def test_a_bad_pairs_table_names_its_key(files):
+    with pytest.raises(InputError, match=r"key 'pairs': unknown key\(s\) \['cnt'\]; accepted: "
+                                         "count, seed, half_width, min_distance"):
+        study_from_dict({"pairs": {"cnt": 3}}, "s.toml")
+    with pytest.raises(InputError, match="either \\[pairs\\] .* or \\[\\[pair\\]\\]"):
+        study_from_dict({"pairs": {"count": 1}, "pair": [{"start": [0, 0, 0], "goal": [1, 1]}]})
+    with pytest.raises(InputError, match="scenario 'paper_base_1' has no arm; accepted: none"):
+        study_from_dict({"arms": ["free"]})
+
+
+def test_results_are_written_as_jobs_finish_and_a_rerun_plans_nothing(files, monkeypatch):
+    out = files.parent / "out"
+    result = run_study(load_study(files), out)
+    assert result.jobs == len(result.rows) == 8 and result.resumed == 0
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
+    for row in result.rows:
+        assert row["status"] != "error", row["error"]
+        trajectory = Trajectory.load(out / row["trajectory"])
+        assert trajectory.status == row["status"]
+        assert trajectory.path_length == pytest.approx(row["path_length"])
+        assert json.loads((out / "jobs" / f"{row['job']}.json").read_text()) == row
+    with open(out / "rows.csv", newline="") as stream:
+        table = list(csv.DictReader(stream))
+    assert list(table[0]) == list(ROW_COLUMNS) and [r["job"] for r in table] == [
+        r["job"] for r in result.rows]
+    assert float(table[3]["min_normalized_fac"]) == pytest.approx(
+        result.rows[3]["min_normalized_fac"])
+    assert sorted(p.name for p in (out / "figures").iterdir()) == [
+        "arm_variants.png", "min_normalized_fac.png", "planning_seconds.png", "reach_rate.png"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["label"] for r in summary["summary"]] == load_study(files).labels()
+
+    def no_planning(*args):
+        raise AssertionError("a finished job was planned again")
+
+    monkeypatch.setattr(study_run, "run_job", no_planning)
+    again = run_study(load_study(files), out)
+    assert again.resumed == 8 and again.rows == result.rows
+
+
+def test_a_folder_of_another_study_is_refused_and_more_pairs_extend_it(files):
+    out = files.parent / "out"
+    study = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
+                             "planners": ["greedy"], "pairs": {"count": 1, "seed": 3}})
+    first = run_study(study, out, figures=False)
+    other = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
+                             "planners": ["greedy"], "contact_models": ["cwc"],
+                             "pairs": {"count": 1, "seed": 3}})
+    with pytest.raises(InputError, match="holds another study \\(it differs in "
+                                         "contact_models\\)"):
+        run_study(other, out)
+    reseeded = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
+                                "planners": ["greedy"], "pairs": {"count": 1, "seed": 4}})
+    with pytest.raises(InputError, match="differs in pairs"):
+        run_study(reseeded, out)
+    longer = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
+                              "planners": ["greedy"], "pairs": {"count": 2, "seed": 3}})
+    extended = run_study(longer, out, figures=False)
+    assert extended.resumed == 1 and extended.rows[0] == first.rows[0]
+    assert len(extended.rows) == 2
+
+
+def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files, monkeypatch):
+    out = files.parent / "out"
+    real = study_run.run_plan
+
+    def flaky(scenario, *args, **kwargs):
+        if scenario.name.endswith("t0-p000-base-lateral-search"):
+            raise RuntimeError("the worker's disk is full")
+        return real(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(study_run, "run_plan", flaky)
+    result = run_study(load_study(files), out, figures=False)
+    failed = [r for r in result.rows if r["status"] == "error"]
+    assert result.failed == 1 and len(result.rows) == 8
+    assert failed[0]["job"] == "t0-p000-base-lateral-search"
+    assert failed[0]["error"] == "RuntimeError: the worker's disk is full"
+    search_base = next(r for r in result.summary if r["label"] == "search base")
+    assert search_base["statuses"]["error"] == 1 and search_base["pairs"] == 2
+    monkeypatch.setattr(study_run, "run_plan", real)
+    again = run_study(load_study(files), out, figures=False)
+    assert again.resumed == 7 and again.failed == 0
+
+
+def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, capsys):
+    out = files.parent / "out"
+    real, calls = study_run.run_job, []
+
+    def interrupted(study, job):
+        calls.append(job.id)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(study, job)
+
+    monkeypatch.setattr(study_run, "run_job", interrupted)
+    assert _main(["sweep", str(files), "--out", str(out), "--quiet", "--no-figures"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted: 2 of 8 jobs finished and kept in" in err
+    assert len(list((out / "jobs").glob("*.json"))) == 2
+    monkeypatch.setattr(study_run, "run_job", real)
+    assert run_study(load_study(files), out, figures=False).resumed == 2
+
+
+def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files):
+    whole = run_study(load_study(files), files.parent / "whole", figures=False)
+    out = files.parent / "killed"
+    command = [sys.executable, "-m", "planners.sweep", str(files), "--out", str(out), "--quiet",
+               "--no-figures"]
+    env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).parents[1]))
+    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 240
+        while len(list((out / "jobs").glob("*.json"))) < 3:
+            assert process.poll() is None, "the study ended before it could be killed"
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        process.send_signal(signal.SIGKILL)
+        process.wait(30)
+    finally:
+        process.kill()
+    done = len(list((out / "jobs").glob("*.json")))
+    assert 3 <= done < 8
+    resumed = run_study(load_study(files), out, figures=False)
+    assert resumed.resumed == done
+    assert _plans(resumed.rows) == _plans(whole.rows)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="the [ray] extra")
+def test_two_ray_workers_give_the_rows_of_one_process(files):
+    one = run_study(load_study(files), files.parent / "one", figures=False)
+    two = run_study(load_study(files), files.parent / "two", workers=2, figures=False)
+    assert two.workers == 2 and two.ray_startup_seconds > 0 and one.ray_startup_seconds is None
+    assert _plans(two.rows) == _plans(one.rows)
+    for a, b in zip(one.summary, two.summary, strict=True):
+        assert {k: v for k, v in a.items() if "seconds" not in k} == \
+            {k: v for k, v in b.items() if "seconds" not in k}
+
+
+def test_workers_without_ray_say_how_to_get_it(monkeypatch, files):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_ray(name, *args, **kwargs):
+        if name == "ray":
+            raise ImportError("no ray")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_ray)
+    with pytest.raises(InputError, match=r"needs Ray: pip install '\.\[ray\]' \(or --workers 1"):
+        run_study(load_study(files), None, workers=2)
+
+
+def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
+    assert _main(["sweep", str(files), "--pairs", "1", "--quiet", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert len(payload["rows"]) == payload["jobs"] == 4
+    for row in payload["rows"]:
+        assert {"job", "planner", "status", "path_length", "min_normalized_fac",
+                "planning_seconds"} <= set(row)
+    assert [r["label"] for r in payload["summary"]] == [
+        "greedy base", "search base", "greedy locked left", "search locked left"]
+    assert all(r["pairs"] == 1 for r in payload["summary"])
