@@ -22,25 +22,36 @@ from planners.demo import run_demo
 from planners.metrics import METRICS, get_metric
 from planners.runs import fac_along, robot_and_start, run_plan, summary
 from planners.scenario import Scenario, list_scenarios, load_scenario
+from planners.study import Job, Study, list_studies, load_study, study_from_dict
+from planners.study_run import StudyResult, run_study
+from planners.sweep_table import format_study
 
 __all__ = [
     "METRICS",
     "PLANNER_NAMES",
     "STATUSES",
     "Comparison",
+    "Job",
     "PlannerConfig",
     "Scenario",
+    "Study",
+    "StudyResult",
     "compare",
     "compare_locked",
     "fac_along",
+    "format_study",
     "get_metric",
     "limit_rows",
     "list_scenarios",
+    "list_studies",
     "load_scenario",
+    "load_study",
     "plan",
     "robot_and_start",
     "run_demo",
     "run_plan",
+    "run_study",
+    "study_from_dict",
     "summary",
 ]
 

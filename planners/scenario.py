@@ -20,9 +20,9 @@ from mm_fac.state import State
 from mm_fac.terrain import Terrain, parse_terrain
 from planners.config import PlannerConfig
 
-_PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
+PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
 """``[planner]`` keys of a scenario file: the fields of :class:`PlannerConfig`."""
-_CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond", "inverse": "inverse"}
+CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond", "inverse": "inverse"}
 """``[planner]`` keys of a scenario file that set the :class:`ContactModel` (key -> field)."""
 
 
@@ -121,8 +121,8 @@ class Scenario:
 
     def with_planner(self, **changes: Any) -> Scenario:
         """A copy with planner settings changed (``contact_model``, ``rho``, ``rcond`` too)."""
-        contact_changes = {_CONTACT_KEYS[k]: changes.pop(k) for k in list(changes)
-                           if k in _CONTACT_KEYS}
+        contact_changes = {CONTACT_KEYS[k]: changes.pop(k) for k in list(changes)
+                           if k in CONTACT_KEYS}
         contact = replace(self.planner.contact, **contact_changes)
         return replace(self, planner=replace(self.planner, contact=contact, **changes))
 
@@ -175,12 +175,12 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
         raise InputError(f"scenario file {path}: free_joints must be a list of joint names or "
                          f"1-based numbers, got {free_joints!r}")
     planner_table = dict(data.get("planner", {}))
-    unknown = set(planner_table) - _PLANNER_KEYS - set(_CONTACT_KEYS)
+    unknown = set(planner_table) - PLANNER_KEYS - set(CONTACT_KEYS)
     if unknown:
         raise InputError(f"scenario file {path}: unknown [planner] keys {sorted(unknown)}; "
-                         f"allowed {sorted(_PLANNER_KEYS | set(_CONTACT_KEYS))}")
-    contact = ContactModel(**{_CONTACT_KEYS[k]: planner_table.pop(k) for k in list(planner_table)
-                              if k in _CONTACT_KEYS})
+                         f"allowed {sorted(PLANNER_KEYS | set(CONTACT_KEYS))}")
+    contact = ContactModel(**{CONTACT_KEYS[k]: planner_table.pop(k) for k in list(planner_table)
+                              if k in CONTACT_KEYS})
     planner = PlannerConfig(contact=contact, **planner_table)
     return Scenario(
         name=str(data.get("name", path.stem)), description=str(data.get("description", "")),

@@ -35,6 +35,8 @@ Every error names the file, the key and the accepted values (:class:`mm_fac.erro
 
 from __future__ import annotations
 
+import importlib.resources
+import importlib.util
 import math
 import pathlib
 import re
@@ -43,13 +45,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 from mm_fac.contact import CONTACT_MODELS
 from mm_fac.errors import InputError, MmFacError
 from mm_fac.terrain import parse_terrain
 from planners.config import PLANNER_NAMES
 from planners.metrics import METRICS
 from planners.runs import parse_arm
-from planners.scenario import _CONTACT_KEYS, _PLANNER_KEYS, Scenario, load_scenario
+from planners.scenario import CONTACT_KEYS, PLANNER_KEYS, Scenario, load_scenario
 
 TIMING_COLUMNS: tuple[str, ...] = ("planning_seconds", "first_path_seconds", "job_seconds")
 """Row columns that measure the machine, not the plan: they differ between runs."""
@@ -67,6 +71,33 @@ _RESERVED_PLANNER_KEYS = {"planner", "metric", "contact_model", "time_limit", "m
 
 Pose = tuple[float, float, float]
 Point = tuple[float, float]
+
+DEFAULT_PLANNERS: tuple[str, ...] = ("search", "greedy", "ompl-rrt")
+"""Planners of a sweep by default (``ompl-rrt`` only with the ``[ompl]`` extra)."""
+
+
+def default_planners() -> tuple[str, ...]:
+    """:data:`DEFAULT_PLANNERS` without ``ompl-rrt`` when OMPL is not installed."""
+    have_ompl = importlib.util.find_spec("ompl") is not None
+    return tuple(p for p in DEFAULT_PLANNERS if have_ompl or not p.startswith("ompl"))
+
+
+def random_pairs(n: int, seed: int, half_width: float = 5.0, min_distance: float = 6.0
+                 ) -> list[tuple[tuple[float, float, float], tuple[float, float]]]:
+    """``n`` seeded (start (x, y, heading), goal (x, y)) pairs in ``[-w, w]^2``.
+
+    The first ``n`` of a longer draw with the same seed are the same pairs.
+    """
+    rng = np.random.default_rng(seed)
+    pairs = []
+    while len(pairs) < n:
+        start, goal = rng.uniform(-half_width, half_width, 2), rng.uniform(-half_width,
+                                                                          half_width, 2)
+        if np.linalg.norm(goal - start) < min_distance:
+            continue
+        pairs.append(((float(start[0]), float(start[1]), float(rng.uniform(-np.pi, np.pi))),
+                      (float(goal[0]), float(goal[1]))))
+    return pairs
 
 
 @dataclass(frozen=True)
@@ -283,8 +314,6 @@ def _explicit_pairs(value: Any, source: str) -> tuple[tuple[Pose, Point], ...]:
 
 def _drawn_pairs(value: Any, source: str) -> tuple[tuple[tuple[Pose, Point], ...],
                                                    dict[str, Any]]:
-    from planners.sweep import random_pairs
-
     if not isinstance(value, dict):
         raise InputError(f"{_where(source, 'pairs')} must be a table with keys "
                          f"{', '.join(PAIR_KEYS)}; got {value!r}")
@@ -345,8 +374,6 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
             raise InputError(f"{_where(source, 'terrains')}: {error}") from None
     if len(set(terrains)) != len(terrains):
         raise InputError(f"{_where(source, 'terrains')} names one terrain more than once")
-    from planners.sweep import default_planners
-
     planners = _names(data.get("planners", list(default_planners())), source, "planners",
                       PLANNER_NAMES)
     metrics = _names(data.get("metrics", ["fac"]), source, "metrics", tuple(METRICS))
@@ -369,7 +396,7 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
     settings = data.get("planner", {})
     if not isinstance(settings, dict):
         raise InputError(f"{_where(source, 'planner')} must be a table, got {settings!r}")
-    allowed = sorted((_PLANNER_KEYS | set(_CONTACT_KEYS)) - _RESERVED_PLANNER_KEYS)
+    allowed = sorted((PLANNER_KEYS | set(CONTACT_KEYS)) - _RESERVED_PLANNER_KEYS)
     wrong = sorted(set(settings) - set(allowed))
     if wrong:
         raise InputError(f"{_where(source, 'planner')}: unknown or reserved key(s) {wrong} "
@@ -398,14 +425,34 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
     return study
 
 
-def load_study(path: str | pathlib.Path) -> Study:
-    """Read and check a study file (see the module docstring)."""
-    file = pathlib.Path(path)
+def study_dir() -> pathlib.Path:
+    """Folder of the shipped study files (``planners/studies``)."""
+    return pathlib.Path(str(importlib.resources.files("planners.studies")))
+
+
+def list_studies() -> list[str]:
+    """Names of the shipped studies."""
+    return sorted(p.stem for p in study_dir().glob("*.toml"))
+
+
+def read_study_file(name_or_path: str | pathlib.Path
+                    ) -> tuple[dict[str, Any], str, pathlib.Path]:
+    """A study file's keys, its path (for errors) and folder: a shipped name or a path."""
+    file = pathlib.Path(name_or_path)
+    if not file.suffix and not file.is_file():
+        file = study_dir() / f"{name_or_path}.toml"
+        if not file.is_file():
+            raise InputError(f"unknown study {str(name_or_path)!r}; shipped: "
+                             f"{', '.join(list_studies())}, or give a .toml path")
     if not file.is_file():
         raise InputError(f"no study file at {file}")
     try:
         data = tomllib.loads(file.read_text())
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"study file {file} is not valid TOML: {error}") from None
-    return study_from_dict(data, str(file), file.parent)
+    return data, str(file), file.parent
 
+
+def load_study(name_or_path: str | pathlib.Path) -> Study:
+    """Read and check a study file (see the module docstring) or a shipped study by name."""
+    return study_from_dict(*read_study_file(name_or_path))

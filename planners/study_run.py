@@ -32,6 +32,7 @@ from planners.runs import robot_and_start, run_plan, summary
 from planners.scenario import Scenario
 from planners.study import Job, Study, job_label
 from planners.study_results import ROW_COLUMNS, ResultsFolder
+from planners.sweep_table import compare_to_first, format_study, goal_stability, table, why_missed
 
 _CACHE: dict[Any, Any] = {}
 """Per process: scenarios, robot variants and terrains already built (:func:`run_job`)."""
@@ -128,8 +129,6 @@ def run_job(study: Study, job: Job) -> tuple[dict[str, Any], Trajectory | None]:
     Ctrl-C (``KeyboardInterrupt``, also a planner that returns ``interrupted``) propagates:
     an interrupted plan is not a result.
     """
-    from planners.sweep import goal_stability, why_missed
-
     began = time.perf_counter()
     row = _base_row(study, job)
     try:
@@ -272,8 +271,6 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
     :func:`planners.study_figures.study_figures` into ``out/figures``. On Ctrl-C the result
     holds the finished jobs and ``interrupted``; the tables are written for them.
     """
-    from planners.sweep import compare_to_first, format_study, table
-
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"--workers must be an integer >= 1, got {workers!r}")
     began = time.perf_counter()

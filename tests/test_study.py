@@ -278,3 +278,57 @@ def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
     assert [r["label"] for r in payload["summary"]] == [
         "greedy base", "search base", "greedy locked left", "search locked left"]
     assert all(r["pairs"] == 1 for r in payload["summary"])
+
+
+def test_the_shipped_studies_load():
+    from planners.study import list_studies
+
+    assert list_studies() == ["locked_arms", "planners_and_models"]
+    arms = load_study("locked_arms")
+    assert arms.arms[0] == "free" and len(arms.arms) == 7 and len(arms.jobs()) == 70
+    assert arms.max_expansions == 60
+    models = load_study("planners_and_models")
+    assert models.contact_models == ("lateral", "cwc") and len(models.jobs()) == 40
+    with pytest.raises(InputError, match="unknown study 'nope'; shipped: locked_arms"):
+        load_study("nope")
+
+
+def test_the_readme_study_example_runs(tmp_path, monkeypatch, capsys):
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    (example,) = [b for b in re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+                  if "run_study" in b]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(example, "README.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert "study " in printed and "greedy free arm" in printed
+    assert (tmp_path / "my-study" / "rows.csv").is_file()
+    assert len(list((tmp_path / "my-study" / "jobs").glob("*.npz"))) == 6
+
+
+def test_study_figures_count_what_the_rows_hold(tmp_path):
+    from mm_fac.viz import studies
+
+    def row(label, arm, pair, status, least):
+        return {"label": label, "arm": arm, "pair": pair, "terrain": "flat", "status": status,
+                "planner": "search", "contact_model": "lateral", "min_normalized_fac": least,
+                "planning_seconds": 1.0 + pair}
+
+    rows = [row("search free arm", "free", 0, "reached", 0.8),
+            row("search free arm", "free", 1, "reached", 0.6),
+            row("search locked", "locked:0,0", 0, "reached", 0.5),
+            row("search locked", "locked:0,0", 1, "timeout", 0.0),
+            row("search locked", "locked:0,0", 2, "error", None)]
+    fig = studies.plot_reach_rates(rows, tmp_path / "reach.png")
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts == ["2/2", "1/3"]
+    fig = studies.plot_arm_variants(rows, {"free": "free arm", "locked:0,0": "locked"},
+                                    tmp_path / "arms.png")
+    assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == [
+        "free arm\n2/2 reached", "locked\n1/3 reached"]
+    assert [t.get_text() for t in fig.axes[1].texts] == ["100% below"]  # 0.5 - 0.8 < 0
+    studies.plot_distribution(rows, "planning_seconds", "s", tmp_path / "t.png", log=True)
+    assert {p.name for p in tmp_path.iterdir()} == {"reach.png", "arms.png", "t.png"}
+    with pytest.raises(InputError, match="at least two arm variants"):
+        studies.plot_arm_variants(rows[:2], {})
