@@ -154,11 +154,12 @@ def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
 
     assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
                  "--out", str(tmp_path)]) == 0
-    result = json.loads((tmp_path / "sweep.json").read_text())
-    (row,) = result["rows"]
-    assert row["planner"] == "ompl-rrt" and row["pairs"] == len(result["runs"]) == 2
+    (row,) = json.loads((tmp_path / "summary.json").read_text())["summary"]
+    runs = [json.loads(p.read_text()) for p in sorted((tmp_path / "jobs").glob("*.json"))]
+    assert row["planner"] == "ompl-rrt" and row["pairs"] == len(runs) == 2
     assert sum(row["statuses"].values()) == 2
     assert row["reached"] == row["statuses"].get("reached", 0)
-    for run, (start, goal) in zip(result["runs"], random_pairs(30, 0), strict=False):
-        assert run["planner"] == "ompl-rrt" and run["start"] == list(start)
-        assert run["goal"] == list(goal)
+    for run, (start, goal) in zip(runs, random_pairs(30, 0), strict=False):
+        assert run["planner"] == "ompl-rrt"
+        assert [run["start_x"], run["start_y"], run["start_heading"]] == list(start)
+        assert [run["goal_x"], run["goal_y"]] == list(goal)
