@@ -327,13 +327,15 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
         def incumbent() -> float:
             return math.inf if best_goal is None else nodes[best_goal].cost
 
+        expanding = time.perf_counter()  # the set-up (cost-to-go, the root) is not an expansion
         try:
             while True:
                 if not frontier:
                     stopped_by = "exhausted"
                     break
                 now = time.perf_counter()
-                if now + (now - began) / max(1, stats.expansions) >= deadline:
+                if now >= deadline or (stats.expansions and now + (now - expanding)
+                                       / stats.expansions >= deadline):
                     stopped_by = "time_limit"  # the next expansion would end past it
                     break
                 if config.max_expansions and stats.expansions >= config.max_expansions:

@@ -3,8 +3,10 @@
 :func:`run_study` plans every job of a :class:`~planners.study.Study` that its results folder
 (:class:`~planners.study_results.ResultsFolder`) does not already hold, writes each one as it
 finishes, and returns the rows in job order with the sweep table. ``workers=1`` (and no
-``address``) runs in this process, without Ray; ``workers=N > 1`` starts a local Ray instance
-of ``N`` CPUs (``pip install '.[ray]'``); ``address`` joins a running Ray cluster
+``address``) runs in this process, without Ray, as does a study with a single job left to plan;
+``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``; the
+command line's default, every CPU, when Ray is installed: :func:`default_workers`);
+``address`` joins a running Ray cluster
 (``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the others). Each
 process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache) and a job
 is one plan; a job that raises records its error as a row (status ``error``) and the study goes
@@ -89,6 +91,14 @@ class StudyResult:
                     ray_startup_seconds=self.ray_startup_seconds, workers=self.workers,
                     files=[str(f) for f in self.files])
         return data
+
+
+def default_workers() -> int:
+    """Jobs at once by default: every CPU of this machine with Ray installed, else 1."""
+    import importlib.util
+    import os
+
+    return (os.cpu_count() or 1) if importlib.util.find_spec("ray") is not None else 1
 
 
 def _cached(key: Any, build: Callable[[], Any]) -> Any:
@@ -294,7 +304,7 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
 
     interrupted, startup, started, ray, concurrent = False, None, False, None, workers
     try:
-        if todo and (workers > 1 or address is not None):
+        if len(todo) > 1 and (workers > 1 or address is not None):
             ray, started, startup = _start_ray(workers, address)
             if address is not None and workers == 1:  # the cluster's CPUs
                 concurrent = max(1, int(ray.cluster_resources().get("CPU", 1)))

@@ -10,7 +10,8 @@ variants ``arm`` (``none``: the base alone; ``free``; ``locked:PHI1_DEG,PHI2_DEG
 the scenario's ``[locked]`` configurations) x contact models x planners
 (:data:`planners.config.PLANNER_NAMES`) x node metrics. The default planners are ``search``,
 ``greedy`` and, when the ``[ompl]`` extra is installed, ``ompl-rrt``. Jobs run in this process
-(``--workers 1``) or as Ray tasks (:mod:`planners.study_run`); with ``--out DIR`` every job is
+(``--workers 1``) or as Ray tasks (:mod:`planners.study_run`; by default on every CPU when Ray
+is installed); with ``--out DIR`` every job is
 written as it finishes and a rerun resumes (:mod:`planners.study_results`), with the figures of
 :mod:`planners.study_figures`.
 
@@ -166,9 +167,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "kept)")
     parser.add_argument("--resume", action=argparse.BooleanOptionalAction, default=True,
                         help="skip the jobs --out already holds (default: on)")
-    parser.add_argument("--workers", type=_int_at_least("--workers", 1), default=1,
+    parser.add_argument("--workers", type=_int_at_least("--workers", 1), default=None,
                         help="jobs at once: 1 in this process, N > 1 on a local Ray instance "
-                             "(pip install '.[ray]') (default: 1)")
+                             "(pip install '.[ray]') (default: every CPU with Ray installed, "
+                             "else 1)")
     parser.add_argument("--address", default=None,
                         help="join this Ray cluster (HOST:PORT, or auto) instead")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -221,7 +223,10 @@ def run_args(args: argparse.Namespace) -> int:
     if args.out is None and not args.json:
         print("note: results are not kept; give --out DIR to keep every job as it finishes "
               "and to resume", file=sys.stderr)
-    result = run_study(study, args.out, args.workers, args.address, args.resume, args.quiet,
+    from planners.study_run import default_workers
+
+    workers = default_workers() if args.workers is None else args.workers
+    result = run_study(study, args.out, workers, args.address, args.resume, args.quiet,
                        figures=not args.no_figures)
     if result.interrupted:
         print(f"interrupted: {len(result.rows)} of {result.jobs} jobs finished"

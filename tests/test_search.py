@@ -157,7 +157,7 @@ def test_an_unstable_start_is_reported(base_robot):
 
 
 def test_timeout_keeps_the_partial_path_closest_to_the_goal(base_robot):
-    config = PlannerConfig(max_expansions=6)
+    config = PlannerConfig(max_expansions=6, time_limit=600.0)  # the budget binds, not the clock
     trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (30, 0), config)
     assert trajectory.status == "timeout"
     assert trajectory.metadata["stopped_by"] == "max_expansions"
@@ -173,7 +173,7 @@ def test_ctrl_c_returns_the_best_path_so_far(base_robot):
             raise KeyboardInterrupt
 
     trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (30, 0),
-                               PlannerConfig(), progress=progress)
+                               PlannerConfig(time_limit=600.0), progress=progress)
     assert trajectory.status == "interrupted"
     assert trajectory.metadata["stopped_by"] == "interrupted"
     assert [s[0] for s in seen] == [1, 2, 3, 4]
@@ -282,7 +282,7 @@ def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, cap
     monkeypatch.setattr(search.Evaluator, "expand", expand)
     out = tmp_path / "run.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "30,0", "--arm",
-                 "none", "--out", str(out), "--quiet"]) == 130
+                 "none", "--out", str(out), "--quiet", "--time-limit", "600"]) == 130
     assert "interrupted: the best path so far is saved" in capsys.readouterr().err
     saved = Trajectory.load(out)
     assert saved.status == "interrupted" and saved.n_states > 1

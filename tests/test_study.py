@@ -210,7 +210,8 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
         return real(study, job)
 
     monkeypatch.setattr(study_run, "run_job", interrupted)
-    assert _main(["sweep", str(files), "--out", str(out), "--quiet", "--no-figures"]) == 130
+    assert _main(["sweep", str(files), "--out", str(out), "--quiet", "--no-figures",
+                  "--workers", "1"]) == 130
     err = capsys.readouterr().err
     assert "interrupted: 2 of 8 jobs finished and kept in" in err
     assert len(list((out / "jobs").glob("*.json"))) == 2
@@ -222,7 +223,7 @@ def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files):
     whole = run_study(load_study(files), files.parent / "whole", figures=False)
     out = files.parent / "killed"
     command = [sys.executable, "-m", "planners.sweep", str(files), "--out", str(out), "--quiet",
-               "--no-figures"]
+               "--no-figures", "--workers", "1"]
     env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).parents[1]))
     process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL)
     try:
@@ -269,8 +270,11 @@ def test_workers_without_ray_say_how_to_get_it(monkeypatch, files):
 
 
 def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
+    """Without --workers: every CPU on Ray when it is installed, else this process."""
     assert _main(["sweep", str(files), "--pairs", "1", "--quiet", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
+    assert payload["workers"] == study_run.default_workers()
+    assert (payload["ray_startup_seconds"] is None) == (payload["workers"] == 1)
     assert len(payload["rows"]) == payload["jobs"] == 4
     for row in payload["rows"]:
         assert {"job", "planner", "status", "path_length", "min_normalized_fac",

@@ -46,7 +46,7 @@ def test_default_planners_follow_the_registry():
 def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
     out = tmp_path / "out"
     assert _run(["--scenario", str(tiny), "--pairs", "2", "--planners", "search,greedy",
-                 "--quiet", "--out", str(out), "--max-expansions", "3"]) == 0
+                 "--quiet", "--workers", "1", "--out", str(out), "--max-expansions", "3"]) == 0
     printed = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == [
         "figures", "jobs", "rows.csv", "rows.parquet", "study.json", "summary.json",
@@ -92,7 +92,7 @@ def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
 
 def test_json_output_has_a_row_per_job_and_the_summary(tiny, capsys):
     assert _run(["--scenario", str(tiny), "--pairs", "1", "--planners", "greedy",
-                 "--metrics", "fac,distance", "--quiet", "--json"]) == 0
+                 "--metrics", "fac,distance", "--quiet", "--json", "--workers", "1"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["jobs"] == payload["finished"] == 2
     assert [r["label"] for r in payload["rows"]] == ["greedy fac", "greedy distance"]
