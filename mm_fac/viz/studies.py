@@ -135,9 +135,12 @@ def plot_arm_variants(rows: Rows, arm_labels: Mapping[str, str],
                 axes[1].plot(diffs, np.full(diffs.size, yk), ".", color="C1", alpha=0.6)
                 axes[1].text(1.01, yk, f"{np.mean(diffs < 0):.0%} below", va="center",
                              fontsize=8, transform=axes[1].get_yaxis_transform())
+        if not axes[1].lines:
+            axes[1].text(0.5, 0.5, "no pair reached by the free arm and another variant",
+                         ha="center", va="center", transform=axes[1].transAxes)
         axes[1].axvline(0.0, color="0.3", linewidth=0.8, linestyle="--")
         axes[1].set_yticks(y, [arm_labels.get(a, a) for a in arms], fontsize=8)
-        axes[1].set_xlabel("least normalised FAC minus the free arm's (same pair, both reached)")
+        axes[1].set_xlabel("least normalised FAC minus the free arm's (pairs both reached)")
         axes[1].set_title("against the free arm")
     return finish(fig, path)
 
