@@ -1,0 +1,636 @@
+r"""Trajectory optimisation by direct collocation (CasADi + IPOPT) under the cwc condition.
+
+**Transcription.** ``N`` intervals of equal length ``dt = T / N``, the duration ``T`` [s] a
+decision variable. The control ``u_k`` is held constant on interval ``k`` (a zero-order hold,
+as the planner and the re-timing apply controls). Decision variables:
+
+- the state ``X_k = (x, y, heading, v, heading_rate, arm angles, arm rates)`` at every knot
+  ``k = 0..N`` and the posture ``q_k = (z, roll, pitch)`` there;
+- ``u_k`` and the posture ``q_k^m`` at each interval's midpoint;
+- the wheel forces ``C = [T_1..T_4, N_1..N_4, L_1..L_4]`` [N] at three force points per
+  interval: its start (``X_k``), its midpoint and its end (``X_{k+1}``), each under ``u_k``, so
+  that every knot holds with the control leaving it and the one arriving at it;
+- with the ``stability`` and ``mixed`` objectives, the smallest normalised slack ``s``.
+
+Constraints:
+
+- **evolution model** (:mod:`mm_fac.evolution`, eq. 16, 34): ``v``, ``heading_rate`` and the
+  arm rates rise linearly and ``heading`` and the arm angles quadratically under ``u_k``
+  (exact, as the evolution model integrates them); ``(x, y)`` follow the unicycle
+  ``f = v cos(pitch) (cos heading, sin heading)`` by Hermite-Simpson collocation:
+  ``xy_m = (xy_k + xy_{k+1}) / 2 + dt (f_k - f_{k+1}) / 8`` and
+  ``xy_{k+1} = xy_k + dt (f_k + 4 f_m + f_{k+1}) / 6`` (fourth order, like the planner's RK4);
+- **posture** (eq. 3): ``F(q, p) = 0`` at every knot and midpoint
+  (:func:`mm_fac.optimize.symbolic.posture_residual`);
+- **contact** (eq. 28): ``A(X, q) C = D(X, q, u)`` at every force point, with the friction
+  pyramids ``+-T_i +-L_i <= rho N_i`` (16 rows, ``rho`` times the friction scale) and
+  ``N_i >= N_min``: the contact-wrench-cone condition written with the forces;
+- start state fixed (position, heading, arm angles; speeds by the ``start`` option), the
+  final ``(x, y)`` within the goal region (the planner's goal and ``goal_radius``, else the
+  planned end point with the default radius), end speeds by the ``end`` option;
+- ``v >= v_min`` (the planner's, 0 by default: forward only), the arm's position and rate
+  limits (URDF), and the optional speed, rate and acceleration limits of
+  :class:`~mm_fac.timescaling.Limits`;
+- ``T <= T_ref``, the re-timed duration of the same path under the same condition (so the
+  optimum may only improve on it), ``T >= T_ref / 100``.
+
+**Objectives** (plus ``smoothing / N * sum_k |(u_{k+1} - u_k) / 10|^2``, which keeps the
+singular arcs of a minimum-time problem well posed; 0 turns it off):
+
+- ``time``: ``T / T_ref``;
+- ``stability``: ``-s``, ``s`` the smallest normalised slack of the pyramid rows at all force
+  points: ``(rho N_i -+ T_i -+ L_i) / (m g) >= s`` and ``(N_i - N_min) / (m g) >= s``;
+- ``mixed``: ``T / T_ref - stability_weight * s``.
+
+**Warm start**: the re-timed trajectory (:func:`mm_fac.timescaling.retime` of the path with
+the ``cwc`` model, the same friction scale, normal floor, limits and end speeds), resampled
+at the knots; forces from the project's cwc distribution (:func:`mm_fac.contact.cone_distribution`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from mm_fac import posture as posture_mod
+from mm_fac.contact import ContactModel, cone_distribution, constraint_rows
+from mm_fac.conventions import GRAVITY
+from mm_fac.errors import InputError, MmFacError
+from mm_fac.measures import record_trajectory
+from mm_fac.optimize.symbolic import SymbolicModel, symbolic_model
+from mm_fac.optimize.verification import Verification, verify
+from mm_fac.robot import Robot
+from mm_fac.stability import stability_maps
+from mm_fac.state import State
+from mm_fac.terrain import Terrain
+from mm_fac.timescaling import Limits, TimeScalingError, retime
+from mm_fac.trajectory import Trajectory
+
+OBJECTIVES = ("time", "stability", "mixed")
+BOUNDARY = ("auto", "original", "rest", "free")
+DEFAULT_GOAL_RADIUS = 0.25
+"""Goal radius [m] when the trajectory's metadata records none (PlannerConfig's default)."""
+INTERVAL_SECONDS = 0.25
+"""``n_intervals="auto"``: about one interval per this many seconds of the re-timed duration."""
+AUTO_INTERVALS = (20, 60)
+"""``n_intervals="auto"``: at least and at most this many intervals."""
+_CONTROL_SCALE = 10.0  # [m/s^2], [rad/s^2]: the smoothing term's unit
+
+
+class OptimizationError(MmFacError):
+    """The optimisation could not be set up (e.g. no stable start) or IPOPT gave up."""
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """An optimised trajectory and what it took.
+
+    Attributes
+    ----------
+    status : str
+        ``"solved"`` (IPOPT converged and every resampled state passed the independent check),
+        ``"unverified"`` (IPOPT converged, the check failed) or ``"failed"`` (IPOPT did not
+        converge; :attr:`solver_status` says how).
+    solver_status : str
+        IPOPT's return status.
+    verified : bool
+        Whether the independent check passed (:mod:`mm_fac.optimize.verification`).
+    trajectory : Trajectory
+        The optimised trajectory at the knots (cwc model; row ``k``'s control held to ``k+1``).
+    duration_before, duration_retimed, duration_after : float
+        Planned, re-timed (the warm start and upper bound; ``nan`` if re-timing failed) and
+        optimised durations [s].
+    objective : str
+        ``time``, ``stability`` or ``mixed``.
+    min_slack : float
+        Smallest normalised slack ``s`` of the pyramid and floor rows at the force points
+        (the optimiser's own forces; dimensionless, share of ``m g``).
+    min_margin : float
+        Worst facet margin of the independent check [N] (:class:`Verification`).
+    verification : Verification
+        The check's findings.
+    solve_seconds : float
+        IPOPT's wall time [s].
+    build_seconds : float
+        Setting up the NLP (re-timing, warm start, CasADi graph) [s].
+    iterations : int
+        IPOPT iterations.
+    n_variables, n_constraints, n_intervals : int
+        Sizes of the NLP.
+    notes : tuple of str
+        What was adjusted (goal region source, a failed re-timing, ...).
+    """
+
+    status: str
+    solver_status: str
+    verified: bool
+    trajectory: Trajectory
+    duration_before: float
+    duration_retimed: float
+    duration_after: float
+    objective: str
+    min_slack: float
+    min_margin: float
+    verification: Verification
+    solve_seconds: float
+    build_seconds: float
+    iterations: int
+    n_variables: int
+    n_constraints: int
+    n_intervals: int
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready numbers (the ``mm-fac optimize --json`` keys)."""
+        return {"status": self.status, "solver_status": self.solver_status,
+                "verified": self.verified, "objective": self.objective,
+                "duration_before": self.duration_before,
+                "duration_retimed": _json_float(self.duration_retimed),
+                "duration_after": self.duration_after, "solve_seconds": self.solve_seconds,
+                "build_seconds": self.build_seconds, "iterations": self.iterations,
+                "n_variables": self.n_variables, "n_constraints": self.n_constraints,
+                "n_intervals": self.n_intervals, "min_margin": self.min_margin,
+                "min_slack": self.min_slack,
+                "min_normal": self.verification.min_normal,
+                "max_defect": self.verification.max_defect,
+                "samples_checked": self.verification.n_samples,
+                "samples_failed": self.verification.n_failed,
+                "path_length": self.trajectory.path_length, "notes": list(self.notes)}
+
+
+def _json_float(value: float) -> float | None:
+    return None if not math.isfinite(value) else float(value)
+
+
+def weight_bound(robot: Robot) -> float:
+    """Largest ``N_min`` [N] the weight allows: ``m g / 4``.
+
+    The four normal forces carry the weight: at rest on flat ground ``sum_i N_i = m g``; on a
+    slope less (``m g cos(slope)``, friction carries the rest), and an arm can raise the sum
+    only while it accelerates upward, which it cannot do for a whole trajectory that starts
+    and ends at rest (the time average of the vertical force is ``m g`` then).
+    """
+    return robot.total_mass * float(-GRAVITY[2]) / 4.0
+
+
+def check_min_normal(robot: Robot, min_normal: float) -> None:
+    """Refuse a normal-force floor above :func:`weight_bound`, naming the constraint."""
+    bound = weight_bound(robot)
+    if min_normal > bound:
+        raise InputError(
+            f"min_normal = {min_normal:g} N is infeasible: the constraint N_i >= N_min on all "
+            f"four wheels needs sum N_i >= {4 * min_normal:g} N, but the normal forces carry "
+            f"the robot's weight m g = {4 * bound:.4g} N (m = {robot.total_mass:g} kg), so "
+            f"N_min <= m g / 4 = {bound:.4g} N")
+
+
+def _boundary_option(which: str, option: str | float) -> str | float:
+    if isinstance(option, bool) or not (option in BOUNDARY or isinstance(option, int | float)):
+        raise InputError(f"{which} must be one of {BOUNDARY} or a speed v >= 0 [m/s], got "
+                         f"{option!r}")
+    if isinstance(option, int | float) and not (math.isfinite(option) and option >= 0):
+        raise InputError(f"{which} speed must be finite and >= 0 m/s, got {option!r}")
+    return option
+
+
+def _speeds(trajectory: Trajectory, k: int) -> np.ndarray:
+    """``(v, heading_rate, arm rates)`` of state ``k``."""
+    return np.concatenate([[trajectory.v[k], trajectory.heading_rate[k]],
+                           trajectory.arm_rates[k]])
+
+
+def _end_speeds(option: str | float, planned: Trajectory, reference: Trajectory, k: int,
+                n_arm: int) -> np.ndarray | None:
+    """Fixed end speeds ``(v, heading_rate, arm rates)``, or ``None`` when free."""
+    if option == "free":
+        return None
+    if option == "rest":
+        return np.zeros(2 + n_arm)
+    if option == "original":
+        return _speeds(planned, k)
+    if option == "auto":
+        return _speeds(reference, k)
+    return np.concatenate([[float(option)], np.zeros(1 + n_arm)])
+
+
+def _goal_region(trajectory: Trajectory, notes: list[str]) -> tuple[np.ndarray, float]:
+    """Goal centre (x, y) [m] and radius [m]: the planner's if recorded and reached."""
+    meta = trajectory.metadata
+    radius = float((meta.get("planner_config") or {}).get("goal_radius", DEFAULT_GOAL_RADIUS))
+    end = np.array([trajectory.x[-1], trajectory.y[-1]])
+    goal = meta.get("goal")
+    if goal is not None and np.hypot(*(end - np.asarray(goal, float))) <= radius + 1e-9:
+        return np.asarray(goal, dtype=float), radius
+    notes.append(f"goal region: the planned end point within {radius:g} m (no reached goal "
+                 "recorded)")
+    return end, radius
+
+
+def _reference(trajectory: Trajectory, robot: Robot, terrain: Terrain, cwc: ContactModel,
+               limits: Limits, start: str | float, end: str | float, n_grid: int | str,
+               notes: list[str]) -> tuple[Trajectory, float]:
+    """The re-timed trajectory of the path under the cwc condition, and its duration.
+
+    Falls back to the planned trajectory (duration ``nan``) if re-timing fails.
+    """
+    relabelled = Trajectory(**trajectory.arrays(),
+                            metadata={**trajectory.metadata, "contact": cwc.as_dict()})
+    # a speed here is v [m/s]; for the re-timing it is the path speed sd (arclength: v = sd)
+    try:
+        result = retime(relabelled, robot, terrain, limits=limits, start=start, end=end,
+                        n_grid=n_grid)
+    except TimeScalingError as error:
+        notes.append(f"re-timing failed ({error.reason}); warm start from the planned timing")
+        return trajectory, float("nan")
+    notes.extend(f"re-timing: {note}" for note in result.notes)
+    return result.trajectory, result.solution.duration
+
+
+def _auto_intervals(duration: float) -> int:
+    low, high = AUTO_INTERVALS
+    return int(np.clip(math.ceil(duration / INTERVAL_SECONDS), low, high))
+
+
+@dataclass
+class _Layout:
+    """Where each block of the decision vector sits (index arrays into ``w``)."""
+
+    duration: int
+    states: np.ndarray  # (N + 1, n_x)
+    postures: np.ndarray  # (N + 1, 3)
+    controls: np.ndarray  # (N, n_u)
+    mid_postures: np.ndarray  # (N, 3)
+    forces: np.ndarray  # (N, 3, 12), scaled by the weight
+    slack: int | None
+    size: int
+
+
+def _layout(n: int, n_x: int, n_u: int, with_slack: bool) -> _Layout:
+    counter = iter(range(10**9))
+
+    def take(*shape: int) -> np.ndarray:
+        return np.array([next(counter) for _ in range(int(np.prod(shape)))]).reshape(shape)
+
+    duration = next(counter)
+    states, postures = take(n + 1, n_x), take(n + 1, 3)
+    controls, mids, forces = take(n, n_u), take(n, 3), take(n, 3, 12)
+    slack = next(counter) if with_slack else None
+    return _Layout(duration, states, postures, controls, mids, forces, slack, next(counter))
+
+
+def _unicycle(state: Any, pitch: Any) -> Any:
+    return ca.vertcat(state[3] * ca.cos(pitch) * ca.cos(state[2]),
+                      state[3] * ca.cos(pitch) * ca.sin(state[2]))
+
+
+def _hold(state: Any, u: Any, tau: Any, n_arm: int) -> Any:
+    """The exact channels of the evolution model after ``tau`` under constant ``u``."""
+    heading = state[2] + state[4] * tau + 0.5 * u[1] * tau**2
+    v = state[3] + u[0] * tau
+    rate = state[4] + u[1] * tau
+    arm_rates = state[5 + n_arm:5 + 2 * n_arm]
+    angles = state[5:5 + n_arm] + arm_rates * tau + 0.5 * u[2:2 + n_arm] * tau**2
+    return heading, v, rate, angles, arm_rates + u[2:2 + n_arm] * tau
+
+
+def _state_vector(state: State) -> np.ndarray:
+    return np.concatenate([[state.x, state.y, state.heading, state.v, state.heading_rate],
+                           state.arm_angles, state.arm_rates])
+
+
+def _interpolate(reference: Trajectory, times: np.ndarray) -> np.ndarray:
+    """Reference states (rows ``X``) at ``times`` [s from its start], linearly, heading unwrapped."""
+    t = reference.time - reference.time[0]
+    columns = [reference.x, reference.y, np.unwrap(reference.heading), reference.v,
+               reference.heading_rate, *reference.arm_angles.T, *reference.arm_rates.T]
+    return np.column_stack([np.interp(times, t, c) for c in columns])
+
+
+def _warm_forces(robot: Robot, terrain: Terrain, states: list[State], controls: np.ndarray,
+                 rho: float) -> np.ndarray:
+    """Force guesses (k, 12) [N]: the cwc distribution, else the least-squares one."""
+    guesses = []
+    for smap, u in zip(stability_maps(robot, terrain, states, "lateral"), controls,
+                       strict=True):
+        matrix, wrench = smap.forces.matrix, smap.wrench(u)
+        inside = cone_distribution(matrix, wrench, rho)
+        guesses.append(inside if inside is not None
+                       else np.linalg.lstsq(matrix, wrench, rcond=None)[0])
+    return np.array(guesses)
+
+
+def _state_of(row: np.ndarray, n_arm: int) -> State:
+    return State(row[0], row[1], row[2], row[3], row[4], arm_angles=row[5:5 + n_arm],
+                 arm_rates=row[5 + n_arm:5 + 2 * n_arm])
+
+
+def optimize_trajectory(
+    trajectory: Trajectory, robot: Robot | None = None, terrain: Terrain | None = None, *,
+    objective: str = "time", start: str | float = "auto", end: str | float = "auto",
+    limits: Limits | None = None, n_intervals: int | str = "auto",
+    stability_weight: float = 1.0, smoothing: float = 1e-3, max_iter: int = 1000,
+    verify_factor: int = 10, verify_tolerance: float = 1e-6, retime_grid: int | str = "auto",
+    source: str | None = None,
+) -> OptimizeResult:
+    """Optimise path, arm motion and timing of ``trajectory`` together (module docstring).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The planned trajectory (its metadata gives robot, terrain, friction and goal).
+    robot, terrain : optional
+        Override what the metadata says. Terrain: plane or sinusoid.
+    objective : str
+        ``"time"``, ``"stability"`` or ``"mixed"``.
+    start, end : str or float
+        Boundary speeds ``(v, heading_rate, arm rates)``: ``"auto"`` (the re-timed
+        trajectory's there: the planned speed if the re-timing found it feasible, else the
+        nearest feasible one), ``"original"`` (the planned one), ``"rest"``, ``"free"``, or a
+        base speed ``v`` [m/s] with zero heading and arm rates (the re-timing reads it as
+        the path speed, equal to ``v`` on a straight arclength path).
+    limits : Limits, optional
+        ``margin_normal`` is ``N_min`` [N]; ``friction_scale`` scales ``rho``; speed, rate and
+        acceleration limits as in the re-timing.
+    n_intervals : int or "auto"
+        Collocation intervals ``N`` (>= 2); ``"auto"``: :data:`INTERVAL_SECONDS` of the
+        re-timed duration each, within :data:`AUTO_INTERVALS`.
+    stability_weight : float
+        Weight of ``s`` in the ``mixed`` objective.
+    smoothing : float
+        Weight of the control-smoothing term (>= 0).
+    max_iter : int
+        IPOPT's iteration limit.
+    verify_factor : int
+        Samples per interval of the independent check (:func:`verify`).
+    verify_tolerance : float
+        Facet margin below zero the check accepts [N].
+    retime_grid : int or "auto"
+        Grid points of the re-timing (:func:`mm_fac.timescaling.retime`'s ``n_grid``).
+    source : str, optional
+        Recorded as ``metadata["optimized_from"]["file"]``.
+
+    Raises
+    ------
+    InputError
+        Bad options, an infeasible ``N_min`` (:func:`check_min_normal`), an unsupported
+        terrain or joint.
+    """
+    began = time.perf_counter()
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    start, end = _boundary_option("start", start), _boundary_option("end", end)
+    if not (n_intervals == "auto" or (isinstance(n_intervals, int)
+                                      and not isinstance(n_intervals, bool) and n_intervals >= 2)):
+        raise InputError(f"n_intervals must be an integer >= 2 or 'auto', got {n_intervals!r}")
+    for name, value in (("stability_weight", stability_weight), ("smoothing", smoothing)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{name} must be finite and >= 0, got {value!r}")
+    if not (isinstance(verify_factor, int) and verify_factor >= 1):
+        raise InputError(f"verify_factor must be an integer >= 1, got {verify_factor!r}")
+    limits = Limits() if limits is None else limits
+    info = trajectory.info
+    robot, terrain = info.rebuild(robot, terrain)
+    if trajectory.n_states < 2:
+        raise InputError("the trajectory needs at least two states")
+    check_min_normal(robot, limits.margin_normal)
+    model = symbolic_model(robot, terrain)  # refuses unsupported terrains and joints first
+    rho = limits.friction_scale * info.contact.rho
+    cwc = ContactModel("cwc", rho=info.contact.rho, rcond=info.contact.rcond)
+    notes: list[str] = []
+    reference, duration_retimed = _reference(trajectory, robot, terrain, cwc, limits, start,
+                                             end, retime_grid, notes)
+    t_ref = duration_retimed if math.isfinite(duration_retimed) else trajectory.duration
+    n = _auto_intervals(t_ref) if n_intervals == "auto" else int(n_intervals)
+    goal, radius = _goal_region(trajectory, notes)
+    start_speeds = _end_speeds(start, trajectory, reference, 0, robot.n_arm)
+    end_speeds = _end_speeds(end, trajectory, reference, -1, robot.n_arm)
+    v_min = float((trajectory.metadata.get("planner_config") or {}).get("v_min", 0.0))
+    problem = _Problem(model, robot, terrain, n, rho, limits, objective, stability_weight,
+                       smoothing, t_ref, v_min)
+    nlp, bounds = problem.build(_state_vector(trajectory.state(0)), start_speeds, end_speeds,
+                                goal, radius)
+    guess = problem.warm_start(reference, t_ref)
+    solver = ca.nlpsol("trajectory", "ipopt", nlp, {
+        "ipopt.max_iter": int(max_iter), "ipopt.print_level": 0, "print_time": False,
+        "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.sb": "yes"})
+    build_seconds = time.perf_counter() - began
+    solve_began = time.perf_counter()
+    solution = solver(x0=guess, **bounds)
+    solve_seconds = time.perf_counter() - solve_began
+    stats = solver.stats()
+    w = np.asarray(solution["x"], dtype=float).ravel()
+    knots, controls, duration = problem.unpack(w)
+    dt = duration / n
+    checked = verify(robot, terrain, knots, controls, dt, rho, limits.margin_normal,
+                     verify_factor, verify_tolerance)
+    success = bool(stats.get("success", False))
+    status = ("solved" if checked.passed else "unverified") if success else "failed"
+    recorded = np.vstack([controls, np.zeros((1, controls.shape[1]))])
+    times = float(trajectory.time[0]) + dt * np.arange(n + 1)
+    meta = {"status": status, "objective": objective,
+            "solver": {"name": "ipopt", "status": str(stats.get("return_status")),
+                       "iterations": int(stats.get("iter_count", -1)),
+                       "solve_seconds": solve_seconds},
+            "optimized_from": {"duration": trajectory.duration, "status": trajectory.status,
+                               "planner": trajectory.metadata.get("planner"), "file": source,
+                               "duration_retimed": _json_float(duration_retimed)},
+            "optimization": {"n_intervals": n, "start": start, "end": end,
+                             "min_normal": limits.margin_normal,
+                             "friction_scale": limits.friction_scale, "rho": rho,
+                             "goal": goal.tolist(), "goal_radius": radius,
+                             "verification": checked.as_dict(), "notes": notes}}
+    for key in ("planner", "metric", "scenario", "seed", "variant", "goal", "planner_config"):
+        if key in trajectory.metadata:
+            meta.setdefault(key, trajectory.metadata[key])
+    optimised = record_trajectory(robot, terrain, knots, recorded, times, info.grid, cwc,
+                                  metadata=meta)
+    return OptimizeResult(
+        status=status, solver_status=str(stats.get("return_status")), verified=checked.passed,
+        trajectory=optimised, duration_before=trajectory.duration,
+        duration_retimed=duration_retimed, duration_after=duration, objective=objective,
+        min_slack=problem.min_slack(w), min_margin=checked.min_margin, verification=checked,
+        solve_seconds=solve_seconds, build_seconds=build_seconds,
+        iterations=int(stats.get("iter_count", -1)), n_variables=int(w.size),
+        n_constraints=int(bounds["lbg"].size), n_intervals=n, notes=tuple(notes))
+
+
+class _Problem:
+    """The NLP of :func:`optimize_trajectory`: variables, constraints, warm start, unpacking."""
+
+    def __init__(self, model: SymbolicModel, robot: Robot, terrain: Terrain, n: int, rho: float,
+                 limits: Limits, objective: str, stability_weight: float, smoothing: float,
+                 t_ref: float, v_min: float):
+        self.model, self.robot, self.terrain, self.n = model, robot, terrain, n
+        self.rho, self.limits, self.objective = rho, limits, objective
+        self.stability_weight, self.smoothing, self.t_ref = stability_weight, smoothing, t_ref
+        self.v_min = v_min
+        self.weight = robot.total_mass * float(-GRAVITY[2])
+        self.layout = _layout(n, model.n_x, model.n_u, objective != "time")
+        rows = constraint_rows("cwc", rho)
+        self.friction_rows = rows[np.count_nonzero(rows, axis=1) > 1]  # (16, 12)
+
+    # ---------------------------------------------------------------------------------
+    def build(self, start_state: np.ndarray, start_speeds: np.ndarray | None,
+              end_speeds: np.ndarray | None, goal: np.ndarray, radius: float
+              ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The CasADi NLP and its bounds (``lbx, ubx, lbg, ubg``)."""
+        lay, model, n = self.layout, self.model, self.n
+        n_arm = model.n_arm
+        w = ca.SX.sym("w", lay.size)
+        lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
+        duration = w[lay.duration]
+        lbx[lay.duration], ubx[lay.duration] = self.t_ref / 100.0, self.t_ref
+        dt = duration / n
+        g: list[Any] = []
+        lbg: list[np.ndarray] = []
+        ubg: list[np.ndarray] = []
+
+        def add(expr: Any, lower: float | np.ndarray, upper: float | np.ndarray) -> None:
+            size = expr.shape[0]
+            g.append(expr)
+            lbg.append(np.broadcast_to(np.asarray(lower, float), (size,)).copy())
+            ubg.append(np.broadcast_to(np.asarray(upper, float), (size,)).copy())
+
+        def state(k: int) -> Any:
+            return w[lay.states[k].tolist()]
+
+        def posture(k: int) -> Any:
+            return w[lay.postures[k].tolist()]
+
+        slack = w[lay.slack] if lay.slack is not None else None
+        rows = ca.DM(self.friction_rows)
+        for k in range(n):
+            x0, x1 = state(k), state(k + 1)
+            u = w[lay.controls[k].tolist()]
+            qm = w[lay.mid_postures[k].tolist()]
+            heading, v, rate, angles, arm_rates = _hold(x0, u, dt, n_arm)
+            add(x1[2:] - ca.vertcat(heading, v, rate, angles, arm_rates), 0.0, 0.0)
+            f0, f1 = _unicycle(x0, posture(k)[2]), _unicycle(x1, posture(k + 1)[2])
+            xy_mid = 0.5 * (x0[0:2] + x1[0:2]) + dt / 8.0 * (f0 - f1)
+            mid = ca.vertcat(xy_mid, *_hold(x0, u, dt / 2.0, n_arm))
+            fm = _unicycle(mid, qm[2])
+            add(x1[0:2] - x0[0:2] - dt / 6.0 * (f0 + 4.0 * fm + f1), 0.0, 0.0)
+            add(model.residual(qm, mid[0:3]), 0.0, 0.0)
+            for j, (xs, qs) in enumerate(((x0, posture(k)), (mid, qm), (x1, posture(k + 1)))):
+                forces = w[lay.forces[k, j].tolist()]
+                _, matrix, wrench = model.knot(xs, qs, u)
+                add((matrix @ forces) - wrench / self.weight, 0.0, 0.0)
+                pyramid = rows @ forces
+                normal = forces[4:8] - self.limits.margin_normal / self.weight
+                if slack is None:
+                    add(pyramid, -np.inf, 0.0)
+                    lbx[lay.forces[k, j, 4:8]] = self.limits.margin_normal / self.weight
+                else:
+                    add(pyramid + slack, -np.inf, 0.0)
+                    add(normal - slack, 0.0, np.inf)
+        for k in range(n + 1):
+            add(model.residual(posture(k), state(k)[0:3]), 0.0, 0.0)
+        end = state(n)
+        add(ca.sumsqr(end[0:2] - ca.DM(goal)), -np.inf, radius**2)
+        self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
+        objective = self._objective(w, duration, slack)
+        nlp = {"x": w, "f": objective, "g": ca.vertcat(*g)}
+        return nlp, {"lbx": lbx, "ubx": ubx, "lbg": np.concatenate(lbg),
+                     "ubg": np.concatenate(ubg)}
+
+    def _state_bounds(self, lbx: np.ndarray, ubx: np.ndarray, start_state: np.ndarray,
+                      start_speeds: np.ndarray | None, end_speeds: np.ndarray | None) -> None:
+        lay, robot, limits = self.layout, self.robot, self.limits
+        n_arm = robot.n_arm
+        states = lay.states
+        lbx[states[:, 3]] = self.v_min
+        if limits.max_speed is not None:
+            lbx[states[:, 3]] = np.maximum(self.v_min, -limits.max_speed)
+            ubx[states[:, 3]] = limits.max_speed
+        if limits.max_heading_rate is not None:
+            lbx[states[:, 4]], ubx[states[:, 4]] = -limits.max_heading_rate, \
+                limits.max_heading_rate
+        if n_arm:
+            rate_limit = (robot.arm_velocity_limit if limits.arm_velocity is None
+                          else np.broadcast_to(np.asarray(limits.arm_velocity, float), (n_arm,)))
+            for j in range(n_arm):
+                lbx[states[:, 5 + j]], ubx[states[:, 5 + j]] = robot.arm_lower[j], \
+                    robot.arm_upper[j]
+                if rate_limit[j] > 0 and np.isfinite(rate_limit[j]):
+                    lbx[states[:, 5 + n_arm + j]] = -rate_limit[j]
+                    ubx[states[:, 5 + n_arm + j]] = rate_limit[j]
+        for column, limit in ((0, limits.max_vdot), (1, limits.max_heading_accel),
+                              *((2 + j, limits.max_arm_accel) for j in range(n_arm))):
+            if limit is not None:
+                lbx[lay.controls[:, column]], ubx[lay.controls[:, column]] = -limit, limit
+        fixed = [0, 1, 2, *range(5, 5 + n_arm)]  # position, heading, arm angles
+        lbx[states[0, fixed]] = ubx[states[0, fixed]] = start_state[fixed]
+        speeds = [3, 4, *range(5 + n_arm, 5 + 2 * n_arm)]
+        for k, values in ((0, start_speeds), (-1, end_speeds)):
+            if values is not None:
+                lbx[states[k, speeds]] = ubx[states[k, speeds]] = values
+        if start_speeds is not None and start_speeds[0] < self.v_min:
+            raise InputError(f"the start speed v = {start_speeds[0]:g} m/s is below the "
+                             f"planner's v_min = {self.v_min:g} m/s")
+
+    def _objective(self, w: Any, duration: Any, slack: Any) -> Any:
+        lay = self.layout
+        terms: Any = 0
+        if self.objective in ("time", "mixed"):
+            terms += duration / self.t_ref
+        if self.objective == "stability":
+            terms -= slack
+        elif self.objective == "mixed":
+            terms -= self.stability_weight * slack
+        if self.smoothing > 0 and self.n > 1:
+            u = ca.horzcat(*[w[lay.controls[k].tolist()] for k in range(self.n)])
+            jumps = (u[:, 1:] - u[:, :-1]) / _CONTROL_SCALE
+            terms += self.smoothing / self.n * ca.sumsqr(jumps)
+        return terms
+
+    # ---------------------------------------------------------------------------------
+    def warm_start(self, reference: Trajectory, t_ref: float) -> np.ndarray:
+        """Initial guess from ``reference`` resampled at the knots (module docstring)."""
+        lay, n, robot = self.layout, self.n, self.robot
+        n_arm = robot.n_arm
+        dt = t_ref / n
+        knot_times = dt * np.arange(n + 1)
+        states = _interpolate(reference, knot_times)
+        speeds = states[:, [3, 4, *range(5 + n_arm, 5 + 2 * n_arm)]]
+        controls = np.diff(speeds, axis=0) / dt
+        guess = np.zeros(lay.size)
+        guess[lay.duration] = t_ref
+        guess[lay.states] = states
+        offsets = robot.wheel_offsets
+        pose = posture_mod.exact(self.terrain, offsets, states[:, 0], states[:, 1], states[:, 2])
+        guess[lay.postures] = np.column_stack([pose.z, pose.roll, pose.pitch])
+        guess[lay.controls] = controls
+        mids = _interpolate(reference, knot_times[:-1] + dt / 2)
+        pose = posture_mod.exact(self.terrain, offsets, mids[:, 0], mids[:, 1], mids[:, 2])
+        guess[lay.mid_postures] = np.column_stack([pose.z, pose.roll, pose.pitch])
+        points = [_state_of(row, n_arm) for k in range(n)
+                  for row in (states[k], mids[k], states[k + 1])]
+        forces = _warm_forces(robot, self.terrain, points, np.repeat(controls, 3, axis=0),
+                              self.rho) / self.weight
+        guess[lay.forces] = forces.reshape(n, 3, 12)
+        slacks = [self._slack_of(f) for f in forces]
+        if lay.slack is not None:
+            guess[lay.slack] = min(slacks)
+        return guess
+
+    def _slack_of(self, scaled_forces: np.ndarray) -> float:
+        pyramid = -(self.friction_rows @ scaled_forces)
+        normal = scaled_forces[4:8] - self.limits.margin_normal / self.weight
+        return float(min(pyramid.min(), normal.min()))
+
+    def min_slack(self, w: np.ndarray) -> float:
+        """Smallest normalised slack over all force points of solution ``w``."""
+        forces = w[self.layout.forces].reshape(-1, 12)
+        return float(min(self._slack_of(f) for f in forces))
+
+    def unpack(self, w: np.ndarray) -> tuple[list[State], np.ndarray, float]:
+        """Knot states, interval controls (N, n_u) and the duration [s] of solution ``w``."""
+        n_arm = self.robot.n_arm
+        knots = [_state_of(row, n_arm) for row in w[self.layout.states]]
+        return knots, w[self.layout.controls], float(w[self.layout.duration])
+
