@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac import cli_retime, cli_view
+from mm_fac import cli_optimize, cli_retime, cli_view
 from mm_fac.cli_args import (
     EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
@@ -389,7 +389,8 @@ def build_parser(extensions: Sequence[Callable[[Any], None]] = ()) -> argparse.A
                             help="the estimate's confidence (default: %(default)s)")
     fac_parser.set_defaults(run=_cmd_fac)
 
-    for register in (cli_retime.register, cli_view.register, *extensions):
+    for register in (cli_retime.register, cli_optimize.register, cli_view.register,
+                     *extensions):
         register(commands)
     return parser
 

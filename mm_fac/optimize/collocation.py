@@ -62,6 +62,7 @@ from mm_fac.contact import ContactModel, cone_distribution, constraint_rows
 from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError, MmFacError
 from mm_fac.measures import record_trajectory
+from mm_fac.optimize.assembly import Piece, derivatives
 from mm_fac.optimize.symbolic import SymbolicModel, symbolic_model
 from mm_fac.optimize.verification import Verification, verify
 from mm_fac.robot import Robot
@@ -79,6 +80,9 @@ INTERVAL_SECONDS = 0.25
 """``n_intervals="auto"``: about one interval per this many seconds of the re-timed duration."""
 AUTO_INTERVALS = (20, 60)
 """``n_intervals="auto"``: at least and at most this many intervals."""
+BACKOFF_ROUNDS = 4
+"""Solves at most: after an optimum fails the independent check between its force points,
+the pyramid and floor rows are tightened by twice the worst deficit and solved again."""
 _CONTROL_SCALE = 10.0  # [m/s^2], [rad/s^2]: the smoothing term's unit
 
 
@@ -122,6 +126,8 @@ class OptimizeResult:
         IPOPT iterations.
     n_variables, n_constraints, n_intervals : int
         Sizes of the NLP.
+    retimed : Trajectory or None
+        The re-timed trajectory (the warm start), ``None`` if re-timing failed.
     notes : tuple of str
         What was adjusted (goal region source, a failed re-timing, ...).
     """
@@ -143,6 +149,7 @@ class OptimizeResult:
     n_variables: int
     n_constraints: int
     n_intervals: int
+    retimed: Trajectory | None = None
     notes: tuple[str, ...] = ()
 
     def summary(self) -> dict[str, Any]:
@@ -304,7 +311,7 @@ def _state_vector(state: State) -> np.ndarray:
 
 
 def _interpolate(reference: Trajectory, times: np.ndarray) -> np.ndarray:
-    """Reference states (rows ``X``) at ``times`` [s from its start], linearly, heading unwrapped."""
+    """Reference states (rows ``X``) at ``times`` [s from its start]; linear, heading unwrapped."""
     t = reference.time - reference.time[0]
     columns = [reference.x, reference.y, np.unwrap(reference.heading), reference.v,
                reference.heading_rate, *reference.arm_angles.T, *reference.arm_rates.T]
@@ -412,30 +419,47 @@ def optimize_trajectory(
     v_min = float((trajectory.metadata.get("planner_config") or {}).get("v_min", 0.0))
     problem = _Problem(model, robot, terrain, n, rho, limits, objective, stability_weight,
                        smoothing, t_ref, v_min)
-    nlp, bounds = problem.build(_state_vector(trajectory.state(0)), start_speeds, end_speeds,
-                                goal, radius)
+    nlp, bounds, derivative_options = problem.build(
+        _state_vector(trajectory.state(0)), start_speeds, end_speeds, goal, radius)
     guess = problem.warm_start(reference, t_ref)
     solver = ca.nlpsol("trajectory", "ipopt", nlp, {
         "ipopt.max_iter": int(max_iter), "ipopt.print_level": 0, "print_time": False,
-        "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.sb": "yes"})
+        "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.sb": "yes",
+        **derivative_options})
     build_seconds = time.perf_counter() - began
-    solve_began = time.perf_counter()
-    solution = solver(x0=guess, **bounds)
-    solve_seconds = time.perf_counter() - solve_began
-    stats = solver.stats()
-    w = np.asarray(solution["x"], dtype=float).ravel()
-    knots, controls, duration = problem.unpack(w)
-    dt = duration / n
-    checked = verify(robot, terrain, knots, controls, dt, rho, limits.margin_normal,
-                     verify_factor, verify_tolerance)
+    solve_seconds, iterations, backoff, x0 = 0.0, 0, 0.0, guess
+    rounds: list[dict[str, Any]] = []
+    for _ in range(BACKOFF_ROUNDS):
+        solve_began = time.perf_counter()
+        solution = solver(x0=x0, **problem.with_backoff(bounds, backoff))
+        solve_seconds += time.perf_counter() - solve_began
+        stats = solver.stats()
+        iterations += int(stats.get("iter_count", 0))
+        w = np.asarray(solution["x"], dtype=float).ravel()
+        knots, controls, duration = problem.unpack(w)
+        dt = duration / n
+        checked = verify(robot, terrain, knots, controls, dt, rho, limits.margin_normal,
+                         verify_factor, verify_tolerance)
+        rounds.append({"backoff_N": backoff * problem.weight, "duration": duration,
+                       "ipopt": str(stats.get("return_status")),
+                       "iterations": int(stats.get("iter_count", 0)),
+                       "min_margin": checked.min_margin, "passed": checked.passed})
+        if checked.passed or not stats.get("success", False):
+            break
+        backoff += 2.0 * max(-checked.min_margin, verify_tolerance) / problem.weight
+        x0 = w
+    if len(rounds) > 1:
+        notes.append("force rows backed off between samples: " + "; ".join(
+            f"{r['backoff_N']:.3g} N -> worst margin {r['min_margin']:.3g} N"
+            for r in rounds))
     success = bool(stats.get("success", False))
     status = ("solved" if checked.passed else "unverified") if success else "failed"
     recorded = np.vstack([controls, np.zeros((1, controls.shape[1]))])
     times = float(trajectory.time[0]) + dt * np.arange(n + 1)
     meta = {"status": status, "objective": objective,
             "solver": {"name": "ipopt", "status": str(stats.get("return_status")),
-                       "iterations": int(stats.get("iter_count", -1)),
-                       "solve_seconds": solve_seconds},
+                       "iterations": iterations, "solve_seconds": solve_seconds,
+                       "rounds": rounds},
             "optimized_from": {"duration": trajectory.duration, "status": trajectory.status,
                                "planner": trajectory.metadata.get("planner"), "file": source,
                                "duration_retimed": _json_float(duration_retimed)},
@@ -455,8 +479,9 @@ def optimize_trajectory(
         duration_retimed=duration_retimed, duration_after=duration, objective=objective,
         min_slack=problem.min_slack(w), min_margin=checked.min_margin, verification=checked,
         solve_seconds=solve_seconds, build_seconds=build_seconds,
-        iterations=int(stats.get("iter_count", -1)), n_variables=int(w.size),
-        n_constraints=int(bounds["lbg"].size), n_intervals=n, notes=tuple(notes))
+        iterations=iterations, n_variables=int(w.size),
+        n_constraints=int(bounds["lbg"].size), n_intervals=n,
+        retimed=reference if math.isfinite(duration_retimed) else None, notes=tuple(notes))
 
 
 class _Problem:
@@ -475,68 +500,110 @@ class _Problem:
         self.friction_rows = rows[np.count_nonzero(rows, axis=1) > 1]  # (16, 12)
 
     # ---------------------------------------------------------------------------------
+    def _interval_function(self, with_slack: bool) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+        """Every constraint of one interval as a CasADi function of one vector, and its bounds.
+
+        Input ``z = (T, X_k, X_k+1, q_k, q_k+1, u_k, q_m, C_start, C_mid, C_end[, s])``,
+        forces scaled by the weight (:meth:`_interval_index` picks it out of ``w``); output:
+        the exact-channel defects, the Hermite-Simpson defect of ``(x, y)``, the midpoint's
+        posture residual, then per force point ``A C - D`` (scaled), the 16 pyramid rows
+        (``+ s``) and, with a slack, ``N - N_min - s``.
+        """
+        model, n_arm, n_x = self.model, self.model.n_arm, self.model.n_x
+        sizes = [1, n_x, n_x, 3, 3, model.n_u, 3, 12, 12, 12] + ([1] if with_slack else [])
+        z = ca.SX.sym("z", sum(sizes))
+        split = ca.vertsplit(z, np.cumsum([0, *sizes]).tolist())
+        duration, x0, x1, q0, q1, u, qm, *forces = split[:10]
+        slack = split[10] if with_slack else 0
+        dt = duration / self.n
+        heading, v, rate, angles, arm_rates = _hold(x0, u, dt, n_arm)
+        parts = [x1[2:] - ca.vertcat(heading, v, rate, angles, arm_rates)]
+        f0, f1 = _unicycle(x0, q0[2]), _unicycle(x1, q1[2])
+        xy_mid = 0.5 * (x0[0:2] + x1[0:2]) + dt / 8.0 * (f0 - f1)
+        mid = ca.vertcat(xy_mid, *_hold(x0, u, dt / 2.0, n_arm))
+        parts.append(x1[0:2] - x0[0:2] - dt / 6.0 * (f0 + 4.0 * _unicycle(mid, qm[2]) + f1))
+        parts.append(model.residual(qm, mid[0:3]))
+        lower = [np.zeros(n_x + 3)]
+        upper = [np.zeros(n_x + 3)]
+        kinds = [np.zeros(n_x + 3, dtype=int)]  # 0 equality, 1 pyramid row, 2 normal floor
+        rows = ca.DM(self.friction_rows)
+        floor = self.limits.margin_normal / self.weight
+        for (xs, qs), c in zip(((x0, q0), (mid, qm), (x1, q1)), forces, strict=True):
+            _, matrix, wrench = model.knot(xs, qs, u)
+            parts += [matrix @ c - wrench / self.weight, rows @ c + slack]
+            lower += [np.zeros(6), np.full(16, -np.inf)]
+            upper += [np.zeros(6), np.zeros(16)]
+            kinds += [np.zeros(6, dtype=int), np.ones(16, dtype=int)]
+            if with_slack:
+                parts.append(c[4:8] - floor - slack)
+                lower.append(np.zeros(4))
+                upper.append(np.full(4, np.inf))
+                kinds.append(np.full(4, 2))
+        function = ca.Function("interval", [z], [ca.vertcat(*parts)])
+        self._kinds = np.concatenate(kinds)
+        return function, np.concatenate(lower), np.concatenate(upper)
+
+    def _interval_index(self, k: int) -> np.ndarray:
+        """Where interval ``k``'s ``z`` (:meth:`_interval_function`) sits in ``w``."""
+        lay = self.layout
+        parts = [[lay.duration], lay.states[k], lay.states[k + 1], lay.postures[k],
+                 lay.postures[k + 1], lay.controls[k], lay.mid_postures[k], *lay.forces[k]]
+        if lay.slack is not None:
+            parts.append([lay.slack])
+        return np.concatenate([np.asarray(p, dtype=int).ravel() for p in parts])
+
     def build(self, start_state: np.ndarray, start_speeds: np.ndarray | None,
               end_speeds: np.ndarray | None, goal: np.ndarray, radius: float
-              ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """The CasADi NLP and its bounds (``lbx, ubx, lbg, ubg``)."""
+              ) -> tuple[dict[str, Any], dict[str, np.ndarray], dict[str, Any]]:
+        """The CasADi NLP, its bounds (``lbx, ubx, lbg, ubg``) and solver options.
+
+        The constraints are three small functions repeated over the decision vector (an
+        interval, a knot's posture, the goal), their exact sparse Jacobian and Hessian of the
+        Lagrangian assembled by :mod:`mm_fac.optimize.assembly`.
+        """
         lay, model, n = self.layout, self.model, self.n
-        n_arm = model.n_arm
-        w = ca.SX.sym("w", lay.size)
+        with_slack = lay.slack is not None
+        interval, lower, upper = self._interval_function(with_slack)
+        q, p = ca.SX.sym("q", 3), ca.SX.sym("p", 3)
+        knot = ca.Function("knot_posture", [ca.vertcat(q, p)], [model.residual(q, p)])
+        xy = ca.SX.sym("xy", 2)
+        reach = ca.Function("goal", [xy], [ca.sumsqr(xy - ca.DM(goal))])
+        pieces = [
+            Piece(interval, np.array([self._interval_index(k) for k in range(n)])),
+            Piece(knot, np.column_stack([lay.postures, lay.states[:, 0:3]])),
+            Piece(reach, lay.states[n:, 0:2]),
+        ]
+        symbols = ca.SX.sym("w", lay.size)
+        objective_sx = self._objective(symbols)
+        hessian = ca.evalf(ca.hessian(objective_sx, symbols)[0])
+        w, g, jac_g, hess_lag = derivatives(pieces, lay.size, hessian)
+        lbg = np.concatenate([np.tile(lower, n), np.zeros(3 * (n + 1)), [-np.inf]])
+        ubg = np.concatenate([np.tile(upper, n), np.zeros(3 * (n + 1)), [radius**2]])
         lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
-        duration = w[lay.duration]
         lbx[lay.duration], ubx[lay.duration] = self.t_ref / 100.0, self.t_ref
-        dt = duration / n
-        g: list[Any] = []
-        lbg: list[np.ndarray] = []
-        ubg: list[np.ndarray] = []
-
-        def add(expr: Any, lower: float | np.ndarray, upper: float | np.ndarray) -> None:
-            size = expr.shape[0]
-            g.append(expr)
-            lbg.append(np.broadcast_to(np.asarray(lower, float), (size,)).copy())
-            ubg.append(np.broadcast_to(np.asarray(upper, float), (size,)).copy())
-
-        def state(k: int) -> Any:
-            return w[lay.states[k].tolist()]
-
-        def posture(k: int) -> Any:
-            return w[lay.postures[k].tolist()]
-
-        slack = w[lay.slack] if lay.slack is not None else None
-        rows = ca.DM(self.friction_rows)
-        for k in range(n):
-            x0, x1 = state(k), state(k + 1)
-            u = w[lay.controls[k].tolist()]
-            qm = w[lay.mid_postures[k].tolist()]
-            heading, v, rate, angles, arm_rates = _hold(x0, u, dt, n_arm)
-            add(x1[2:] - ca.vertcat(heading, v, rate, angles, arm_rates), 0.0, 0.0)
-            f0, f1 = _unicycle(x0, posture(k)[2]), _unicycle(x1, posture(k + 1)[2])
-            xy_mid = 0.5 * (x0[0:2] + x1[0:2]) + dt / 8.0 * (f0 - f1)
-            mid = ca.vertcat(xy_mid, *_hold(x0, u, dt / 2.0, n_arm))
-            fm = _unicycle(mid, qm[2])
-            add(x1[0:2] - x0[0:2] - dt / 6.0 * (f0 + 4.0 * fm + f1), 0.0, 0.0)
-            add(model.residual(qm, mid[0:3]), 0.0, 0.0)
-            for j, (xs, qs) in enumerate(((x0, posture(k)), (mid, qm), (x1, posture(k + 1)))):
-                forces = w[lay.forces[k, j].tolist()]
-                _, matrix, wrench = model.knot(xs, qs, u)
-                add((matrix @ forces) - wrench / self.weight, 0.0, 0.0)
-                pyramid = rows @ forces
-                normal = forces[4:8] - self.limits.margin_normal / self.weight
-                if slack is None:
-                    add(pyramid, -np.inf, 0.0)
-                    lbx[lay.forces[k, j, 4:8]] = self.limits.margin_normal / self.weight
-                else:
-                    add(pyramid + slack, -np.inf, 0.0)
-                    add(normal - slack, 0.0, np.inf)
-        for k in range(n + 1):
-            add(model.residual(posture(k), state(k)[0:3]), 0.0, 0.0)
-        end = state(n)
-        add(ca.sumsqr(end[0:2] - ca.DM(goal)), -np.inf, radius**2)
+        if not with_slack:
+            lbx[lay.forces[:, :, 4:8]] = self.limits.margin_normal / self.weight
         self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
-        objective = self._objective(w, duration, slack)
-        nlp = {"x": w, "f": objective, "g": ca.vertcat(*g)}
-        return nlp, {"lbx": lbx, "ubx": ubx, "lbg": np.concatenate(lbg),
-                     "ubg": np.concatenate(ubg)}
+        nlp = {"x": w, "f": self._objective(w), "g": g}
+        self._row_kinds = np.concatenate([np.tile(self._kinds, n), np.zeros(3 * (n + 1) + 1,
+                                                                           dtype=int)])
+        return (nlp, {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg},
+                {"jac_g": jac_g, "hess_lag": hess_lag})
+
+    def with_backoff(self, bounds: dict[str, np.ndarray], backoff: float
+                     ) -> dict[str, np.ndarray]:
+        """``bounds`` with every pyramid and floor row tightened by ``backoff`` [share of m g].
+
+        The rows hold at the force points only; a backoff keeps the states between them
+        (which the independent check samples) inside too.
+        """
+        out = {k: v.copy() for k, v in bounds.items()}
+        out["ubg"][self._row_kinds == 1] = -backoff
+        out["lbg"][self._row_kinds == 2] = backoff
+        if self.layout.slack is None:
+            out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.margin_normal / self.weight
+                                                         + backoff)
+        return out
 
     def _state_bounds(self, lbx: np.ndarray, ubx: np.ndarray, start_state: np.ndarray,
                       start_speeds: np.ndarray | None, end_speeds: np.ndarray | None) -> None:
@@ -573,18 +640,20 @@ class _Problem:
             raise InputError(f"the start speed v = {start_speeds[0]:g} m/s is below the "
                              f"planner's v_min = {self.v_min:g} m/s")
 
-    def _objective(self, w: Any, duration: Any, slack: Any) -> Any:
+    def _objective(self, w: Any) -> Any:
+        """The objective (module docstring) of the decision vector ``w`` (SX or MX)."""
         lay = self.layout
+        duration = w[lay.duration]
         terms: Any = 0
         if self.objective in ("time", "mixed"):
             terms += duration / self.t_ref
         if self.objective == "stability":
-            terms -= slack
+            terms -= w[lay.slack]
         elif self.objective == "mixed":
-            terms -= self.stability_weight * slack
+            terms -= self.stability_weight * w[lay.slack]
         if self.smoothing > 0 and self.n > 1:
-            u = ca.horzcat(*[w[lay.controls[k].tolist()] for k in range(self.n)])
-            jumps = (u[:, 1:] - u[:, :-1]) / _CONTROL_SCALE
+            controls = ca.reshape(w[lay.controls.ravel().tolist()], self.model.n_u, self.n)
+            jumps = (controls[:, 1:] - controls[:, :-1]) / _CONTROL_SCALE
             terms += self.smoothing / self.n * ca.sumsqr(jumps)
         return terms
 

@@ -69,7 +69,7 @@ def terrain_height(terrain: Terrain) -> HeightFunction:
 
 
 def rotation(heading: ca.SX, roll: ca.SX, pitch: ca.SX) -> ca.SX:
-    """``R = Rz(heading) Ry(pitch) Rx(roll)`` (B -> W), as in :func:`mm_fac.posture.rotation_matrix`."""
+    """``R = Rz(heading) Ry(pitch) Rx(roll)`` (B -> W): :func:`mm_fac.posture.rotation_matrix`."""
     ch, sh, cp, sp = ca.cos(heading), ca.sin(heading), ca.cos(pitch), ca.sin(pitch)
     cr, sr = ca.cos(roll), ca.sin(roll)
     return ca.vertcat(

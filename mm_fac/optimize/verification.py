@@ -136,6 +136,8 @@ def verify(robot: Robot, terrain: Terrain, knots: Sequence[State], controls: np.
 
     Parameters
     ----------
+    robot, terrain : Robot, Terrain
+        The robot and the ground of the trajectory.
     knots : sequence of State
         The ``N + 1`` knot states of the optimised trajectory.
     controls : np.ndarray
