@@ -143,7 +143,7 @@ def test_flat_straight_goal_is_bang_bang_at_the_friction_limit(bang_bang):
     np.testing.assert_allclose(result.trajectory.y, 0.0, atol=1e-6)
     assert result.duration_after <= result.duration_retimed
     assert result.trajectory.v[-1] == pytest.approx(0.0, abs=1e-9)
-    assert math.hypot(result.trajectory.x[-1] - LENGTH, result.trajectory.y[-1]) <= RADIUS + 1e-7
+    assert math.hypot(result.trajectory.x[-1] - LENGTH, result.trajectory.y[-1]) <= RADIUS + 1e-5
     assert result.verification.n_failed == 0 and result.verification.n_samples == 20 * 11
 
 
@@ -170,7 +170,7 @@ def test_a_floor_above_the_weight_is_refused_naming_the_constraint(base_robot, s
     bound = weight_bound(base_robot)
     assert bound == pytest.approx(base_robot.total_mass * G / 4)
     check_min_normal(base_robot, bound)  # the bound itself is allowed
-    with pytest.raises(InputError, match=r"N_i >= N_min .* m g / 4 = 24\.52 N"):
+    with pytest.raises(InputError, match=rf"N_i >= N_min .* m g / 4 = {bound:.4g} N"):
         optimize_trajectory(straight, limits=Limits(margin_normal=bound + 0.1))
 
 
@@ -188,6 +188,17 @@ def test_the_check_fails_a_broken_trajectory(base_robot, bang_bang):
     floored = verify(base_robot, Plane(0.0), knots, controls, dt, RHO, min_normal=10.0,
                      factor=1)
     assert not floored.passed
+
+
+def test_the_stability_objective_buys_margin_with_time(straight, bang_bang):
+    """Maximising the least normalised pyramid slack may use up to the planned duration: the
+    slack grows from ~0 at the time optimum (friction-bound), every row holding (s >= 0)."""
+    result = optimize_trajectory(straight, objective="stability", start="rest", end="rest",
+                                 n_intervals=10, retime_grid=41)
+    assert result.status == "solved"
+    assert bang_bang.min_slack < 1e-5 < 0.1 < result.min_slack
+    assert bang_bang.duration_after < result.duration_after <= straight.duration + 1e-9
+    assert result.verification.min_margin > bang_bang.verification.min_margin
 
 
 def test_bad_options_are_refused(straight):

@@ -32,14 +32,15 @@ Constraints:
   limits (URDF), and the optional speed, rate and acceleration limits of
   :class:`~mm_fac.timescaling.Limits`;
 - ``T <= T_ref``, the re-timed duration of the same path under the same condition (so the
-  optimum may only improve on it), ``T >= T_ref / 100``.
+  optimum may only improve on it; with the ``stability`` objective ``T`` may take up to the
+  planned duration instead), ``T >= T_ref / 100``.
 
 **Objectives** (plus ``smoothing / N * sum_k |(u_{k+1} - u_k) / 10|^2``, which keeps the
 singular arcs of a minimum-time problem well posed; 0 turns it off):
 
 - ``time``: ``T / T_ref``;
-- ``stability``: ``-s``, ``s`` the smallest normalised slack of the pyramid rows at all force
-  points: ``(rho N_i -+ T_i -+ L_i) / (m g) >= s`` and ``(N_i - N_min) / (m g) >= s``;
+- ``stability``: ``-s``, ``s >= 0`` the smallest normalised slack of the pyramid rows at all
+  force points: ``(rho N_i -+ T_i -+ L_i) / (m g) >= s`` and ``(N_i - N_min) / (m g) >= s``;
 - ``mixed``: ``T / T_ref - stability_weight * s``.
 
 **Warm start**: the re-timed trajectory (:func:`mm_fac.timescaling.retime` of the path with
@@ -418,7 +419,7 @@ def optimize_trajectory(
     end_speeds = _end_speeds(end, trajectory, reference, -1, robot.n_arm)
     v_min = float((trajectory.metadata.get("planner_config") or {}).get("v_min", 0.0))
     problem = _Problem(model, robot, terrain, n, rho, limits, objective, stability_weight,
-                       smoothing, t_ref, v_min)
+                       smoothing, t_ref, v_min, trajectory.duration)
     nlp, bounds, derivative_options = problem.build(
         _state_vector(trajectory.state(0)), start_speeds, end_speeds, goal, radius)
     guess = problem.warm_start(reference, t_ref)
@@ -489,11 +490,12 @@ class _Problem:
 
     def __init__(self, model: SymbolicModel, robot: Robot, terrain: Terrain, n: int, rho: float,
                  limits: Limits, objective: str, stability_weight: float, smoothing: float,
-                 t_ref: float, v_min: float):
+                 t_ref: float, v_min: float, t_planned: float):
         self.model, self.robot, self.terrain, self.n = model, robot, terrain, n
         self.rho, self.limits, self.objective = rho, limits, objective
         self.stability_weight, self.smoothing, self.t_ref = stability_weight, smoothing, t_ref
         self.v_min = v_min
+        self.t_max = t_ref if objective != "stability" else max(t_ref, t_planned)
         self.weight = robot.total_mass * float(-GRAVITY[2])
         self.layout = _layout(n, model.n_x, model.n_u, objective != "time")
         rows = constraint_rows("cwc", rho)
@@ -580,8 +582,10 @@ class _Problem:
         lbg = np.concatenate([np.tile(lower, n), np.zeros(3 * (n + 1)), [-np.inf]])
         ubg = np.concatenate([np.tile(upper, n), np.zeros(3 * (n + 1)), [radius**2]])
         lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
-        lbx[lay.duration], ubx[lay.duration] = self.t_ref / 100.0, self.t_ref
-        if not with_slack:
+        lbx[lay.duration], ubx[lay.duration] = self.t_ref / 100.0, self.t_max
+        if with_slack:
+            lbx[lay.slack] = 0.0  # the rows must hold: s is their least slack, not a relaxation
+        else:
             lbx[lay.forces[:, :, 4:8]] = self.limits.margin_normal / self.weight
         self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
         nlp = {"x": w, "f": self._objective(w), "g": g}

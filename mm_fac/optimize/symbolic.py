@@ -64,8 +64,7 @@ def terrain_height(terrain: Terrain) -> HeightFunction:
         return lambda x, y: amp_a * ca.sin(wave_a * x) + amp_b * ca.cos(wave_b * y)
     raise InputError(
         f"trajectory optimisation supports plane and sinusoid terrains, not "
-        f"{type(terrain).__name__} ({terrain.spec}): an elevation map's spline is not "
-        "written in CasADi yet")
+        f"{type(terrain).__name__}: an elevation map's spline is not written in CasADi yet")
 
 
 def rotation(heading: ca.SX, roll: ca.SX, pitch: ca.SX) -> ca.SX:
