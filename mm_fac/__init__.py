@@ -35,6 +35,7 @@ from mm_fac.measures import (  # noqa: E402
     normalized_fac,
     record_trajectory,
 )
+from mm_fac.optimize import OptimizeResult, optimize_trajectory  # noqa: E402
 from mm_fac.posture import Posture  # noqa: E402
 from mm_fac.posture import solve as solve_posture  # noqa: E402
 from mm_fac.robot import ARM_NAMES, Robot, RobotSpec, load_base, load_robot  # noqa: E402
@@ -56,6 +57,7 @@ __all__ = [
     "ElevationMap",
     "InputError",
     "MmFacError",
+    "OptimizeResult",
     "OutOfMapError",
     "Plane",
     "Posture",
@@ -82,6 +84,7 @@ __all__ = [
     "load_base",
     "load_robot",
     "normalized_fac",
+    "optimize_trajectory",
     "parse_terrain",
     "record_trajectory",
     "sample_feasible",
