@@ -207,7 +207,8 @@ def _print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: 
 def _cmd_compare(args: argparse.Namespace) -> int:
     _legacy_metric(args)
     scenario = _scenario_from_args(args)
-    result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite)
+    result = compare(scenario, args.out, quiet=args.quiet, overwrite=args.overwrite,
+                     optimize=args.optimize)
     _print_rows(result.rows, result.files, args.json, result.extras)
     return 0
 
@@ -260,6 +261,10 @@ def register(commands: Any) -> None:
     compare_parser = commands.add_parser("compare", help="the paper's comparisons, figures")
     _add_common(compare_parser)
     compare_parser.add_argument("--out", required=True, help="output folder")
+    compare_parser.add_argument("--optimize", action="store_true",
+                                help="add the first run re-timed and optimised (mm-fac "
+                                "optimize, rest to rest) to the figures, the table and a 3D "
+                                "page, optimized_view.html")
     compare_parser.set_defaults(run=_cmd_compare)
 
     locked_parser = commands.add_parser("compare-locked",

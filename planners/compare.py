@@ -144,13 +144,15 @@ def compare_runs(scenario: Scenario, runs: tuple[str, ...] = MANIPULATOR_RUNS) -
 
 def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
             overwrite: bool = False, locked: bool = True,
-            runs: tuple[str, ...] = MANIPULATOR_RUNS) -> Comparison:
+            runs: tuple[str, ...] = MANIPULATOR_RUNS, optimize: bool = False) -> Comparison:
     """Run the paper's comparisons for ``scenario`` and write everything into ``out_dir``.
 
     ``runs`` selects the mobile-manipulator runs (a subset of :data:`MANIPULATOR_RUNS`;
     ``"free"`` is always run); ``locked`` adds the locked configurations along the free-arm
-    trajectory (Fig. 14c). Without ``overwrite``, an existing trajectory file of one of the
-    runs (:func:`compare_runs`) is refused before any planning.
+    trajectory (Fig. 14c). ``optimize`` adds the first run's re-timing and its optimisation
+    (:func:`add_optimized`) to the figures, the table and a 3D page. Without ``overwrite``, an
+    existing trajectory file of one of the runs (:func:`compare_runs`) is refused before any
+    planning.
     """
     planned = compare_runs(scenario, runs)
     out = _prepare(out_dir, planned, overwrite)
@@ -159,10 +161,42 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
         _save(comparison, out, label, run_plan(scenario, metric, arm, arm_start, quiet=quiet),
               overwrite)
     first = planned[0][0]
+    if optimize:
+        add_optimized(comparison, out, first, overwrite)
     _figures(comparison, scenario, out, first)
     if scenario.arm is not None:
         _manipulator_analysis(comparison, scenario, out, first, locked)
     return _finish(comparison, out)
+
+
+def add_optimized(comparison: Comparison, out: pathlib.Path, label: str,
+                  overwrite: bool = False) -> None:
+    """Re-time and optimise the run ``label`` (:func:`mm_fac.optimize.optimize_trajectory`).
+
+    Adds ``"<label> re-timed"`` (the path re-timed under the cwc condition, the optimiser's
+    warm start) and, when the optimum passed its independent check, ``"<label> optimised"``
+    to the comparison's trajectories and rows, writes ``optimized_view.html`` (the three in
+    one static meshcat page), and records the optimiser's numbers in
+    ``extras["optimization"]`` (an optimum that failed its check is recorded there, not
+    added).
+    """
+    from mm_fac.optimize import optimize_trajectory
+    from mm_fac.viz.meshcat_view import write_static_html
+
+    result = optimize_trajectory(comparison.trajectories[label], start="rest", end="rest")
+    shown = [label]
+    if result.retimed is not None:
+        _save(comparison, out, f"{label} re-timed", result.retimed, overwrite)
+        shown.append(f"{label} re-timed")
+    if result.status == "solved":
+        _save(comparison, out, f"{label} optimised", result.trajectory, overwrite)
+        shown.append(f"{label} optimised")
+    comparison.extras["optimization"] = {"run": label, **result.summary()}
+    page = out / "optimized_view.html"
+    write_static_html([comparison.trajectories[k] for k in shown], page,
+                      names=[k.replace(" ", "_") for k in shown], overwrite=overwrite,
+                      color_by="fac")
+    comparison.files.append(page)
 
 
 def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathlib.Path,

@@ -78,3 +78,22 @@ def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
             "view.html", "fac_free_X_m0.npz", "fac_base_X_v.npz"} <= names
     page = (tmp_path / "view.html").read_text()
     assert "fac_free_X_m0" in page and "fac_base_X_v" in page and seconds > 0
+
+
+def test_comparison_with_the_optimized_run(tmp_path):
+    """``optimize=True``: the first run re-timed and optimised beside it (table, figures, page)."""
+    scenario = load_scenario("paper_base_4").with_planner(**SMALL)
+    result = compare(scenario, tmp_path, optimize=True)
+    labels = [r["label"] for r in result.rows]
+    assert labels == ["fac", "distance", "tipover", "fac re-timed", "fac optimised"]
+    numbers = result.extras["optimization"]
+    assert numbers["run"] == "fac" and numbers["status"] == "solved" and numbers["verified"]
+    assert numbers["duration_after"] <= numbers["duration_retimed"]
+    optimised = Trajectory.load(tmp_path / "fac_optimised.npz")
+    assert optimised.info.contact.name == "cwc"
+    assert optimised.duration == numbers["duration_after"]
+    with open(tmp_path / "summary.csv") as stream:
+        assert [r["label"] for r in csv.DictReader(stream)] == labels
+    page = (tmp_path / "optimized_view.html").read_text()
+    assert "fac_optimised" in page and "fac_re-timed" in page
+    assert json.loads((tmp_path / "extras.json").read_text())["optimization"]["verified"]

@@ -237,6 +237,18 @@ def test_cli_optimize_json(cli, run_file, capsys):
     assert saved.duration == pytest.approx(payload["duration_after"])
 
 
+def test_cli_does_not_write_an_unsolved_optimum(cli, run_file, capsys):
+    """One IPOPT iteration cannot converge: status failed, exit 1, no file."""
+    out = run_file.parent / "unsolved.npz"
+    code = cli(["optimize", str(run_file), "--out", str(out), "--json", "--intervals", "6",
+                "--max-iter", "1"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 1
+    assert payload["status"] == "failed" and payload["out"] is None
+    assert payload["solver_status"] == "Maximum_Iterations_Exceeded"
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(("extra", "message"), [
     (["--min-normal", "30"], "--min-normal: min_normal = 30 N is infeasible: the constraint "
      "N_i >= N_min"),
