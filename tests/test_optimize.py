@@ -163,7 +163,7 @@ def test_a_normal_force_floor_limits_the_load_transfer(base_robot, straight):
     assert result.duration_after == pytest.approx(2 * math.sqrt((LENGTH - RADIUS) / a_max),
                                                   rel=1e-5)
     assert result.duration_after < 0.99 * result.duration_retimed
-    assert np.min(result.trajectory.normal) >= floor - 1e-6
+    assert result.verified and result.verification.min_normal >= floor - 1e-6
 
 
 def test_a_floor_above_the_weight_is_refused_naming_the_constraint(base_robot, straight):

@@ -43,6 +43,11 @@ singular arcs of a minimum-time problem well posed; 0 turns it off):
   force points: ``(rho N_i -+ T_i -+ L_i) / (m g) >= s`` and ``(N_i - N_min) / (m g) >= s``;
 - ``mixed``: ``T / T_ref - stability_weight * s``.
 
+**Check and back-off**: every optimum is resampled and judged independently
+(:mod:`mm_fac.optimize.verification`). The rows hold at the force points only; where a state
+between them fails, the pyramid and floor rows are tightened by a back-off (:data:`BACKOFF_ROUNDS`)
+and the problem solved again from the last optimum. Only an optimum that passes is ``solved``.
+
 **Warm start**: the re-timed trajectory (:func:`mm_fac.timescaling.retime` of the path with
 the ``cwc`` model, the same friction scale, normal floor, limits and end speeds), resampled
 at the knots; forces from the project's cwc distribution (:func:`mm_fac.contact.cone_distribution`).
@@ -83,7 +88,8 @@ AUTO_INTERVALS = (20, 60)
 """``n_intervals="auto"``: at least and at most this many intervals."""
 BACKOFF_ROUNDS = 4
 """Solves at most: after an optimum fails the independent check between its force points,
-the pyramid and floor rows are tightened by twice the worst deficit and solved again."""
+the pyramid and floor rows are tightened (by twice the worst facet deficit, at least doubled,
+at least 1e-3 m g) and solved again from it."""
 _CONTROL_SCALE = 10.0  # [m/s^2], [rad/s^2]: the smoothing term's unit
 
 
@@ -447,7 +453,10 @@ def optimize_trajectory(
                        "min_margin": checked.min_margin, "passed": checked.passed})
         if checked.passed or not stats.get("success", False):
             break
-        backoff += 2.0 * max(-checked.min_margin, verify_tolerance) / problem.weight
+        # twice the worst facet deficit; a failed floor check (facets fine) has no deficit to
+        # measure: double the back-off then, from a thousandth of the weight
+        backoff = max(backoff + 2.0 * max(-checked.min_margin, 0.0) / problem.weight,
+                      2.0 * backoff, 1e-3)
         x0 = w
     if len(rounds) > 1:
         notes.append("force rows backed off between samples: " + "; ".join(

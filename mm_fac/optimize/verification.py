@@ -43,8 +43,9 @@ class Verification:
     min_margin : float
         Worst facet margin over all samples [N] (the cone's unit facets on the wrench).
     min_normal : float
-        Least wheel normal force [N] of the cwc force distributions of the samples (the
-        least-norm distribution within the pyramids, :meth:`ContactForces.forces`).
+        Least wheel normal force [N] of the samples' force distributions: the least-norm one
+        within the pyramids (:meth:`ContactForces.forces`), or with a floor ``N_min > 0`` the
+        least-norm one that keeps it (:func:`floor_distribution`).
     worst_time : float
         Time [s] (from the start) of the sample with the worst margin.
     n_samples, n_failed : int
@@ -110,7 +111,7 @@ def floor_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float, min_n
 def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
                  controls: np.ndarray, rho: float, min_normal: float = 0.0,
                  tolerance: float = 1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per state: worst facet margin [N], least cwc normal force [N], pass/fail.
+    """Per state: worst facet margin [N], least normal force [N], pass/fail (:class:`Verification`).
 
     ``controls[k]`` is applied at ``states[k]``; the cwc model at friction ``rho``.
     """
@@ -121,10 +122,13 @@ def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
         forces = smap.forces
         worst = float(np.min(forces.margins(u)))
         ok = worst >= -tolerance
+        least = float(np.min(forces.normal(u)))
         if ok and min_normal > 0:
-            ok = floor_distribution(forces.matrix, forces.wrench(u), rho, min_normal) is not None
+            floored = floor_distribution(forces.matrix, forces.wrench(u), rho, min_normal)
+            ok = floored is not None
+            least = float(np.min(floored[4:8])) if floored is not None else least
         margins.append(worst)
-        normals.append(float(np.min(forces.normal(u))))
+        normals.append(least)
         passed.append(ok)
     return np.array(margins), np.array(normals), np.array(passed, dtype=bool)
 
