@@ -48,7 +48,8 @@ singular arcs of a minimum-time problem well posed; 0 turns it off):
 between them fails, the pyramid and floor rows are tightened by a back-off (:data:`BACKOFF_ROUNDS`)
 and the problem solved again from the last optimum. Only an optimum that passes is ``solved``.
 
-**Warm start**: the re-timed trajectory (:func:`mm_fac.timescaling.retime` of the path with
+**Warm start**: the re-timed trajectory (for ``stability`` and ``mixed``, the time optimum
+from it first) (:func:`mm_fac.timescaling.retime` of the path with
 the ``cwc`` model, the same friction scale, normal floor, limits and end speeds), resampled
 at the knots; forces from the project's cwc distribution (:func:`mm_fac.contact.cone_distribution`).
 """
@@ -429,13 +430,27 @@ def optimize_trajectory(
     nlp, bounds, derivative_options = problem.build(
         _state_vector(trajectory.state(0)), start_speeds, end_speeds, goal, radius)
     guess = problem.warm_start(reference, t_ref)
-    solver = ca.nlpsol("trajectory", "ipopt", nlp, {
-        "ipopt.max_iter": int(max_iter), "ipopt.print_level": 0, "print_time": False,
-        "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.sb": "yes",
-        **derivative_options})
+    options = {"ipopt.max_iter": int(max_iter), "ipopt.print_level": 0, "print_time": False,
+               "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.sb": "yes",
+               **derivative_options}
+    solver = ca.nlpsol("trajectory", "ipopt", nlp, options)
     build_seconds = time.perf_counter() - began
     solve_seconds, iterations, backoff, x0 = 0.0, 0, 0.0, guess
     rounds: list[dict[str, Any]] = []
+    if objective != "time":
+        # from the re-timing straight to a slack objective IPOPT can stall (pair 1 of the
+        # survey, mixed: no convergence in 200 iterations); the time optimum first is a
+        # feasible start for it (same constraints, s >= 0 free)
+        first = ca.nlpsol("trajectory_time", "ipopt", problem.time_nlp, options)
+        solve_began = time.perf_counter()
+        solution = first(x0=x0, **problem.with_backoff(bounds, 0.0))
+        solve_seconds += time.perf_counter() - solve_began
+        phase = first.stats()
+        iterations += int(phase.get("iter_count", 0))
+        rounds.append({"phase": "time", "ipopt": str(phase.get("return_status")),
+                       "iterations": int(phase.get("iter_count", 0))})
+        if phase.get("success", False):
+            x0 = np.asarray(solution["x"], dtype=float).ravel()
     for _ in range(BACKOFF_ROUNDS):
         solve_began = time.perf_counter()
         solution = solver(x0=x0, **problem.with_backoff(bounds, backoff))
@@ -458,10 +473,11 @@ def optimize_trajectory(
         backoff = max(backoff + 2.0 * max(-checked.min_margin, 0.0) / problem.weight,
                       2.0 * backoff, 1e-3)
         x0 = w
-    if len(rounds) > 1:
+    backed = [r for r in rounds if "backoff_N" in r]
+    if len(backed) > 1:
         notes.append("force rows backed off between samples: " + "; ".join(
             f"{r['backoff_N']:.3g} N -> worst margin {r['min_margin']:.3g} N"
-            for r in rounds))
+            for r in backed))
     success = bool(stats.get("success", False))
     status = ("solved" if checked.passed else "unverified") if success else "failed"
     recorded = np.vstack([controls, np.zeros((1, controls.shape[1]))])
@@ -594,10 +610,12 @@ class _Problem:
         lbx[lay.duration], ubx[lay.duration] = self.t_ref / 100.0, self.t_max
         if with_slack:
             lbx[lay.slack] = 0.0  # the rows must hold: s is their least slack, not a relaxation
-        else:
-            lbx[lay.forces[:, :, 4:8]] = self.limits.margin_normal / self.weight
+        # N_i >= N_min as bounds too (implied by the slack rows, s >= 0): the interior point
+        # then keeps every iterate's normal forces inside, which it needs to converge
+        lbx[lay.forces[:, :, 4:8]] = self.limits.margin_normal / self.weight
         self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
         nlp = {"x": w, "f": self._objective(w), "g": g}
+        self.time_nlp = {"x": w, "f": self._objective(w, "time"), "g": g}
         self._row_kinds = np.concatenate([np.tile(self._kinds, n), np.zeros(3 * (n + 1) + 1,
                                                                            dtype=int)])
         return (nlp, {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg},
@@ -613,9 +631,8 @@ class _Problem:
         out = {k: v.copy() for k, v in bounds.items()}
         out["ubg"][self._row_kinds == 1] = -backoff
         out["lbg"][self._row_kinds == 2] = backoff
-        if self.layout.slack is None:
-            out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.margin_normal / self.weight
-                                                         + backoff)
+        out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.margin_normal / self.weight
+                                                     + backoff)
         return out
 
     def _state_bounds(self, lbx: np.ndarray, ubx: np.ndarray, start_state: np.ndarray,
@@ -653,16 +670,21 @@ class _Problem:
             raise InputError(f"the start speed v = {start_speeds[0]:g} m/s is below the "
                              f"planner's v_min = {self.v_min:g} m/s")
 
-    def _objective(self, w: Any) -> Any:
-        """The objective (module docstring) of the decision vector ``w`` (SX or MX)."""
+    def _objective(self, w: Any, objective: str | None = None) -> Any:
+        """The objective (module docstring) of the decision vector ``w`` (SX or MX).
+
+        ``objective`` defaults to the problem's; its Hessian is the smoothing term's for
+        every objective (the others are linear), so one ``hess_lag`` serves them all.
+        """
         lay = self.layout
+        objective = self.objective if objective is None else objective
         duration = w[lay.duration]
         terms: Any = 0
-        if self.objective in ("time", "mixed"):
+        if objective in ("time", "mixed"):
             terms += duration / self.t_ref
-        if self.objective == "stability":
+        if objective == "stability":
             terms -= w[lay.slack]
-        elif self.objective == "mixed":
+        elif objective == "mixed":
             terms -= self.stability_weight * w[lay.slack]
         if self.smoothing > 0 and self.n > 1:
             controls = ca.reshape(w[lay.controls.ravel().tolist()], self.model.n_u, self.n)
