@@ -1,18 +1,18 @@
 """Measure a study on this machine: one process against Ray workers, and a kill then resume.
 
-``python -m planners.study_bench [--pairs 10] [--workers 2] [--max-expansions 30] [--kill]
-[--out DIR] [--json]`` writes a study of ``2 x pairs`` plans (the search and the greedy planner
-on seeded pairs of ``paper_base_1``, the lateral model, the search bounded by expansions so
-that the plans repeat exactly) into ``DIR/study.toml`` and runs it, in one process one after
-the other:
+``python -m planners.study_bench [--pairs 20] [--workers 2] [--max-expansions 60] [--kill]
+[--out DIR] [--json]`` writes a study of ``pairs`` plans (the search with the free arm on seeded
+pairs of the demo's scenario, ``mobile_manipulator``: the study ``locked_arms`` without its
+locked arms; each plan stops at its first path or its expansions, so the plans repeat exactly)
+into ``DIR/study.toml`` and runs it, in one process one after the other:
 
 1. with ``--workers 1`` (in this process, no Ray) into ``DIR/one``;
 2. with ``--workers N`` (a local Ray instance) into ``DIR/ray``: the wall-clock time with and
    without Ray's start-up, the speed-up against 1, and whether the rows are the same
    (:data:`planners.study.TIMING_COLUMNS` aside);
 3. with ``--kill``: ``mm-fac sweep`` on Ray in a child process, killed (SIGKILL) when half the
-   jobs are written, then the same command again: the jobs it found, Ray processes left
-   running after the kill, and whether the rows equal step 1's.
+   jobs are written, then resumed (the same study, on Ray): the jobs it found, Ray processes
+   left running after the kill, and whether the rows equal step 1's.
 
 Timings are of this machine at this moment: run nothing else meanwhile. Not a test.
 """
@@ -36,9 +36,9 @@ from planners.study import TIMING_COLUMNS, load_study
 from planners.study_run import run_study
 
 STUDY = """name = "bench"
-scenario = "paper_base_1"
-planners = ["search", "greedy"]
-contact_models = ["lateral"]
+scenario = "mobile_manipulator"
+planners = ["search"]
+arms = ["free"]
 max_expansions = {budget}
 time_limit = 900.0
 [pairs]
@@ -84,9 +84,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry (see the module docstring)."""
     parser = argparse.ArgumentParser(prog="python -m planners.study_bench",
                                      description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=10, help="pairs (2 plans each)")
+    parser.add_argument("--pairs", type=int, default=20, help="pairs (one plan each)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-expansions", type=int, default=30)
+    parser.add_argument("--max-expansions", type=int, default=60)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--kill", action="store_true", help="also kill a study and resume it")
     parser.add_argument("--out", default=None, help="folder (default: a temporary one)")
