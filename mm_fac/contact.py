@@ -376,13 +376,13 @@ class ContactForces:
 
 
 def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float,
-                      tolerance: float = 1e-6) -> np.ndarray | None:
+                      tolerance: float = 1e-6, min_normal: float = 0.0) -> np.ndarray | None:
     """The least-norm ``C = [T, N, L]`` [N] with ``A C = D`` within the friction pyramids.
 
-    A QP (daqp through :func:`casadi.conic`): minimise ``|C|^2`` subject to ``A C = wrench``
-    and the pyramid rows of :func:`constraint_rows`. Returns None when no such ``C`` exists
-    (the QP fails, or its answer misses ``A C = D`` or a row by more than ``tolerance`` times
-    the wrench's size).
+    A QP (daqp through :func:`casadi.conic`): minimise ``|C|^2`` subject to ``A C = wrench``,
+    the pyramid rows of :func:`constraint_rows` and ``N_i >= min_normal`` [N]. Returns None
+    when no such ``C`` exists (the QP fails, or its answer misses ``A C = D``, a row or the
+    floor by more than ``tolerance`` times the wrench's size).
     """
     matrix = np.asarray(matrix, dtype=float)
     wrench = np.asarray(wrench, dtype=float)
@@ -390,16 +390,19 @@ def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float,
     solver = _distribution_qp()
     bounds = np.concatenate([wrench, np.zeros(rows.shape[0])])
     lower = np.concatenate([wrench, np.full(rows.shape[0], -np.inf)])
+    lower_forces = np.full(12, -np.inf)
+    lower_forces[4:8] = min_normal
     try:
         solution = solver(h=np.eye(12), g=np.zeros(12), a=np.vstack([matrix, rows]),
-                          lba=lower, uba=bounds)
+                          lba=lower, uba=bounds, lbx=lower_forces, ubx=np.full(12, np.inf))
     except RuntimeError:
         return None
     if not solver.stats().get("success", False):
         return None
     forces = np.asarray(solution["x"], dtype=float).ravel()
     size = tolerance * (1.0 + float(np.linalg.norm(wrench)))
-    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces) > size):
+    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces) > size
+            or np.min(forces[4:8]) < min_normal - size):
         return None
     return forces
 

@@ -19,7 +19,7 @@ from mm_fac.optimize.collocation import (
     weight_bound,
 )
 from mm_fac.optimize.symbolic import SymbolicModel, symbolic_model, terrain_height
-from mm_fac.optimize.verification import Verification, check_states, floor_distribution, verify
+from mm_fac.optimize.verification import Verification, check_states, verify
 
 __all__ = [
     "OBJECTIVES",
@@ -29,7 +29,6 @@ __all__ = [
     "Verification",
     "check_min_normal",
     "check_states",
-    "floor_distribution",
     "optimize_trajectory",
     "symbolic_model",
     "terrain_height",

@@ -17,14 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from mm_fac import evolution
-from mm_fac.contact import ContactModel, constraint_rows
+from mm_fac.contact import ContactModel, cone_distribution
 from mm_fac.robot import Robot
 from mm_fac.stability import stability_maps
 from mm_fac.state import State
@@ -45,7 +43,7 @@ class Verification:
     min_normal : float
         Least wheel normal force [N] of the samples' force distributions: the least-norm one
         within the pyramids (:meth:`ContactForces.forces`), or with a floor ``N_min > 0`` the
-        least-norm one that keeps it (:func:`floor_distribution`).
+        least-norm one that keeps it (:func:`mm_fac.contact.cone_distribution`).
     worst_time : float
         Time [s] (from the start) of the sample with the worst margin.
     n_samples, n_failed : int
@@ -73,41 +71,6 @@ class Verification:
                 "max_defect": self.max_defect, "tolerance": self.tolerance}
 
 
-@lru_cache(maxsize=1)
-def _floor_qp() -> Any:
-    return ca.conic("cwc_floor", "daqp",
-                    {"h": ca.Sparsity.dense(12, 12), "a": ca.Sparsity.dense(22, 12)},
-                    {"error_on_fail": False})
-
-
-def floor_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float, min_normal: float,
-                       tolerance: float = 1e-6) -> np.ndarray | None:
-    """The least-norm ``C = [T, N, L]`` [N] with ``A C = D``, the pyramids and ``N_i >= N_min``.
-
-    ``None`` when there is none (within ``tolerance`` times the wrench's size).
-    """
-    rows = constraint_rows("cwc", float(rho))
-    friction = rows[np.count_nonzero(rows, axis=1) > 1]  # the 16 rows +-T +-L - rho N <= 0
-    lower_x = np.full(12, -np.inf)
-    lower_x[4:8] = min_normal
-    solver = _floor_qp()
-    try:
-        solution = solver(h=np.eye(12), g=np.zeros(12), a=np.vstack([matrix, friction]),
-                          lba=np.concatenate([wrench, np.full(16, -np.inf)]),
-                          uba=np.concatenate([wrench, np.zeros(16)]), lbx=lower_x,
-                          ubx=np.full(12, np.inf))
-    except RuntimeError:
-        return None
-    if not solver.stats().get("success", False):
-        return None
-    forces = np.asarray(solution["x"], dtype=float).ravel()
-    size = tolerance * (1.0 + float(np.linalg.norm(wrench)))
-    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(friction @ forces) > size
-            or np.min(forces[4:8]) < min_normal - size):
-        return None
-    return forces
-
-
 def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
                  controls: np.ndarray, rho: float, min_normal: float = 0.0,
                  tolerance: float = 1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -124,7 +87,8 @@ def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
         ok = worst >= -tolerance
         least = float(np.min(forces.normal(u)))
         if ok and min_normal > 0:
-            floored = floor_distribution(forces.matrix, forces.wrench(u), rho, min_normal)
+            floored = cone_distribution(forces.matrix, forces.wrench(u), rho,
+                                        min_normal=min_normal)
             ok = floored is not None
             least = float(np.min(floored[4:8])) if floored is not None else least
         margins.append(worst)
