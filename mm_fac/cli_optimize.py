@@ -17,7 +17,7 @@ import argparse
 from typing import Any
 
 from mm_fac.cli_args import print_json
-from mm_fac.cli_retime import _boundary, _positive_float
+from mm_fac.cli_retime import boundary_speed, positive_float
 from mm_fac.errors import InputError
 
 EXIT_NOT_SOLVED = 1
@@ -48,21 +48,21 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="time: shortest duration; stability: largest smallest normalised "
                         "slack of the friction pyramids; mixed: T / T_retimed - W * slack "
                         "(default: %(default)s)")
-    parser.add_argument("--stability-weight", type=_positive_float("--stability-weight", True),
+    parser.add_argument("--stability-weight", type=positive_float("--stability-weight", True),
                         default=1.0, metavar="W", help="W of --objective mixed (default: 1)")
-    parser.add_argument("--start", type=_boundary, default="auto",
+    parser.add_argument("--start", type=boundary_speed, default="auto",
                         help="start speeds: auto (the re-timing's) | original (planned) | rest "
                         "| free | a base speed v [m/s] (default: auto)")
-    parser.add_argument("--end", type=_boundary, default="auto",
+    parser.add_argument("--end", type=boundary_speed, default="auto",
                         help="end speeds: auto (the re-timing's) | original (planned) | rest "
                         "| free | a base speed v [m/s] (default: auto)")
-    parser.add_argument("--min-normal", type=_positive_float("--min-normal", True),
+    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
                         default=0.0, metavar="N_MIN",
                         help="require N_i >= N_MIN [N] on every wheel (default: 0)")
-    parser.add_argument("--friction-scale", type=_positive_float("--friction-scale"),
+    parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
                         default=1.0, metavar="K",
                         help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
-    parser.add_argument("--max-speed", type=_positive_float("--max-speed"), default=None,
+    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
                         help="limit on |v| [m/s] (default: none)")
     parser.add_argument("--intervals", type=_intervals, default="auto", metavar="N",
                         help="collocation intervals, or auto: one per 0.25 s of the re-timed "

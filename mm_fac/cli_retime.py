@@ -18,7 +18,8 @@ from mm_fac.cli_args import print_json
 from mm_fac.errors import InputError
 
 
-def _positive_float(name: str, allow_zero: bool = False) -> Any:
+def positive_float(name: str, allow_zero: bool = False) -> Any:
+    """An argparse type: a finite number > 0 (>= 0 with ``allow_zero``), errors naming ``name``."""
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -33,7 +34,8 @@ def _positive_float(name: str, allow_zero: bool = False) -> Any:
     return parse
 
 
-def _boundary(text: str) -> str | float:
+def boundary_speed(text: str) -> str | float:
+    """An argparse type of ``--start``/``--end``: auto, original, rest, free or a speed >= 0."""
     if text in ("auto", "original", "rest", "free"):
         return text
     try:
@@ -62,28 +64,28 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("run_file", metavar="RUN.npz", help="planned trajectory file")
     parser.add_argument("--out", required=True, metavar="RETIMED.npz",
                         help="where to write the re-timed trajectory")
-    parser.add_argument("--margin-normal", type=_positive_float("--margin-normal", True),
+    parser.add_argument("--margin-normal", type=positive_float("--margin-normal", True),
                         default=0.0, metavar="N_MIN",
                         help="require N_i >= N_MIN [N] (default: 0)")
-    parser.add_argument("--friction-scale", type=_positive_float("--friction-scale"),
+    parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
                         default=1.0, metavar="K",
                         help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
-    parser.add_argument("--max-speed", type=_positive_float("--max-speed"), default=None,
+    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
                         help="limit on |v| [m/s] (default: none)")
-    parser.add_argument("--max-heading-rate", type=_positive_float("--max-heading-rate"),
+    parser.add_argument("--max-heading-rate", type=positive_float("--max-heading-rate"),
                         default=None, help="limit on |heading rate| [rad/s] (default: none)")
-    parser.add_argument("--max-vdot", type=_positive_float("--max-vdot"), default=None,
+    parser.add_argument("--max-vdot", type=positive_float("--max-vdot"), default=None,
                         help="limit on |vdot| [m/s^2] (default: none)")
     parser.add_argument("--grid", type=_grid, default="auto", metavar="N",
                         help="grid points along the path, or auto: 4 per planned step, at "
                         "least 100 (default: %(default)s)")
     parser.add_argument("--parameter", choices=("arclength", "time"), default="arclength",
                         help="path parameter s (default: %(default)s)")
-    parser.add_argument("--start", type=_boundary, default="auto",
+    parser.add_argument("--start", type=boundary_speed, default="auto",
                         help="start: auto (planned speed if feasible, else the nearest feasible "
                         "one) | original (planned, error if infeasible) | rest | free | a path "
                         "speed (default: auto)")
-    parser.add_argument("--end", type=_boundary, default="auto",
+    parser.add_argument("--end", type=boundary_speed, default="auto",
                         help="end: auto (planned speed if feasible, else the nearest feasible "
                         "one) | original (planned, error if infeasible) | rest | free | a path "
                         "speed (default: auto)")
