@@ -42,7 +42,7 @@ import pathlib
 import re
 import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -138,8 +138,9 @@ class Study:
 
     ``pairs`` holds the start/goal pairs themselves (explicit or drawn); ``pair_draw`` the
     parameters they were drawn with (``None`` for explicit pairs). ``planner_settings`` are
-    further :class:`planners.config.PlannerConfig` settings. ``settings``: the scenario itself
-    when it was given as an object (the Python API), else None (read from ``scenario``).
+    further :class:`planners.config.PlannerConfig` settings. ``settings``: the scenario itself,
+    read once where the study is defined, so that workers (on other machines too) need not
+    read its file, and so that a resumed folder whose scenario file changed is refused.
     ``arms`` are resolved (``locked:NAME`` -> ``locked:DEG,...``) and keep ``arm_labels`` for
     the figures.
     """
@@ -164,7 +165,8 @@ class Study:
         """Everything that decides the jobs and their results (JSON-ready; ``source`` aside)."""
         data = asdict(self)
         data.pop("source")
-        data["settings"] = None if self.settings is None else repr(self.settings)
+        data["settings"] = None if self.settings is None else repr(replace(self.settings,
+                                                                          source=""))
         data["pairs"] = [[list(s), list(g)] for s, g in self.pairs]
         for key in ("terrains", "planners", "metrics", "contact_models", "arms", "arm_labels"):
             data[key] = list(data[key])
@@ -417,7 +419,7 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
                   planners=planners, metrics=metrics, contact_models=models, arms=arms,
                   arm_labels=arm_labels, pairs=pairs, pair_draw=draw, time_limit=time_limit,
                   max_expansions=budget, planner_settings=dict(settings), source=source,
-                  settings=given)
+                  settings=given or scenario)
     ids = [j.id for j in study.jobs()]
     if len(set(ids)) != len(ids):
         raise InputError(f"{source or 'study'}: two arms give the same job name; rename "

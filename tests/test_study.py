@@ -170,6 +170,12 @@ def test_a_folder_of_another_study_is_refused_and_more_pairs_extend_it(files):
                                 "planners": ["greedy"], "pairs": {"count": 1, "seed": 4}})
     with pytest.raises(InputError, match="differs in pairs"):
         run_study(reseeded, out)
+    scenario_file = files.parent / "tiny_arm.toml"
+    scenario_file.write_text(SCENARIO.replace("max_steps = 6", "max_steps = 7"))
+    with pytest.raises(InputError, match="differs in settings"):  # its scenario changed
+        run_study(study_from_dict({"scenario": str(scenario_file), "planners": ["greedy"],
+                                   "pairs": {"count": 1, "seed": 3}}), out)
+    scenario_file.write_text(SCENARIO)
     longer = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
                               "planners": ["greedy"], "pairs": {"count": 2, "seed": 3}})
     extended = run_study(longer, out, figures=False)
