@@ -109,3 +109,14 @@ def test_the_checker_sees_a_private_attribute(tmp_path):
     bad.write_text("from mm_fac import robot as r\nr._resolve_arm('paper')\n")
     with pytest.raises(AssertionError, match="r._resolve_arm"):
         test_no_private_attribute_of_another_module(bad)
+
+
+def test_every_package_is_shipped():
+    """A folder with an ``__init__.py`` missing from pyproject's packages is not installed."""
+    import tomllib
+
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    shipped = set(setuptools["packages"])
+    found = {_module_name(p) for top in ("mm_fac", "planners")
+             for p in (ROOT / top).rglob("__init__.py")}
+    assert found <= shipped, sorted(found - shipped)
