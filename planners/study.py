@@ -214,12 +214,6 @@ def job_label(study: Study, job: Job) -> str:
     return " ".join(parts)
 
 
-def pair_key(job: Job | Mapping[str, Any]) -> str:
-    """The start/goal pair of a job across terrains: ``"t<terrain>-p<pair>"``."""
-    job_id = job.id if isinstance(job, Job) else str(job["job"])
-    return job_id.split("-", 2)[0] + "-" + job_id.split("-", 2)[1]
-
-
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9.]+", "_", text).strip("_")
 

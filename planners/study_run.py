@@ -171,10 +171,6 @@ def run_job(study: Study, job: Job) -> tuple[dict[str, Any], Trajectory | None]:
     return {k: _finite(v) for k, v in row.items()}, trajectory
 
 
-def _remote_job(study: Study, job: Job) -> tuple[dict[str, Any], Trajectory | None]:
-    return run_job(study, job)
-
-
 def _order(jobs: Sequence[Job]) -> list[Job]:
     return sorted(jobs, key=lambda j: j.planner not in _FIRST)
 
@@ -247,7 +243,7 @@ def _start_ray(workers: int, address: str | None) -> tuple[Any, bool, float]:
 
 def _on_ray(ray: Any, study: Study, todo: Sequence[Job], workers: int,
             finished: Callable[[Job, dict[str, Any], Trajectory | None], None]) -> None:
-    task = ray.remote(num_cpus=1, max_retries=0)(_remote_job)
+    task = ray.remote(num_cpus=1, max_retries=0)(run_job)
     study_ref = ray.put(study)
     queue = list(_order(todo))
     pending: dict[Any, Job] = {}
