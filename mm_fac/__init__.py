@@ -11,50 +11,52 @@ import::
     smap = mf.stability_map(robot, terrain, mf.State(-5, -4, 0.5, arm_angles=[0, 0]))
     smap.fac(), smap.normalized_fac()                  # exact count on the 100^4 grid
 
-Conventions (frames, angles, wheel order, units, grids): :mod:`mm_fac.conventions`. The
-planners live in the top-level package ``planners`` (``planners.plan``).
+The layers, bottom to top (each imports only those below it): :mod:`~mm_fac.conventions`,
+:mod:`~mm_fac.errors`, :mod:`~mm_fac.files`, :mod:`~mm_fac.vectors` -> :mod:`mm_fac.fac`
+(the polytope ``G u <= h`` and its grid points) -> :mod:`mm_fac.world` (terrains),
+:mod:`mm_fac.robot` -> :mod:`mm_fac.motion` (state, posture, kinematics, evolution) ->
+:mod:`mm_fac.physics` (required wrench, contact models, wrench cone, tip-over) ->
+:mod:`mm_fac.stability` (the per-state problem) -> :mod:`~mm_fac.trajectory`,
+:mod:`~mm_fac.recording` -> :mod:`mm_fac.timescaling`, :mod:`mm_fac.optimize` ->
+:mod:`mm_fac.viz`. The planners live in the top-level package ``planners``.
 """
 
-__version__ = "0.2.0"
-
-from mm_fac import conventions, fac  # noqa: E402
-from mm_fac.constraints import Constraints  # noqa: E402
-from mm_fac.contact import CONTACT_MODELS, ContactForces, ContactModel  # noqa: E402
-from mm_fac.errors import (  # noqa: E402
+from mm_fac import conventions
+from mm_fac.errors import (
     InputError,
     MmFacError,
     OutOfMapError,
     PostureError,
     RobotModelError,
     TerrainError,
+    TrajectoryFileError,
 )
-from mm_fac.fac import AccelerationGrid, count_brute, count_fast, sample_feasible  # noqa: E402
-from mm_fac.measures import (  # noqa: E402
+from mm_fac.fac import AccelerationGrid, Constraints, FacEstimate
+from mm_fac.motion.posture import Posture
+from mm_fac.motion.state import State
+from mm_fac.optimize import OptimizeResult, optimize_trajectory
+from mm_fac.physics.contact import CONTACT_MODELS, ContactModel
+from mm_fac.recording import record_trajectory
+from mm_fac.robot.model import ARM_NAMES, Robot, load_base, load_robot
+from mm_fac.stability.map import (
+    StabilityMap,
     default_grid,
     flat_ground_fac,
-    normalized_fac,
-    record_trajectory,
+    stability_map,
 )
-from mm_fac.optimize import OptimizeResult, optimize_trajectory  # noqa: E402
-from mm_fac.posture import Posture  # noqa: E402
-from mm_fac.posture import solve as solve_posture  # noqa: E402
-from mm_fac.robot import ARM_NAMES, Robot, RobotSpec, load_base, load_robot  # noqa: E402
-from mm_fac.stability import StabilityMap, stability_map, stability_maps  # noqa: E402
-from mm_fac.state import State  # noqa: E402
-from mm_fac.terrain import ElevationMap, Plane, Sinusoid, Terrain, parse_terrain  # noqa: E402
-from mm_fac.trajectory import Trajectory, TrajectoryFileError, TrajectoryInfo  # noqa: E402
-
-count_fac = fac.count
-"""``count_fac(G, h, grid)``: the exact FAC of the rows ``G u <= h`` on ``grid``."""
+from mm_fac.timescaling import RetimeResult, retime
+from mm_fac.trajectory import Trajectory
+from mm_fac.version import __version__
+from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid, Terrain, parse_terrain
 
 __all__ = [
     "ARM_NAMES",
     "CONTACT_MODELS",
     "AccelerationGrid",
     "Constraints",
-    "ContactForces",
     "ContactModel",
     "ElevationMap",
+    "FacEstimate",
     "InputError",
     "MmFacError",
     "OptimizeResult",
@@ -62,9 +64,9 @@ __all__ = [
     "Plane",
     "Posture",
     "PostureError",
+    "RetimeResult",
     "Robot",
     "RobotModelError",
-    "RobotSpec",
     "Sinusoid",
     "StabilityMap",
     "State",
@@ -72,23 +74,15 @@ __all__ = [
     "TerrainError",
     "Trajectory",
     "TrajectoryFileError",
-    "TrajectoryInfo",
     "__version__",
     "conventions",
-    "count_brute",
-    "count_fac",
-    "count_fast",
     "default_grid",
-    "fac",
     "flat_ground_fac",
     "load_base",
     "load_robot",
-    "normalized_fac",
     "optimize_trajectory",
     "parse_terrain",
     "record_trajectory",
-    "sample_feasible",
-    "solve_posture",
+    "retime",
     "stability_map",
-    "stability_maps",
 ]

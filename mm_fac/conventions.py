@@ -21,7 +21,7 @@ world frame W     x east, y north, z up [m]; gravity :data:`GRAVITY` ``= (0, 0, 
 base frame B      origin at the chassis centre of mass; x forward, y left, z up (ROS REP-103).
 base pose         ``x, y, z, heading, roll, pitch`` [m, m, m, rad, rad, rad], ``z`` the chassis
                   CoM height. ``R = Rz(heading) @ Ry(pitch) @ Rx(roll)`` maps B to W (see
-                  :func:`mm_fac.posture.rotation_matrix`, whose arguments come in the order
+                  :func:`mm_fac.motion.posture.rotation_matrix`, whose arguments come in the order
                   ``(heading, roll, pitch)``). ``pitch > 0`` is nose down, ``roll > 0`` is left
                   side up (right-hand rule on B's axes). The paper's heading is its alpha.
 terrains          ``Plane(slope, direction)`` [rad] rises at angle ``slope`` toward the
@@ -56,7 +56,7 @@ contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T
                   ``rcond * sigma_max`` with ``rcond =`` :data:`DEFAULT_RCOND` ``= 1e-2``
                   (configurable); ``inverse = "smooth"`` is its continuous variant.
                   ``cwc``: stable when *some* distribution within the friction pyramids
-                  applies ``D`` (the contact wrench cone, :mod:`mm_fac.wrench_cone`): the
+                  applies ``D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`): the
                   largest feasible set any distribution model can have. All report the
                   residual ``||A C - D||`` and the rank of ``A``. Why several: see the notes
                   on the paper's model below.
@@ -76,7 +76,7 @@ tip-over          the force-angle stability measure of Papadopoulos & Rey (the p
 Default robot
 -------------
 
-The "paper" robot (section 6 of the paper), loaded by ``mm_fac.robot.load_robot("paper")``;
+The "paper" robot (section 6 of the paper), loaded by ``mm_fac.robot.model.load_robot("paper")``;
 ``load_base()`` is the same base without the arm. The URDFs shipped in ``mm_fac.urdf`` are the
 single source of truth for these numbers: the code reads them, never repeats them.
 
@@ -98,15 +98,15 @@ Errata of the paper and how mm_fac resolves them
 - Eq. 14: ``k2 sin(alpha)`` should be ``k2 cos(alpha)``.
 - Eq. 11-14: ``k1 x + k2 y + k3`` must equal ``g(x, y)``; eq. 7's ``k3`` double-counts the
   height otherwise. mm_fac linearises the terrain in a plane through ``g(x, y)`` at the chassis
-  centre (:func:`mm_fac.posture.closed_form`).
+  centre (:func:`mm_fac.motion.posture.closed_form`).
 - Eq. 17: the normal as printed points into the ground; mm_fac uses the upward
   ``(-g_x, -g_y, 1) / norm``.
 - Eq. 28: ``D`` omits the gravity that eq. 19 and 29 include; mm_fac uses
-  ``D = m a - m g_vec`` (:mod:`mm_fac.dynamics`).
+  ``D = m a - m g_vec`` (:mod:`mm_fac.physics.dynamics`).
 - Eq. 16: ``y' = x' tan(alpha)`` is singular at 90 deg; mm_fac uses the unicycle with ``v``
   along the chassis forward axis (eq. 34), see "base speed" above.
 - Eq. 36: the z, roll and pitch accelerations are not independent controls; they follow from
-  the terrain through the posture (:mod:`mm_fac.kinematics`). The controls are those above.
+  the terrain through the posture (:mod:`mm_fac.motion.kinematics`). The controls are those above.
 - Angle names: the paper labels beta "roll" and gamma "pitch" while its eq. 34 puts the
   forward axis along body y, so its Greek letters do not map cleanly onto REP-103 axes. mm_fac
   uses the names ``roll`` and ``pitch`` as defined in the table above.
@@ -180,7 +180,7 @@ DEFAULT_RCOND: Final = 1e-2
 """Default pseudo-inverse cut-off: singular values below ``rcond * sigma_max`` dropped [-]."""
 
 CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc")
-"""Contact models (``mm_fac.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``; or
+"""Contact models (``mm_fac.physics.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``; or
 the contact wrench cone (some ``T, N, L`` within the friction pyramids)."""
 
 DEFAULT_CONTACT_MODEL: Final = "lateral"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 
 class MmFacError(Exception):
@@ -58,7 +59,7 @@ class PostureError(MmFacError):
 
 
 class GridTooLargeError(InputError):
-    """An exact count would take far longer than the counter's budget (see :mod:`mm_fac.fac`).
+    """An exact count would take far longer than the counter's budget (see :mod:`mm_fac.fac.count`).
 
     Attributes
     ----------
@@ -108,3 +109,28 @@ def _approx(n: int) -> str:
     if mantissa == "10":
         mantissa, exponent = "1", exponent + 1
     return f"{mantissa}e{exponent}"
+
+
+class TrajectoryFileError(MmFacError):
+    """A trajectory file exists already, is unreadable, or has an unknown format."""
+
+
+class OptimizationError(MmFacError):
+    """The optimisation could not be set up (e.g. no stable start) or IPOPT gave up."""
+
+
+class TimeScalingError(MmFacError):
+    """A time-scaling solve failed; the problem is saved as ``.npz`` at :attr:`problem_path`.
+
+    :attr:`status` is a short code (``"infeasible"``, ``"infeasible-start"``, ``"unbounded"``,
+    IPOPT's return status ...); :attr:`details` holds what the diagnosis found (JSON-ready),
+    e.g. ``"grid_points"``: the grid points where the constraints cannot be met.
+    """
+
+    def __init__(self, message: str, problem_path: str | None = None,
+                 status: str | None = None, details: dict[str, Any] | None = None):
+        self.problem_path, self.status = problem_path, status
+        self.details = dict(details or {})
+        self.reason = message
+        where = f" (problem saved to {problem_path})" if problem_path else ""
+        super().__init__(message + where)

@@ -15,33 +15,29 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mm_fac.contact import ContactModel
 from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
-from mm_fac.errors import InputError, MmFacError
+from mm_fac.errors import InputError, TrajectoryFileError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.files import atomic_open
-from mm_fac.robot import RobotSpec
-from mm_fac.state import State
-from mm_fac.terrain import parse_terrain
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import RobotSpec
+from mm_fac.world.terrain import parse_terrain
 
 if TYPE_CHECKING:
-    from mm_fac.robot import Robot
-    from mm_fac.terrain import Terrain
+    from mm_fac.robot.model import Robot
+    from mm_fac.world.terrain import Terrain
 
 FORMAT_VERSION = 2
 """Version of the saved file layout; :meth:`Trajectory.load` refuses newer ones.
 
-2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a :class:`~mm_fac.robot.RobotSpec`,
-``contact`` as a :class:`~mm_fac.contact.ContactModel`); 1 had ``settings`` with an ``arm_mode``.
+2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a :class:`~mm_fac.robot.model.RobotSpec`,
+``contact`` as a :class:`~mm_fac.physics.contact.ContactModel`); 1 had ``settings`` with an ``arm_mode``.
 """
 
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
               "normalized_fac", "tipover_margin", "residual")
 _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
-
-
-class TrajectoryFileError(MmFacError):
-    """A trajectory file exists already, is unreadable, or has an unknown format."""
 
 
 @dataclass(frozen=True)
@@ -57,7 +53,7 @@ class TrajectoryInfo:
     n_arm : int
         Free arm joints (columns of ``arm_angles``).
     terrain : str or None
-        Terrain spec (:func:`~mm_fac.terrain.parse_terrain`); ``None`` for an in-memory map.
+        Terrain spec (:func:`~mm_fac.world.terrain.parse_terrain`); ``None`` for an in-memory map.
     contact : ContactModel
         Contact model, friction and cut-off.
     grid : AccelerationGrid
@@ -155,7 +151,7 @@ def upgrade_version_1(meta: dict[str, Any], arrays: dict[str, np.ndarray]
 
     Format 1 recorded ``settings`` (contact model, rho, rcond, ``arm_mode``) and the robot's
     name; a locked arm kept its (constant) angles in ``arm_angles``. Format 2 records a
-    :class:`~mm_fac.robot.RobotSpec` and a :class:`~mm_fac.contact.ContactModel`, and a locked
+    :class:`~mm_fac.robot.model.RobotSpec` and a :class:`~mm_fac.physics.contact.ContactModel`, and a locked
     arm is a robot of its own: its held angles move into the spec and its arm columns go.
 
     Raises
@@ -288,7 +284,7 @@ class Trajectory:
         return str(self.metadata.get("status", "unknown"))
 
     def state(self, k: int) -> State:
-        """State ``k`` as a :class:`~mm_fac.state.State`."""
+        """State ``k`` as a :class:`~mm_fac.motion.state.State`."""
         return State(self.x[k], self.y[k], self.heading[k], self.v[k], self.heading_rate[k],
                      arm_angles=self.arm_angles[k], arm_rates=self.arm_rates[k])
 

@@ -15,16 +15,15 @@ One import gives what a script needs::
     held = planners.plan(robot.locked([0.0, 0.8]), terrain, mf.State(-5, -4, 0.5), goal=(5, 4))
 """
 
-from planners.algorithms import STATUSES, plan
-from planners.compare import Comparison, compare, compare_locked
-from planners.config import PLANNER_NAMES, PlannerConfig, limit_rows
-from planners.demo import run_demo
-from planners.metrics import METRICS, get_metric
-from planners.runs import fac_along, robot_and_start, run_plan, summary
-from planners.scenario import Scenario, list_scenarios, load_scenario
-from planners.study import Job, Study, list_studies, load_study, study_from_dict
-from planners.study_run import StudyResult, run_study
-from planners.sweep_table import format_study
+from planners.algorithms.config import PLANNER_NAMES, PlannerConfig, limit_rows
+from planners.algorithms.dispatch import STATUSES, plan
+from planners.algorithms.metrics import METRICS, get_metric
+from planners.experiments.comparison import Comparison, compare, compare_locked
+from planners.experiments.demo import run_demo
+from planners.experiments.runs import fac_along, robot_and_start, run_plan, summary
+from planners.experiments.scenario import Scenario, list_scenarios, load_scenario
+from planners.studies.definition import Job, Study, list_studies, load_study, study_from_dict
+from planners.studies.runner import StudyResult, format_study, run_study
 
 __all__ = [
     "METRICS",
@@ -55,5 +54,5 @@ __all__ = [
     "summary",
 ]
 
-# ``python -m planners.sweep`` is the sweep's command line; its engine is
-# ``planners.sweep.sweep`` (not imported here, so that ``-m`` runs the module only once).
+# ``python -m planners.cli.study`` is the sweep's command line; its engine is
+# ``planners.cli.study.sweep`` (not imported here, so that ``-m`` runs the module only once).

@@ -4,11 +4,11 @@ and short trajectories under a constant control."""
 import numpy as np
 import pytest
 
-from mm_fac import measures
-from mm_fac.contact import ContactModel
-from mm_fac.evolution import integrate
-from mm_fac.robot import load_base, load_robot
-from mm_fac.terrain import Sinusoid
+from mm_fac import recording as measures
+from mm_fac.motion.evolution import integrate
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import load_base, load_robot
+from mm_fac.world.terrain import Sinusoid
 
 
 @pytest.fixture(scope="session")
@@ -41,7 +41,7 @@ def wheel_offsets():
 @pytest.fixture(scope="session")
 def cli():
     """``cli(argv)``: ``mm-fac``'s exit code, also when argparse raises ``SystemExit``."""
-    from planners.cli import main
+    from planners.cli.planning_commands import main
 
     def run(argv):
         try:

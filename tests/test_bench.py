@@ -1,4 +1,4 @@
-"""``python -m mm_fac.bench``: ``--brute 0`` means no brute-force 4D count, and says so; the
+"""``python -m planners.tools.bench``: ``--brute 0`` means no brute-force 4D count, and says so; the
 planner-node timing reports its keys and counts every child."""
 
 import json
@@ -6,9 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from mm_fac import bench, evolution
 from mm_fac.errors import InputError
-from mm_fac.stability import stability_map
+from mm_fac.motion import evolution
+from mm_fac.stability.map import stability_map
+from planners.tools import bench
 
 KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac4d_brute_ms",
         "counts_identical",
@@ -61,8 +62,8 @@ def test_bad_brute_values():
 
 
 def test_a_node_counts_every_child(base_robot, waves):
-    from mm_fac.stability import default_grid
-    from mm_fac.state import State
+    from mm_fac.motion.state import State
+    from mm_fac.stability.map import default_grid
 
     parent = State(0.5, -0.3, 0.4, 0.3, 0.1)
     controls = np.array([[0.0, 0.0], [1.0, -2.0], [-1.0, 3.0]])

@@ -15,11 +15,11 @@ import tempfile
 import numpy as np
 import pytest
 
-from mm_fac import measures
-from mm_fac.contact import ContactModel
-from mm_fac.evolution import integrate
-from mm_fac.state import State
-from mm_fac.viz import meshcat_view as mv
+from mm_fac import recording as measures
+from mm_fac.motion.evolution import integrate
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.viz.meshcat import view as mv
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 WIDTH, HEIGHT = 1024, 768

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from planners.cli import main
+from planners.cli.planning_commands import main
 
 
 def _json(capsys, argv):
@@ -53,8 +53,8 @@ def test_main_job_prints_a_table(capsys):
 
 
 def test_help_lists_every_command_and_version_is_the_package_version(capsys):
-    from mm_fac import __version__
-    from mm_fac.cli import build_parser
+    from mm_fac.version import __version__
+    from planners.cli.state_commands import build_parser
 
     commands = build_parser()._subparsers._group_actions[0].choices
     assert {"posture", "forces", "fac", "retime", "view"} <= set(commands)
@@ -167,8 +167,8 @@ _TIMINGS = {"map_seconds", "count_seconds", "planning_seconds", "solve_seconds",
 
 
 def _parsed(argv):
-    from mm_fac.cli import build_parser
-    from planners.cli import register
+    from planners.cli.planning_commands import register
+    from planners.cli.state_commands import build_parser
 
     return vars(build_parser((register,)).parse_args(argv))
 
@@ -300,7 +300,7 @@ def test_plan_from_a_negative_start_end_to_end(capsys, tmp_path, monkeypatch):
 
 
 def test_join_negative_values_rules():
-    from mm_fac.cli import join_negative_values
+    from planners.cli.state_commands import join_negative_values
 
     values, flags = {"--start", "--x", "--heading-deg", "--heading-rate"}, {"--json"}
     join = lambda args: join_negative_values(args, values, flags)  # noqa: E731
@@ -329,7 +329,7 @@ def test_join_negative_values_rules():
 )
 def test_oversized_fac_grid_is_refused_before_any_work(capsys, tmp_path, monkeypatch, argv,
                                                        shape):
-    import mm_fac.cli as cli
+    import planners.cli.state_commands as cli
 
     def no_robot(args):
         raise AssertionError("the robot was loaded although the grid is known to be too big")
@@ -372,7 +372,7 @@ def test_locked_arm_and_base_grids_pass_the_budget(capsys):
 
 
 def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
-    from mm_fac.robot import arm_joint_count, load_robot
+    from mm_fac.robot.model import arm_joint_count, load_robot
 
     for arm in ("paper", "z1"):
         assert arm_joint_count(arm) == load_robot(arm).n_arm
@@ -380,7 +380,7 @@ def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
 
 
 def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
-    import mm_fac.cli as cli
+    import planners.cli.state_commands as cli
 
     def interrupted(args):
         raise KeyboardInterrupt
@@ -407,17 +407,17 @@ def _no_planning(monkeypatch):
     """Fail the test if a robot is loaded (meshes) or a plan is started."""
     import importlib
 
-    import planners.cli
-    import planners.scenario
+    import planners.cli.planning_commands
+    import planners.experiments.scenario
 
-    # the module: the attribute planners.compare may be the flat API's function
-    compare_module = importlib.import_module("planners.compare")
+    # the module: the attribute planners.experiments.comparison may be the flat API's function
+    compare_module = importlib.import_module("planners.experiments.comparison")
 
     def refuse(*args, **kwargs):
         raise AssertionError("planned or loaded a robot although the input is known to be bad")
 
-    for module, name in ((planners.cli, "run_plan"), (compare_module, "run_plan"),
-                         (planners.scenario, "load_robot")):
+    for module, name in ((planners.cli.planning_commands, "run_plan"), (compare_module, "run_plan"),
+                         (planners.experiments.scenario, "load_robot")):
         monkeypatch.setattr(module, name, refuse)
 
 
@@ -436,7 +436,7 @@ def test_planning_a_free_arm_beyond_the_budget_uses_estimates(capsys, tmp_path, 
 
 
 def test_held_and_absent_arms_reach_the_planner(tmp_path, monkeypatch):
-    import planners.cli
+    import planners.cli.planning_commands
 
     class Planned(Exception):
         pass
@@ -447,7 +447,7 @@ def test_held_and_absent_arms_reach_the_planner(tmp_path, monkeypatch):
         arms.append(arm)
         raise Planned
 
-    monkeypatch.setattr(planners.cli, "run_plan", planned)
+    monkeypatch.setattr(planners.cli.planning_commands, "run_plan", planned)
     for arm in ("none", "locked:0,0,0,0,0,0"):
         with pytest.raises(Planned):
             main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
@@ -479,7 +479,7 @@ def test_rho_and_rcond_of_the_planning_commands(cli, capsys, tmp_path, monkeypat
 
 
 def test_rho_and_rcond_reach_the_planner(capsys, tmp_path):
-    from mm_fac.contact import ContactModel
+    from mm_fac.physics.contact import ContactModel
     from mm_fac.trajectory import Trajectory
 
     out = _json(capsys, ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0",

@@ -6,9 +6,9 @@ import json
 import numpy as np
 
 from mm_fac.trajectory import Trajectory
-from planners.compare import compare, compare_locked
-from planners.runs import fac_along, robot_and_start
-from planners.scenario import load_scenario
+from planners.experiments.comparison import compare, compare_locked
+from planners.experiments.runs import fac_along, robot_and_start
+from planners.experiments.scenario import load_scenario
 
 SMALL = dict(max_steps=8, candidates=6, grid_points=20, planner="greedy")
 
@@ -69,7 +69,7 @@ def test_compare_locked(tmp_path):
 
 
 def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
-    from planners.demo import run_demo
+    from planners.experiments.demo import run_demo
 
     scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
     result, seconds = run_demo(tmp_path, quiet=True, scenario=scenario)

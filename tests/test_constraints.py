@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac.constraints import Constraints
 from mm_fac.errors import InputError
+from mm_fac.fac.constraints import Constraints
 
 BOX = Constraints([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]], [1.0, 1.0, 2.0, 2.0],
                   ("x <= 1", "x >= -1", "y <= 2", "y >= -2"))

@@ -5,14 +5,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import contact, dynamics
-from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.kinematics import base_motion
-from mm_fac.robot import load_robot
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane
+from mm_fac.motion.kinematics import base_motion
+from mm_fac.motion.state import State
+from mm_fac.physics import contact, dynamics
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import load_robot
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane
 
 G0 = 9.81
 MASS = 10.0  # [kg] the chassis, from the URDF (test_geometry_read_from_urdf)

@@ -7,16 +7,16 @@ import pytest
 
 import planners
 from mm_fac import timescaling
-from mm_fac.contact import ContactModel
-from mm_fac.model_survey import TERRAINS, line_states, max_force_step
-from mm_fac.robot import load_base
-from mm_fac.state import State
-from planners.retime_survey import PAIRS
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import load_base
+from planners.tools.model_survey import TERRAINS, line_states, max_force_step
+from planners.tools.retime_survey import PAIRS
 
 ISSUE_SINUSOIDS = ("rough_1", "rough_2", "rough_3", "gentle")
 STEP_BOUND = 0.05
 """Largest change of a wheel force between states 1 mm apart [N] (measured: 0.012 N at most,
-``python -m mm_fac.model_survey``; the paper model's rank switch jumps by hundreds)."""
+``python -m planners.tools.model_survey``; the paper model's rank switch jumps by hundreds)."""
 
 
 @pytest.mark.parametrize("name", ISSUE_SINUSOIDS)
@@ -28,7 +28,7 @@ def test_default_forces_change_little_between_states_1_mm_apart(name):
 
 def test_the_paper_model_jumps_on_the_same_kind_of_line():
     """The contrast: on the sweep's terrain the truncated inverse switches rank along a line."""
-    from mm_fac.terrain import Sinusoid
+    from mm_fac.world.terrain import Sinusoid
 
     line = [State(-1.4, 5.0, np.radians(h)) for h in np.linspace(-22.0, -24.0, 41)]
     terrain = Sinusoid(0.7, 0.5, 0.7, 0.5)

@@ -5,8 +5,10 @@ import pathlib
 import numpy as np
 import pytest
 
-from mm_fac import contact, conventions, dynamics, robot
+from mm_fac import conventions
 from mm_fac.fac import AccelerationGrid
+from mm_fac.physics import contact, dynamics
+from mm_fac.robot import model as robot
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

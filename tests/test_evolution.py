@@ -1,4 +1,4 @@
-r"""``mm_fac.evolution.integrate`` against closed forms: arcs and straight lines on planes.
+r"""``mm_fac.motion.evolution.integrate`` against closed forms: arcs and straight lines on planes.
 
 On a plane the exact posture's pitch depends on the heading only, so the unicycle's horizontal
 velocity ``f(t) = v(t) cos(pitch(heading(t))) (cos heading(t), sin heading(t))`` depends on the
@@ -20,9 +20,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac.evolution import integrate
-from mm_fac.state import State
-from mm_fac.terrain import Plane
+from mm_fac.motion.evolution import integrate
+from mm_fac.motion.state import State
+from mm_fac.world.terrain import Plane
 
 ROUNDING = 1e-12  # [m] floating-point and exact-posture (Newton) slack on positions of ~10 m
 INCLINE = (np.radians(20), np.radians(30))  # slope, uphill direction [rad]

@@ -11,12 +11,15 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mm_fac.errors import InputError
-from mm_fac.fac import AccelerationGrid, count_brute, count_fast, feasible_points
-from mm_fac.fac_estimate import (
+from mm_fac.fac import (
+    AccelerationGrid,
     FacEstimate,
+    count_brute,
+    count_fast,
     count_upper_bound,
     estimate_count,
     feasible_box,
+    feasible_points,
 )
 
 SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -38,10 +41,10 @@ def _random_4d(seed: int, rows: int, radius: float, points: int):
 
 @pytest.fixture(scope="module")
 def stability_problem():
-    from mm_fac.robot import load_robot
-    from mm_fac.stability import stability_map
-    from mm_fac.state import State
-    from mm_fac.terrain import Sinusoid
+    from mm_fac.motion.state import State
+    from mm_fac.robot.model import load_robot
+    from mm_fac.stability.map import stability_map
+    from mm_fac.world.terrain import Sinusoid
 
     m = stability_map(load_robot("paper"), Sinusoid(0.3, 0.5, 0.3, 0.5),
                       State(1.0, -2.0, 0.4, 0.6, 0.2, arm_angles=[0.1, -0.2],

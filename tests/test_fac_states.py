@@ -5,14 +5,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import dynamics, fac
-from mm_fac.contact import ContactModel
+from mm_fac import fac
 from mm_fac.fac import AccelerationGrid
-from mm_fac.kinematics import base_motion
-from mm_fac.measures import default_grid, flat_ground_fac, normalized_fac, state_fac
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane
+from mm_fac.motion.kinematics import base_motion
+from mm_fac.motion.state import State
+from mm_fac.physics import dynamics
+from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import default_grid, flat_ground_fac, normalized_fac, state_fac
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane
 
 SMALL_4D = AccelerationGrid.with_arm(points=14)
 
@@ -61,7 +62,7 @@ def test_fast_equals_brute_4d_cwc(arm_robot, waves, state, phi, rate):
 
 def test_fast_equals_brute_4d_cwc_bench_states(arm_robot, waves):
     """The benchmark's first states (76-84 rows) at 30 points per axis, and flat ground."""
-    from mm_fac.bench import _states
+    from planners.tools.bench import _states
 
     maps = [stability_map(arm_robot, waves, s, contact_model="cwc") for s in _states(4, 0)]
     maps.append(stability_map(arm_robot, Plane(0.0, 0.0, 0.0), _states(1, 0)[0], "cwc"))

@@ -7,13 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import dynamics, kinematics
 from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
-from mm_fac.robot import RobotSpec, load_robot
-from mm_fac.stability import default_grid, stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Sinusoid
+from mm_fac.motion import kinematics
+from mm_fac.motion.state import State
+from mm_fac.physics import dynamics
+from mm_fac.robot.model import RobotSpec, load_robot
+from mm_fac.stability.map import default_grid, stability_map
+from mm_fac.world.terrain import Sinusoid
 
 Z1 = load_robot("z1")
 TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
@@ -108,7 +109,7 @@ def test_bad_selections():
 def test_planning_z1_with_two_free_joints_records_a_rebuildable_selection(tmp_path):
     from mm_fac.trajectory import Trajectory
     from planners import load_scenario
-    from planners.runs import run_plan
+    from planners.experiments.runs import run_plan
 
     scenario = load_scenario("z1_mobile_manipulator").with_planner(max_expansions=30)
     planned = run_plan(scenario, "fac", "free")
@@ -148,7 +149,7 @@ def test_the_normalised_estimate_covers_the_exact_value(monkeypatch):
     the reference's estimates each at 97.5 %) holds the exact normalised FAC, and its count is
     the one mm-fac fac reports."""
     from mm_fac import fac
-    from mm_fac.stability import fac_is_exact, normalized_estimate
+    from mm_fac.stability.map import fac_is_exact, normalized_estimate
 
     robot = Z1.with_free_joints(["joint2", "joint3"], np.radians([10, 30, -60, 0, 0, 0]))
     grid = default_grid(robot, points=30)

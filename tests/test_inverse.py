@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac.contact import ContactModel, smooth_pinvs, truncated_pinvs
 from mm_fac.errors import InputError
-from mm_fac.robot import load_base
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel, smooth_pinvs, truncated_pinvs
+from mm_fac.robot.model import load_base
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane, Sinusoid
 
 SMOOTH = ContactModel("paper", inverse="smooth")
 
@@ -83,7 +83,7 @@ def test_smooth_inverse_on_flat_ground_and_its_settings():
 def test_mm_fac_fac_takes_the_inverse(capsys):
     import json
 
-    from mm_fac.cli import main
+    from planners.cli.state_commands import main
 
     state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--x", "-1.4", "--y", "5",
              "--heading-deg", "-35", "--arm", "none", "--contact-model", "paper", "--json"]

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import posture
-from mm_fac.kinematics import base_motion
-from mm_fac.state import State
-from mm_fac.terrain import Plane
+from mm_fac.motion import posture
+from mm_fac.motion.kinematics import base_motion
+from mm_fac.motion.state import State
+from mm_fac.world.terrain import Plane
 
 
 def _rhs(terrain, offsets, s, u):

@@ -2,8 +2,10 @@
 the flat API holds what a script needs, and the README's example stays short."""
 
 import ast
+import functools
 import pathlib
 import re
+from collections.abc import Iterable
 
 import pytest
 
@@ -35,7 +37,7 @@ def test_mm_fac_never_imports_planners(path):
 
 def test_the_checker_sees_a_planners_import(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("import importlib\nimportlib.import_module('planners.cli')\n")
+    bad.write_text("import importlib\nimportlib.import_module('planners.cli.planning_commands')\n")
     with pytest.raises(AssertionError):
         test_mm_fac_never_imports_planners(bad)
 
@@ -75,7 +77,7 @@ def test_flat_api_has_what_a_script_needs():
 
     for name in ("load_robot", "load_base", "Plane", "Sinusoid", "ElevationMap", "parse_terrain",
                  "State", "stability_map", "StabilityMap", "ContactModel", "Constraints",
-                 "Trajectory", "AccelerationGrid", "default_grid", "count_fac"):
+                 "Trajectory", "AccelerationGrid", "default_grid"):
         assert name in mf.__all__ and hasattr(mf, name), name
     for name in ("plan", "PlannerConfig", "compare", "compare_locked", "load_scenario",
                  "run_demo"):
@@ -97,7 +99,7 @@ def test_console_script_lives_in_planners():
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert project["scripts"]["mm-fac"] == "planners.cli:main"
-    from planners.cli import main
+    from planners.cli.planning_commands import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["plan", "--help"])
@@ -120,3 +122,134 @@ def test_every_package_is_shipped():
     found = {_module_name(p) for top in ("mm_fac", "planners")
              for p in (ROOT / top).rglob("__init__.py")}
     assert found <= shipped, sorted(found - shipped)
+
+
+# --- the import graph: no cycle anywhere, every import going down the layers ----------------
+
+LAYERS = (
+    ("mm_fac.conventions", "mm_fac.errors", "mm_fac.files", "mm_fac.vectors", "mm_fac.version"),
+    ("mm_fac.fac",),
+    ("mm_fac.world", "mm_fac.robot"),
+    ("mm_fac.motion",),
+    ("mm_fac.physics",),
+    ("mm_fac.stability",),
+    ("mm_fac.trajectory", "mm_fac.recording"),
+    ("mm_fac.timescaling",),
+    ("mm_fac.optimize",),
+    ("mm_fac.viz",),
+    ("mm_fac",),
+    ("planners.algorithms",),
+    ("planners.experiments",),
+    ("planners.studies",),
+    ("planners.cli",),
+    ("planners.tools",),
+    ("planners",),
+)
+"""Bottom to top: a module may import its own layer's modules and those below, never above."""
+
+MODULES = {_module_name(p): p for p in SOURCES}
+
+
+def _layer(module):
+    best = None
+    for index, prefixes in enumerate(LAYERS):
+        for prefix in prefixes:
+            if module == prefix or module.startswith(prefix + "."):
+                if best is None or len(prefix) > best[1]:
+                    best = (index, len(prefix))
+    return None if best is None else best[0]
+
+
+def _imports(module, tree, modules=MODULES):
+    """Every project module ``module`` names in an import, at any depth (functions too)."""
+    package = module if MODULES.get(module, pathlib.Path()).name == "__init__.py" \
+        else module.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name in modules}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                parts = parts[:len(parts) - node.level + 1]
+                base = ".".join(parts + ([base] if base else []))
+            for alias in node.names:
+                if f"{base}.{alias.name}" in modules:
+                    found.add(f"{base}.{alias.name}")  # a module: `from pkg import module`
+                elif base in modules:
+                    found.add(base)
+    found.discard(module)
+    return found
+
+
+@functools.cache
+def project_graph():
+    return import_graph()
+
+
+def import_graph(modules=MODULES):
+    return {m: _imports(m, _tree(p), modules) for m, p in modules.items()}
+
+
+def cycles(graph: dict[str, Iterable[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, on_stack, stack, found = {}, {}, set(), [], []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycle():
+    assert cycles(project_graph()) == []
+
+
+def test_the_cycle_check_sees_a_cycle_through_a_function_level_import():
+    a = "import numpy as np\nfrom mm_fac.fac.grid import AccelerationGrid\n"
+    b = "def f():\n    from mm_fac.fac.counting import count  # hidden in a function\n"
+    trees = {"mm_fac.fac.counting": ast.parse(a), "mm_fac.fac.grid": ast.parse(b)}
+    graph = {m: _imports(m, tree, modules=trees) for m, tree in trees.items()}
+    assert cycles(graph) == [["mm_fac.fac.counting", "mm_fac.fac.grid"]]
+    package_init = {"mm_fac": ast.parse("from mm_fac.recording import record_trajectory\n"),
+                    "mm_fac.recording": ast.parse("from mm_fac import __version__\n")}
+    graph = {m: _imports(m, tree, modules=package_init) for m, tree in package_init.items()}
+    assert cycles(graph) == [["mm_fac", "mm_fac.recording"]]
+
+
+def test_every_module_has_a_layer():
+    assert [m for m in MODULES if _layer(m) is None] == []
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_imports_go_down_the_layers(module):
+    upward = sorted(m for m in project_graph()[module] if _layer(m) > _layer(module))
+    assert not upward, f"{module} (layer {_layer(module)}) imports {upward} from above"
+
+
+def test_the_library_holds_no_argparse():
+    found = [str(p.relative_to(ROOT)) for p in (ROOT / "mm_fac").rglob("*.py")
+             if "argparse" in p.read_text()]
+    assert found == []

@@ -14,12 +14,11 @@ import numpy as np
 import pytest
 import umsgpack
 
-from mm_fac import posture
-from mm_fac.errors import InputError, MmFacError
-from mm_fac.state import State
-from mm_fac.terrain import Plane
-from mm_fac.trajectory import TrajectoryFileError
-from mm_fac.viz import meshcat_view as mv
+from mm_fac.errors import InputError, MmFacError, TrajectoryFileError
+from mm_fac.motion import posture
+from mm_fac.motion.state import State
+from mm_fac.viz.meshcat import view as mv
+from mm_fac.world.terrain import Plane
 
 FPS = 20.0
 # irregular steps, all multiples of 1 / FPS: every time stamp falls on an animation frame
@@ -248,7 +247,7 @@ def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, b
 def test_bad_inputs_raise_clear_errors(waves, arm_robot, base_robot, traj, tmp_path):
     with pytest.raises(InputError, match="color_by must be 'height' or 'fac'"):
         mv.TrajectoryScene(waves, color_by="speed")
-    with pytest.raises(InputError, match="terrain must be a mm_fac.terrain.Terrain"):
+    with pytest.raises(InputError, match="terrain must be a mm_fac.world.terrain.Terrain"):
         mv.TrajectoryScene("sinusoid:A=1,a=1,B=1,b=1")
     with pytest.raises(InputError, match="resolution must be a positive"):
         mv.TrajectoryScene(waves, resolution=0.0)
@@ -292,15 +291,15 @@ def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
 
 
 def test_core_never_imports_the_viewer():
-    package = pathlib.Path(mv.__file__).parents[1]
+    package = pathlib.Path(mv.__file__).parents[2]
     scanned = set()
     for source in package.rglob("*.py"):
-        if source.name.startswith("cli") or "viz" in source.relative_to(package).parts:
+        if "viz" in source.relative_to(package).parts:
             continue
         text = source.read_text()
         assert not re.search(r"^\s*(from|import)\s+(mm_fac\.viz|meshcat)", text, re.M), source
         scanned.add(source.name)
-    assert {"fac.py", "stability.py", "measures.py", "trajectory.py", "robot.py"} <= scanned
+    assert {"counting.py", "map.py", "recording.py", "trajectory.py", "model.py"} <= scanned
 
 
 # ---------------------------------------------------------------------------------- CLI
@@ -367,7 +366,7 @@ def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
 
 def test_cli_serves_until_ctrl_c(run_file):
     code = ("import sys; sys.argv = ['mm-fac', 'view', sys.argv[1]]\n"
-            "from mm_fac.cli import Parser\nfrom mm_fac.cli_view import register\n"
+            "from planners.cli.state_commands import Parser\nfrom planners.cli.view import register\n"
             "p = Parser(prog='mm-fac')\n"
             "register(p.add_subparsers(dest='command', required=True, parser_class=Parser))\n"
             "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
@@ -398,7 +397,7 @@ def test_cli_serves_until_ctrl_c(run_file):
 
 
 def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, capsys):
-    from mm_fac.cli_view import register
+    from planners.cli.view import register
 
     parser = argparse.ArgumentParser(prog="mm-fac")
     sub = register(parser.add_subparsers(dest="command"))

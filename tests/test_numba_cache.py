@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import mm_fac
-from mm_fac import _count_kernels
+from mm_fac.fac import kernels as _count_kernels
 
 
 def _dispatchers():
@@ -24,7 +24,7 @@ def test_kernels_cache_outside_the_package():
         assert path.is_relative_to(root.resolve()) and not path.is_relative_to(package)
 
 
-_PROBE = ("import numba.core.config as c, mm_fac._count_kernels as k; "
+_PROBE = ("import numba.core.config as c, mm_fac.fac.kernels as k; "
           "print(k.cache_dir()); print(k.count_kernel._cache.cache_path); print(repr(c.CACHE_DIR))")
 
 

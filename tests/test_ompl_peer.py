@@ -11,12 +11,12 @@ import pytest
 
 import planners
 from mm_fac.errors import InputError, MissingExtraError
-from mm_fac.evolution import integrate
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane
-from planners import ompl_peer
-from planners.config import PlannerConfig, limit_rows
+from mm_fac.motion.evolution import integrate
+from mm_fac.motion.state import State
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane
+from planners.algorithms import ompl_peer
+from planners.algorithms.config import PlannerConfig, limit_rows
 
 needs_ompl = pytest.mark.skipif(find_spec("ompl") is None,
                                 reason="the [ompl] extra is not installed")
@@ -150,7 +150,7 @@ def test_only_the_ompl_planners_run_here(base_robot):
 
 @needs_ompl
 def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
-    from planners.sweep import main, random_pairs
+    from planners.cli.study import main, random_pairs
 
     assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
                  "--out", str(tmp_path), "--workers", "1"]) == 0

@@ -10,10 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import posture
-from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.measures import default_grid, record_trajectory
+from mm_fac.motion import posture
+from mm_fac.motion.state import State
 from mm_fac.optimize import (
     check_min_normal,
     optimize_trajectory,
@@ -21,11 +20,12 @@ from mm_fac.optimize import (
     verify,
     weight_bound,
 )
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import ElevationMap, Plane, Sinusoid
+from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import default_grid, record_trajectory
+from mm_fac.stability.map import stability_map
 from mm_fac.timescaling import Limits
 from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid
 
 RHO = 0.7
 G = 9.81
@@ -82,9 +82,9 @@ def test_casadi_dynamics_equal_the_numeric_ones(arm_robot, base_robot, which, te
        xy=st.tuples(st.floats(-5, 5), st.floats(-5, 5)), heading=st.floats(-math.pi, math.pi))
 def test_casadi_posture_equals_the_exact_posture(wheel_offsets, terrain, xy, heading):
     """A CasADi Newton rootfinder on F(q, p) = 0, from the paper's closed form, lands on
-    mm_fac.posture.exact's solution."""
+    mm_fac.motion.posture.exact's solution."""
     ground = TERRAINS[terrain]
-    from mm_fac.robot import load_base
+    from mm_fac.robot.model import load_base
 
     model = symbolic_model(load_base(), ground)
     q, p = ca.SX.sym("q", 3), ca.SX.sym("p", 3)

@@ -6,17 +6,17 @@ import sys
 import numpy as np
 import pytest
 
-from mm_fac.contact import ContactModel
-from mm_fac.errors import InputError, OutOfMapError
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane, parse_terrain
-from mm_fac.trajectory import Trajectory, TrajectoryFileError
-from planners.cli import main
-from planners.incremental import PlannerConfig, limit_rows, plan
-from planners.metrics import surface_distance
-from planners.runs import robot_and_start, run_plan
-from planners.scenario import list_scenarios, load_scenario
+from mm_fac.errors import InputError, OutOfMapError, TrajectoryFileError
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.stability.map import stability_map
+from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import Plane, parse_terrain
+from planners.algorithms.greedy import PlannerConfig, limit_rows, plan
+from planners.algorithms.metrics import surface_distance
+from planners.cli.planning_commands import main
+from planners.experiments.runs import robot_and_start, run_plan
+from planners.experiments.scenario import list_scenarios, load_scenario
 
 
 def test_flat_ground_reaches_the_goal_along_a_near_straight_line(base_robot):
@@ -180,14 +180,14 @@ def test_cli_plan_errors(cli, tmp_path, capsys):
 def _refuse_planning(monkeypatch):
     import importlib
 
-    import planners.cli
+    import planners.cli.planning_commands
 
     def refuse(*args, **kwargs):
         raise AssertionError("planned although the output is refused")
 
-    monkeypatch.setattr(planners.cli, "run_plan", refuse)
-    # the module: the attribute planners.compare may be the flat API's function
-    monkeypatch.setattr(importlib.import_module("planners.compare"), "run_plan", refuse)
+    monkeypatch.setattr(planners.cli.planning_commands, "run_plan", refuse)
+    # the module: the attribute planners.experiments.comparison may be the flat API's function
+    monkeypatch.setattr(importlib.import_module("planners.experiments.comparison"), "run_plan", refuse)
 
 
 def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys, monkeypatch):
@@ -230,7 +230,7 @@ def test_cli_compare_refuses_existing_trajectories_before_planning(cli, tmp_path
 
 
 def test_compare_runs_name_the_files_compare_writes():
-    from planners.compare import compare_locked_runs, compare_runs
+    from planners.experiments.comparison import compare_locked_runs, compare_runs
 
     base = load_scenario("paper_base_4")
     assert compare_runs(base) == [(m, m, "none", None) for m in ("fac", "distance", "tipover")]
@@ -312,7 +312,7 @@ def test_console_script_import_does_not_load_matplotlib():
     done = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert pathlib.Path(done.stdout.splitlines()[-1]).resolve() == root / "planners" / "cli.py"
+    assert pathlib.Path(done.stdout.splitlines()[-1]).resolve() == root / "planners" / "cli" / "__init__.py"
 
 
 def test_every_name_of_the_flat_api_resolves():
@@ -323,20 +323,20 @@ def test_every_name_of_the_flat_api_resolves():
     assert sorted(planners.__all__) == sorted(set(planners.__all__))
     for name in planners.__all__:
         assert getattr(planners, name) is not None, name
-    importlib.import_module("planners.compare")  # importing the module rebinds nothing
-    assert planners.compare is importlib.import_module("planners.compare").compare
+    comparison = importlib.import_module("planners.experiments.comparison")
+    assert planners.compare is comparison.compare  # no module of the same name hides it
 
 
 def test_python_m_planners_sweep_runs_its_module_once():
-    """The flat API does not import ``planners.sweep``, so ``-m`` gives no runpy warning."""
+    """The flat API does not import ``planners.cli.study``, so ``-m`` gives no runpy warning."""
     import pathlib
     import subprocess
 
     root = pathlib.Path(__file__).resolve().parents[1]
-    done = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "planners.sweep",
+    done = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "planners.cli.study",
                            "--help"], cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "usage: python -m planners.sweep" in done.stdout
+    assert "usage: python -m planners.cli.study" in done.stdout
 
 
 def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""Figures and tables of mm_fac.viz.plots: PNG sizes, plotted data, tables that parse back."""
+"""Figures and tables of mm_fac.viz.figures.plots: PNG sizes, plotted data, tables that parse back."""
 
 import csv
 import dataclasses
@@ -8,12 +8,12 @@ import struct
 import numpy as np
 import pytest
 
-from mm_fac import posture
-from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.state import State
-from mm_fac.terrain import ElevationMap
-from mm_fac.viz import plots
+from mm_fac.motion import posture
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.viz.figures import plots
+from mm_fac.world.terrain import ElevationMap
 
 STEPS = [0.25] * 6  # [s]
 

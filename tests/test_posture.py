@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mm_fac import posture
 from mm_fac.errors import InputError, OutOfMapError
-from mm_fac.terrain import ElevationMap, Plane
+from mm_fac.motion import posture
+from mm_fac.world.terrain import ElevationMap, Plane
 
 LEG = 0.6
 

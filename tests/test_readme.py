@@ -28,7 +28,7 @@ def test_ci_runs_the_readme_commands_in_order():
 
 def test_demo_folder_is_ignored():
     """``mm-fac demo`` writes into ``mm-fac-demo/`` of the working folder (CI: the checkout)."""
-    from planners.demo import DEMO_DIR
+    from planners.experiments.demo import DEMO_DIR
 
     assert f"{DEMO_DIR}/" in (ROOT / ".gitignore").read_text().splitlines()
 
@@ -43,10 +43,10 @@ def test_python_example_runs(capsys, tmp_path, monkeypatch):
 
 
 def test_every_command_in_the_table_exists():
-    from mm_fac.cli import build_parser
-    from planners.cli import register
+    from planners.cli.planning_commands import register
+    from planners.cli.state_commands import build_parser
 
     names = set(re.findall(r"^\| `mm-fac ([a-z-]+)", README, flags=re.M))
-    # the mm-fac console script (planners.cli.main): mm_fac's commands and the planners'
+    # the mm-fac console script (planners.cli.planning_commands.main): mm_fac's commands and the planners'
     commands = build_parser(extensions=(register,))._subparsers._group_actions[0].choices
     assert names == set(commands)

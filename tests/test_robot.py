@@ -1,4 +1,4 @@
-"""Tests of mm_fac.robot: URDF -> Pinocchio against an independent D-H chain and hand sums."""
+"""Tests of mm_fac.robot.model: URDF -> Pinocchio against an independent D-H chain and hand sums."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mm_fac.errors import InputError, RobotModelError
-from mm_fac.robot import (
+from mm_fac.robot.model import (
     WHEEL_CONTACT_FRAMES,
     WHEEL_NAMES,
     load_base,
@@ -403,7 +403,7 @@ def test_shipped_urdfs_validate_with_an_independent_parser(name: str) -> None:
 
 def test_spec_rebuilds_a_base_without_mount_frame_from_another_folder(tmp_path, monkeypatch
                                                                       ) -> None:
-    from mm_fac.robot import RobotSpec
+    from mm_fac.robot.model import RobotSpec
 
     (tmp_path / "robots").mkdir()
     write(tmp_path / "robots", base_text(drop_mount=True))

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 import planners
-from mm_fac.contact import ContactModel
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import ElevationMap, Plane, Sinusoid
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid
 from planners import PlannerConfig
-from planners.config import limit_rows
-from planners.cost_to_go import CostToGo
-from planners.search import lattice_cell, step_cost, time_to_go
+from planners.algorithms.config import limit_rows
+from planners.algorithms.cost_to_go import CostToGo
+from planners.algorithms.search import lattice_cell, step_cost, time_to_go
 
 LATERAL = ContactModel("lateral")
 
@@ -73,7 +73,7 @@ def test_the_search_goes_round_a_ridge_the_greedy_planner_walks_into(base_robot,
 
 
 def test_the_path_is_the_evolution_model(base_robot, ridge_runs):
-    from mm_fac import evolution
+    from mm_fac.motion import evolution
 
     terrain, config, runs = ridge_runs
     found = runs["search"]
@@ -231,7 +231,7 @@ def replace_heading(state: State, heading: float) -> State:
 
 
 def test_step_cost_rewards_stability():
-    from planners.metrics import Child
+    from planners.algorithms.metrics import Child
 
     config = PlannerConfig(stability_weight=2.0)
 
@@ -268,8 +268,8 @@ def test_planner_names_are_checked():
 
 def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, capsys):
     from mm_fac.trajectory import Trajectory
-    from planners import search
-    from planners.cli import main
+    from planners.algorithms import search
+    from planners.cli.planning_commands import main
 
     real, calls = search.Evaluator.expand, []
 

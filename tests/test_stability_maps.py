@@ -10,10 +10,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.stability import stability_map, stability_maps
-from mm_fac.state import State
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.stability.map import stability_map, stability_maps
 
 RTOL = 1e-9
 

@@ -14,10 +14,10 @@ import pytest
 
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
-from planners import study_run
-from planners.study import TIMING_COLUMNS, load_study, study_from_dict
-from planners.study_results import ROW_COLUMNS
-from planners.study_run import run_study
+from planners.studies import runner as study_run
+from planners.studies.definition import TIMING_COLUMNS, load_study, study_from_dict
+from planners.studies.results import ROW_COLUMNS
+from planners.studies.runner import run_study
 
 SCENARIO = """name = "tiny_arm"
 terrain = "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5"
@@ -61,7 +61,7 @@ def _plans(rows):
 
 
 def _main(argv):
-    from planners.cli import main
+    from planners.cli.planning_commands import main
 
     try:
         return main(argv)
@@ -228,7 +228,7 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
 def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files):
     whole = run_study(load_study(files), files.parent / "whole", figures=False)
     out = files.parent / "killed"
-    command = [sys.executable, "-m", "planners.sweep", str(files), "--out", str(out), "--quiet",
+    command = [sys.executable, "-m", "planners.cli.study", str(files), "--out", str(out), "--quiet",
                "--no-figures", "--workers", "1"]
     env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).parents[1]))
     process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL)
@@ -291,7 +291,7 @@ def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
 
 
 def test_the_shipped_studies_load():
-    from planners.study import list_studies
+    from planners.studies.definition import list_studies
 
     assert list_studies() == ["locked_arms", "planners_and_models"]
     arms = load_study("locked_arms")
@@ -318,7 +318,7 @@ def test_the_readme_study_example_runs(tmp_path, monkeypatch, capsys):
 
 
 def test_study_figures_count_what_the_rows_hold(tmp_path):
-    from mm_fac.viz import studies
+    from planners.studies import figures as studies
 
     def row(label, arm, pair, status, least):
         return {"label": label, "arm": arm, "pair": pair, "terrain": "flat", "status": status,

@@ -1,4 +1,4 @@
-"""``python -m planners.sweep``: a row per planner, one-line errors, an atomic file."""
+"""``python -m planners.cli.study``: a row per planner, one-line errors, an atomic file."""
 
 import importlib
 import json
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from mm_fac.errors import InputError
-from planners.config import PLANNER_NAMES
-from planners.scenario import load_scenario
+from planners.algorithms.config import PLANNER_NAMES
+from planners.experiments.scenario import load_scenario
 
-sweep_module = importlib.import_module("planners.sweep")
+sweep_module = importlib.import_module("planners.cli.study")
 
 TINY = """name = "tiny"
 terrain = "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"
@@ -128,7 +128,7 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, messa
     captured = capsys.readouterr()
     err = captured.err.strip()
     assert captured.out == "" and len(err.splitlines()) == 1
-    assert err.startswith("python -m planners.sweep: error: ") and message in err
+    assert err.startswith("python -m planners.cli.study: error: ") and message in err
     assert list(tmp_path.iterdir()) == []
 
 
@@ -148,11 +148,11 @@ def test_sweep_function_refuses_no_pairs():
 
 
 def test_misses_are_told_apart():
-    from mm_fac.robot import load_base
-    from mm_fac.terrain import Plane
+    from mm_fac.robot.model import load_base
+    from mm_fac.world.terrain import Plane
 
     base = load_base()
-    from mm_fac.contact import ContactModel
+    from mm_fac.physics.contact import ContactModel
 
     assert sweep_module.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0
     steep = Plane(np.radians(60.0), 0.0)  # paper model: stable only across the slope

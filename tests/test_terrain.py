@@ -1,4 +1,4 @@
-"""Tests of mm_fac.terrain: analytic values, finite-difference jets, specs and errors."""
+"""Tests of mm_fac.world.terrain: analytic values, finite-difference jets, specs and errors."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mm_fac.errors import OutOfMapError, TerrainError
-from mm_fac.terrain import (
+from mm_fac.world.terrain import (
     JET_ORDER,
     ElevationMap,
     Plane,

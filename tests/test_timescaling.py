@@ -7,17 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from mm_fac import contact, timescaling
-from mm_fac.cli import Parser
-from mm_fac.cli_retime import register
-from mm_fac.contact import ContactModel
-from mm_fac.evolution import integrate
-from mm_fac.measures import default_grid, record_trajectory
-from mm_fac.robot import RobotSpec
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane
-from mm_fac.trajectory import Trajectory, TrajectoryFileError, TrajectoryInfo
+from mm_fac import timescaling
+from mm_fac.errors import TrajectoryFileError
+from mm_fac.motion.evolution import integrate
+from mm_fac.motion.state import State
+from mm_fac.physics import contact
+from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import default_grid, record_trajectory
+from mm_fac.robot.model import RobotSpec
+from mm_fac.stability.map import stability_map
+from mm_fac.trajectory import Trajectory, TrajectoryInfo
+from mm_fac.world.terrain import Plane
+from planners.cli.retime import register
+from planners.cli.state_commands import Parser
 
 RHO = contact.DEFAULT_RHO
 TOL = 1e-6  # [N] tolerance of the per-state re-check
@@ -342,8 +344,8 @@ def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     # a real planner output: piecewise-constant controls, the spline's curvature changing from
     # step to step. Imposing each grid point with its leaving control only, IPOPT zig-zagged
     # sd(s) to a timing TOPP-RA's greedy pass could not follow (several % apart).
-    from planners.runs import run_plan
-    from planners.scenario import load_scenario
+    from planners.experiments.runs import run_plan
+    from planners.experiments.scenario import load_scenario
 
     planned = run_plan(load_scenario("paper_base_1").with_planner(max_steps=20,
                                                                   grid_points=20,
@@ -354,7 +356,7 @@ def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     assert result.solution.duration == pytest.approx(result.toppra.duration, rel=2e-3)
     # every grid point holds with the control arriving at it too (the old discretisation
     # broke a wheel constraint by up to 8 N at 43 of the 98 interior points of this path)
-    from mm_fac.terrain import parse_terrain
+    from mm_fac.world.terrain import parse_terrain
 
     robot, terrain = base_robot, parse_terrain(planned.metadata["terrain"])
     assert planned.info.robot.load().n_arm == 0
@@ -437,7 +439,7 @@ def test_retime_command_json_and_figure(tmp_path, capsys, base_path):
     assert loaded.metadata["retimed_from"]["file"] == str(run)
     assert png.stat().st_size > 10_000
     # refuses to overwrite; the text summary names the tightest constraint
-    from mm_fac.trajectory import TrajectoryFileError
+    from mm_fac.errors import TrajectoryFileError
 
     with pytest.raises(TrajectoryFileError, match="--overwrite"):
         _run(argv[:-3])

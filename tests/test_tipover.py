@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane
+from mm_fac.motion.state import State
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane
 
 G0 = 9.81
 

@@ -9,14 +9,14 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from mm_fac import fac
-from mm_fac.contact import ContactModel, cone_distribution, constraint_rows
 from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
-from mm_fac.robot import load_base, load_robot
-from mm_fac.stability import stability_map
-from mm_fac.state import State
-from mm_fac.terrain import Plane, Sinusoid
-from mm_fac.wrench_cone import cone_facets, cone_facets_enumerated
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
+from mm_fac.physics.wrench_cone import cone_facets, cone_facets_enumerated
+from mm_fac.robot.model import load_base, load_robot
+from mm_fac.stability.map import stability_map
+from mm_fac.world.terrain import Plane, Sinusoid
 
 BASE = load_base()
 ARM = load_robot("paper")

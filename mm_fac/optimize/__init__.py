@@ -10,9 +10,9 @@ re-timing, and checks the optimum independently on a finer resampling (the ``cwc
 - :mod:`~mm_fac.optimize.verification`: the independent per-state check.
 """
 
+from mm_fac.errors import OptimizationError
 from mm_fac.optimize.collocation import (
     OBJECTIVES,
-    OptimizationError,
     OptimizeResult,
     check_min_normal,
     optimize_trajectory,

@@ -14,7 +14,7 @@ as the planner and the re-timing apply controls). Decision variables:
 
 Constraints:
 
-- **evolution model** (:mod:`mm_fac.evolution`, eq. 16, 34): ``v``, ``heading_rate`` and the
+- **evolution model** (:mod:`mm_fac.motion.evolution`, eq. 16, 34): ``v``, ``heading_rate`` and the
   arm rates rise linearly and ``heading`` and the arm angles quadratically under ``u_k``
   (exact, as the evolution model integrates them); ``(x, y)`` follow the unicycle
   ``f = v cos(pitch) (cos heading, sin heading)`` by Hermite-Simpson collocation:
@@ -51,7 +51,7 @@ and the problem solved again from the last optimum. Only an optimum that passes 
 **Warm start**: the re-timed trajectory (for ``stability`` and ``mixed``, the time optimum
 from it first) (:func:`mm_fac.timescaling.retime` of the path with
 the ``cwc`` model, the same friction scale, normal floor, limits and end speeds), resampled
-at the knots; forces from the project's cwc distribution (:func:`mm_fac.contact.cone_distribution`).
+at the knots; forces from the project's cwc distribution (:func:`mm_fac.physics.contact.cone_distribution`).
 """
 
 from __future__ import annotations
@@ -64,20 +64,20 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from mm_fac import posture as posture_mod
-from mm_fac.contact import ContactModel, cone_distribution, constraint_rows
 from mm_fac.conventions import GRAVITY
-from mm_fac.errors import InputError, MmFacError
-from mm_fac.measures import record_trajectory
+from mm_fac.errors import InputError, TimeScalingError
+from mm_fac.motion import posture as posture_mod
+from mm_fac.motion.state import State
 from mm_fac.optimize.assembly import Piece, derivatives
 from mm_fac.optimize.symbolic import SymbolicModel, symbolic_model
 from mm_fac.optimize.verification import Verification, verify
-from mm_fac.robot import Robot
-from mm_fac.stability import stability_maps
-from mm_fac.state import State
-from mm_fac.terrain import Terrain
-from mm_fac.timescaling import Limits, TimeScalingError, retime
+from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
+from mm_fac.recording import record_trajectory
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import stability_maps
+from mm_fac.timescaling import Limits, retime
 from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import Terrain
 
 OBJECTIVES = ("time", "stability", "mixed")
 BOUNDARY = ("auto", "original", "rest", "free")
@@ -92,10 +92,6 @@ BACKOFF_ROUNDS = 4
 the pyramid and floor rows are tightened (by twice the worst facet deficit, at least doubled,
 at least 1e-3 m g) and solved again from it."""
 _CONTROL_SCALE = 10.0  # [m/s^2], [rad/s^2]: the smoothing term's unit
-
-
-class OptimizationError(MmFacError):
-    """The optimisation could not be set up (e.g. no stable start) or IPOPT gave up."""
 
 
 @dataclass(frozen=True)

@@ -2,10 +2,10 @@
 
 Nothing here uses the optimiser's CasADi model. Each interval's start state is propagated
 under the interval's (constant) control by the planner's own evolution model
-(:func:`mm_fac.evolution.integrate`, exact posture, RK4 on the unicycle) to ``factor``
+(:func:`mm_fac.motion.evolution.integrate`, exact posture, RK4 on the unicycle) to ``factor``
 evenly spaced sample times, and every sample is judged by the project's per-state check with
 the contact wrench cone, ``stability_map(robot, terrain, state, ContactModel("cwc", rho))``:
-its facet margins ``h - G u`` (:meth:`~mm_fac.contact.ContactForces.margins`, [N] / [N m] of
+its facet margins ``h - G u`` (:meth:`~mm_fac.physics.contact.ContactForces.margins`, [N] / [N m] of
 the cone's unit facets) must all be ``>= -tolerance``. With a normal-force floor
 ``N_min > 0`` a small QP on the same map's ``A`` and ``D(u)`` asks in addition for a force
 distribution with ``A C = D``, every ``N_i >= N_min`` and every pyramid row (the cone's
@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac import evolution
-from mm_fac.contact import ContactModel, cone_distribution
-from mm_fac.robot import Robot
-from mm_fac.stability import stability_maps
-from mm_fac.state import State
-from mm_fac.terrain import Terrain
+from mm_fac.motion import evolution
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel, cone_distribution
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import stability_maps
+from mm_fac.world.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ class Verification:
     min_normal : float
         Least wheel normal force [N] of the samples' force distributions: the least-norm one
         within the pyramids (:meth:`ContactForces.forces`), or with a floor ``N_min > 0`` the
-        least-norm one that keeps it (:func:`mm_fac.contact.cone_distribution`).
+        least-norm one that keeps it (:func:`mm_fac.physics.contact.cone_distribution`).
     worst_time : float
         Time [s] (from the start) of the sample with the worst margin.
     n_samples, n_failed : int

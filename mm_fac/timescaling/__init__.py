@@ -13,8 +13,7 @@ the arm following its planned joint path.
 - :mod:`~mm_fac.timescaling.retiming`: re-timing a trajectory end to end (:func:`retime`).
 """
 
-from mm_fac.errors import InputError, MmFacError
-from mm_fac.timescaling.errors import TimeScalingError
+from mm_fac.errors import InputError, MmFacError, TimeScalingError
 from mm_fac.timescaling.path import (
     PARAMETERS,
     PathSamples,

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from mm_fac import posture
 from mm_fac.errors import InputError
-from mm_fac.state import State
-from mm_fac.terrain import Terrain
+from mm_fac.motion import posture
+from mm_fac.motion.state import State
 from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import Terrain
 
 PARAMETERS = ("arclength", "time")
 

@@ -24,7 +24,7 @@ grid point (``sd = 0`` and ``sd = 1``) give it exactly. Speed and acceleration l
 the same form.
 
 With the ``cwc`` model the rows are the contact wrench cone's facets ``F`` on the required
-wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.wrench_cone`), the same form with ``D`` in place of
+wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.physics.wrench_cone`), the same form with ``D`` in place of
 ``C``; ``N_i >= N_min`` is asked of the cone through ``D - N_min sum_i A n_i`` (every wheel
 keeps ``N_min`` along its normal, the rest within its pyramid: sufficient, slightly
 conservative). The facet count varies along the path (26 on flat ground, about 80 on curved
@@ -39,13 +39,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mm_fac.contact import ContactModel
 from mm_fac.errors import InputError
-from mm_fac.robot import Robot
-from mm_fac.stability import stability_map
-from mm_fac.terrain import Terrain
+from mm_fac.physics.contact import ContactModel
+from mm_fac.physics.wrench_cone import cone_facets
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import stability_map
 from mm_fac.timescaling.path import PathSamples
-from mm_fac.wrench_cone import cone_facets
+from mm_fac.world.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -171,7 +171,7 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
                             ) -> TimeScalingProblem:
     """Coefficients ``a, b, c`` of every constraint at each sample (module docstring).
 
-    Stability rows: :func:`mm_fac.contact.constraint_rows` (with ``friction_scale * rho``)
+    Stability rows: :func:`mm_fac.physics.contact.constraint_rows` (with ``friction_scale * rho``)
     applied to the forces ``C`` of two stability maps per sample, at ``sd = 0`` and ``sd = 1``;
     the normal-force rows are shifted by ``margin_normal``. Then speed and acceleration limits.
     Ends are free (set them with :meth:`TimeScalingProblem.with_ends`).

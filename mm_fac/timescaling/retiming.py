@@ -8,13 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac.contact import ContactModel
-from mm_fac.errors import InputError
-from mm_fac.measures import record_trajectory
-from mm_fac.robot import Robot
-from mm_fac.stability import stability_map
-from mm_fac.terrain import Terrain
-from mm_fac.timescaling.errors import TimeScalingError
+from mm_fac.errors import InputError, TimeScalingError
+from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import record_trajectory
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import stability_map
 from mm_fac.timescaling.path import PathSamples, PathSpline, path_from_trajectory
 from mm_fac.timescaling.problem import Limits, TimeScalingProblem, constraint_coefficients
 from mm_fac.timescaling.solvers import (
@@ -26,6 +24,7 @@ from mm_fac.timescaling.solvers import (
     traversal_times,
 )
 from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import Terrain
 
 BOUNDARY = ("auto", "original", "rest", "free")
 GRID_PER_STEP = 4

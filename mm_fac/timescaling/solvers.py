@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from mm_fac.timescaling.errors import TimeScalingError
+from mm_fac.errors import TimeScalingError
 from mm_fac.timescaling.problem import TimeScalingProblem
 
 X_MAX = 1e6

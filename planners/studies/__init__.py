@@ -1,1 +1,1 @@
-"""Study files (TOML) shipped with mm_fac: planners x contact models x arms on seeded pairs."""
+"""Studies: many plans (terrains x pairs x arms x models x planners), resumable, on Ray."""

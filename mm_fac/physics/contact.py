@@ -1,0 +1,535 @@
+r"""Wheel contact forces and the stability constraints (paper eq. 17-18, 28-33).
+
+At the four contact points, the upward terrain normals ``n_i`` (eq. 17, sign fixed: see
+mm_fac.conventions) and the traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18,
+``mu_i`` the wheel axis, body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
+
+- ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
+- ``lateral`` model (the default): ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12,
+  ``L_i`` along ``l_i = n_i x t_i``, the wheel axis projected onto the contact plane (the
+  side force the paper's model cannot produce; see
+  mm_fac.conventions);
+- ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
+  pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`).
+
+The forces of ``paper`` and ``lateral`` are the truncated pseudo-inverse solution ``C = A^+ D``
+(singular values below ``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the
+control, so is ``C(u) = c0 + K u``, and the stability constraints (eq. 31-33; the friction
+pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <= h``. For
+``cwc`` the rows are the cone's facets on the wrench, ``F D(u) <= 0``: linear too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from mm_fac.conventions import (
+    CONTACT_MODELS,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_RCOND,
+    DEFAULT_RHO,
+    INVERSES,
+)
+from mm_fac.errors import InputError
+from mm_fac.fac.constraints import Constraints
+from mm_fac.physics.dynamics import Wrench
+from mm_fac.physics.wrench_cone import cone_facets
+from mm_fac.vectors import cross_rows
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """How the wheel forces are modelled and judged: one value, passed everywhere.
+
+    Attributes
+    ----------
+    name : str
+        ``"lateral"`` (default): traction ``T_i``, normal ``N_i`` and a side force ``L_i``
+        along each wheel axis projected onto its contact plane (``A`` 6 x 12), the
+        minimum-norm ``C = A^+ D``, stable when ``N_i >= 0`` and
+        ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on smooth terrain.
+        ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 8), stable when
+        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable when some ``C``
+        within the friction pyramids applies ``D`` (the contact wrench cone,
+        :mod:`mm_fac.physics.wrench_cone`); its forces are the least-norm such ``C``.
+    rho : float
+        Friction coefficient (dimensionless, >= 0).
+    rcond : float
+        Cut-off of the truncated pseudo-inverse ``C = A^+ D``: singular values below
+        ``rcond * sigma_max`` are dropped (in [0, 1)); the cut-off of the smooth one too.
+    inverse : str
+        ``"truncated"`` (the paper's, eq. 29-30): ``A^+`` keeps the singular values above
+        ``c = rcond sigma_max``, so where the smallest one crosses the cut-off the forces jump
+        (rank 5 <-> 6), and just above it ``1 / sigma_min`` is large. ``"smooth"``: each
+        singular value ``s`` is inverted as ``w(s / c) / s``, ``w`` rising as a smoothstep
+        from 0 at ``s = c`` to 1 at ``s = 2 c``: the same inverse as the truncated one
+        wherever no singular value lies within ``[c, 2 c]``, and continuous in ``A`` (no
+        jump at the cut-off). A damped least-squares inverse (``s / (s^2 + c^2)``) is
+        continuous too but inverts ``s = c`` as ``1 / (2 c)``, the largest gain there is:
+        on the paper-type sinusoids it made FAC 0 where the truncated inverse has 2500.
+    """
+
+    name: str = DEFAULT_CONTACT_MODEL
+    rho: float = DEFAULT_RHO
+    rcond: float = DEFAULT_RCOND
+    inverse: str = "truncated"
+
+    def __post_init__(self) -> None:
+        _check_model(self.name)
+        rho, rcond = _number("rho", self.rho), _number("rcond", self.rcond)
+        if not (np.isfinite(rho) and rho >= 0):
+            raise InputError(f"rho must be a finite number >= 0, got {self.rho!r}")
+        if not (np.isfinite(rcond) and 0 <= rcond < 1):
+            raise InputError(f"rcond must be in [0, 1), got {self.rcond!r}")
+        if self.inverse not in INVERSES:
+            raise InputError(f"inverse must be one of {INVERSES}, got {self.inverse!r}")
+        if self.inverse == "smooth" and rcond == 0:
+            raise InputError("the smooth inverse needs rcond > 0 (its cut-off)")
+        object.__setattr__(self, "rho", rho)
+        object.__setattr__(self, "rcond", rcond)
+
+    @property
+    def n_forces(self) -> int:
+        """Length of ``C``: 8 (paper) or 12 (lateral, cwc)."""
+        return 8 if self.name == "paper" else 12
+
+    def force_rows(self) -> np.ndarray:
+        """Rows ``S`` of the stability constraints ``S C <= 0`` (see :func:`constraint_rows`)."""
+        return constraint_rows(self.name, self.rho)
+
+    def row_names(self, wheel_names: Sequence[str], normal_floor: str = "0"
+                  ) -> tuple[str, ...]:
+        """Names of the rows of :meth:`force_rows`, e.g. ``"front_left: +T <= rho N"``.
+
+        ``normal_floor`` names the bound of the normal-force rows (``"N >= 0"``; the time
+        scaling's rows hold ``N >= N_min``).
+        """
+        return constraint_names(self.name, tuple(wheel_names), normal_floor)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form (``ContactModel(**d)`` rebuilds it)."""
+        return {"name": self.name, "rho": self.rho, "rcond": self.rcond,
+                "inverse": self.inverse}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ContactModel:
+        """Inverse of :meth:`as_dict`; also reads the older ``contact_model`` key.
+
+        A file without a name predates the default's change and means ``paper``.
+        """
+        name = data.get("name", data.get("contact_model", "paper"))
+        return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
+                   float(data.get("rcond", DEFAULT_RCOND)),
+                   str(data.get("inverse", "truncated")))
+
+
+def _number(name: str, value: object) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+
+
+def as_contact_model(contact: ContactModel | str | None) -> ContactModel:
+    """``contact`` as a :class:`ContactModel`: a model name gets the default friction."""
+    if contact is None:
+        return _DEFAULT_MODEL
+    if isinstance(contact, ContactModel):
+        return contact
+    if isinstance(contact, str):
+        return ContactModel(contact)
+    raise InputError(f"contact must be a ContactModel or a model name {CONTACT_MODELS}, got "
+                     f"{contact!r}")
+
+
+@dataclass(frozen=True)
+class ContactFrames:
+    """Contact geometry at one pose, all in W.
+
+    Attributes
+    ----------
+    points : np.ndarray
+        (4, 3) contact points [m].
+    levers : np.ndarray
+        (4, 3) ``r_i`` from the chassis CoM to each contact point [m] (eq. 21).
+    normals, tractions, axles : np.ndarray
+        (4, 3) unit vectors ``n_i`` (eq. 17), ``t_i`` (eq. 18), ``mu_i`` (body y).
+    laterals : np.ndarray
+        (4, 3) unit side directions ``l_i = n_i x t_i``: ``mu_i`` projected onto the contact
+        plane (tangent to the ground, unlike ``mu_i`` where the ground curves under a wheel).
+    """
+
+    points: np.ndarray
+    levers: np.ndarray
+    normals: np.ndarray
+    tractions: np.ndarray
+    axles: np.ndarray
+    laterals: np.ndarray
+
+
+def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
+                   rotation: np.ndarray) -> ContactFrames:
+    """Normals, traction and axle directions at the contacts (eq. 17-18).
+
+    Parameters
+    ----------
+    terrain_normals : np.ndarray
+        (4, 3) upward unit terrain normals at the contact points.
+    points : np.ndarray
+        (4, 3) contact points in W [m].
+    com : np.ndarray
+        (3,) chassis CoM in W [m].
+    rotation : np.ndarray
+        (3, 3) chassis rotation B -> W.
+    """
+    axle = rotation[:, 1]
+    cross = cross_rows(axle[None, :], terrain_normals)
+    tractions = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    return ContactFrames(points=points, levers=points - com, normals=terrain_normals,
+                         tractions=tractions, axles=np.tile(axle, (4, 1)),
+                         laterals=cross_rows(terrain_normals, tractions))
+
+
+def contact_matrix(frames: ContactFrames, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
+    """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order."""
+    _check_model(model)
+    directions = [frames.tractions, frames.normals]
+    if model != "paper":
+        directions.append(frames.laterals)
+    forces = np.concatenate(directions)  # (n_C, 3) in C order
+    levers = np.tile(frames.levers, (len(directions), 1))
+    return np.concatenate([forces, cross_rows(levers, forces)], axis=1).T
+
+
+def _check_model(model: str) -> None:
+    if model not in CONTACT_MODELS:
+        raise InputError(f"contact model must be one of {CONTACT_MODELS}, got {model!r}")
+
+
+def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, np.ndarray]:
+    """Pseudo-inverse dropping singular values below ``rcond * sigma_max``; also rank, sigmas."""
+    inverses, ranks, sigmas = truncated_pinvs(np.asarray(matrix)[None], rcond)
+    return inverses[0], int(ranks[0]), sigmas[0]
+
+
+@lru_cache(maxsize=64)
+def constraint_rows(model: str, rho: float) -> np.ndarray:
+    """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 33), shape (12 or 20, n_C).
+
+    Per wheel: ``-N_i <= 0``, ``+-T_i - rho N_i <= 0`` (paper); for the lateral and cwc
+    models the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` replaces the two traction rows.
+    """
+    _check_model(model)
+    n_c = 8 if model == "paper" else 12
+    rows = []
+    for i in range(4):
+        t, n, lat = i, 4 + i, 8 + i
+        row = np.zeros(n_c)
+        row[n] = -1.0
+        rows.append(row)
+        signs = [(1.0, None), (-1.0, None)] if model == "paper" else [
+            (st, sl) for st in (1.0, -1.0) for sl in (1.0, -1.0)]
+        for sign_t, sign_l in signs:
+            row = np.zeros(n_c)
+            row[t], row[n] = sign_t, -rho
+            if sign_l is not None:
+                row[lat] = sign_l
+            rows.append(row)
+    out = np.array(rows)
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=16)
+def constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: str = "0"
+                     ) -> tuple[str, ...]:
+    """Names of the rows of :func:`constraint_rows`, in the same order."""
+    _check_model(model)
+    names = []
+    for wheel in wheel_names:
+        names.append(f"{wheel}: N >= {normal_floor}")
+        if model == "paper":
+            names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
+        else:
+            names += [f"{wheel}: {st}T {sl}L <= rho N" for st in "+-" for sl in "+-"]
+    return tuple(names)
+
+
+@dataclass(frozen=True)
+class ContactForces:
+    """Wheel forces at one state and the stability constraints ``G u <= h``.
+
+    For ``paper`` and ``lateral`` the forces are affine in the control:
+    ``C(u) = offset + gain @ u``. For ``cwc``, ``offset + gain @ u`` is the minimum-norm
+    distribution (the lateral model's) and :meth:`forces` the least-norm one within the friction
+    pyramids (:func:`cone_distribution`) where one exists.
+
+    Attributes
+    ----------
+    contact : ContactModel
+        Contact model, friction and cut-off.
+    matrix : np.ndarray
+        ``A`` (6 x 8 or 6 x 12).
+    rank : int
+        Rank of ``A`` kept by the truncated pseudo-inverse.
+    singular_values : np.ndarray
+        Singular values of ``A``.
+    wrench : Wrench
+        Required wrench ``D(u)``.
+    offset, gain : np.ndarray
+        ``c0`` (n_C,) [N] and ``K`` (n_C, n_u).
+    constraints : Constraints
+        Stability constraints ``G u <= h`` (eq. 33) with their row names.
+    facets : np.ndarray or None
+        ``cwc``: the cone's unit facet rows ``F`` (m, 6), ``G = F J``, ``h = -F D0``.
+    """
+
+    contact: ContactModel
+    matrix: np.ndarray
+    rank: int
+    singular_values: np.ndarray
+    wrench: Wrench
+    offset: np.ndarray
+    gain: np.ndarray
+    constraints: Constraints
+    facets: np.ndarray | None = None
+    _inside: dict[bytes, np.ndarray | None] = field(
+        default_factory=dict, init=False, repr=False, compare=False)
+
+    @property
+    def G(self) -> np.ndarray:  # noqa: N802 - the name of the math
+        """Stability constraint matrix (m, n_u)."""
+        return self.constraints.G
+
+    @property
+    def h(self) -> np.ndarray:
+        """Stability constraint bounds (m,) [N] (``cwc``: [N] or [N m], see ``facets``)."""
+        return self.constraints.h
+
+    @property
+    def model(self) -> str:
+        """Name of the contact model."""
+        return self.contact.name
+
+    @property
+    def rho(self) -> float:
+        """Friction coefficient."""
+        return self.contact.rho
+
+    def minimum_norm(self, u: np.ndarray) -> np.ndarray:
+        """``A^+ D(u)`` in the model's order ``[T, N(, L)]`` [N] (affine in ``u``)."""
+        return self.offset + self.gain @ np.asarray(u, dtype=float)
+
+    def forces(self, u: np.ndarray) -> np.ndarray:
+        """``C(u)`` in the model's order ``[T, N(, L)]`` [N].
+
+        ``cwc``: the least-norm ``C`` within the friction pyramids with ``A C = D(u)`` when
+        ``u`` is stable, else the minimum-norm one (which then leaves a pyramid).
+        """
+        inside = self.distribution(u) if self.facets is not None else None
+        return self.minimum_norm(u) if inside is None else inside
+
+    def distribution(self, u: np.ndarray) -> np.ndarray | None:
+        """``cwc``: the least-norm ``C`` within the pyramids for ``u``, or None.
+
+        :func:`cone_distribution`, solved once per control; None if the QP finds none. For
+        the other models, the minimum-norm forces :meth:`minimum_norm`.
+        """
+        if self.facets is None:
+            return self.minimum_norm(u)
+        u = np.asarray(u, dtype=float)
+        key = u.tobytes()
+        if key not in self._inside:
+            self._inside[key] = cone_distribution(self.matrix, self.wrench(u), self.rho)
+        return self._inside[key]
+
+    def traction(self, u: np.ndarray) -> np.ndarray:
+        """``T_i`` (4,) [N], positive pushes the robot forward."""
+        return self.forces(u)[:4]
+
+    def normal(self, u: np.ndarray) -> np.ndarray:
+        """``N_i`` (4,) [N]."""
+        return self.forces(u)[4:8]
+
+    def lateral(self, u: np.ndarray) -> np.ndarray:
+        """``L_i`` (4,) [N] along the wheel axes (zeros for the paper model)."""
+        return self.forces(u)[8:12] if self.model != "paper" else np.zeros(4)
+
+    def residual(self, u: np.ndarray) -> float:
+        """``||A C(u) - D(u)||`` [N, N m mixed]: the part of ``D`` the contacts cannot apply."""
+        return float(np.linalg.norm(self.matrix @ self.forces(u) - self.wrench(u)))
+
+    def margins(self, u: np.ndarray) -> np.ndarray:
+        """``h - G u`` [N]: every entry >= 0 iff ``u`` is stable."""
+        return self.constraints.margins(u)
+
+    def feasible(self, u: np.ndarray) -> bool:
+        """Whether ``u`` satisfies every stability constraint (eq. 33)."""
+        return self.constraints.feasible(u)
+
+
+def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float,
+                      tolerance: float = 1e-6, min_normal: float = 0.0) -> np.ndarray | None:
+    """The least-norm ``C = [T, N, L]`` [N] with ``A C = D`` within the friction pyramids.
+
+    A QP (daqp through :func:`casadi.conic`): minimise ``|C|^2`` subject to ``A C = wrench``,
+    the pyramid rows of :func:`constraint_rows` and ``N_i >= min_normal`` [N]. Returns None
+    when no such ``C`` exists (the QP fails, or its answer misses ``A C = D``, a row or the
+    floor by more than ``tolerance`` times the wrench's size).
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    rows = constraint_rows("cwc", float(rho))
+    solver = _distribution_qp()
+    bounds = np.concatenate([wrench, np.zeros(rows.shape[0])])
+    lower = np.concatenate([wrench, np.full(rows.shape[0], -np.inf)])
+    lower_forces = np.full(12, -np.inf)
+    lower_forces[4:8] = min_normal
+    try:
+        solution = solver(h=np.eye(12), g=np.zeros(12), a=np.vstack([matrix, rows]),
+                          lba=lower, uba=bounds, lbx=lower_forces, ubx=np.full(12, np.inf))
+    except RuntimeError:
+        return None
+    if not solver.stats().get("success", False):
+        return None
+    forces = np.asarray(solution["x"], dtype=float).ravel()
+    size = tolerance * (1.0 + float(np.linalg.norm(wrench)))
+    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces) > size
+            or np.min(forces[4:8]) < min_normal - size):
+        return None
+    return forces
+
+
+@lru_cache(maxsize=1)
+def _distribution_qp() -> Any:
+    import casadi
+
+    return casadi.conic("cwc_distribution", "daqp",
+                        {"h": casadi.Sparsity.dense(12, 12), "a": casadi.Sparsity.dense(26, 12)},
+                        {"error_on_fail": False})
+
+
+@lru_cache(maxsize=16)
+def _facet_names(count: int) -> tuple[str, ...]:
+    return tuple(f"wrench cone facet {k}" for k in range(count))
+
+
+def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
+                  wheel_names: Sequence[str]) -> ContactForces:
+    """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
+
+    ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name``; ``wheel_names`` name
+    the constraint rows.
+    """
+    return solve_contacts(np.asarray(matrix)[None], [wrench], contact, wheel_names)[0]
+
+
+def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
+                     rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
+    """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 8 or 12).
+
+    The batched :func:`contact_frames` then :func:`contact_matrix`: ``terrain_normals`` and
+    ``points`` (k, 4, 3), ``com`` (k, 3), ``rotation`` (k, 3, 3).
+    """
+    _check_model(model)
+    axle = rotation[:, :, 1]  # (k, 3)
+    cross = _cross_last(np.broadcast_to(axle[:, None, :], terrain_normals.shape),
+                        terrain_normals)
+    tractions = cross / np.linalg.norm(cross, axis=2, keepdims=True)
+    levers = points - com[:, None, :]
+    directions = [tractions, terrain_normals]
+    if model != "paper":
+        directions.append(_cross_last(terrain_normals, tractions))
+    forces = np.concatenate(directions, axis=1)  # (k, n_C, 3) in C order
+    lever_rows = np.concatenate([levers] * len(directions), axis=1)
+    return np.concatenate([forces, _cross_last(lever_rows, forces)], axis=2).transpose(0, 2, 1)
+
+
+def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product along the last axis (same formula as :func:`mm_fac.vectors.cross`)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def truncated_pinvs(matrices: np.ndarray, rcond: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`truncated_pinv` of a stack (k, 6, n): inverses (k, n, 6), ranks (k,), sigmas (k, 6).
+
+    Each matrix keeps its own singular values above ``rcond * sigma_max`` (its own rank).
+    """
+    u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
+    keep = sigma > rcond * sigma[:, :1]
+    divisor = np.where(keep, sigma, np.inf)  # a dropped value contributes exactly 0
+    return _compose(u, divisor, vt), np.count_nonzero(keep, axis=1), sigma
+
+
+def _compose(u: np.ndarray, divisor: np.ndarray, vt: np.ndarray) -> np.ndarray:
+    """``V diag(1 / divisor) U^T`` for a stack of SVDs (``inf``: the value is dropped)."""
+    return (vt.transpose(0, 2, 1) / divisor[:, None, :]) @ u.transpose(0, 2, 1)
+
+
+def smooth_pinvs(matrices: np.ndarray, rcond: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothly truncated pseudo-inverses of a stack (k, 6, n) (see :class:`ContactModel`).
+
+    Singular value ``s`` is inverted as ``w / s``, ``w = 3 t^2 - 2 t^3`` with ``t = s / c - 1``
+    clipped to ``[0, 1]``, ``c = rcond * sigma_max``. The "rank" returned counts ``s > c``.
+    Returns inverses (k, n, 6), ranks (k,), sigmas (k, 6).
+    """
+    u, sigma, vt = np.linalg.svd(matrices, full_matrices=False)
+    cut = rcond * sigma[:, :1]
+    t = np.clip(sigma / cut - 1.0, 0.0, 1.0)
+    weight = t * t * (3.0 - 2.0 * t)
+    divisor = np.divide(sigma, weight, out=np.full_like(sigma, np.inf), where=weight > 0)
+    return _compose(u, divisor, vt), np.count_nonzero(sigma > cut, axis=1), sigma
+
+
+def pseudo_inverses(matrices: np.ndarray, contact: ContactModel
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inverses of ``contact.inverse`` (:func:`truncated_pinvs` or :func:`smooth_pinvs`)."""
+    if contact.inverse == "smooth":
+        return smooth_pinvs(matrices, contact.rcond)
+    return truncated_pinvs(matrices, contact.rcond)
+
+
+def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
+                   wheel_names: Sequence[str]) -> list[ContactForces]:
+    """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
+
+    ``matrices`` (k, 6, n_C) from :func:`contact_matrices`, one required wrench per state.
+    """
+    if matrices.ndim != 3 or matrices.shape[1:] != (6, contact.n_forces):
+        raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
+                         f"got {matrices.shape[1:]}")
+    inverse, ranks, sigma = pseudo_inverses(matrices, contact)
+    wrench_offsets = np.stack([w.offset for w in wrenches])
+    wrench_gains = np.stack([w.gain for w in wrenches])
+    offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
+    gains = inverse @ wrench_gains
+    if contact.name == "cwc":  # the cone's facets on D(u): rows differ in number per state
+        facets = [cone_facets(m, contact.rho) for m in matrices]
+        constraints = [Constraints(f @ wrench_gains[i], -(f @ wrench_offsets[i]),
+                                   _facet_names(f.shape[0])) for i, f in enumerate(facets)]
+    else:  # the pyramid rows on C(u), every state at once
+        rows = contact.force_rows()
+        g_rows = rows @ gains  # (k, m, n_u)
+        h_rows = -np.einsum("rc,kc->kr", rows, offsets)
+        names = contact.row_names(wheel_names)
+        facets = [None] * len(wrenches)
+        constraints = [Constraints(g_rows[i], h_rows[i], names) for i in range(len(wrenches))]
+    return [ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
+                          singular_values=sigma[i], wrench=wrenches[i], offset=offsets[i],
+                          gain=gains[i], constraints=constraints[i], facets=facets[i])
+            for i in range(matrices.shape[0])]
+
+
+_DEFAULT_MODEL = ContactModel()
+"""What ``contact_model=None`` means (built once: a map is built for every planner child)."""

@@ -1,0 +1,92 @@
+"""Recording a trajectory: forces, FAC and tip-over margin at each state, with the metadata.
+
+The counting and normalising functions live in :mod:`mm_fac.stability.map` (beside the map they
+read) and are re-exported here: normalised FAC divides by the FAC of the same robot at rest on
+flat ground, arm at home, with the same grid, contact model and friction.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from mm_fac.fac import AccelerationGrid
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel, as_contact_model
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import (
+    StabilityMap,
+    default_grid,
+    fac_is_exact,
+    flat_ground_fac,
+    flat_ground_tipover,
+    normalized_fac,
+    stability_map,
+    state_fac,
+)
+from mm_fac.trajectory import Trajectory, TrajectoryInfo
+from mm_fac.version import __version__
+from mm_fac.world.terrain import Terrain, spec_or_none
+
+__all__ = ["default_grid", "flat_ground_fac", "flat_ground_tipover", "normalized_fac",
+           "record_trajectory", "state_fac"]
+
+
+def record_trajectory(
+    robot: Robot, terrain: Terrain, states: Sequence[State], controls: np.ndarray,
+    times: np.ndarray, grid: AccelerationGrid, contact: ContactModel | str | None = None,
+    metadata: dict[str, Any] | None = None, maps: Sequence[StabilityMap] | None = None,
+    counts: Sequence[int] | None = None,
+) -> Trajectory:
+    """A :class:`Trajectory` of ``states`` with ``controls`` (row k applied at state k).
+
+    Forces, FAC and the tip-over margin are evaluated at each state with its control;
+    ``maps``/``counts`` already computed by a planner can be passed to avoid recomputation.
+    The metadata records what rebuilds the robot, terrain, contact model and grid
+    (:class:`~mm_fac.trajectory.TrajectoryInfo`), then ``metadata``.
+    """
+    contact = as_contact_model(contact)
+    controls = np.asarray(controls, dtype=float)
+    rows: dict[str, list[Any]] = {k: [] for k in (
+        "z", "roll", "pitch", "fac", "tipover_margin", "normal", "traction", "lateral",
+        "residual")}
+    for k, state in enumerate(states):
+        smap = maps[k] if maps is not None else stability_map(robot, terrain, state, contact)
+        u = controls[k]
+        pose = smap.motion.posture
+        rows["z"].append(float(pose.z))
+        rows["roll"].append(float(pose.roll))
+        rows["pitch"].append(float(pose.pitch))
+        rows["fac"].append(counts[k] if counts is not None else smap.fac(grid))
+        rows["tipover_margin"].append(smap.tipover_margin(u))
+        rows["normal"].append(smap.forces.normal(u))
+        rows["traction"].append(smap.forces.traction(u))
+        rows["lateral"].append(smap.forces.lateral(u))
+        rows["residual"].append(smap.forces.residual(u))
+    reference = flat_ground_fac(robot, grid, contact)
+    fac_arr = np.array(rows["fac"], dtype=np.int64)
+    info = TrajectoryInfo(robot=robot.spec, robot_name=robot.name, n_arm=robot.n_arm,
+                          terrain=spec_or_none(terrain), contact=contact,
+                          grid=grid, flat_ground_fac=reference,
+                          flat_ground_tipover=flat_ground_tipover(robot, grid, contact))
+    meta = info.as_metadata()
+    meta["mm_fac_version"] = __version__
+    meta["fac_exact"] = fac_is_exact(grid)  # else estimated (more than two free arm joints)
+    meta.update(metadata or {})
+    n = len(states)
+    n_arm = robot.n_arm
+    return Trajectory(
+        time=np.asarray(times, dtype=float),
+        x=[s.x for s in states], y=[s.y for s in states], z=rows["z"],
+        heading=[s.heading for s in states], roll=rows["roll"], pitch=rows["pitch"],
+        v=[s.v for s in states], heading_rate=[s.heading_rate for s in states],
+        arm_angles=np.array([s.arm_angles for s in states]).reshape(n, n_arm),
+        arm_rates=np.array([s.arm_rates for s in states]).reshape(n, n_arm),
+        controls=controls, fac=fac_arr,
+        normalized_fac=fac_arr / reference if reference else np.zeros(n),
+        tipover_margin=rows["tipover_margin"], normal=rows["normal"],
+        traction=rows["traction"], lateral=rows["lateral"], residual=rows["residual"],
+        metadata=meta,
+    )

@@ -1,0 +1,3 @@
+"""The package version (read by pyproject and written into every trajectory file)."""
+
+__version__ = "0.2.0"

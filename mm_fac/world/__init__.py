@@ -1,0 +1,1 @@
+"""The ground: terrains as height functions with their derivatives (plane, sinusoid, maps)."""

@@ -1,0 +1,223 @@
+"""Planner settings, shared by every planning algorithm of :mod:`planners`.
+
+One :class:`PlannerConfig` holds the evolution model's step and limits, the node metric, the
+contact model and each algorithm's own settings; ``planner`` selects the algorithm:
+
+- ``search`` (the default): the anytime best-first search over stable controls
+  (:mod:`planners.algorithms.search`);
+- ``greedy``: the paper's incremental planner, one step deep (:mod:`planners.algorithms.greedy`);
+- ``ompl-rrt``, ``ompl-kpiece``, ``ompl-est``: OMPL's control planners through the project's
+  propagator and validity check (:mod:`planners.algorithms.ompl_peer`, the ``[ompl]`` extra).
+
+The names do not clash with the node metrics (``fac``, ``distance``, ``tipover``), which say
+how a state is measured, not how the tree is grown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mm_fac.errors import InputError
+from mm_fac.fac.constraints import Constraints
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import Robot
+from planners.algorithms.metrics import get_metric
+
+PLANNER_NAMES: tuple[str, ...] = ("search", "greedy", "ompl-rrt", "ompl-kpiece", "ompl-est")
+"""The planning algorithms ``PlannerConfig.planner`` selects from."""
+
+
+LATTICE_CELLS = ("cell_size", "heading_cell", "speed_cell", "rate_cell", "arm_cell",
+                 "arm_rate_cell")
+"""The lattice settings of ``search`` (cell sizes)."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of a planning run (every algorithm reads the ones it needs).
+
+    Attributes
+    ----------
+    planner : str
+        The algorithm, one of :data:`PLANNER_NAMES` (default ``search``).
+    metric : str
+        Node metric, ``fac``, ``distance`` or ``tipover``: which controls are candidates and
+        how a state's stability is measured (:mod:`planners.algorithms.metrics`).
+    dt : float
+        Integration step [s].
+    candidates : int
+        Candidate controls per step (children per node of ``search``), spread over the
+        feasible set.
+    max_steps : int
+        Step budget: the greedy planner's steps, the longest path of ``search``.
+    goal_radius : float
+        Goal region radius (horizontal) [m].
+    v_min, v_max : float
+        Speed limits along the chassis axis [m/s].
+    heading_rate_max : float
+        ``|heading_rate|`` limit [rad/s].
+    arm_brake_accel : float
+        Deceleration [rad/s^2] an arm joint is assumed to brake with, to stop before its
+        position limit (see :func:`limit_rows`).
+    lookahead : float
+        Horizon [s] of the point the distance ``d`` is measured from (see
+        :mod:`planners.algorithms.metrics`); 0 is the paper's ``d`` of the child itself.
+    grid_points : int
+        Points per axis of the acceleration grid (mm_fac.conventions: 100).
+    seed : int
+        Seed of the candidate draw (the planner is deterministic given it).
+    contact : ContactModel
+        Contact model, friction and cut-off.
+    time_limit : float
+        Wall-clock limit [s] of ``search`` and the OMPL planners (``greedy`` ignores it).
+    first_solution : bool
+        ``search`` stops at its first path to the goal instead of improving it until
+        ``time_limit``.
+    min_fac : float
+        ``search``: least normalised FAC of every state of the path (0: FAC > 0 only).
+    stability_weight : float
+        ``search``'s cost of a step is ``dt (1 + stability_weight (1 / s - 1))`` [s], ``s``
+        the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``) in
+        ``[0.01, 1]``; 1 with ``distance`` (:func:`planners.algorithms.search.step_cost`).
+    floor_step : float
+        ``search`` with the ``fac`` metric: after its first path it plans again with higher
+        floors on the normalised FAC of every state (``min_fac``), bisecting up to the start's
+        to this resolution (:mod:`planners.algorithms.search`); 0: improves the cost instead.
+    heuristic_weight : float
+        ``search``'s weight ``w >= 1`` on its time-to-go lower bound: the first path costs at
+        most ``w`` times the best one within the lattice.
+    max_expansions : int
+        ``search``'s node budget, the OMPL planners' propagation budget (0: none; then
+        ``time_limit`` bounds them). A run it stops repeats exactly for a seed.
+    children : int
+        ``search``: candidate controls per node (0: ``candidates``). A free-arm node costs
+        about five base nodes (4-D counts): fewer children let the search go deeper.
+    hold_steps : int
+        ``search``: steps of ``dt`` each child's control is held for; every state on the way
+        is recorded and must be stable under it (2: a node reaches twice as far, the tree is
+        shallower; 1: a node per step, like the greedy planner).
+    turn_weight : float
+        ``search``: weight of the time to turn towards the way to the goal [s] in its order
+        (:mod:`planners.algorithms.search`); 0 leaves it out.
+    guide_cell : float
+        ``search``'s cost-to-go map around ground the robot cannot stand on
+        (:mod:`planners.algorithms.cost_to_go`): its cell [m]; 0 guides by the straight line only.
+    cell_size, heading_cell, speed_cell, rate_cell, arm_cell, arm_rate_cell : float
+        ``search``'s state lattice: one node per cell of ``(x, y)`` [m], heading [rad], ``v``
+        [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
+        rate cell (10 rad/s) is wider than the joints' velocity limits: arm rates do not
+        split cells, else nearly every free-arm node has a cell of its own.
+    """
+
+    planner: str = "search"
+    metric: str = "fac"
+    dt: float = 0.2
+    candidates: int = 24
+    max_steps: int = 250
+    goal_radius: float = 0.25
+    v_min: float = 0.0
+    v_max: float = 1.0
+    heading_rate_max: float = 1.0
+    lookahead: float = 1.0
+    arm_brake_accel: float = 10.0
+    grid_points: int = 100
+    seed: int = 0
+    contact: ContactModel = field(default_factory=ContactModel)
+    time_limit: float = 10.0
+    first_solution: bool = False
+    min_fac: float = 0.0
+    stability_weight: float = 0.2
+    floor_step: float = 0.02
+    heuristic_weight: float = 5.0
+    max_expansions: int = 0
+    children: int = 0
+    hold_steps: int = 2
+    turn_weight: float = 0.5
+    guide_cell: float = 0.5
+    cell_size: float = 0.25
+    heading_cell: float = math.pi / 8
+    speed_cell: float = 0.25
+    rate_cell: float = 0.5
+    arm_cell: float = 0.5
+    arm_rate_cell: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNER_NAMES:
+            hint = (" (that is a node metric: set metric=...)"
+                    if self.planner in ("fac", "distance", "tipover") else "")
+            raise InputError(f"planner must be one of {list(PLANNER_NAMES)}, got "
+                             f"{self.planner!r}{hint}")
+        get_metric(self.metric)
+        checks = (("dt", self.dt > 0), ("candidates", self.candidates >= 1),
+                  ("max_steps", self.max_steps >= 1), ("goal_radius", self.goal_radius > 0),
+                  ("v_max", self.v_max > self.v_min), ("heading_rate_max",
+                                                       self.heading_rate_max > 0),
+                  ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0),
+                  ("arm_brake_accel", self.arm_brake_accel > 0), ("seed", self.seed >= 0),
+                  ("time_limit", self.time_limit > 0), ("min_fac", 0 <= self.min_fac <= 1),
+                  ("stability_weight", self.stability_weight >= 0),
+                  ("floor_step", 0 <= self.floor_step <= 1),
+                  ("heuristic_weight", self.heuristic_weight >= 1),
+                  ("max_expansions", self.max_expansions >= 0),
+                  ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
+                  ("turn_weight", self.turn_weight >= 0),
+                  ("guide_cell", self.guide_cell >= 0),
+                  *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))
+        for name, ok in checks:
+            if not ok:
+                raise InputError(f"planner setting {name} is out of range: "
+                                 f"{getattr(self, name)!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        out = asdict(self)
+        out["contact"] = self.contact.as_dict()
+        return out
+
+
+def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints:
+    """Velocity and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
+
+    ``v_min <= v + vdot dt <= v_max``, ``|heading_rate + heading_accel dt| <= max`` and, for
+    a free arm, ``|phi_dot + phi_ddot dt| <= limit`` and the joint able to stop before its
+    position limit: ``phi' + phi_dot' * limit / (2 a) <= upper`` (and the mirror for
+    ``lower``), with ``phi'``, ``phi_dot'`` after the step and ``a = arm_brake_accel`` — a
+    linear, conservative form of ``phi_dot'^2 / (2 a) <= upper - phi'`` valid for
+    ``|phi_dot'| <= limit``.
+    """
+    dt = config.dt
+    n_controls = 2 + robot.n_arm
+    rows, bounds, names = [], [], []
+
+    def add(column: int, coefficient: float, upper: float, lower: float, what: str) -> None:
+        row = np.zeros(n_controls)
+        row[column] = coefficient
+        rows.extend([row, -row])
+        bounds.extend([upper, -lower])
+        names.extend([f"{what} <= max", f"{what} >= min"])
+
+    add(0, dt, config.v_max - state.v, config.v_min - state.v, "v after the step")
+    add(1, dt, config.heading_rate_max - state.heading_rate,
+        -config.heading_rate_max - state.heading_rate, "heading_rate after the step")
+    for j in range(robot.n_arm):
+        joint = robot.arm_joint_names[j]
+        rate, angle = state.arm_rates[j], state.arm_angles[j]
+        limit = robot.arm_velocity_limit[j]
+        add(2 + j, dt, limit - rate, -limit - rate, f"{joint} rate after the step")
+        brake = limit / (2.0 * config.arm_brake_accel)
+        row = np.zeros(n_controls)
+        row[2 + j] = 0.5 * dt**2 + dt * brake
+        rows.extend([row, -row])
+        reach = angle + rate * dt
+        bounds.extend([robot.arm_upper[j] - reach - rate * brake,
+                       reach - rate * brake - robot.arm_lower[j]])
+        names.extend([f"{joint} stops before its upper limit",
+                      f"{joint} stops before its lower limit"])
+    return Constraints(np.array(rows), np.array(bounds), tuple(names))
+
+

@@ -1,0 +1,96 @@
+"""The greedy incremental planner of the paper (section 5, Fig. 4): ``planner = "greedy"``.
+
+From the current state: expand it (:mod:`planners.algorithms.expansion`: stable candidate controls on
+the fine grid, one step of the evolution model each), score every child with the metric
+(eq. 35 for ``fac``), keep the best, repeat until the goal region is reached. One step deep:
+it never backs up (the search of :mod:`planners.algorithms.search` does).
+
+It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
+current state keeps the velocity and joint limits), ``max_steps`` or
+``out_of_map`` (every child leaves the map).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from mm_fac.motion.state import State
+from mm_fac.recording import record_trajectory
+from mm_fac.robot.model import Robot
+from mm_fac.trajectory import Trajectory
+from mm_fac.world.terrain import Terrain
+from planners.algorithms.config import PlannerConfig, limit_rows
+from planners.algorithms.expansion import Evaluator, at_goal, candidate_rows, checked_problem
+
+STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
+"""How a greedy run ends."""
+
+__all__ = ["STATUSES", "PlannerConfig", "Progress", "candidate_rows", "limit_rows", "plan"]
+"""``PlannerConfig``, ``limit_rows`` and ``candidate_rows`` live in :mod:`planners.algorithms.config` and
+:mod:`planners.algorithms.expansion`; they stay importable from here for scripts written before."""
+
+
+Progress = Callable[[int, float, float | None], None]
+"""Called after each step with (step, distance left [m], normalised FAC of the new state)."""
+
+
+def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
+         config: PlannerConfig | None = None, progress: Progress | None = None,
+         metadata: dict[str, Any] | None = None) -> Trajectory:
+    """Plan from ``start`` to the goal region around ``goal`` = (x, y) [m].
+
+    Returns the :class:`Trajectory` (status in ``metadata["status"]``, and the reason in
+    ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps.
+    """
+    config = config or PlannerConfig()
+    contact = config.contact
+    goal = checked_problem(robot, terrain, start, goal)
+    evaluator = Evaluator(robot, terrain, goal, config)
+    metric, grid = evaluator.metric, evaluator.grid
+    began = time.perf_counter()
+
+    current = evaluator.child(start)
+    states, maps, controls, counts = [start], [current.smap], [], [current.fac]
+    status, message = "max_steps", f"no goal within {config.max_steps} steps"
+    for step in range(config.max_steps):
+        if at_goal(current.state, goal, config.goal_radius):
+            status, message = "reached", f"goal reached in {step} steps"
+            break
+        expansion = evaluator.expand(current, seed=config.seed + step)
+        if expansion.controls.shape[0] == 0:
+            status = "no_feasible_control"
+            message = (f"no stable control within the velocity limits at step {step}, state "
+                       f"x={current.state.x:.3f} m, y={current.state.y:.3f} m, heading="
+                       f"{current.state.heading:.3f} rad, v={current.state.v:.3f} m/s")
+            break
+        if not expansion.children:
+            status, message = "out_of_map", f"every candidate leaves the map at step {step}"
+            break
+        scores = [metric.score(c) for _, c in expansion.children]
+        best_u, current = expansion.children[int(np.argmax(scores))]
+        controls.append(best_u)
+        states.append(current.state)
+        maps.append(current.smap)
+        counts.append(current.fac)
+        if progress is not None:
+            progress(step + 1, current.distance, current.normalized_fac)
+    else:
+        if at_goal(current.state, goal, config.goal_radius):
+            status, message = "reached", f"goal reached in {config.max_steps} steps"
+    controls.append(evaluator.final_control(current))
+    planning_seconds = time.perf_counter() - began
+    counts = [evaluator.count(m) if c is None else c for m, c in zip(maps, counts, strict=True)]
+    meta = {
+        "status": status, "message": message, "planner": "greedy",
+        "metric": config.metric,
+        "planner_config": config.as_dict(), "start": [start.x, start.y, start.heading],
+        "goal": list(goal), "planning_seconds": planning_seconds, "steps": len(states) - 1,
+    }
+    meta.update(metadata or {})
+    times = np.arange(len(states)) * config.dt
+    return record_trajectory(robot, terrain, states, np.array(controls), times, grid, contact,
+                             metadata=meta, maps=maps, counts=counts)

@@ -1,0 +1,131 @@
+"""``mm-fac optimize``: path, arm motion and timing optimised together under the cwc condition.
+
+Wired into :mod:`planners.cli.state_commands` by ``cli_optimize.register(commands)``. ``--json`` prints one
+object with the keys ``duration_before``, ``duration_retimed``, ``duration_after``,
+``status``, ``solver_status``, ``verified``, ``solve_seconds``, ``build_seconds``,
+``iterations``, ``n_variables``, ``n_constraints``, ``n_intervals``, ``min_margin``,
+``min_slack``, ``min_normal``, ``max_defect``, ``samples_checked``, ``samples_failed``,
+``path_length``, ``objective``, ``notes`` and ``out`` (``null`` when nothing was written).
+
+The optimum is written to ``--out`` only when IPOPT converged and the independent check passed
+(status ``solved``); otherwise the command says why and exits with code 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from mm_fac.errors import InputError
+from planners.cli.options import print_json
+from planners.cli.retime import boundary_speed, positive_float
+
+EXIT_NOT_SOLVED = 1
+"""Exit code when IPOPT did not converge or the optimum failed the independent check."""
+
+
+def _intervals(text: str) -> str | int:
+    if text == "auto":
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 2 or auto, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 2 or auto, got {text!r}")
+    return value
+
+
+def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``optimize`` sub-command to ``commands`` (an argparse sub-parsers object)."""
+    parser = commands.add_parser(
+        "optimize", help="optimise a trajectory's path, arm motion and timing together "
+        "(direct collocation, cwc condition)")
+    parser.add_argument("run_file", metavar="RUN.npz", help="planned trajectory file")
+    parser.add_argument("--out", required=True, metavar="OPT.npz",
+                        help="where to write the optimised trajectory")
+    parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time",
+                        help="time: shortest duration; stability: largest smallest normalised "
+                        "slack of the friction pyramids; mixed: T / T_retimed - W * slack "
+                        "(default: %(default)s)")
+    parser.add_argument("--stability-weight", type=positive_float("--stability-weight", True),
+                        default=1.0, metavar="W", help="W of --objective mixed (default: 1)")
+    parser.add_argument("--start", type=boundary_speed, default="auto",
+                        help="start speeds: auto (the re-timing's) | original (planned) | rest "
+                        "| free | a base speed v [m/s] (default: auto)")
+    parser.add_argument("--end", type=boundary_speed, default="auto",
+                        help="end speeds: auto (the re-timing's) | original (planned) | rest "
+                        "| free | a base speed v [m/s] (default: auto)")
+    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
+                        default=0.0, metavar="N_MIN",
+                        help="require N_i >= N_MIN [N] on every wheel (default: 0)")
+    parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
+                        default=1.0, metavar="K",
+                        help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
+    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
+                        help="limit on |v| [m/s] (default: none)")
+    parser.add_argument("--intervals", type=_intervals, default="auto", metavar="N",
+                        help="collocation intervals, or auto: one per 0.25 s of the re-timed "
+                        "duration, 20 to 60 (default: %(default)s)")
+    parser.add_argument("--max-iter", type=int, default=1000, help="IPOPT's iteration limit")
+    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(run=_cmd_optimize)
+    return parser
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from mm_fac.optimize import check_min_normal, optimize_trajectory
+    from mm_fac.timescaling import Limits
+    from mm_fac.trajectory import Trajectory
+
+    out = Trajectory.check_target(args.out, args.overwrite)
+    if args.friction_scale > 1:
+        raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
+    if args.max_iter < 1:
+        raise InputError(f"--max-iter must be >= 1, got {args.max_iter}")
+    planned = Trajectory.load(args.run_file)
+    robot = planned.info.load_robot()
+    try:
+        check_min_normal(robot, args.min_normal)
+    except InputError as error:
+        raise InputError("--min-normal: " + str(error)) from None
+    limits = Limits(margin_normal=args.min_normal, friction_scale=args.friction_scale,
+                    max_speed=args.max_speed)
+    result = optimize_trajectory(
+        planned, robot, objective=args.objective, start=args.start, end=args.end,
+        limits=limits, n_intervals=args.intervals, stability_weight=args.stability_weight,
+        max_iter=args.max_iter, source=str(args.run_file))
+    written = None
+    if result.status == "solved":
+        written = str(result.trajectory.save(out, overwrite=args.overwrite))
+    payload: dict[str, Any] = {**result.summary(), "out": written}
+    if args.json:
+        print_json(payload)
+        return 0 if written else EXIT_NOT_SOLVED
+    _print(result, planned, written)
+    return 0 if written else EXIT_NOT_SOLVED
+
+
+def _print(result: Any, planned: Any, written: str | None) -> None:
+    check = result.verification
+    retimed = ("n/a (re-timing failed)" if result.retimed is None
+               else f"{result.duration_retimed:.4f} s")
+    print(f"path       {planned.path_length:.3f} m planned -> "
+          f"{result.trajectory.path_length:.3f} m optimised")
+    print(f"duration   {result.duration_before:.4f} s planned -> {retimed} re-timed -> "
+          f"{result.duration_after:.4f} s optimised ({result.objective})")
+    print(f"IPOPT      {result.solver_status}, {result.iterations} iterations, "
+          f"{result.solve_seconds:.2f} s (setup {result.build_seconds:.2f} s); "
+          f"{result.n_variables} variables, {result.n_constraints} constraints, "
+          f"{result.n_intervals} intervals")
+    print(f"check      {'passed' if check.passed else 'FAILED'}: {check.n_samples} resampled "
+          f"states (cwc), worst facet margin {check.min_margin:.4g} N at t = "
+          f"{check.worst_time:.3f} s, {check.n_failed} failing; least N {check.min_normal:.4g} "
+          f"N; max defect {check.max_defect:.2g} m")
+    for note in result.notes:
+        print(f"note       {note}")
+    if written:
+        print(f"written    {written}")
+    else:
+        print(f"not written: status {result.status}")

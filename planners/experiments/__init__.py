@@ -1,0 +1,1 @@
+"""Experiments: scenarios (TOML), single runs, the paper's comparisons, the demo."""

@@ -1,0 +1,1 @@
+"""Shipped scenarios (TOML): terrain, robot, start, goal and planner settings."""

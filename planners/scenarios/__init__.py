@@ -1,1 +1,0 @@
-"""Scenario files (TOML) shipped with mm_fac: terrain, robot, start, goal, planner settings."""

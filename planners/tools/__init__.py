@@ -1,0 +1,1 @@
+"""Runnable measurements, outside the library: the benchmark and the surveys (python -m ...)."""

@@ -1,0 +1,216 @@
+"""Benchmark of one state's cost: ``python -m planners.tools.bench [--states N] [--brute K] [--json]``.
+
+Times, in one process and on the same fixed set of states of the paper's robot on the
+paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
+and constraints), the 2D 100^2 count (base), the 4D 100^4 count (base + 2-DOF arm), and the
+brute-force 4D count on the first ``K`` states (``--brute 0``: none; its time and ratio are
+then ``null`` in the JSON). Also the 4D count of the same states with the ``cwc`` contact
+model (contact wrench cone, 26-84 rows; ``fac4d_cwc_count_ms``). Prints medians and ratios; the
+counts of the fast and brute-force methods must be identical (the 2D counts are checked
+against brute force on every state, a cheap 100^2 grid; the 4D ones, default and ``cwc``
+model, on the ``K`` states). Not a test: timings vary by machine.
+
+A planner node (``--nodes P`` parents): from a parent state, 24 candidate controls sampled
+from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 s
+(:func:`mm_fac.motion.evolution.integrate`), the children's maps built together
+(:func:`mm_fac.stability.map.stability_maps`) and each child's FAC counted on the default grid;
+``base_node_ms`` (base, 2D) and ``arm_node_ms`` (free arm, 4D) are the node's time per child,
+medians over the parents.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from mm_fac import fac
+from mm_fac.conventions import CONTACT_MODELS
+from mm_fac.errors import InputError
+from mm_fac.fac import AccelerationGrid
+from mm_fac.motion import evolution
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel, as_contact_model
+from mm_fac.robot.model import Robot, load_base, load_robot
+from mm_fac.stability.map import default_grid, stability_map, stability_maps
+from mm_fac.world.terrain import Sinusoid
+
+
+def _states(n: int, seed: int) -> list[State]:
+    rng = np.random.default_rng(seed)
+    return [State(*rng.uniform(-4, 4, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-1.5, 1.5),
+                  rng.uniform(-0.6, 0.6), arm_angles=rng.uniform(-np.pi, np.pi, 2),
+                  arm_rates=rng.uniform(-1, 1, 2)) for _ in range(n)]
+
+
+def _time(fn: Callable[[], Any], repeat: int = 3) -> tuple[float, Any]:
+    """Best of ``repeat`` wall times [s] and the last result."""
+    best, result = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+NODE_CHILDREN = 24
+"""Candidate controls of a planner node."""
+NODE_DT = 0.2
+"""Integration step of a node's children [s]."""
+
+
+def _parents(robot: Robot, n: int, seed: int) -> list[State]:
+    """``n`` parent states at moderate speeds (so that 24 stable controls exist)."""
+    rng = np.random.default_rng(seed)
+    return [State(*rng.uniform(-4, 4, 2), rng.uniform(-np.pi, np.pi), rng.uniform(-0.8, 0.8),
+                  rng.uniform(-0.3, 0.3), arm_angles=rng.uniform(-1, 1, robot.n_arm),
+                  arm_rates=rng.uniform(-0.5, 0.5, robot.n_arm)) for _ in range(n)]
+
+
+def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.ndarray,
+                  grid: AccelerationGrid, contact: ContactModel | None = None) -> list[int]:
+    """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
+    children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
+    return [fac.count(m.G, m.h, grid) for m in stability_maps(robot, terrain, children,
+                                                               contact)]
+
+
+def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,
+            contact: ContactModel | None = None) -> float:
+    """Median over ``n_parents`` parents of a node's best-of-3 time per child [ms]."""
+    grid = default_grid(robot)
+    per_child = []
+    for k, parent in enumerate(_parents(robot, n_parents, seed)):
+        smap = stability_map(robot, terrain, parent, contact)
+        controls = fac.sample_feasible(smap.G, smap.h, grid, NODE_CHILDREN, seed=seed + k)
+        if controls.shape[0] == 0:
+            continue
+        node_children(robot, terrain, parent, controls, grid, contact)  # warm-up
+        t, _ = _time(lambda p=parent, u=controls: node_children(robot, terrain, p, u, grid,
+                                                                 contact))
+        per_child.append(t / controls.shape[0])
+    if not per_child:
+        raise InputError("no parent state has a stable control")
+    return 1e3 * statistics.median(per_child)
+
+
+def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
+        contact_model: str | None = None) -> dict[str, Any]:
+    """Run the benchmark; returns medians [ms] and the consistency check.
+
+    ``contact_model`` (default: the project's, lateral) is the model of every key but
+    ``fac4d_cwc_count_ms``; the JSON names it (``contact_model``).
+
+    ``n_brute`` states (the first ones, at most ``n_states``; 0: none) are also counted by
+    brute force in 4D; without any, ``fac4d_brute_ms`` and ``ratio_brute_over_fast_4d`` are
+    None. ``n_parents`` planner nodes of each robot are timed (:func:`node_ms`).
+    """
+    if n_states < 1:
+        raise InputError(f"n_states must be >= 1, got {n_states}")
+    if n_brute < 0:
+        raise InputError(f"n_brute must be >= 0, got {n_brute}")
+    if n_parents < 1:
+        raise InputError(f"n_parents must be >= 1, got {n_parents}")
+    n_brute = min(n_brute, n_states)
+    terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
+    base, arm = load_base(), load_robot("paper")
+    grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
+    states = _states(n_states, seed)
+    base_states = [s.replace(arm_angles=np.zeros(0), arm_rates=np.zeros(0)) for s in states]
+    contact = as_contact_model(contact_model)
+    warm = stability_map(arm, terrain, states[0], contact)
+    fac.count(warm.G, warm.h, grid4)
+    fac.count(warm.G[:, :2], warm.h, grid2)
+
+    map_times, count2_times, count4_times, brute_times = [], [], [], []
+    cwc_times = []
+    identical = True
+    counts4 = []
+    for k, (state, base_state) in enumerate(zip(states, base_states, strict=True)):
+        t_map, smap = _time(lambda s=state: stability_map(arm, terrain, s, contact))
+        map_times.append(t_map)
+        bmap = stability_map(base, terrain, base_state, contact)
+        t2, c2 = _time(lambda m=bmap: fac.count(m.G, m.h, grid2), repeat=5)
+        count2_times.append(t2)
+        identical &= c2 == fac.count_brute(bmap.G, bmap.h, grid2)
+        t4, c4 = _time(lambda m=smap: fac.count(m.G, m.h, grid4))
+        count4_times.append(t4)
+        counts4.append(c4)
+        cmap = stability_map(arm, terrain, state, "cwc")
+        tc, cc = _time(lambda m=cmap: fac.count(m.G, m.h, grid4))
+        cwc_times.append(tc)
+        if k < n_brute:
+            tb, cb = _time(lambda m=smap: fac.count_brute(m.G, m.h, grid4), repeat=1)
+            brute_times.append(tb)
+            identical &= cb == c4
+            identical &= fac.count_brute(cmap.G, cmap.h, grid4) == cc
+    def median_ms(values: list[float]) -> float:
+        return 1e3 * statistics.median(values)
+
+    map_ms, count2_ms, count4_ms = (median_ms(v) for v in (map_times, count2_times,
+                                                            count4_times))
+    brute_ms = median_ms(brute_times) if brute_times else None
+    return {"map_ms": map_ms, "fac2d_count_ms": count2_ms, "fac4d_count_ms": count4_ms,
+            "fac4d_cwc_count_ms": median_ms(cwc_times),
+            "fac4d_brute_ms": brute_ms, "counts_identical": bool(identical),
+            "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
+            "ratio_brute_over_fast_4d": None if brute_ms is None else brute_ms / count4_ms,
+            "ratio_map_over_count2d": map_ms / count2_ms,
+            "base_node_ms": node_ms(base, terrain, n_parents, seed, contact),
+            "arm_node_ms": node_ms(arm, terrain, n_parents, seed, contact),
+            "node_parents": n_parents, "node_children": NODE_CHILDREN,
+            "contact_model": contact.name}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: print the table or JSON."""
+    parser = argparse.ArgumentParser(prog="python -m planners.tools.bench", description=__doc__)
+    parser.add_argument("--states", type=int, default=20, help="number of states (default 20)")
+    parser.add_argument("--brute", type=int, default=1,
+                        help="states also counted by brute force at 100^4 (default 1; 0: none)")
+    parser.add_argument("--nodes", type=int, default=5,
+                        help="parent states of the planner-node timing (default 5)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
+                        help="model of every timing but the cwc count's (default: lateral)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    if args.brute < 0:
+        parser.error(f"--brute must be >= 0, got {args.brute}")
+    if args.nodes < 1:
+        parser.error(f"--nodes must be >= 1, got {args.nodes}")
+    states = max(args.states, 1)
+    result = run(states, min(args.brute, states), args.seed, args.nodes, args.contact_model)
+    if args.json:
+        print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
+        return 0
+    print(f"{result['states']} states of the paper robot on sinusoid(0.3, 0.5, 0.3, 0.5); "
+          f"medians of best-of-3 wall times")
+    print(f"  affine map (posture .. G, h), base + arm : {result['map_ms']:9.3f} ms")
+    print(f"  FAC 2D 100^2 count (base)                : {result['fac2d_count_ms']:9.3f} ms")
+    print(f"  FAC 4D 100^4 count (base + arm)          : {result['fac4d_count_ms']:9.3f} ms")
+    print(f"  FAC 4D 100^4 count, cwc model            : {result['fac4d_cwc_count_ms']:9.3f} ms")
+    if result["brute_states"]:
+        print(f"  FAC 4D 100^4 brute force ({result['brute_states']} states)      : "
+              f"{result['fac4d_brute_ms']:9.1f} ms")
+        brute = f"brute / fast (4D) = {result['ratio_brute_over_fast_4d']:.0f}x; "
+        checked = "2D and 4D"
+    else:
+        print("  FAC 4D 100^4 brute force                 :   skipped (--brute 0)")
+        brute, checked = "", "2D only"
+    print(f"  {brute}map / 2D count = {result['ratio_map_over_count2d']:.0f}x; "
+          f"counts identical ({checked}): {result['counts_identical']}")
+    print(f"planner node ({result['node_children']} children, integrate + maps + counts), per "
+          f"child, median over {result['node_parents']} parents")
+    print(f"  base node (2D FAC)                       : {result['base_node_ms']:9.3f} ms")
+    print(f"  free-arm node (4D FAC)                   : {result['arm_node_ms']:9.3f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
