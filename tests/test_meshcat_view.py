@@ -4,10 +4,6 @@ import argparse
 import dataclasses
 import pathlib
 import re
-import signal
-import subprocess
-import sys
-import time
 import urllib.request
 
 import numpy as np
@@ -349,7 +345,7 @@ def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
     scene = mv.TrajectoryScene(waves)
     scene.add_trajectory(arm_robot, traj)
     commands = scene.commands()
-    with scene.start_server() as served:
+    with scene.start_server(port=0) as served:  # any free port: tests may run in parallel
         assert served.web_url.startswith("http://127.0.0.1:")
         assert served.zmq_url.startswith("tcp://127.0.0.1:")
         page = served.static_html()
@@ -364,36 +360,7 @@ def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
         c.type == "set_object" for c in commands)
 
 
-def test_cli_serves_until_ctrl_c(run_file):
-    code = ("import sys; sys.argv = ['mm-fac', 'view', sys.argv[1]]\n"
-            "from planners.cli.state_commands import Parser\nfrom planners.cli.view import register\n"
-            "p = Parser(prog='mm-fac')\n"
-            "register(p.add_subparsers(dest='command', required=True, parser_class=Parser))\n"
-            "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
-    # a shell running the tests in the background ignores SIGINT, and children inherit that;
-    # restore the default so the child (like a terminal user's) sees Ctrl-C
-    proc = subprocess.Popen([sys.executable, "-c", code, str(run_file)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        url, deadline = None, time.monotonic() + 60
-        while url is None and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            match = re.search(r"meshcat viewer: (http://127\.0\.0\.1:\d+/static/)", line)
-            url = match and match.group(1)
-            if not line and proc.poll() is not None:
-                break
-        assert url, proc.stderr.read()
-        with urllib.request.urlopen(url, timeout=10) as response:
-            assert response.status == 200
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
-        with pytest.raises(OSError):
-            urllib.request.urlopen(url, timeout=5)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
+# the CLI serving until Ctrl-C, SIGTERM or SIGHUP, and leaving nothing behind: test_processes.py
 
 
 def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, capsys):

@@ -2,20 +2,36 @@
 
 from __future__ import annotations
 
+import os
 import select
 import subprocess
-import sys
 import time
 
 from mm_fac.viz.meshcat.commands import SceneCommand, ViewError
+from mm_fac.viz.meshcat.processes import LIFELINE_CODE, python_child, stop_child
 
-_SERVER_CODE = """
+PORT_VARIABLE = "MM_FAC_VIEW_PORT"
+"""Environment variable with the web page's port: a number, 0 for any free port (the OS picks
+it); unset, the first free one from 7000 up (meshcat's default)."""
+
+_SERVER_CODE = LIFELINE_CODE + """
+import sys
+
+import tornado.httpserver
+import tornado.netutil
 import tornado.web
+import zmq
 from meshcat.servers import zmqserver as z
 
 class App(tornado.web.Application):
+    port = None
+
     def listen(self, port, address="127.0.0.1", **kwargs):
-        return super().listen(port, address="127.0.0.1", **kwargs)
+        sockets = tornado.netutil.bind_sockets(port, address="127.0.0.1")
+        server = tornado.httpserver.HTTPServer(self, **kwargs)
+        server.add_sockets(sockets)
+        self.port = sockets[0].getsockname()[1]
+        return server
 
 class Bridge(z.ZMQWebSocketBridge):
     def make_app(self):
@@ -23,9 +39,19 @@ class Bridge(z.ZMQWebSocketBridge):
                      {"path": z.VIEWER_ROOT, "default_filename": z.VIEWER_HTML}),
                     (r"/", z.WebSocketHandler, {"bridge": self})])
 
-bridge = Bridge(host="127.0.0.1")
+    def setup_zmq(self, url):
+        socket, stream, _ = super().setup_zmq(url)
+        return socket, stream, socket.getsockopt_string(zmq.LAST_ENDPOINT)
+
+port = int(sys.argv[1]) if sys.argv[1] else None
+try:  # the ZMQ port is any free one: only this server's client uses it
+    bridge = Bridge(host="127.0.0.1", zmq_url="tcp://127.0.0.1:*", port=port)
+except OSError as error:
+    print(f"error=port {port} on 127.0.0.1: {error.strerror or error}", flush=True)
+    sys.exit(1)
+watch_lifeline(bridge.ioloop)
 print("zmq_url=" + bridge.zmq_url, flush=True)
-print("web_url=" + bridge.web_url, flush=True)
+print(f"web_url=http://127.0.0.1:{bridge.app.port}/static/", flush=True)
 try:
     bridge.run()
 except KeyboardInterrupt:
@@ -33,34 +59,78 @@ except KeyboardInterrupt:
 """
 
 
-class ServedScene:
-    """A meshcat server subprocess (HTTP, websocket and ZMQ on 127.0.0.1) and its client."""
+def _port(port: int | None) -> int | None:
+    """The web port asked for: ``port``, else :data:`PORT_VARIABLE`, else ``None``."""
+    where = "port"
+    if port is None:
+        text = os.environ.get(PORT_VARIABLE, "").strip()
+        if not text:
+            return None
+        where = f"{PORT_VARIABLE}={text!r}"
+        try:
+            port = int(text)
+        except ValueError:
+            port = -1
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ViewError(f"{where} must be a port number in [0, 65535] (0: any free port), "
+                        f"got {port!r}")
+    return port
 
-    def __init__(self, timeout: float = 30.0):
+
+class ServedScene:
+    """A meshcat server subprocess (HTTP, websocket and ZMQ on 127.0.0.1) and its client.
+
+    The server ends with this object (:meth:`close`, the context manager) and, if this process
+    dies without closing it, on its own (:mod:`mm_fac.viz.meshcat.processes`).
+
+    Parameters
+    ----------
+    timeout : float
+        Seconds to wait for the server to start, and for each answer.
+    port : int, optional
+        Port of the web page: a number, 0 for any free port; default :data:`PORT_VARIABLE`,
+        else the first free one from 7000 up. The ZMQ port is always a free one.
+    """
+
+    def __init__(self, timeout: float = 30.0, port: int | None = None):
         import zmq
 
         self._socket = None
-        self._proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER_CODE],
-                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+        port = _port(port)
+        self._proc = python_child(_SERVER_CODE, "" if port is None else str(port),
+                                  stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
+        try:
+            self.zmq_url, self.web_url = self._read_urls(timeout)
+            self._socket = zmq.Context.instance().socket(zmq.REQ)
+            self._socket.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+            self._socket.setsockopt(zmq.LINGER, 0)
+            self._socket.connect(self.zmq_url)
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def pid(self) -> int:
+        """Process id of the server."""
+        return self._proc.pid
+
+    def _read_urls(self, timeout: float) -> tuple[str, str]:
         urls: dict[str, str] = {}
         deadline = time.monotonic() + timeout
-        assert self._proc.stdout is not None
+        stdout = self._proc.stdout
+        assert stdout is not None
         while len(urls) < 2:
             remaining = deadline - time.monotonic()
-            ready = remaining > 0 and select.select([self._proc.stdout], [], [], remaining)[0]
-            line = self._proc.stdout.readline().decode("utf-8").strip() if ready else ""
-            if not line and (not ready or self._proc.poll() is not None):
-                self.close()
-                raise ViewError(f"the meshcat server did not start within {timeout:g} s")
+            ready = remaining > 0 and select.select([stdout], [], [], remaining)[0]
+            line = stdout.readline().decode("utf-8").strip() if ready else ""
             key, _, value = line.partition("=")
+            if key == "error":
+                raise ViewError(f"the meshcat server could not start: {value}")
+            if not line and (not ready or self._proc.poll() is not None):
+                raise ViewError(f"the meshcat server did not start within {timeout:g} s")
             if key in ("zmq_url", "web_url"):
                 urls[key] = value
-        self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
-        self._socket = zmq.Context.instance().socket(zmq.REQ)
-        self._socket.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
-        self._socket.setsockopt(zmq.LINGER, 0)
-        self._socket.connect(self.zmq_url)
+        return urls["zmq_url"], urls["web_url"]
 
     def _request(self, frames: list[bytes]) -> bytes:
         import zmq
@@ -83,19 +153,14 @@ class ServedScene:
         """Whether the server process is running."""
         return self._proc.poll() is None
 
-    def close(self) -> None:
-        """Stop the server process and close the client socket."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-        if self._proc.poll() is None:
-            self._proc.terminate()
-            try:
-                self._proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait(timeout=5)
-        if self._proc.stdout is not None:
-            self._proc.stdout.close()
+    def close(self, grace: float = 5.0) -> None:
+        """Stop the server (SIGTERM, after ``grace`` seconds SIGKILL) and close the client."""
+        try:
+            if self._socket is not None:
+                self._socket.close(linger=0)
+                self._socket = None
+        finally:
+            stop_child(self._proc, grace)
 
     def __enter__(self) -> ServedScene:
         return self

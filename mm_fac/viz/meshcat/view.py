@@ -67,6 +67,7 @@ from mm_fac.viz.meshcat.commands import (
     ViewError,
 )
 from mm_fac.viz.meshcat.page import decode_static_html, page_html
+from mm_fac.viz.meshcat.processes import stop_signals
 from mm_fac.viz.meshcat.server import ServedScene
 from mm_fac.world.terrain import Terrain, parse_terrain, spec_or_none
 
@@ -557,9 +558,12 @@ replay; Scene lists the nodes</div></div>"""
         """
         return page_html(self.commands(), self.legend_html())
 
-    def start_server(self) -> ServedScene:
-        """Start a meshcat server on 127.0.0.1 with this scene; close it when done."""
-        served = ServedScene()
+    def start_server(self, port: int | None = None) -> ServedScene:
+        """Start a meshcat server on 127.0.0.1 with this scene; close it when done.
+
+        ``port``: the web page's (see :class:`ServedScene`).
+        """
+        served = ServedScene(port=port)
         try:
             for command in self.commands():
                 served.send(command)
@@ -568,20 +572,28 @@ replay; Scene lists the nodes</div></div>"""
             raise
         return served
 
-    def serve(self) -> None:
-        """Serve the scene on 127.0.0.1, print the URL, keep serving until Ctrl-C."""
-        served = self.start_server()
-        try:
-            print(f"meshcat viewer: {served.web_url}  (Ctrl-C to stop)", flush=True)
-            for name in self.names:
-                print(f"  /meshcat/{ROOT}/{name}", flush=True)
-            while served.alive():
-                time.sleep(0.5)
-            raise ViewError("the meshcat server stopped unexpectedly")
-        except KeyboardInterrupt:
-            pass
-        finally:
-            served.close()
+    def serve(self, port: int | None = None) -> None:
+        """Serve the scene on 127.0.0.1, print the URL, keep serving until stopped.
+
+        Ctrl-C (SIGINT), SIGTERM and SIGHUP all end it the same way: the server process stops
+        before this returns (:func:`~mm_fac.viz.meshcat.processes.stop_signals`); were this
+        process killed outright, the server would end on its own. ``port``: the web page's
+        (see :class:`ServedScene`).
+        """
+        with stop_signals():
+            try:
+                served = self.start_server(port)
+                try:
+                    print(f"meshcat viewer: {served.web_url}  (Ctrl-C to stop)", flush=True)
+                    for name in self.names:
+                        print(f"  /meshcat/{ROOT}/{name}", flush=True)
+                    while served.alive():
+                        time.sleep(0.5)
+                    raise ViewError("the meshcat server stopped unexpectedly")
+                finally:
+                    served.close()
+            except KeyboardInterrupt:  # Ctrl-C, or Stopped by SIGTERM / SIGHUP
+                pass
 
 
 def force_scale(robot: Robot) -> float:
