@@ -10,12 +10,13 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import zipfile
+import zlib
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mm_fac.conventions import DEFAULT_RCOND, DEFAULT_RHO
 from mm_fac.errors import InputError, TrajectoryFileError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.files import atomic_open
@@ -29,15 +30,29 @@ if TYPE_CHECKING:
     from mm_fac.world.terrain import Terrain
 
 FORMAT_VERSION = 2
-"""Version of the saved file layout; :meth:`Trajectory.load` refuses newer ones.
+"""Version of the saved file layout; :meth:`Trajectory.load` reads this version only.
 
-2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a :class:`~mm_fac.robot.model.RobotSpec`,
-``contact`` as a :class:`~mm_fac.physics.contact.ContactModel`); 1 had ``settings`` with an ``arm_mode``.
+2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a
+:class:`~mm_fac.robot.model.RobotSpec`, ``contact`` as a
+:class:`~mm_fac.physics.contact.ContactModel` with its model name).
 """
 
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
               "normalized_fac", "tipover_margin", "residual")
 _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
+
+
+_CONTACT_KEYS = frozenset(ContactModel().as_dict())
+
+
+def _contact(entry: Any) -> ContactModel:
+    """The ``contact`` metadata entry, exactly as :meth:`ContactModel.as_dict` wrote it."""
+    if not isinstance(entry, dict) or set(entry) != _CONTACT_KEYS:
+        keys = sorted(entry) if isinstance(entry, dict) else type(entry).__name__
+        raise TrajectoryFileError(
+            f"trajectory metadata's contact must have the entries {sorted(_CONTACT_KEYS)}, "
+            f"got {keys} (format version {FORMAT_VERSION})")
+    return ContactModel(**entry)
 
 
 @dataclass(frozen=True)
@@ -92,8 +107,6 @@ class TrajectoryInfo:
     def from_metadata(cls, meta: dict[str, Any]) -> TrajectoryInfo:
         """Read the info back from a trajectory's metadata.
 
-        Files of format version 1 are converted when loaded (:meth:`Trajectory.load`).
-
         Raises
         ------
         TrajectoryFileError
@@ -106,7 +119,7 @@ class TrajectoryInfo:
                                     points=tuple(g["points"]), names=tuple(g["names"]))
             return cls(robot=robot, robot_name=str(meta.get("robot_name", "")),
                        n_arm=int(meta["n_arm"]), terrain=meta.get("terrain"),
-                       contact=ContactModel.from_dict(meta["contact"]), grid=grid,
+                       contact=_contact(meta["contact"]), grid=grid,
                        flat_ground_fac=int(meta["flat_ground_fac"]),
                        flat_ground_tipover=float(meta["flat_ground_tipover"]))
         except (KeyError, TypeError, ValueError, AttributeError) as error:
@@ -143,45 +156,6 @@ class TrajectoryInfo:
             raise InputError("the trajectory's metadata has no terrain spec (an in-memory "
                              "map); pass the terrain")
         return parse_terrain(self.terrain)
-
-
-def upgrade_version_1(meta: dict[str, Any], arrays: dict[str, np.ndarray]
-                      ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """A format-1 trajectory (metadata and arrays) in format 2's terms.
-
-    Format 1 recorded ``settings`` (contact model, rho, rcond, ``arm_mode``) and the robot's
-    name; a locked arm kept its (constant) angles in ``arm_angles``. Format 2 records a
-    :class:`~mm_fac.robot.model.RobotSpec` and a :class:`~mm_fac.physics.contact.ContactModel`, and a locked
-    arm is a robot of its own: its held angles move into the spec and its arm columns go.
-
-    Raises
-    ------
-    TrajectoryFileError
-        If the format-1 metadata lacks ``settings`` or a locked arm's angles change.
-    """
-    settings = meta.get("settings")
-    if not isinstance(settings, dict):
-        raise TrajectoryFileError("format-1 trajectory metadata has no 'settings' entry")
-    name = str(meta.get("robot", ""))
-    arm = meta.get("arm")
-    if arm in (None, "none"):
-        arm = "paper" if "paper_arm" in name else None
-    held = None
-    angles, rates = arrays["arm_angles"], arrays["arm_rates"]
-    if arm is not None and settings.get("arm_mode") == "locked" and angles.shape[1]:
-        if not (np.all(angles == angles[0]) and np.all(rates == 0.0)):
-            raise TrajectoryFileError("format-1 locked-arm trajectory whose arm moves")
-        held = [float(a) for a in angles[0]]
-        arrays = {**arrays, "arm_angles": angles[:, :0], "arm_rates": rates[:, :0]}
-    out = dict(meta)
-    out.update(robot={"arm": arm, "base": None, "held": held, "mount_frame": "arm_mount"},
-               robot_name=name, n_arm=int(arrays["arm_angles"].shape[1]),
-               contact={"name": settings.get("contact_model", "paper"),
-                        "rho": settings.get("rho", DEFAULT_RHO),
-                        "rcond": settings.get("rcond", DEFAULT_RCOND)},
-               format_version=FORMAT_VERSION)
-    del out["settings"]
-    return out, arrays
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,21 +300,84 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`.
+
+        Raises
+        ------
+        TrajectoryFileError
+            One line naming the file and what is wrong: missing, empty, not an ``.npz``
+            archive, truncated or damaged, lacking arrays, bad metadata, another format version
+            than :data:`FORMAT_VERSION` (older files are not converted), or arrays of the wrong
+            kinds or shapes.
+        """
         source = pathlib.Path(path)
         if not source.is_file():
             raise TrajectoryFileError(f"no trajectory file at {source}")
         try:
+            with source.open("rb") as stream:
+                head = stream.read(len(_NPY_MAGIC))
+        except OSError as error:
+            raise TrajectoryFileError(f"cannot read {source}: {_one_line(error)}") from None
+        if not head:
+            raise TrajectoryFileError(f"{source} is empty, not a trajectory file (.npz)")
+        if head.startswith(_NPY_MAGIC):
+            raise TrajectoryFileError(f"{source} is a single .npy array, not a trajectory "
+                                      "file (.npz)")
+        if not head.startswith(_ZIP_MAGIC):
+            raise TrajectoryFileError(f"{source} is not a trajectory file: not an .npz (zip) "
+                                      "archive")
+        try:
             with np.load(source, allow_pickle=False) as data:
-                meta = json.loads(str(data["metadata"]))
+                if "metadata" not in data.files:
+                    raise TrajectoryFileError(f"{source} has no metadata: not an mm_fac "
+                                              "trajectory")
+                meta = _metadata(source, data["metadata"])
+                missing = [n for n in _PER_STATE + _MATRICES if n not in data.files]
+                if missing:
+                    raise TrajectoryFileError(f"{source} lacks the arrays {', '.join(missing)}")
                 arrays = {name: data[name] for name in _PER_STATE + _MATRICES}
-        except (OSError, KeyError, ValueError) as error:
-            raise TrajectoryFileError(f"{source} is not an mm_fac trajectory: {error}") from None
-        version = meta.get("format_version")
-        if not isinstance(version, int) or version > FORMAT_VERSION:
-            raise TrajectoryFileError(
-                f"{source} has format version {version!r}; this mm_fac reads up to "
-                f"{FORMAT_VERSION}")
-        if version == 1:
-            meta, arrays = upgrade_version_1(meta, arrays)
-        return cls(metadata=meta, **arrays)
+        except TrajectoryFileError:
+            raise
+        except ValueError as error:  # numpy's: e.g. object arrays, which save never writes
+            raise TrajectoryFileError(f"{source} holds an array mm_fac cannot read: "
+                                      f"{_one_line(error)}") from None
+        except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+            detail = _one_line(error)
+            if detail == "File is not a zip file":  # it starts as one: the end is missing
+                detail = "the end of its .npz (zip) archive is missing"
+            raise TrajectoryFileError(f"{source} is truncated or damaged: {detail}") from None
+        try:
+            return cls(metadata=meta, **arrays)
+        except InputError as error:
+            raise TrajectoryFileError(f"{source} has malformed arrays: {error}") from None
+
+
+_ZIP_MAGIC = b"PK"
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
+
+
+def _metadata(source: pathlib.Path, entry: np.ndarray) -> dict[str, Any]:
+    """The metadata of a trajectory file, checked: a JSON object of this format version."""
+    if entry.shape != () or entry.dtype.kind != "U":
+        raise TrajectoryFileError(f"{source} has bad metadata: not a JSON string but an "
+                                  f"array of {entry.dtype} and shape {entry.shape}")
+    try:
+        meta = json.loads(str(entry))
+    except ValueError as error:
+        raise TrajectoryFileError(f"{source} has bad metadata: not JSON ({_one_line(error)})"
+                                  ) from None
+    if not isinstance(meta, dict):
+        raise TrajectoryFileError(f"{source} has bad metadata: a JSON {type(meta).__name__}, "
+                                  "not an object")
+    version = meta.get("format_version")
+    if version is None:
+        raise TrajectoryFileError(f"{source} has bad metadata: no format_version (this mm_fac "
+                                  f"reads format version {FORMAT_VERSION})")
+    if isinstance(version, bool) or not isinstance(version, int) or version != FORMAT_VERSION:
+        raise TrajectoryFileError(f"{source} has trajectory format version {version!r}; this "
+                                  f"mm_fac reads format version {FORMAT_VERSION} only")
+    return meta

@@ -258,36 +258,7 @@ def test_final_row_is_a_stable_control_when_one_exists():
     assert last.forces.feasible(tr.controls[-1])
 
 
-def _write_version_1(path, arrays, meta):
-    """A file as mm_fac 0.1 wrote it (format 1: ``settings`` with an ``arm_mode``)."""
-    np.savez(path, metadata=np.array(json.dumps({**meta, "format_version": 1})), **arrays)
-    return path
-
-
-def test_version_1_files_load_as_version_2(ridge_runs, tmp_path):
-    trajectory = ridge_runs["fac"]
-    meta = {k: v for k, v in trajectory.metadata.items() if k not in ("contact", "robot_name")}
-    meta.update(robot="paper_base", n_arm=0,
-                settings={"contact_model": "lateral", "rho": 0.5, "rcond": 0.02,
-                          "arm_mode": "locked"})
-    old = Trajectory.load(_write_version_1(tmp_path / "base.npz", trajectory.arrays(), meta))
-    assert old.metadata["format_version"] == 2 and "settings" not in old.metadata
-    assert old.info.contact == ContactModel("lateral", 0.5, 0.02)
-    assert old.info.robot.arm is None and old.info.grid == trajectory.info.grid
-    robot, _ = old.info.rebuild()
-    assert robot.n_arm == 0 and not robot.is_locked
-    # a locked arm of format 1 kept its constant angles as arm columns: they become the spec
-    n = trajectory.n_states
-    arrays = {**trajectory.arrays(), "arm_angles": np.tile([0.3, -0.6], (n, 1)),
-              "arm_rates": np.zeros((n, 2))}
-    meta.update(robot="paper_base+paper_arm", n_arm=2)
-    locked = Trajectory.load(_write_version_1(tmp_path / "locked.npz", arrays, meta))
-    assert locked.arm_angles.shape == (n, 0) and locked.info.arm_mode == "locked"
-    robot, _ = locked.info.rebuild()
-    assert robot.is_locked and robot.held_arm_angles.tolist() == [0.3, -0.6]
-    arrays["arm_angles"] = arrays["arm_angles"] + np.linspace(0, 1, n)[:, None]
-    with pytest.raises(TrajectoryFileError, match="arm moves"):
-        Trajectory.load(_write_version_1(tmp_path / "moving.npz", arrays, meta))
+# format-1 files are refused, not upgraded: tests/test_trajectory_files.py
 
 
 # -- the flat API: lazy at run time, typed for static analysis -------------------------------
