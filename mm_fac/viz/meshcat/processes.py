@@ -109,6 +109,8 @@ def _exited(proc: subprocess.Popen[bytes]) -> bool:
     """Whether ``proc`` has exited, without reaping it (its id stays taken)."""
     if proc.returncode is not None:
         return True
+    if not hasattr(os, "waitid"):  # pragma: no cover - no waitid: reap (then no group kill)
+        return proc.poll() is not None
     try:
         return os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
     except ChildProcessError:
