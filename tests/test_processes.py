@@ -13,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 
@@ -202,6 +203,8 @@ def test_a_killed_viewer_s_server_ends_on_its_own(run_file):
 
 
 def test_stop_signals_raise_stopped_and_restore_the_handlers():
+    if threading.current_thread() is not threading.main_thread():  # the signal would kill us
+        pytest.skip("signal handlers run in the main thread only")
     before = {s: signal.getsignal(s) for s in processes.STOP_SIGNALS}
     for signum in processes.STOP_SIGNALS:
         with pytest.raises(KeyboardInterrupt) as caught:
