@@ -270,3 +270,11 @@ def test_served_scene_takes_the_port_asked_for_and_says_when_it_is_taken(monkeyp
             ServedScene()
     with pytest.raises(ViewError, match="port must be a port number"):
         ServedScene(port=True)
+
+
+def test_a_server_that_dies_at_start_says_so(monkeypatch):
+    from mm_fac.viz.meshcat import server
+
+    monkeypatch.setattr(server, "_SERVER_CODE", "import sys; sys.exit(3)")
+    with pytest.raises(ViewError, match=r"the meshcat server exited \(code 3\) before it started"):
+        ServedScene(port=0)

@@ -122,11 +122,18 @@ class ServedScene:
         while len(urls) < 2:
             remaining = deadline - time.monotonic()
             ready = remaining > 0 and select.select([stdout], [], [], remaining)[0]
-            line = stdout.readline().decode("utf-8").strip() if ready else ""
+            raw = stdout.readline() if ready else b""
+            line = raw.decode("utf-8", "replace").strip()
             key, _, value = line.partition("=")
             if key == "error":
                 raise ViewError(f"the meshcat server could not start: {value}")
-            if not line and (not ready or self._proc.poll() is not None):
+            if ready and not raw:  # end of its output: it is exiting
+                try:
+                    code = f"code {self._proc.wait(timeout=5)}"
+                except subprocess.TimeoutExpired:
+                    code = "closed its output"
+                raise ViewError(f"the meshcat server exited ({code}) before it started")
+            if not ready:
                 raise ViewError(f"the meshcat server did not start within {timeout:g} s")
             if key in ("zmq_url", "web_url"):
                 urls[key] = value
