@@ -13,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import urllib.request
@@ -124,9 +125,10 @@ def _wait_for(condition, timeout):
 
 def _start_viewer(run_file):
     env = {**os.environ, PORT_VARIABLE: "0"}
+    err = tempfile.TemporaryFile()  # not a pipe: a chatty stderr cannot block the viewer
     proc = subprocess.Popen([sys.executable, "-c", VIEW_CODE, "view", str(run_file)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            stdin=subprocess.DEVNULL)
+                            stdout=subprocess.PIPE, stderr=err, stdin=subprocess.DEVNULL)
+    proc.err = err
     url, output, deadline = None, b"", time.monotonic() + START_TIMEOUT
     while url is None:
         remaining = deadline - time.monotonic()
@@ -141,9 +143,14 @@ def _start_viewer(run_file):
             url, port = match.group(1).decode(), int(match.group(2))
     if url is None:
         proc.kill()
-        _, err = proc.communicate(timeout=EXIT_TIMEOUT)
-        pytest.fail(f"the viewer did not serve: {output.decode()} {err.decode()}")
+        proc.wait(timeout=EXIT_TIMEOUT)
+        pytest.fail(f"the viewer did not serve: {output.decode()} {_stderr(proc)}")
     return proc, url, port
+
+
+def _stderr(proc):
+    proc.err.seek(0)
+    return proc.err.read().decode("utf-8", "replace")
 
 
 def _cleanup(proc, pids):
@@ -151,6 +158,8 @@ def _cleanup(proc, pids):
     if proc.poll() is None:
         proc.kill()
         proc.wait(timeout=EXIT_TIMEOUT)
+    proc.stdout.close()
+    proc.err.close()
     for pid in pids:
         if _running(pid):
             try:
@@ -173,7 +182,7 @@ def test_the_viewer_stopped_by_a_signal_leaves_no_process_and_no_port(run_file, 
             assert response.status == 200
         proc.send_signal(signum)
         assert proc.wait(timeout=EXIT_TIMEOUT) == 0
-        err = proc.stderr.read().decode()
+        err = _stderr(proc)
         assert "Traceback" not in err, err
         # the viewer reaped its server before it exited: nothing to wait for
         assert not [p for p in pids if _running(p)]

@@ -25,9 +25,10 @@ viridis on normalised FAC clipped to [0, 1], red where FAC = 0; height uses matp
 This module is the edge of the library: it imports the core, the core never imports it.
 
 The page template lives in :mod:`mm_fac.viz.meshcat.page`, the server in
-:mod:`mm_fac.viz.meshcat.server`, the recorded commands in :mod:`mm_fac.viz.meshcat.commands`
-and the animation keyframes in :mod:`mm_fac.viz.meshcat.animation`; the public names are
-re-exported here.
+:mod:`mm_fac.viz.meshcat.server` (its process ends with this one, however this one is stopped:
+:mod:`mm_fac.viz.meshcat.processes`), the recorded commands in
+:mod:`mm_fac.viz.meshcat.commands` and the animation keyframes in
+:mod:`mm_fac.viz.meshcat.animation`; the public names are re-exported here.
 """
 
 from __future__ import annotations
