@@ -1,8 +1,7 @@
 """Recording a trajectory: forces, FAC and tip-over margin at each state, with the metadata.
 
-The counting and normalising functions live in :mod:`mm_fac.stability.map` (beside the map they
-read) and are re-exported here: normalised FAC divides by the FAC of the same robot at rest on
-flat ground, arm at home, with the same grid, contact model and friction.
+Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home, with
+the same grid, contact model and friction (:func:`mm_fac.stability.map.flat_ground_fac`).
 """
 
 from __future__ import annotations
@@ -18,20 +17,16 @@ from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import (
     StabilityMap,
-    default_grid,
     fac_is_exact,
     flat_ground_fac,
     flat_ground_tipover,
-    normalized_fac,
     stability_map,
-    state_fac,
 )
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 from mm_fac.version import __version__
 from mm_fac.world.terrain import Terrain, spec_or_none
 
-__all__ = ["default_grid", "flat_ground_fac", "flat_ground_tipover", "normalized_fac",
-           "record_trajectory", "state_fac"]
+__all__ = ["record_trajectory"]
 
 
 def record_trajectory(

@@ -8,6 +8,7 @@ from mm_fac import recording as measures
 from mm_fac.motion.evolution import integrate
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import load_base, load_robot
+from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Sinusoid
 
 
@@ -70,7 +71,7 @@ def record_constant():
             times.append(times[-1] + dt)
         controls = np.tile(control, (len(states), 1))
         controls[-1] = 0.0
-        grid = measures.default_grid(robot, points=grid_points)
+        grid = default_grid(robot, points=grid_points)
         return measures.record_trajectory(robot, terrain, states, controls, np.array(times),
                                           grid, contact, metadata)
 

@@ -19,6 +19,7 @@ from mm_fac import recording as measures
 from mm_fac.motion.evolution import integrate
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
+from mm_fac.stability.map import default_grid
 from mm_fac.viz.meshcat import view as mv
 
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
@@ -40,7 +41,7 @@ def _short_trajectory(robot, terrain):
         states.append(state)
     controls = np.tile(u, (len(states), 1))
     controls[-1] = 0.0
-    grid = measures.default_grid(robot, points=20)
+    grid = default_grid(robot, points=20)
     traj = measures.record_trajectory(robot, terrain, states, controls,
                                       0.1 * np.arange(len(states)), grid, ContactModel(),
                                       {"metric": "constant"})

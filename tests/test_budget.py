@@ -8,8 +8,8 @@ import pytest
 from mm_fac import fac
 from mm_fac.errors import GridTooLargeError, InputError
 from mm_fac.fac import AccelerationGrid, count, count_brute, count_fast, sample_feasible
-from mm_fac.recording import default_grid, flat_ground_fac
 from mm_fac.robot.model import load_robot
+from mm_fac.stability.map import default_grid, flat_ground_fac
 
 Z1_FREE = AccelerationGrid.with_arm(points=100, n_arm=6)  # a free 6-joint arm: 100**8 points
 ONE_ROW = (np.array([[1.0] + [0.0] * 7]), np.array([0.0]))

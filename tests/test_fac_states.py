@@ -11,8 +11,7 @@ from mm_fac.motion.kinematics import base_motion
 from mm_fac.motion.state import State
 from mm_fac.physics import dynamics
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, flat_ground_fac, normalized_fac, state_fac
-from mm_fac.stability.map import stability_map
+from mm_fac.stability.map import default_grid, flat_ground_fac, stability_map, state_fac
 from mm_fac.world.terrain import Plane
 
 SMALL_4D = AccelerationGrid.with_arm(points=14)
@@ -120,7 +119,7 @@ def test_flat_ground_normalisation(base_robot):
     reference = flat_ground_fac(base_robot, grid, s)
     assert 0 < reference < grid.size
     rest = stability_map(base_robot, Plane(0.0), State(3.0, -2.0, 1.2))
-    assert normalized_fac(state_fac(rest, grid), base_robot, grid, s) == 1.0
+    assert state_fac(rest, grid) == reference  # at rest on flat ground: the reference itself
     # the map's own count and normalisation use the same default grid and contact model
     assert rest.fac() == state_fac(rest, grid) and rest.normalized_fac() == 1.0
 

@@ -18,6 +18,8 @@ from mm_fac.errors import InputError, MmFacError, TrajectoryFileError
 from mm_fac.motion import posture
 from mm_fac.motion.state import State
 from mm_fac.viz.meshcat import view as mv
+from mm_fac.viz.meshcat.commands import ViewError
+from mm_fac.viz.meshcat.page import decode_static_html
 from mm_fac.world.terrain import Plane
 
 FPS = 20.0
@@ -44,7 +46,7 @@ def page(waves, arm_robot, traj):
     name = scene.add_trajectory(arm_robot, traj, forces=True)
     assert name == "fac_free"
     html = scene.to_html()
-    return html, mv.decode_static_html(html)
+    return html, decode_static_html(html)
 
 
 def _by_path(commands, kind):
@@ -261,32 +263,32 @@ def test_bad_inputs_raise_clear_errors(waves, arm_robot, base_robot, traj, tmp_p
         scene.add_trajectory(arm_robot, traj, "two", color="not-a-colour")
     with pytest.raises(InputError, match="has 0 arm joints, the trajectory 2"):
         scene.add_trajectory(base_robot, traj, "three")
-    with pytest.raises(mv.ViewError, match="planned on terrain 'sinusoid"):
+    with pytest.raises(ViewError, match="planned on terrain 'sinusoid"):
         mv.TrajectoryScene(Plane(0.1)).add_trajectory(arm_robot, traj)
     with pytest.raises(InputError, match="trajectory must be a mm_fac Trajectory"):
         scene.add_trajectory(arm_robot, {"x": [0]})
     with pytest.raises(InputError, match="no embedded command list"):
-        mv.decode_static_html("<html></html>")
+        decode_static_html("<html></html>")
     with pytest.raises(InputError, match="at least one trajectory"):
         mv.build_scene([])
     with pytest.raises(InputError, match="names has 2 entries for 1"):
         mv.build_scene([traj], names=["a", "b"])
-    with pytest.raises(mv.ViewError, match="no terrain spec"):
+    with pytest.raises(ViewError, match="no terrain spec"):
         mv.build_scene([dataclasses.replace(traj, metadata={**traj.metadata, "terrain": None})])
     with pytest.raises(InputError, match="must end in .html"):
         mv.write_static_html([traj], tmp_path / "page.txt")
-    assert issubclass(mv.ViewError, MmFacError)
+    assert issubclass(ViewError, MmFacError)
 
 
 def test_write_static_html_refuses_to_overwrite(traj, tmp_path):
     out = mv.write_static_html([traj], tmp_path / "view.html")
     assert out.stat().st_size > 100_000
     out.write_text("keep me")
-    with pytest.raises(mv.ViewError, match="exists; pass overwrite=True"):
+    with pytest.raises(ViewError, match="exists; pass overwrite=True"):
         mv.write_static_html([traj], out)
     assert out.read_text() == "keep me"
     mv.write_static_html([traj], out, overwrite=True)
-    assert mv.decode_static_html(out.read_text())[-1]["type"] == "set_animation"
+    assert decode_static_html(out.read_text())[-1]["type"] == "set_animation"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
@@ -317,7 +319,7 @@ def test_cli_writes_the_static_page_and_never_overwrites(cli, run_file, tmp_path
     assert cli(argv) == 0
     printed = capsys.readouterr().out
     assert str(out) in printed and "MB" in printed
-    paths = {c["path"] for c in mv.decode_static_html(out.read_text())}
+    paths = {c["path"] for c in decode_static_html(out.read_text())}
     assert {"/meshcat/mm_fac/free/path_fac", "/meshcat/mm_fac/again/path_fac"} <= paths
     assert cli(argv) == 2
     err = capsys.readouterr().err
@@ -421,4 +423,4 @@ def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, ca
     args = parser.parse_args(["view", str(run_file), "--html", str(out)])
     assert args.run(args) == 0 and str(out) in capsys.readouterr().out
     assert "/meshcat/mm_fac/fac_free/path_fac" in {
-        c["path"] for c in mv.decode_static_html(out.read_text())}
+        c["path"] for c in decode_static_html(out.read_text())}

@@ -21,8 +21,8 @@ from mm_fac.optimize import (
     weight_bound,
 )
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, record_trajectory
-from mm_fac.stability.map import stability_map
+from mm_fac.recording import record_trajectory
+from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.timescaling import Limits
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid

@@ -12,7 +12,8 @@ from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Plane, parse_terrain
-from planners.algorithms.greedy import PlannerConfig, limit_rows, plan
+from planners.algorithms.config import PlannerConfig, limit_rows
+from planners.algorithms.greedy import plan
 from planners.algorithms.metrics import surface_distance
 from planners.cli.planning_commands import main
 from planners.experiments.runs import robot_and_start, run_plan

@@ -12,7 +12,7 @@ from mm_fac.errors import InputError
 from mm_fac.motion import posture
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.viz.figures import plots
+from mm_fac.viz.figures import figure, plots, tables
 from mm_fac.world.terrain import ElevationMap
 
 STEPS = [0.25] * 6  # [s]
@@ -47,7 +47,7 @@ def _png_size(path):
 def _assert_png(fig, path):
     assert path.stat().st_size > 1000
     w, h = fig.get_size_inches()
-    assert _png_size(path) == (round(w * plots.DPI), round(h * plots.DPI))
+    assert _png_size(path) == (round(w * figure.DPI), round(h * figure.DPI))
 
 
 def _lines(ax):
@@ -255,25 +255,25 @@ def test_locked_sweep_errors():
 # ---------------------------------------------------------------------------- Table 3
 def test_table3_values_markdown_and_bars(tmp_path, arm_traj, base_traj):
     k = 2
-    table = plots.table3((base_traj.normal[k], base_traj.traction[k]),
+    table = tables.table3((base_traj.normal[k], base_traj.traction[k]),
                          {"normal": arm_traj.normal[k], "traction": arm_traj.traction[k]}, 0.7)
     assert table.base_min_normal == base_traj.normal[k].min()
     assert table.manipulator_max_slip == pytest.approx(
         max(abs(arm_traj.traction[k, i]) - 0.7 * arm_traj.normal[k, i] for i in range(4)),
         rel=1e-15)
     # hand-made forces: the traction's sign does not matter, only |T_i|
-    paper = plots.table3(([-0.79, 5, 6, 7], [1, -(22.15 + 0.7 * 5), 0, 0]),
+    paper = tables.table3(([-0.79, 5, 6, 7], [1, -(22.15 + 0.7 * 5), 0, 0]),
                          ([16, 20, 20, 20], [0.53, 0, 0, 0]), 0.7)
     assert paper.base_min_normal == -0.79
     assert paper.base_max_slip == pytest.approx(22.15)
     assert paper.manipulator_min_normal == 16
     assert paper.manipulator_max_slip == pytest.approx(-10.67)
-    md = plots.table3_markdown(paper).splitlines()
+    md = tables.table3_markdown(paper).splitlines()
     assert len(md) == 4
     assert md[2] == "| only robot base | -0.79 | 22.15 |"
     assert md[3] == "| mobile manipulator | 16 | -10.67 |"
     out = tmp_path / "table3.png"
-    fig = plots.plot_table3(paper, path=out)
+    fig = tables.plot_table3(paper, path=out)
     _assert_png(fig, out)
     ax = fig.axes[0]
     assert _legend_labels(ax) == ["only robot base", "mobile manipulator"]
@@ -284,18 +284,18 @@ def test_table3_values_markdown_and_bars(tmp_path, arm_traj, base_traj):
 def test_table3_errors():
     good = (np.ones(4), np.zeros(4))
     with pytest.raises(InputError, match="base_only_forces N must be 4 finite"):
-        plots.table3((np.ones(3), np.zeros(4)), good, 0.7)
+        tables.table3((np.ones(3), np.zeros(4)), good, 0.7)
     with pytest.raises(InputError, match=r"manipulator_forces has no key\(s\) \['traction'\]"):
-        plots.table3(good, {"normal": np.ones(4)}, 0.7)
+        tables.table3(good, {"normal": np.ones(4)}, 0.7)
     with pytest.raises(InputError, match="rho must be a positive"):
-        plots.table3(good, good, 0.0)
+        tables.table3(good, good, 0.0)
 
 
 def test_first_zero_fac(base_traj):
-    assert plots.first_zero_fac(base_traj) is None
+    assert tables.first_zero_fac(base_traj) is None
     fac = base_traj.fac.copy()
     fac[3:] = 0
-    assert plots.first_zero_fac(dataclasses.replace(base_traj, fac=fac)) == 3
+    assert tables.first_zero_fac(dataclasses.replace(base_traj, fac=fac)) == 3
 
 
 # ---------------------------------------------------------------------------- summary table
@@ -313,7 +313,7 @@ ROWS = [
 
 def test_summary_table_parses_back(tmp_path):
     md_path, csv_path = tmp_path / "out" / "summary.md", tmp_path / "out" / "summary.csv"
-    plots.write_summary_table(ROWS, md_path, csv_path)
+    tables.write_summary_table(ROWS, md_path, csv_path)
     with csv_path.open(newline="") as stream:
         parsed = list(csv.DictReader(stream))
     assert len(parsed) == len(ROWS)
@@ -349,27 +349,27 @@ def test_summary_table_omits_a_constant_planner_column(tmp_path):
             columns
         return columns
 
-    plots.write_summary_table(rows, md, cs)  # by default every column is written
+    tables.write_summary_table(rows, md, cs)  # by default every column is written
     assert header() == ["label", "planner", "metric", "steps"]
-    plots.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
+    tables.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
     assert header() == ["label", "metric", "steps"]
     assert md.read_text().splitlines()[2] == "| fac | fac | 0 |"
     rows[1]["planner"] = "other"  # rows that differ keep the column
-    plots.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
+    tables.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
     assert header() == ["label", "planner", "metric", "steps"]
-    plots.write_summary_table([{"planner": "incremental"}], md, cs,
+    tables.write_summary_table([{"planner": "incremental"}], md, cs,
                               omit_if_constant=("planner",))
     assert header() == ["planner"]  # never an empty table
     with pytest.raises(InputError, match="collection of column names"):
-        plots.write_summary_table(rows, md, cs, omit_if_constant="planner")
+        tables.write_summary_table(rows, md, cs, omit_if_constant="planner")
 
 
 def test_summary_table_errors(tmp_path):
     md, cs = tmp_path / "a.md", tmp_path / "a.csv"
     with pytest.raises(InputError, match="non-empty list"):
-        plots.write_summary_table([], md, cs)
+        tables.write_summary_table([], md, cs)
     with pytest.raises(InputError, match=r"rows\[1\] has columns \['planner'\], expected"):
-        plots.write_summary_table([{"planner": "a", "steps": 1}, {"planner": "b"}], md, cs)
+        tables.write_summary_table([{"planner": "a", "steps": 1}, {"planner": "b"}], md, cs)
     with pytest.raises(InputError, match=r"rows\[0\]\['steps'\] must be a str, number"):
-        plots.write_summary_table([{"steps": [1, 2]}], md, cs)
+        tables.write_summary_table([{"steps": [1, 2]}], md, cs)
     assert not md.exists() and not cs.exists()

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError, RobotModelError
 from mm_fac.robot.model import (
     WHEEL_CONTACT_FRAMES,
-    WHEEL_NAMES,
     load_base,
     load_robot,
     urdf_path,

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from mm_fac import timescaling
-from mm_fac.errors import TrajectoryFileError
+from mm_fac.errors import InputError, TimeScalingError, TrajectoryFileError
 from mm_fac.motion.evolution import integrate
 from mm_fac.motion.state import State
 from mm_fac.physics import contact
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, record_trajectory
+from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import RobotSpec
-from mm_fac.stability.map import stability_map
+from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 from mm_fac.world.terrain import Plane
 from planners.cli.retime import register
@@ -250,7 +250,7 @@ def test_unbounded_problem_raises_with_the_problem_saved(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
                                 np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
-    with pytest.raises(timescaling.TimeScalingError, match="unbounded") as info:
+    with pytest.raises(TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
     saved = timescaling.TimeScalingProblem.load(info.value.problem_path)
@@ -263,7 +263,7 @@ def test_infeasible_problem_raises(base_robot, tmp_path):
     planned = record_trajectory(base_robot, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
                                 np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
-    with pytest.raises(timescaling.TimeScalingError, match="problem saved to") as info:
+    with pytest.raises(TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
                            failure_dir=tmp_path)
     assert info.value.problem_path.startswith(str(tmp_path))
@@ -273,7 +273,7 @@ def test_infeasible_problem_raises(base_robot, tmp_path):
     assert "cannot be at rest at the start (s = 0)" in str(info.value)
     assert "rho N" in str(info.value) and "IPOPT" not in str(info.value)
     assert info.value.details["grid_points"] == [0]
-    with pytest.raises(timescaling.TimeScalingError, match="no timing of this path") as info:
+    with pytest.raises(TimeScalingError, match="no timing of this path") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free",
                            limits=timescaling.Limits(friction_scale=0.1, max_speed=0.5,
                                                      max_vdot=1.0), failure_dir=tmp_path)
@@ -295,14 +295,14 @@ def _toy_problem(c_mid=-1.0):
 def test_diagnosis_names_the_grid_point_and_row(tmp_path):
     # at point 2: sdd <= -3 and sdd >= -1: no (sd, sdd) at all
     problem = _toy_problem(c_mid=3.0).with_ends(np.nan, np.nan)
-    with pytest.raises(timescaling.TimeScalingError, match=r"grid point 2 \(s = 2\)") as info:
+    with pytest.raises(TimeScalingError, match=r"grid point 2 \(s = 2\)") as info:
         timescaling.solve_casadi(problem, failure_dir=tmp_path)
     assert info.value.details["no_speed_points"] == [2]
     assert "'+sdd'" in str(info.value) and "IPOPT" not in str(info.value)
     # nan coefficients: named before any solver sees them
     bad = _toy_problem()
     bad.b[3, 1] = np.nan
-    with pytest.raises(timescaling.InputError, match=r"grid point 3 \(s = 3\).*-sdd"):
+    with pytest.raises(InputError, match=r"grid point 3 \(s = 3\).*-sdd"):
         timescaling.solve_casadi(bad, failure_dir=tmp_path)
 
 
@@ -312,7 +312,7 @@ def test_infeasible_end_speed_is_named_and_auto_clips_it(base_robot, tmp_path):
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
                                 np.zeros((11, 2)), xs / 5.0, default_grid(base_robot),
                                 ContactModel())
-    with pytest.raises(timescaling.TimeScalingError, match=r"end speed sd = 5 is infeasible"
+    with pytest.raises(TimeScalingError, match=r"end speed sd = 5 is infeasible"
                        r" at s = 2 given the start speed: the feasible end speed is sd in "
                        r"\[0, 4\.0") as info:
         timescaling.retime(planned, n_grid=21, start="rest", end="original",
@@ -333,7 +333,7 @@ def test_rest_end_where_the_robot_cannot_stand_is_named(tmp_path):
     a, b = problem.a.copy(), problem.b.copy()
     a[-1, 2], b[-1, 2], c[-1, 2] = 0.0, -1.0, 1.0  # x >= 1 at the end
     problem = timescaling.TimeScalingProblem(problem.gridpoints, a, b, c, problem.names)
-    with pytest.raises(timescaling.TimeScalingError,
+    with pytest.raises(TimeScalingError,
                        match=r"cannot be at rest at the end \(s = 4\).*'speed'") as info:
         timescaling.solve_casadi(problem.with_ends(0.0, 0.0), failure_dir=tmp_path)
     assert info.value.status == "infeasible-end"
@@ -377,7 +377,7 @@ def test_robot_from_metadata(base_path, arm_path, base_robot, waves):
     assert RobotSpec.from_dict({"arm": "none"}).load().n_arm == 0
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         TrajectoryInfo.from_metadata({"robot": "x+z1", "n_arm": 6})
-    with pytest.raises(timescaling.InputError, match="trajectory has 2 free arm joints"):
+    with pytest.raises(InputError, match="trajectory has 2 free arm joints"):
         timescaling.retime(arm_path, n_grid=5, robot=base_robot)
     robot, terrain = arm_path.info.rebuild()
     assert robot.n_arm == 2 and terrain.spec == waves.spec
@@ -402,11 +402,11 @@ def test_locked_arm_path_retimes_without_arm_columns(arm_robot, waves):
 
 
 def test_bad_options_name_the_input(base_path):
-    with pytest.raises(timescaling.InputError, match="friction_scale must be in"):
+    with pytest.raises(InputError, match="friction_scale must be in"):
         timescaling.Limits(friction_scale=1.5)
-    with pytest.raises(timescaling.InputError, match="start must be one of"):
+    with pytest.raises(InputError, match="start must be one of"):
         timescaling.retime(base_path, n_grid=5, start="fast")
-    with pytest.raises(timescaling.InputError, match="n_grid must be"):
+    with pytest.raises(InputError, match="n_grid must be"):
         timescaling.retime(base_path, n_grid=2)
 
 

@@ -10,7 +10,6 @@ re-timing, and checks the optimum independently on a finer resampling (the ``cwc
 - :mod:`~mm_fac.optimize.verification`: the independent per-state check.
 """
 
-from mm_fac.errors import OptimizationError
 from mm_fac.optimize.collocation import (
     OBJECTIVES,
     OptimizeResult,
@@ -23,7 +22,6 @@ from mm_fac.optimize.verification import Verification, check_states, verify
 
 __all__ = [
     "OBJECTIVES",
-    "OptimizationError",
     "OptimizeResult",
     "SymbolicModel",
     "Verification",

@@ -37,7 +37,6 @@ __all__ = [
     "arm_joint_count",
     "RobotSpec",
     "WHEEL_CONTACT_FRAMES",
-    "WHEEL_NAMES",
     "Robot",
     "load_base",
     "load_robot",
@@ -45,7 +44,7 @@ __all__ = [
 ]
 
 WHEEL_CONTACT_FRAMES: tuple[str, ...] = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
-"""Names of the base URDF's wheel contact frames, in :data:`WHEEL_NAMES` order."""
+"""Names of the base URDF's wheel contact frames, in :data:`~mm_fac.conventions.WHEEL_NAMES` order."""
 
 _DEFAULT_BASE: Final = "paper_base"
 _PAPER_ARM: Final = "paper_arm"
@@ -159,10 +158,10 @@ class Robot:
         (3, 3) rotational inertia of the base about the chassis centre of mass, in ``B``
         [kg m^2].
     wheel_names : tuple of str
-        :data:`WHEEL_NAMES`.
+        :data:`~mm_fac.conventions.WHEEL_NAMES`.
     wheel_offsets : numpy.ndarray
         (4, 3) wheel contact points in ``B``, from the chassis centre of mass [m], rows in
-        :data:`WHEEL_NAMES` order.
+        :data:`~mm_fac.conventions.WHEEL_NAMES` order.
     arm_mount : numpy.ndarray
         (3,) position of the arm mount frame in ``B`` [m].
     arm_joint_names : tuple of str

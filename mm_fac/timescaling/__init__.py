@@ -13,7 +13,6 @@ the arm following its planned joint path.
 - :mod:`~mm_fac.timescaling.retiming`: re-timing a trajectory end to end (:func:`retime`).
 """
 
-from mm_fac.errors import InputError, MmFacError, TimeScalingError
 from mm_fac.timescaling.path import (
     PARAMETERS,
     PathSamples,
@@ -44,13 +43,10 @@ __all__ = [
     "BOUNDARY",
     "PARAMETERS",
     "X_MAX",
-    "InputError",
     "Limits",
-    "MmFacError",
     "PathSamples",
     "PathSpline",
     "RetimeResult",
-    "TimeScalingError",
     "TimeScalingProblem",
     "TimeScalingSolution",
     "constraint_coefficients",

@@ -30,8 +30,8 @@ import math
 import numpy as np
 
 from mm_fac.motion.state import State
-from mm_fac.recording import default_grid
 from mm_fac.robot.model import Robot
+from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig
 from planners.algorithms.expansion import stable_states

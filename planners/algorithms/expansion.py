@@ -21,9 +21,15 @@ from mm_fac.fac.constraints import Constraints
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, flat_ground_fac, flat_ground_tipover
 from mm_fac.robot.model import Robot
-from mm_fac.stability.map import StabilityMap, stability_map, stability_maps
+from mm_fac.stability.map import (
+    StabilityMap,
+    default_grid,
+    flat_ground_fac,
+    flat_ground_tipover,
+    stability_map,
+    stability_maps,
+)
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, limit_rows
 from planners.algorithms.metrics import Child, Metric, get_metric, lookahead_point, surface_distance

@@ -23,15 +23,13 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig, limit_rows
-from planners.algorithms.expansion import Evaluator, at_goal, candidate_rows, checked_problem
+from planners.algorithms.config import PlannerConfig
+from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
 
 STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
 """How a greedy run ends."""
 
-__all__ = ["STATUSES", "PlannerConfig", "Progress", "candidate_rows", "limit_rows", "plan"]
-"""``PlannerConfig``, ``limit_rows`` and ``candidate_rows`` live in :mod:`planners.algorithms.config` and
-:mod:`planners.algorithms.expansion`; they stay importable from here for scripts written before."""
+__all__ = ["STATUSES", "Progress", "plan"]
 
 
 Progress = Callable[[int, float, float | None], None]

@@ -8,17 +8,9 @@ when the command runs, so the rest of the CLI starts without meshcat.
 from __future__ import annotations
 
 import argparse
-import pathlib
 from typing import Any
 
-__all__ = ["register", "write_static_html"]
-
-
-def write_static_html(trajectories: Any, out_path: Any, **options: Any) -> pathlib.Path:
-    """Write the static page of trajectories (``mm_fac.viz.meshcat.view.write_static_html``)."""
-    from mm_fac.viz.meshcat import view as meshcat_view
-
-    return meshcat_view.write_static_html(trajectories, out_path, **options)
+__all__ = ["register"]
 
 
 def _names(text: str) -> list[str]:

@@ -95,7 +95,7 @@ def _prepare(out_dir: str | pathlib.Path, runs: list[Run], overwrite: bool) -> p
 
 def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
              main_label: str) -> None:
-    from mm_fac.viz.figures import plots
+    from mm_fac.viz.figures import plots, tables
 
     terrain = scenario.terrain()
     trajectories = comparison.trajectories
@@ -113,8 +113,8 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     if main.arm_angles.shape[1]:
         plots.plot_arm_angles(main, path=out / "arm_angles.png")
         files.append(out / "arm_angles.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
-                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
+    tables.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                               omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     files.extend([out / "summary.md", out / "summary.csv"])
 
 
@@ -202,7 +202,7 @@ def add_optimized(comparison: Comparison, out: pathlib.Path, label: str,
 def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
                           first: str, locked: bool) -> None:
     """Figs. 14a-c and Table 3 along the first free-arm trajectory."""
-    from mm_fac.viz.figures import plots
+    from mm_fac.viz.figures import plots, tables
 
     terrain = scenario.terrain()
     free = comparison.trajectories[first]
@@ -228,15 +228,15 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
     base_state = replace(state, arm_angles=np.zeros(0), arm_rates=np.zeros(0))
     base_map = stability_map(base, terrain, base_state, contact)
     u_base = free.controls[k][:2]
-    table = plots.table3((base_map.forces.normal(u_base), base_map.forces.traction(u_base)),
-                         (free.normal[k], free.traction[k]), contact.rho)
+    table = tables.table3((base_map.forces.normal(u_base), base_map.forces.traction(u_base)),
+                          (free.normal[k], free.traction[k]), contact.rho)
     heading = (f"State {k} (x = {state.x:.3f} m, y = {state.y:.3f} m): "
                + ("the first state where the base alone loses feasibility"
                   if zero.size else "the base alone never loses feasibility along this "
                   f"trajectory; this is its least-FAC state (normalised FAC "
                   f"{base_only[k]:.3f})"))
-    write_text_atomic(out / "table3.md", heading + "\n\n" + plots.table3_markdown(table) + "\n")
-    plots.plot_table3(table, path=out / "table3.png")
+    write_text_atomic(out / "table3.md", heading + "\n\n" + tables.table3_markdown(table) + "\n")
+    tables.plot_table3(table, path=out / "table3.png")
     comparison.files.extend([out / "table3.md", out / "table3.png"])
     comparison.extras["table3"] = {
         "state": k, "base_loses_feasibility": bool(zero.size), "x": state.x, "y": state.y,
@@ -262,7 +262,7 @@ def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool 
     Without ``overwrite``, an existing trajectory file of one of the runs
     (:func:`compare_locked_runs`) is refused before any planning.
     """
-    from mm_fac.viz.figures import plots
+    from mm_fac.viz.figures import plots, tables
 
     planned = compare_locked_runs(scenario)
     out = _prepare(out_dir, planned, overwrite)
@@ -274,8 +274,8 @@ def compare_locked(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool 
                                 start=scenario.start[:2], goal=scenario.goal,
                                 path=out / "paths.png")
     plots.plot_stability_along(comparison.trajectories, path=out / "stability.png")
-    plots.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
-                              omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
+    tables.write_summary_table(comparison.rows, out / "summary.md", out / "summary.csv",
+                               omit_if_constant=SUMMARY_OMIT_IF_CONSTANT)
     comparison.files.extend([out / "paths.png", out / "stability.png", out / "summary.md",
                              out / "summary.csv"])
     return _finish(comparison, out)

@@ -18,9 +18,8 @@ import numpy as np
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, flat_ground_fac, state_fac
 from mm_fac.robot.model import Robot, load_base
-from mm_fac.stability.map import stability_maps
+from mm_fac.stability.map import default_grid, flat_ground_fac, stability_maps, state_fac
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.dispatch import plan

@@ -1,9 +1,10 @@
-"""Figures of the paper's section 6 (Figs. 5-16, Table 3) and the summary table of ``compare``.
+"""Figures of the paper's section 6 (Figs. 5-16) from trajectories.
 
 Every plotting function builds a :class:`matplotlib.figure.Figure` with an Agg canvas (no
 pyplot, no global state: safe in threads and on CI), returns it, and, when given ``path``,
-also saves it there as a PNG at :data:`DPI` dots per inch. Trajectories come labelled:
-``dict[str, Trajectory]``, label -> trajectory; labels become legend entries.
+also saves it there as a PNG at :data:`~mm_fac.viz.figures.figure.DPI` dots per inch.
+Trajectories come labelled: ``dict[str, Trajectory]``, label -> trajectory; labels become
+legend entries.
 
 Figure map:
 
@@ -13,11 +14,11 @@ Figure map:
 - :func:`plot_wheel_forces` -- ``N_i`` and ``|T_i| - rho N_i`` (Figs. 10-11, eq. 33),
 - :func:`plot_arm_angles` -- arm joint angles (Fig. 15c),
 - :func:`plot_locked_sweep` -- FAC for locked arm configurations (Fig. 14c),
-- :func:`table3`, :func:`table3_markdown`, :func:`plot_table3` -- Table 3,
-- :func:`write_summary_table` -- Markdown and CSV for ``mm-fac compare``.
+- :func:`posture_differences` -- the differences Fig. 9 plots.
 
-The tables live in :mod:`mm_fac.viz.figures.tables` and the shared figure helpers in
-:mod:`mm_fac.viz.figures.figure`; their public names are re-exported here.
+Table 3 and the summary table of ``compare`` are in :mod:`mm_fac.viz.figures.tables`, the
+shared figure helpers (:data:`~mm_fac.viz.figures.figure.DPI`, saving) in
+:mod:`mm_fac.viz.figures.figure`.
 """
 
 from __future__ import annotations
@@ -30,12 +31,11 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError
 from mm_fac.motion import posture
-from mm_fac.robot.model import WHEEL_NAMES
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz.figures.figure import (
-    DPI,
     PathLike,
     check_rho,
     check_trajectory,
@@ -43,31 +43,16 @@ from mm_fac.viz.figures.figure import (
     new_figure,
     zero_line,
 )
-from mm_fac.viz.figures.tables import (
-    Table3,
-    first_zero_fac,
-    plot_table3,
-    table3,
-    table3_markdown,
-    write_summary_table,
-)
 from mm_fac.world.terrain import Terrain, parse_terrain
 
 __all__ = [
-    "DPI",
-    "Table3",
-    "first_zero_fac",
     "plot_arm_angles",
     "plot_locked_sweep",
     "plot_paths_on_terrain",
     "plot_posture_comparison",
     "plot_stability_along",
-    "plot_table3",
     "plot_wheel_forces",
     "posture_differences",
-    "table3",
-    "table3_markdown",
-    "write_summary_table",
 ]
 
 _X_AXES = ("step", "time")

@@ -26,8 +26,7 @@ This module is the edge of the library: it imports the core, the core never impo
 
 The page template lives in :mod:`mm_fac.viz.meshcat.page`, the server in
 :mod:`mm_fac.viz.meshcat.server`, the recorded commands in :mod:`mm_fac.viz.meshcat.commands`
-and the animation keyframes in :mod:`mm_fac.viz.meshcat.animation`; the public names are
-re-exported here.
+and the animation keyframes in :mod:`mm_fac.viz.meshcat.animation`.
 """
 
 from __future__ import annotations
@@ -66,17 +65,13 @@ from mm_fac.viz.meshcat.commands import (
     SetAnimationCommand,
     ViewError,
 )
-from mm_fac.viz.meshcat.page import decode_static_html, page_html
+from mm_fac.viz.meshcat.page import page_html
 from mm_fac.viz.meshcat.server import ServedScene
 from mm_fac.world.terrain import Terrain, parse_terrain, spec_or_none
 
 __all__ = [
-    "SceneCommand",
-    "ServedScene",
     "TrajectoryScene",
-    "ViewError",
     "build_scene",
-    "decode_static_html",
     "fac_colors",
     "force_scale",
     "robot_for_trajectory",
