@@ -45,7 +45,7 @@ def test_manipulator_comparison_and_table3(tmp_path):
     # the base-alone numbers are recomputed independently here
     free = result.trajectories["fac free X_m0"]
     base, _, label = robot_and_start(scenario, "none")
-    assert label == "base" and not base.has_arm
+    assert label == "base" and not base.carries_arm
     again = fac_along(base, scenario.terrain(), free, scenario.planner.contact)
     assert along["base alone on the same states"]["min"] == float(again.min())
     assert json.loads((tmp_path / "extras.json").read_text())["table3"]["state"] == \

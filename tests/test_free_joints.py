@@ -125,7 +125,7 @@ def test_planning_z1_with_two_free_joints_records_a_rebuildable_selection(tmp_pa
 def test_a_locked_selection_normalises_against_the_whole_arm_locked_at_home():
     angles = np.radians([10, 30, -60, 0, 0, 0])
     locked = Z1.with_free_joints(["joint2", "joint3"], angles).locked(angles[1:3])
-    assert locked.free_robot is Z1 and locked.held_joints == ()
+    assert locked.unlocked_robot is Z1 and locked.held_joints == ()
     state = State(1.0, -2.0, 0.4, 0.6, 0.2)
     smap = stability_map(locked, TERRAIN, state)
     direct = stability_map(Z1.locked(angles), TERRAIN, state)

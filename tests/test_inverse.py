@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
-from mm_fac.physics.contact import ContactModel, smooth_pinvs, truncated_pinvs
+from mm_fac.physics.contact import ContactModel, smooth_pinv_batch, truncated_pinv_batch
 from mm_fac.robot.model import load_base
 from mm_fac.stability.map import stability_map
 from mm_fac.world.terrain import Plane, Sinusoid
@@ -26,8 +26,8 @@ def test_equal_to_the_truncated_inverse_away_from_the_cut_off(seed):
     sigma = np.sort(rng.uniform(0.05, 1.0, 6))[::-1]
     sigma[-1] = rng.choice([0.004, 0.03]) * sigma[0]  # below the cut-off, or above twice it
     matrix = (u * sigma) @ v[:6]
-    smooth, _, _ = smooth_pinvs(matrix[None], 0.01)
-    truncated, _, _ = truncated_pinvs(matrix[None], 0.01)
+    smooth, _, _ = smooth_pinv_batch(matrix[None], 0.01)
+    truncated, _, _ = truncated_pinv_batch(matrix[None], 0.01)
     np.testing.assert_allclose(smooth, truncated, atol=1e-12 * np.abs(truncated).max())
 
 
@@ -42,8 +42,8 @@ def test_continuous_across_the_cut_off():
     for ratio in ratios:
         sigma = np.array([1.0, 0.8, 0.6, 0.4, 0.2, ratio])
         stack.append((u * sigma) @ v[:6])
-    smooth = smooth_pinvs(np.array(stack), 0.01)[0]
-    truncated = truncated_pinvs(np.array(stack), 0.01)[0]
+    smooth = smooth_pinv_batch(np.array(stack), 0.01)[0]
+    truncated = truncated_pinv_batch(np.array(stack), 0.01)[0]
     smooth_steps = np.abs(np.diff(smooth, axis=0)).max()
     truncated_steps = np.abs(np.diff(truncated, axis=0)).max()
     assert truncated_steps > 20  # up to 1 / 0.01 (times singular-vector entries): the switch

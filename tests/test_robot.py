@@ -195,7 +195,7 @@ def test_base_reads_urdf(arm_robot, base_robot) -> None:
     base = base_robot  # short name: this test reads many of its fields
     assert base.base_mass == 10.0
     assert base.total_mass == 10.0
-    assert not base.has_arm and base.n_arm == 0
+    assert not base.carries_arm and base.n_arm == 0
     assert base.model.nq == 7 and base.model.nv == 6
     np.testing.assert_allclose(
         base.base_inertia, 10 * (1.2**2 + 1.2**2) / 12 * np.eye(3), atol=1e-12

@@ -1,4 +1,4 @@
-"""``stability_maps`` (batched over states) builds the same maps as ``stability_map`` per state.
+"""``stability_map_batch`` (over many states) builds the maps ``stability_map`` builds one by one.
 
 Base, free arm and locked arm, both contact models, and cut-offs ``rcond`` that fall between
 the singular values of different states (so the truncated pseudo-inverse keeps a different rank
@@ -13,7 +13,7 @@ import pytest
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.stability.map import stability_map, stability_maps
+from mm_fac.stability.map import stability_map, stability_map_batch
 
 RTOL = 1e-9
 
@@ -72,7 +72,7 @@ def robots(base_robot, arm_robot):
 def test_batched_maps_equal_per_state_maps(robots, waves, which, model):
     robot = robots[which]
     states = _random_states(robot.n_arm, 12, seed=3)
-    batch = stability_maps(robot, waves, states, model)
+    batch = stability_map_batch(robot, waves, states, model)
     assert len(batch) == len(states)
     ranks = set()
     for state, smap in zip(states, batch, strict=True):
@@ -85,8 +85,8 @@ def test_batched_maps_equal_per_state_maps(robots, waves, which, model):
 
 
 def test_batched_maps_of_no_states_and_wrong_arm(base_robot, arm_robot, waves):
-    assert stability_maps(base_robot, waves, []) == []
+    assert stability_map_batch(base_robot, waves, []) == []
     arm_state = _random_states(2, 1, seed=0)[0]
     with pytest.raises(InputError, match="arm joints"):
-        stability_maps(base_robot, waves, [arm_state])
-    assert stability_maps(arm_robot, waves, [arm_state])[0].n_controls == 4
+        stability_map_batch(base_robot, waves, [arm_state])
+    assert stability_map_batch(arm_robot, waves, [arm_state])[0].n_controls == 4

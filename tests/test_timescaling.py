@@ -32,7 +32,7 @@ def _planned(robot, terrain, contact_model, steps=40, dt=0.2):
     for k in range(steps):
         t = k * dt
         u = [0.5 * math.cos(0.3 * t), 0.4 * math.sin(0.5 * t)]
-        if robot.has_arm:
+        if robot.has_free_arm:
             u += [math.cos(0.7 * t), -0.8 * math.sin(0.6 * t)]
         controls.append(u)
         state = integrate(terrain, robot.wheel_offsets, state, np.array([u]), dt)[0]

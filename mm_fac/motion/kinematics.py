@@ -116,11 +116,11 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
                                          state.heading)
     batch = posture_mod.PostureDerivatives(derivs.posture, derivs.value[None],
                                            derivs.jacobian[None], derivs.hessian[None])
-    return base_motions([state], n_u, batch).at(0, derivs.posture)
+    return base_motion_batch([state], n_u, batch).at(0, derivs.posture)
 
 
 @dataclass(frozen=True)
-class BaseMotions:
+class BaseMotionBatch:
     """:class:`BaseMotion` of ``k`` states at once: every field with a leading axis ``k``.
 
     Attributes
@@ -165,8 +165,8 @@ class BaseMotions:
             self.angular_accel_offset[index], self.angular_accel_gain[index])
 
 
-def base_motions(states: list[State], n_controls: int,
-                 derivs: posture_mod.PostureDerivatives) -> BaseMotions:
+def base_motion_batch(states: list[State], n_controls: int,
+                      derivs: posture_mod.PostureDerivatives) -> BaseMotionBatch:
     """:func:`base_motion` of many states at once (eq. 16, 34), vectorised over the states.
 
     Parameters
@@ -234,7 +234,7 @@ def base_motions(states: list[State], n_controls: int,
 
     x = np.array([s.x for s in states])
     y = np.array([s.y for s in states])
-    return BaseMotions(
+    return BaseMotionBatch(
         posture=derivs.posture,
         rotation=posture_mod.rotation_matrix(heading=heading, roll=derivs.value[:, 1],
                                              pitch=pitch),

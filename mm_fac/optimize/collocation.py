@@ -51,7 +51,8 @@ and the problem solved again from the last optimum. Only an optimum that passes 
 **Warm start**: the re-timed trajectory (for ``stability`` and ``mixed``, the time optimum
 from it first) (:func:`mm_fac.timescaling.retime` of the path with
 the ``cwc`` model, the same friction scale, normal floor, limits and end speeds), resampled
-at the knots; forces from the project's cwc distribution (:func:`mm_fac.physics.contact.cone_distribution`).
+at the knots; forces from the project's cwc distribution
+(:func:`mm_fac.physics.contact.cone_distribution`).
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ from mm_fac.optimize.verification import Verification, verify
 from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
 from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
-from mm_fac.stability.map import stability_maps
+from mm_fac.stability.map import stability_map_batch
 from mm_fac.timescaling import Limits, retime
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
@@ -326,7 +327,7 @@ def _warm_forces(robot: Robot, terrain: Terrain, states: list[State], controls: 
                  rho: float) -> np.ndarray:
     """Force guesses (k, 12) [N]: the cwc distribution, else the least-squares one."""
     guesses = []
-    for smap, u in zip(stability_maps(robot, terrain, states, "lateral"), controls,
+    for smap, u in zip(stability_map_batch(robot, terrain, states, "lateral"), controls,
                        strict=True):
         matrix, wrench = smap.forces.matrix, smap.wrench(u)
         inside = cone_distribution(matrix, wrench, rho)

@@ -25,7 +25,7 @@ from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, cone_distribution
 from mm_fac.robot.model import Robot
-from mm_fac.stability.map import stability_maps
+from mm_fac.stability.map import stability_map_batch
 from mm_fac.world.terrain import Terrain
 
 
@@ -80,7 +80,7 @@ def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
     """
     model = ContactModel("cwc", rho=rho)
     margins, normals, passed = [], [], []
-    maps = stability_maps(robot, terrain, list(states), model)
+    maps = stability_map_batch(robot, terrain, list(states), model)
     for smap, u in zip(maps, np.atleast_2d(controls), strict=True):
         forces = smap.forces
         worst = float(np.min(forces.margins(u)))

@@ -215,7 +215,7 @@ def _check_model(model: str) -> None:
 
 def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, np.ndarray]:
     """Pseudo-inverse dropping singular values below ``rcond * sigma_max``; also rank, sigmas."""
-    inverses, ranks, sigmas = truncated_pinvs(np.asarray(matrix)[None], rcond)
+    inverses, ranks, sigmas = truncated_pinv_batch(np.asarray(matrix)[None], rcond)
     return inverses[0], int(ranks[0]), sigmas[0]
 
 
@@ -428,11 +428,11 @@ def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
     ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name``; ``wheel_names`` name
     the constraint rows.
     """
-    return solve_contacts(np.asarray(matrix)[None], [wrench], contact, wheel_names)[0]
+    return solve_contact_batch(np.asarray(matrix)[None], [wrench], contact, wheel_names)[0]
 
 
-def contact_matrices(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
-                     rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
+def contact_matrix_batch(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
+                         rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
     """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 8 or 12).
 
     The batched :func:`contact_frames` then :func:`contact_matrix`: ``terrain_normals`` and
@@ -459,7 +459,7 @@ def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def truncated_pinvs(matrices: np.ndarray, rcond: float
+def truncated_pinv_batch(matrices: np.ndarray, rcond: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`truncated_pinv` of a stack (k, 6, n): inverses (k, n, 6), ranks (k,), sigmas (k, 6).
 
@@ -476,7 +476,7 @@ def _compose(u: np.ndarray, divisor: np.ndarray, vt: np.ndarray) -> np.ndarray:
     return (vt.transpose(0, 2, 1) / divisor[:, None, :]) @ u.transpose(0, 2, 1)
 
 
-def smooth_pinvs(matrices: np.ndarray, rcond: float
+def smooth_pinv_batch(matrices: np.ndarray, rcond: float
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smoothly truncated pseudo-inverses of a stack (k, 6, n) (see :class:`ContactModel`).
 
@@ -492,24 +492,24 @@ def smooth_pinvs(matrices: np.ndarray, rcond: float
     return _compose(u, divisor, vt), np.count_nonzero(sigma > cut, axis=1), sigma
 
 
-def pseudo_inverses(matrices: np.ndarray, contact: ContactModel
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The inverses of ``contact.inverse`` (:func:`truncated_pinvs` or :func:`smooth_pinvs`)."""
+def pseudo_inverse_batch(matrices: np.ndarray, contact: ContactModel
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inverses of ``contact.inverse``: :func:`truncated_pinv_batch` or the smooth one."""
     if contact.inverse == "smooth":
-        return smooth_pinvs(matrices, contact.rcond)
-    return truncated_pinvs(matrices, contact.rcond)
+        return smooth_pinv_batch(matrices, contact.rcond)
+    return truncated_pinv_batch(matrices, contact.rcond)
 
 
-def solve_contacts(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
-                   wheel_names: Sequence[str]) -> list[ContactForces]:
+def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
+                        wheel_names: Sequence[str]) -> list[ContactForces]:
     """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
 
-    ``matrices`` (k, 6, n_C) from :func:`contact_matrices`, one required wrench per state.
+    ``matrices`` (k, 6, n_C) from :func:`contact_matrix_batch`, one required wrench per state.
     """
     if matrices.ndim != 3 or matrices.shape[1:] != (6, contact.n_forces):
         raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
                          f"got {matrices.shape[1:]}")
-    inverse, ranks, sigma = pseudo_inverses(matrices, contact)
+    inverse, ranks, sigma = pseudo_inverse_batch(matrices, contact)
     wrench_offsets = np.stack([w.offset for w in wrenches])
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)

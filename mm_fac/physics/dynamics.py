@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError
-from mm_fac.motion.kinematics import BaseMotion, BaseMotions
+from mm_fac.motion.kinematics import BaseMotion, BaseMotionBatch
 from mm_fac.motion.state import State
 from mm_fac.robot.model import Robot
 from mm_fac.vectors import cross
@@ -200,7 +200,7 @@ def arm_reaction_wrench(robot: Robot, motion: BaseMotion, state: State) -> Wrenc
     return _free_flyer_wrench(floating, q, 6 + np.arange(robot.n_arm), motion, state)
 
 
-def required_wrenches(robot: Robot, motions: BaseMotions, states: Sequence[State]
+def required_wrench_batch(robot: Robot, motions: BaseMotionBatch, states: Sequence[State]
                       ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`required_wrench` of many states: offsets ``D0`` (k, 6) and gains ``J`` (k, 6, n_u).
 
@@ -212,7 +212,7 @@ def required_wrenches(robot: Robot, motions: BaseMotions, states: Sequence[State
     model = robot.model
     n_u = motions.n_controls
     k = len(states)
-    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motions(motions)
+    v_ff, a_ff_offset, a_ff_gain = _free_flyer_motion_batch(motions)
     arm_v, arm_q = _arm_v_indices(robot), robot.arm_q_indices()
     n_arm = robot.n_arm
     q = np.tile(robot.configuration(None), (k, 1))
@@ -234,7 +234,7 @@ def required_wrenches(robot: Robot, motions: BaseMotions, states: Sequence[State
     return _to_world_batch(motions.rotation, tau0), _to_world_batch(motions.rotation, gain_local)
 
 
-def _free_flyer_motions(motions: BaseMotions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _free_flyer_motion_batch(motions: BaseMotionBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_free_flyer_motion` of a batch: (k, 6), (k, 6), (k, 6, n_u)."""
     rt = motions.rotation.transpose(0, 2, 1)
     v_local = np.einsum("kij,kj->ki", rt, motions.com_velocity)

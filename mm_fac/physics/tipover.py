@@ -143,8 +143,8 @@ def tipover_axes_batch(contact_points: np.ndarray, com: np.ndarray
     return axes, levers
 
 
-def net_wrenches_at_com(offsets: np.ndarray, gains: np.ndarray, chassis_com: np.ndarray,
-                        com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def net_wrench_at_com_batch(offsets: np.ndarray, gains: np.ndarray, chassis_com: np.ndarray,
+                            com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`net_wrench_at_com` of ``k`` states: ``-D`` (k, 6), (k, 6, n_u) moved to ``com``."""
     shift = chassis_com - com  # (k, 3)
     off_force, gain_force = offsets[:, :3], gains[:, :3]
@@ -160,7 +160,7 @@ def tipover_constraints_batch(axes: np.ndarray, levers: np.ndarray, net_offsets:
     """:func:`tipover_constraints` of ``k`` states: ``G`` (k, 4, n_u) and ``h`` (k, 4).
 
     ``axes``, ``levers`` (k, 4, 3) of :func:`tipover_axes_batch`, the net wrenches (k, 6) and
-    (k, 6, n_u) of :func:`net_wrenches_at_com`.
+    (k, 6, n_u) of :func:`net_wrench_at_com_batch`.
     """
     net = np.concatenate([net_offsets[:, :, None], net_gains], axis=2)  # (k, 6, 1 + n_u)
     force, moment = net[:, :3], net[:, 3:]

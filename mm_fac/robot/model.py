@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 WHEEL_CONTACT_FRAMES: tuple[str, ...] = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
-"""Names of the base URDF's wheel contact frames, in :data:`~mm_fac.conventions.WHEEL_NAMES` order."""
+"""Names of the base URDF's wheel contact frames, in ``mm_fac.conventions.WHEEL_NAMES`` order."""
 
 _DEFAULT_BASE: Final = "paper_base"
 _PAPER_ARM: Final = "paper_arm"
@@ -184,9 +184,9 @@ class Robot:
         Empty for a free arm or no arm.
     spec : RobotSpec
         How to rebuild this robot (:meth:`RobotSpec.load`), recorded in trajectories.
-    free_robot : Robot or None
-        For a locked arm or a selection of free joints, the robot it was made from (its whole
-        arm free); else ``None``.
+    unlocked_robot : Robot or None
+        For a locked arm or a selection of free joints, the robot it was made from, every arm
+        joint free; ``None`` for a robot that is not locked (a free arm or no arm).
     held_joints : tuple of (str, float)
         Arm joints held at an angle [rad] while the others are free
         (:meth:`with_free_joints`); empty otherwise.
@@ -209,7 +209,7 @@ class Robot:
     arm_model: pin.Model | None = None
     held_arm_angles: np.ndarray = dataclasses.field(default_factory=lambda: _readonly([]))
     spec: RobotSpec = dataclasses.field(default_factory=RobotSpec)
-    free_robot: Robot | None = None
+    unlocked_robot: Robot | None = None
     held_joints: tuple[tuple[str, float], ...] = ()
 
     @property
@@ -218,16 +218,21 @@ class Robot:
         return len(self.arm_joint_names)
 
     @property
-    def has_arm(self) -> bool:
-        """Whether an arm is attached."""
+    def has_free_arm(self) -> bool:
+        """Whether arm joints are free: their accelerations are controls (``n_arm > 0``)."""
         return self.n_arm > 0
+
+    @property
+    def carries_arm(self) -> bool:
+        """Whether an arm is mounted at all: free, partly held or locked."""
+        return self.arm_model is not None
 
     @property
     def arm_mode(self) -> str:
         """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
         if self.is_locked:
             return "locked"
-        return "free" if self.has_arm else "none"
+        return "free" if self.has_free_arm else "none"
 
     @property
     def is_locked(self) -> bool:
@@ -305,12 +310,12 @@ class Robot:
         :attr:`arm_home`); a locked arm's reference is the same arm locked at home, so that
         every locked configuration is compared against one common value.
         """
-        if self.free_robot is None:
+        if self.unlocked_robot is None:
             return self
         if self.held_joints:  # the same selection, the held joints at home
-            return self.free_robot.with_free_joints(self.arm_joint_names,
-                                                    self.free_robot.arm_home)
-        return self.free_robot.locked(self.free_robot.arm_home)
+            return self.unlocked_robot.with_free_joints(self.arm_joint_names,
+                                                        self.unlocked_robot.arm_home)
+        return self.unlocked_robot.locked(self.unlocked_robot.arm_home)
 
     def arm_joint_index(self, joint: str | int) -> int:
         """Index in :attr:`arm_joint_names` of a joint name, or of a 1-based joint number."""
@@ -343,8 +348,8 @@ class Robot:
         InputError
             No free arm, an unknown or repeated joint, or held angles outside the limits.
         """
-        if not self.has_arm or self.held_joints:
-            what = ("has joints held already: select from its free_robot"
+        if not self.has_free_arm or self.held_joints:
+            what = ("has joints held already: select from its unlocked_robot"
                     if self.held_joints else "has no free arm")
             raise InputError(f"robot {self.name!r} {what}")
         indices = [self.arm_joint_index(j) for j in joints]
@@ -383,7 +388,7 @@ class Robot:
             arm_joint_names=tuple(self.arm_joint_names[i] for i in free),
             arm_lower=_readonly(self.arm_lower[pick]), arm_upper=_readonly(self.arm_upper[pick]),
             arm_velocity_limit=_readonly(self.arm_velocity_limit[pick]),
-            arm_home=_readonly(self.arm_home[pick]), arm_model=arm_model, free_robot=self,
+            arm_home=_readonly(self.arm_home[pick]), arm_model=arm_model, unlocked_robot=self,
             held_joints=tuple((n, float(a)) for n, a in zip(held_names, held_angles,
                                                              strict=True)),
             spec=dataclasses.replace(
@@ -404,7 +409,7 @@ class Robot:
             No free arm to lock, or ``arm_angles`` of the wrong length, not finite, or outside
             the joint position limits.
         """
-        if not self.has_arm:
+        if not self.has_free_arm:
             what = "is locked already" if self.is_locked else "has no arm"
             raise InputError(f"robot {self.name!r} {what}; lock a robot with a free arm")
         if arm_angles is None:
@@ -422,15 +427,16 @@ class Robot:
         model.name = f"{self.name}[locked {degrees} deg]"
         empty = _readonly(np.zeros(0))
         spec = dataclasses.replace(self.spec, held=tuple(float(a) for a in angles))
-        if self.held_joints and self.free_robot is not None:  # every arm joint held now
+        if self.held_joints and self.unlocked_robot is not None:  # every arm joint held now
             full = dict(self.held_joints) | dict(zip(self.arm_joint_names, angles, strict=True))
             spec = dataclasses.replace(self.spec, free_joints=(), held=tuple(
-                float(full[n]) for n in self.free_robot.arm_joint_names))
-        full = self.free_robot if self.held_joints and self.free_robot is not None else self
+                float(full[n]) for n in self.unlocked_robot.arm_joint_names))
+        full = (self.unlocked_robot if self.held_joints and self.unlocked_robot is not None
+                else self)
         return dataclasses.replace(
             self, name=model.name, model=model, visual_model=visual, arm_joint_names=(),
             arm_lower=empty, arm_upper=empty, arm_velocity_limit=empty, arm_home=empty,
-            held_arm_angles=_readonly(angles), free_robot=full, held_joints=(), spec=spec)
+            held_arm_angles=_readonly(angles), unlocked_robot=full, held_joints=(), spec=spec)
 
 
 @functools.lru_cache(maxsize=32)

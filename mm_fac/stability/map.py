@@ -163,7 +163,7 @@ def stability_map(
         Contact model, friction and cut-off; a name (``"paper"``, ``"lateral"``) takes the
         default friction; default ``ContactModel()``.
     derivs : PostureDerivatives, optional
-        Exact posture derivatives at the state if already known (see :func:`stability_maps`).
+        Exact posture derivatives at the state if already known (see :func:`stability_map_batch`).
 
     The control is ``u = (vdot [m/s^2], heading_accel [rad/s^2], arm accelerations
     [rad/s^2])``, of length ``2 + robot.n_arm``.
@@ -204,7 +204,7 @@ def _tipover_names(wheel_names: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(f"tip-over axis {a}-{b}" for a, b in zip(wheel_names, following, strict=True))
 
 
-def stability_maps(
+def stability_map_batch(
     robot: Robot, terrain: Terrain, states: Sequence[State],
     contact_model: ContactModel | str | None = None,
 ) -> list[StabilityMap]:
@@ -223,21 +223,21 @@ def stability_maps(
     n_u = 2 + robot.n_arm
     derivs = posture.derivatives(terrain, robot.wheel_offsets, [s.x for s in states],
                                  [s.y for s in states], [s.heading for s in states])
-    motions = kinematics.base_motions(states, n_u, derivs)
-    offsets, gains = dynamics.required_wrenches(robot, motions, states)
+    motions = kinematics.base_motion_batch(states, n_u, derivs)
+    offsets, gains = dynamics.required_wrench_batch(robot, motions, states)
     contacts = derivs.posture.contacts  # (k, 4, 3)
     normals = terrain.normal(contacts[..., 0], contacts[..., 1])
-    matrices = contact.contact_matrices(normals, contacts, motions.com_position,
-                                        motions.rotation, model.name)
+    matrices = contact.contact_matrix_batch(normals, contacts, motions.com_position,
+                                            motions.rotation, model.name)
     wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
-    forces = contact.solve_contacts(matrices, wrenches, model, robot.wheel_names)
+    forces = contact.solve_contact_batch(matrices, wrenches, model, robot.wheel_names)
     body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
                 else robot.com(None)[None, :])
     com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
                                            np.broadcast_to(body_com, (len(states), 3)))
     axes, levers = tipover.tipover_axes_batch(contacts, com)
-    net_offsets, net_gains = tipover.net_wrenches_at_com(offsets, gains, motions.com_position,
-                                                        com)
+    net_offsets, net_gains = tipover.net_wrench_at_com_batch(offsets, gains, motions.com_position,
+                                                             com)
     tip_g, tip_h = tipover.tipover_constraints_batch(axes, levers, net_offsets, net_gains)
     tip_names = _tipover_names(robot.wheel_names)
     maps = []
@@ -265,7 +265,7 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     ``phi2_ddot``, other arms' and any selection's ``<joint>_ddot`` (the free joints of
     :meth:`~mm_fac.robot.model.Robot.with_free_joints`).
     """
-    if robot.has_arm:
+    if robot.has_free_arm:
         paper = robot.spec.arm == "paper" and not robot.held_joints
         names = None if paper else robot.arm_joint_names
         return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm, joint_names=names)

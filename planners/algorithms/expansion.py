@@ -28,7 +28,7 @@ from mm_fac.stability.map import (
     flat_ground_fac,
     flat_ground_tipover,
     stability_map,
-    stability_maps,
+    stability_map_batch,
 )
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, limit_rows
@@ -82,8 +82,9 @@ class Evaluator:
 
     ``always_count``: count every child's FAC even when the metric does not need it (the
     search prunes states with FAC 0 whatever its metric). ``surface``: a child's distance is
-    the metric's (:func:`planners.algorithms.metrics.surface_distance` from its look-ahead point), else
-    the horizontal distance from the child (the search orders by its own heuristics).
+    the metric's (:func:`planners.algorithms.metrics.surface_distance` from its look-ahead
+    point), else the horizontal distance from the child (the search orders by its own
+    heuristics).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, goal: tuple[float, float],
@@ -131,7 +132,7 @@ class Evaluator:
         ``"no posture"``.
         """
         try:
-            maps = stability_maps(self.robot, self.terrain, states, self.contact)
+            maps = stability_map_batch(self.robot, self.terrain, states, self.contact)
             return [self.child(s, m) for s, m in zip(states, maps, strict=True)]
         except (OutOfMapError, PostureError):
             out: list[Child | str] = []
@@ -261,7 +262,7 @@ def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: 
                   grid: AccelerationGrid) -> list[bool]:
     """FAC > 0 for each state (one batch of maps); False off the map or without a posture."""
     try:
-        maps = stability_maps(robot, terrain, states, contact)
+        maps = stability_map_batch(robot, terrain, states, contact)
         return [m.fac(grid) > 0 for m in maps]
     except (OutOfMapError, PostureError):
         out = []
@@ -308,9 +309,9 @@ def integrate_each(terrain: Terrain, robot: Robot, state: State | list[State],
     """:func:`mm_fac.motion.evolution.integrate` of every control.
 
     From ``state``, or from ``state[i]`` for control ``i`` given a list
-    (:func:`mm_fac.motion.evolution.integrate_pairs`). One batch; only when some candidate leaves the
-    map (``"off the map"`` in its place) or meets ground without a posture (``"no posture"``)
-    are they integrated one by one.
+    (:func:`mm_fac.motion.evolution.integrate_pairs`). One batch; only when some candidate
+    leaves the map (``"off the map"`` in its place) or meets ground without a posture
+    (``"no posture"``) are they integrated one by one.
     """
     starts = state if isinstance(state, list) else [state] * len(controls)
     try:

@@ -17,10 +17,11 @@ KPIECE1, EST of ``ompl.control``; the ``[ompl]`` extra, ``pip install 'mm_fac[om
   control sampler cannot be plugged into OMPL 2.0.1's bindings) and most are unstable, so the
   propagator projects: a sampled control inside the state's candidate set (the metric's stable
   set ``G u <= h`` intersected with the velocity and joint limits after the step,
-  :func:`planners.algorithms.expansion.candidate_rows`) is applied as it is; any other is replaced by the
-  nearest (in grid-range-scaled coordinates) of :data:`PROJECTION_CANDIDATES` stable controls
-  drawn on the fine grid (:meth:`planners.algorithms.expansion.Evaluator.candidates`). The applied control
-  is written back into OMPL's control, so the tree and its solution path hold the controls
+  :func:`planners.algorithms.expansion.candidate_rows`) is applied as it is; any other is
+  replaced by the nearest (in grid-range-scaled coordinates) of :data:`PROJECTION_CANDIDATES`
+  stable controls drawn on the fine grid
+  (:meth:`planners.algorithms.expansion.Evaluator.candidates`). The applied control is written
+  back into OMPL's control, so the tree and its solution path hold the controls
   actually applied. A state with no stable control within the limits propagates to an invalid
   state.
 - **Validity**: within the state space's bounds, on the map, FAC > 0.
@@ -70,7 +71,7 @@ from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
-from mm_fac.stability.map import stability_map, stability_maps
+from mm_fac.stability.map import stability_map, stability_map_batch
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, limit_rows
@@ -506,7 +507,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         solution.info["max_state_deviation"] = float(np.max(np.abs(
             np.array([_values(s) for s in chain]) - np.array(solution.ompl_states))))
     states = continuous_headings(start, chain)
-    maps = stability_maps(robot, terrain, states, config.contact)
+    maps = stability_map_batch(robot, terrain, states, config.contact)
     counts = [evaluator.count(m) for m in maps]
     unstable = [k for k, (smap, u) in enumerate(zip(maps, solution.controls, strict=False))
                 if not counts[k] or not (evaluator.metric.candidate_set(smap)

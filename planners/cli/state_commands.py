@@ -156,11 +156,11 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         if len(values) != n_arm:
             raise InputError(f"{name} needs {n_arm} values for robot {robot.name!r}, "
                              f"got {len(values)}")
-    if robot.has_arm and args.arm_mode == "locked":
+    if robot.has_free_arm and args.arm_mode == "locked":
         if any(r != 0 for r in rates):
             raise InputError(f"a locked arm has zero joint rates; got --arm-rate {rates}")
         robot, angles, rates = robot.locked(angles), [], []
-    elif robot.has_arm and getattr(args, "free_joints", None) is not None:
+    elif robot.has_free_arm and getattr(args, "free_joints", None) is not None:
         selected = robot.with_free_joints(args.free_joints, angles)
         keep = [robot.arm_joint_names.index(n) for n in selected.arm_joint_names]
         held = [i for i in range(n_arm) if i not in keep]

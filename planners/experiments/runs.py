@@ -19,7 +19,7 @@ from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import Robot, load_base
-from mm_fac.stability.map import default_grid, flat_ground_fac, stability_maps, state_fac
+from mm_fac.stability.map import default_grid, flat_ground_fac, stability_map_batch, state_fac
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.dispatch import plan
@@ -53,7 +53,7 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
         return robot, scenario.start_state(robot), "base"
     robot = scenario.robot()
     if variant == "free":
-        selected = scenario.free_robot(arm_start, robot)
+        selected = scenario.robot_with_free_joints(arm_start, robot)
         label = ("free " + ",".join(selected.arm_joint_names) if selected.held_joints
                  else "free arm")
         return selected, scenario.start_state(selected, arm_start), label
@@ -109,7 +109,7 @@ def run_plan(scenario: Scenario, metric: str | None = None, arm: str = "free",
                                  "step" if greedy else "node")
     meta = {"scenario": scenario.name, "variant": label,
             "arm_start": arm_start or (next(iter(scenario.arm_starts), None)
-                                       if robot.has_arm else None)}
+                                       if robot.has_free_arm else None)}
     try:
         return plan(robot, terrain, start, scenario.goal, config, progress=update,
                     metadata=meta)
@@ -168,10 +168,10 @@ def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory,
     states = []
     for k in range(trajectory.n_states):
         s = trajectory.state(k)
-        if robot.has_arm:
+        if robot.has_free_arm:
             states.append(s)
         else:
             states.append(State(s.x, s.y, s.heading, s.v, s.heading_rate))
-    maps = stability_maps(robot, terrain, states, contact)
+    maps = stability_map_batch(robot, terrain, states, contact)
     reference = flat_ground_fac(robot, grid, contact)
     return np.array([state_fac(m, grid) for m in maps]) / reference

@@ -81,8 +81,8 @@ class Scenario:
 
         Default: the first arm start, or home without any.
         """
-        full = robot.free_robot if robot.held_joints and robot.free_robot else robot
-        if not (full.has_arm and self.arm_starts):
+        full = robot.unlocked_robot if robot.held_joints and robot.unlocked_robot else robot
+        if not (full.has_free_arm and self.arm_starts):
             return tuple(full.arm_home)
         key = arm_start or next(iter(self.arm_starts))
         if key not in self.arm_starts:
@@ -100,22 +100,23 @@ class Scenario:
         For a selection of free joints (``robot.held_joints``) the state holds the free
         joints' angles only.
         """
-        if not robot.has_arm:
+        if not robot.has_free_arm:
             return State(*self.start)
         angles = self.arm_angles(robot, arm_start)
-        if robot.held_joints and robot.free_robot is not None:
-            names = robot.free_robot.arm_joint_names
+        if robot.held_joints and robot.unlocked_robot is not None:
+            names = robot.unlocked_robot.arm_joint_names
             angles = tuple(angles[names.index(n)] for n in robot.arm_joint_names)
         return State(*self.start, arm_angles=angles)
 
-    def free_robot(self, arm_start: str | None = None, robot: Robot | None = None) -> Robot:
+    def robot_with_free_joints(self, arm_start: str | None = None, robot: Robot | None = None
+                               ) -> Robot:
         """The scenario's robot with its free joints selected.
 
         The other joints are held at the arm start's angles; ``robot``: :meth:`robot`'s
         result if already loaded.
         """
         robot = self.robot() if robot is None else robot
-        if self.free_joints is None or not robot.has_arm:
+        if self.free_joints is None or not robot.has_free_arm:
             return robot
         return robot.with_free_joints(self.free_joints, self.arm_angles(robot, arm_start))
 

@@ -13,7 +13,7 @@ model, on the ``K`` states). Not a test: timings vary by machine.
 A planner node (``--nodes P`` parents): from a parent state, 24 candidate controls sampled
 from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 s
 (:func:`mm_fac.motion.evolution.integrate`), the children's maps built together
-(:func:`mm_fac.stability.map.stability_maps`) and each child's FAC counted on the default grid;
+(:func:`mm_fac.stability.map.stability_map_batch`) and each child's FAC counted on the default grid;
 ``base_node_ms`` (base, 2D) and ``arm_node_ms`` (free arm, 4D) are the node's time per child,
 medians over the parents.
 """
@@ -37,7 +37,7 @@ from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot, load_base, load_robot
-from mm_fac.stability.map import default_grid, stability_map, stability_maps
+from mm_fac.stability.map import default_grid, stability_map, stability_map_batch
 from mm_fac.world.terrain import Sinusoid
 
 
@@ -76,8 +76,8 @@ def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.n
                   grid: AccelerationGrid, contact: ContactModel | None = None) -> list[int]:
     """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
     children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
-    return [fac.count(m.G, m.h, grid) for m in stability_maps(robot, terrain, children,
-                                                               contact)]
+    return [fac.count(m.G, m.h, grid) for m in stability_map_batch(robot, terrain, children,
+                                                                   contact)]
 
 
 def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,

@@ -34,7 +34,7 @@ from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.physics.wrench_cone import cone_facets
 from mm_fac.robot.model import load_base, load_robot
-from mm_fac.stability.map import normalized_fac, stability_map, stability_maps
+from mm_fac.stability.map import normalized_fac, stability_map, stability_map_batch
 from mm_fac.world.terrain import Sinusoid
 
 TERRAINS: dict[str, Sinusoid] = {
@@ -72,7 +72,7 @@ def line_states(spacing: float = 1e-3, length: float = 2.0) -> list[State]:
 def max_force_step(terrain: Sinusoid, contact: ContactModel, states: Sequence[State]) -> float:
     """Largest change of any wheel force [N] between consecutive ``states`` at ``u = 0``."""
     base = load_base()
-    maps = stability_maps(base, terrain, list(states), contact)
+    maps = stability_map_batch(base, terrain, list(states), contact)
     forces = np.array([m.forces.forces(np.zeros(2)) for m in maps])
     return float(np.abs(np.diff(forces, axis=0)).max())
 
@@ -86,7 +86,7 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
     rows = []
     for terrain_name, terrain in TERRAINS.items():
         for model_name, contact in MODELS.items():
-            maps = stability_maps(base, terrain, states, contact)
+            maps = stability_map_batch(base, terrain, states, contact)
             counts = [fac.count(m.G, m.h, grid2) for m in maps]
             cone: dict[str, Any] = {}
             if contact.name == "cwc":
