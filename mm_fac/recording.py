@@ -37,8 +37,12 @@ def record_trajectory(
 ) -> Trajectory:
     """A :class:`Trajectory` of ``states`` with ``controls`` (row k applied at state k).
 
-    Forces, FAC and the tip-over margin are evaluated at each state with its control;
-    ``maps``/``counts`` already computed by a planner can be passed to avoid recomputation.
+    Forces, FAC and the tip-over margin are evaluated at each state with its control; FAC is
+    exact within the counter's budget, else the estimate's rounded count
+    (:meth:`~mm_fac.stability.map.StabilityMap.fac_or_estimate`; ``metadata["fac_exact"]``
+    tells which). ``maps``/``counts`` already computed by a planner can be passed to avoid
+    recomputation. ``contact``: a :class:`~mm_fac.physics.contact.ContactModel`, a model
+    name (the default friction) or ``None`` (``ContactModel()``), made a model once here.
     The metadata records what rebuilds the robot, terrain, contact model and grid
     (:class:`~mm_fac.trajectory.TrajectoryInfo`), then ``metadata``.
     """
@@ -54,7 +58,7 @@ def record_trajectory(
         rows["z"].append(float(pose.z))
         rows["roll"].append(float(pose.roll))
         rows["pitch"].append(float(pose.pitch))
-        rows["fac"].append(counts[k] if counts is not None else smap.fac(grid))
+        rows["fac"].append(counts[k] if counts is not None else smap.fac_or_estimate(grid))
         rows["tipover_margin"].append(smap.tipover_margin(u))
         rows["normal"].append(smap.forces.normal(u))
         rows["traction"].append(smap.forces.traction(u))

@@ -88,3 +88,27 @@ def test_flat_ground_normaliser_beyond_the_budget_is_estimated():
     share = flat_ground_fac(robot, huge) / huge.size
     exact = flat_ground_fac(robot, default_grid(robot)) / 100**4
     assert exact > 0 and abs(share - exact) < 0.015
+
+
+def test_fac_is_exact_or_refused_and_fac_or_estimate_says_it_estimates(monkeypatch):
+    """Beyond the budget ``fac()`` refuses (naming the estimate), ``fac_or_estimate()`` gives
+    the estimate's rounded count; within it both are the exact count."""
+    from mm_fac.motion.state import State
+    from mm_fac.stability.map import fac_is_exact, stability_map
+    from mm_fac.world.terrain import Sinusoid
+
+    robot = load_robot("paper")
+    grid = default_grid(robot, points=30)
+    state = State(1.0, -2.0, 0.4, 0.6, 0.2, arm_angles=[0.3, -0.6], arm_rates=[0.0, 0.0])
+    smap = stability_map(robot, Sinusoid(0.3, 0.5, 0.3, 0.5), state)
+    exact = smap.fac(grid)
+    assert exact > 0 and smap.fac_or_estimate(grid) == exact
+    again = stability_map(robot, Sinusoid(0.3, 0.5, 0.3, 0.5), state)
+    monkeypatch.setitem(fac.COUNT_LIMITS, "fast", 10)
+    assert not fac_is_exact(grid)
+    with pytest.raises(GridTooLargeError, match=r"fac_estimate\(\)"):
+        again.fac(grid)
+    estimated = again.fac_or_estimate(grid, half_width=0.01)
+    assert estimated == round(again.fac_estimate(grid, half_width=0.01).count)
+    assert estimated != exact and abs(estimated - exact) <= 0.01 * grid.size
+    assert smap.fac(grid) == exact  # counted before: remembered, not recounted

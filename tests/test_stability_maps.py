@@ -85,8 +85,9 @@ def test_batched_maps_equal_per_state_maps(robots, waves, which, model):
 
 
 def test_batched_maps_of_no_states_and_wrong_arm(base_robot, arm_robot, waves):
-    assert stability_map_batch(base_robot, waves, []) == []
+    model = ContactModel()
+    assert stability_map_batch(base_robot, waves, [], model) == []
     arm_state = _random_states(2, 1, seed=0)[0]
     with pytest.raises(InputError, match="arm joints"):
-        stability_map_batch(base_robot, waves, [arm_state])
-    assert stability_map_batch(arm_robot, waves, [arm_state])[0].n_controls == 4
+        stability_map_batch(base_robot, waves, [arm_state], model)
+    assert stability_map_batch(arm_robot, waves, [arm_state], model)[0].n_controls == 4

@@ -327,8 +327,8 @@ def _warm_forces(robot: Robot, terrain: Terrain, states: list[State], controls: 
                  rho: float) -> np.ndarray:
     """Force guesses (k, 12) [N]: the cwc distribution, else the least-squares one."""
     guesses = []
-    for smap, u in zip(stability_map_batch(robot, terrain, states, "lateral"), controls,
-                       strict=True):
+    for smap, u in zip(stability_map_batch(robot, terrain, states, ContactModel("lateral")),
+                       controls, strict=True):
         matrix, wrench = smap.forces.matrix, smap.wrench(u)
         inside = cone_distribution(matrix, wrench, rho)
         guesses.append(inside if inside is not None

@@ -17,8 +17,15 @@ import numpy as np
 
 from mm_fac import fac
 from mm_fac.conventions import GRID_POINTS
-from mm_fac.errors import InputError
-from mm_fac.fac import COUNT_LIMITS, AccelerationGrid, FacEstimate, count_work, estimate_count
+from mm_fac.errors import GridTooLargeError, InputError
+from mm_fac.fac import (
+    COUNT_LIMITS,
+    AccelerationGrid,
+    FacEstimate,
+    check_count_budget,
+    count_work,
+    estimate_count,
+)
 from mm_fac.fac.constraints import Constraints
 from mm_fac.motion import kinematics, posture
 from mm_fac.motion.state import State
@@ -105,23 +112,44 @@ class StabilityMap:
         """Force-angle measure for control ``u`` [N rad] (> 0 stable)."""
         return tipover.tipover_margin(self.tipover_geometry, self.net_wrench(u))
 
-    def fac(self, grid: AccelerationGrid | None = None, method: str = "fast",
-            half_width: float = ESTIMATE_HALF_WIDTH) -> int:
-        """FAC: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`.
+    def fac(self, grid: AccelerationGrid | None = None, method: str = "fast") -> int:
+        """FAC, exact: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`.
 
-        Exact within the counter's budget (:data:`mm_fac.fac.COUNT_LIMITS`, e.g. 100^4: two
-        free arm joints); beyond it (``method="fast"``), the rounded estimate of
-        :meth:`fac_estimate` at ``half_width`` (:func:`fac_is_exact` tells which). Counted
-        once per grid, method and half-width, then remembered.
+        Counted once per grid and method, then remembered.
+
+        Raises
+        ------
+        GridTooLargeError
+            The grid is beyond the counter's budget (:data:`mm_fac.fac.COUNT_LIMITS`, e.g.
+            more than 100^4 points: more than two free arm joints); :meth:`fac_estimate` gives
+            the count with a confidence interval, :meth:`fac_or_estimate` its rounded value.
         """
         grid = default_grid(self.robot) if grid is None else grid
-        exact = method != "fast" or fac_is_exact(grid)
-        key = (grid, method, None if exact else half_width)
+        key = (grid, method, None)
         if key not in self._counts:
-            if not exact:
-                self._counts[key] = round(self.fac_estimate(grid, half_width=half_width).count)
-            else:
-                self._counts[key] = state_fac(self, grid, method)
+            try:
+                check_count_budget(grid.points, method)
+            except GridTooLargeError as error:
+                raise error.with_hint(
+                    "StabilityMap.fac_estimate() estimates it with a confidence interval, "
+                    "StabilityMap.fac_or_estimate() gives the estimate's rounded count") from None
+            self._counts[key] = state_fac(self, grid, method)
+        return self._counts[key]
+
+    def fac_or_estimate(self, grid: AccelerationGrid | None = None,
+                        half_width: float = ESTIMATE_HALF_WIDTH) -> int:
+        """FAC exact within the counter's budget, else the rounded count of :meth:`fac_estimate`.
+
+        :func:`fac_is_exact` tells which for a grid; ``half_width`` (a share of the grid) is
+        the estimate's. The planners' measure of a state, whatever its number of free joints.
+        Counted once per grid (and half-width, when estimated), then remembered.
+        """
+        grid = default_grid(self.robot) if grid is None else grid
+        if fac_is_exact(grid):
+            return self.fac(grid)
+        key = (grid, "estimate", half_width)
+        if key not in self._counts:
+            self._counts[key] = round(self.fac_estimate(grid, half_width=half_width).count)
         return self._counts[key]
 
     def fac_estimate(self, grid: AccelerationGrid | None = None, *,
@@ -138,9 +166,15 @@ class StabilityMap:
                               confidence=confidence, seed=seed)
 
     def normalized_fac(self, grid: AccelerationGrid | None = None) -> float:
-        """FAC / FAC of the same robot at rest on flat ground, arm at home, same grid."""
+        """Exact FAC / FAC of the same robot at rest on flat ground, arm at home, same grid.
+
+        0 if the flat-ground FAC is 0. Raises :class:`~mm_fac.errors.GridTooLargeError` beyond
+        the counter's budget like :meth:`fac`; :func:`normalized_estimate` estimates it there.
+        """
         grid = default_grid(self.robot) if grid is None else grid
-        return normalized_fac(self.fac(grid), self.robot, grid, self.contact)
+        count = self.fac(grid)
+        reference = flat_ground_fac(self.robot, grid, self.contact)
+        return count / reference if reference else 0.0
 
 
 def stability_map(
@@ -163,7 +197,8 @@ def stability_map(
         Contact model, friction and cut-off; a name (``"paper"``, ``"lateral"``) takes the
         default friction; default ``ContactModel()``.
     derivs : PostureDerivatives, optional
-        Exact posture derivatives at the state if already known (see :func:`stability_map_batch`).
+        Exact posture derivatives at the state if already known (as
+        :func:`stability_map_batch` computes them).
 
     The control is ``u = (vdot [m/s^2], heading_accel [rad/s^2], arm accelerations
     [rad/s^2])``, of length ``2 + robot.n_arm``.
@@ -205,10 +240,11 @@ def _tipover_names(wheel_names: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def stability_map_batch(
-    robot: Robot, terrain: Terrain, states: Sequence[State],
-    contact_model: ContactModel | str | None = None,
+    robot: Robot, terrain: Terrain, states: Sequence[State], contact_model: ContactModel,
 ) -> list[StabilityMap]:
     """:func:`stability_map` of many states, computed together (a planner node's children).
+
+    ``contact_model`` is a :class:`ContactModel` (the entry points make one of a name).
 
     One batched posture solve for all, then kinematics, contact matrices, truncated
     pseudo-inverses (each state its own rank), constraints and tip-over rows vectorised over
@@ -216,7 +252,6 @@ def stability_map_batch(
     """
     if not states:
         return []
-    model = as_contact_model(contact_model)
     for state in states:
         _check_state(robot, state)
     states = list(states)
@@ -228,9 +263,9 @@ def stability_map_batch(
     contacts = derivs.posture.contacts  # (k, 4, 3)
     normals = terrain.normal(contacts[..., 0], contacts[..., 1])
     matrices = contact.contact_matrix_batch(normals, contacts, motions.com_position,
-                                            motions.rotation, model.name)
+                                            motions.rotation, contact_model.name)
     wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
-    forces = contact.solve_contact_batch(matrices, wrenches, model, robot.wheel_names)
+    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, robot.wheel_names)
     body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
                 else robot.com(None)[None, :])
     com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
@@ -244,7 +279,7 @@ def stability_map_batch(
     for i, state in enumerate(states):
         motion = motions.at(i, derivs.posture_at(i))
         maps.append(StabilityMap(
-            robot=robot, state=state, contact=model, motion=motion, wrench=wrenches[i],
+            robot=robot, state=state, contact=contact_model, motion=motion, wrench=wrenches[i],
             forces=forces[i],
             tipover_geometry=tipover.TipoverAxes(com=com[i], axes=axes[i], levers=levers[i]),
             net_wrench=dynamics.Wrench(net_offsets[i], net_gains[i]),
@@ -282,16 +317,17 @@ def state_fac(smap: StabilityMap, grid: AccelerationGrid, method: str = "fast") 
     return fac.count(smap.G, smap.h, grid, method=method)
 
 
-def _flat_reference(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel
+def _flat_reference(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel | None
                     ) -> tuple[int, float]:
-    return _flat_reference_of(robot.reference_robot, grid, contact_model)
+    model = ContactModel() if contact_model is None else contact_model
+    return _flat_reference_of(robot.reference_robot, grid, model)
 
 
 @lru_cache(maxsize=64)
 def _flat_reference_of(robot: Robot, grid: AccelerationGrid, contact_model: ContactModel
                        ) -> tuple[int, float]:
     smap = _flat_map(robot, contact_model)
-    return smap.fac(grid), smap.tipover_margin(np.zeros(smap.n_controls))
+    return smap.fac_or_estimate(grid), smap.tipover_margin(np.zeros(smap.n_controls))
 
 
 @lru_cache(maxsize=64)
@@ -342,23 +378,18 @@ def normalized_estimate(smap: StabilityMap, grid: AccelerationGrid | None = None
 
 
 def flat_ground_fac(robot: Robot, grid: AccelerationGrid,
-                    contact_model: ContactModel | str | None = None) -> int:
+                    contact_model: ContactModel | None = None) -> int:
     """FAC at rest on flat ground, arm at home (a locked arm: held at home): the normaliser.
 
-    Every locked configuration of one arm shares one reference, the arm locked at home
-    (:attr:`Robot.reference_robot`).
+    Exact within the counter's budget, else the estimate's rounded count
+    (:meth:`StabilityMap.fac_or_estimate`). Every locked configuration of one arm shares one
+    reference, the arm locked at home (:attr:`Robot.reference_robot`); ``contact_model``
+    default ``ContactModel()``.
     """
-    return _flat_reference(robot, grid, as_contact_model(contact_model))[0]
+    return _flat_reference(robot, grid, contact_model)[0]
 
 
 def flat_ground_tipover(robot: Robot, grid: AccelerationGrid,
-                        contact_model: ContactModel | str | None = None) -> float:
+                        contact_model: ContactModel | None = None) -> float:
     """Tip-over margin at rest on flat ground, arm at home [N rad]: its normaliser."""
-    return _flat_reference(robot, grid, as_contact_model(contact_model))[1]
-
-
-def normalized_fac(count: int, robot: Robot, grid: AccelerationGrid,
-                   contact_model: ContactModel | str | None = None) -> float:
-    """``count`` / flat-ground FAC (0 if the flat-ground FAC is 0)."""
-    reference = flat_ground_fac(robot, grid, contact_model)
-    return count / reference if reference else 0.0
+    return _flat_reference(robot, grid, contact_model)[1]

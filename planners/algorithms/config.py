@@ -24,7 +24,7 @@ import numpy as np
 from mm_fac.errors import InputError
 from mm_fac.fac.constraints import Constraints
 from mm_fac.motion.state import State
-from mm_fac.physics.contact import ContactModel
+from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
 from planners.algorithms.metrics import get_metric
 
@@ -72,7 +72,9 @@ class PlannerConfig:
     seed : int
         Seed of the candidate draw (the planner is deterministic given it).
     contact : ContactModel
-        Contact model, friction and cut-off.
+        Contact model, friction and cut-off; given as a model name (``"paper"``,
+        ``"lateral"``, ``"cwc"``: the default friction) or ``None`` (``ContactModel()``), it
+        is made a :class:`ContactModel` at construction, once for every planner.
     time_limit : float
         Wall-clock limit [s] of ``search`` and the OMPL planners (``greedy`` ignores it).
     first_solution : bool
@@ -147,6 +149,7 @@ class PlannerConfig:
     arm_rate_cell: float = 10.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "contact", as_contact_model(self.contact))
         if self.planner not in PLANNER_NAMES:
             hint = (" (that is a node metric: set metric=...)"
                     if self.planner in ("fac", "distance", "tipover") else "")

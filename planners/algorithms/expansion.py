@@ -104,7 +104,7 @@ class Evaluator:
 
         Beyond the exact counter's budget, an estimate to :data:`PLANNING_HALF_WIDTH`.
         """
-        return smap.fac(self.grid, half_width=PLANNING_HALF_WIDTH)
+        return smap.fac_or_estimate(self.grid, half_width=PLANNING_HALF_WIDTH)
 
     def child(self, state: State, smap: StabilityMap | None = None) -> Child:
         """``state`` measured: distance to the goal, FAC and tip-over as the metric needs."""
@@ -260,10 +260,14 @@ def calm_arm_rows(robot: Robot, state: State, dt: float) -> Constraints:
 
 def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: ContactModel,
                   grid: AccelerationGrid) -> list[bool]:
-    """FAC > 0 for each state (one batch of maps); False off the map or without a posture."""
+    """FAC > 0 for each state (one batch of maps); False off the map or without a posture.
+
+    FAC as :meth:`~mm_fac.stability.map.StabilityMap.fac_or_estimate` counts it: exact within
+    the counter's budget, else estimated.
+    """
     try:
         maps = stability_map_batch(robot, terrain, states, contact)
-        return [m.fac(grid) > 0 for m in maps]
+        return [m.fac_or_estimate(grid) > 0 for m in maps]
     except (OutOfMapError, PostureError):
         out = []
         for state in states:
@@ -272,7 +276,7 @@ def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: 
             except (OutOfMapError, PostureError):
                 out.append(False)
                 continue
-            out.append(smap.fac(grid) > 0)
+            out.append(smap.fac_or_estimate(grid) > 0)
         return out
 
 

@@ -76,8 +76,8 @@ def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.n
                   grid: AccelerationGrid, contact: ContactModel | None = None) -> list[int]:
     """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
     children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
-    return [fac.count(m.G, m.h, grid) for m in stability_map_batch(robot, terrain, children,
-                                                                   contact)]
+    maps = stability_map_batch(robot, terrain, children, contact or ContactModel())
+    return [fac.count(m.G, m.h, grid) for m in maps]
 
 
 def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,
