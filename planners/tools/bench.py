@@ -1,4 +1,6 @@
-"""Benchmark of one state's cost: ``python -m planners.tools.bench [--states N] [--brute K] [--json]``.
+"""Benchmark of one state's cost: ``python -m planners.tools.bench``.
+
+Options: ``[--states N] [--brute K] [--json]``.
 
 Times, in one process and on the same fixed set of states of the paper's robot on the
 paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
