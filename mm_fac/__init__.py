@@ -32,7 +32,6 @@ from mm_fac.errors import (
     TrajectoryFileError,
 )
 from mm_fac.fac import AccelerationGrid, Constraints, FacEstimate
-from mm_fac.motion.posture import Posture
 from mm_fac.motion.state import State
 from mm_fac.optimize import OptimizeResult, optimize_trajectory
 from mm_fac.physics.contact import CONTACT_MODELS, ContactModel
@@ -42,6 +41,7 @@ from mm_fac.stability.map import (
     StabilityMap,
     default_grid,
     flat_ground_fac,
+    normalized_estimate,
     stability_map,
 )
 from mm_fac.timescaling import RetimeResult, retime
@@ -62,7 +62,6 @@ __all__ = [
     "OptimizeResult",
     "OutOfMapError",
     "Plane",
-    "Posture",
     "PostureError",
     "RetimeResult",
     "Robot",
@@ -80,6 +79,7 @@ __all__ = [
     "flat_ground_fac",
     "load_base",
     "load_robot",
+    "normalized_estimate",
     "optimize_trajectory",
     "parse_terrain",
     "record_trajectory",

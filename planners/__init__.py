@@ -15,14 +15,14 @@ One import gives what a script needs::
     held = planners.plan(robot.locked([0.0, 0.8]), terrain, mf.State(-5, -4, 0.5), goal=(5, 4))
 """
 
-from planners.algorithms.config import PLANNER_NAMES, PlannerConfig, limit_rows
+from planners.algorithms.config import PLANNER_NAMES, PlannerConfig
 from planners.algorithms.dispatch import STATUSES, plan
-from planners.algorithms.metrics import METRICS, get_metric
+from planners.algorithms.metrics import METRICS
 from planners.experiments.comparison import Comparison, compare, compare_locked
 from planners.experiments.demo import run_demo
-from planners.experiments.runs import fac_along, robot_and_start, run_plan, summary
+from planners.experiments.runs import run_plan
 from planners.experiments.scenario import Scenario, list_scenarios, load_scenario
-from planners.studies.definition import Job, Study, list_studies, load_study, study_from_dict
+from planners.studies.definition import Study, list_studies, load_study, study_from_dict
 from planners.studies.runner import StudyResult, format_study, run_study
 
 __all__ = [
@@ -30,28 +30,22 @@ __all__ = [
     "PLANNER_NAMES",
     "STATUSES",
     "Comparison",
-    "Job",
     "PlannerConfig",
     "Scenario",
     "Study",
     "StudyResult",
     "compare",
     "compare_locked",
-    "fac_along",
     "format_study",
-    "get_metric",
-    "limit_rows",
     "list_scenarios",
     "list_studies",
     "load_scenario",
     "load_study",
     "plan",
-    "robot_and_start",
     "run_demo",
     "run_plan",
     "run_study",
     "study_from_dict",
-    "summary",
 ]
 
 # ``python -m planners.cli.study`` is the sweep's command line; its engine is

@@ -77,11 +77,18 @@ def test_flat_api_has_what_a_script_needs():
 
     for name in ("load_robot", "load_base", "Plane", "Sinusoid", "ElevationMap", "parse_terrain",
                  "State", "stability_map", "StabilityMap", "ContactModel", "Constraints",
-                 "Trajectory", "AccelerationGrid", "default_grid"):
+                 "Trajectory", "AccelerationGrid", "default_grid", "flat_ground_fac",
+                 "normalized_estimate", "record_trajectory", "retime", "optimize_trajectory"):
         assert name in mf.__all__ and hasattr(mf, name), name
     for name in ("plan", "PlannerConfig", "compare", "compare_locked", "load_scenario",
-                 "run_demo"):
+                 "list_scenarios", "run_plan", "run_demo", "load_study", "run_study"):
         assert name in planners.__all__ and hasattr(planners, name), name
+    # the harness's helpers and the layers' internal types stay in their modules
+    for name in ("limit_rows", "fac_along", "robot_and_start", "summary", "get_metric", "Job"):
+        assert name not in planners.__all__ and not hasattr(planners, name), name
+    for name in ("Posture", "BaseMotion", "Wrench", "ContactForces", "as_contact_model",
+                 "state_fac", "stability_map_batch"):
+        assert name not in mf.__all__ and not hasattr(mf, name), name
     assert sorted(mf.__all__) == sorted(set(mf.__all__))
 
 
