@@ -180,8 +180,8 @@ DEFAULT_RCOND: Final = 1e-2
 """Default pseudo-inverse cut-off: singular values below ``rcond * sigma_max`` dropped [-]."""
 
 CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc")
-"""Contact models (``mm_fac.physics.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``; or
-the contact wrench cone (some ``T, N, L`` within the friction pyramids)."""
+"""Contact models (``mm_fac.physics.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``;
+or the contact wrench cone (some ``T, N, L`` within the friction pyramids)."""
 
 DEFAULT_CONTACT_MODEL: Final = "lateral"
 """The contact model used where none is named: continuous on smooth terrain (module notes)."""

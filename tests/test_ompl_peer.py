@@ -150,7 +150,8 @@ def test_only_the_ompl_planners_run_here(base_robot):
 
 @needs_ompl
 def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
-    from planners.cli.study import main, random_pairs
+    from planners.cli.study import main
+    from planners.studies.definition import random_pairs
 
     assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
                  "--out", str(tmp_path), "--workers", "1"]) == 0

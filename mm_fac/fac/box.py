@@ -127,6 +127,7 @@ def _box(g_arr: np.ndarray, h_arr: np.ndarray,
 
 
 def box_size(box: tuple[tuple[int, int], ...] | None) -> int:
+    """Grid points in an index box of :func:`feasible_box` (inclusive ends; 0 for None)."""
     if box is None:
         return 0
     size = 1

@@ -1,5 +1,7 @@
-"""The acceleration grid (the paper's 100 points an axis), the counters' budget, and the
-validation and reference point check every counter shares.
+"""The acceleration grid, the counters' budget, and the checks every counter shares.
+
+The grid has the paper's 100 points an axis; every counter validates its problem and tests
+points by one reference expression.
 
 A grid point with axis values ``(u_0, ..., u_{d-1})`` satisfies row ``k`` of ``G u <= h`` iff
 the float64 expression ``s = G[k, 0] * u_0; s = s + G[k, 1] * u_1; ...`` evaluated strictly

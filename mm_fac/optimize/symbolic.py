@@ -3,8 +3,9 @@ r"""One state's physics as CasADi expressions: terrain, posture, kinematics, ``A
 The same chain as :func:`mm_fac.stability_map` (see mm_fac.conventions), written a second,
 independent way so that CasADi can differentiate it inside the trajectory optimisation:
 
-- **terrain** ``g(x, y)``: :class:`~mm_fac.world.terrain.Plane` and :class:`~mm_fac.world.terrain.Sinusoid`
-  analytically (an :class:`~mm_fac.world.terrain.ElevationMap` is refused, :func:`terrain_height`);
+- **terrain** ``g(x, y)``: :class:`~mm_fac.world.terrain.Plane` and
+  :class:`~mm_fac.world.terrain.Sinusoid` analytically (an
+  :class:`~mm_fac.world.terrain.ElevationMap` is refused, :func:`terrain_height`);
 - **posture** (eq. 3, the project's exact posture): ``q = (z, roll, pitch)`` is not solved
   here but kept as a decision variable with the optimality condition
   ``F(q, p) = d/dq (1/2 sum_i gap_i^2) = 0`` (:func:`posture_residual`) as an equality
@@ -18,7 +19,8 @@ independent way so that CasADi can differentiate it inside the trajectory optimi
   ``D = sum_b [m_b (a_b - g); (c_b - p) x m_b (a_b - g) + I_b w_dot_b + w_b x I_b w_b]``.
   That is the free-flyer part of RNEA (the rate of change of the robot's momentum minus
   gravity), here from each body's forward kinematics differentiated twice by CasADi
-  instead of Pinocchio's recursion: an independent path to :func:`mm_fac.physics.dynamics.required_wrench`;
+  instead of Pinocchio's recursion: an independent path to
+  :func:`mm_fac.physics.dynamics.required_wrench`;
 - **contact matrix** ``A`` (eq. 17-28, the lateral/cwc model): columns ``[f; r x f]`` for the
   traction ``t_i``, normal ``n_i`` and side ``l_i = n_i x t_i`` directions, in ``C`` order
   ``[T_1..T_4, N_1..N_4, L_1..L_4]``.
@@ -68,7 +70,10 @@ def terrain_height(terrain: Terrain) -> HeightFunction:
 
 
 def rotation(heading: ca.SX, roll: ca.SX, pitch: ca.SX) -> ca.SX:
-    """``R = Rz(heading) Ry(pitch) Rx(roll)`` (B -> W): :func:`mm_fac.motion.posture.rotation_matrix`."""
+    """``R = Rz(heading) Ry(pitch) Rx(roll)`` (B -> W), as ``posture.rotation_matrix``.
+
+    The CasADi twin of :func:`mm_fac.motion.posture.rotation_matrix`.
+    """
     ch, sh, cp, sp = ca.cos(heading), ca.sin(heading), ca.cos(pitch), ca.sin(pitch)
     cr, sr = ca.cos(roll), ca.sin(roll)
     return ca.vertcat(

@@ -24,8 +24,8 @@ grid point (``sd = 0`` and ``sd = 1``) give it exactly. Speed and acceleration l
 the same form.
 
 With the ``cwc`` model the rows are the contact wrench cone's facets ``F`` on the required
-wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.physics.wrench_cone`), the same form with ``D`` in place of
-``C``; ``N_i >= N_min`` is asked of the cone through ``D - N_min sum_i A n_i`` (every wheel
+wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.physics.wrench_cone`), the same form with ``D`` in
+place of ``C``; ``N_i >= N_min`` is asked of the cone through ``D - N_min sum_i A n_i`` (every wheel
 keeps ``N_min`` along its normal, the rest within its pyramid: sufficient, slightly
 conservative). The facet count varies along the path (26 on flat ground, about 80 on curved
 ground); samples with fewer facets repeat their last one.

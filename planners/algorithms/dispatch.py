@@ -1,9 +1,10 @@
 """One entry for every planning algorithm: :func:`plan` runs the one ``config.planner`` names.
 
-``search`` (:mod:`planners.algorithms.search`, the default), ``greedy`` (:mod:`planners.algorithms.greedy`, the
-paper's) and the OMPL peers ``ompl-rrt``, ``ompl-kpiece``, ``ompl-est``
-(:mod:`planners.algorithms.ompl_peer`, imported only when asked for: the ``[ompl]`` extra). All take the
-same arguments and return the same :class:`~mm_fac.trajectory.Trajectory` format.
+The dispatcher: ``search`` (:mod:`planners.algorithms.search`, the default), ``greedy``
+(:mod:`planners.algorithms.greedy`, the paper's) and the OMPL peers ``ompl-rrt``,
+``ompl-kpiece``, ``ompl-est`` (:mod:`planners.algorithms.ompl_peer`, imported only when asked
+for: the ``[ompl]`` extra). All take the same arguments and return the same
+:class:`~mm_fac.trajectory.Trajectory` format.
 """
 
 from __future__ import annotations

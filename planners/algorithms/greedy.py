@@ -1,9 +1,9 @@
 """The greedy incremental planner of the paper (section 5, Fig. 4): ``planner = "greedy"``.
 
-From the current state: expand it (:mod:`planners.algorithms.expansion`: stable candidate controls on
-the fine grid, one step of the evolution model each), score every child with the metric
-(eq. 35 for ``fac``), keep the best, repeat until the goal region is reached. One step deep:
-it never backs up (the search of :mod:`planners.algorithms.search` does).
+From the current state: expand it (:mod:`planners.algorithms.expansion`: stable candidate controls
+on the fine grid, one step of the evolution model each), score every child with the metric (eq. 35
+for ``fac``), keep the best, repeat until the goal region is reached. One step deep: it never backs
+up (the search of :mod:`planners.algorithms.search` does).
 
 It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
 current state keeps the velocity and joint limits), ``max_steps`` or

@@ -5,15 +5,15 @@ never backs up; on curved ground it walks into states with FAC 0. This planner g
 over the same evolution model and the same stable-control sampling
 (:meth:`planners.algorithms.expansion.Evaluator.expand`) and keeps every alternative:
 
-- **Nodes** are states; a node's children are the states ``hold_steps`` steps of ``dt``
-  later under each of its ``children`` (default ``candidates``) stable controls, drawn on the
-  fine grid from the metric's feasible set within the velocity and joint limits: a quarter
-  slow (turning on the spot, braking), with a free arm a quarter with the arm kept calm, the
-  rest from the whole set (:meth:`planners.algorithms.expansion.Evaluator.candidates`). A control is held
-  only while it stays in the stable set of every state it passes, and every state passed is
-  part of the path. Children with FAC 0, or a normalised FAC below ``min_fac`` anywhere on the
-  way, are dead ends and are dropped at once, so every state of a returned path has FAC > 0
-  and its applied control in its stable set.
+- **Nodes** are states; a node's children are the states ``hold_steps`` steps of ``dt`` later under
+  each of its ``children`` (default ``candidates``) stable controls, drawn on the fine grid from the
+  metric's feasible set within the velocity and joint limits: a quarter slow (turning on the spot,
+  braking), with a free arm a quarter with the arm kept calm, the rest from the whole set
+  (:meth:`planners.algorithms.expansion.Evaluator.candidates`). A control is held only while it
+  stays in the stable set of every state it passes, and every state passed is part of the path.
+  Children with FAC 0, or a normalised FAC below ``min_fac`` anywhere on the way, are dead ends and
+  are dropped at once, so every state of a returned path has FAC > 0 and its applied control in its
+  stable set.
 - **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 / s - 1))``
   [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
   clipped to ``[STABILITY_FLOOR, 1]``, ``s = 1`` for ``distance``: the duration, plus a
@@ -22,15 +22,14 @@ over the same evolution model and the same stable-control sampling
   counts, not only its mean.
 - **Bound**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
   the remaining cost (every step costs at least ``dt`` and moves at most ``v_max dt``).
-- **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse
-  cost-to-go around ground the robot cannot stand on (:mod:`planners.algorithms.cost_to_go`, hybrid A*'s
-  second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after
-  ``T`` [s] at constant speed and heading rate (:func:`planners.algorithms.metrics.lookahead_point`;
-  ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading
-  the wrong way, too slowly, or at a wall, looks ahead to a worse place; plus ``turn_weight``
-  times the time to turn towards where ``c`` leads (at rest, a state facing away from the
-  goal sees no worse place ahead). ``c`` is informed, not admissible: it orders, the bound
-  ``h`` prunes.
+- **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse cost-to-go
+  around ground the robot cannot stand on (:mod:`planners.algorithms.cost_to_go`, hybrid A*'s
+  second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after ``T``
+  [s] at constant speed and heading rate (:func:`planners.algorithms.metrics.lookahead_point`;
+  ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading the
+  wrong way, too slowly, or at a wall, looks ahead to a worse place; plus ``turn_weight`` times
+  the time to turn towards where ``c`` leads (at rest, a state facing away from the goal sees no
+  worse place ahead). ``c`` is informed, not admissible: it orders, the bound ``h`` prunes.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without

@@ -13,7 +13,7 @@ optional; the defaults are those of ``python -m planners.cli.study``::
     time_limit = 60.0                    # [s] per plan (search, OMPL); default: the scenario's
     max_expansions = 60                  # search: node expansions, OMPL: propagations
 
-    [pairs]                              # seeded random pairs (planners.cli.study.random_pairs)
+    [pairs]                              # seeded random pairs (random_pairs, below)
     count = 10
     seed = 0
     half_width = 5.0                     # [m]: starts and goals in [-w, w]^2
@@ -137,12 +137,12 @@ class Study:
     """What a study plans (see the module docstring for the file's keys).
 
     ``pairs`` holds the start/goal pairs themselves (explicit or drawn); ``pair_draw`` the
-    parameters they were drawn with (``None`` for explicit pairs). ``planner_settings`` are
-    further :class:`planners.algorithms.config.PlannerConfig` settings. ``settings``: the scenario itself,
-    read once where the study is defined, so that workers (on other machines too) need not
-    read its file, and so that a resumed folder whose scenario file changed is refused.
-    ``arms`` are resolved (``locked:NAME`` -> ``locked:DEG,...``) and keep ``arm_labels`` for
-    the figures.
+    parameters they were drawn with (``None`` for explicit pairs). ``planner_settings`` are further
+    :class:`planners.algorithms.config.PlannerConfig` settings. ``settings``: the scenario itself,
+    read once where the study is defined, so that workers (on other machines too) need not read its
+    file, and so that a resumed folder whose scenario file changed is refused. ``arms`` are resolved
+    (``locked:NAME`` -> ``locked:DEG,...``) and keep ``arm_labels`` for the
+    figures.
     """
 
     name: str

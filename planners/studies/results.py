@@ -2,13 +2,14 @@
 
 Layout of ``DIR``::
 
-    study.json          the study's definition (planners.studies.definition.Study.definition) and version
-    jobs/ID.json        a finished job's row (written last: its presence marks the job done)
-    jobs/ID.npz         its trajectory (mm_fac.Trajectory; none for a failed job)
-    rows.csv            one row per finished job (rows.parquet too when pyarrow is present)
-    summary.json        the sweep table (planners.cli.study.table) and comparisons
-    summary.txt         the same, readable
-    figures/*.png       planners.study_figures
+    study.json      the study's definition (planners.studies.definition.Study.definition),
+                    the version
+    jobs/ID.json    a finished job's row (written last: its presence marks the job done)
+    jobs/ID.npz     its trajectory (mm_fac.Trajectory; none for a failed job)
+    rows.csv        one row per finished job (rows.parquet too when pyarrow is present)
+    summary.json    the study table (planners.studies.table.table) and comparisons
+    summary.txt     the same, readable
+    figures/*.png   planners.studies.runner.study_figures (planners.studies.figures)
 
 Every file is written atomically (:func:`mm_fac.files.atomic_open`), so a study killed at any
 moment leaves finished jobs whole and no half-written file. A folder holding another study is

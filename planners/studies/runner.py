@@ -1,16 +1,15 @@
 """Running a study: its jobs in this process or as Ray tasks, every result kept as it comes.
 
-:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its results folder
-(:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes each one as it
-finishes, and returns the rows in job order with the sweep table. ``workers=1`` (and no
+:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its results
+folder (:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes each one as
+it finishes, and returns the rows in job order with the sweep table. ``workers=1`` (and no
 ``address``) runs in this process, without Ray, as does a study with a single job left to plan;
-``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``; the
-command line's default, every CPU, when Ray is installed: :func:`default_workers`);
-``address`` joins a running Ray cluster
-(``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the others). Each
-process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache) and a job
-is one plan; a job that raises records its error as a row (status ``error``) and the study goes
-on; Ctrl-C stops cleanly (running Ray tasks are cancelled, finished jobs stay written) and a
+``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``; the command
+line's default, every CPU, when Ray is installed: :func:`default_workers`); ``address`` joins a
+running Ray cluster (``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the
+others). Each process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache)
+and a job is one plan; a job that raises records its error as a row (status ``error``) and the study
+goes on; Ctrl-C stops cleanly (running Ray tasks are cancelled, finished jobs stay written) and a
 rerun finishes the rest.
 """
 
@@ -58,9 +57,9 @@ class StudyResult:
     rows : list of dict
         One per finished job, in job order (:data:`planners.studies.results.ROW_COLUMNS`).
     summary : list of dict
-        The sweep table's rows (:func:`planners.cli.study.table`), one per label.
+        The study table's rows (:func:`planners.studies.table.table`), one per label.
     comparisons : list of dict
-        Every other label against the first (:func:`planners.cli.study.compare_to_first`).
+        Every other label against the first (:func:`planners.studies.table.compare_to_first`).
     jobs, resumed, failed : int
         Jobs in the study, found finished in the folder, ended with an error.
     interrupted : bool
@@ -280,7 +279,7 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
     ``out`` None keeps nothing on disk (no resume). ``workers``: jobs at once (1: in this
     process; more: a local Ray instance of that many CPUs, or at most that many tasks at once
     on the cluster at ``address``). ``resume`` false plans every job again. ``figures``:
-    :func:`planners.study_figures.study_figures` into ``out/figures``. On Ctrl-C the result
+    :func:`study_figures` into ``out/figures``. On Ctrl-C the result
     holds the finished jobs and ``interrupted``; the tables are written for them.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:

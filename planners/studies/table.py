@@ -1,9 +1,9 @@
 """The sweep table: one row per label over a study's rows, comparisons, why runs missed.
 
-:func:`table` and :func:`compare_to_first` summarise rows (a study's, :mod:`planners.studies.runner`,
-or a :func:`planners.cli.study.sweep`'s runs); :func:`format_table` and :func:`format_study` print
-them; :func:`why_missed` tells the start, the goal region and the planner apart, with
-:func:`goal_stability`.
+:func:`table` and :func:`compare_to_first` summarise rows (a study's,
+:mod:`planners.studies.runner`, or a :func:`planners.cli.study.sweep`'s runs); :func:`format_table`
+and :func:`format_study` print them; :func:`why_missed` tells the start, the goal region and the
+planner apart, with :func:`goal_stability`.
 """
 
 from __future__ import annotations
@@ -138,6 +138,8 @@ def compare_to_first(runs: list[dict[str, Any]], labels: Sequence[str]) -> list[
 
 def format_rows(header: str, rows: Sequence[dict[str, Any]], runs: Sequence[dict[str, Any]],
                  comparisons: Sequence[dict[str, Any]]) -> str:
+    """The table's text: ``header``, one line per row, what each label missed, comparisons."""
+
     def number(value: float | None, fmt: str) -> str:
         return "-" if value is None else format(value, fmt)
 

@@ -34,7 +34,7 @@ from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.physics.wrench_cone import cone_facets
 from mm_fac.robot.model import load_base, load_robot
-from mm_fac.stability.map import normalized_fac, stability_map, stability_map_batch
+from mm_fac.stability.map import flat_ground_fac, stability_map, stability_map_batch
 from mm_fac.world.terrain import Sinusoid
 
 TERRAINS: dict[str, Sinusoid] = {
@@ -110,7 +110,7 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
                 "terrain": terrain_name, "spec": terrain.spec, "model": model_name,
                 "fac0_share": float(np.mean([c == 0 for c in counts])),
                 "mean_normalized_fac": float(np.mean(
-                    [normalized_fac(c, base, grid2, contact) for c in counts])),
+                    [c / flat_ground_fac(base, grid2, contact) for c in counts])),
                 "max_force_step": max_force_step(terrain, contact, line),
                 "count4d_ms": 1e3 * statistics.median(times) if times else None,
                 "states": n_states, **cone,

@@ -1,7 +1,7 @@
 """Plan, re-time, optimise: ``python -m planners.tools.optimize_survey``.
 
 Cases: the demo's scenario (``mobile_manipulator``: base and free 2-DOF arm, from ``X_m0``) and
-the first three start/goal pairs of :func:`planners.cli.study.random_pairs` (seed 0) on
+the first three start/goal pairs of :func:`planners.studies.definition.random_pairs` (seed 0) on
 ``paper_base_1`` (the base alone). Each is planned by the search (first path) under a
 deterministic budget of :data:`MAX_EXPANSIONS` node expansions (and a generous time limit that
 does not bind), with the contact wrench cone model (``cwc``, the condition the optimiser
@@ -28,9 +28,9 @@ import numpy as np
 
 from mm_fac.optimize import check_states, optimize_trajectory
 from mm_fac.trajectory import Trajectory
-from planners.cli.study import random_pairs
 from planners.experiments.runs import run_plan
 from planners.experiments.scenario import load_scenario
+from planners.studies.definition import random_pairs
 
 MAX_EXPANSIONS = 400
 """Node budget of each search (deterministic: a run it stops repeats exactly)."""

@@ -37,6 +37,7 @@ def finish(fig: Figure, path: PathLike | None) -> Figure:
 
 
 def check_trajectory(trajectory: object, name: str = "trajectory") -> Trajectory:
+    """``trajectory`` if it is a :class:`Trajectory` with states, else an InputError naming it."""
     if not isinstance(trajectory, Trajectory):
         raise InputError(f"{name} must be a Trajectory, got {type(trajectory).__name__}")
     if trajectory.n_states == 0:
@@ -45,6 +46,7 @@ def check_trajectory(trajectory: object, name: str = "trajectory") -> Trajectory
 
 
 def check_rho(rho: object) -> float:
+    """``rho`` as a float if it is a positive finite friction coefficient, else an InputError."""
     try:
         value = float(rho)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -55,4 +57,5 @@ def check_rho(rho: object) -> float:
 
 
 def zero_line(ax: Axes) -> None:
+    """A dashed grey line at 0 on ``ax`` (left out of the legend)."""
     ax.axhline(0.0, color="0.3", linewidth=0.8, linestyle="--", label="_zero")

@@ -165,8 +165,8 @@ def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: Pat
     Parameters
     ----------
     rows
-        One dict per run, e.g. the rows of :func:`planners.experiments.runs.summary`: ``label, planner,
-        metric, variant, status, steps, path_length, duration, planning_seconds,
+        One dict per run, e.g. the rows of :func:`planners.experiments.runs.summary`:
+        ``label, planner, metric, variant, status, steps, path_length, duration, planning_seconds,
         min_normalized_fac, mean_normalized_fac, min_tipover_margin, min_normalized_tipover,
         min_N, max_T_minus_rhoN, final_state_stable``.
     markdown_path, csv_path
