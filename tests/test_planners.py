@@ -351,3 +351,13 @@ def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
     assert code == 0
     robot = Trajectory.load(out).info.rebuild()[0]
     assert robot.arm_joint_names == ("joint2", "joint3") and "z1" in robot.name
+
+
+def test_the_config_makes_a_contact_model_once():
+    """A model name or None becomes a ContactModel at construction; anything else is refused."""
+    assert PlannerConfig(contact="paper").contact == ContactModel("paper")
+    assert PlannerConfig(contact=None).contact == ContactModel() == PlannerConfig().contact
+    model = ContactModel("cwc", rho=0.5)
+    assert PlannerConfig(contact=model).contact is model
+    with pytest.raises(InputError, match="contact must be a ContactModel"):
+        PlannerConfig(contact=0.7)

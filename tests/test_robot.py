@@ -427,3 +427,17 @@ def test_locked_angles_are_checked(arm_robot) -> None:
     with pytest.raises(InputError, match="is locked already"):
         held.locked([0.1, 0.2])
     assert held.spec.held == (0.1, 0.2) and held.spec.load().held_arm_angles.tolist() == [0.1, 0.2]
+
+
+def test_arm_properties_say_what_they_hold(arm_robot, base_robot) -> None:
+    """``has_free_arm``: arm accelerations are controls; ``carries_arm``: an arm is mounted;
+    ``unlocked_robot``: what a locked or partly held robot was made from."""
+    locked = arm_robot.locked([0.0, 0.8])
+    held = load_robot("z1").with_free_joints(["joint2"])
+    rows = [(base_robot, False, False, None), (arm_robot, True, True, None),
+            (locked, False, True, arm_robot), (held, True, True, held.unlocked_robot)]
+    for robot, free, carries, unlocked in rows:
+        assert (robot.has_free_arm, robot.carries_arm) == (free, carries), robot.name
+        assert robot.unlocked_robot is unlocked, robot.name
+    assert held.unlocked_robot is not None and held.unlocked_robot.n_arm == 6
+    assert [r.arm_mode for r, *_ in rows] == ["none", "free", "locked", "free"]
