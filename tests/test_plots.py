@@ -1,4 +1,4 @@
-"""Figures and tables of mm_fac.viz.figures.plots: PNG sizes, plotted data, tables that parse back."""
+"""Figures and tables of mm_fac.viz.figures: PNG sizes, plotted data, tables that parse back."""
 
 import csv
 import dataclasses
