@@ -59,7 +59,7 @@ class PostureError(MmFacError):
 
 
 class GridTooLargeError(InputError):
-    """An exact count would take far longer than the counter's budget (see :mod:`mm_fac.fac.count`).
+    """An exact count would take far longer than the counter's budget (:mod:`mm_fac.fac.grid`).
 
     Attributes
     ----------
