@@ -4,9 +4,9 @@ and short trajectories under a constant control."""
 import numpy as np
 import pytest
 
-from mm_fac import recording as measures
 from mm_fac.motion.evolution import integrate
 from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import load_base, load_robot
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Sinusoid
@@ -72,7 +72,7 @@ def record_constant():
         controls = np.tile(control, (len(states), 1))
         controls[-1] = 0.0
         grid = default_grid(robot, points=grid_points)
-        return measures.record_trajectory(robot, terrain, states, controls, np.array(times),
+        return record_trajectory(robot, terrain, states, controls, np.array(times),
                                           grid, contact, metadata)
 
     return record

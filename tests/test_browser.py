@@ -15,10 +15,10 @@ import tempfile
 import numpy as np
 import pytest
 
-from mm_fac import recording as measures
 from mm_fac.motion.evolution import integrate
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
+from mm_fac.recording import record_trajectory
 from mm_fac.stability.map import default_grid
 from mm_fac.viz.meshcat import view as mv
 
@@ -42,7 +42,7 @@ def _short_trajectory(robot, terrain):
     controls = np.tile(u, (len(states), 1))
     controls[-1] = 0.0
     grid = default_grid(robot, points=20)
-    traj = measures.record_trajectory(robot, terrain, states, controls,
+    traj = record_trajectory(robot, terrain, states, controls,
                                       0.1 * np.arange(len(states)), grid, ContactModel(),
                                       {"metric": "constant"})
     return robot, terrain, traj
