@@ -72,7 +72,7 @@ def record_constant():
         controls = np.tile(control, (len(states), 1))
         controls[-1] = 0.0
         grid = default_grid(robot, points=grid_points)
-        return record_trajectory(robot, terrain, states, controls, np.array(times),
-                                          grid, contact, metadata)
+        return record_trajectory(robot, terrain, states, controls, np.array(times), grid,
+                                 contact, metadata)
 
     return record

@@ -42,9 +42,8 @@ def _short_trajectory(robot, terrain):
     controls = np.tile(u, (len(states), 1))
     controls[-1] = 0.0
     grid = default_grid(robot, points=20)
-    traj = record_trajectory(robot, terrain, states, controls,
-                                      0.1 * np.arange(len(states)), grid, ContactModel(),
-                                      {"metric": "constant"})
+    traj = record_trajectory(robot, terrain, states, controls, 0.1 * np.arange(len(states)),
+                             grid, ContactModel(), {"metric": "constant"})
     return robot, terrain, traj
 
 
