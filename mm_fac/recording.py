@@ -1,8 +1,7 @@
 """Recording a trajectory: forces, FAC and tip-over margin at each state, with the metadata.
 
-The counting and normalising functions live in :mod:`mm_fac.stability.map` (beside the map they
-read) and are re-exported here: normalised FAC divides by the FAC of the same robot at rest on
-flat ground, arm at home, with the same grid, contact model and friction.
+Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home, with
+the same grid, contact model and friction (:func:`mm_fac.stability.map.flat_ground_fac`).
 """
 
 from __future__ import annotations
@@ -18,20 +17,16 @@ from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import (
     StabilityMap,
-    default_grid,
     fac_is_exact,
     flat_ground_fac,
     flat_ground_tipover,
-    normalized_fac,
     stability_map,
-    state_fac,
 )
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 from mm_fac.version import __version__
 from mm_fac.world.terrain import Terrain, spec_or_none
 
-__all__ = ["default_grid", "flat_ground_fac", "flat_ground_tipover", "normalized_fac",
-           "record_trajectory", "state_fac"]
+__all__ = ["record_trajectory"]
 
 
 def record_trajectory(
@@ -42,8 +37,12 @@ def record_trajectory(
 ) -> Trajectory:
     """A :class:`Trajectory` of ``states`` with ``controls`` (row k applied at state k).
 
-    Forces, FAC and the tip-over margin are evaluated at each state with its control;
-    ``maps``/``counts`` already computed by a planner can be passed to avoid recomputation.
+    Forces, FAC and the tip-over margin are evaluated at each state with its control; FAC is
+    exact within the counter's budget, else the estimate's rounded count
+    (:meth:`~mm_fac.stability.map.StabilityMap.fac_or_estimate`; ``metadata["fac_exact"]``
+    tells which). ``maps``/``counts`` already computed by a planner can be passed to avoid
+    recomputation. ``contact``: a :class:`~mm_fac.physics.contact.ContactModel`, a model
+    name (the default friction) or ``None`` (``ContactModel()``), made a model once here.
     The metadata records what rebuilds the robot, terrain, contact model and grid
     (:class:`~mm_fac.trajectory.TrajectoryInfo`), then ``metadata``.
     """
@@ -59,7 +58,7 @@ def record_trajectory(
         rows["z"].append(float(pose.z))
         rows["roll"].append(float(pose.roll))
         rows["pitch"].append(float(pose.pitch))
-        rows["fac"].append(counts[k] if counts is not None else smap.fac(grid))
+        rows["fac"].append(counts[k] if counts is not None else smap.fac_or_estimate(grid))
         rows["tipover_margin"].append(smap.tipover_margin(u))
         rows["normal"].append(smap.forces.normal(u))
         rows["traction"].append(smap.forces.traction(u))

@@ -12,7 +12,8 @@ from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Plane, parse_terrain
-from planners.algorithms.greedy import PlannerConfig, limit_rows, plan
+from planners.algorithms.config import PlannerConfig, limit_rows
+from planners.algorithms.greedy import plan
 from planners.algorithms.metrics import surface_distance
 from planners.cli.planning_commands import main
 from planners.experiments.runs import robot_and_start, run_plan
@@ -321,3 +322,13 @@ def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
     assert code == 0
     robot = Trajectory.load(out).info.rebuild()[0]
     assert robot.arm_joint_names == ("joint2", "joint3") and "z1" in robot.name
+
+
+def test_the_config_makes_a_contact_model_once():
+    """A model name or None becomes a ContactModel at construction; anything else is refused."""
+    assert PlannerConfig(contact="paper").contact == ContactModel("paper")
+    assert PlannerConfig(contact=None).contact == ContactModel() == PlannerConfig().contact
+    model = ContactModel("cwc", rho=0.5)
+    assert PlannerConfig(contact=model).contact is model
+    with pytest.raises(InputError, match="contact must be a ContactModel"):
+        PlannerConfig(contact=0.7)

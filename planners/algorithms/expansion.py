@@ -21,9 +21,15 @@ from mm_fac.fac.constraints import Constraints
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.recording import default_grid, flat_ground_fac, flat_ground_tipover
 from mm_fac.robot.model import Robot
-from mm_fac.stability.map import StabilityMap, stability_map, stability_maps
+from mm_fac.stability.map import (
+    StabilityMap,
+    default_grid,
+    flat_ground_fac,
+    flat_ground_tipover,
+    stability_map,
+    stability_map_batch,
+)
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, limit_rows
 from planners.algorithms.metrics import Child, Metric, get_metric, lookahead_point, surface_distance
@@ -76,8 +82,9 @@ class Evaluator:
 
     ``always_count``: count every child's FAC even when the metric does not need it (the
     search prunes states with FAC 0 whatever its metric). ``surface``: a child's distance is
-    the metric's (:func:`planners.algorithms.metrics.surface_distance` from its look-ahead point), else
-    the horizontal distance from the child (the search orders by its own heuristics).
+    the metric's (:func:`planners.algorithms.metrics.surface_distance` from its look-ahead
+    point), else the horizontal distance from the child (the search orders by its own
+    heuristics).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, goal: tuple[float, float],
@@ -97,7 +104,7 @@ class Evaluator:
 
         Beyond the exact counter's budget, an estimate to :data:`PLANNING_HALF_WIDTH`.
         """
-        return smap.fac(self.grid, half_width=PLANNING_HALF_WIDTH)
+        return smap.fac_or_estimate(self.grid, half_width=PLANNING_HALF_WIDTH)
 
     def child(self, state: State, smap: StabilityMap | None = None) -> Child:
         """``state`` measured: distance to the goal, FAC and tip-over as the metric needs."""
@@ -125,7 +132,7 @@ class Evaluator:
         ``"no posture"``.
         """
         try:
-            maps = stability_maps(self.robot, self.terrain, states, self.contact)
+            maps = stability_map_batch(self.robot, self.terrain, states, self.contact)
             return [self.child(s, m) for s, m in zip(states, maps, strict=True)]
         except (OutOfMapError, PostureError):
             out: list[Child | str] = []
@@ -253,10 +260,14 @@ def calm_arm_rows(robot: Robot, state: State, dt: float) -> Constraints:
 
 def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: ContactModel,
                   grid: AccelerationGrid) -> list[bool]:
-    """FAC > 0 for each state (one batch of maps); False off the map or without a posture."""
+    """FAC > 0 for each state (one batch of maps); False off the map or without a posture.
+
+    FAC as :meth:`~mm_fac.stability.map.StabilityMap.fac_or_estimate` counts it: exact within
+    the counter's budget, else estimated.
+    """
     try:
-        maps = stability_maps(robot, terrain, states, contact)
-        return [m.fac(grid) > 0 for m in maps]
+        maps = stability_map_batch(robot, terrain, states, contact)
+        return [m.fac_or_estimate(grid) > 0 for m in maps]
     except (OutOfMapError, PostureError):
         out = []
         for state in states:
@@ -265,7 +276,7 @@ def stable_states(robot: Robot, terrain: Terrain, states: list[State], contact: 
             except (OutOfMapError, PostureError):
                 out.append(False)
                 continue
-            out.append(smap.fac(grid) > 0)
+            out.append(smap.fac_or_estimate(grid) > 0)
         return out
 
 
@@ -302,9 +313,9 @@ def integrate_each(terrain: Terrain, robot: Robot, state: State | list[State],
     """:func:`mm_fac.motion.evolution.integrate` of every control.
 
     From ``state``, or from ``state[i]`` for control ``i`` given a list
-    (:func:`mm_fac.motion.evolution.integrate_pairs`). One batch; only when some candidate leaves the
-    map (``"off the map"`` in its place) or meets ground without a posture (``"no posture"``)
-    are they integrated one by one.
+    (:func:`mm_fac.motion.evolution.integrate_pairs`). One batch; only when some candidate
+    leaves the map (``"off the map"`` in its place) or meets ground without a posture
+    (``"no posture"``) are they integrated one by one.
     """
     starts = state if isinstance(state, list) else [state] * len(controls)
     try:

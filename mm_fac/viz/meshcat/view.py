@@ -24,11 +24,11 @@ viridis on normalised FAC clipped to [0, 1], red where FAC = 0; height uses matp
 
 This module is the edge of the library: it imports the core, the core never imports it.
 
-The page template lives in :mod:`mm_fac.viz.meshcat.page`, the server in
-:mod:`mm_fac.viz.meshcat.server` (its process ends with this one, however this one is stopped:
-:mod:`mm_fac.viz.meshcat.processes`), the recorded commands in
+The page template lives in :mod:`mm_fac.viz.meshcat.page`, the server
+in :mod:`mm_fac.viz.meshcat.server` (its process ends with this one, however this one is
+stopped: :mod:`mm_fac.viz.meshcat.processes`), the recorded commands in
 :mod:`mm_fac.viz.meshcat.commands` and the animation keyframes in
-:mod:`mm_fac.viz.meshcat.animation`; the public names are re-exported here.
+:mod:`mm_fac.viz.meshcat.animation`.
 """
 
 from __future__ import annotations
@@ -67,18 +67,14 @@ from mm_fac.viz.meshcat.commands import (
     SetAnimationCommand,
     ViewError,
 )
-from mm_fac.viz.meshcat.page import decode_static_html, page_html
+from mm_fac.viz.meshcat.page import page_html
 from mm_fac.viz.meshcat.processes import stop_signals
 from mm_fac.viz.meshcat.server import ServedScene
 from mm_fac.world.terrain import Terrain, parse_terrain, spec_or_none
 
 __all__ = [
-    "SceneCommand",
-    "ServedScene",
     "TrajectoryScene",
-    "ViewError",
     "build_scene",
-    "decode_static_html",
     "fac_colors",
     "force_scale",
     "robot_for_trajectory",
