@@ -134,7 +134,8 @@ def test_every_package_is_shipped():
 # --- the import graph: no cycle anywhere, every import going down the layers ----------------
 
 LAYERS = (
-    ("mm_fac.conventions", "mm_fac.errors", "mm_fac.files", "mm_fac.vectors", "mm_fac.version"),
+    ("mm_fac.conventions", "mm_fac.errors", "mm_fac.files", "mm_fac.processes", "mm_fac.vectors",
+     "mm_fac.version"),
     ("mm_fac.fac",),
     ("mm_fac.world", "mm_fac.robot"),
     ("mm_fac.motion",),

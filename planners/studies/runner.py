@@ -9,8 +9,8 @@ line's default, every CPU, when Ray is installed: :func:`default_workers`); ``ad
 running Ray cluster (``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the
 others). Each process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache)
 and a job is one plan; a job that raises records its error as a row (status ``error``) and the study
-goes on; Ctrl-C stops cleanly (running Ray tasks are cancelled, finished jobs stay written) and a
-rerun finishes the rest.
+goes on; Ctrl-C, SIGTERM and SIGHUP stop cleanly (running Ray tasks are cancelled, finished jobs
+stay written, Ray's processes end) and a rerun finishes the rest.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from mm_fac.errors import InputError
+from mm_fac.processes import stop_signals
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain, parse_terrain
@@ -309,10 +310,12 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
             ray, started, startup = _start_ray(workers, address)
             if address is not None and workers == 1:  # the cluster's CPUs
                 concurrent = max(1, int(ray.cluster_resources().get("CPU", 1)))
-            _on_ray(ray, study, todo, concurrent, finished)
+            with stop_signals():  # entered after ray.init, which sets handlers of its own
+                _on_ray(ray, study, todo, concurrent, finished)
         else:
-            _in_process(study, todo, finished)
-    except KeyboardInterrupt:
+            with stop_signals():
+                _in_process(study, todo, finished)
+    except KeyboardInterrupt:  # Ctrl-C, SIGTERM or SIGHUP (mm_fac.processes.Stopped)
         interrupted = True
     finally:
         progress.close()

@@ -7,8 +7,8 @@ import select
 import subprocess
 import time
 
+from mm_fac.processes import LIFELINE_CODE, python_child, stop_child
 from mm_fac.viz.meshcat.commands import SceneCommand, ViewError
-from mm_fac.viz.meshcat.processes import LIFELINE_CODE, python_child, stop_child
 
 PORT_VARIABLE = "MM_FAC_VIEW_PORT"
 """Environment variable with the web page's port: a number, 0 for any free port (the OS picks
@@ -81,7 +81,7 @@ class ServedScene:
     """A meshcat server subprocess (HTTP, websocket and ZMQ on 127.0.0.1) and its client.
 
     The server ends with this object (:meth:`close`, the context manager) and, if this process
-    dies without closing it, on its own (:mod:`mm_fac.viz.meshcat.processes`).
+    dies without closing it, on its own (:mod:`mm_fac.processes`).
 
     Parameters
     ----------

@@ -26,7 +26,7 @@ This module is the edge of the library: it imports the core, the core never impo
 
 The page template lives in :mod:`mm_fac.viz.meshcat.page`, the server
 in :mod:`mm_fac.viz.meshcat.server` (its process ends with this one, however this one is
-stopped: :mod:`mm_fac.viz.meshcat.processes`), the recorded commands in
+stopped: :mod:`mm_fac.processes`), the recorded commands in
 :mod:`mm_fac.viz.meshcat.commands` and the animation keyframes in
 :mod:`mm_fac.viz.meshcat.animation`.
 """
@@ -52,6 +52,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from mm_fac.errors import InputError, MmFacError, TrajectoryFileError
 from mm_fac.files import write_text_atomic
 from mm_fac.motion import posture
+from mm_fac.processes import stop_signals
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz.meshcat.animation import (
@@ -68,7 +69,6 @@ from mm_fac.viz.meshcat.commands import (
     ViewError,
 )
 from mm_fac.viz.meshcat.page import page_html
-from mm_fac.viz.meshcat.processes import stop_signals
 from mm_fac.viz.meshcat.server import ServedScene
 from mm_fac.world.terrain import Terrain, parse_terrain, spec_or_none
 
@@ -573,7 +573,7 @@ replay; Scene lists the nodes</div></div>"""
         """Serve the scene on 127.0.0.1, print the URL, keep serving until stopped.
 
         Ctrl-C (SIGINT), SIGTERM and SIGHUP all end it the same way: the server process stops
-        before this returns (:func:`~mm_fac.viz.meshcat.processes.stop_signals`); were this
+        before this returns (:func:`~mm_fac.processes.stop_signals`); were this
         process killed outright, the server would end on its own. ``port``: the web page's
         (see :class:`ServedScene`).
         """
