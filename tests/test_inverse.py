@@ -73,7 +73,8 @@ def test_smooth_inverse_on_flat_ground_and_its_settings():
     assert stability_map(base, Plane(0.0), rest, SMOOTH).fac() == stability_map(
         base, Plane(0.0), rest, "paper").fac() == 3408
     assert ContactModel.from_dict(SMOOTH.as_dict()) == SMOOTH
-    assert ContactModel.from_dict({"name": "paper"}).inverse == "truncated"  # older files
+    with pytest.raises(InputError, match="exactly the keys"):
+        ContactModel.from_dict({"name": "paper"})  # no default filled in for a missing key
     with pytest.raises(InputError, match="inverse must be one of"):
         ContactModel("paper", inverse="exact")
     with pytest.raises(InputError, match="needs rcond > 0"):

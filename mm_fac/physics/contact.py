@@ -118,14 +118,13 @@ class ContactModel:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContactModel:
-        """Inverse of :meth:`as_dict`; also reads the older ``contact_model`` key.
-
-        A file without a name predates the default's change and means ``paper``.
-        """
-        name = data.get("name", data.get("contact_model", "paper"))
-        return cls(str(name), float(data.get("rho", DEFAULT_RHO)),
-                   float(data.get("rcond", DEFAULT_RCOND)),
-                   str(data.get("inverse", "truncated")))
+        """Inverse of :meth:`as_dict`: every key it writes, nothing else (else InputError)."""
+        keys = {"name", "rho", "rcond", "inverse"}
+        if not isinstance(data, dict) or set(data) != keys:
+            got = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise InputError(f"a contact model needs exactly the keys {sorted(keys)}, got {got}")
+        return cls(str(data["name"]), _number("rho", data["rho"]),
+                   _number("rcond", data["rcond"]), str(data["inverse"]))
 
 
 def _number(name: str, value: object) -> float:
