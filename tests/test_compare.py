@@ -34,9 +34,9 @@ def test_base_comparison_files(tmp_path):
 
 def test_manipulator_comparison_and_table3(tmp_path):
     scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
-    result = compare(scenario, tmp_path, runs=("free", "base"))
+    result = compare(scenario, tmp_path, runs=("free", "none"))
     labels = [r["label"] for r in result.rows]
-    assert labels == ["fac free X_m0", "fac free X_m1", "fac base X_v"]
+    assert labels == ["fac free X_m0", "fac free X_m1", "fac none X_v"]
     table = result.extras["table3"]
     assert (tmp_path / "table3.md").read_text().startswith(f"State {table['state']}")
     along = result.extras["fac_along_free_arm"]
@@ -45,7 +45,7 @@ def test_manipulator_comparison_and_table3(tmp_path):
     # the base-alone numbers are recomputed independently here
     free = result.trajectories["fac free X_m0"]
     base, _, label = robot_and_start(scenario, "none")
-    assert label == "base" and not base.has_arm
+    assert label == "none" and not base.has_arm
     again = fac_along(base, scenario.terrain(), free, scenario.planner.contact)
     assert along["base alone on the same states"]["min"] == float(again.min())
     assert json.loads((tmp_path / "extras.json").read_text())["table3"]["state"] == \
@@ -75,9 +75,9 @@ def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
     result, seconds = run_demo(tmp_path, quiet=True, scenario=scenario)
     names = {f.name for f in result.files}
     assert {"paths.png", "stability.png", "fac_along_free_arm.png", "table3.md", "summary.md",
-            "view.html", "fac_free_X_m0.npz", "fac_base_X_v.npz"} <= names
+            "view.html", "fac_free_X_m0.npz", "fac_none_X_v.npz"} <= names
     page = (tmp_path / "view.html").read_text()
-    assert "fac_free_X_m0" in page and "fac_base_X_v" in page and seconds > 0
+    assert "fac_free_X_m0" in page and "fac_none_X_v" in page and seconds > 0
 
 
 def test_comparison_with_the_optimized_run(tmp_path):

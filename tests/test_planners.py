@@ -236,7 +236,7 @@ def test_compare_runs_name_the_files_compare_writes():
     assert compare_runs(base) == [(m, m, "none", None) for m in ("fac", "distance", "tipover")]
     mm = load_scenario("paper_mobile_manipulator")
     assert [r[0] for r in compare_runs(mm)] == ["fac free X_m0", "fac free X_m1",
-                                                "fac base X_v", "tipover free", "distance free"]
+                                                "fac none X_v", "tipover free", "distance free"]
     assert [r[0] for r in compare_runs(mm, ("free",))] == ["fac free X_m0", "fac free X_m1"]
     locked = compare_locked_runs(mm)
     assert locked[0] == ("free arm", "fac", "free", "X_m0")

@@ -1,8 +1,16 @@
-"""Argument parsing shared by every ``mm-fac`` command: the parser, option types, JSON output.
+"""The options every ``mm-fac`` command shares: one parser, one set of option types, one grammar.
 
-One line and exit code 2 for bad input (:class:`Parser`), negative option values written as
-users type them (``--start -2,-2,45``, :func:`join_negative_values`), option types whose errors
-name the option (:func:`finite_float`, :func:`float_list`), one JSON object (:func:`print_json`).
+One line and exit code 2 for bad input (:class:`Parser`); negative option values written as
+users type them (``--pose -2,-2,45``, :func:`join_negative_values`); option types whose errors
+name the option (:func:`finite_float`, :func:`float_list`, :func:`coordinates`,
+:func:`arm_mode`, ...); the option groups each concept is spelled the same by in every command
+(:func:`add_terrain`, :func:`add_robot`, :func:`add_arm`, :func:`add_contact`,
+:func:`add_planner`, :func:`add_out`, ...); the checks that refuse an existing output before
+any work (:func:`check_out_file`, :func:`check_out_folder`); one JSON object
+(:func:`print_json`); how every command ends (:func:`run_command`).
+
+Units: lengths [m], angles [deg] in every ``*-deg`` option (rates [deg/s], accelerations
+[deg/s^2]), speeds [m/s], forces [N], times [s]; the Python API receives SI values [rad].
 """
 
 from __future__ import annotations
@@ -10,14 +18,25 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import pathlib
 import re
 import sys
 from collections.abc import Callable, Collection, Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from mm_fac.errors import MmFacError
+from mm_fac.conventions import (
+    CONTACT_MODELS,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_RCOND,
+    DEFAULT_RHO,
+    INVERSES,
+)
+from mm_fac.errors import InputError, MmFacError
+
+if TYPE_CHECKING:
+    from planners.experiments.scenario import Scenario
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a Ctrl-C
@@ -35,7 +54,7 @@ def join_negative_values(args: Sequence[str], value_options: Collection[str],
     """``--opt -2,-2,45`` -> ``--opt=-2,-2,45`` for the options in ``value_options``.
 
     argparse takes a token starting with ``-`` that is not a plain negative number for an
-    option, so ``--start -2,-2,45`` or ``--x -2.5e-3`` would fail with "expected one
+    option, so ``--pose -2,-2,45`` or ``--v -2.5e-3`` would fail with "expected one
     argument". A long option of ``value_options`` (or, with ``abbrev``, an unambiguous prefix of
     one, as argparse accepts; ``flag_options`` are the options taking no value), written without
     ``=`` and followed by a token matching :data:`_NEGATIVE_VALUE`, is joined to it with ``=``.
@@ -71,7 +90,7 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line on stderr and exit code 2.
 
     Option values may be negative numbers or comma lists starting with one, written as
-    ``--start -2,-2,45`` as well as ``--start=-2,-2,45`` (see :func:`join_negative_values`).
+    ``--pose -2,-2,45`` as well as ``--pose=-2,-2,45`` (see :func:`join_negative_values`).
     """
 
     def error(self, message: str) -> NoReturn:
@@ -93,6 +112,14 @@ class Parser(argparse.ArgumentParser):
         return super().parse_known_args(args, namespace)
 
 
+# -- option types: each error names the option ------------------------------------------------
+
+
+def _typed(name: str, parse: Callable[[str], Any]) -> Callable[[str], Any]:
+    parse.__name__ = name  # argparse's "invalid NAME value" names the option
+    return parse
+
+
 def finite_float(name: str) -> Callable[[str], float]:
     """An argparse ``type`` for a finite number; errors name the option ``name``."""
 
@@ -105,17 +132,57 @@ def finite_float(name: str) -> Callable[[str], float]:
             raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
         return value
 
-    parse.__name__ = name
-    return parse
+    return _typed(name, parse)
 
 
-def joint_list(text: str) -> list[str]:
-    """An argparse ``type`` for ``--free-joints``: comma-separated joint names or numbers."""
-    joints = [v.strip() for v in text.split(",") if v.strip()]
-    if not joints:
-        raise argparse.ArgumentTypeError("--free-joints needs joint names or 1-based numbers, "
-                                         f"got {text!r}")
-    return joints
+def positive_float(name: str, allow_zero: bool = False) -> Callable[[str], float]:
+    """An argparse ``type``: a finite number > 0 (>= 0 with ``allow_zero``), errors naming it."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise argparse.ArgumentTypeError(f"{name} must be finite and {bound}, got {text!r}")
+        return value
+
+    return _typed(name, parse)
+
+
+def int_at_least(name: str, minimum: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer >= ``minimum``, errors naming the option ``name``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {value}")
+        return value
+
+    return _typed(name, parse)
+
+
+def int_or_auto(name: str, minimum: int) -> Callable[[str], int | str]:
+    """An argparse ``type``: ``auto`` or an integer >= ``minimum``."""
+
+    def parse(text: str) -> int | str:
+        if text == "auto":
+            return text
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be auto or an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{name} must be auto or an integer >= {minimum}, "
+                                             f"got {value}")
+        return value
+
+    return _typed(name, parse)
 
 
 def float_list(name: str) -> Callable[[str], list[float]]:
@@ -131,8 +198,360 @@ def float_list(name: str) -> Callable[[str], list[float]]:
             raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
         return values
 
-    parse.__name__ = name
-    return parse
+    return _typed(name, parse)
+
+
+def coordinates(name: str, form: str) -> Callable[[str], tuple[float, ...]]:
+    """An argparse ``type``: exactly ``len(form.split(","))`` comma-separated finite numbers.
+
+    ``form`` names them for the error, e.g. ``X,Y,HEADING_DEG`` (``--pose``, ``--start``) or
+    ``X,Y`` (``--goal``).
+    """
+    count = len(form.split(","))
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{name} must be {count} comma-separated finite "
+                                             f"numbers {form}, got {text!r}")
+        return values
+
+    return _typed(name, parse)
+
+
+def names(name: str) -> Callable[[str], list[str]]:
+    """An argparse ``type`` for comma-separated non-empty names."""
+
+    def parse(text: str) -> list[str]:
+        values = [v.strip() for v in text.split(",")]
+        if not all(values):
+            raise argparse.ArgumentTypeError(f"{name} must be comma-separated non-empty names, "
+                                             f"got {text!r}")
+        return values
+
+    return _typed(name, parse)
+
+
+def joint_list(text: str) -> list[str]:
+    """An argparse ``type`` for ``--free-joints``: comma-separated joint names or numbers."""
+    joints = [v.strip() for v in text.split(",") if v.strip()]
+    if not joints:
+        raise argparse.ArgumentTypeError("--free-joints needs joint names or 1-based numbers, "
+                                         f"got {text!r}")
+    return joints
+
+
+_NAME = re.compile(r"[A-Za-z_][\w.-]*")
+ARM_FORM = "free, none, locked, locked:DEG,DEG,... or locked:NAME"
+
+
+def _degrees(text: str) -> list[float] | None:
+    """Comma-separated finite numbers, or None if ``text`` is not such a list."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        return None
+    return values if all(math.isfinite(v) for v in values) else None
+
+
+def arm_mode(text: str) -> str:
+    """An argparse ``type`` for ``--arm``: ``free | none | locked | locked:DEG,... | locked:NAME``.
+
+    Only the form is checked here; :func:`planners.experiments.runs.parse_arm` resolves it
+    (a ``NAME`` against the scenario's ``[locked]`` configurations).
+    """
+    if text in ("free", "none", "locked"):
+        return text
+    if text.startswith("locked:"):
+        rest = text[len("locked:"):]
+        if _degrees(rest) is not None or _NAME.fullmatch(rest):
+            return text
+    raise argparse.ArgumentTypeError(f"--arm must be {ARM_FORM}, got {text!r}")
+
+
+def arm_start(text: str) -> tuple[float, ...] | str:
+    """An argparse ``type`` for the plans' ``--arm-deg``: ``DEG,DEG,...`` or a start's NAME."""
+    values = _degrees(text)
+    if values is not None:
+        return tuple(values)
+    if _NAME.fullmatch(text):
+        return text
+    raise argparse.ArgumentTypeError(f"--arm-deg must be comma-separated angles DEG,DEG,... or "
+                                     f"the name of one of the scenario's arm starts, got {text!r}")
+
+
+END_SPEEDS = ("auto", "original", "rest", "free")
+
+
+def end_speed(name: str) -> Callable[[str], str | float]:
+    """An argparse ``type`` for ``--start-speed``/``--end-speed``: a word or a speed >= 0."""
+
+    def parse(text: str) -> str | float:
+        if text in END_SPEEDS:
+            return text
+        try:
+            value = float(text)
+        except ValueError:
+            value = -1.0
+        if not (math.isfinite(value) and value >= 0):
+            raise argparse.ArgumentTypeError(f"{name} must be {', '.join(END_SPEEDS)} or a "
+                                             f"speed >= 0, got {text!r}")
+        return value
+
+    return _typed(name, parse)
+
+
+# -- option groups: each concept one name and one value form in every command ----------------
+
+TERRAIN_FORMS = ("flat | plane:slope_deg=..,dir_deg=.. | sinusoid:A=..,a=..,B=..,b=.. | "
+                 "dem:PATH[,...] | dem:jacksboro[,...]")
+
+
+def add_terrain(parser: argparse.ArgumentParser, required: bool = False,
+                repeatable: bool = False, default_text: str = "the scenario's") -> None:
+    """``--terrain SPEC``: required where no scenario gives one; repeatable in a study."""
+    parser.add_argument("--terrain", required=required,
+                        action="append" if repeatable else "store", metavar="SPEC",
+                        help=f"terrain spec: {TERRAIN_FORMS}"
+                             + ("" if required else f" (default: {default_text})")
+                             + ("; repeat for several" if repeatable else ""))
+
+
+def add_pose(parser: argparse.ArgumentParser) -> None:
+    """``--pose X,Y,HEADING_DEG`` [m, m, deg] of the one-state commands."""
+    parser.add_argument("--pose", type=coordinates("--pose", "X,Y,HEADING_DEG"), default=None,
+                        metavar="X,Y,HEADING_DEG",
+                        help="chassis CoM x, y [m] and heading [deg] from W's x axis, "
+                             "counter-clockwise (default: the terrain's centre, heading 0)")
+
+
+def add_robot(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """``--robot NAME|URDF``: the arm model on the paper's base (``none``: the base alone)."""
+    parser.add_argument("--robot", default=default, metavar="NAME|URDF",
+                        help="the arm mounted on the paper's base: paper, z1, ur5, panda, "
+                             "asr_twodof or a URDF path; none: the base alone (default: "
+                             + (default or "the scenario's, paper without one") + ")")
+
+
+def add_arm(parser: argparse.ArgumentParser, repeatable: bool = False,
+            default: str | None = "free") -> None:
+    """``--arm free|none|locked|locked:DEG,...|locked:NAME``: the arm's mode."""
+    parser.add_argument(
+        "--arm", type=arm_mode, default=default, action="append" if repeatable else "store",
+        metavar="MODE",
+        help="free: its accelerations are controls; none: the base alone; locked: held at "
+             "the start angles (--arm-deg; a scenario's arm start); locked:DEG,DEG,...: held "
+             "at those angles [deg]; locked:NAME: held at a scenario's [locked] configuration"
+             + ("; repeat for several (default: none)" if repeatable
+                else f" (default: {default})"))
+
+
+def add_free_joints(parser: argparse.ArgumentParser) -> None:
+    """``--free-joints J1,J2``: the arm joints whose accelerations are controls."""
+    parser.add_argument("--free-joints", type=joint_list, default=None, metavar="J1,J2",
+                        help="arm joints whose accelerations are controls, names or 1-based "
+                             "numbers, comma-separated (default: the scenario's, all); the "
+                             "others are held at the start angles")
+
+
+def add_contact(parser: argparse.ArgumentParser, scenario: bool = True,
+                repeatable: bool = False) -> None:
+    """``--contact-model``, ``--inverse``, ``--rho``, ``--rcond`` (default: the scenario's)."""
+    default = (lambda value: None) if scenario else (lambda value: value)  # noqa: E731
+    whose = "the scenario's, " if scenario else ""
+    parser.add_argument("--contact-model", choices=CONTACT_MODELS,
+                        default=None if repeatable else default(DEFAULT_CONTACT_MODEL),
+                        action="append" if repeatable else "store",
+                        help="contact model: lateral (T, N, L; continuous), paper (T, N as "
+                             "published), cwc (some distribution within the friction pyramids "
+                             f"exists) (default: {whose}{DEFAULT_CONTACT_MODEL})"
+                             + ("; repeat for several" if repeatable else ""))
+    parser.add_argument("--inverse", choices=INVERSES, default=default("truncated"),
+                        help="how A is inverted: truncated (the paper's) or smooth (a smooth "
+                             f"cut-off, continuous) (default: {whose}truncated)")
+    parser.add_argument("--rho", type=finite_float("--rho"), default=default(DEFAULT_RHO),
+                        help=f"friction coefficient (default: {whose}{DEFAULT_RHO})")
+    parser.add_argument("--rcond", type=finite_float("--rcond"), default=default(DEFAULT_RCOND),
+                        help="pseudo-inverse cut-off relative to sigma_max (default: "
+                             f"{whose}{DEFAULT_RCOND:g})")
+
+
+def add_scenario(parser: argparse.ArgumentParser) -> None:
+    """``--scenario NAME|FILE``: a shipped scenario or a .toml file."""
+    from planners.experiments.scenario import list_scenarios
+
+    parser.add_argument("--scenario", metavar="NAME|FILE",
+                        help=f"shipped name ({', '.join(list_scenarios())}) or a .toml file")
+
+
+def add_plan_problem(parser: argparse.ArgumentParser) -> None:
+    """The problem of plan, compare and compare-locked: scenario, terrain, ends, robot, start."""
+    add_scenario(parser)
+    add_terrain(parser)
+    parser.add_argument("--start", type=coordinates("--start", "X,Y,HEADING_DEG"),
+                        metavar="X,Y,HEADING_DEG",
+                        help="start pose [m, m, deg] (default: the scenario's)")
+    parser.add_argument("--goal", type=coordinates("--goal", "X,Y"), metavar="X,Y",
+                        help="goal [m, m] (default: the scenario's)")
+    add_robot(parser)
+    parser.add_argument("--arm-deg", type=arm_start, default=None, metavar="DEG,...|NAME",
+                        help="the start's arm angles [deg], or the name of one of the "
+                             "scenario's arm starts (X_m0, ...) (default: the scenario's)")
+    add_free_joints(parser)
+
+
+PLANNER_SETTINGS = ("max_steps", "seed", "dt", "candidates", "time_limit", "min_fac",
+                    "first_solution", "max_expansions")
+"""The planner settings of :func:`add_planner` (fields of ``PlannerConfig``)."""
+
+
+def add_planner(parser: argparse.ArgumentParser, algorithm: bool = True) -> None:
+    """The algorithm (``algorithm``) and the planner settings (:data:`PLANNER_SETTINGS`)."""
+    from planners.algorithms.config import PLANNER_NAMES
+
+    if algorithm:
+        parser.add_argument("--planner", choices=PLANNER_NAMES, default=None,
+                            help=f"algorithm: {' | '.join(PLANNER_NAMES)} (default: the "
+                                 "scenario's, search; ompl-* need the [ompl] extra)")
+    parser.add_argument("--time-limit", type=finite_float("--time-limit"), default=None,
+                        help="wall-clock limit of search and OMPL [s] (default: the "
+                             "scenario's, 10)")
+    parser.add_argument("--min-fac", type=finite_float("--min-fac"), default=None,
+                        help="search: least normalised FAC of every state, in [0, 1] "
+                             "(default: 0, FAC > 0 only)")
+    parser.add_argument("--first-solution", action="store_const", const=True, default=None,
+                        help="search: stop at the first path instead of improving it")
+    parser.add_argument("--max-expansions", type=int, default=None,
+                        help="search: node budget; OMPL: propagation budget (default: none; "
+                             "a run bounded by it repeats exactly for a seed)")
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="greedy: step budget (default: the scenario's)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of the planner's random draws (default: the scenario's)")
+    parser.add_argument("--dt", type=finite_float("--dt"), default=None,
+                        help="step [s] (default: the scenario's)")
+    parser.add_argument("--candidates", type=int, default=None,
+                        help="candidate controls per step (default: the scenario's)")
+
+
+def add_out(parser: argparse.ArgumentParser, what: str, metavar: str, required: bool = True,
+            default: str | None = None, overwrite: str = "replace it") -> None:
+    """``--out PATH``: what the command writes; ``--overwrite`` to replace an existing one."""
+    parser.add_argument("--out", required=required, default=default, metavar=metavar,
+                        help=what + ("" if default is None else " (default: %(default)s)")
+                        + "; an existing one is refused without --overwrite")
+    parser.add_argument("--overwrite", action="store_true", help=overwrite)
+
+
+def add_json(parser: argparse.ArgumentParser) -> None:
+    """``--json``: print one JSON object."""
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_quiet(parser: argparse.ArgumentParser) -> None:
+    """``--quiet``: no progress bar."""
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+# -- outputs: refused before any work ---------------------------------------------------------
+
+
+def check_out_file(path: str, overwrite: bool, suffixes: Sequence[str]) -> pathlib.Path:
+    """``--out FILE``: one of ``suffixes``, not a folder, not existing unless ``overwrite``."""
+    from mm_fac.errors import TrajectoryFileError
+
+    target = pathlib.Path(path)
+    if target.suffix.lower() not in suffixes:
+        raise InputError(f"--out must end in {' or '.join(suffixes)}, got {path!r}")
+    if target.is_dir():
+        raise InputError(f"--out {path!r} is a folder; give a {suffixes[0]} file")
+    if target.exists() and not overwrite:
+        raise TrajectoryFileError(f"--out {path} exists; pass --overwrite to replace it")
+    return target
+
+
+def check_out_folder(path: str, overwrite: bool) -> pathlib.Path:
+    """``--out DIR``: not a file; a folder holding anything is refused unless ``overwrite``."""
+    from mm_fac.errors import TrajectoryFileError
+
+    target = pathlib.Path(path)
+    if target.exists() and not target.is_dir():
+        raise InputError(f"--out {path!r} exists and is not a folder")
+    if target.is_dir() and any(target.iterdir()) and not overwrite:
+        raise TrajectoryFileError(f"--out {path} exists; pass --overwrite to replace what it "
+                                  "holds")
+    return target
+
+
+# -- from options to the API's objects --------------------------------------------------------
+
+
+def with_robot(scenario: Scenario, robot: str | None) -> Scenario:
+    """``--robot``: the scenario with another arm (its arm starts and configurations dropped)."""
+    from dataclasses import replace
+
+    if robot is None:
+        return scenario
+    arm = None if robot == "none" else robot
+    if arm == scenario.arm:
+        return scenario
+    return replace(scenario, arm=arm, arm_starts={}, locked_configurations={},
+                   free_joints=None)  # the scenario's angles are another arm's
+
+
+def with_arm_start(scenario: Scenario, start: tuple[float, ...] | str | None) -> Scenario:
+    """``--arm-deg``: the scenario with that one arm start (angles [deg] or a start's name)."""
+    from dataclasses import replace
+
+    if start is None:
+        return scenario
+    if isinstance(start, str):
+        if start not in scenario.arm_starts:
+            raise InputError(f"--arm-deg {start}: scenario {scenario.name!r} has no arm start "
+                             f"{start!r}; choose from {sorted(scenario.arm_starts) or 'none'}, "
+                             "or give angles DEG,DEG,...")
+        return replace(scenario, arm_starts={start: scenario.arm_starts[start]})
+    if scenario.arm is None:
+        raise InputError("--arm-deg gives arm angles, but the robot has no arm")
+    return replace(scenario, arm_starts={"arm_deg": tuple(math.radians(a) for a in start)})
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario of plan, compare and compare-locked: the file's with the options' changes."""
+    from dataclasses import replace
+
+    from planners.experiments.scenario import Scenario, list_scenarios, load_scenario
+
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+        changes: dict[str, Any] = {}
+        if args.terrain:
+            changes["terrain_spec"] = args.terrain
+        if args.start:
+            x, y, heading_deg = args.start
+            changes["start"] = (x, y, math.radians(heading_deg))
+        if args.goal:
+            changes["goal"] = args.goal
+        scenario = replace(scenario, **changes)
+    else:
+        if not (args.terrain and args.start and args.goal):
+            raise InputError("give --scenario NAME|FILE, or all of --terrain, --start, --goal "
+                             f"(shipped scenarios: {', '.join(list_scenarios())})")
+        x, y, heading_deg = args.start
+        scenario = Scenario(name="command_line", description="", terrain_spec=args.terrain,
+                            arm="paper", start=(x, y, math.radians(heading_deg)), goal=args.goal)
+    scenario = with_arm_start(with_robot(scenario, args.robot), args.arm_deg)
+    if args.free_joints is not None:
+        if scenario.arm is None:
+            raise InputError("--free-joints selects arm joints, but the robot has no arm")
+        scenario = replace(scenario, free_joints=tuple(args.free_joints))
+    settings = {key: getattr(args, key) for key in ("contact_model", "inverse", "rho", "rcond",
+                                                    "planner", *PLANNER_SETTINGS)
+                if getattr(args, key, None) is not None}
+    return scenario.with_planner(**settings) if settings else scenario
 
 
 def print_json(payload: dict[str, Any]) -> None:

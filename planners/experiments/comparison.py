@@ -118,7 +118,7 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     files.extend([out / "summary.md", out / "summary.csv"])
 
 
-MANIPULATOR_RUNS = ("free", "base", "tipover", "distance")
+MANIPULATOR_RUNS = ("free", "none", "tipover", "distance")
 """The mobile-manipulator runs of :func:`compare`: free arm from each arm start, the base
 alone, and the ``tipover`` and ``distance`` metrics with the free arm."""
 
@@ -134,8 +134,8 @@ def compare_runs(scenario: Scenario, runs: tuple[str, ...] = MANIPULATOR_RUNS) -
     arm_starts = list(scenario.arm_starts) or [None]
     planned: list[Run] = [(f"fac free {s}" if s else "fac free", "fac", "free", s)
                           for s in arm_starts]
-    if "base" in runs:
-        planned.append(("fac base X_v", "fac", "none", None))
+    if "none" in runs:
+        planned.append(("fac none X_v", "fac", "none", None))
     for metric in ("tipover", "distance"):
         if metric in runs:
             planned.append((f"{metric} free", metric, "free", arm_starts[0]))

@@ -29,7 +29,7 @@ def run_demo(out_dir: str | pathlib.Path = DEMO_DIR, quiet: bool = False,
     scenario = scenario or load_scenario(DEMO_SCENARIO)
     out = pathlib.Path(out_dir)
     comparison = compare(scenario, out, quiet=quiet, overwrite=overwrite, locked=True,
-                         runs=("free", "base"))
+                         runs=("free", "none"))
     if html:
         from mm_fac.viz.meshcat.view import write_static_html
 

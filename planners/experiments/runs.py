@@ -1,15 +1,16 @@
 """Planning runs of a scenario: robot variants, progress, summaries (the CLI's engine).
 
-Robot variants (``arm``): ``"none"`` (the base alone, 2D FAC), ``"free"`` (the arm's
-accelerations are controls, 4D FAC), ``"locked:PHI1_DEG,PHI2_DEG"`` (the arm held at those
-angles: 2D FAC with the arm's mass and pose, Fig. 14c).
+Robot variants (``arm``, :func:`parse_arm`): ``"none"`` (the base alone, 2D FAC), ``"free"``
+(the arm's accelerations are controls, 4D FAC), ``"locked"``, ``"locked:PHI1_DEG,PHI2_DEG"``,
+``"locked:NAME"`` (the arm held at the start's angles, at those, or at the scenario's
+configuration NAME: 2D FAC with the arm's mass and pose, Fig. 14c).
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -27,42 +28,61 @@ from planners.algorithms.dispatch import plan
 from planners.experiments.scenario import Scenario
 
 
-def parse_arm(arm: str) -> tuple[str, tuple[float, ...] | None]:
-    """``"none" | "free" | "locked:PHI1_DEG,PHI2_DEG"`` -> (variant, locked angles [rad])."""
-    if arm in ("none", "free"):
+def parse_arm(arm: str, named: Mapping[str, tuple[float, ...]] | None = None
+              ) -> tuple[str, tuple[float, ...] | None]:
+    """An arm's mode -> (variant, locked angles [rad] or None).
+
+    ``"none"`` and ``"free"`` -> (itself, None); ``"locked"`` -> ("locked", None): held at the
+    start's angles; ``"locked:DEG,DEG,..."`` -> the angles; ``"locked:NAME"`` -> ``named[NAME]``
+    (a scenario's ``locked_configurations``).
+    """
+    if arm in ("none", "free", "locked"):
         return arm, None
     if arm.startswith("locked:"):
+        rest = arm[len("locked:"):]
+        named = named or {}
+        if rest in named:
+            return "locked", tuple(named[rest])
         try:
-            angles = tuple(math.radians(float(v)) for v in arm[len("locked:"):].split(","))
+            angles = tuple(math.radians(float(v)) for v in rest.split(","))
         except ValueError:
-            raise InputError(f"--arm locked needs angles in degrees, e.g. locked:0,45; got "
-                             f"{arm!r}") from None
+            raise InputError(f"arm {arm!r}: no locked configuration {rest!r} (the scenario's: "
+                             f"{', '.join(named) or 'none'}); or give angles, e.g. "
+                             "locked:0,45 [deg]") from None
+        if not all(math.isfinite(a) for a in angles):
+            raise InputError(f"arm {arm!r}: the angles must be finite")
         return "locked", angles
-    raise InputError(f"arm must be 'free', 'none' or 'locked:PHI1_DEG,PHI2_DEG', got {arm!r}")
+    raise InputError(f"arm must be free, none, locked, locked:DEG,DEG,... or locked:NAME, got "
+                     f"{arm!r}")
 
 
 def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None = None
                     ) -> tuple[Robot, State, str]:
     """Robot, start state and a label for a robot variant of the scenario.
 
-    ``arm``: ``"none"`` (the base alone), ``"free"`` (the scenario's arm, its accelerations
-    controls) or ``"locked:PHI1_DEG,PHI2_DEG"`` (the arm held there: :meth:`Robot.locked`).
+    ``arm`` (:func:`parse_arm`): ``"none"`` (the base alone), ``"free"`` (the scenario's arm,
+    its accelerations controls), ``"locked"`` (the arm held at the start's angles),
+    ``"locked:DEG,DEG,..."`` or ``"locked:NAME"`` (held at those angles or at the scenario's
+    configuration NAME: :meth:`Robot.locked`).
     """
-    variant, locked = parse_arm(arm)
+    variant, locked = parse_arm(arm, scenario.locked_configurations)
     if variant == "none" or scenario.arm is None:
         robot = load_base()
-        return robot, scenario.start_state(robot), "base"
+        return robot, scenario.start_state(robot), "none"
     robot = scenario.robot()
     if variant == "free":
         selected = scenario.free_robot(arm_start, robot)
         label = ("free " + ",".join(selected.arm_joint_names) if selected.held_joints
                  else "free arm")
         return selected, scenario.start_state(selected, arm_start), label
-    assert locked is not None
+    if locked is None:
+        locked = scenario.arm_angles(robot, arm_start)
     if len(locked) != robot.n_arm:
         raise InputError(f"locked arm needs {robot.n_arm} angles, got {len(locked)}")
     held = robot.locked(locked)
-    label = "locked " + ",".join(f"{math.degrees(a):g}" for a in locked)
+    name = arm[len("locked:"):]
+    label = (f"locked {name}" if name in scenario.locked_configurations
+             else "locked " + ",".join(f"{math.degrees(a):g}" for a in locked))
     return held, scenario.start_state(held), label
 
 

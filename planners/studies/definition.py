@@ -1,7 +1,7 @@
 """A study: a set of planning jobs over terrains, start/goal pairs, planners, models and arms.
 
-A study is a TOML file or the same keys given as flags (``mm-fac sweep``). Every key is
-optional; the defaults are those of ``python -m planners.cli.study``::
+A study is a TOML file or the same keys given as options (``mm-fac study``). Every key is
+optional; the defaults are those of ``mm-fac study``::
 
     name = "models_on_rough_ground"      # default: the file's stem
     scenario = "paper_base_1"            # robot and planner settings: shipped name or .toml
@@ -9,11 +9,11 @@ optional; the defaults are those of ``python -m planners.cli.study``::
     planners = ["search", "greedy"]      # of planners.algorithms.config.PLANNER_NAMES
     metrics = ["fac"]                    # node metrics, of planners.algorithms.metrics.METRICS
     contact_models = ["lateral", "cwc"]  # default: the scenario's model
-    arms = ["none"]                      # none | free | locked:DEG,DEG,... | locked:NAME | locked
+    arms = ["none"]                      # none | free | locked | locked:DEG,DEG,... | locked:NAME
     time_limit = 60.0                    # [s] per plan (search, OMPL); default: the scenario's
     max_expansions = 60                  # search: node expansions, OMPL: propagations
 
-    [pairs]                              # seeded random pairs (planners.cli.study.random_pairs)
+    [pairs]                              # seeded random pairs (random_pairs)
     count = 10
     seed = 0
     half_width = 5.0                     # [m]: starts and goals in [-w, w]^2
@@ -26,8 +26,10 @@ optional; the defaults are those of ``python -m planners.cli.study``::
     [planner]                            # any other planner setting of a scenario's [planner]
     dt = 0.5
 
-``locked`` stands for every locked configuration of the scenario (its ``[locked]`` table),
-``locked:NAME`` for one of them. Each job is one plan: a terrain x pair x arm x contact model
+An arm is held at the start's angles by ``locked``, at given angles [deg] by
+``locked:DEG,DEG,...``, at one of the scenario's ``[locked]`` configurations by
+``locked:NAME`` (:func:`planners.experiments.runs.parse_arm`, the grammar of ``--arm``).
+Each job is one plan: a terrain x pair x arm x contact model
 x planner x metric. A plan bounded by ``max_expansions`` rather than ``time_limit`` repeats
 exactly, so a study's rows are the same however it is run (:data:`TIMING_COLUMNS` aside).
 Every error names the file, the key and the accepted values (:class:`mm_fac.errors.InputError`).
@@ -138,11 +140,11 @@ class Study:
 
     ``pairs`` holds the start/goal pairs themselves (explicit or drawn); ``pair_draw`` the
     parameters they were drawn with (``None`` for explicit pairs). ``planner_settings`` are
-    further :class:`planners.algorithms.config.PlannerConfig` settings. ``settings``: the scenario itself,
-    read once where the study is defined, so that workers (on other machines too) need not
-    read its file, and so that a resumed folder whose scenario file changed is refused.
-    ``arms`` are resolved (``locked:NAME`` -> ``locked:DEG,...``) and keep ``arm_labels`` for
-    the figures.
+    further :class:`planners.algorithms.config.PlannerConfig` settings. ``settings``: the
+    scenario itself, read once where the study is defined, so that workers (on other machines
+    too) need not read its file, and so that a resumed folder whose scenario file changed is
+    refused. ``arms`` are resolved (``locked:NAME`` -> ``locked:DEG,...``) and keep
+    ``arm_labels`` for the figures.
     """
 
     name: str
@@ -253,35 +255,30 @@ def _resolve_arms(values: Any, scenario: Scenario, source: str
     if isinstance(values, str):
         values = [values]
     named = scenario.locked_configurations
-    accepted = (f"none, free, locked:DEG,DEG,... , locked (every one of the scenario's "
-                f"[locked]: {', '.join(named) or 'none'}), locked:NAME")
+    accepted = (f"none, free, locked (held at the start's angles), locked:DEG,DEG,... , "
+                f"locked:NAME (the scenario's [locked]: {', '.join(named) or 'none'})")
     if not isinstance(values, list) or not values or not all(isinstance(v, str) for v in values):
         raise InputError(f"{_where(source, 'arms')} must be a non-empty list of {accepted}; "
                          f"got {values!r}")
     arms: list[str] = []
     labels: list[str] = []
     for value in values:
-        if value == "locked" or (value.startswith("locked:") and value[7:] in named):
-            names = list(named) if value == "locked" else [value[7:]]
-            if not names:
-                raise InputError(f"{_where(source, 'arms')}: {value!r} but scenario "
-                                 f"{scenario.name!r} has no [locked] configurations")
-            for name in names:
-                arms.append("locked:" + ",".join(f"{math.degrees(a):.12g}"
-                                                 for a in named[name]))
-                labels.append(f"locked {name}")
-            continue
         try:
-            variant, angles = parse_arm(value)
+            variant, angles = parse_arm(value, named)
         except InputError:
             raise InputError(f"{_where(source, 'arms')}: unknown arm {value!r}; accepted: "
                              f"{accepted}") from None
         if variant != "none" and scenario.arm is None:
             raise InputError(f"{_where(source, 'arms')}: {value!r} but scenario "
                              f"{scenario.name!r} has no arm; accepted: none")
+        if value.startswith("locked:") and value[len("locked:"):] in named:
+            labels.append(f"locked {value[len('locked:'):]}")
+            value = "locked:" + ",".join(f"{math.degrees(a):.12g}" for a in angles or ())
+        else:
+            labels.append("none" if variant == "none" else "free arm" if variant == "free"
+                          else "locked at start" if angles is None
+                          else "locked " + ",".join(f"{math.degrees(a):g}" for a in angles))
         arms.append(value)
-        labels.append("base" if variant == "none" else "free arm" if variant == "free"
-                      else "locked " + ",".join(f"{math.degrees(a):g}" for a in angles or ()))
     if len(set(arms)) != len(arms):
         raise InputError(f"{_where(source, 'arms')} names one arm more than once: {values!r}")
     return tuple(arms), tuple(labels)
