@@ -1,7 +1,7 @@
 """``mm-fac optimize``: path, arm motion and timing optimised together under the cwc condition.
 
-Wired into :mod:`planners.cli.state_commands` by ``cli_optimize.register(commands)``. ``--json`` prints one
-object with the keys ``duration_before``, ``duration_retimed``, ``duration_after``,
+Writes ``--out OPT.npz`` (an existing file is refused without ``--overwrite``). ``--json``
+prints one object with the keys ``duration_before``, ``duration_retimed``, ``duration_after``,
 ``status``, ``solver_status``, ``verified``, ``solve_seconds``, ``build_seconds``,
 ``iterations``, ``n_variables``, ``n_constraints``, ``n_intervals``, ``min_margin``,
 ``min_slack``, ``min_normal``, ``max_defect``, ``samples_checked``, ``samples_failed``,
@@ -17,23 +17,19 @@ import argparse
 from typing import Any
 
 from mm_fac.errors import InputError
-from planners.cli.options import print_json
-from planners.cli.retime import boundary_speed, positive_float
+from planners.cli.options import (
+    add_json,
+    add_out,
+    check_out_file,
+    end_speed,
+    int_at_least,
+    int_or_auto,
+    positive_float,
+    print_json,
+)
 
 EXIT_NOT_SOLVED = 1
 """Exit code when IPOPT did not converge or the optimum failed the independent check."""
-
-
-def _intervals(text: str) -> str | int:
-    if text == "auto":
-        return text
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 2 or auto, got {text!r}") from None
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 2 or auto, got {text!r}")
-    return value
 
 
 def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -42,34 +38,35 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "optimize", help="optimise a trajectory's path, arm motion and timing together "
         "(direct collocation, cwc condition)")
     parser.add_argument("run_file", metavar="RUN.npz", help="planned trajectory file")
-    parser.add_argument("--out", required=True, metavar="OPT.npz",
-                        help="where to write the optimised trajectory")
+    add_out(parser, "the optimised trajectory file (.npz), written only if it passes the "
+                    "check", "OPT.npz")
     parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time",
                         help="time: shortest duration; stability: largest smallest normalised "
                         "slack of the friction pyramids; mixed: T / T_retimed - W * slack "
                         "(default: %(default)s)")
     parser.add_argument("--stability-weight", type=positive_float("--stability-weight", True),
                         default=1.0, metavar="W", help="W of --objective mixed (default: 1)")
-    parser.add_argument("--start", type=boundary_speed, default="auto",
-                        help="start speeds: auto (the re-timing's) | original (planned) | rest "
-                        "| free | a base speed v [m/s] (default: auto)")
-    parser.add_argument("--end", type=boundary_speed, default="auto",
-                        help="end speeds: auto (the re-timing's) | original (planned) | rest "
-                        "| free | a base speed v [m/s] (default: auto)")
+    for end in ("start", "end"):
+        parser.add_argument(f"--{end}-speed", type=end_speed(f"--{end}-speed"), default="auto",
+                            metavar="auto|original|rest|free|M/S",
+                            help=f"speeds at the {end}: auto (the re-timing's) | original "
+                                 "(planned) | rest | free | a base speed v [m/s] (default: "
+                                 "auto)")
     parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
-                        default=0.0, metavar="N_MIN",
-                        help="require N_i >= N_MIN [N] on every wheel (default: 0)")
+                        default=0.0, metavar="N",
+                        help="require N_i >= N [N] on every wheel (default: 0)")
     parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
                         default=1.0, metavar="K",
                         help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
     parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
-                        help="limit on |v| [m/s] (default: none)")
-    parser.add_argument("--intervals", type=_intervals, default="auto", metavar="N",
+                        metavar="M/S", help="limit on |v| [m/s] (default: none)")
+    parser.add_argument("--intervals", type=int_or_auto("--intervals", 2), default="auto",
+                        metavar="N|auto",
                         help="collocation intervals, or auto: one per 0.25 s of the re-timed "
                         "duration, 20 to 60 (default: %(default)s)")
-    parser.add_argument("--max-iter", type=int, default=1000, help="IPOPT's iteration limit")
-    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--max-iter", type=int_at_least("--max-iter", 1), default=1000,
+                        help="IPOPT's iteration limit (default: %(default)s)")
+    add_json(parser)
     parser.set_defaults(run=_cmd_optimize)
     return parser
 
@@ -79,11 +76,9 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from mm_fac.timescaling import Limits
     from mm_fac.trajectory import Trajectory
 
-    out = Trajectory.check_target(args.out, args.overwrite)
+    out = check_out_file(args.out, args.overwrite, (".npz",))
     if args.friction_scale > 1:
         raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
-    if args.max_iter < 1:
-        raise InputError(f"--max-iter must be >= 1, got {args.max_iter}")
     planned = Trajectory.load(args.run_file)
     robot = planned.info.load_robot()
     try:
@@ -93,7 +88,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     limits = Limits(margin_normal=args.min_normal, friction_scale=args.friction_scale,
                     max_speed=args.max_speed)
     result = optimize_trajectory(
-        planned, robot, objective=args.objective, start=args.start, end=args.end,
+        planned, robot, objective=args.objective, start=args.start_speed, end=args.end_speed,
         limits=limits, n_intervals=args.intervals, stability_weight=args.stability_weight,
         max_iter=args.max_iter, source=str(args.run_file))
     written = None

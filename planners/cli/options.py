@@ -554,6 +554,114 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     return scenario.with_planner(**settings) if settings else scenario
 
 
+def add_state(parser: argparse.ArgumentParser) -> None:
+    """The one state of forces and fac: terrain, pose, speeds, robot, arm, contact model."""
+    add_terrain(parser, required=True)
+    add_pose(parser)
+    parser.add_argument("--v", type=finite_float("--v"), default=0.0, metavar="M/S",
+                        help="speed along the chassis forward axis [m/s] (default: 0)")
+    parser.add_argument("--heading-rate-deg", type=finite_float("--heading-rate-deg"),
+                        default=0.0, metavar="DEG/S", help="heading rate [deg/s] (default: 0)")
+    add_robot(parser, default="paper")
+    add_arm(parser)
+    parser.add_argument("--arm-deg", type=float_list("--arm-deg"), default=None,
+                        metavar="DEG,...", help="arm joint angles [deg] (default: home)")
+    parser.add_argument("--arm-rate-deg", type=float_list("--arm-rate-deg"), default=None,
+                        metavar="DEG/S,...", help="arm joint rates [deg/s] (default: 0)")
+    add_free_joints(parser)
+    add_contact(parser, scenario=False)
+    add_json(parser)
+
+
+def state_arm(args: argparse.Namespace) -> tuple[str | None, str, list[float] | None]:
+    """(arm model or None, mode free|none|locked, locked angles [deg] or None) of the options.
+
+    Refuses the combinations that say two things at once, before any robot is loaded.
+    """
+    arm = None if args.robot == "none" else args.robot
+    mode, locked = args.arm, None
+    if mode.startswith("locked:"):
+        locked = _degrees(mode[len("locked:"):])
+        if locked is None:
+            raise InputError(f"--arm {mode}: a named configuration needs a scenario; give the "
+                             "angles, locked:DEG,DEG,... [deg]")
+        if args.arm_deg is not None:
+            raise InputError(f"--arm {mode} gives the angles; drop --arm-deg (or use --arm "
+                             "locked --arm-deg DEG,...)")
+        mode = "locked"
+    if arm is None or mode == "none":
+        given = [name for name, value in (("--arm-deg", args.arm_deg),
+                                          ("--arm-rate-deg", args.arm_rate_deg),
+                                          ("--free-joints", args.free_joints))
+                 if value is not None]
+        if given or mode == "locked":
+            why = "--robot none" if arm is None else "--arm none"
+            raise InputError(f"{' and '.join(given) or '--arm ' + args.arm} needs an arm; "
+                             f"{why} is the base alone")
+        return None, "none", None
+    if mode == "locked" and args.free_joints is not None:
+        raise InputError("--free-joints selects the free joints; with --arm locked none is "
+                         "free (drop one of them)")
+    return arm, mode, locked
+
+
+def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
+    """Robot, terrain, state and contact model of the one-state options (SI for the API).
+
+    ``--arm locked`` holds the arm at ``--arm-deg`` (``locked:DEG,...`` at those angles): the
+    robot is then :meth:`Robot.locked` and the state has no arm joints.
+    """
+    from mm_fac.motion.state import State
+    from mm_fac.physics.contact import ContactModel
+    from mm_fac.robot.model import load_robot
+    from mm_fac.world.terrain import parse_terrain
+
+    arm, mode, locked = state_arm(args)
+    terrain = parse_terrain(args.terrain)
+    if args.pose is None:
+        bounds = terrain.bounds
+        x, y = (0.0, 0.0) if bounds is None else (0.5 * (bounds[0] + bounds[1]),
+                                                  0.5 * (bounds[2] + bounds[3]))
+        heading = 0.0
+    else:
+        x, y, heading_deg = args.pose
+        heading = math.radians(heading_deg)
+    robot = load_robot(arm)
+    n_arm = robot.n_arm
+    degrees = locked if locked is not None else args.arm_deg
+    angles = ([math.radians(a) for a in degrees] if degrees is not None
+              else list(robot.arm_home))
+    rates = [math.radians(r) for r in args.arm_rate_deg] if args.arm_rate_deg is not None \
+        else [0.0] * n_arm
+    for name, values in (("--arm " + args.arm if locked is not None else "--arm-deg", angles),
+                         ("--arm-rate-deg", rates)):
+        if len(values) != n_arm:
+            raise InputError(f"{name} needs {n_arm} values for robot {robot.name!r}, "
+                             f"got {len(values)}")
+    if mode == "locked":
+        if any(r != 0 for r in rates):
+            raise InputError(f"a locked arm has zero joint rates; got --arm-rate-deg "
+                             f"{args.arm_rate_deg}")
+        robot, angles, rates = robot.locked(angles), [], []
+    elif args.free_joints is not None:
+        selected = robot.with_free_joints(args.free_joints, angles)
+        keep = [robot.arm_joint_names.index(n) for n in selected.arm_joint_names]
+        held = [i for i in range(n_arm) if i not in keep]
+        if any(rates[i] != 0 for i in held):
+            joints = [robot.arm_joint_names[i] for i in held]
+            raise InputError(f"held joints have zero rates; got --arm-rate-deg "
+                             f"{[args.arm_rate_deg[i] for i in held]} for {joints}")
+        robot = selected
+        angles, rates = [angles[i] for i in keep], [rates[i] for i in keep]
+    state = State(x, y, heading, args.v, math.radians(args.heading_rate_deg),
+                  arm_angles=angles, arm_rates=rates)
+    try:
+        contact = ContactModel(args.contact_model, args.rho, args.rcond, args.inverse)
+    except InputError as error:  # "rho must be ..." -> "--rho must be ..."
+        raise InputError(f"--{error}") from None
+    return robot, terrain, state, contact
+
+
 def print_json(payload: dict[str, Any]) -> None:
     """Print ``payload`` as one JSON object (numpy arrays and scalars converted)."""
 

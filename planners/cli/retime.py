@@ -1,60 +1,28 @@
 """``mm-fac retime``: the fastest stable timing of a planned trajectory's path.
 
-Wired into :mod:`planners.cli.state_commands` by ``cli_retime.register(commands)``. ``--json`` prints one
-object with the keys ``duration_before``, ``duration_after``, ``status``, ``solve_seconds``,
-``tightest_constraint``, ``binds_from_s``, ``binds_to_s``, ``binding_fraction``, ``out``
-(and ``toppra_duration``, ``toppra_ratio`` with ``--check toppra``; ``figure`` with
-``--figure``).
+Writes ``--out RETIMED.npz`` (an existing file is refused without ``--overwrite``). ``--json``
+prints one object with the keys ``duration_before``, ``duration_after`` [s], ``status``,
+``solve_seconds``, ``iterations``, ``tightest_constraint``, ``binds_from_s``, ``binds_to_s``,
+``binding_fraction``, ``out`` (and ``toppra_duration``, ``toppra_ratio`` with ``--check
+toppra``; ``figure`` with ``--figure``; ``notes``).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import pathlib
 from typing import Any
 
 from mm_fac.errors import InputError
-from planners.cli.options import print_json
-
-
-def positive_float(name: str, allow_zero: bool = False) -> Any:
-    """An argparse type: a finite number > 0 (>= 0 with ``allow_zero``), errors naming ``name``."""
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-            bound = ">= 0" if allow_zero else "> 0"
-            raise argparse.ArgumentTypeError(f"{name} must be finite and {bound}, got {text!r}")
-        return value
-
-    parse.__name__ = name
-    return parse
-
-
-def boundary_speed(text: str) -> str | float:
-    """An argparse type of ``--start``/``--end``: auto, original, rest, free or a speed >= 0."""
-    if text in ("auto", "original", "rest", "free"):
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be auto, original, rest, free or a path speed >= 0, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"path speed must be finite and >= 0, got {text!r}")
-    return value
-
-
-def _grid(text: str) -> str | int:
-    if text == "auto":
-        return text
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer or auto, got {text!r}") from None
+from planners.cli.options import (
+    add_json,
+    add_out,
+    check_out_file,
+    end_speed,
+    int_or_auto,
+    positive_float,
+    print_json,
+)
 
 
 def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -62,65 +30,62 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = commands.add_parser(
         "retime", help="fastest timing of a trajectory's path within the stability constraints")
     parser.add_argument("run_file", metavar="RUN.npz", help="planned trajectory file")
-    parser.add_argument("--out", required=True, metavar="RETIMED.npz",
-                        help="where to write the re-timed trajectory")
-    parser.add_argument("--margin-normal", type=positive_float("--margin-normal", True),
-                        default=0.0, metavar="N_MIN",
-                        help="require N_i >= N_MIN [N] (default: 0)")
+    add_out(parser, "the re-timed trajectory file (.npz)", "RETIMED.npz")
+    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
+                        default=0.0, metavar="N",
+                        help="require N_i >= N [N] on every wheel (default: 0)")
     parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
                         default=1.0, metavar="K",
                         help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
     parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
-                        help="limit on |v| [m/s] (default: none)")
-    parser.add_argument("--max-heading-rate", type=positive_float("--max-heading-rate"),
-                        default=None, help="limit on |heading rate| [rad/s] (default: none)")
+                        metavar="M/S", help="limit on |v| [m/s] (default: none)")
+    parser.add_argument("--max-heading-rate-deg", type=positive_float("--max-heading-rate-deg"),
+                        default=None, metavar="DEG/S",
+                        help="limit on |heading rate| [deg/s] (default: none)")
     parser.add_argument("--max-vdot", type=positive_float("--max-vdot"), default=None,
-                        help="limit on |vdot| [m/s^2] (default: none)")
-    parser.add_argument("--grid", type=_grid, default="auto", metavar="N",
-                        help="grid points along the path, or auto: 4 per planned step, at "
-                        "least 100 (default: %(default)s)")
+                        metavar="M/S^2", help="limit on |vdot| [m/s^2] (default: none)")
+    parser.add_argument("--samples", type=int_or_auto("--samples", 3), default="auto",
+                        metavar="N|auto",
+                        help="path samples, or auto: 4 per planned step, at least 100 "
+                             "(default: %(default)s)")
     parser.add_argument("--parameter", choices=("arclength", "time"), default="arclength",
                         help="path parameter s (default: %(default)s)")
-    parser.add_argument("--start", type=boundary_speed, default="auto",
-                        help="start: auto (planned speed if feasible, else the nearest feasible "
-                        "one) | original (planned, error if infeasible) | rest | free | a path "
-                        "speed (default: auto)")
-    parser.add_argument("--end", type=boundary_speed, default="auto",
-                        help="end: auto (planned speed if feasible, else the nearest feasible "
-                        "one) | original (planned, error if infeasible) | rest | free | a path "
-                        "speed (default: auto)")
+    for end in ("start", "end"):
+        parser.add_argument(f"--{end}-speed", type=end_speed(f"--{end}-speed"), default="auto",
+                            metavar="auto|original|rest|free|SPEED",
+                            help=f"path speed at the {end}: auto (the planned one if feasible, "
+                                 "else the nearest feasible) | original (planned, error if "
+                                 "infeasible) | rest | free | a speed ds/dt >= 0 [m/s along "
+                                 "the arclength, 1 along time] (default: auto)")
     parser.add_argument("--check", choices=("toppra",), default=None,
                         help="cross-check the optimum with TOPP-RA (durations within 1 %%)")
-    parser.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     parser.add_argument("--figure", default=None, metavar="PNG",
-                        help="save sd(s) against its limits and the constraint margins")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+                        help="also save sd(s) against its limits and the constraint margins "
+                             "(an existing one is refused without --overwrite)")
+    add_json(parser)
     parser.set_defaults(run=_cmd_retime)
     return parser
 
 
 def _cmd_retime(args: argparse.Namespace) -> int:
     from mm_fac import timescaling
-    from mm_fac.errors import TrajectoryFileError
     from mm_fac.trajectory import Trajectory
 
-    out = pathlib.Path(args.out)
-    if out.suffix != ".npz":
-        raise InputError(f"--out must end in .npz, got {args.out!r}")
-    if out.exists() and not args.overwrite:
-        raise TrajectoryFileError(f"{out} exists; pass --overwrite to replace it")
-    if args.grid != "auto" and args.grid < 3:
-        raise InputError(f"--grid must be >= 3, got {args.grid}")
+    out = check_out_file(args.out, args.overwrite, (".npz",))
+    if args.figure:
+        check_out_file(args.figure, args.overwrite, (".png",))
     if args.friction_scale > 1:
         raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
     planned = Trajectory.load(args.run_file)
     limits = timescaling.Limits(
-        margin_normal=args.margin_normal, friction_scale=args.friction_scale,
-        max_speed=args.max_speed, max_heading_rate=args.max_heading_rate,
-        max_vdot=args.max_vdot)
+        margin_normal=args.min_normal, friction_scale=args.friction_scale,
+        max_speed=args.max_speed, max_vdot=args.max_vdot,
+        max_heading_rate=None if args.max_heading_rate_deg is None
+        else math.radians(args.max_heading_rate_deg))
     result = timescaling.retime(
-        planned, n_grid=args.grid, parameter=args.parameter, limits=limits, start=args.start,
-        end=args.end, check=args.check, failure_dir=out.parent, source=str(args.run_file))
+        planned, n_grid=args.samples, parameter=args.parameter, limits=limits,
+        start=args.start_speed, end=args.end_speed, check=args.check, failure_dir=out.parent,
+        source=str(args.run_file))
     result.trajectory.save(out, overwrite=args.overwrite)
     figure = None
     if args.figure:
@@ -151,7 +116,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         print_json(payload)
         return 0
     unit = "m" if args.parameter == "arclength" else "s"
-    print(f"path       {planned.path_length:.3f} m, {result.problem.n_points} grid points "
+    print(f"path       {planned.path_length:.3f} m, {result.problem.n_points} path samples "
           f"({args.parameter})")
     print(f"duration   {result.original_duration:.4f} s planned -> "
           f"{result.solution.duration:.4f} s re-timed "
@@ -161,7 +126,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         print(f"TOPP-RA    {result.toppra.duration:.4f} s "
               f"(ratio {payload['toppra_ratio']:.6f})")
     print(f"tightest   {tight['name']}: binds at {tight['count']} of "
-          f"{result.problem.n_points} grid points, s in [{tight['s_first']:.3f}, "
+          f"{result.problem.n_points} path samples, s in [{tight['s_first']:.3f}, "
           f"{tight['s_last']:.3f}] {unit}")
     for note in result.notes:
         print(f"note       {note}")

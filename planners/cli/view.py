@@ -1,46 +1,19 @@
 """The ``mm-fac view`` sub-command: trajectories in the browser (meshcat).
 
 ``mm-fac view RUN.npz [RUN2.npz ...]`` serves the scene on 127.0.0.1 until Ctrl-C;
-``--html OUT.html`` writes a self-contained static page instead. The viewer is imported only
-when the command runs, so the rest of the CLI starts without meshcat.
+``--out PAGE.html`` writes a self-contained static page instead (an existing one is refused
+without ``--overwrite``). The viewer is imported only when the command runs, so the rest of
+the CLI starts without meshcat.
 """
 
 from __future__ import annotations
 
 import argparse
-import pathlib
 from typing import Any
 
-__all__ = ["register", "write_static_html"]
+from planners.cli.options import add_out, check_out_file, names, positive_float
 
-
-def write_static_html(trajectories: Any, out_path: Any, **options: Any) -> pathlib.Path:
-    """Write the static page of trajectories (``mm_fac.viz.meshcat.view.write_static_html``)."""
-    from mm_fac.viz.meshcat import view as meshcat_view
-
-    return meshcat_view.write_static_html(trajectories, out_path, **options)
-
-
-def _names(text: str) -> list[str]:
-    names = [n.strip() for n in text.split(",")]
-    if not all(names):
-        raise argparse.ArgumentTypeError(f"--names must be comma-separated, non-empty, got "
-                                         f"{text!r}")
-    return names
-
-
-def _positive(name: str) -> Any:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not value > 0 or value == float("inf"):
-            raise argparse.ArgumentTypeError(f"{name} must be a positive number, got {text!r}")
-        return value
-
-    parse.__name__ = name
-    return parse
+__all__ = ["register"]
 
 
 def _size(n_bytes: int) -> str:
@@ -56,13 +29,14 @@ def _cmd_view(args: argparse.Namespace) -> int:
                          "trajectory files")
     options = {"names": args.names, "color_by": args.color_by, "forces": args.forces,
                "fps": args.fps, "resolution": args.resolution}
-    if args.html is not None:
-        path = meshcat_view.write_static_html(args.runs, args.html, overwrite=args.overwrite,
+    if args.out is not None:
+        check_out_file(args.out, args.overwrite, (".html", ".htm"))
+        path = meshcat_view.write_static_html(args.runs, args.out, overwrite=args.overwrite,
                                               **options)
         print(f"wrote {path} ({_size(path.stat().st_size)})")
         return 0
     if args.overwrite:
-        raise InputError("--overwrite only applies with --html")
+        raise InputError("--overwrite replaces the page --out writes; give --out PAGE.html")
     meshcat_view.build_scene(args.runs, **options).serve()
     return 0
 
@@ -71,26 +45,24 @@ def register(commands: Any) -> argparse.ArgumentParser:
     """Add the ``view`` sub-command to ``commands`` (an argparse sub-parsers object)."""
     parser = commands.add_parser(
         "view", help="show trajectories in the browser (meshcat): terrain, robot, FAC path",
-        description="Animate saved trajectories on their terrain. Without --html, serve on "
-                    "127.0.0.1 and print the URL (Ctrl-C stops); with --html, write a "
+        description="Animate saved trajectories on their terrain. Without --out, serve on "
+                    "127.0.0.1 and print the URL (Ctrl-C stops); with --out, write a "
                     "self-contained static page.")
     parser.add_argument("runs", nargs="+", metavar="RUN.npz",
                         help="trajectory files (same terrain), shown side by side")
-    parser.add_argument("--html", metavar="OUT.html", default=None,
-                        help="write a static page instead of serving")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace an existing --html file")
+    add_out(parser, "write this static page (.html) instead of serving", "PAGE.html",
+            required=False)
     parser.add_argument("--color-by", choices=("height", "fac"), default="height",
                         help="terrain colours: height, or normalised FAC near the paths "
                              "(default: %(default)s)")
     parser.add_argument("--forces", action="store_true",
                         help="draw the wheel normal forces N_i along the terrain normal")
-    parser.add_argument("--names", type=_names, default=None, metavar="A,B,...",
+    parser.add_argument("--names", type=names("--names"), default=None, metavar="A,B,...",
                         help="scene names, one per file (default: planner and arm mode "
                              "from the metadata)")
-    parser.add_argument("--fps", type=_positive("--fps"), default=25.0,
+    parser.add_argument("--fps", type=positive_float("--fps"), default=25.0,
                         help="animation frame rate [1/s] (default: %(default)s)")
-    parser.add_argument("--resolution", type=_positive("--resolution"), default=None,
+    parser.add_argument("--resolution", type=positive_float("--resolution"), default=None,
                         metavar="M", help="terrain mesh cell size [m] (default: extent / 100)")
     parser.set_defaults(run=_cmd_view)
     return parser

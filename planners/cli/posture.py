@@ -1,0 +1,63 @@
+"""``mm-fac posture``: z, roll, pitch and the wheel contacts of the base at one pose.
+
+``--json`` prints one object: ``x``, ``y`` [m], ``heading``, ``roll``, ``pitch`` [rad], ``z``
+[m], ``method`` (``--posture``), ``terrain``, ``wheels`` (``name``, ``contact`` [m], ``gap``
+[m]).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from planners.cli.options import add_json, add_pose, add_terrain, print_json
+
+
+def register(commands: Any) -> None:
+    """Add ``posture`` to ``commands`` (an argparse sub-parsers object)."""
+    parser = commands.add_parser("posture",
+                                 help="z, roll, pitch and wheel contacts of the base at one pose")
+    add_terrain(parser, required=True)
+    add_pose(parser)
+    parser.add_argument("--posture", choices=("exact", "closed-form"), default="exact",
+                        help="exact: the solve of eq. 3; closed-form: the paper's eq. 8-15 "
+                             "(default: %(default)s)")
+    add_json(parser)
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the posture at ``--pose`` on ``--terrain``; the exit code."""
+    import mm_fac
+
+    terrain = mm_fac.parse_terrain(args.terrain)
+    if args.pose is None:
+        bounds = terrain.bounds
+        x, y = (0.0, 0.0) if bounds is None else (0.5 * (bounds[0] + bounds[1]),
+                                                  0.5 * (bounds[2] + bounds[3]))
+        heading = 0.0
+    else:
+        x, y, heading = args.pose[0], args.pose[1], math.radians(args.pose[2])
+    base = mm_fac.load_base()
+    from mm_fac.motion import posture
+
+    result = posture.solve(terrain, base.wheel_offsets, x, y, heading, method=args.posture)
+    wheels = [{"name": name, "contact": [float(v) for v in result.contacts[i]],
+               "gap": float(result.gaps[i])} for i, name in enumerate(base.wheel_names)]
+    if args.json:
+        print_json({"x": x, "y": y, "heading": heading, "z": float(result.z),
+                    "roll": float(result.roll), "pitch": float(result.pitch),
+                    "method": result.method, "terrain": terrain.spec, "wheels": wheels})
+        return 0
+    print(f"terrain  {terrain.spec}")
+    print(f"method   {result.method}")
+    print(f"pose     x = {x:.4f} m   y = {y:.4f} m   heading = {math.degrees(heading):.3f} deg")
+    print(f"posture  z = {float(result.z):.4f} m   roll = {math.degrees(result.roll):.3f} deg"
+          f"   pitch = {math.degrees(result.pitch):.3f} deg")
+    print()
+    print(f"{'wheel':<13}{'x [m]':>10}{'y [m]':>10}{'z [m]':>10}{'gap [mm]':>11}")
+    for wheel in wheels:
+        cx, cy, cz = wheel["contact"]
+        print(f"{wheel['name']:<13}{cx:>10.4f}{cy:>10.4f}{cz:>10.4f}{1e3 * wheel['gap']:>11.3f}")
+    return 0
