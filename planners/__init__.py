@@ -53,6 +53,3 @@ __all__ = [
     "study_from_dict",
     "summary",
 ]
-
-# ``python -m planners.cli.study`` is the sweep's command line; its engine is
-# ``planners.cli.study.sweep`` (not imported here, so that ``-m`` runs the module only once).

@@ -1,9 +1,8 @@
 """The sweep table: one row per label over a study's rows, comparisons, why runs missed.
 
-:func:`table` and :func:`compare_to_first` summarise rows (a study's, :mod:`planners.studies.runner`,
-or a :func:`planners.cli.study.sweep`'s runs); :func:`format_table` and :func:`format_study` print
-them; :func:`why_missed` tells the start, the goal region and the planner apart, with
-:func:`goal_stability`.
+:func:`table` and :func:`compare_to_first` summarise a study's rows
+(:mod:`planners.studies.runner`); :func:`format_rows` prints them; :func:`why_missed` tells
+the start, the goal region and the planner apart, with :func:`goal_stability`.
 """
 
 from __future__ import annotations
@@ -138,6 +137,8 @@ def compare_to_first(runs: list[dict[str, Any]], labels: Sequence[str]) -> list[
 
 def format_rows(header: str, rows: Sequence[dict[str, Any]], runs: Sequence[dict[str, Any]],
                  comparisons: Sequence[dict[str, Any]]) -> str:
+    """The readable table: ``header``, one line per row of :func:`table`, the comparisons."""
+
     def number(value: float | None, fmt: str) -> str:
         return "-" if value is None else format(value, fmt)
 
@@ -169,12 +170,3 @@ def format_rows(header: str, rows: Sequence[dict[str, Any]], runs: Sequence[dict
                      f" vs {number(c['other_mean_min_normalized_fac'], '.3f')}, "
                      f"{c['first']} at least as high on {c['first_higher_or_equal']}")
     return "\n".join(lines)
-
-
-def format_table(result: dict[str, Any]) -> str:
-    """The readable table of a :func:`sweep` result."""
-    header = (f"{result['scenario']} ({result['terrain']}, {result['contact_model']} model, "
-              f"{result.get('inverse', 'truncated')} inverse), arm {result['arm']}: "
-              f"{result['pairs']} pairs, seed {result['seed']}, time limit "
-              f"{result['time_limit']:g} s, {result['seconds']:.0f} s in all")
-    return format_rows(header, result["rows"], result.get("runs", ()), result["comparisons"])

@@ -16,7 +16,6 @@ Not a test: the numbers of the arms issue's note.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from collections.abc import Sequence
@@ -71,13 +70,15 @@ def survey_arm(name: str) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.arm_survey",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--arms", default=",".join(ARMS),
-                        help=f"comma-separated, of {', '.join(ARMS)}")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    from planners.cli.options import Parser, add_json, names
+
+    parser = Parser(prog="python -m planners.tools.arm_survey",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--arms", type=names("--arms"), default=list(ARMS), metavar="A,B",
+                        help=f"comma-separated, of {', '.join(ARMS)} (default: all)")
+    add_json(parser)
     args = parser.parse_args(argv)
-    rows = [survey_arm(a) for a in args.arms.split(",")]
+    rows = [survey_arm(a) for a in args.arms]
     if args.json:
         print(json.dumps({"rows": rows}))
         return 0

@@ -1,4 +1,4 @@
-"""Benchmark of one state's cost: ``python -m planners.tools.bench [--states N] [--brute K] [--json]``.
+"""One state's cost: ``python -m planners.tools.bench [--states N] [--brute K] [--json]``.
 
 Times, in one process and on the same fixed set of states of the paper's robot on the
 paper's terrain (after a warm-up): the affine map (posture, kinematics, RNEA, contact solve
@@ -20,7 +20,6 @@ medians over the parents.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import time
@@ -169,22 +168,23 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: print the table or JSON."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.bench", description=__doc__)
-    parser.add_argument("--states", type=int, default=20, help="number of states (default 20)")
-    parser.add_argument("--brute", type=int, default=1,
-                        help="states also counted by brute force at 100^4 (default 1; 0: none)")
-    parser.add_argument("--nodes", type=int, default=5,
-                        help="parent states of the planner-node timing (default 5)")
-    parser.add_argument("--seed", type=int, default=0)
+    from planners.cli.options import Parser, add_json, int_at_least
+
+    parser = Parser(prog="python -m planners.tools.bench",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--states", type=int_at_least("--states", 1), default=20,
+                        help="number of states (default: 20)")
+    parser.add_argument("--brute", type=int_at_least("--brute", 0), default=1,
+                        help="states also counted by brute force at 100^4 (default: 1; 0: none)")
+    parser.add_argument("--nodes", type=int_at_least("--nodes", 1), default=5,
+                        help="parent states of the planner-node timing (default: 5)")
+    parser.add_argument("--seed", type=int_at_least("--seed", 0), default=0,
+                        help="seed of the random states (default: 0)")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="model of every timing but the cwc count's (default: lateral)")
-    parser.add_argument("--json", action="store_true")
+    add_json(parser)
     args = parser.parse_args(argv)
-    if args.brute < 0:
-        parser.error(f"--brute must be >= 0, got {args.brute}")
-    if args.nodes < 1:
-        parser.error(f"--nodes must be >= 1, got {args.nodes}")
-    states = max(args.states, 1)
+    states = args.states
     result = run(states, min(args.brute, states), args.seed, args.nodes, args.contact_model)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))

@@ -19,7 +19,6 @@ Not a test: the numbers are what the note of the contact-model issue quotes.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import time
@@ -120,13 +119,17 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.model_survey",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--states", type=int, default=80, help="random states (default: 80)")
-    parser.add_argument("--arm-states", type=int, default=5,
+    from planners.cli.options import Parser, add_json, int_at_least
+
+    parser = Parser(prog="python -m planners.tools.model_survey",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--states", type=int_at_least("--states", 1), default=80,
+                        help="random states (default: 80)")
+    parser.add_argument("--arm-states", type=int_at_least("--arm-states", 0), default=5,
                         help="states timed in 4-D (default: 5)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--seed", type=int_at_least("--seed", 0), default=0,
+                        help="seed of the random states (default: 0)")
+    add_json(parser)
     args = parser.parse_args(argv)
     rows = survey(args.states, args.arm_states, args.seed)
     if args.json:

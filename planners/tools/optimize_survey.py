@@ -1,7 +1,7 @@
 """Plan, re-time, optimise: ``python -m planners.tools.optimize_survey``.
 
 Cases: the demo's scenario (``mobile_manipulator``: base and free 2-DOF arm, from ``X_m0``) and
-the first three start/goal pairs of :func:`planners.cli.study.random_pairs` (seed 0) on
+the first three start/goal pairs of :func:`planners.studies.definition.random_pairs` (seed 0) on
 ``paper_base_1`` (the base alone). Each is planned by the search (first path) under a
 deterministic budget of :data:`MAX_EXPANSIONS` node expansions (and a generous time limit that
 does not bind), with the contact wrench cone model (``cwc``, the condition the optimiser
@@ -16,7 +16,6 @@ sizes. ``--plans DIR`` keeps the planned trajectories there and reuses them.
 
 from __future__ import annotations
 
-import argparse
 import json
 import pathlib
 import time
@@ -28,9 +27,9 @@ import numpy as np
 
 from mm_fac.optimize import check_states, optimize_trajectory
 from mm_fac.trajectory import Trajectory
-from planners.cli.study import random_pairs
 from planners.experiments.runs import run_plan
 from planners.experiments.scenario import load_scenario
+from planners.studies.definition import random_pairs
 
 MAX_EXPANSIONS = 400
 """Node budget of each search (deterministic: a run it stops repeats exactly)."""
@@ -95,12 +94,15 @@ def survey(plans: pathlib.Path | None = None, objective: str = "time") -> list[d
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.optimize_survey",
-                                     description=__doc__.splitlines()[0])
+    from planners.cli.options import Parser, add_json
+
+    parser = Parser(prog="python -m planners.tools.optimize_survey",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--plans", type=pathlib.Path, default=None, metavar="DIR",
                         help="keep the planned trajectories in DIR and reuse them")
-    parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time",
+                        help="the optimiser's objective (default: %(default)s)")
+    add_json(parser)
     args = parser.parse_args(argv)
     rows = survey(args.plans, args.objective)
     if args.json:

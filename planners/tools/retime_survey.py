@@ -1,7 +1,7 @@
-"""Plan, then re-time, on the contact-model issue's sinusoids: ``python -m planners.tools.retime_survey``.
+"""Plan, re-time, on the contact-model sinusoids: ``python -m planners.tools.retime_survey``.
 
-For each terrain of :data:`PAIRS` (planners.tools.model_survey's names) the search plans the base from
-its start to its goal with the default contact model (first path, 60 s at most), then
+For each terrain of :data:`PAIRS` (planners.tools.model_survey's names) the search plans the
+base from its start to its goal with the default contact model (first path, 60 s at most), then
 :func:`mm_fac.timescaling.retime` re-times the path from rest to rest with CasADi/IPOPT and
 TOPP-RA. Prints the planned and re-timed durations, their ratio and the solve times
 (``--json``: one object). ``--contact-model`` picks another model.
@@ -9,7 +9,6 @@ TOPP-RA. Prints the planned and re-timed durations, their ratio and the solve ti
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from collections.abc import Sequence
@@ -62,11 +61,14 @@ def survey(contact: ContactModel | None = None) -> list[dict[str, Any]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.retime_survey",
-                                     description=__doc__.splitlines()[0])
+    from planners.cli.options import Parser, add_json
+
+    parser = Parser(prog="python -m planners.tools.retime_survey",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--contact-model", choices=CONTACT_MODELS,
-                        default=DEFAULT_CONTACT_MODEL)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+                        default=DEFAULT_CONTACT_MODEL,
+                        help="contact model (default: %(default)s)")
+    add_json(parser)
     args = parser.parse_args(argv)
     rows = survey(ContactModel(args.contact_model))
     if args.json:

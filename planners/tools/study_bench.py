@@ -10,7 +10,7 @@ into ``DIR/study.toml`` and runs it, in one process one after the other:
 2. with ``--workers N`` (a local Ray instance) into ``DIR/ray``: the wall-clock time with and
    without Ray's start-up, the speed-up against 1, and whether the rows are the same
    (:data:`planners.studies.definition.TIMING_COLUMNS` aside);
-3. with ``--kill``: ``mm-fac sweep`` on Ray in a child process, killed (SIGKILL) when half the
+3. with ``--kill``: ``mm-fac study`` on Ray in a child process, killed (SIGKILL) when half the
    jobs are written, then resumed (the same study, on Ray): the jobs it found, Ray processes
    left running after the kill, and whether the rows equal step 1's.
 
@@ -19,7 +19,6 @@ Timings are of this machine at this moment: run nothing else meanwhile. Not a te
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import pathlib
@@ -32,6 +31,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from mm_fac.errors import MmFacError
 from planners.studies.definition import TIMING_COLUMNS, load_study
 from planners.studies.runner import run_study
 
@@ -59,8 +59,9 @@ def _ray_processes() -> int:
 
 def _kill_and_resume(study_file: pathlib.Path, out: pathlib.Path, workers: int, jobs: int
                      ) -> dict[str, Any]:
-    command = [sys.executable, "-m", "planners.cli.study", str(study_file), "--out", str(out),
-               "--workers", str(workers), "--quiet", "--no-figures"]
+    command = [sys.executable, "-c", "import sys; from planners.cli import main; sys.exit(main())",
+               "study", str(study_file), "--out", str(out), "--workers", str(workers),
+               "--quiet", "--no-figures"]
     began = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
@@ -82,23 +83,37 @@ def _kill_and_resume(study_file: pathlib.Path, out: pathlib.Path, workers: int, 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry (see the module docstring)."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.study_bench",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=20, help="pairs (one plan each)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-expansions", type=int, default=60)
-    parser.add_argument("--workers", type=int, default=2)
+    from planners.cli.options import Parser, add_json, check_out_folder, int_at_least
+
+    parser = Parser(prog="python -m planners.tools.study_bench",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--pairs", type=int_at_least("--pairs", 1), default=20,
+                        help="pairs, one plan each (default: 20)")
+    parser.add_argument("--pairs-seed", type=int_at_least("--pairs-seed", 0), default=0,
+                        help="seed of the pairs' draw (default: 0)")
+    parser.add_argument("--max-expansions", type=int_at_least("--max-expansions", 1),
+                        default=60, help="per plan: the search's expansions (default: 60)")
+    parser.add_argument("--workers", type=int_at_least("--workers", 1), default=2,
+                        help="Ray workers (default: 2)")
     parser.add_argument("--kill", action="store_true", help="also kill a study and resume it")
-    parser.add_argument("--out", default=None, help="folder (default: a temporary one)")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help="results folder (default: a temporary one); an existing one is "
+                             "refused without --overwrite")
+    parser.add_argument("--overwrite", action="store_true", help="replace what --out holds")
+    add_json(parser)
     args = parser.parse_args(argv)
+    if args.out is not None:
+        try:
+            check_out_folder(args.out, args.overwrite)
+        except MmFacError as error:
+            parser.error(str(error))
     out = pathlib.Path(args.out or tempfile.mkdtemp(prefix="mm-fac-study-bench-"))
     for sub in ("one", "ray", "killed"):
         shutil.rmtree(out / sub, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
     study_file = out / "study.toml"
     study_file.write_text(STUDY.format(budget=args.max_expansions, pairs=args.pairs,
-                                       seed=args.seed))
+                                       seed=args.pairs_seed))
     study = load_study(study_file)
     one = run_study(study, out / "one", 1, figures=False)
     ray = run_study(study, out / "ray", args.workers, figures=False)
