@@ -41,7 +41,7 @@ def wheel_offsets():
 @pytest.fixture(scope="session")
 def cli():
     """``cli(argv)``: ``mm-fac``'s exit code, also when argparse raises ``SystemExit``."""
-    from planners.cli.planning_commands import main
+    from planners.cli import main
 
     def run(argv):
         try:

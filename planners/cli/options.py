@@ -89,9 +89,15 @@ def _takes_value(token: str, value_options: Collection[str], flag_options: Colle
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line on stderr and exit code 2.
 
+    No option is abbreviated (``--grid`` is not ``--grid-points``: one name per option).
     Option values may be negative numbers or comma lists starting with one, written as
     ``--pose -2,-2,45`` as well as ``--pose=-2,-2,45`` (see :func:`join_negative_values`).
     """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        """:class:`argparse.ArgumentParser`, without abbreviations (an option has one name)."""
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         """Print ``message`` as one line and exit with :data:`EXIT_BAD_INPUT`."""
