@@ -150,10 +150,11 @@ def test_only_the_ompl_planners_run_here(base_robot):
 
 @needs_ompl
 def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
-    from planners.cli.study import main, random_pairs
+    from planners.cli import main
+    from planners.studies.definition import random_pairs
 
-    assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
-                 "--out", str(tmp_path), "--workers", "1"]) == 0
+    assert main(["study", "--pairs", "2", "--planner", "ompl-rrt", "--time-limit", "0.3",
+                 "--quiet", "--out", str(tmp_path), "--workers", "1"]) == 0
     (row,) = json.loads((tmp_path / "summary.json").read_text())["summary"]
     runs = [json.loads(p.read_text()) for p in sorted((tmp_path / "jobs").glob("*.json"))]
     assert row["planner"] == "ompl-rrt" and row["pairs"] == len(runs) == 2

@@ -1,7 +1,6 @@
 """The incremental planner: flat ground, a ridge, stability of every state, statuses."""
 
 import json
-import sys
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Plane, parse_terrain
 from planners.algorithms.greedy import PlannerConfig, limit_rows, plan
 from planners.algorithms.metrics import surface_distance
-from planners.cli.planning_commands import main
+from planners.cli import main
 from planners.experiments.runs import robot_and_start, run_plan
 from planners.experiments.scenario import list_scenarios, load_scenario
 
@@ -146,24 +145,25 @@ def test_cli_plan_json(tmp_path, capsys):
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
     assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
     assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted", "floor")
-    # --planner selects the algorithm; a metric name there is the old --metric
-    old = tmp_path / "old.npz"
+    # --planner selects the algorithm, --metric the node metric
+    other = tmp_path / "distance.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
-                 "none", "--planner", "distance", "--out", str(old), "--json", "--quiet",
+                 "none", "--metric", "distance", "--out", str(other), "--json", "--quiet",
                  "--first-solution"]) == 0
     captured = capsys.readouterr()
-    assert json.loads(captured.out)["metric"] == "distance"
-    assert "--planner distance is read as --metric distance" in captured.err
-    assert Trajectory.load(old).metadata["metric"] == "distance"
+    assert json.loads(captured.out)["metric"] == "distance" and captured.err == ""
+    assert Trajectory.load(other).metadata["metric"] == "distance"
     greedy = tmp_path / "greedy.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
                  "none", "--planner", "greedy", "--out", str(greedy), "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["planner"] == "greedy"
-    with pytest.raises(SystemExit) as stop:
-        main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
-              "--planner", "astar", "--out", str(greedy), "--overwrite"])
-    assert stop.value.code == 2
-    assert "--planner must be one of search, greedy" in capsys.readouterr().err
+    for name in ("astar", "distance"):  # a metric is no algorithm
+        with pytest.raises(SystemExit) as stop:
+            main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
+                  "--planner", name, "--out", str(greedy), "--overwrite"])
+        assert stop.value.code == 2
+        assert (f"argument --planner: invalid choice: '{name}' (choose from search, greedy"
+                in capsys.readouterr().err)
 
 
 def test_cli_plan_errors(cli, tmp_path, capsys):
@@ -174,20 +174,21 @@ def test_cli_plan_errors(cli, tmp_path, capsys):
     assert "give --scenario" in capsys.readouterr().err
     assert cli(["plan", "--scenario", "paper_base_1", "--arm", "wobbly", "--out",
                 str(tmp_path / "a.npz")]) == 2
-    assert "arm must be" in capsys.readouterr().err
+    assert "--arm must be free, none, locked" in capsys.readouterr().err
 
 
 def _refuse_planning(monkeypatch):
     import importlib
 
-    import planners.cli.planning_commands
+    import planners
 
     def refuse(*args, **kwargs):
         raise AssertionError("planned although the output is refused")
 
-    monkeypatch.setattr(planners.cli.planning_commands, "run_plan", refuse)
+    monkeypatch.setattr(planners, "run_plan", refuse)
     # the module: the attribute planners.experiments.comparison may be the flat API's function
-    monkeypatch.setattr(importlib.import_module("planners.experiments.comparison"), "run_plan", refuse)
+    monkeypatch.setattr(importlib.import_module("planners.experiments.comparison"), "run_plan",
+                        refuse)
 
 
 def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys, monkeypatch):
@@ -199,10 +200,10 @@ def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys,
         _refuse_planning(patch)
         assert cli([*argv, "--out", str(existing)]) == 2
         err = capsys.readouterr().err.strip()
-        assert err == (f"mm-fac plan: error: {existing} exists; pass overwrite=True "
-                       "(CLI: --overwrite) to replace it")
+        assert err == (f"mm-fac plan: error: --out {existing} exists; pass --overwrite to "
+                       "replace it")
         assert cli([*argv, "--out", str(tmp_path / "run.txt")]) == 2
-        assert "trajectory files end in .npz" in capsys.readouterr().err
+        assert "--out must end in .npz" in capsys.readouterr().err
         (tmp_path / "dir.npz").mkdir()
         assert cli([*argv, "--out", str(tmp_path / "dir.npz")]) == 2
         assert "is a folder" in capsys.readouterr().err
@@ -222,7 +223,7 @@ def test_cli_compare_refuses_existing_trajectories_before_planning(cli, tmp_path
     assert cli([command, "--scenario", scenario, "--out", str(tmp_path), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert f"{tmp_path} already holds {name}; pass overwrite=True (CLI: --overwrite)" in err
+    assert f"--out {tmp_path} exists; pass --overwrite to replace what it holds" in err
     assert [p.name for p in tmp_path.iterdir()] == [name]
     blocker = tmp_path / name
     assert cli([command, "--scenario", scenario, "--out", str(blocker), "--quiet"]) == 2
@@ -312,7 +313,8 @@ def test_console_script_import_does_not_load_matplotlib():
     done = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert pathlib.Path(done.stdout.splitlines()[-1]).resolve() == root / "planners" / "cli" / "__init__.py"
+    package = root / "planners" / "cli" / "__init__.py"
+    assert pathlib.Path(done.stdout.splitlines()[-1]).resolve() == package
 
 
 def test_every_name_of_the_flat_api_resolves():
@@ -327,24 +329,12 @@ def test_every_name_of_the_flat_api_resolves():
     assert planners.compare is comparison.compare  # no module of the same name hides it
 
 
-def test_python_m_planners_sweep_runs_its_module_once():
-    """The flat API does not import ``planners.cli.study``, so ``-m`` gives no runpy warning."""
-    import pathlib
-    import subprocess
-
-    root = pathlib.Path(__file__).resolve().parents[1]
-    done = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "planners.cli.study",
-                           "--help"], cwd=root, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    assert "usage: python -m planners.cli.study" in done.stdout
-
-
 def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
-    """--robot-arm z1 on a base scenario; --free-joints picks its controls (held at home)."""
+    """--robot z1 on a base scenario; --free-joints picks its controls (held at home)."""
     from mm_fac.trajectory import Trajectory
 
     out = tmp_path / "z1.npz"
-    code = main(["plan", "--scenario", "paper_base_1", "--robot-arm", "z1", "--arm", "free",
+    code = main(["plan", "--scenario", "paper_base_1", "--robot", "z1", "--arm", "free",
                  "--free-joints", "2,3", "--max-expansions", "3", "--quiet", "--out",
                  str(out)])
     assert code == 0

@@ -1,4 +1,4 @@
-"""Studies (``mm-fac sweep``): validation, jobs, results kept as they finish, resume, Ray."""
+"""Studies (``mm-fac study``): validation, jobs, results kept as they finish, resume, Ray."""
 
 import csv
 import importlib.util
@@ -61,7 +61,7 @@ def _plans(rows):
 
 
 def _main(argv):
-    from planners.cli.planning_commands import main
+    from planners.cli import main
 
     try:
         return main(argv)
@@ -71,17 +71,18 @@ def _main(argv):
 
 def test_a_study_expands_to_one_job_per_combination(files):
     study = load_study(files)
-    assert study.name == "tiny_study" and study.arm_labels == ("base", "locked left")
+    assert study.name == "tiny_study" and study.arm_labels == ("none", "locked left")
     assert study.arms == ("none", "locked:90,0")
     jobs = study.jobs()
     assert len(jobs) == 1 * 2 * 2 * 1 * 2 * 1  # terrains x pairs x arms x models x planners
     assert len({j.id for j in jobs}) == len(jobs)
-    assert jobs[0].id == "t0-p000-base-lateral-greedy"
+    assert jobs[0].id == "t0-p000-none-lateral-greedy"
     assert {j.planner for j in jobs} == {"greedy", "search"}
-    assert study.labels() == ["greedy base", "search base", "greedy locked left",
+    assert study.labels() == ["greedy none", "search none", "greedy locked left",
                               "search locked left"]
     every = study_from_dict({"scenario": str(files.parent / "tiny_arm.toml"),
-                             "arms": ["locked", "free"], "contact_models": ["lateral", "cwc"],
+                             "arms": ["locked:forward", "locked:left", "free"],
+                             "contact_models": ["lateral", "cwc"],
                              "terrains": ["flat", "sinusoid:A=0.1,a=1,B=0,b=1"],
                              "pair": [{"start": [0, 0, 90.0], "goal": [5, 0]}]})
     assert every.arm_labels == ("locked forward", "locked left", "free arm")
@@ -109,7 +110,7 @@ def test_a_bad_study_file_fails_before_any_job(files, capsys, line, message):
     kept = [k for k in STUDY.splitlines() if not k.startswith(key + " ")]
     files.write_text("\n".join([kept[0], line, *kept[1:]]) + "\n")
     out = files.parent / "out"
-    assert _main(["sweep", str(files), "--out", str(out), "--quiet"]) == 2
+    assert _main(["study", str(files), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(files) in err and message in err, err
     assert not out.exists()
@@ -188,7 +189,7 @@ def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files
     real = study_run.run_plan
 
     def flaky(scenario, *args, **kwargs):
-        if scenario.name.endswith("t0-p000-base-lateral-search"):
+        if scenario.name.endswith("t0-p000-none-lateral-search"):
             raise RuntimeError("the worker's disk is full")
         return real(scenario, *args, **kwargs)
 
@@ -196,9 +197,9 @@ def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files
     result = run_study(load_study(files), out, figures=False)
     failed = [r for r in result.rows if r["status"] == "error"]
     assert result.failed == 1 and len(result.rows) == 8
-    assert failed[0]["job"] == "t0-p000-base-lateral-search"
+    assert failed[0]["job"] == "t0-p000-none-lateral-search"
     assert failed[0]["error"] == "RuntimeError: the worker's disk is full"
-    search_base = next(r for r in result.summary if r["label"] == "search base")
+    search_base = next(r for r in result.summary if r["label"] == "search none")
     assert search_base["statuses"]["error"] == 1 and search_base["pairs"] == 2
     monkeypatch.setattr(study_run, "run_plan", real)
     again = run_study(load_study(files), out, figures=False)
@@ -216,7 +217,7 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
         return real(study, job)
 
     monkeypatch.setattr(study_run, "run_job", interrupted)
-    assert _main(["sweep", str(files), "--out", str(out), "--quiet", "--no-figures",
+    assert _main(["study", str(files), "--out", str(out), "--quiet", "--no-figures",
                   "--workers", "1"]) == 130
     err = capsys.readouterr().err
     assert "interrupted: 2 of 8 jobs finished and kept in" in err
@@ -228,8 +229,9 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
 def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files):
     whole = run_study(load_study(files), files.parent / "whole", figures=False)
     out = files.parent / "killed"
-    command = [sys.executable, "-m", "planners.cli.study", str(files), "--out", str(out), "--quiet",
-               "--no-figures", "--workers", "1"]
+    command = [sys.executable, "-c", "import sys; from planners.cli import main; sys.exit(main())",
+               "study", str(files), "--out", str(out), "--quiet", "--no-figures", "--workers",
+               "1"]
     env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).parents[1]))
     process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL)
     try:
@@ -277,7 +279,7 @@ def test_workers_without_ray_say_how_to_get_it(monkeypatch, files):
 
 def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
     """Without --workers: every CPU on Ray when it is installed, else this process."""
-    assert _main(["sweep", str(files), "--pairs", "1", "--quiet", "--json"]) == 0
+    assert _main(["study", str(files), "--pairs", "1", "--quiet", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["workers"] == study_run.default_workers()
     assert (payload["ray_startup_seconds"] is None) == (payload["workers"] == 1)
@@ -286,7 +288,7 @@ def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
         assert {"job", "planner", "status", "path_length", "min_normalized_fac",
                 "planning_seconds"} <= set(row)
     assert [r["label"] for r in payload["summary"]] == [
-        "greedy base", "search base", "greedy locked left", "search locked left"]
+        "greedy none", "search none", "greedy locked left", "search locked left"]
     assert all(r["pairs"] == 1 for r in payload["summary"])
 
 

@@ -1,16 +1,15 @@
-"""``python -m planners.cli.study``: a row per planner, one-line errors, an atomic file."""
+"""``mm-fac study``: a row per planner, one-line errors, an atomic file; the study's table."""
 
-import importlib
 import json
 
 import numpy as np
 import pytest
 
+import planners
 from mm_fac.errors import InputError
 from planners.algorithms.config import PLANNER_NAMES
-from planners.experiments.scenario import load_scenario
-
-sweep_module = importlib.import_module("planners.cli.study")
+from planners.cli import main
+from planners.studies import definition, table
 
 TINY = """name = "tiny"
 terrain = "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5"
@@ -26,7 +25,7 @@ grid_points = 20
 
 def _run(argv):
     try:
-        return sweep_module.main(argv)
+        return main(["study", *argv])
     except SystemExit as stop:
         return stop.code
 
@@ -39,14 +38,15 @@ def tiny(tmp_path):
 
 
 def test_default_planners_follow_the_registry():
-    assert set(sweep_module.DEFAULT_PLANNERS) <= set(PLANNER_NAMES)
-    assert sweep_module.default_planners()[:2] == ("search", "greedy")
+    assert set(definition.DEFAULT_PLANNERS) <= set(PLANNER_NAMES)
+    assert definition.default_planners()[:2] == ("search", "greedy")
 
 
 def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
     out = tmp_path / "out"
-    assert _run(["--scenario", str(tiny), "--pairs", "2", "--planners", "search,greedy",
-                 "--quiet", "--workers", "1", "--out", str(out), "--max-expansions", "3"]) == 0
+    assert _run(["--scenario", str(tiny), "--pairs", "2", "--planner", "search", "--planner",
+                 "greedy", "--quiet", "--workers", "1", "--out", str(out), "--max-expansions",
+                 "3"]) == 0
     printed = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == [
         "figures", "jobs", "rows.csv", "rows.parquet", "study.json", "summary.json",
@@ -82,17 +82,18 @@ def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
 
     runs = [run("a", 0, "reached", 0.5), run("b", 0, "reached", 0.3),
             run("a", 1, "reached", 0.9), run("b", 1, "max_steps", 0.0)]
-    rows = sweep_module.table(runs, ["a", "b"])
+    rows = table.table(runs, ["a", "b"])
     assert [r["mean_min_normalized_fac"] for r in rows] == [0.5, 0.3]
     assert rows[0]["mean_min_normalized_fac_all_runs"] == pytest.approx(0.7)
     assert rows[1]["share_hitting_fac_0"] == 0.5
-    (versus,) = sweep_module.compare_to_first(runs, ["a", "b"])
+    (versus,) = table.compare_to_first(runs, ["a", "b"])
     assert versus["pairs_both_reached"] == 1 and versus["first_higher_or_equal"] == 1
 
 
 def test_json_output_has_a_row_per_job_and_the_summary(tiny, capsys):
-    assert _run(["--scenario", str(tiny), "--pairs", "1", "--planners", "greedy",
-                 "--metrics", "fac,distance", "--quiet", "--json", "--workers", "1"]) == 0
+    assert _run(["--scenario", str(tiny), "--pairs", "1", "--planner", "greedy",
+                 "--metric", "fac", "--metric", "distance", "--quiet", "--json", "--workers",
+                 "1"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["jobs"] == payload["finished"] == 2
     assert [r["label"] for r in payload["rows"]] == ["greedy fac", "greedy distance"]
@@ -111,14 +112,15 @@ def test_json_output_has_a_row_per_job_and_the_summary(tiny, capsys):
         (["--pairs", "0"], "--pairs must be >= 1, got 0"),
         (["--pairs", "-3"], "--pairs must be >= 1, got -3"),
         (["--pairs", "two"], "--pairs must be an integer"),
-        (["--seed", "-1"], "--seed must be >= 0, got -1"),
+        (["--pairs-seed", "-1"], "--pairs-seed must be >= 0, got -1"),
         (["--scenario", "no_such_scenario", "--pairs", "1"], "unknown scenario 'no_such_scenario'"),
         (["--scenario", "missing.toml", "--pairs", "1"], "no scenario file at missing.toml"),
-        (["--planners", "search,astar", "--pairs", "1"],
-         "study key 'planners': unknown 'astar'; accepted: search, greedy"),
-        (["--metrics", "fac,speed", "--pairs", "1"],
-         "study key 'metrics': unknown 'speed'; accepted: "),
-        (["--arm", "both", "--pairs", "1"], "study key 'arms': unknown arm 'both'; accepted: "),
+        (["--planner", "astar", "--pairs", "1"],
+         "argument --planner: invalid choice: 'astar' (choose from search, greedy"),
+        (["--metric", "speed", "--pairs", "1"], "argument --metric: invalid choice: 'speed'"),
+        (["--arm", "both", "--pairs", "1"], "--arm must be free, none, locked, locked:DEG"),
+        (["--arm", "locked:up", "--pairs", "1"],
+         "study key 'arms': unknown arm 'locked:up'; accepted: none, free, locked (held at"),
         (["--workers", "0", "--pairs", "1"], "--workers must be >= 1, got 0"),
     ],
 )
@@ -128,7 +130,7 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, messa
     captured = capsys.readouterr()
     err = captured.err.strip()
     assert captured.out == "" and len(err.splitlines()) == 1
-    assert err.startswith("python -m planners.cli.study: error: ") and message in err
+    assert err.startswith("mm-fac study: error: ") and message in err
     assert list(tmp_path.iterdir()) == []
 
 
@@ -139,12 +141,11 @@ def test_out_must_be_a_folder(tiny, tmp_path, capsys):
     assert "is not a folder" in capsys.readouterr().err and blocker.read_text() == "x"
 
 
-def test_sweep_function_refuses_no_pairs():
-    scenario = load_scenario("paper_base_1")
-    with pytest.raises(InputError, match="at least one start/goal pair"):
-        sweep_module.sweep(scenario, 0)
-    with pytest.raises(InputError, match="seed must be an integer >= 0"):
-        sweep_module.sweep(scenario, 1, seed=-1)
+def test_a_study_from_python_refuses_no_pairs():
+    with pytest.raises(InputError, match="'pairs.count' must be an integer >= 1, got 0"):
+        planners.study_from_dict({"scenario": "paper_base_1", "pairs": {"count": 0}})
+    with pytest.raises(InputError, match="'pairs.seed' must be an integer >= 0, got -1"):
+        planners.study_from_dict({"scenario": "paper_base_1", "pairs": {"count": 1, "seed": -1}})
 
 
 def test_misses_are_told_apart():
@@ -154,13 +155,13 @@ def test_misses_are_told_apart():
     base = load_base()
     from mm_fac.physics.contact import ContactModel
 
-    assert sweep_module.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0
+    assert table.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0
     steep = Plane(np.radians(60.0), 0.0)  # paper model: stable only across the slope
-    share = sweep_module.goal_stability(base, steep, (0.0, 0.0), ContactModel("paper"))
+    share = table.goal_stability(base, steep, (0.0, 0.0), ContactModel("paper"))
     assert 0 < share < 1
-    assert sweep_module.goal_stability(base, Plane(np.radians(80.0), 0.0), (0.0, 0.0),
-                                       ContactModel()) == 0.0
-    why = sweep_module.why_missed
+    assert table.goal_stability(base, Plane(np.radians(80.0), 0.0), (0.0, 0.0),
+                                ContactModel()) == 0.0
+    why = table.why_missed
     moved = {"steps": 5, "min_normalized_fac": 0.3}
     assert why({"status": "start_unstable", "goal_stable_share": 1.0, "steps": 0,
                 "min_normalized_fac": 0.0}) == "start unstable"
