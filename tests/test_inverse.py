@@ -83,10 +83,10 @@ def test_smooth_inverse_on_flat_ground_and_its_settings():
 def test_mm_fac_fac_takes_the_inverse(capsys):
     import json
 
-    from planners.cli.state_commands import main
+    from planners.cli import main
 
-    state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--x", "-1.4", "--y", "5",
-             "--heading-deg", "-35", "--arm", "none", "--contact-model", "paper", "--json"]
+    state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--pose", "-1.4,5,-35",
+             "--robot", "none", "--contact-model", "paper", "--json"]
     counts = {}
     for inverse in ("truncated", "smooth"):
         assert main(["fac", *state, "--inverse", inverse]) == 0

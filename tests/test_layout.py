@@ -37,7 +37,7 @@ def test_mm_fac_never_imports_planners(path):
 
 def test_the_checker_sees_a_planners_import(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("import importlib\nimportlib.import_module('planners.cli.planning_commands')\n")
+    bad.write_text("import importlib\nimportlib.import_module('planners.cli.plan')\n")
     with pytest.raises(AssertionError):
         test_mm_fac_never_imports_planners(bad)
 
@@ -99,7 +99,7 @@ def test_console_script_lives_in_planners():
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert project["scripts"]["mm-fac"] == "planners.cli:main"
-    from planners.cli.planning_commands import main
+    from planners.cli import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["plan", "--help"])

@@ -312,7 +312,7 @@ def run_file(traj, tmp_path_factory):
 
 def test_cli_writes_the_static_page_and_never_overwrites(cli, run_file, tmp_path, capsys):
     out = tmp_path / "view.html"
-    argv = ["view", str(run_file), str(run_file), "--names", "free,again", "--html", str(out),
+    argv = ["view", str(run_file), str(run_file), "--names", "free,again", "--out", str(out),
             "--color-by", "fac", "--forces"]
     assert cli(argv) == 0
     printed = capsys.readouterr().out
@@ -321,15 +321,15 @@ def test_cli_writes_the_static_page_and_never_overwrites(cli, run_file, tmp_path
     assert {"/meshcat/mm_fac/free/path_fac", "/meshcat/mm_fac/again/path_fac"} <= paths
     assert cli(argv) == 2
     err = capsys.readouterr().err
-    assert "exists; pass overwrite=True (CLI: --overwrite)" in err and err.count("\n") == 1
+    assert "exists; pass --overwrite to replace it" in err and err.count("\n") == 1
     assert cli([*argv, "--overwrite"]) == 0
 
 
 @pytest.mark.parametrize(("extra", "message"), [
     (["--names", "a,b"], "--names has 2 names for 1 trajectory files"),
     (["--color-by", "speed"], "invalid choice: 'speed'"),
-    (["--fps", "-1"], "--fps must be a positive number"),
-    (["--overwrite"], "--overwrite only applies with --html"),
+    (["--fps", "-1"], "--fps must be finite and > 0"),
+    (["--overwrite"], "--overwrite replaces the page --out writes; give --out PAGE.html"),
 ])
 def test_cli_bad_arguments_exit_2_with_one_line(cli, run_file, capsys, extra, message):
     assert cli(["view", str(run_file), *extra]) == 2
@@ -338,7 +338,7 @@ def test_cli_bad_arguments_exit_2_with_one_line(cli, run_file, capsys, extra, me
 
 
 def test_cli_missing_file_exits_2(cli, tmp_path, capsys):
-    assert cli(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
+    assert cli(["view", str(tmp_path / "nope.npz"), "--out", str(tmp_path / "x.html")]) == 2
     assert "no trajectory file at" in capsys.readouterr().err
 
 
@@ -366,7 +366,7 @@ def test_served_scene_matches_the_static_page(waves, arm_robot, traj):
 
 def test_cli_serves_until_ctrl_c(run_file):
     code = ("import sys; sys.argv = ['mm-fac', 'view', sys.argv[1]]\n"
-            "from planners.cli.state_commands import Parser\nfrom planners.cli.view import register\n"
+            "from planners.cli.options import Parser\nfrom planners.cli.view import register\n"
             "p = Parser(prog='mm-fac')\n"
             "register(p.add_subparsers(dest='command', required=True, parser_class=Parser))\n"
             "a = p.parse_args(sys.argv[1:])\nsys.exit(a.run(a))\n")
@@ -403,12 +403,12 @@ def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, ca
     sub = register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["view", "a.npz", "b.npz"])
     assert args.command == "view" and args.runs == ["a.npz", "b.npz"]
-    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+    assert (args.out, args.overwrite, args.color_by, args.forces, args.names, args.fps,
             args.resolution) == (None, False, "height", False, None, 25.0, None)
-    args = parser.parse_args(["view", "a.npz", "--html", "out.html", "--overwrite", "--forces",
+    args = parser.parse_args(["view", "a.npz", "--out", "out.html", "--overwrite", "--forces",
                               "--color-by", "fac", "--names", "free, locked", "--fps", "12.5",
                               "--resolution", "0.2"])
-    assert (args.html, args.overwrite, args.color_by, args.forces, args.names, args.fps,
+    assert (args.out, args.overwrite, args.color_by, args.forces, args.names, args.fps,
             args.resolution) == ("out.html", True, "fac", True, ["free", "locked"], 12.5, 0.2)
     # the returned parser is the sub-command's own: it parses the arguments after "view"
     assert sub.parse_args(["a.npz"]).fps == 25.0
@@ -418,7 +418,7 @@ def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, ca
             parser.parse_args(bad)
     # and the command it registers writes the page
     out = tmp_path / "view.html"
-    args = parser.parse_args(["view", str(run_file), "--html", str(out)])
+    args = parser.parse_args(["view", str(run_file), "--out", str(out)])
     assert args.run(args) == 0 and str(out) in capsys.readouterr().out
     assert "/meshcat/mm_fac/fac_free/path_fac" in {
         c["path"] for c in mv.decode_static_html(out.read_text())}

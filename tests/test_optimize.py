@@ -223,8 +223,8 @@ def run_file(tmp_path_factory, straight):
 
 def test_cli_optimize_json(cli, run_file, capsys):
     out = run_file.parent / "opt.npz"
-    code = cli(["optimize", str(run_file), "--out", str(out), "--json", "--start", "rest",
-                "--end", "rest", "--intervals", "10", "--objective", "mixed"])
+    code = cli(["optimize", str(run_file), "--out", str(out), "--json", "--start-speed",
+                "rest", "--end-speed", "rest", "--intervals", "10", "--objective", "mixed"])
     payload = json.loads(capsys.readouterr().out)
     assert code == 0
     assert {"duration_before", "duration_after", "status", "solve_seconds", "min_margin",

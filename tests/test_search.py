@@ -269,7 +269,7 @@ def test_planner_names_are_checked():
 def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, capsys):
     from mm_fac.trajectory import Trajectory
     from planners.algorithms import search
-    from planners.cli.planning_commands import main
+    from planners.cli import main
 
     real, calls = search.Evaluator.expand, []
 

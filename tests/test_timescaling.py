@@ -18,8 +18,8 @@ from mm_fac.robot.model import RobotSpec
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 from mm_fac.world.terrain import Plane
+from planners.cli.options import Parser
 from planners.cli.retime import register
-from planners.cli.state_commands import Parser
 
 RHO = contact.DEFAULT_RHO
 TOL = 1e-6  # [N] tolerance of the per-state re-check
@@ -425,9 +425,9 @@ def _run(argv):
 def test_retime_command_json_and_figure(tmp_path, capsys, base_path):
     run = base_path.save(tmp_path / "run.npz")
     out, png = tmp_path / "retimed.npz", tmp_path / "retime.png"
-    argv = ["retime", str(run), "--out", str(out), "--margin-normal", "1", "--friction-scale",
-            "0.9", "--check", "toppra", "--grid", "30", "--start", "rest", "--end", "rest",
-            "--max-speed", "3", "--figure", str(png), "--json"]
+    argv = ["retime", str(run), "--out", str(out), "--min-normal", "1", "--friction-scale",
+            "0.9", "--check", "toppra", "--samples", "30", "--start-speed", "rest",
+            "--end-speed", "rest", "--max-speed", "3", "--figure", str(png), "--json"]
     assert _run(argv) == 0
     payload = json.loads(capsys.readouterr().out)
     assert {"duration_before", "duration_after", "status", "solve_seconds",

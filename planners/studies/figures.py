@@ -1,4 +1,4 @@
-"""Figures of a study (``mm-fac sweep --out DIR``): statistics over many plans.
+"""Figures of a study (``mm-fac study --out DIR``): statistics over many plans.
 
 Each function takes the study's rows (one dict per plan, the columns of
 ``planners.studies.results.ROW_COLUMNS``: ``label``, ``status``, ``min_normalized_fac``,

@@ -2,11 +2,11 @@
 
 Layout of ``DIR``::
 
-    study.json          the study's definition (planners.studies.definition.Study.definition) and version
+    study.json          the study's definition (Study.definition) and the version
     jobs/ID.json        a finished job's row (written last: its presence marks the job done)
     jobs/ID.npz         its trajectory (mm_fac.Trajectory; none for a failed job)
     rows.csv            one row per finished job (rows.parquet too when pyarrow is present)
-    summary.json        the sweep table (planners.cli.study.table) and comparisons
+    summary.json        the study table (planners.studies.table.table) and comparisons
     summary.txt         the same, readable
     figures/*.png       planners.study_figures
 

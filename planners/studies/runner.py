@@ -1,17 +1,16 @@
 """Running a study: its jobs in this process or as Ray tasks, every result kept as it comes.
 
-:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its results folder
-(:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes each one as it
-finishes, and returns the rows in job order with the sweep table. ``workers=1`` (and no
-``address``) runs in this process, without Ray, as does a study with a single job left to plan;
-``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``; the
-command line's default, every CPU, when Ray is installed: :func:`default_workers`);
-``address`` joins a running Ray cluster
-(``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the others). Each
-process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache) and a job
-is one plan; a job that raises records its error as a row (status ``error``) and the study goes
-on; Ctrl-C stops cleanly (running Ray tasks are cancelled, finished jobs stay written) and a
-rerun finishes the rest.
+:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its
+results folder (:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes
+each one as it finishes, and returns the rows in job order with the sweep table. ``workers=1``
+(and no ``address``) runs in this process, without Ray, as does a study with a single job left
+to plan; ``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``;
+the command line's default, every CPU, when Ray is installed: :func:`default_workers`);
+``address`` joins a running Ray cluster (``ray start --head`` on one machine, ``ray start
+--address HEAD:6379`` on the others). Each process builds a robot variant, scenario and terrain
+once (:func:`run_job`'s cache) and a job is one plan; a job that raises records its error as a
+row (status ``error``) and the study goes on; Ctrl-C stops cleanly (running Ray tasks are
+cancelled, finished jobs stay written) and a rerun finishes the rest.
 """
 
 from __future__ import annotations
@@ -58,9 +57,9 @@ class StudyResult:
     rows : list of dict
         One per finished job, in job order (:data:`planners.studies.results.ROW_COLUMNS`).
     summary : list of dict
-        The sweep table's rows (:func:`planners.cli.study.table`), one per label.
+        The sweep table's rows (:func:`planners.studies.table.table`), one per label.
     comparisons : list of dict
-        Every other label against the first (:func:`planners.cli.study.compare_to_first`).
+        Every other label against the first (:func:`planners.studies.table.compare_to_first`).
     jobs, resumed, failed : int
         Jobs in the study, found finished in the folder, ended with an error.
     interrupted : bool
