@@ -42,11 +42,47 @@ def test_python_example_runs(capsys, tmp_path, monkeypatch):
     assert (tmp_path / "run.npz").is_file()
 
 
-def test_every_command_in_the_table_exists():
-    from planners.cli.planning_commands import register
-    from planners.cli.state_commands import build_parser
+def _commands():
+    from planners.cli import build_parser
 
+    return build_parser()._subparsers._group_actions[0].choices
+
+
+def test_every_command_in_the_table_exists():
     names = set(re.findall(r"^\| `mm-fac ([a-z-]+)", README, flags=re.M))
-    # the mm-fac console script (planners.cli.planning_commands.main): mm_fac's commands and the planners'
-    commands = build_parser(extensions=(register,))._subparsers._group_actions[0].choices
-    assert names == set(commands)
+    assert names == set(_commands())
+
+
+def _option_table():
+    """The README's option table: option -> the commands it names."""
+    section = README[README.index("| option | commands | value [unit] |"):]
+    rows = {}
+    for line in section.splitlines()[2:]:
+        if not line.startswith("| `--"):
+            break
+        option, commands = re.match(r"\| `(--[a-z-]+)` \| ([^|]+) \|", line).groups()
+        assert option not in rows, f"{option} has two rows"
+        rows[option] = {c.strip() for c in commands.split(",")}
+    return rows
+
+
+def test_the_option_table_names_every_option_with_the_commands_that_take_it():
+    """Walks the real parser: each sub-command's option strings, and the table's rows."""
+    taken = {}
+    for name, command in _commands().items():
+        for action in command._actions:
+            for option in action.option_strings:
+                if option not in ("-h", "--help"):
+                    taken.setdefault(option, set()).add(name)
+    table = _option_table()
+    assert sorted(set(taken) - set(table)) == [], "options missing from the README's table"
+    assert sorted(set(table) - set(taken)) == [], "the README's table names unknown options"
+    wrong = {option: (table[option], commands) for option, commands in taken.items()
+             if table[option] != commands}
+    assert wrong == {}, "table commands != the parser's (table, parser)"
+
+
+def test_the_option_table_is_read_as_written():
+    """The reader of the test above sees the table's rows (not an empty section)."""
+    table = _option_table()
+    assert table["--pose"] == {"posture", "forces", "fac"} and len(table) > 50
