@@ -141,11 +141,13 @@ LAYERS = (
     ("planners.algorithms",),
     ("planners.experiments",),
     ("planners.studies",),
+    ("planners",),
     ("planners.cli",),
     ("planners.tools",),
-    ("planners",),
 )
-"""Bottom to top: a module may import its own layer's modules and those below, never above."""
+"""Bottom to top: a module may import its own layer's modules and those below, never above.
+
+The flat API (``planners``) sits below the command line, which is a thin layer over it."""
 
 MODULES = {_module_name(p): p for p in SOURCES}
 

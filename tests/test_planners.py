@@ -162,8 +162,8 @@ def test_cli_plan_json(tmp_path, capsys):
             main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
                   "--planner", name, "--out", str(greedy), "--overwrite"])
         assert stop.value.code == 2
-        assert (f"argument --planner: invalid choice: '{name}' (choose from search, greedy"
-                in capsys.readouterr().err)
+        assert (f"argument --planner: invalid choice: '{name}' (choose from 'search', "
+                "'greedy'" in capsys.readouterr().err)
 
 
 def test_cli_plan_errors(cli, tmp_path, capsys):

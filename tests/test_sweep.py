@@ -116,7 +116,7 @@ def test_json_output_has_a_row_per_job_and_the_summary(tiny, capsys):
         (["--scenario", "no_such_scenario", "--pairs", "1"], "unknown scenario 'no_such_scenario'"),
         (["--scenario", "missing.toml", "--pairs", "1"], "no scenario file at missing.toml"),
         (["--planner", "astar", "--pairs", "1"],
-         "argument --planner: invalid choice: 'astar' (choose from search, greedy"),
+         "argument --planner: invalid choice: 'astar' (choose from 'search', 'greedy'"),
         (["--metric", "speed", "--pairs", "1"], "argument --metric: invalid choice: 'speed'"),
         (["--arm", "both", "--pairs", "1"], "--arm must be free, none, locked, locked:DEG"),
         (["--arm", "locked:up", "--pairs", "1"],
