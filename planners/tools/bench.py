@@ -178,14 +178,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="states also counted by brute force at 100^4 (default: 1; 0: none)")
     parser.add_argument("--nodes", type=int_at_least("--nodes", 1), default=5,
                         help="parent states of the planner-node timing (default: 5)")
-    parser.add_argument("--seed", type=int_at_least("--seed", 0), default=0,
+    parser.add_argument("--states-seed", type=int_at_least("--states-seed", 0), default=0,
                         help="seed of the random states (default: 0)")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="model of every timing but the cwc count's (default: lateral)")
     add_json(parser)
     args = parser.parse_args(argv)
     states = args.states
-    result = run(states, min(args.brute, states), args.seed, args.nodes, args.contact_model)
+    result = run(states, min(args.brute, states), args.states_seed, args.nodes, args.contact_model)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
         return 0

@@ -127,11 +127,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="random states (default: 80)")
     parser.add_argument("--arm-states", type=int_at_least("--arm-states", 0), default=5,
                         help="states timed in 4-D (default: 5)")
-    parser.add_argument("--seed", type=int_at_least("--seed", 0), default=0,
+    parser.add_argument("--states-seed", type=int_at_least("--states-seed", 0), default=0,
                         help="seed of the random states (default: 0)")
     add_json(parser)
     args = parser.parse_args(argv)
-    rows = survey(args.states, args.arm_states, args.seed)
+    rows = survey(args.states, args.arm_states, args.states_seed)
     if args.json:
         print(json.dumps({"rows": rows}))
         return 0
