@@ -7,6 +7,7 @@ import re
 import numpy as np
 import pytest
 
+from mm_fac.errors import InputError
 from planners.cli import build_parser, main
 
 
@@ -720,3 +721,59 @@ def test_the_study_options_reach_the_study(tmp_path):
     study = planners.study_from_dict(data, source)
     assert study.arm_labels == ("free arm", "locked left") and len(study.pairs) == 2
     assert study.scenario_settings().planner.seed == 7
+
+
+@pytest.mark.parametrize(
+    ("tool", "argv", "message"),
+    [
+        ("arm_survey", ["--arms", "z1,"], "--arms must be comma-separated non-empty names"),
+        ("bench", ["--nodes", "-2"], "--nodes must be >= 1, got -2"),
+        ("bench", ["--seed", "1"], "unrecognized arguments: --seed"),
+        ("model_survey", ["--states", "-1"], "--states must be >= 1, got -1"),
+        ("optimize_survey", ["--objective", "fast"], "invalid choice: 'fast'"),
+        ("retime_survey", ["--contact-model", "soft"], "invalid choice: 'soft'"),
+        ("study_bench", ["--pairs-seed", "-3"], "--pairs-seed must be >= 0, got -3"),
+    ],
+)
+def test_the_tools_share_the_parser(capsys, tool, argv, message):
+    """One-line errors, exit 2, negative numbers reaching the option's own check."""
+    import importlib
+
+    main_of = importlib.import_module(f"planners.tools.{tool}").main
+    with pytest.raises(SystemExit) as stop:
+        main_of(argv)
+    err = capsys.readouterr().err.strip()
+    assert stop.value.code == 2 and len(err.splitlines()) == 1
+    assert err.startswith(f"python -m planners.tools.{tool}: error: ") and message in err
+
+
+def test_study_bench_refuses_an_existing_out(capsys, tmp_path):
+    from planners.tools import study_bench
+
+    (tmp_path / "keep.txt").write_text("keep me")
+    with pytest.raises(SystemExit) as stop:
+        study_bench.main(["--out", str(tmp_path), "--pairs", "1"])
+    assert stop.value.code == 2
+    assert "exists; pass --overwrite to replace what it holds" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+
+
+def test_locked_arms_of_the_python_api():
+    """``locked`` holds the arm at the start's angles, ``locked:NAME`` at a configuration."""
+    import planners
+    from planners.experiments.runs import parse_arm
+
+    scenario = planners.load_scenario("mobile_manipulator")
+    robot, start, label = planners.robot_and_start(scenario, "locked", "X_m1")
+    assert robot.arm_mode == "locked" and start.n_arm == 0
+    assert robot.spec.held == pytest.approx(scenario.arm_starts["X_m1"])
+    assert label == "locked " + ",".join(f"{math.degrees(a):g}"
+                                         for a in scenario.arm_starts["X_m1"])
+    named = scenario.locked_configurations
+    assert parse_arm("locked:back", named) == ("locked", named["back"])
+    assert parse_arm("locked:0,90") == ("locked", (0.0, pytest.approx(math.pi / 2)))
+    with pytest.raises(InputError, match="no locked configuration 'back'"):
+        parse_arm("locked:back")
+    study = planners.study_from_dict({"scenario": "mobile_manipulator", "arms": [
+        "none", "locked", "locked:back"]})
+    assert study.arm_labels == ("none", "locked at start", "locked back")
