@@ -365,23 +365,30 @@ def add_free_joints(parser: argparse.ArgumentParser) -> None:
 
 def add_contact(parser: argparse.ArgumentParser, scenario: bool = True,
                 repeatable: bool = False) -> None:
-    """``--contact-model``, ``--inverse``, ``--rho``, ``--rcond`` (default: the scenario's)."""
-    default = (lambda value: None) if scenario else (lambda value: value)  # noqa: E731
+    """``--contact-model``, ``--inverse``, ``--rho``, ``--rcond``.
+
+    With ``scenario`` their defaults are the scenario's (None here); without, the project's.
+    ``repeatable``: ``--contact-model`` names several (a study).
+    """
+    defaults = ({"contact_model": None, "inverse": None, "rho": None, "rcond": None}
+                if scenario else {"contact_model": DEFAULT_CONTACT_MODEL,
+                                  "inverse": "truncated", "rho": DEFAULT_RHO,
+                                  "rcond": DEFAULT_RCOND})
     whose = "the scenario's, " if scenario else ""
     parser.add_argument("--contact-model", choices=CONTACT_MODELS,
-                        default=None if repeatable else default(DEFAULT_CONTACT_MODEL),
+                        default=None if repeatable else defaults["contact_model"],
                         action="append" if repeatable else "store",
                         help="contact model: lateral (T, N, L; continuous), paper (T, N as "
                              "published), cwc (some distribution within the friction pyramids "
                              f"exists) (default: {whose}{DEFAULT_CONTACT_MODEL})"
                              + ("; repeat for several" if repeatable else ""))
-    parser.add_argument("--inverse", choices=INVERSES, default=default("truncated"),
+    parser.add_argument("--inverse", choices=INVERSES, default=defaults["inverse"],
                         help="how A is inverted: truncated (the paper's) or smooth (a smooth "
                              f"cut-off, continuous) (default: {whose}truncated)")
-    parser.add_argument("--rho", type=finite_float("--rho"), default=default(DEFAULT_RHO),
-                        help=f"friction coefficient (default: {whose}{DEFAULT_RHO})")
-    parser.add_argument("--rcond", type=finite_float("--rcond"), default=default(DEFAULT_RCOND),
-                        help="pseudo-inverse cut-off relative to sigma_max (default: "
+    parser.add_argument("--rho", type=finite_float("--rho"), default=defaults["rho"],
+                        help=f"friction coefficient [-] (default: {whose}{DEFAULT_RHO})")
+    parser.add_argument("--rcond", type=finite_float("--rcond"), default=defaults["rcond"],
+                        help="pseudo-inverse cut-off relative to sigma_max [-] (default: "
                              f"{whose}{DEFAULT_RCOND:g})")
 
 
