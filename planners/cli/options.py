@@ -355,12 +355,13 @@ def add_arm(parser: argparse.ArgumentParser, repeatable: bool = False,
                 else f" (default: {default})"))
 
 
-def add_free_joints(parser: argparse.ArgumentParser) -> None:
+def add_free_joints(parser: argparse.ArgumentParser, scenario: bool = True) -> None:
     """``--free-joints J1,J2``: the arm joints whose accelerations are controls."""
     parser.add_argument("--free-joints", type=joint_list, default=None, metavar="J1,J2",
                         help="arm joints whose accelerations are controls, names or 1-based "
-                             "numbers, comma-separated (default: the scenario's, all); the "
-                             "others are held at the start angles")
+                             "numbers, comma-separated (default: "
+                             + ("the scenario's, " if scenario else "") + "all); the others "
+                             "are held at " + ("the start angles" if scenario else "--arm-deg"))
 
 
 def add_contact(parser: argparse.ArgumentParser, scenario: bool = True,
@@ -581,7 +582,7 @@ def add_state(parser: argparse.ArgumentParser) -> None:
                         metavar="DEG,...", help="arm joint angles [deg] (default: home)")
     parser.add_argument("--arm-rate-deg", type=float_list("--arm-rate-deg"), default=None,
                         metavar="DEG/S,...", help="arm joint rates [deg/s] (default: 0)")
-    add_free_joints(parser)
+    add_free_joints(parser, scenario=False)
     add_contact(parser, scenario=False)
     add_json(parser)
 
