@@ -642,6 +642,7 @@ def test_plan_holds_the_arm_at_a_named_configuration(capsys, tmp_path):
         (["--arm-deg", "1,2,3,"], "--arm-deg must be comma-separated angles"),
         (["--robot", "none", "--arm", "locked"], "--arm locked holds an arm, but the robot has"),
         (["--robot", "none", "--free-joints", "1"], "--free-joints selects arm joints, but the "),
+        (["--arm", "locked:left", "--arm-deg", "0,0"], "does not start from --arm-deg; drop one"),
         (["--planner", "fac"], "argument --planner: invalid choice: 'fac'"),
         (["--start", "0,0"], "--start must be 3 comma-separated finite numbers X,Y,HEADING_DEG"),
     ],

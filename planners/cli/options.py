@@ -33,7 +33,7 @@ from mm_fac.conventions import (
     DEFAULT_RHO,
     INVERSES,
 )
-from mm_fac.errors import InputError, MmFacError
+from mm_fac.errors import InputError, MmFacError, TrajectoryFileError
 
 if TYPE_CHECKING:
     from planners.experiments.scenario import Scenario
@@ -475,8 +475,6 @@ def add_quiet(parser: argparse.ArgumentParser) -> None:
 
 def check_out_file(path: str, overwrite: bool, suffixes: Sequence[str]) -> pathlib.Path:
     """``--out FILE``: one of ``suffixes``, not a folder, not existing unless ``overwrite``."""
-    from mm_fac.errors import TrajectoryFileError
-
     target = pathlib.Path(path)
     if target.suffix.lower() not in suffixes:
         raise InputError(f"--out must end in {' or '.join(suffixes)}, got {path!r}")
@@ -489,8 +487,6 @@ def check_out_file(path: str, overwrite: bool, suffixes: Sequence[str]) -> pathl
 
 def check_out_folder(path: str, overwrite: bool) -> pathlib.Path:
     """``--out DIR``: not a file; a folder holding anything is refused unless ``overwrite``."""
-    from mm_fac.errors import TrajectoryFileError
-
     target = pathlib.Path(path)
     if target.exists() and not target.is_dir():
         raise InputError(f"--out {path!r} exists and is not a folder")

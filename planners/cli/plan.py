@@ -57,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
     parse_arm(args.arm, scenario.locked_configurations)  # before anything is planned
     if args.arm.startswith("locked") and scenario.arm is None:
         raise InputError(f"--arm {args.arm} holds an arm, but the robot has none")
+    if args.arm_deg is not None and (args.arm == "none" or args.arm.startswith("locked:")):
+        raise InputError(f"--arm {args.arm} does not start from --arm-deg; drop one of them")
     check_out_file(args.out, args.overwrite, (".npz",))
     trajectory = planners.run_plan(scenario, args.metric, args.arm, quiet=args.quiet)
     out = trajectory.save(args.out, overwrite=args.overwrite)
