@@ -556,7 +556,8 @@ def test_retime_figure_is_not_replaced_either(cli, capsys, tmp_path, planned_run
     figure.write_text("keep me")
     assert cli(["retime", str(planned_run), "--out", str(tmp_path / "re.npz"), "--figure",
                 str(figure)]) == 2
-    assert "--out" not in capsys.readouterr().err.split("error:")[0]
+    err = capsys.readouterr().err.strip()
+    assert err == f"mm-fac retime: error: --figure {figure} exists; pass --overwrite to replace it"
     assert figure.read_text() == "keep me" and not (tmp_path / "re.npz").exists()
 
 

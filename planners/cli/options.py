@@ -473,15 +473,16 @@ def add_quiet(parser: argparse.ArgumentParser) -> None:
 # -- outputs: refused before any work ---------------------------------------------------------
 
 
-def check_out_file(path: str, overwrite: bool, suffixes: Sequence[str]) -> pathlib.Path:
-    """``--out FILE``: one of ``suffixes``, not a folder, not existing unless ``overwrite``."""
+def check_out_file(path: str, overwrite: bool, suffixes: Sequence[str],
+                   option: str = "--out") -> pathlib.Path:
+    """``--out FILE`` (or ``option``): one of ``suffixes``, no folder, new unless ``overwrite``."""
     target = pathlib.Path(path)
     if target.suffix.lower() not in suffixes:
-        raise InputError(f"--out must end in {' or '.join(suffixes)}, got {path!r}")
+        raise InputError(f"{option} must end in {' or '.join(suffixes)}, got {path!r}")
     if target.is_dir():
-        raise InputError(f"--out {path!r} is a folder; give a {suffixes[0]} file")
+        raise InputError(f"{option} {path!r} is a folder; give a {suffixes[0]} file")
     if target.exists() and not overwrite:
-        raise TrajectoryFileError(f"--out {path} exists; pass --overwrite to replace it")
+        raise TrajectoryFileError(f"{option} {path} exists; pass --overwrite to replace it")
     return target
 
 

@@ -73,7 +73,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
 
     out = check_out_file(args.out, args.overwrite, (".npz",))
     if args.figure:
-        check_out_file(args.figure, args.overwrite, (".png",))
+        check_out_file(args.figure, args.overwrite, (".png",), "--figure")
     if args.friction_scale > 1:
         raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
     planned = Trajectory.load(args.run_file)
