@@ -75,7 +75,7 @@ Pose = tuple[float, float, float]
 Point = tuple[float, float]
 
 DEFAULT_PLANNERS: tuple[str, ...] = ("search", "greedy", "ompl-rrt")
-"""Planners of a sweep by default (``ompl-rrt`` only with the ``[ompl]`` extra)."""
+"""Planners of a study by default (``ompl-rrt`` only with the ``[ompl]`` extra)."""
 
 
 def default_planners() -> tuple[str, ...]:
@@ -403,7 +403,7 @@ def study_from_dict(data: Mapping[str, Any], source: str = "", base: pathlib.Pat
         from planners.algorithms.ompl_peer import import_ompl
 
         import_ompl(next(p for p in planners if p.startswith("ompl")))  # the extra's error
-    name = data.get("name") or (pathlib.Path(source).stem if source else "sweep")
+    name = data.get("name") or (pathlib.Path(source).stem if source else "command_line")
     if not isinstance(name, str):
         raise InputError(f"{_where(source, 'name')} must be a string, got {name!r}")
     study = Study(name=name, scenario=scenario_name, terrains=tuple(terrains),

@@ -2,7 +2,7 @@
 
 :func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its
 results folder (:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes
-each one as it finishes, and returns the rows in job order with the sweep table. ``workers=1``
+each one as it finishes, and returns the rows in job order with the study table. ``workers=1``
 (and no ``address``) runs in this process, without Ray, as does a study with a single job left
 to plan; ``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``;
 the command line's default, every CPU, when Ray is installed: :func:`default_workers`);
@@ -57,7 +57,7 @@ class StudyResult:
     rows : list of dict
         One per finished job, in job order (:data:`planners.studies.results.ROW_COLUMNS`).
     summary : list of dict
-        The sweep table's rows (:func:`planners.studies.table.table`), one per label.
+        The study table's rows (:func:`planners.studies.table.table`), one per label.
     comparisons : list of dict
         Every other label against the first (:func:`planners.studies.table.compare_to_first`).
     jobs, resumed, failed : int
@@ -191,7 +191,7 @@ class _Progress:
         if not quiet:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=len(rows), desc="sweep", unit="job",
+            self.bar = tqdm(total=total, initial=len(rows), desc="study", unit="job",
                             file=sys.stderr, dynamic_ncols=True)
             self._postfix()
 

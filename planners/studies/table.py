@@ -1,4 +1,4 @@
-"""The sweep table: one row per label over a study's rows, comparisons, why runs missed.
+"""The study table: one row per label over a study's rows, comparisons, why runs missed.
 
 :func:`table` and :func:`compare_to_first` summarise a study's rows
 (:mod:`planners.studies.runner`); :func:`format_rows` prints them; :func:`why_missed` tells
@@ -87,7 +87,7 @@ def table(runs: list[dict[str, Any]], labels: Sequence[str], n_pairs: int | None
     for label in labels:
         mine = [r for r in runs if r["label"] == label]
         if not mine:
-            raise InputError(f"no sweep runs for {label!r}")
+            raise InputError(f"no study runs for {label!r}")
         planned = [r for r in mine if r["status"] != "error"]
         reached = [r for r in planned if r["status"] == "reached"]
         seconds = [r["planning_seconds"] for r in planned if r.get("planning_seconds")
