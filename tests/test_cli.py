@@ -779,3 +779,27 @@ def test_locked_arms_of_the_python_api():
     study = planners.study_from_dict({"scenario": "mobile_manipulator", "arms": [
         "none", "locked", "locked:back"]})
     assert study.arm_labels == ("none", "locked at start", "locked back")
+
+
+def test_compare_locked_compares_the_arms_given(cli, capsys, tmp_path, monkeypatch):
+    import planners
+
+    compared = []
+
+    def compare_locked(scenario, out, **kwargs):
+        compared.append(scenario.locked_configurations)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(planners, "compare_locked", compare_locked)
+    argv = ["compare-locked", "--scenario", "mobile_manipulator", "--out", str(tmp_path / "o")]
+    assert cli([*argv, "--arm", "locked:back", "--arm", "locked:0,45"]) == 130
+    back = planners.load_scenario("mobile_manipulator").locked_configurations["back"]
+    assert compared == [{"back": back, "0,45": (0.0, pytest.approx(math.pi / 4))}]
+    assert cli(argv) == 130 and len(compared[1]) == 6  # default: every configuration
+    capsys.readouterr()
+    for arm, message in (("free", "give locked:NAME or locked:DEG,DEG,..."),
+                         ("locked:up", "no locked configuration 'up'")):
+        assert cli([*argv, "--arm", arm]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1
+    assert len(compared) == 2 and not (tmp_path / "o").exists()

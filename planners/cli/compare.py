@@ -16,6 +16,7 @@ from typing import Any
 
 from mm_fac.errors import InputError
 from planners.cli.options import (
+    add_arm,
     add_contact,
     add_json,
     add_out,
@@ -49,6 +50,10 @@ def register(commands: Any) -> None:
     locked = commands.add_parser("compare-locked",
                                  help="locked arm configurations against the free arm")
     _add_common(locked)
+    add_arm(locked, repeatable=True, default=None,
+            what="the locked arms compared with the free one: locked:NAME or locked:DEG,DEG,..."
+                 " [deg]; repeat for several (default: every [locked] configuration of the "
+                 "scenario)")
     locked.set_defaults(run=run_compare_locked)
 
 
@@ -80,11 +85,32 @@ def run_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_locked(scenario: Any, arms: list[str]) -> Any:
+    """The scenario whose ``[locked]`` configurations are the ``--arm`` ones, in their order."""
+    from dataclasses import replace
+
+    from planners.experiments.runs import parse_arm
+
+    chosen: dict[str, tuple[float, ...]] = {}
+    for arm in arms:
+        if not arm.startswith("locked:"):
+            raise InputError(f"--arm {arm}: compare-locked compares locked arms with the free "
+                             "one; give locked:NAME or locked:DEG,DEG,...")
+        _, angles = parse_arm(arm, scenario.locked_configurations)
+        name = arm[len("locked:"):]
+        if name in chosen:
+            raise InputError(f"--arm {arm} is given twice")
+        chosen[name] = tuple(angles or ())
+    return replace(scenario, locked_configurations=chosen)
+
+
 def run_compare_locked(args: argparse.Namespace) -> int:
     """Run :func:`planners.compare_locked` into ``--out``; the exit code."""
     import planners
 
     scenario = scenario_from_args(args)
+    if args.arm is not None:
+        scenario = _with_locked(scenario, args.arm)
     if scenario.arm is None or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
     check_out_folder(args.out, args.overwrite)

@@ -343,16 +343,20 @@ def add_robot(parser: argparse.ArgumentParser, default: str | None = None) -> No
 
 
 def add_arm(parser: argparse.ArgumentParser, repeatable: bool = False,
-            default: str | None = "free") -> None:
-    """``--arm free|none|locked|locked:DEG,...|locked:NAME``: the arm's mode."""
+            default: str | None = "free", what: str | None = None) -> None:
+    """``--arm free|none|locked|locked:DEG,...|locked:NAME``: the arm's mode.
+
+    ``what`` replaces the help's account of the default (a command taking part of the grammar).
+    """
     parser.add_argument(
         "--arm", type=arm_mode, default=default, action="append" if repeatable else "store",
         metavar="MODE",
-        help="free: its accelerations are controls; none: the base alone; locked: held at "
-             "the start angles (--arm-deg; a scenario's arm start); locked:DEG,DEG,...: held "
-             "at those angles [deg]; locked:NAME: held at a scenario's [locked] configuration"
-             + ("; repeat for several (default: none)" if repeatable
-                else f" (default: {default})"))
+        help=what or ("free: its accelerations are controls; none: the base alone; locked: "
+                      "held at the start angles (--arm-deg; a scenario's arm start); "
+                      "locked:DEG,DEG,...: held at those angles [deg]; locked:NAME: held at a "
+                      "scenario's [locked] configuration"
+                      + ("; repeat for several (default: none)" if repeatable
+                         else f" (default: {default})")))
 
 
 def add_free_joints(parser: argparse.ArgumentParser, scenario: bool = True) -> None:
