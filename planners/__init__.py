@@ -47,6 +47,3 @@ __all__ = [
     "run_study",
     "study_from_dict",
 ]
-
-# ``python -m planners.cli.study`` is the sweep's command line; its engine is
-# ``planners.cli.study.sweep`` (not imported here, so that ``-m`` runs the module only once).

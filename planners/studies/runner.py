@@ -1,16 +1,17 @@
 """Running a study: its jobs in this process or as Ray tasks, every result kept as it comes.
 
-:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its results
-folder (:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes each one as
-it finishes, and returns the rows in job order with the sweep table. ``workers=1`` (and no
-``address``) runs in this process, without Ray, as does a study with a single job left to plan;
-``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``; the command
-line's default, every CPU, when Ray is installed: :func:`default_workers`); ``address`` joins a
-running Ray cluster (``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the
-others). Each process builds a robot variant, scenario and terrain once (:func:`run_job`'s cache)
-and a job is one plan; a job that raises records its error as a row (status ``error``) and the study
-goes on; Ctrl-C, SIGTERM and SIGHUP stop cleanly (running Ray tasks are cancelled, finished jobs
-stay written, Ray's processes end) and a rerun finishes the rest.
+:func:`run_study` plans every job of a :class:`~planners.studies.definition.Study` that its
+results folder (:class:`~planners.studies.results.ResultsFolder`) does not already hold, writes
+each one as it finishes, and returns the rows in job order with the study table. ``workers=1``
+(and no ``address``) runs in this process, without Ray, as does a study with a single job left
+to plan; ``workers=N > 1`` starts a local Ray instance of ``N`` CPUs (``pip install '.[ray]'``;
+the command line's default, every CPU, when Ray is installed: :func:`default_workers`);
+``address`` joins a running Ray cluster (``ray start --head`` on one machine, ``ray start
+--address HEAD:6379`` on the others). Each process builds a robot variant, scenario and terrain
+once (:func:`run_job`'s cache) and a job is one plan; a job that raises records its error as a
+row (status ``error``) and the study goes on; Ctrl-C, SIGTERM and SIGHUP stop cleanly (running
+Ray tasks are cancelled, finished jobs stay written, Ray's processes end) and a rerun finishes
+the rest.
 """
 
 from __future__ import annotations
@@ -192,7 +193,7 @@ class _Progress:
         if not quiet:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=len(rows), desc="sweep", unit="job",
+            self.bar = tqdm(total=total, initial=len(rows), desc="study", unit="job",
                             file=sys.stderr, dynamic_ncols=True)
             self._postfix()
 

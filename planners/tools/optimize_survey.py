@@ -16,7 +16,6 @@ sizes. ``--plans DIR`` keeps the planned trajectories there and reuses them.
 
 from __future__ import annotations
 
-import argparse
 import json
 import pathlib
 import time
@@ -95,12 +94,15 @@ def survey(plans: pathlib.Path | None = None, objective: str = "time") -> list[d
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
-    parser = argparse.ArgumentParser(prog="python -m planners.tools.optimize_survey",
-                                     description=__doc__.splitlines()[0])
+    from planners.cli.options import Parser, add_json
+
+    parser = Parser(prog="python -m planners.tools.optimize_survey",
+                    description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--plans", type=pathlib.Path, default=None, metavar="DIR",
                         help="keep the planned trajectories in DIR and reuse them")
-    parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--objective", choices=("time", "stability", "mixed"), default="time",
+                        help="the optimiser's objective (default: %(default)s)")
+    add_json(parser)
     args = parser.parse_args(argv)
     rows = survey(args.plans, args.objective)
     if args.json:
