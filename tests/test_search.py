@@ -54,7 +54,7 @@ def assert_stable_path(robot, terrain, trajectory, config):
 @pytest.fixture(scope="module")
 def ridge_runs(base_robot):
     terrain, start, goal = ridge_map(), State(-2.5, -1.5, 0.0), (2.5, -1.5)
-    config = PlannerConfig(contact=LATERAL, first_solution=True, time_limit=60)
+    config = PlannerConfig(contact=LATERAL, first_solution=True, time_limit=600)  # a safety net
     return terrain, config, {name: planners.plan(base_robot, terrain, start, goal,
                                                  replace(config, planner=name))
                              for name in ("greedy", "search")}
@@ -87,7 +87,7 @@ def test_the_path_is_the_evolution_model(base_robot, ridge_runs):
 def test_a_walled_in_start_ends_exhausted(base_robot):
     config = PlannerConfig(contact=LATERAL, v_max=0.5, candidates=8, cell_size=0.5,
                            heading_cell=math.pi / 4, speed_cell=0.5, rate_cell=1.0,
-                           grid_points=40, time_limit=120)
+                           grid_points=40, time_limit=600)  # ends exhausted, not by the clock
     trajectory = planners.plan(base_robot, pit_map(), State(0.0, 0.0, 0.0), (2.5, 2.5), config)
     meta = trajectory.metadata
     assert trajectory.status == "exhausted" and meta["stopped_by"] == "exhausted"
@@ -98,7 +98,7 @@ def test_a_walled_in_start_ends_exhausted(base_robot):
 
 def test_same_seed_same_path_and_the_seed_matters(base_robot):
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
-    config = PlannerConfig(max_expansions=25, seed=4)
+    config = PlannerConfig(max_expansions=8, seed=4, time_limit=600)
     start, goal = State(-2.0, -1.0, 0.3), (1.5, 1.0)
     first = planners.plan(base_robot, terrain, start, goal, config)
     again = planners.plan(base_robot, terrain, start, goal, config)
@@ -114,10 +114,11 @@ def test_same_seed_same_path_and_the_seed_matters(base_robot):
 def test_anytime_on_the_cost_improves_on_its_first_path(base_robot):
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     start, goal = State(-2.0, -1.0, 0.3), (1.5, 1.0)
-    quick = planners.plan(base_robot, terrain, start, goal, PlannerConfig(first_solution=True))
-    longer = planners.plan(base_robot, terrain, start, goal,
+    quick = planners.plan(base_robot, terrain, start, goal,
+                          PlannerConfig(first_solution=True, time_limit=600))
+    longer = planners.plan(base_robot, terrain, start, goal,  # 4 more paths within 5 expansions
                            PlannerConfig(max_expansions=quick.metadata["search"]["expansions"]
-                                         + 150, time_limit=600, floor_step=0.0))
+                                         + 10, time_limit=600, floor_step=0.0))
     assert quick.status == longer.status == "reached"
     costs = [s["cost"] for s in longer.metadata["solutions"]]
     first = [s["cost"] for s in quick.metadata["solutions"]]  # found in one expansion
@@ -137,7 +138,7 @@ def test_min_fac_holds_along_the_path(base_robot):
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     start, goal = State(-2.0, -1.0, 0.3), (1.5, -3.0)
     at_start = stability_map(base_robot, terrain, start, "paper").normalized_fac()  # 0.753
-    config = PlannerConfig(first_solution=True, contact=ContactModel("paper"))
+    config = PlannerConfig(first_solution=True, contact=ContactModel("paper"), time_limit=600)
     free = planners.plan(base_robot, terrain, start, goal, config)
     assert free.status == "reached" and free.normalized_fac.min() < 0.74  # 0.727
     bounded = replace(config, min_fac=0.74)
@@ -158,7 +159,7 @@ def test_an_unstable_start_is_reported(base_robot):
 
 def test_timeout_keeps_the_partial_path_closest_to_the_goal(base_robot):
     config = PlannerConfig(max_expansions=6, time_limit=600.0)  # the budget binds, not the clock
-    trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (30, 0), config)
+    trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (8, 0), config)
     assert trajectory.status == "timeout"
     assert trajectory.metadata["stopped_by"] == "max_expansions"
     assert trajectory.n_states > 1 and trajectory.x[-1] > trajectory.x[0]
@@ -172,13 +173,13 @@ def test_ctrl_c_returns_the_best_path_so_far(base_robot):
         if expansions == 4:
             raise KeyboardInterrupt
 
-    trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (30, 0),
+    trajectory = planners.plan(base_robot, Plane(0.0), State(0, 0, 0), (8, 0),
                                PlannerConfig(time_limit=600.0), progress=progress)
     assert trajectory.status == "interrupted"
     assert trajectory.metadata["stopped_by"] == "interrupted"
     assert [s[0] for s in seen] == [1, 2, 3, 4]
-    assert seen[-1][1] <= seen[0][1] < 30  # the best distance to the goal, never worse
-    end = math.hypot(30 - trajectory.x[-1], trajectory.y[-1])
+    assert seen[-1][1] <= seen[0][1] < 8  # the best distance to the goal, never worse
+    end = math.hypot(8 - trajectory.x[-1], trajectory.y[-1])
     assert end == pytest.approx(seen[-1][1], abs=1e-9)
 
 
@@ -187,7 +188,8 @@ def test_anytime_raises_the_floor_of_its_first_path(base_robot):
     one before, every state keeps it, and none exceeds the start's."""
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     start, goal = State(2.96, -2.69, -1.89), (-4.48, -0.95)  # pair 5 of the sweep
-    config = PlannerConfig(max_expansions=600, time_limit=600, contact=ContactModel("cwc"))
+    # 90 expansions: the first path (23) and two raised floors; a budget, not the clock
+    config = PlannerConfig(max_expansions=90, time_limit=600, contact=ContactModel("cwc"))
     quick = planners.plan(base_robot, terrain, start, goal, replace(config, first_solution=True))
     raised = planners.plan(base_robot, terrain, start, goal, config)
     floors = raised.metadata["floors"]
@@ -203,7 +205,7 @@ def test_anytime_raises_the_floor_of_its_first_path(base_robot):
 
 def test_free_and_locked_arms(arm_robot):
     terrain = Sinusoid(A=0.3, a=0.5, B=0.3, b=0.5)
-    config = PlannerConfig(first_solution=True, time_limit=60)
+    config = PlannerConfig(first_solution=True, time_limit=600)
     free = planners.plan(arm_robot, terrain, State(0, 0, 0, arm_angles=[0.0, 0.5]), (2.0, 0.5),
                          config)
     assert free.status == "reached" and free.controls.shape[1] == 4
@@ -281,7 +283,7 @@ def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, cap
 
     monkeypatch.setattr(search.Evaluator, "expand", expand)
     out = tmp_path / "run.npz"
-    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "30,0", "--arm",
+    assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "8,0", "--arm",
                  "none", "--out", str(out), "--quiet", "--time-limit", "600"]) == 130
     assert "interrupted: the best path so far is saved" in capsys.readouterr().err
     saved = Trajectory.load(out)

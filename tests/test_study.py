@@ -8,7 +8,6 @@ import pathlib
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -33,6 +32,7 @@ left = [90.0, 0.0]
 max_steps = 6
 candidates = 4
 grid_points = 20
+guide_cell = 0.0
 """
 
 STUDY = """name = "tiny_study"
@@ -47,12 +47,24 @@ seed = 3
 """
 
 
-@pytest.fixture()
-def files(tmp_path):
-    (tmp_path / "tiny_arm.toml").write_text(SCENARIO)
-    study = tmp_path / "study.toml"
+def _write(folder):
+    (folder / "tiny_arm.toml").write_text(SCENARIO)
+    study = folder / "study.toml"
     study.write_text(STUDY)
     return study
+
+
+@pytest.fixture()
+def files(tmp_path):
+    return _write(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def whole(tmp_path_factory):
+    """The tiny study planned once, uninterrupted, in this process: its file, folder, result."""
+    study = _write(tmp_path_factory.mktemp("whole"))
+    out = study.parent / "out"
+    return study, out, run_study(load_study(study), out)
 
 
 def _plans(rows):
@@ -125,9 +137,8 @@ def test_a_bad_pairs_table_names_its_key(files):
         study_from_dict({"arms": ["free"]})
 
 
-def test_results_are_written_as_jobs_finish_and_a_rerun_plans_nothing(files, monkeypatch):
-    out = files.parent / "out"
-    result = run_study(load_study(files), out)
+def test_results_are_written_as_jobs_finish_and_a_rerun_plans_nothing(whole, monkeypatch):
+    files, out, result = whole
     assert result.jobs == len(result.rows) == 8 and result.resumed == 0
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     for row in result.rows:
@@ -225,33 +236,45 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
     assert run_study(load_study(files), out, figures=False).resumed == 2
 
 
-def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files):
-    whole = run_study(load_study(files), files.parent / "whole", figures=False)
+# The study process kills itself (SIGKILL: no clean-up, no exit handler) once the trajectory of
+# its 4th job is on disk and before that job's row is: three jobs are done and a fourth is half
+# written, whatever the machine's speed.
+_KILLED_AT_THE_4TH_ROW = """
+import os, signal, sys
+from mm_fac.trajectory import Trajectory
+real, saved = Trajectory.save, []
+def save(self, *args, **kwargs):
+    real(self, *args, **kwargs)
+    saved.append(1)
+    if len(saved) == 4:
+        os.kill(os.getpid(), signal.SIGKILL)
+Trajectory.save = save
+from planners.cli.study import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files, whole):
+    whole = whole[2]
     out = files.parent / "killed"
-    command = [sys.executable, "-m", "planners.cli.study", str(files), "--out", str(out), "--quiet",
-               "--no-figures", "--workers", "1"]
+    command = [sys.executable, "-c", _KILLED_AT_THE_4TH_ROW, str(files), "--out", str(out),
+               "--quiet", "--no-figures", "--workers", "1"]
     env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).parents[1]))
     process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 240
-        while len(list((out / "jobs").glob("*.json"))) < 3:
-            assert process.poll() is None, "the study ended before it could be killed"
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
-        process.send_signal(signal.SIGKILL)
-        process.wait(30)
+        assert process.wait(600) == -signal.SIGKILL  # a safety net: it takes seconds
     finally:
         process.kill()
     done = len(list((out / "jobs").glob("*.json")))
-    assert 3 <= done < 8
+    assert done == 3 and len(list((out / "jobs").glob("*.npz"))) == 4
     resumed = run_study(load_study(files), out, figures=False)
     assert resumed.resumed == done
     assert _plans(resumed.rows) == _plans(whole.rows)
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="the [ray] extra")
-def test_two_ray_workers_give_the_rows_of_one_process(files):
-    one = run_study(load_study(files), files.parent / "one", figures=False)
+def test_two_ray_workers_give_the_rows_of_one_process(files, whole):
+    one = whole[2]
     two = run_study(load_study(files), files.parent / "two", workers=2, figures=False)
     assert two.workers == 2 and two.ray_startup_seconds > 0 and one.ray_startup_seconds is None
     assert _plans(two.rows) == _plans(one.rows)
