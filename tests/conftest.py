@@ -1,5 +1,15 @@
 """Shared fixtures: the paper robot and its base, the test sinusoid, the wheel offsets, the CLI,
-and short trajectories under a constant control."""
+and short trajectories under a constant control.
+
+Also how the suite runs: on every core (pytest-xdist, ``-n auto --dist loadgroup`` unless the
+command line says otherwise, see :func:`pytest_cmdline_main`), the tests that must not overlap
+in one group each (:func:`pytest_collection_modifyitems`), and the numba kernels compiled by
+one process at a time (:func:`pytest_sessionstart`).
+"""
+
+import contextlib
+import fcntl
+import os
 
 import numpy as np
 import pytest
@@ -75,3 +85,77 @@ def record_constant():
                                           grid, contact, metadata)
 
     return record
+
+
+# ------------------------------------------------------------------------- how the suite runs
+
+WHOLE_MODULE_GROUPS = {"test_meshcat_view.py": "meshcat-ports"}
+"""Modules whose tests run in one xdist worker, one after the other: the meshcat server tests
+take the first free ports from 6000 (ZMQ) and 7000 (HTTP) and check that a stopped server's port
+refuses connections. (Modules of this folder's other groups mark themselves: ``ray``,
+``notebook-kernels``.)"""
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """``python -m pytest`` runs on every core: ``-n auto --dist loadgroup`` by default.
+
+    Set here rather than in ``addopts`` so that ``-p no:xdist`` still works; ``-n 0`` (or
+    ``-p no:xdist``, or ``--pdb``) runs in one process, ``-n N`` on N workers, still in groups.
+    Runs before xdist's own hook (both ``tryfirst``; a conftest's runs first).
+    """
+    option = config.option
+    if not config.pluginmanager.hasplugin("xdist") or hasattr(config, "workerinput"):
+        return
+    if (option.numprocesses is None and not option.tx and option.dist == "no"
+            and not option.distload and not config.getoption("usepdb", False)):
+        option.numprocesses = "auto"
+    if option.numprocesses and option.dist == "no":
+        option.dist = "loadgroup"  # the xdist_group marks hold with -n N too
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        group = WHOLE_MODULE_GROUPS.get(item.path.name)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+@contextlib.contextmanager
+def _file_lock(path):
+    """An exclusive ``flock`` on ``path`` (other processes of this user wait for it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _kernels_cached(kernels):
+    """Whether every cached numba kernel has an overload in its on-disk index."""
+    dispatchers = [v for v in vars(kernels).values() if hasattr(v, "_cache")]
+    return all(d._cache._cache_file._load_index() for d in dispatchers)
+
+
+def pytest_sessionstart(session):
+    """In an xdist worker with numba's cache of the kernels empty (a fresh checkout): compile
+    them, one worker at a time (a lock file in the cache), so that the others load them.
+
+    numba numbers a kernel's cached overloads 1, 2, ... per index: two processes compiling
+    different overloads of one kernel at once can each write ``.1.nbc`` and leave an index that
+    names the other's code. Compiled here first, in one process, the workers only read.
+    """
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        return
+    from mm_fac.fac import kernels
+
+    if _kernels_cached(kernels):
+        return
+    with _file_lock(kernels.cache_dir() / ".compile.lock"):
+        if not _kernels_cached(kernels):
+            from planners.tools import bench
+
+            with contextlib.suppress(Exception):  # a failure here shows in the tests too
+                bench.run(1, 0, n_parents=1)  # every kernel: 2D and 4D counts, sampling

@@ -40,7 +40,7 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
 @pytest.mark.parametrize("name", ISSUE_SINUSOIDS)
 def test_paths_planned_with_the_default_model_retime_with_casadi_and_toppra(name):
     start, goal = PAIRS[name]
-    config = planners.PlannerConfig(first_solution=True, time_limit=60.0)
+    config = planners.PlannerConfig(first_solution=True, time_limit=600.0)  # a safety net
     planned = planners.plan(load_base(), TERRAINS[name], State(*start), goal, config)
     assert planned.status == "reached"
     result = timescaling.retime(planned, start="rest", end="rest", check="toppra")

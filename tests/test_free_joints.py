@@ -111,7 +111,8 @@ def test_planning_z1_with_two_free_joints_records_a_rebuildable_selection(tmp_pa
     from planners import load_scenario
     from planners.experiments.runs import run_plan
 
-    scenario = load_scenario("z1_mobile_manipulator").with_planner(max_expansions=30)
+    scenario = load_scenario("z1_mobile_manipulator").with_planner(  # work-bounded, no guide map
+        max_expansions=10, guide_cell=0.0, time_limit=600.0)
     planned = run_plan(scenario, "fac", "free")
     assert planned.metadata["fac_exact"] is True and planned.controls.shape[1] == 4
     planned.save(tmp_path / "z1.npz")

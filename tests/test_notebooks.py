@@ -22,6 +22,9 @@ from nbclient import NotebookClient
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 NAMES = ("01_quickstart", "02_plan_and_compare", "03_mobile_manipulator")
+# one kernel at a time: jupyter_client picks a kernel's five ports by binding port 0 and closing
+# it, so kernels started at once by two processes can be handed the same port
+pytestmark = pytest.mark.xdist_group("notebook-kernels")
 CELL_TIMEOUT = 300  # [s] per cell
 SKIP_DIRS = {".git", "__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis", "build",
              "dist"}

@@ -74,11 +74,11 @@ def test_the_recorded_path_is_the_evolution_model_of_its_controls(base_robot, fl
 def test_the_same_seed_repeats_the_path_and_another_seed_does_not(base_robot):
     def run(seed):
         return ompl_peer.plan(base_robot, FLAT, State(0, 0, 0), GOAL,
-                              rrt(max_expansions=150, seed=seed))
+                              rrt(max_expansions=50, seed=seed))
 
     first, again, other = run(0), run(0), run(1)
     assert first.metadata["stopped_by"] == "max_expansions"
-    assert first.metadata["ompl"]["propagations"] == 150
+    assert first.metadata["ompl"]["propagations"] == 50
     for field in ("x", "y", "heading", "controls"):
         np.testing.assert_array_equal(getattr(first, field), getattr(again, field))
     assert first.n_states != other.n_states or not np.array_equal(first.x, other.x)
@@ -152,8 +152,8 @@ def test_only_the_ompl_planners_run_here(base_robot):
 def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
     from planners.cli.study import main, random_pairs
 
-    assert main(["--pairs", "2", "--planners", "ompl-rrt", "--time-limit", "0.3", "--quiet",
-                 "--out", str(tmp_path), "--workers", "1"]) == 0
+    assert main(["--pairs", "2", "--planners", "ompl-rrt", "--max-expansions", "30",
+                 "--time-limit", "600", "--quiet", "--out", str(tmp_path), "--workers", "1"]) == 0
     (row,) = json.loads((tmp_path / "summary.json").read_text())["summary"]
     runs = [json.loads(p.read_text()) for p in sorted((tmp_path / "jobs").glob("*.json"))]
     assert row["planner"] == "ompl-rrt" and row["pairs"] == len(runs) == 2

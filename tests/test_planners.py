@@ -138,19 +138,20 @@ def test_bad_scenario_file(tmp_path):
 def test_cli_plan_json(tmp_path, capsys):
     out = tmp_path / "flat.npz"
     code = main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
-                 "none", "--out", str(out), "--json", "--quiet", "--time-limit", "2"])
+                 "none", "--out", str(out), "--json", "--quiet", "--max-expansions", "100",
+                 "--time-limit", "600"])  # a budget of expansions; the clock a safety net
     assert code == 0
     payload = json.loads(capsys.readouterr().out)
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
     assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
-    assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted", "floor")
+    assert Trajectory.load(out).metadata["stopped_by"] in ("max_expansions", "exhausted", "floor")
     # --planner selects the algorithm; a metric name there is the old --metric
     old = tmp_path / "old.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
                  "none", "--planner", "distance", "--out", str(old), "--json", "--quiet",
-                 "--first-solution"]) == 0
+                 "--first-solution", "--time-limit", "600"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["metric"] == "distance"
     assert "--planner distance is read as --metric distance" in captured.err
@@ -345,8 +346,8 @@ def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
 
     out = tmp_path / "z1.npz"
     code = main(["plan", "--scenario", "paper_base_1", "--robot-arm", "z1", "--arm", "free",
-                 "--free-joints", "2,3", "--max-expansions", "3", "--quiet", "--out",
-                 str(out)])
+                 "--free-joints", "2,3", "--max-expansions", "3", "--time-limit", "600",
+                 "--goal", "-3.5,-3", "--quiet", "--out", str(out)])  # a near goal: a small guide
     assert code == 0
     robot = Trajectory.load(out).info.rebuild()[0]
     assert robot.arm_joint_names == ("joint2", "joint3") and "z1" in robot.name

@@ -272,6 +272,7 @@ def test_a_killed_study_resumes_to_the_rows_of_an_uninterrupted_one(files, whole
     assert _plans(resumed.rows) == _plans(whole.rows)
 
 
+@pytest.mark.xdist_group("ray")  # one local Ray instance at a time (each takes every core)
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="the [ray] extra")
 def test_two_ray_workers_give_the_rows_of_one_process(files, whole):
     one = whole[2]
@@ -298,6 +299,7 @@ def test_workers_without_ray_say_how_to_get_it(monkeypatch, files):
         run_study(load_study(files), None, workers=2)
 
 
+@pytest.mark.xdist_group("ray")
 def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
     """Without --workers: every CPU on Ray when it is installed, else this process."""
     assert _main(["sweep", str(files), "--pairs", "1", "--quiet", "--json"]) == 0

@@ -21,6 +21,7 @@ goal = { x = 5.0, y = 4.0 }
 max_steps = 4
 candidates = 4
 grid_points = 20
+guide_cell = 0.0
 """
 
 
@@ -46,7 +47,8 @@ def test_default_planners_follow_the_registry():
 def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
     out = tmp_path / "out"
     assert _run(["--scenario", str(tiny), "--pairs", "2", "--planners", "search,greedy",
-                 "--quiet", "--workers", "1", "--out", str(out), "--max-expansions", "3"]) == 0
+                 "--quiet", "--workers", "1", "--out", str(out), "--max-expansions", "3",
+                 "--time-limit", "600"]) == 0  # a budget of expansions; the clock a safety net
     printed = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == [
         "figures", "jobs", "rows.csv", "rows.parquet", "study.json", "summary.json",
