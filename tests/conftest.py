@@ -9,7 +9,6 @@ one process at a time (:func:`pytest_sessionstart`).
 
 import contextlib
 import fcntl
-import os
 
 import numpy as np
 import pytest
@@ -140,14 +139,16 @@ def _kernels_cached(kernels):
 
 
 def pytest_sessionstart(session):
-    """In an xdist worker with numba's cache of the kernels empty (a fresh checkout): compile
-    them, one worker at a time (a lock file in the cache), so that the others load them.
+    """With numba's cache of the kernels empty (a fresh checkout): compile them first, one
+    process at a time (a lock file in the cache), so that other processes load them.
 
     numba numbers a kernel's cached overloads 1, 2, ... per index: two processes compiling
-    different overloads of one kernel at once can each write ``.1.nbc`` and leave an index that
-    names the other's code. Compiled here first, in one process, the workers only read.
+    different overloads of one kernel at once (two xdist workers, or two runs of the suite) can
+    each write ``.1.nbc`` and leave an index that names the other's code. Compiled here, in one
+    process, the others only read. Not in the xdist controller: it runs no test.
     """
-    if "PYTEST_XDIST_WORKER" not in os.environ:
+    config = session.config
+    if getattr(config.option, "dist", "no") != "no" and not hasattr(config, "workerinput"):
         return
     from mm_fac.fac import kernels
 

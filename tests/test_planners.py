@@ -195,7 +195,7 @@ def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys,
     existing = tmp_path / "old.npz"
     existing.write_bytes(b"keep me")
     argv = ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0", "--arm", "none",
-            "--quiet"]
+            "--quiet", "--max-expansions", "100", "--time-limit", "600"]
     with monkeypatch.context() as patch:
         _refuse_planning(patch)
         assert cli([*argv, "--out", str(existing)]) == 2
