@@ -12,12 +12,18 @@ import fcntl
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 from mm_fac import recording as measures
 from mm_fac.motion.evolution import integrate
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import load_base, load_robot
 from mm_fac.world.terrain import Sinusoid
+
+# No wall-clock limits in property tests: hypothesis's default 200 ms deadline per example and
+# its too-slow health check fail on a loaded machine. A test's own @settings still set the rest.
+settings.register_profile("mm_fac", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("mm_fac")
 
 
 @pytest.fixture(scope="session")

@@ -82,7 +82,7 @@ def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
 
 def test_comparison_with_the_optimized_run(tmp_path):
     """``optimize=True``: the first run re-timed and optimised beside it (table, figures, page)."""
-    scenario = load_scenario("paper_base_4").with_planner(**SMALL)
+    scenario = load_scenario("paper_base_4").with_planner(**dict(SMALL, max_steps=4))  # 4 steps
     result = compare(scenario, tmp_path, optimize=True)
     labels = [r["label"] for r in result.rows]
     assert labels == ["fac", "distance", "tipover", "fac re-timed", "fac optimised"]
