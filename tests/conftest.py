@@ -119,9 +119,22 @@ def pytest_cmdline_main(config):
         option.dist = "loadgroup"  # the xdist_group marks hold with -n N too
 
 
+SHARED_FIXTURES = ("ridge_runs", "flat_run", "whole", "bang_bang", "base_result", "arm_result")
+"""Module-scoped fixtures that plan or optimise for seconds: the tests that need one run in one
+xdist worker, which builds it once (not each worker a copy of its own)."""
+
+
 def pytest_collection_modifyitems(config, items):
+    """xdist groups: the modules of :data:`WHOLE_MODULE_GROUPS` and the tests sharing one of
+    the :data:`SHARED_FIXTURES` (directly or through another fixture); marks of a test's own
+    come first."""
     for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
         group = WHOLE_MODULE_GROUPS.get(item.path.name)
+        shared = [name for name in SHARED_FIXTURES if name in item.fixturenames]
+        if group is None and shared:
+            group = f"{item.path.stem}::{shared[0]}"
         if group is not None:
             item.add_marker(pytest.mark.xdist_group(group))
 
