@@ -1,10 +1,10 @@
 """Shared fixtures: the paper robot and its base, the test sinusoid, the wheel offsets, the CLI,
 and short trajectories under a constant control.
 
-Also how the suite runs: on every core (pytest-xdist, ``-n auto --dist loadgroup`` unless the
-command line says otherwise, see :func:`pytest_cmdline_main`), the tests that must not overlap
-in one group each (:func:`pytest_collection_modifyitems`), and the numba kernels compiled by
-one process at a time (:func:`pytest_sessionstart`).
+Also how the suite runs on every core (pytest-xdist, ``-n auto --dist loadgroup`` in
+pyproject's ``addopts``; ``-n 0``: one process): the tests that must not overlap, or that share
+an expensive fixture, in one group each (:func:`pytest_collection_modifyitems`), and the numba
+kernels compiled by one process at a time (:func:`pytest_sessionstart`).
 """
 
 import contextlib
@@ -99,24 +99,6 @@ WHOLE_MODULE_GROUPS = {"test_meshcat_view.py": "meshcat-ports"}
 take the first free ports from 6000 (ZMQ) and 7000 (HTTP) and check that a stopped server's port
 refuses connections. (Modules of this folder's other groups mark themselves: ``ray``,
 ``notebook-kernels``.)"""
-
-
-@pytest.hookimpl(tryfirst=True)
-def pytest_cmdline_main(config):
-    """``python -m pytest`` runs on every core: ``-n auto --dist loadgroup`` by default.
-
-    Set here rather than in ``addopts`` so that ``-p no:xdist`` still works; ``-n 0`` (or
-    ``-p no:xdist``, or ``--pdb``) runs in one process, ``-n N`` on N workers, still in groups.
-    Runs before xdist's own hook (both ``tryfirst``; a conftest's runs first).
-    """
-    option = config.option
-    if not config.pluginmanager.hasplugin("xdist") or hasattr(config, "workerinput"):
-        return
-    if (option.numprocesses is None and not option.tx and option.dist == "no"
-            and not option.distload and not config.getoption("usepdb", False)):
-        option.numprocesses = "auto"
-    if option.numprocesses and option.dist == "no":
-        option.dist = "loadgroup"  # the xdist_group marks hold with -n N too
 
 
 SHARED_FIXTURES = ("ridge_runs", "flat_run", "whole", "bang_bang", "base_result", "arm_result")
