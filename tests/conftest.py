@@ -1,8 +1,18 @@
 """Shared fixtures: the paper robot and its base, the test sinusoid, the wheel offsets, the CLI,
-and short trajectories under a constant control."""
+and short trajectories under a constant control.
+
+Also how the suite runs on every core (pytest-xdist, ``-n auto --dist loadgroup`` in
+pyproject's ``addopts``; ``-n 0``: one process): the tests that must not overlap, or that share
+an expensive fixture, in one group each (:func:`pytest_collection_modifyitems`), and the numba
+kernels compiled by one process at a time (:func:`pytest_sessionstart`).
+"""
+
+import contextlib
+import fcntl
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 from mm_fac.motion.evolution import integrate
 from mm_fac.physics.contact import ContactModel
@@ -10,6 +20,11 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import load_base, load_robot
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Sinusoid
+
+# No wall-clock limits in property tests: hypothesis's default 200 ms deadline per example and
+# its too-slow health check fail on a loaded machine. A test's own @settings still set the rest.
+settings.register_profile("mm_fac", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("mm_fac")
 
 
 @pytest.fixture(scope="session")
@@ -76,3 +91,74 @@ def record_constant():
                                  contact, metadata)
 
     return record
+
+
+# ------------------------------------------------------------------------- how the suite runs
+
+WHOLE_MODULE_GROUPS = {"test_meshcat_view.py": "meshcat-ports"}
+"""Modules whose tests run in one xdist worker, one after the other: the meshcat server tests
+take the first free ports from 6000 (ZMQ) and 7000 (HTTP) and check that a stopped server's port
+refuses connections. (Modules of this folder's other groups mark themselves: ``ray``,
+``notebook-kernels``.)"""
+
+
+SHARED_FIXTURES = ("ridge_runs", "flat_run", "whole", "bang_bang", "base_result", "arm_result")
+"""Module-scoped fixtures that plan or optimise for seconds: the tests that need one run in one
+xdist worker, which builds it once (not each worker a copy of its own)."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """xdist groups: the modules of :data:`WHOLE_MODULE_GROUPS` and the tests sharing one of
+    the :data:`SHARED_FIXTURES` (directly or through another fixture); marks of a test's own
+    come first."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
+        group = WHOLE_MODULE_GROUPS.get(item.path.name)
+        shared = [name for name in SHARED_FIXTURES if name in item.fixturenames]
+        if group is None and shared:
+            group = f"{item.path.stem}::{shared[0]}"
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+@contextlib.contextmanager
+def _file_lock(path):
+    """An exclusive ``flock`` on ``path`` (other processes of this user wait for it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _kernels_cached(kernels):
+    """Whether every cached numba kernel has an overload in its on-disk index."""
+    dispatchers = [v for v in vars(kernels).values() if hasattr(v, "_cache")]
+    return all(d._cache._cache_file._load_index() for d in dispatchers)
+
+
+def pytest_sessionstart(session):
+    """With numba's cache of the kernels empty (a fresh checkout): compile them first, one
+    process at a time (a lock file in the cache), so that other processes load them.
+
+    numba numbers a kernel's cached overloads 1, 2, ... per index: two processes compiling
+    different overloads of one kernel at once (two xdist workers, or two runs of the suite) can
+    each write ``.1.nbc`` and leave an index that names the other's code. Compiled here, in one
+    process, the others only read. Not in the xdist controller: it runs no test.
+    """
+    config = session.config
+    if getattr(config.option, "dist", "no") != "no" and not hasattr(config, "workerinput"):
+        return
+    from mm_fac.fac import kernels
+
+    if _kernels_cached(kernels):
+        return
+    with _file_lock(kernels.cache_dir() / ".compile.lock"):
+        if not _kernels_cached(kernels):
+            from planners.tools import bench
+
+            with contextlib.suppress(Exception):  # a failure here shows in the tests too
+                bench.run(1, 0, n_parents=1)  # every kernel: 2D and 4D counts, sampling

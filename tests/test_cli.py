@@ -313,7 +313,8 @@ def test_plan_from_a_negative_start_end_to_end(capsys, tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     out = _json(capsys, ["plan", "--terrain", "flat", "--start", "-2,-2,45", "--goal", "1,1",
-                         "--arm", "none", "--out", "run.npz", "--json", "--first-solution"])
+                         "--arm", "none", "--out", "run.npz", "--json", "--first-solution",
+                         "--time-limit", "600"])
     assert out["status"] == "reached" and out["out"] == "run.npz"
     run = Trajectory.load(tmp_path / "run.npz")
     assert (run.x[0], run.y[0]) == (-2.0, -2.0)
@@ -423,6 +424,9 @@ start = { x = 0.0, y = 0.0 }
 goal = { x = 3.0, y = 0.0 }
 [locked]
 zero = [0, 0, 0, 0, 0, 0]
+[planner]
+children = 4
+guide_cell = 0.0
 """
 
 
@@ -449,7 +453,7 @@ def test_planning_a_free_arm_beyond_the_budget_uses_estimates(capsys, tmp_path, 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "z1.toml").write_text(_Z1_SCENARIO)
     out = _json(capsys, ["plan", "--scenario", "z1.toml", "--out", "run.npz", "--quiet",
-                         "--max-expansions", "2", "--json"])
+                         "--max-expansions", "2", "--time-limit", "600", "--json"])
     assert out["fac_exact"] is False and out["steps"] >= 1
     from mm_fac.trajectory import Trajectory
 
@@ -508,7 +512,7 @@ def test_rho_and_rcond_reach_the_planner(capsys, tmp_path):
     out = _json(capsys, ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0",
                          "--arm", "none", "--rho", "0.5", "--rcond", "0.02", "--contact-model",
                          "lateral", "--out", str(tmp_path / "run.npz"), "--quiet", "--json",
-                         "--time-limit", "1.5"])
+                         "--max-expansions", "100", "--time-limit", "600"])
     assert out["status"] == "reached"
     assert Trajectory.load(tmp_path / "run.npz").info.contact == ContactModel("lateral", 0.5,
                                                                               0.02)
@@ -525,7 +529,8 @@ def planned_run(tmp_path_factory):
     """A short plan of the base alone on flat ground (a trajectory file to re-time, view)."""
     out = tmp_path_factory.mktemp("planned") / "run.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0", "--arm",
-                 "none", "--out", str(out), "--quiet", "--first-solution"]) == 0
+                 "none", "--out", str(out), "--quiet", "--first-solution",
+                 "--time-limit", "600"]) == 0
     return out
 
 
@@ -625,7 +630,7 @@ def test_plan_holds_the_arm_at_a_named_configuration(capsys, tmp_path):
     from planners.experiments.scenario import load_scenario
 
     out = _json(capsys, ["plan", "--scenario", "mobile_manipulator", "--arm", "locked:left",
-                         "--max-expansions", "2", "--quiet", "--out",
+                         "--max-expansions", "2", "--time-limit", "600", "--quiet", "--out",
                          str(tmp_path / "run.npz"), "--json"])
     assert out["variant"] == "locked left"
     run = Trajectory.load(tmp_path / "run.npz")

@@ -138,19 +138,20 @@ def test_bad_scenario_file(tmp_path):
 def test_cli_plan_json(tmp_path, capsys):
     out = tmp_path / "flat.npz"
     code = main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
-                 "none", "--out", str(out), "--json", "--quiet", "--time-limit", "2"])
+                 "none", "--out", str(out), "--json", "--quiet", "--max-expansions", "100",
+                 "--time-limit", "600"])  # a budget of expansions; the clock a safety net
     assert code == 0
     payload = json.loads(capsys.readouterr().out)
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
             "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
     assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
-    assert Trajectory.load(out).metadata["stopped_by"] in ("time_limit", "exhausted", "floor")
+    assert Trajectory.load(out).metadata["stopped_by"] in ("max_expansions", "exhausted", "floor")
     # --planner selects the algorithm, --metric the node metric
     other = tmp_path / "distance.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0", "--arm",
                  "none", "--metric", "distance", "--out", str(other), "--json", "--quiet",
-                 "--first-solution"]) == 0
+                 "--first-solution", "--time-limit", "600"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["metric"] == "distance" and captured.err == ""
     assert Trajectory.load(other).metadata["metric"] == "distance"
@@ -196,7 +197,7 @@ def test_cli_plan_refuses_an_existing_out_before_planning(cli, tmp_path, capsys,
     existing = tmp_path / "old.npz"
     existing.write_bytes(b"keep me")
     argv = ["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "2,0", "--arm", "none",
-            "--quiet"]
+            "--quiet", "--max-expansions", "100", "--time-limit", "600"]
     with monkeypatch.context() as patch:
         _refuse_planning(patch)
         assert cli([*argv, "--out", str(existing)]) == 2
@@ -307,8 +308,8 @@ def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
 
     out = tmp_path / "z1.npz"
     code = main(["plan", "--scenario", "paper_base_1", "--robot", "z1", "--arm", "free",
-                 "--free-joints", "2,3", "--max-expansions", "3", "--quiet", "--out",
-                 str(out)])
+                 "--free-joints", "2,3", "--max-expansions", "3", "--time-limit", "600",
+                 "--goal", "-3.5,-3", "--quiet", "--out", str(out)])  # a near goal: a small guide
     assert code == 0
     robot = Trajectory.load(out).info.rebuild()[0]
     assert robot.arm_joint_names == ("joint2", "joint3") and "z1" in robot.name
