@@ -20,8 +20,8 @@ import urllib.request
 
 import pytest
 
+from mm_fac import processes
 from mm_fac.motion.state import State
-from mm_fac.viz.meshcat import processes
 from mm_fac.viz.meshcat.commands import ViewError
 from mm_fac.viz.meshcat.server import PORT_VARIABLE, ServedScene
 
