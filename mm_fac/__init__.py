@@ -47,7 +47,9 @@ from mm_fac.stability.map import (
 from mm_fac.timescaling import RetimeResult, retime
 from mm_fac.trajectory import Trajectory
 from mm_fac.version import __version__
-from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid, Terrain, parse_terrain
+from mm_fac.world.elevation_map import ElevationMap
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import Plane, Sinusoid, Terrain
 
 __all__ = [
     "ARM_NAMES",

@@ -24,7 +24,8 @@ from mm_fac.stability.map import (
 )
 from mm_fac.trajectory import Trajectory, TrajectoryInfo
 from mm_fac.version import __version__
-from mm_fac.world.terrain import Terrain, spec_or_none
+from mm_fac.world.spec import spec_or_none
+from mm_fac.world.terrain import Terrain
 
 __all__ = ["record_trajectory"]
 

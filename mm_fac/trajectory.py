@@ -23,7 +23,7 @@ from mm_fac.files import atomic_open
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import RobotSpec
-from mm_fac.world.terrain import parse_terrain
+from mm_fac.world.spec import parse_terrain
 
 if TYPE_CHECKING:
     from mm_fac.robot.model import Robot
@@ -68,7 +68,7 @@ class TrajectoryInfo:
     n_arm : int
         Free arm joints (columns of ``arm_angles``).
     terrain : str or None
-        Terrain spec (:func:`~mm_fac.world.terrain.parse_terrain`); ``None`` for an in-memory map.
+        Terrain spec (:func:`~mm_fac.world.spec.parse_terrain`); ``None`` for an in-memory map.
     contact : ContactModel
         Contact model, friction and cut-off.
     grid : AccelerationGrid

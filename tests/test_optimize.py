@@ -25,7 +25,8 @@ from mm_fac.recording import record_trajectory
 from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.timescaling import Limits
 from mm_fac.trajectory import Trajectory
-from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid
+from mm_fac.world.elevation_map import ElevationMap
+from mm_fac.world.terrain import Plane, Sinusoid
 
 RHO = 0.7
 G = 9.81

@@ -10,7 +10,8 @@ from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory
-from mm_fac.world.terrain import Plane, parse_terrain
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import Plane
 from planners.algorithms.config import PlannerConfig, limit_rows
 from planners.algorithms.greedy import plan
 from planners.algorithms.metrics import surface_distance

@@ -13,7 +13,7 @@ from mm_fac.motion import posture
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.viz.figures import figure, plots, tables
-from mm_fac.world.terrain import ElevationMap
+from mm_fac.world.elevation_map import ElevationMap
 
 STEPS = [0.25] * 6  # [s]
 

@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from mm_fac.errors import InputError, OutOfMapError
 from mm_fac.motion import posture
-from mm_fac.world.terrain import ElevationMap, Plane
+from mm_fac.world.elevation_map import ElevationMap
+from mm_fac.world.terrain import Plane
 
 LEG = 0.6
 

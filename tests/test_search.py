@@ -10,7 +10,8 @@ import planners
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import stability_map
-from mm_fac.world.terrain import ElevationMap, Plane, Sinusoid
+from mm_fac.world.elevation_map import ElevationMap
+from mm_fac.world.terrain import Plane, Sinusoid
 from planners import PlannerConfig
 from planners.algorithms.config import limit_rows
 from planners.algorithms.cost_to_go import CostToGo

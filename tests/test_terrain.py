@@ -11,14 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mm_fac.errors import OutOfMapError, TerrainError
-from mm_fac.world.terrain import (
-    JET_ORDER,
-    ElevationMap,
-    Plane,
-    Sinusoid,
-    Terrain,
-    parse_terrain,
-)
+from mm_fac.world.elevation_map import ElevationMap
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import JET_ORDER, Plane, Sinusoid, Terrain
 
 # For each jet component of order >= 1: (index of the lower-order component, axis of the
 # derivative). Mixed ones are checked along both possible paths.

@@ -356,7 +356,7 @@ def test_greedy_planned_path_casadi_and_toppra_agree(base_robot):
     assert result.solution.duration == pytest.approx(result.toppra.duration, rel=2e-3)
     # every grid point holds with the control arriving at it too (the old discretisation
     # broke a wheel constraint by up to 8 N at 43 of the 98 interior points of this path)
-    from mm_fac.world.terrain import parse_terrain
+    from mm_fac.world.spec import parse_terrain
 
     robot, terrain = base_robot, parse_terrain(planned.metadata["terrain"])
     assert planned.info.robot.load().n_arm == 0

@@ -5,7 +5,7 @@ independent way so that CasADi can differentiate it inside the trajectory optimi
 
 - **terrain** ``g(x, y)``: :class:`~mm_fac.world.terrain.Plane` and
   :class:`~mm_fac.world.terrain.Sinusoid` analytically (an
-  :class:`~mm_fac.world.terrain.ElevationMap` is refused, :func:`terrain_height`);
+  :class:`~mm_fac.world.elevation_map.ElevationMap` is refused, :func:`terrain_height`);
 - **posture** (eq. 3, the project's exact posture): ``q = (z, roll, pitch)`` is not solved
   here but kept as a decision variable with the optimality condition
   ``F(q, p) = d/dq (1/2 sum_i gap_i^2) = 0`` (:func:`posture_residual`) as an equality

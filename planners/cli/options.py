@@ -629,7 +629,7 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     from mm_fac.motion.state import State
     from mm_fac.physics.contact import ContactModel
     from mm_fac.robot.model import load_robot
-    from mm_fac.world.terrain import parse_terrain
+    from mm_fac.world.spec import parse_terrain
 
     arm, mode, locked = state_arm(args)
     terrain = parse_terrain(args.terrain)

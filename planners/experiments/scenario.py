@@ -17,7 +17,8 @@ from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import Robot, load_robot
-from mm_fac.world.terrain import Terrain, parse_terrain
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig
 
 PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
@@ -35,7 +36,7 @@ class Scenario:
     name, description : str
         Identification.
     terrain_spec : str
-        Terrain spec (``mm_fac.world.terrain.parse_terrain``).
+        Terrain spec (``mm_fac.world.spec.parse_terrain``).
     arm : str or None
         Arm mounted on the base (``load_robot``), None for the base only.
     start : tuple

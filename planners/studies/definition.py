@@ -51,7 +51,7 @@ import numpy as np
 
 from mm_fac.errors import InputError, MmFacError
 from mm_fac.physics.contact import CONTACT_MODELS
-from mm_fac.world.terrain import parse_terrain
+from mm_fac.world.spec import parse_terrain
 from planners.algorithms.config import PLANNER_NAMES
 from planners.algorithms.metrics import METRICS
 from planners.experiments.runs import parse_arm
@@ -111,7 +111,7 @@ class Job:
     id : str
         Unique within the study, stable under reruns (the results' file name).
     terrain : str
-        Terrain spec (:func:`mm_fac.world.terrain.parse_terrain`).
+        Terrain spec (:func:`mm_fac.world.spec.parse_terrain`).
     pair : int
         Index of the start/goal pair.
     start : tuple

@@ -30,7 +30,8 @@ from mm_fac.errors import InputError
 from mm_fac.processes import stop_signals
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
-from mm_fac.world.terrain import Terrain, parse_terrain
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import Terrain
 from planners.experiments.runs import robot_and_start, run_plan, summary
 from planners.experiments.scenario import Scenario
 from planners.studies.definition import Job, Study, job_label

@@ -43,7 +43,8 @@ from mm_fac.viz.figures.figure import (
     new_figure,
     zero_line,
 )
-from mm_fac.world.terrain import Terrain, parse_terrain
+from mm_fac.world.spec import parse_terrain
+from mm_fac.world.terrain import Terrain
 
 __all__ = [
     "plot_arm_angles",
@@ -142,7 +143,7 @@ def plot_paths_on_terrain(
     Parameters
     ----------
     terrain
-        The ground, or its spec string (:func:`mm_fac.world.terrain.parse_terrain`).
+        The ground, or its spec string (:func:`mm_fac.world.spec.parse_terrain`).
     trajectories
         Label -> trajectory; one colour and one legend entry each.
     start, goal

@@ -70,7 +70,8 @@ from mm_fac.viz.meshcat.commands import (
 )
 from mm_fac.viz.meshcat.page import page_html
 from mm_fac.viz.meshcat.server import ServedScene
-from mm_fac.world.terrain import Terrain, parse_terrain, spec_or_none
+from mm_fac.world.spec import parse_terrain, spec_or_none
+from mm_fac.world.terrain import Terrain
 
 __all__ = [
     "TrajectoryScene",
