@@ -20,6 +20,7 @@ from mm_fac.errors import InputError
 from planners.cli.options import (
     add_json,
     add_out,
+    add_path_limits,
     check_out_file,
     end_speed,
     int_at_least,
@@ -52,14 +53,7 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
                             help=f"speeds at the {end}: auto (the re-timing's) | original "
                                  "(planned) | rest | free | a base speed v [m/s] (default: "
                                  "auto)")
-    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
-                        default=0.0, metavar="N",
-                        help="require N_i >= N [N] on every wheel (default: 0)")
-    parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
-                        default=1.0, metavar="K",
-                        help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
-    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
-                        metavar="M/S", help="limit on |v| [m/s] (default: none)")
+    add_path_limits(parser)
     parser.add_argument("--intervals", type=int_or_auto("--intervals", 2), default="auto",
                         metavar="N|auto",
                         help="collocation intervals, or auto: one per 0.25 s of the re-timed "
@@ -77,8 +71,6 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from mm_fac.trajectory import Trajectory
 
     out = check_out_file(args.out, args.overwrite, (".npz",))
-    if args.friction_scale > 1:
-        raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
     planned = Trajectory.load(args.run_file)
     robot = planned.info.load_robot()
     try:

@@ -464,6 +464,25 @@ def add_out(parser: argparse.ArgumentParser, what: str, metavar: str, required: 
     parser.add_argument("--overwrite", action="store_true", help=overwrite)
 
 
+def add_path_limits(parser: argparse.ArgumentParser) -> None:
+    """``--min-normal``, ``--friction-scale``, ``--max-speed``: retime's and optimize's limits."""
+    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
+                        default=0.0, metavar="N",
+                        help="require N_i >= N [N] on every wheel (default: 0)")
+    parser.add_argument("--friction-scale", type=friction_scale, default=1.0, metavar="K",
+                        help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
+    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
+                        metavar="M/S", help="limit on |v| [m/s] (default: none)")
+
+
+def friction_scale(text: str) -> float:
+    """An argparse ``type``: the share ``0 < K <= 1`` of the friction coefficient used."""
+    value = positive_float("--friction-scale")(text)
+    if value > 1:
+        raise argparse.ArgumentTypeError(f"--friction-scale must be <= 1, got {text!r}")
+    return value
+
+
 def add_json(parser: argparse.ArgumentParser) -> None:
     """``--json``: print one JSON object."""
     parser.add_argument("--json", action="store_true", help="print one JSON object")

@@ -13,10 +13,10 @@ import argparse
 import math
 from typing import Any
 
-from mm_fac.errors import InputError
 from planners.cli.options import (
     add_json,
     add_out,
+    add_path_limits,
     check_out_file,
     end_speed,
     int_or_auto,
@@ -31,14 +31,7 @@ def register(commands: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "retime", help="fastest timing of a trajectory's path within the stability constraints")
     parser.add_argument("run_file", metavar="RUN.npz", help="planned trajectory file")
     add_out(parser, "the re-timed trajectory file (.npz)", "RETIMED.npz")
-    parser.add_argument("--min-normal", type=positive_float("--min-normal", True),
-                        default=0.0, metavar="N",
-                        help="require N_i >= N [N] on every wheel (default: 0)")
-    parser.add_argument("--friction-scale", type=positive_float("--friction-scale"),
-                        default=1.0, metavar="K",
-                        help="use K * rho as the friction coefficient, 0 < K <= 1 (default: 1)")
-    parser.add_argument("--max-speed", type=positive_float("--max-speed"), default=None,
-                        metavar="M/S", help="limit on |v| [m/s] (default: none)")
+    add_path_limits(parser)
     parser.add_argument("--max-heading-rate-deg", type=positive_float("--max-heading-rate-deg"),
                         default=None, metavar="DEG/S",
                         help="limit on |heading rate| [deg/s] (default: none)")
@@ -74,8 +67,6 @@ def _cmd_retime(args: argparse.Namespace) -> int:
     out = check_out_file(args.out, args.overwrite, (".npz",))
     if args.figure:
         check_out_file(args.figure, args.overwrite, (".png",), "--figure")
-    if args.friction_scale > 1:
-        raise InputError(f"--friction-scale must be <= 1, got {args.friction_scale}")
     planned = Trajectory.load(args.run_file)
     limits = timescaling.Limits(
         margin_normal=args.min_normal, friction_scale=args.friction_scale,
