@@ -250,7 +250,15 @@ def _start_ray(workers: int, address: str | None) -> tuple[Any, bool, float]:
 
 
 def _on_ray(ray: Any, study: Study, todo: Sequence[Job], workers: int,
-            finished: Callable[[Job, dict[str, Any], Trajectory | None], None]) -> None:
+            finished: Callable[[Job, dict[str, Any], Trajectory | None], None],
+            cancel: bool) -> None:
+    """Run ``todo`` as Ray tasks, at most ``2 workers`` in flight; ``finished`` as each ends.
+
+    On an interrupt the tasks still running are cancelled if ``cancel`` (a joined cluster);
+    a local instance this study started is shut down instead (force-cancelling a task that
+    is just completing can abort the driver: Ray's task manager check "Tried to complete task
+    that was not pending", seen here under load).
+    """
     task = ray.remote(num_cpus=1, max_retries=0)(run_job)
     study_ref = ray.put(study)
     queue = list(_order(todo))
@@ -270,8 +278,9 @@ def _on_ray(ray: Any, study: Study, todo: Sequence[Job], workers: int,
                            job_seconds=None)
             finished(job, row, trajectory)
     finally:
-        for ref in pending:
-            ray.cancel(ref, force=True)
+        if cancel:
+            for ref in pending:
+                ray.cancel(ref, force=True)
 
 
 def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int = 1,
@@ -308,21 +317,22 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
 
     interrupted, startup, started, ray, concurrent = False, None, False, None, workers
     try:
-        if len(todo) > 1 and (workers > 1 or address is not None):
-            ray, started, startup = _start_ray(workers, address)
-            if address is not None and workers == 1:  # the cluster's CPUs
-                concurrent = max(1, int(ray.cluster_resources().get("CPU", 1)))
-            with stop_signals():  # entered after ray.init, which sets handlers of its own
-                _on_ray(ray, study, todo, concurrent, finished)
-        else:
-            with stop_signals():
+        with stop_signals():  # SIGTERM and SIGHUP end the study as Ctrl-C does
+            if len(todo) > 1 and (workers > 1 or address is not None):
+                ray, started, startup = _start_ray(workers, address)
+                if address is not None and workers == 1:  # the cluster's CPUs
+                    concurrent = max(1, int(ray.cluster_resources().get("CPU", 1)))
+                with stop_signals():  # again: ray.init sets handlers of its own
+                    _on_ray(ray, study, todo, concurrent, finished, cancel=not started)
+            else:
                 _in_process(study, todo, finished)
     except KeyboardInterrupt:  # Ctrl-C, SIGTERM or SIGHUP (mm_fac.processes.Stopped)
         interrupted = True
     finally:
         progress.close()
         if started:
-            ray.shutdown()
+            with stop_signals():
+                ray.shutdown()
     ordered = [rows[j.id] for j in jobs if j.id in rows]
     labels = [label for label in study.labels() if any(r["label"] == label for r in ordered)]
     summary_rows = table(ordered, labels) if ordered else []
