@@ -325,19 +325,17 @@ def test_plan_from_a_negative_start_end_to_end(capsys, tmp_path, monkeypatch):
 def test_join_negative_values_rules():
     from planners.cli.options import join_negative_values
 
-    values, flags = {"--start", "--x", "--heading-deg", "--heading-rate"}, {"--json"}
-    join = lambda args: join_negative_values(args, values, flags)  # noqa: E731
+    values = {"--start", "--pose", "--heading-rate-deg"}
+    join = lambda args: join_negative_values(args, values)  # noqa: E731
     assert join(["--start", "-2,-2,45"]) == ["--start=-2,-2,45"]
-    assert join(["--x", "-2.5e-3", "--json"]) == ["--x=-2.5e-3", "--json"]
-    assert join(["--x", "-inf"]) == ["--x=-inf"]
+    assert join(["--heading-rate-deg", "-2.5e-3", "--json"]) == ["--heading-rate-deg=-2.5e-3",
+                                                                 "--json"]
+    assert join(["--pose", "-inf"]) == ["--pose=-inf"]
     assert join(["--start=-2,1,0"]) == ["--start=-2,1,0"]
     assert join(["--json", "-2"]) == ["--json", "-2"]  # a flag takes no value
-    assert join(["--x", "-y"]) == ["--x", "-y"]  # not a number: an option
-    assert join(["--x", "--", "--x", "-1"]) == ["--x", "--", "--x", "-1"]  # nothing after --
-    assert join(["--heading-d", "-30"]) == ["--heading-d=-30"]  # unambiguous prefix
-    assert join(["--heading", "-30"]) == ["--heading", "-30"]  # ambiguous: argparse says so
-    assert join_negative_values(["--heading-d", "-30"], values, flags, abbrev=False) == [
-        "--heading-d", "-30"]
+    assert join(["--pose", "-y"]) == ["--pose", "-y"]  # not a number: an option
+    assert join(["--pose", "--", "--pose", "-1"]) == ["--pose", "--", "--pose", "-1"]  # after --
+    assert join(["--heading-rate", "-30"]) == ["--heading-rate", "-30"]  # no prefix is an option
 
 
 # -- budgets: oversized brute-force grids are refused at once, fast ones estimated -----------

@@ -27,7 +27,7 @@ def test_default_forces_change_little_between_states_1_mm_apart(name):
 
 
 def test_the_paper_model_jumps_on_the_same_kind_of_line():
-    """The contrast: on the sweep's terrain the truncated inverse switches rank along a line."""
+    """The contrast: on the default study's terrain the truncated inverse switches rank."""
     from mm_fac.world.terrain import Sinusoid
 
     line = [State(-1.4, 5.0, np.radians(h)) for h in np.linspace(-22.0, -24.0, 41)]

@@ -28,7 +28,7 @@ def _record(record_constant, terrain, robot, steps=STEPS, metadata=None):
     state = State(0.5, -0.3, 0.4, v=0.6, arm_angles=np.full(robot.n_arm, 0.2))
     u = [0.3, 0.5, 1.0, -0.5][: 2 + robot.n_arm]
     return record_constant(robot, terrain, state, u, steps,
-                           {"planner": "incremental", "metric": "fac", **(metadata or {})})
+                           {"planner": "greedy", "metric": "fac", **(metadata or {})})
 
 
 @pytest.fixture(scope="module")

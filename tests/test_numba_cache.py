@@ -8,16 +8,16 @@ import subprocess
 import sys
 
 import mm_fac
-from mm_fac.fac import kernels as _count_kernels
+from mm_fac.fac import kernels
 
 
 def _dispatchers():
-    return [value for value in vars(_count_kernels).values() if hasattr(value, "_cache")]
+    return [value for value in vars(kernels).values() if hasattr(value, "_cache")]
 
 
 def test_kernels_cache_outside_the_package():
     package = pathlib.Path(mm_fac.__file__).resolve().parent
-    root = _count_kernels.cache_dir()
+    root = kernels.cache_dir()
     assert len(_dispatchers()) == 10
     for dispatcher in _dispatchers():
         path = pathlib.Path(dispatcher._cache.cache_path).resolve()

@@ -149,7 +149,7 @@ def test_only_the_ompl_planners_run_here(base_robot):
 
 
 @needs_ompl
-def test_the_sweep_runs_ompl_on_its_pairs(tmp_path):
+def test_a_study_runs_ompl_on_its_pairs(tmp_path):
     from planners.cli import main
     from planners.studies.definition import random_pairs
 

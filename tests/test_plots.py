@@ -339,7 +339,7 @@ def test_summary_table_parses_back(tmp_path):
 
 def test_summary_table_omits_a_constant_planner_column(tmp_path):
     md, cs = tmp_path / "s.md", tmp_path / "s.csv"
-    rows = [{"label": m, "planner": "incremental", "metric": m, "steps": k}
+    rows = [{"label": m, "planner": "greedy", "metric": m, "steps": k}
             for k, m in enumerate(("fac", "distance"))]
 
     def header():
@@ -357,7 +357,7 @@ def test_summary_table_omits_a_constant_planner_column(tmp_path):
     rows[1]["planner"] = "other"  # rows that differ keep the column
     tables.write_summary_table(rows, md, cs, omit_if_constant=("planner",))
     assert header() == ["label", "planner", "metric", "steps"]
-    tables.write_summary_table([{"planner": "incremental"}], md, cs,
+    tables.write_summary_table([{"planner": "greedy"}], md, cs,
                               omit_if_constant=("planner",))
     assert header() == ["planner"]  # never an empty table
     with pytest.raises(InputError, match="collection of column names"):

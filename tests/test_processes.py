@@ -41,7 +41,7 @@ VIEW_CODE = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_in
 def run_file(record_constant, waves, base_robot, tmp_path_factory):
     state = State(0.5, -0.3, 0.4, v=0.6)
     traj = record_constant(base_robot, waves, state, [0.3, 0.5], [0.1] * 4,
-                           {"planner": "incremental", "metric": "fac"}, grid_points=8)
+                           {"planner": "greedy", "metric": "fac"}, grid_points=8)
     return traj.save(tmp_path_factory.mktemp("runs") / "run.npz")
 
 

@@ -188,7 +188,7 @@ def test_anytime_raises_the_floor_of_its_first_path(base_robot):
     """The default anytime phase: each path found has a higher least normalised FAC than the
     one before, every state keeps it, and none exceeds the start's."""
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
-    start, goal = State(2.96, -2.69, -1.89), (-4.48, -0.95)  # pair 5 of the sweep
+    start, goal = State(2.96, -2.69, -1.89), (-4.48, -0.95)  # pair 5 of the default study (seed 0)
     # 90 expansions: the first path (23) and two raised floors; a budget, not the clock
     config = PlannerConfig(max_expansions=90, time_limit=600, contact=ContactModel("cwc"))
     quick = planners.plan(base_robot, terrain, start, goal, replace(config, first_solution=True))

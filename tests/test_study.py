@@ -13,7 +13,7 @@ import pytest
 
 from mm_fac.errors import InputError
 from mm_fac.trajectory import Trajectory
-from planners.studies import runner as study_run
+from planners.studies import runner
 from planners.studies.definition import TIMING_COLUMNS, load_study, study_from_dict
 from planners.studies.results import ROW_COLUMNS
 from planners.studies.runner import run_study
@@ -162,7 +162,7 @@ def test_results_are_written_as_jobs_finish_and_a_rerun_plans_nothing(whole, mon
     def no_planning(*args):
         raise AssertionError("a finished job was planned again")
 
-    monkeypatch.setattr(study_run, "run_job", no_planning)
+    monkeypatch.setattr(runner, "run_job", no_planning)
     again = run_study(load_study(files), out)
     assert again.resumed == 8 and again.rows == result.rows
 
@@ -197,14 +197,14 @@ def test_a_folder_of_another_study_is_refused_and_more_pairs_extend_it(files):
 
 def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files, monkeypatch):
     out = files.parent / "out"
-    real = study_run.run_plan
+    real = runner.run_plan
 
     def flaky(scenario, *args, **kwargs):
         if scenario.name.endswith("t0-p000-none-lateral-search"):
             raise RuntimeError("the worker's disk is full")
         return real(scenario, *args, **kwargs)
 
-    monkeypatch.setattr(study_run, "run_plan", flaky)
+    monkeypatch.setattr(runner, "run_plan", flaky)
     result = run_study(load_study(files), out, figures=False)
     failed = [r for r in result.rows if r["status"] == "error"]
     assert result.failed == 1 and len(result.rows) == 8
@@ -212,14 +212,14 @@ def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files
     assert failed[0]["error"] == "RuntimeError: the worker's disk is full"
     search_base = next(r for r in result.summary if r["label"] == "search none")
     assert search_base["statuses"]["error"] == 1 and search_base["pairs"] == 2
-    monkeypatch.setattr(study_run, "run_plan", real)
+    monkeypatch.setattr(runner, "run_plan", real)
     again = run_study(load_study(files), out, figures=False)
     assert again.resumed == 7 and again.failed == 0
 
 
 def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, capsys):
     out = files.parent / "out"
-    real, calls = study_run.run_job, []
+    real, calls = runner.run_job, []
 
     def interrupted(study, job):
         calls.append(job.id)
@@ -227,13 +227,13 @@ def test_ctrl_c_stops_the_study_and_keeps_what_finished(files, monkeypatch, caps
             raise KeyboardInterrupt
         return real(study, job)
 
-    monkeypatch.setattr(study_run, "run_job", interrupted)
+    monkeypatch.setattr(runner, "run_job", interrupted)
     assert _main(["study", str(files), "--out", str(out), "--quiet", "--no-figures",
                   "--workers", "1"]) == 130
     err = capsys.readouterr().err
     assert "interrupted: 2 of 8 jobs finished and kept in" in err
     assert len(list((out / "jobs").glob("*.json"))) == 2
-    monkeypatch.setattr(study_run, "run_job", real)
+    monkeypatch.setattr(runner, "run_job", real)
     assert run_study(load_study(files), out, figures=False).resumed == 2
 
 
@@ -305,7 +305,7 @@ def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
     """Without --workers: every CPU on Ray when it is installed, else this process."""
     assert _main(["study", str(files), "--pairs", "1", "--quiet", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert payload["workers"] == study_run.default_workers()
+    assert payload["workers"] == runner.default_workers()
     assert (payload["ray_startup_seconds"] is None) == (payload["workers"] == 1)
     assert len(payload["rows"]) == payload["jobs"] == 4
     for row in payload["rows"]:
@@ -344,7 +344,7 @@ def test_the_readme_study_example_runs(tmp_path, monkeypatch, capsys):
 
 
 def test_study_figures_count_what_the_rows_hold(tmp_path):
-    from planners.studies import figures as studies
+    from planners.studies import figures
 
     def row(label, arm, pair, status, least):
         return {"label": label, "arm": arm, "pair": pair, "terrain": "flat", "status": status,
@@ -356,15 +356,15 @@ def test_study_figures_count_what_the_rows_hold(tmp_path):
             row("search locked", "locked:0,0", 0, "reached", 0.5),
             row("search locked", "locked:0,0", 1, "timeout", 0.0),
             row("search locked", "locked:0,0", 2, "error", None)]
-    fig = studies.plot_reach_rates(rows, tmp_path / "reach.png")
+    fig = figures.plot_reach_rates(rows, tmp_path / "reach.png")
     texts = [t.get_text() for t in fig.axes[0].texts]
     assert texts == ["2/2", "1/3"]
-    fig = studies.plot_arm_variants(rows, {"free": "free arm", "locked:0,0": "locked"},
+    fig = figures.plot_arm_variants(rows, {"free": "free arm", "locked:0,0": "locked"},
                                     tmp_path / "arms.png")
     assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == [
         "free arm\n2/2 reached", "locked\n1/3 reached"]
     assert [t.get_text() for t in fig.axes[1].texts] == ["100% below"]  # 0.5 - 0.8 < 0
-    studies.plot_distribution(rows, "planning_seconds", "s", tmp_path / "t.png", log=True)
+    figures.plot_distribution(rows, "planning_seconds", "s", tmp_path / "t.png", log=True)
     assert {p.name for p in tmp_path.iterdir()} == {"reach.png", "arms.png", "t.png"}
     with pytest.raises(InputError, match="at least two arm variants"):
-        studies.plot_arm_variants(rows[:2], {})
+        figures.plot_arm_variants(rows[:2], {})

@@ -16,7 +16,7 @@ from mm_fac.trajectory import FORMAT_VERSION, Trajectory
 def traj(record_constant, waves, base_robot):
     state = State(0.5, -0.3, 0.4, v=0.6)
     return record_constant(base_robot, waves, state, [0.3, 0.5], [0.1] * 3,
-                           {"planner": "incremental", "metric": "fac"}, grid_points=8)
+                           {"planner": "greedy", "metric": "fac"}, grid_points=8)
 
 
 @pytest.fixture(scope="module")

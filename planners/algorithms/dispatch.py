@@ -16,15 +16,14 @@ from mm_fac.motion.state import State
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
-from planners.algorithms import greedy as incremental
-from planners.algorithms import search
+from planners.algorithms import greedy, search
 from planners.algorithms.config import PLANNER_NAMES, PlannerConfig
 
 Progress = Callable[[int, float, float | None], None]
 """Called as the planner goes with (steps or expansions, distance to the goal [m], normalised
 FAC: of the newest state (greedy) or the least along the best path (search))."""
 
-STATUSES: tuple[str, ...] = tuple(dict.fromkeys(incremental.STATUSES + search.STATUSES))
+STATUSES: tuple[str, ...] = tuple(dict.fromkeys(greedy.STATUSES + search.STATUSES))
 """Every status a planner of :data:`~planners.algorithms.config.PLANNER_NAMES` ends with."""
 
 
@@ -39,7 +38,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     config = config or PlannerConfig()
     assert config.planner in PLANNER_NAMES  # checked by PlannerConfig
     if config.planner == "greedy":
-        return incremental.plan(robot, terrain, start, goal, config, progress, metadata)
+        return greedy.plan(robot, terrain, start, goal, config, progress, metadata)
     if config.planner == "search":
         return search.plan(robot, terrain, start, goal, config, progress, metadata)
     from planners.algorithms import ompl_peer

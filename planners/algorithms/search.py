@@ -41,8 +41,8 @@ over the same evolution model and the same stable-control sampling
   within :data:`ATTEMPT_BUDGET` times the first path's expansions), until the rise is below
   ``floor_step``, ``time_limit``, ``max_expansions`` or Ctrl-C. The objective is
   lexicographic: first the least normalised FAC along the path (to ``floor_step``), then the
-  cost. On the sweep's pairs (cwc model) the first path's least FAC was often half the greedy
-  planner's; the raised floors cost a few tenths of a second of duration.
+  cost. On the default study's pairs (cwc model) the first path's least FAC was often half the
+  greedy planner's; the raised floors cost a few tenths of a second of duration.
 - **Anytime on the cost** (``floor_step = 0``, or the ``tipover`` and ``distance`` metrics;
   anytime weighted A*, Hansen and Zhou 2007): after the first path the search goes on with the
   same order, dropping every node with ``g + h`` at least the incumbent's cost, until

@@ -49,16 +49,14 @@ _NEGATIVE_VALUE = re.compile(rf"-{_UNSIGNED}\s*(?:,(?:\s*[+-]?{_UNSIGNED}\s*)?)*
 ``-2,-2,45``, ``-inf`` (the option's own type then says what is wrong with it, if anything)."""
 
 
-def join_negative_values(args: Sequence[str], value_options: Collection[str],
-                         flag_options: Collection[str] = (), abbrev: bool = True) -> list[str]:
+def join_negative_values(args: Sequence[str], value_options: Collection[str]) -> list[str]:
     """``--opt -2,-2,45`` -> ``--opt=-2,-2,45`` for the options in ``value_options``.
 
     argparse takes a token starting with ``-`` that is not a plain negative number for an
     option, so ``--pose -2,-2,45`` or ``--v -2.5e-3`` would fail with "expected one
-    argument". A long option of ``value_options`` (or, with ``abbrev``, an unambiguous prefix of
-    one, as argparse accepts; ``flag_options`` are the options taking no value), written without
-    ``=`` and followed by a token matching :data:`_NEGATIVE_VALUE`, is joined to it with ``=``.
-    Everything else, and everything after ``--``, is left alone.
+    argument". An option of ``value_options`` written without ``=`` and followed by a token
+    matching :data:`_NEGATIVE_VALUE` is joined to it with ``=``. Everything else, and everything
+    after ``--``, is left alone (options are never abbreviated: :class:`Parser`).
     """
     out: list[str] = []
     i = 0
@@ -67,8 +65,7 @@ def join_negative_values(args: Sequence[str], value_options: Collection[str],
         if token == "--":
             out.extend(args[i:])
             break
-        if (token.startswith("--") and "=" not in token and i + 1 < len(args)
-                and _takes_value(token, value_options, flag_options, abbrev)
+        if (token in value_options and i + 1 < len(args)
                 and _NEGATIVE_VALUE.fullmatch(args[i + 1])):
             out.append(f"{token}={args[i + 1]}")
             i += 2
@@ -76,14 +73,6 @@ def join_negative_values(args: Sequence[str], value_options: Collection[str],
         out.append(token)
         i += 1
     return out
-
-
-def _takes_value(token: str, value_options: Collection[str], flag_options: Collection[str],
-                 abbrev: bool) -> bool:
-    if token in value_options or token in flag_options or not abbrev:
-        return token in value_options
-    matches = [o for o in (*value_options, *flag_options) if o.startswith(token)]
-    return len(matches) == 1 and matches[0] in value_options
 
 
 class Parser(argparse.ArgumentParser):
@@ -109,12 +98,9 @@ class Parser(argparse.ArgumentParser):
         """:meth:`argparse.ArgumentParser.parse_known_args`, negative option values joined."""
         if args is None:
             args = sys.argv[1:]
-        value_options, flag_options = set(), set()
-        for action in self._actions:
-            names = {o for o in action.option_strings if o.startswith("--")}
-            (value_options if action.nargs in (None, "?", 1) else flag_options).update(names)
-        args = join_negative_values(list(args), value_options, flag_options,
-                                    abbrev=self.allow_abbrev)
+        value_options = {o for action in self._actions if action.nargs in (None, "?", 1)
+                         for o in action.option_strings if o.startswith("--")}
+        args = join_negative_values(list(args), value_options)
         return super().parse_known_args(args, namespace)
 
 

@@ -22,7 +22,7 @@ def _size(n_bytes: int) -> str:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from mm_fac.errors import InputError
-    from mm_fac.viz.meshcat import view as meshcat_view
+    from mm_fac.viz.meshcat import view
 
     if args.names is not None and len(args.names) != len(args.runs):
         raise InputError(f"--names has {len(args.names)} names for {len(args.runs)} "
@@ -31,13 +31,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
                "fps": args.fps, "resolution": args.resolution}
     if args.out is not None:
         check_out_file(args.out, args.overwrite, (".html", ".htm"))
-        path = meshcat_view.write_static_html(args.runs, args.out, overwrite=args.overwrite,
-                                              **options)
+        path = view.write_static_html(args.runs, args.out, overwrite=args.overwrite, **options)
         print(f"wrote {path} ({_size(path.stat().st_size)})")
         return 0
     if args.overwrite:
         raise InputError("--overwrite replaces the page --out writes; give --out PAGE.html")
-    meshcat_view.build_scene(args.runs, **options).serve()
+    view.build_scene(args.runs, **options).serve()
     return 0
 
 

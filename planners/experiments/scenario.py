@@ -1,4 +1,4 @@
-"""Scenario files: terrain, robot, start and goal, planner settings (``planners/scenarios``).
+"""Scenario files: terrain, robot, start, goal, planner settings (``experiments/scenarios/``).
 
 A scenario is a TOML file (see the shipped ones). Degrees appear only in the file
 (``*_deg`` keys); the :class:`Scenario` object holds SI values.

@@ -354,20 +354,20 @@ def study_figures(result: StudyResult, folder: str | pathlib.Path) -> list[pathl
     ``reach_rate.png``, ``min_normalized_fac.png``, ``planning_seconds.png`` and, with two or
     more arm variants, ``arm_variants.png``.
     """
-    from planners.studies import figures as studies
+    from planners.studies import figures
 
     out = pathlib.Path(folder)
     rows = result.rows
-    studies.plot_reach_rates(rows, out / "reach_rate.png")
-    studies.plot_distribution(rows, "min_normalized_fac", "least normalised FAC along the plan",
+    figures.plot_reach_rates(rows, out / "reach_rate.png")
+    figures.plot_distribution(rows, "min_normalized_fac", "least normalised FAC along the plan",
                               out / "min_normalized_fac.png")
-    studies.plot_distribution(rows, "planning_seconds", "planning time [s]",
+    figures.plot_distribution(rows, "planning_seconds", "planning time [s]",
                               out / "planning_seconds.png", log=True)
     files = [out / "reach_rate.png", out / "min_normalized_fac.png",
              out / "planning_seconds.png"]
     if len({r["arm"] for r in rows}) > 1:
         labels = dict(zip(result.study.arms, result.study.arm_labels, strict=True))
-        studies.plot_arm_variants(rows, labels, out / "arm_variants.png")
+        figures.plot_arm_variants(rows, labels, out / "arm_variants.png")
         files.append(out / "arm_variants.png")
     return files
 

@@ -42,9 +42,9 @@ TERRAINS: dict[str, Sinusoid] = {
     "rough_3": Sinusoid(0.5, 0.6, 0.2, 1.2),
     "gentle": Sinusoid(0.25, 0.6, 0.2, 0.8),
     "demo": Sinusoid(0.3, 0.5, 0.3, 0.5),
-    "sweep (paper-type)": Sinusoid(0.7, 0.5, 0.7, 0.5),
+    "study (paper-type)": Sinusoid(0.7, 0.5, 0.7, 0.5),
 }
-"""The issue's three rough sinusoids, the gentle one, the demo's and the sweep's."""
+"""The issue's three rough sinusoids, the gentle one, the demo's and the default study's."""
 
 MODELS: dict[str, ContactModel] = {
     "paper": ContactModel("paper"),
