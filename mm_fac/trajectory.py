@@ -117,14 +117,14 @@ class TrajectoryInfo:
             g = meta["grid"]
             grid = AccelerationGrid(lower=tuple(g["lower"]), upper=tuple(g["upper"]),
                                     points=tuple(g["points"]), names=tuple(g["names"]))
-            return cls(robot=robot, robot_name=str(meta.get("robot_name", "")),
-                       n_arm=int(meta["n_arm"]), terrain=meta.get("terrain"),
+            return cls(robot=robot, robot_name=str(meta["robot_name"]),
+                       n_arm=int(meta["n_arm"]), terrain=meta["terrain"],
                        contact=_contact(meta["contact"]), grid=grid,
                        flat_ground_fac=int(meta["flat_ground_fac"]),
                        flat_ground_tipover=float(meta["flat_ground_tipover"]))
         except (KeyError, TypeError, ValueError, AttributeError) as error:
             raise TrajectoryFileError(
-                f"trajectory metadata lacks or garbles {error}; it needs robot, n_arm, "
+                f"trajectory metadata lacks or garbles {error}; it needs robot, robot_name, n_arm, "
                 "terrain, contact, grid, flat_ground_fac and flat_ground_tipover "
                 f"(format version {FORMAT_VERSION})") from None
 

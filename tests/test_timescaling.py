@@ -374,7 +374,9 @@ def test_robot_from_metadata(base_path, arm_path, base_robot, waves):
     """The trajectory's metadata rebuilds its robot (``trajectory.info.robot.load()``)."""
     assert base_path.info.robot.load().n_arm == 0
     assert arm_path.info.robot.load().n_arm == 2
-    assert RobotSpec.from_dict({"arm": "none"}).load().n_arm == 0
+    assert RobotSpec.from_dict(base_path.info.robot.as_dict()).load().n_arm == 0
+    with pytest.raises(InputError, match="exactly the keys"):
+        RobotSpec.from_dict({"arm": "none"})  # no default filled in for a missing key
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         TrajectoryInfo.from_metadata({"robot": "x+z1", "n_arm": 6})
     with pytest.raises(InputError, match="trajectory has 2 free arm joints"):

@@ -124,11 +124,14 @@ class RobotSpec:
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> RobotSpec:
-        """Inverse of :meth:`as_dict`."""
-        arm, base, held = data.get("arm"), data.get("base"), data.get("held")
-        mount = data.get("mount_frame", "arm_mount")
-        free = data.get("free_joints")
-        return cls(None if arm in (None, "none") else str(arm),
+        """Inverse of :meth:`as_dict`: exactly the keys it writes (else :class:`InputError`)."""
+        keys = {"arm", "base", "held", "mount_frame", "free_joints"}
+        if not isinstance(data, dict) or set(data) != keys:
+            got = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise InputError(f"a robot spec needs exactly the keys {sorted(keys)}, got {got}")
+        arm, base, held = data["arm"], data["base"], data["held"]
+        mount, free = data["mount_frame"], data["free_joints"]
+        return cls(None if arm is None else str(arm),
                    None if base is None else str(base),
                    None if held is None else tuple(float(a) for a in held),  # type: ignore[union-attr]
                    None if mount is None else str(mount),
