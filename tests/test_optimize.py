@@ -159,7 +159,7 @@ def test_a_normal_force_floor_limits_the_load_transfer(base_robot, straight):
     assert a_max < RHO * G
     result = optimize_trajectory(straight, start="rest", end="rest", n_intervals=20,
                                  smoothing=0.0, retime_grid=41,
-                                 limits=Limits(margin_normal=floor))
+                                 limits=Limits(min_normal=floor))
     assert result.status == "solved"
     assert result.duration_after == pytest.approx(2 * math.sqrt((LENGTH - RADIUS) / a_max),
                                                   rel=1e-5)
@@ -172,7 +172,7 @@ def test_a_floor_above_the_weight_is_refused_naming_the_constraint(base_robot, s
     assert bound == pytest.approx(base_robot.total_mass * G / 4)
     check_min_normal(base_robot, bound)  # the bound itself is allowed
     with pytest.raises(InputError, match=rf"N_i >= N_min .* m g / 4 = {bound:.4g} N"):
-        optimize_trajectory(straight, limits=Limits(margin_normal=bound + 0.1))
+        optimize_trajectory(straight, limits=Limits(min_normal=bound + 0.1))
 
 
 def test_the_check_fails_a_broken_trajectory(base_robot, bang_bang):

@@ -215,7 +215,7 @@ def test_casadi_and_toppra_agree_and_the_retiming_is_faster(base_result, arm_res
 
 
 def test_margins_tighten_the_timing(waves, base_robot, base_path, base_result):
-    limits = timescaling.Limits(max_speed=3.0, margin_normal=5.0, friction_scale=0.8)
+    limits = timescaling.Limits(max_speed=3.0, min_normal=5.0, friction_scale=0.8)
     result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
     assert result.solution.duration > base_result.solution.duration
     _assert_feasible_per_state(base_robot, waves, result, ContactModel(), rho=0.8 * RHO,

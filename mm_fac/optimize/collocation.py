@@ -366,7 +366,7 @@ def optimize_trajectory(
         base speed ``v`` [m/s] with zero heading and arm rates (the re-timing reads it as
         the path speed, equal to ``v`` on a straight arclength path).
     limits : Limits, optional
-        ``margin_normal`` is ``N_min`` [N]; ``friction_scale`` scales ``rho``; speed, rate and
+        ``min_normal`` is ``N_min`` [N]; ``friction_scale`` scales ``rho``; speed, rate and
         acceleration limits as in the re-timing.
     n_intervals : int or "auto"
         Collocation intervals ``N`` (>= 2); ``"auto"``: :data:`INTERVAL_SECONDS` of the
@@ -409,7 +409,7 @@ def optimize_trajectory(
     robot, terrain = info.rebuild(robot, terrain)
     if trajectory.n_states < 2:
         raise InputError("the trajectory needs at least two states")
-    check_min_normal(robot, limits.margin_normal)
+    check_min_normal(robot, limits.min_normal)
     model = symbolic_model(robot, terrain)  # refuses unsupported terrains and joints first
     rho = limits.friction_scale * info.contact.rho
     cwc = ContactModel("cwc", rho=info.contact.rho, rcond=info.contact.rcond)
@@ -457,7 +457,7 @@ def optimize_trajectory(
         w = np.asarray(solution["x"], dtype=float).ravel()
         knots, controls, duration = problem.unpack(w)
         dt = duration / n
-        checked = verify(robot, terrain, knots, controls, dt, rho, limits.margin_normal,
+        checked = verify(robot, terrain, knots, controls, dt, rho, limits.min_normal,
                          verify_factor, verify_tolerance)
         rounds.append({"backoff_N": backoff * problem.weight, "duration": duration,
                        "ipopt": str(stats.get("return_status")),
@@ -487,7 +487,7 @@ def optimize_trajectory(
                                "planner": trajectory.metadata.get("planner"), "file": source,
                                "duration_retimed": _json_float(duration_retimed)},
             "optimization": {"n_intervals": n, "start": start, "end": end,
-                             "min_normal": limits.margin_normal,
+                             "min_normal": limits.min_normal,
                              "friction_scale": limits.friction_scale, "rho": rho,
                              "goal": goal.tolist(), "goal_radius": radius,
                              "verification": checked.as_dict(), "notes": notes}}
@@ -551,7 +551,7 @@ class _Problem:
         upper = [np.zeros(n_x + 3)]
         kinds = [np.zeros(n_x + 3, dtype=int)]  # 0 equality, 1 pyramid row, 2 normal floor
         rows = ca.DM(self.friction_rows)
-        floor = self.limits.margin_normal / self.weight
+        floor = self.limits.min_normal / self.weight
         for (xs, qs), c in zip(((x0, q0), (mid, qm), (x1, q1)), forces, strict=True):
             _, matrix, wrench = model.knot(xs, qs, u)
             parts += [matrix @ c - wrench / self.weight, rows @ c + slack]
@@ -609,7 +609,7 @@ class _Problem:
             lbx[lay.slack] = 0.0  # the rows must hold: s is their least slack, not a relaxation
         # N_i >= N_min as bounds too (implied by the slack rows, s >= 0): the interior point
         # then keeps every iterate's normal forces inside, which it needs to converge
-        lbx[lay.forces[:, :, 4:8]] = self.limits.margin_normal / self.weight
+        lbx[lay.forces[:, :, 4:8]] = self.limits.min_normal / self.weight
         self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
         nlp = {"x": w, "f": self._objective(w), "g": g}
         self.time_nlp = {"x": w, "f": self._objective(w, "time"), "g": g}
@@ -628,7 +628,7 @@ class _Problem:
         out = {k: v.copy() for k, v in bounds.items()}
         out["ubg"][self._row_kinds == 1] = -backoff
         out["lbg"][self._row_kinds == 2] = backoff
-        out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.margin_normal / self.weight
+        out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.min_normal / self.weight
                                                      + backoff)
         return out
 
@@ -721,7 +721,7 @@ class _Problem:
 
     def _slack_of(self, scaled_forces: np.ndarray) -> float:
         pyramid = -(self.friction_rows @ scaled_forces)
-        normal = scaled_forces[4:8] - self.limits.margin_normal / self.weight
+        normal = scaled_forces[4:8] - self.limits.min_normal / self.weight
         return float(min(pyramid.min(), normal.min()))
 
     def min_slack(self, w: np.ndarray) -> float:

@@ -55,8 +55,8 @@ class Limits:
     ``None`` means no limit. Units: [N], [m/s], [rad/s], [m/s^2], [rad/s^2].
     """
 
-    margin_normal: float = 0.0
-    """``N_i >= margin_normal`` instead of ``N_i >= 0``."""
+    min_normal: float = 0.0
+    """``N_i >= min_normal`` instead of ``N_i >= 0``."""
     friction_scale: float = 1.0
     """Friction coefficient used: ``friction_scale * rho`` (in (0, 1])."""
     max_speed: float | None = None
@@ -68,8 +68,8 @@ class Limits:
     max_arm_accel: float | None = None
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.margin_normal) and self.margin_normal >= 0):
-            raise InputError(f"margin_normal must be >= 0 N, got {self.margin_normal!r}")
+        if not (np.isfinite(self.min_normal) and self.min_normal >= 0):
+            raise InputError(f"min_normal must be >= 0 N, got {self.min_normal!r}")
         if not (0 < self.friction_scale <= 1):
             raise InputError(f"friction_scale must be in (0, 1], got {self.friction_scale!r}")
         for name in ("max_speed", "max_heading_rate", "max_vdot", "max_heading_accel",
@@ -173,7 +173,7 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
 
     Stability rows: :func:`mm_fac.physics.contact.constraint_rows` (with ``friction_scale * rho``)
     applied to the forces ``C`` of two stability maps per sample, at ``sd = 0`` and ``sd = 1``;
-    the normal-force rows are shifted by ``margin_normal``. Then speed and acceleration limits.
+    the normal-force rows are shifted by ``min_normal``. Then speed and acceleration limits.
     Ends are free (set them with :meth:`TimeScalingProblem.with_ends`).
     """
     limits = Limits() if limits is None else limits
@@ -181,10 +181,10 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
     scaled = replace(contact_model, rho=limits.friction_scale * contact_model.rho)
     if contact_model.name == "cwc":
         a, b, c, names = _cone_rows(robot, terrain, samples, contact_model, scaled.rho,
-                                    limits.margin_normal)
+                                    limits.min_normal)
     else:
         a, b, c, names = _force_rows(robot, terrain, samples, contact_model, scaled,
-                                     limits.margin_normal)
+                                     limits.min_normal)
 
     extra_a, extra_b, extra_c = [], [], []
 
@@ -227,7 +227,7 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
 
 
 def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
-                scaled: ContactModel, margin_normal: float
+                scaled: ContactModel, min_normal: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """``a, b, c`` (n, m) of the pyramid rows ``S C <= 0`` and their names (paper, lateral)."""
     n_u = 2 + robot.n_arm
@@ -245,12 +245,12 @@ def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mo
         u_ss = samples.accel[k, :n_u]
         a_rows.append(rows @ (gain @ u_s))
         b_rows.append(rows @ (c2 + gain @ u_ss))
-        c_rows.append(rows @ c0 + np.where(normal_rows, margin_normal, 0.0))
+        c_rows.append(rows @ c0 + np.where(normal_rows, min_normal, 0.0))
     return np.array(a_rows), np.array(b_rows), np.array(c_rows), names
 
 
 def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
-               rho: float, margin_normal: float
+               rho: float, min_normal: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """``a, b, c`` (n, m) of the cone's facet rows ``F D <= 0`` and their names (cwc)."""
     n_u = 2 + robot.n_arm
@@ -261,7 +261,7 @@ def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mod
         moving = stability_map(robot, terrain, samples.state(k, 1.0), lateral)
         matrix = still.forces.matrix
         facets = cone_facets(matrix, rho)
-        kept = matrix[:, 4:8].sum(axis=1) * margin_normal  # N_min along every normal
+        kept = matrix[:, 4:8].sum(axis=1) * min_normal  # N_min along every normal
         gain = still.wrench.gain
         d0 = still.wrench.offset
         d2 = moving.wrench.offset - d0

@@ -77,7 +77,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         check_min_normal(robot, args.min_normal)
     except InputError as error:
         raise InputError("--min-normal: " + str(error)) from None
-    limits = Limits(margin_normal=args.min_normal, friction_scale=args.friction_scale,
+    limits = Limits(min_normal=args.min_normal, friction_scale=args.friction_scale,
                     max_speed=args.max_speed)
     result = optimize_trajectory(
         planned, robot, objective=args.objective, start=args.start_speed, end=args.end_speed,

@@ -69,7 +69,7 @@ def _cmd_retime(args: argparse.Namespace) -> int:
         check_out_file(args.figure, args.overwrite, (".png",), "--figure")
     planned = Trajectory.load(args.run_file)
     limits = timescaling.Limits(
-        margin_normal=args.min_normal, friction_scale=args.friction_scale,
+        min_normal=args.min_normal, friction_scale=args.friction_scale,
         max_speed=args.max_speed, max_vdot=args.max_vdot,
         max_heading_rate=None if args.max_heading_rate_deg is None
         else math.radians(args.max_heading_rate_deg))
