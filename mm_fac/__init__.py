@@ -12,7 +12,8 @@ import::
     smap.fac(), smap.normalized_fac()                  # exact count on the 100^4 grid
 
 The layers, bottom to top (each imports only those below it): :mod:`~mm_fac.conventions`,
-:mod:`~mm_fac.errors`, :mod:`~mm_fac.files`, :mod:`~mm_fac.vectors` -> :mod:`mm_fac.fac`
+:mod:`~mm_fac.errors`, :mod:`~mm_fac.files`, :mod:`~mm_fac.processes`, :mod:`~mm_fac.vectors`,
+:mod:`~mm_fac.version` -> :mod:`mm_fac.fac`
 (the polytope ``G u <= h`` and its grid points) -> :mod:`mm_fac.world` (terrains),
 :mod:`mm_fac.robot` -> :mod:`mm_fac.motion` (state, posture, kinematics, evolution) ->
 :mod:`mm_fac.physics` (required wrench, contact models, wrench cone, tip-over) ->

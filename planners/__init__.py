@@ -4,7 +4,7 @@
 for the paper's incremental planner, ``ompl-rrt``/``ompl-kpiece``/``ompl-est`` with the
 ``[ompl]`` extra); scenarios, comparisons and the demo build on it.
 
-One import gives what a script needs::
+With ``mm_fac``, one more import gives what a script needs::
 
     import mm_fac as mf
     import planners

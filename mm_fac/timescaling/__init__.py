@@ -1,6 +1,6 @@
 """Time-optimal re-timing of a planned path under the stability constraints (paper ref. [21]).
 
-The greedy planner fixes the speeds step by step. This package keeps its path and finds the
+A planner fixes the speeds step by step. This package keeps its path and finds the
 fastest timing of it that keeps every wheel in contact and within its friction limit (eq. 33),
 the arm following its planned joint path.
 
