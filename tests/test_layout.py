@@ -5,9 +5,11 @@ import ast
 import functools
 import pathlib
 import re
-from collections.abc import Iterable
 
 import pytest
+
+from planners.tools.import_graph import cycles, import_graph, module_paths
+from planners.tools.import_graph import main as import_graph_main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SOURCES = sorted((ROOT / "mm_fac").rglob("*.py")) + sorted((ROOT / "planners").rglob("*.py"))
@@ -170,83 +172,29 @@ def _layer(module):
     return None if best is None else best[0]
 
 
-def _imports(module, tree, modules=MODULES):
-    """Every project module ``module`` names in an import, at any depth (functions too)."""
-    package = module if MODULES.get(module, pathlib.Path()).name == "__init__.py" \
-        else module.rpartition(".")[0]
-    found = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found |= {a.name for a in node.names if a.name in modules}
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                parts = package.split(".")
-                parts = parts[:len(parts) - node.level + 1]
-                base = ".".join(parts + ([base] if base else []))
-            for alias in node.names:
-                if f"{base}.{alias.name}" in modules:
-                    found.add(f"{base}.{alias.name}")  # a module: `from pkg import module`
-                elif base in modules:
-                    found.add(base)
-    found.discard(module)
-    return found
-
-
 @functools.cache
 def project_graph():
-    return import_graph()
-
-
-def import_graph(modules=MODULES):
-    return {m: _imports(m, _tree(p), modules) for m, p in modules.items()}
-
-
-def cycles(graph: dict[str, Iterable[str]]) -> list[list[str]]:
-    """The strongly connected components of more than one module (Tarjan), each sorted."""
-    index, low, on_stack, stack, found = {}, {}, set(), [], []
-
-    def visit(v):
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on_stack.add(v)
-        for w in graph.get(v, ()):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on_stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            component = []
-            while True:
-                w = stack.pop()
-                on_stack.discard(w)
-                component.append(w)
-                if w == v:
-                    break
-            if len(component) > 1:
-                found.append(sorted(component))
-
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
-    return found
+    return import_graph(MODULES)
 
 
 def test_no_import_cycle():
     assert cycles(project_graph()) == []
 
 
-def test_the_cycle_check_sees_a_cycle_through_a_function_level_import():
-    a = "import numpy as np\nfrom mm_fac.fac.grid import AccelerationGrid\n"
-    b = "def f():\n    from mm_fac.fac.counting import count  # hidden in a function\n"
-    trees = {"mm_fac.fac.counting": ast.parse(a), "mm_fac.fac.grid": ast.parse(b)}
-    graph = {m: _imports(m, tree, modules=trees) for m, tree in trees.items()}
-    assert cycles(graph) == [["mm_fac.fac.counting", "mm_fac.fac.grid"]]
-    package_init = {"mm_fac": ast.parse("from mm_fac.recording import record_trajectory\n"),
-                    "mm_fac.recording": ast.parse("from mm_fac import __version__\n")}
-    graph = {m: _imports(m, tree, modules=package_init) for m, tree in package_init.items()}
-    assert cycles(graph) == [["mm_fac", "mm_fac.recording"]]
+def test_the_cycle_check_sees_a_cycle_through_a_function_level_import(tmp_path):
+    files = {"mm_fac/__init__.py": "from mm_fac.recording import record_trajectory\n",
+             "mm_fac/recording.py": "from mm_fac import __version__\n",
+             "mm_fac/fac/__init__.py": "",
+             "mm_fac/fac/counting.py": "from mm_fac.fac.grid import AccelerationGrid\n",
+             "mm_fac/fac/grid.py": "def f():\n    from mm_fac.fac import counting  # hidden\n",
+             "planners/__init__.py": "import mm_fac\n"}
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    graph = import_graph(module_paths(tmp_path))
+    assert cycles(graph) == [["mm_fac", "mm_fac.recording"],
+                             ["mm_fac.fac.counting", "mm_fac.fac.grid"]]
+    assert import_graph_main([str(tmp_path)]) == 1 and import_graph_main([str(ROOT)]) == 0
 
 
 def test_every_module_has_a_layer():
