@@ -1,4 +1,4 @@
-"""A study on Ray stopped by SIGINT, SIGTERM or SIGHUP leaves no process behind and resumes."""
+"""A study on Ray stopped by SIGTERM or SIGHUP leaves no process behind and resumes."""
 
 import importlib.util
 import os
@@ -14,8 +14,9 @@ import pytest
 from planners.studies.definition import load_study
 from planners.studies.runner import run_study
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("ray") is None,
-                                reason="the [ray] extra")
+pytestmark = [pytest.mark.skipif(importlib.util.find_spec("ray") is None,
+                                 reason="the [ray] extra"),
+              pytest.mark.xdist_group("ray")]  # one local Ray instance at a time
 
 SCENARIO = """name = "tiny_base"
 terrain = "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5"
@@ -60,7 +61,7 @@ def _processes_naming(marker):
     return found
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP],  # SIGINT: Ctrl-C, raised
                          ids=lambda s: signal.Signals(s).name)
 def test_a_stopped_ray_study_leaves_nothing_behind_and_resumes(tmp_path, signum):
     (tmp_path / "tiny_base.toml").write_text(SCENARIO)

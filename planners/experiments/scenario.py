@@ -1,7 +1,8 @@
 """Scenario files: terrain, robot, start, goal, planner settings (``experiments/scenarios/``).
 
-A scenario is a TOML file (see the shipped ones). Degrees appear only in the file
-(``*_deg`` keys); the :class:`Scenario` object holds SI values.
+A scenario is a TOML file (see the shipped ones). Degrees appear only in the file (``*_deg``
+keys and the arm angles of ``[arm_starts]`` and ``[locked]``); the :class:`Scenario` object
+holds SI values.
 """
 
 from __future__ import annotations
