@@ -61,7 +61,7 @@ def _processes_naming(marker):
     return found
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP],  # SIGINT: Ctrl-C, raised
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP],  # SIGINT raises by itself
                          ids=lambda s: signal.Signals(s).name)
 def test_a_stopped_ray_study_leaves_nothing_behind_and_resumes(tmp_path, signum):
     (tmp_path / "tiny_base.toml").write_text(SCENARIO)
