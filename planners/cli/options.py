@@ -625,6 +625,21 @@ def state_arm(args: argparse.Namespace) -> tuple[str | None, str, list[float] | 
     return arm, mode, locked
 
 
+def resolve_pose(args: argparse.Namespace, terrain: Any) -> tuple[float, float, float]:
+    """``--pose X,Y,HEADING_DEG`` as ``(x, y, heading)`` [m, m, rad].
+
+    Without ``--pose``: the middle of a bounded terrain (an elevation map), else the origin;
+    heading 0.
+    """
+    if args.pose is None:
+        bounds = terrain.bounds
+        x, y = (0.0, 0.0) if bounds is None else (0.5 * (bounds[0] + bounds[1]),
+                                                  0.5 * (bounds[2] + bounds[3]))
+        return x, y, 0.0
+    x, y, heading_deg = args.pose
+    return float(x), float(y), math.radians(heading_deg)
+
+
 def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """Robot, terrain, state and contact model of the one-state options (SI for the API).
 
@@ -638,14 +653,7 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
 
     arm, mode, locked = state_arm(args)
     terrain = parse_terrain(args.terrain)
-    if args.pose is None:
-        bounds = terrain.bounds
-        x, y = (0.0, 0.0) if bounds is None else (0.5 * (bounds[0] + bounds[1]),
-                                                  0.5 * (bounds[2] + bounds[3]))
-        heading = 0.0
-    else:
-        x, y, heading_deg = args.pose
-        heading = math.radians(heading_deg)
+    x, y, heading = resolve_pose(args, terrain)
     robot = load_robot(arm)
     n_arm = robot.n_arm
     degrees = locked if locked is not None else args.arm_deg

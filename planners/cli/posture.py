@@ -11,7 +11,7 @@ import argparse
 import math
 from typing import Any
 
-from planners.cli.options import add_json, add_pose, add_terrain, print_json
+from planners.cli.options import add_json, add_pose, add_terrain, print_json, resolve_pose
 
 
 def register(commands: Any) -> None:
@@ -32,13 +32,7 @@ def run(args: argparse.Namespace) -> int:
     import mm_fac
 
     terrain = mm_fac.parse_terrain(args.terrain)
-    if args.pose is None:
-        bounds = terrain.bounds
-        x, y = (0.0, 0.0) if bounds is None else (0.5 * (bounds[0] + bounds[1]),
-                                                  0.5 * (bounds[2] + bounds[3]))
-        heading = 0.0
-    else:
-        x, y, heading = args.pose[0], args.pose[1], math.radians(args.pose[2])
+    x, y, heading = resolve_pose(args, terrain)
     base = mm_fac.load_base()
     from mm_fac.motion import posture
 
