@@ -42,19 +42,6 @@ _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_r
 _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
 
 
-_CONTACT_KEYS = frozenset(ContactModel().as_dict())
-
-
-def _contact(entry: Any) -> ContactModel:
-    """The ``contact`` metadata entry, exactly as :meth:`ContactModel.as_dict` wrote it."""
-    if not isinstance(entry, dict) or set(entry) != _CONTACT_KEYS:
-        keys = sorted(entry) if isinstance(entry, dict) else type(entry).__name__
-        raise TrajectoryFileError(
-            f"trajectory metadata's contact must have the entries {sorted(_CONTACT_KEYS)}, "
-            f"got {keys} (format version {FORMAT_VERSION})")
-    return ContactModel(**entry)
-
-
 @dataclass(frozen=True)
 class TrajectoryInfo:
     """What a trajectory was computed with: enough to rebuild its robot, terrain and grid.
@@ -88,11 +75,6 @@ class TrajectoryInfo:
     flat_ground_fac: int
     flat_ground_tipover: float
 
-    @property
-    def arm_mode(self) -> str:
-        """``"none"``, ``"free"`` or ``"locked"`` (:attr:`RobotSpec.arm_mode`)."""
-        return self.robot.arm_mode
-
     def as_metadata(self) -> dict[str, Any]:
         """The JSON-ready metadata entries of this info."""
         grid = self.grid
@@ -119,7 +101,7 @@ class TrajectoryInfo:
                                     points=tuple(g["points"]), names=tuple(g["names"]))
             return cls(robot=robot, robot_name=str(meta["robot_name"]),
                        n_arm=int(meta["n_arm"]), terrain=meta["terrain"],
-                       contact=_contact(meta["contact"]), grid=grid,
+                       contact=ContactModel.from_dict(meta["contact"]), grid=grid,
                        flat_ground_fac=int(meta["flat_ground_fac"]),
                        flat_ground_tipover=float(meta["flat_ground_tipover"]))
         except (KeyError, TypeError, ValueError, AttributeError) as error:
@@ -212,8 +194,6 @@ class Trajectory:
         for name in _PER_STATE + _MATRICES:
             dtype = np.int64 if name == "fac" else np.float64
             arr = np.array(getattr(self, name), dtype=dtype)
-            if name in _MATRICES and arr.ndim == 1 and arr.size == 0:
-                arr = arr.reshape(n, 0)
             expected_ndim = 2 if name in _MATRICES else 1
             if arr.ndim != expected_ndim or arr.shape[0] != n:
                 raise InputError(f"trajectory field {name!r} must have {n} rows "

@@ -60,7 +60,7 @@ def test_compare_locked(tmp_path):
     assert len(result.rows) == 1 + len(scenario.locked_configurations)
     locked = result.trajectories["locked left"]
     # a locked arm is a robot of its own: no arm columns, the held angles in the metadata
-    assert locked.info.arm_mode == "locked"
+    assert locked.info.robot.arm_mode == "locked"
     assert locked.arm_angles.shape == locked.arm_rates.shape == (locked.n_states, 0)
     np.testing.assert_allclose(locked.info.robot.held, np.radians([90.0, 0.0]))
     robot = locked.info.robot.load()

@@ -181,7 +181,7 @@ def test_several_trajectories_get_distinct_named_subtrees(record_constant, waves
     # the arm held at 0.2 rad, as the free arm starts: a robot of its own, no arm columns
     locked = _record(record_constant, waves, arm_robot.locked([0.2, 0.2]),
                      metadata={"metric": "distance"})
-    assert locked.arm_angles.shape[1] == 0 and locked.info.arm_mode == "locked"
+    assert locked.arm_angles.shape[1] == 0 and locked.info.robot.arm_mode == "locked"
     bare = _record(record_constant, waves, base_robot, steps=[0.1, 0.1],
                    metadata={"metric": "fac"})
     scene = mv.TrajectoryScene(waves)

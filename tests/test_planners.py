@@ -47,7 +47,7 @@ def test_fac_planner_keeps_more_fac_than_distance_on_a_ridge(ridge_runs):
 def test_every_state_of_a_fac_trajectory_is_stable(base_robot, ridge_runs):
     tr = ridge_runs["fac"]
     terrain = parse_terrain(tr.metadata["terrain"])
-    assert tr.info.arm_mode == "none" and tr.info.robot.load().n_arm == 0
+    assert tr.info.robot.arm_mode == "none" and tr.info.robot.load().n_arm == 0
     contact = tr.info.contact
     assert contact == ContactModel.from_dict(tr.metadata["contact"])
     for k in range(tr.n_states):

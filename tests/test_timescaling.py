@@ -391,14 +391,14 @@ def test_locked_arm_path_retimes_without_arm_columns(arm_robot, waves):
     locked = arm_robot.locked([0.4, -0.8])
     planned = _planned(locked, waves, ContactModel(), steps=12)
     assert planned.arm_angles.shape == (planned.n_states, 0)
-    assert planned.info.arm_mode == "locked"
+    assert planned.info.robot.arm_mode == "locked"
     rebuilt = planned.info.robot.load()
     assert rebuilt.is_locked and rebuilt.n_arm == 0
     np.testing.assert_allclose(rebuilt.held_arm_angles, [0.4, -0.8])
     result = timescaling.retime(planned, n_grid=25, start="rest", end="rest",
                                 limits=timescaling.Limits(max_speed=3.0))
     assert result.controls.shape == (25, 2)
-    assert result.trajectory.info.arm_mode == "locked"
+    assert result.trajectory.info.robot.arm_mode == "locked"
     np.testing.assert_allclose(result.trajectory.info.robot.held, [0.4, -0.8])
     _assert_feasible_per_state(locked, waves, result, ContactModel())
 

@@ -127,8 +127,9 @@ def test_a_contact_model_without_its_name_is_not_read_as_paper(traj, tmp_path):
     contact = {k: v for k, v in traj.metadata["contact"].items() if k != "name"}
     meta = {**traj.metadata, "contact": contact, "format_version": FORMAT_VERSION}
     loaded = Trajectory.load(_npz(tmp_path / "nameless.npz", meta, **traj.arrays()))
-    with pytest.raises(TrajectoryFileError, match=r"contact must have the entries \['inverse', "
-                                                  r"'name', 'rcond', 'rho'\], got \['inverse'"):
+    with pytest.raises(TrajectoryFileError, match=r"contact model needs exactly the keys "
+                                                  r"\['inverse', 'name', 'rcond', 'rho'\], "
+                                                  r"got \['inverse', 'rcond', 'rho'\]"):
         loaded.info  # noqa: B018
 
 

@@ -147,7 +147,7 @@ def trajectory_name(trajectory: Trajectory, default: str = "trajectory",
 
 def _recorded_arm(trajectory: Trajectory) -> str:
     try:
-        return trajectory.info.arm_mode
+        return trajectory.info.robot.arm_mode
     except TrajectoryFileError:  # metadata without a robot spec: nothing to say
         return "none"
 
