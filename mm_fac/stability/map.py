@@ -22,7 +22,6 @@ from mm_fac.fac import (
     COUNT_LIMITS,
     AccelerationGrid,
     FacEstimate,
-    check_count_budget,
     count_work,
     estimate_count,
 )
@@ -127,13 +126,12 @@ class StabilityMap:
         grid = default_grid(self.robot) if grid is None else grid
         key = (grid, method, None)
         if key not in self._counts:
-            try:
-                check_count_budget(grid.points, method)
+            try:  # the counter refuses a grid beyond its budget before any work
+                self._counts[key] = state_fac(self, grid, method)
             except GridTooLargeError as error:
                 raise error.with_hint(
                     "StabilityMap.fac_estimate() estimates it with a confidence interval, "
                     "StabilityMap.fac_or_estimate() gives the estimate's rounded count") from None
-            self._counts[key] = state_fac(self, grid, method)
         return self._counts[key]
 
     def fac_or_estimate(self, grid: AccelerationGrid | None = None,
