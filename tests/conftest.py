@@ -3,12 +3,10 @@ and short trajectories under a constant control.
 
 Also how the suite runs on every core (pytest-xdist, ``-n auto --dist loadgroup`` in
 pyproject's ``addopts``; ``-n 0``: one process): the tests that must not overlap, or that share
-an expensive fixture, in one group each (:func:`pytest_collection_modifyitems`), and the numba
-kernels compiled by one process at a time (:func:`pytest_sessionstart`).
+an expensive fixture, in one group each (:func:`pytest_collection_modifyitems`). The library
+compiles its numba kernels one process at a time (:func:`mm_fac.fac.kernels.compile_lock`).
 """
 
-import contextlib
-import fcntl
 
 import numpy as np
 import pytest
@@ -120,45 +118,3 @@ def pytest_collection_modifyitems(config, items):
             group = f"{item.path.stem}::{shared[0]}"
         if group is not None:
             item.add_marker(pytest.mark.xdist_group(group))
-
-
-@contextlib.contextmanager
-def _file_lock(path):
-    """An exclusive ``flock`` on ``path`` (other processes of this user wait for it)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-
-
-def _kernels_cached(kernels):
-    """Whether every cached numba kernel has an overload in its on-disk index."""
-    dispatchers = [v for v in vars(kernels).values() if hasattr(v, "_cache")]
-    return all(d._cache._cache_file._load_index() for d in dispatchers)
-
-
-def pytest_sessionstart(session):
-    """With numba's cache of the kernels empty (a fresh checkout): compile them first, one
-    process at a time (a lock file in the cache), so that other processes load them.
-
-    numba numbers a kernel's cached overloads 1, 2, ... per index: two processes compiling
-    different overloads of one kernel at once (two xdist workers, or two runs of the suite) can
-    each write ``.1.nbc`` and leave an index that names the other's code. Compiled here, in one
-    process, the others only read. Not in the xdist controller: it runs no test.
-    """
-    config = session.config
-    if getattr(config.option, "dist", "no") != "no" and not hasattr(config, "workerinput"):
-        return
-    from mm_fac.fac import kernels
-
-    if _kernels_cached(kernels):
-        return
-    with _file_lock(kernels.cache_dir() / ".compile.lock"):
-        if not _kernels_cached(kernels):
-            from planners.tools import bench
-
-            with contextlib.suppress(Exception):  # a failure here shows in the tests too
-                bench.run(1, 0, n_parents=1)  # every kernel: 2D and 4D counts, sampling

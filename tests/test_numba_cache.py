@@ -45,3 +45,41 @@ def test_cache_dir_follows_xdg_and_numba_cache_dir(tmp_path):
     own = tmp_path / "numba-own"
     root, path, config = _probe(NUMBA_CACHE_DIR=str(own), XDG_CACHE_HOME=str(tmp_path))
     assert root == str(own) and path.startswith(str(own) + os.sep) and config == repr(str(own))
+
+
+_TRY_LOCK = ("import fcntl, mm_fac.fac.kernels as k\n"
+             "with open(k.cache_dir() / '.compile.lock', 'a') as f:\n"
+             "    try:\n"
+             "        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+             "    except BlockingIOError:\n"
+             "        print('held')\n"
+             "    else:\n"
+             "        print('free')\n")
+
+
+_HOLD_LOCK = ("import sys, mm_fac.fac.kernels as k\n"
+              "with k.compile_lock():\n"
+              "    print('locked', flush=True)\n"
+              "    sys.stdin.readline()\n")
+
+
+def test_one_process_at_a_time_compiles_the_kernels(tmp_path):
+    """While a process holds compile_lock (its first count), another cannot take it."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    cwd = pathlib.Path(mm_fac.__file__).resolve().parents[1]
+
+    def probe():
+        return subprocess.run([sys.executable, "-c", _TRY_LOCK], capture_output=True, text=True,
+                              env=env, cwd=cwd, check=True, timeout=120).stdout.strip()
+
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True, env=env, cwd=cwd)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        held = probe()
+        holder.stdin.write("\n")
+        holder.stdin.flush()
+        assert holder.wait(timeout=120) == 0
+    finally:
+        holder.kill()
+    assert (held, probe()) == ("held", "free")

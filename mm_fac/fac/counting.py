@@ -33,7 +33,7 @@ from mm_fac.fac.grid import (
     count_work,
     feasible_points,
 )
-from mm_fac.fac.kernels import count_kernel
+from mm_fac.fac.kernels import count_columns
 
 __all__ = [
     "REJECTION_DRAWS",
@@ -124,7 +124,7 @@ def _run_kernel(
     else:
         col_lo = np.zeros(1, dtype=np.int32)
         col_hi = np.zeros(1, dtype=np.int32)
-    total = count_kernel(g_arr, h_arr, packed, npts, col_lo, col_hi, store)
+    total = count_columns(g_arr, h_arr, packed, npts, col_lo, col_hi, store)
     return int(total), col_lo, col_hi
 
 

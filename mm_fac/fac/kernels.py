@@ -94,6 +94,30 @@ def _numba_cache_dir() -> Iterator[None]:
         _numba_config.CACHE_DIR = saved
 
 
+@contextlib.contextmanager
+def compile_lock() -> Iterator[None]:
+    """An exclusive lock on :func:`cache_dir` across processes (``flock``; none without it).
+
+    numba numbers a kernel's cached overloads 1, 2, ... in one index file per kernel, without a
+    lock: two processes compiling at once (a fresh install's Ray workers, pytest-xdist workers)
+    can each write ``.1.nbc`` and leave an index naming the other's code. Under this lock the
+    first one compiles and saves, the others then load what it saved.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: no flock
+        yield
+        return
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".compile.lock", "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def _cached_njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, **options)`` with the cache in :func:`cache_dir`."""
 
@@ -943,4 +967,20 @@ def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
                 ja += 1
         if nlead == 0:
             break
+    return total
+
+
+_called = [False]
+
+
+def count_columns(G, h, axes, npts, col_lo, col_hi, store) -> int:  # noqa: N803
+    """:func:`count_kernel`, the process's first call holding :func:`compile_lock`.
+
+    That call compiles the kernels or loads them from the cache; later calls go straight on.
+    """
+    if _called[0]:
+        return count_kernel(G, h, axes, npts, col_lo, col_hi, store)
+    with compile_lock():
+        total = count_kernel(G, h, axes, npts, col_lo, col_hi, store)
+    _called[0] = True
     return total
