@@ -79,7 +79,7 @@ def record_constant():
         control = np.asarray(control, dtype=float)
         states, times = [state], [0.0]
         for dt in steps:
-            states.append(integrate(terrain, robot.wheel_offsets, states[-1], control[None],
+            states.append(integrate(terrain, robot.wheels, states[-1], control[None],
                                     dt)[0])
             times.append(times[-1] + dt)
         controls = np.tile(control, (len(states), 1))

@@ -69,7 +69,7 @@ def test_a_node_counts_every_child(base_robot, waves):
     controls = np.array([[0.0, 0.0], [1.0, -2.0], [-1.0, 3.0]])
     grid = default_grid(base_robot)
     counts = bench.node_children(base_robot, waves, parent, controls, grid)
-    children = evolution.integrate(waves, base_robot.wheel_offsets, parent, controls,
+    children = evolution.integrate(waves, base_robot.wheels, parent, controls,
                                    bench.NODE_DT)
     assert counts == [stability_map(base_robot, waves, c).fac(grid) for c in children]
     assert len(set(counts)) > 1

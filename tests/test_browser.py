@@ -37,7 +37,7 @@ def _short_trajectory(robot, terrain):
     u = np.array([0.2, 0.1, 0.5, -0.3])
     states = [state]
     for _ in range(10):
-        state = integrate(terrain, robot.wheel_offsets, state, u[None], 0.1)[0]
+        state = integrate(terrain, robot.wheels, state, u[None], 0.1)[0]
         states.append(state)
     controls = np.tile(u, (len(states), 1))
     controls[-1] = 0.0

@@ -21,7 +21,7 @@ HALF = 0.6  # half wheelbase = half track = CoM height above the contacts, from 
 
 def test_geometry_read_from_urdf(base_robot):
     assert base_robot.base_mass == pytest.approx(MASS)
-    assert np.allclose(np.abs(base_robot.wheel_offsets), HALF)
+    assert np.allclose(np.abs(base_robot.wheels.hubs), HALF)
 
 
 @pytest.mark.parametrize("model", contact.CONTACT_MODELS)
@@ -131,7 +131,7 @@ def test_composed_rnea_equals_base_newton_euler_plus_arm_wrench(arm_robot, waves
 
 
 def _assert_two_paths_agree(waves, robot, state):
-    motion = base_motion(waves, robot.wheel_offsets, state)
+    motion = base_motion(waves, robot.wheels, state)
     whole = dynamics.required_wrench(robot, motion, state)
     parts = dynamics.base_wrench(robot, motion) + dynamics.arm_reaction_wrench(robot, motion,
                                                                               state)
@@ -149,7 +149,7 @@ def test_example_robot_data_arm_paths_agree(waves):
 def test_static_arm_wrench_is_its_weight(arm_robot):
     """At rest the arm's reaction on the chassis is its weight at its CoM."""
     state = State(0, 0, 0.0, arm_angles=[0.4, -0.7])
-    motion = base_motion(Plane(0.0), arm_robot.wheel_offsets, state)
+    motion = base_motion(Plane(0.0), arm_robot.wheels, state)
     wrench = dynamics.arm_reaction_wrench(arm_robot, motion, state).offset
     arm_mass = arm_robot.total_mass - arm_robot.base_mass
     # the chassis CoM is the origin

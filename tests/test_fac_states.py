@@ -196,7 +196,7 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
                                    atol=1e-9 * np.abs(free_h).max())
     assert locked_map.constraints.names == free_map.constraints.names
 
-    motion = base_motion(waves, locked_robot.wheel_offsets, base_state)
+    motion = base_motion(waves, locked_robot.wheels, base_state)
     whole = dynamics.required_wrench(locked_robot, motion, base_state)
     parts = (dynamics.base_wrench(locked_robot, motion)
              + dynamics.arm_reaction_wrench(locked_robot, motion, base_state))
@@ -205,7 +205,7 @@ def test_locked_arm_is_the_free_arm_with_zero_joint_accelerations(base_state, an
     np.testing.assert_allclose(whole.offset, parts.offset, rtol=1e-9, atol=1e-9 * scale)
     np.testing.assert_allclose(whole.gain, parts.gain, rtol=1e-9, atol=1e-9 * scale)
     # the locked arm's reaction is the free arm's with zero joint accelerations
-    free_motion = base_motion(waves, arm_robot.wheel_offsets, free_state)
+    free_motion = base_motion(waves, arm_robot.wheels, free_state)
     free_arm = dynamics.arm_reaction_wrench(arm_robot, free_motion, free_state)
     locked_arm = dynamics.arm_reaction_wrench(locked_robot, motion, base_state)
     assert np.abs(locked_arm.offset).max() > 1.0  # the arm's weight at least

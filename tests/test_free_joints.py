@@ -38,7 +38,7 @@ def test_composed_rnea_equals_base_plus_arm_wrench_for_any_selection(free, seed)
     assert robot.n_arm == len(free) and len(robot.held_joints) == 6 - len(free)
     state = State(*rng.uniform(-3, 3, 2), rng.uniform(-3, 3), 0.7, 0.3,
                   arm_angles=angles[free], arm_rates=rates[free])
-    motion = kinematics.base_motion(TERRAIN, robot.wheel_offsets, state,
+    motion = kinematics.base_motion(TERRAIN, robot.wheels, state,
                                     n_controls=2 + len(free))
     composed = dynamics.required_wrench(robot, motion, state)
     split = dynamics.base_wrench(robot, motion) + dynamics.arm_reaction_wrench(robot, motion,
@@ -46,7 +46,7 @@ def test_composed_rnea_equals_base_plus_arm_wrench_for_any_selection(free, seed)
     np.testing.assert_allclose(composed.offset, split.offset, atol=1e-9)
     np.testing.assert_allclose(composed.gain, split.gain, atol=1e-9)
     whole = State(state.x, state.y, state.heading, 0.7, 0.3, arm_angles=angles, arm_rates=rates)
-    full_motion = kinematics.base_motion(TERRAIN, Z1.wheel_offsets, whole, n_controls=8)
+    full_motion = kinematics.base_motion(TERRAIN, Z1.wheels, whole, n_controls=8)
     full = dynamics.required_wrench(Z1, full_motion, whole)
     np.testing.assert_allclose(composed.offset, full.offset, atol=1e-9)
     np.testing.assert_allclose(composed.gain, full.gain[:, [0, 1, *(2 + i for i in free)]],

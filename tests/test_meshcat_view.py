@@ -76,7 +76,7 @@ def test_page_is_self_contained_with_terrain_robot_path_and_legend(page, arm_rob
         assert f"/meshcat/mm_fac/fac_free/robot/visuals/{geom.name}" in objects
     assert objects["/meshcat/mm_fac/fac_free/path_fac"]["object"]["object"]["type"] == "Line"
     assert "/meshcat/mm_fac/fac_free/path_ribbon" in objects
-    for wheel in arm_robot.wheel_names:
+    for wheel in arm_robot.wheels.names:
         assert f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}/shaft" in objects
     # the animation comes last, after every object it animates
     assert commands[-1]["type"] == "set_animation"
@@ -133,7 +133,7 @@ def test_arm_tool_follows_chassis_pose_and_arm_angles(page, traj, arm_robot):
 def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, arm_robot):
     clips = _clips(page[1])
     scale = mv.force_scale(arm_robot)
-    for i, wheel in enumerate(arm_robot.wheel_names):
+    for i, wheel in enumerate(arm_robot.wheels.names):
         clip = clips[f"/meshcat/mm_fac/fac_free/wheel_forces/{wheel}"]
         first = _track(clip, "scale")[0]["value"]
         assert first[1] == pytest.approx(traj.normal[0, i] * scale, rel=1e-5)
@@ -141,7 +141,7 @@ def test_force_arrows_have_length_proportional_to_the_normal_force(page, traj, a
         contact = posture.contact_points(traj.x[0], traj.y[0], traj.z[0],
                                          heading=traj.heading[0], roll=traj.roll[0],
                                          pitch=traj.pitch[0],
-                                         wheel_offsets=arm_robot.wheel_offsets)[i]
+                                         wheel_offsets=arm_robot.wheels)[i]
         np.testing.assert_allclose(start, contact, atol=1e-5)
 
 

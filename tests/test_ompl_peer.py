@@ -64,7 +64,7 @@ def test_the_recorded_path_is_the_evolution_model_of_its_controls(base_robot, fl
     assert tr.metadata["ompl"]["max_state_deviation"] == 0.0  # re-integration == OMPL's path
     np.testing.assert_allclose(np.diff(tr.time), 0.2)
     for k in range(tr.n_states - 1):
-        after = integrate(FLAT, base_robot.wheel_offsets, tr.state(k), tr.controls[k], 0.2)[0]
+        after = integrate(FLAT, base_robot.wheels, tr.state(k), tr.controls[k], 0.2)[0]
         expected = [after.x, after.y, after.heading, after.v, after.heading_rate]
         got = [tr.x[k + 1], tr.y[k + 1], tr.heading[k + 1], tr.v[k + 1], tr.heading_rate[k + 1]]
         np.testing.assert_allclose(got, expected, atol=1e-9)

@@ -149,9 +149,9 @@ def test_stability_errors(base_traj):
 # ---------------------------------------------------------------------------- posture
 def test_posture_comparison(waves, tmp_path, arm_robot, arm_traj):
     out = tmp_path / "posture.png"
-    fig = plots.plot_posture_comparison(waves, arm_traj, arm_robot.wheel_offsets, path=out)
+    fig = plots.plot_posture_comparison(waves, arm_traj, arm_robot.wheels, path=out)
     _assert_png(fig, out)
-    closed = posture.closed_form(waves, arm_robot.wheel_offsets, arm_traj.x, arm_traj.y,
+    closed = posture.closed_form(waves, arm_robot.wheels, arm_traj.x, arm_traj.y,
                                  arm_traj.heading)
     _, diffs = plots.posture_differences(waves, arm_traj, arm_robot)
     for ax, name in zip(fig.axes, ("roll", "pitch", "z"), strict=True):

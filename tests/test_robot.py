@@ -202,17 +202,17 @@ def test_base_reads_urdf(arm_robot, base_robot) -> None:
     )
     signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])  # FL, RL, RR, FR
     expected = np.column_stack([0.6 * signs, np.full(4, -0.6)])
-    np.testing.assert_allclose(base.wheel_offsets, expected, atol=1e-15)
-    assert base.wheel_names == WHEEL_NAMES
+    np.testing.assert_allclose(base.wheels.hubs, expected, atol=1e-15)
+    assert base.wheels.names == WHEEL_NAMES
     np.testing.assert_allclose(base.arm_mount, MOUNT_IN_B)
     np.testing.assert_allclose(base.com(), np.zeros(3), atol=1e-15)
     # counter-clockwise seen from above
-    xy = base.wheel_offsets[:, :2]
+    xy = base.wheels.hubs[:, :2]
     area2 = sum(xy[i, 0] * xy[(i + 1) % 4, 1] - xy[i, 1] * xy[(i + 1) % 4, 0] for i in range(4))
     assert area2 > 0
     # the composed robot shares the base
     assert arm_robot.base_mass == base.base_mass
-    np.testing.assert_array_equal(arm_robot.wheel_offsets, base.wheel_offsets)
+    np.testing.assert_array_equal(arm_robot.wheels.hubs, base.wheels.hubs)
     assert arm_robot.model.nq == 9 and arm_robot.model.nv == 8
     wa = arm_robot.without_arm()
     assert wa.total_mass == 10.0 and wa.n_arm == 0
@@ -231,7 +231,7 @@ def test_paper_arm_limits_and_home(arm_robot) -> None:
     with pytest.raises(InputError, match=r"shape \(2,\)"):
         arm_robot.configuration([0.1])
     with pytest.raises(ValueError):
-        arm_robot.wheel_offsets[0, 0] = 1.0  # read-only
+        arm_robot.wheels.hubs[0, 0] = 1.0  # read-only
 
 
 def test_wheels_are_massless_visuals(base_robot) -> None:

@@ -79,7 +79,7 @@ def test_the_path_is_the_evolution_model(base_robot, ridge_runs):
     terrain, config, runs = ridge_runs
     found = runs["search"]
     for k in range(found.n_steps):
-        after = evolution.integrate(terrain, base_robot.wheel_offsets, found.state(k),
+        after = evolution.integrate(terrain, base_robot.wheels, found.state(k),
                                     found.controls[k][None], config.dt)[0]
         assert (after.x, after.y, after.heading, after.v) == pytest.approx(
             (found.x[k + 1], found.y[k + 1], found.heading[k + 1], found.v[k + 1]), abs=1e-9)

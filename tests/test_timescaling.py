@@ -35,7 +35,7 @@ def _planned(robot, terrain, contact_model, steps=40, dt=0.2):
         if robot.has_free_arm:
             u += [math.cos(0.7 * t), -0.8 * math.sin(0.6 * t)]
         controls.append(u)
-        state = integrate(terrain, robot.wheel_offsets, state, np.array([u]), dt)[0]
+        state = integrate(terrain, robot.wheels, state, np.array([u]), dt)[0]
         states.append(state)
     controls.append([0.0] * len(controls[0]))
     return record_trajectory(robot, terrain, states, np.array(controls),
@@ -76,7 +76,7 @@ def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot
     robot, planned = (arm_robot, arm_path) if which == "arm" else (base_robot, base_path)
     contact_model = ContactModel(model)
     path = timescaling.path_from_trajectory(planned)
-    samples = path.sample(waves, robot.wheel_offsets, np.linspace(0, path.length, 7))
+    samples = path.sample(waves, robot.wheels, np.linspace(0, path.length, 7))
     problem = timescaling.constraint_coefficients(robot, waves, samples, contact_model)
     rows = contact.constraint_rows(model, RHO)
     n_u = 2 + robot.n_arm
@@ -100,13 +100,13 @@ def test_path_derivatives_are_consistent(waves, base_robot, base_path):
     path = timescaling.path_from_trajectory(base_path)
     s = np.linspace(0.5, path.length - 0.5, 9)
     h = 1e-5
-    mid, lo, hi = (path.sample(waves, base_robot.wheel_offsets, s + d) for d in (0.0, -h, h))
+    mid, lo, hi = (path.sample(waves, base_robot.wheels, s + d) for d in (0.0, -h, h))
     # v_s' against a central difference of v_s (equal up to the spline's tiny side slip)
     fd = (hi.velocity[:, 0] - lo.velocity[:, 0]) / (2 * h)
     np.testing.assert_allclose(mid.accel[:, 0], fd, atol=2e-3)
     assert np.max(mid.slip) < 1e-2
     # the spline passes through the planned states
-    knots = path.sample(waves, base_robot.wheel_offsets, path.knots)
+    knots = path.sample(waves, base_robot.wheels, path.knots)
     np.testing.assert_allclose(knots.x, base_path.x[path.state_index], atol=1e-12)
     np.testing.assert_allclose(knots.heading, base_path.heading[path.state_index], atol=1e-12)
 
@@ -236,7 +236,7 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(waves, base_robot, b
     errors = []
     for k in range(traj.n_steps):
         dt = traj.time[k + 1] - traj.time[k]
-        nxt = integrate(waves, base_robot.wheel_offsets, traj.state(k), traj.controls[k:k + 1],
+        nxt = integrate(waves, base_robot.wheels, traj.state(k), traj.controls[k:k + 1],
                         dt)[0]
         errors.append(math.hypot(nxt.x - traj.x[k + 1], nxt.y - traj.y[k + 1]))
     assert max(errors) < 5e-3  # per step of ~0.25 m; constant sdd in s, not in t

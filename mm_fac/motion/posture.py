@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mm_fac.errors import InputError, PostureError
+from mm_fac.robot.wheels import Wheels
 from mm_fac.world.terrain import Terrain
 
 METHODS = ("exact", "closed-form")
@@ -131,11 +132,21 @@ def rotation_matrix(*, heading: ArrayLike, roll: ArrayLike, pitch: ArrayLike) ->
     return rot
 
 
+def point_offsets(wheels: Wheels | ArrayLike) -> np.ndarray:
+    """(n, 3) fixed contact points in B of point-contact wheels (or an array of them) [m]."""
+    if isinstance(wheels, Wheels):
+        if not wheels.are_points:
+            raise NotImplementedError("rim contacts (wheels of radius > 0) are not solved yet")
+        return np.asarray(wheels.hubs)
+    return np.asarray(wheels, dtype=float)
+
+
 def contact_points(
     x: ArrayLike, y: ArrayLike, z: ArrayLike, *, heading: ArrayLike, roll: ArrayLike,
-    pitch: ArrayLike, wheel_offsets: np.ndarray,
+    pitch: ArrayLike, wheel_offsets: Wheels | np.ndarray,
 ) -> np.ndarray:
     """Wheel contact points in W, ``c_i = p + R o_i`` (eq. 3); shape ``S + (4, 3)`` [m]."""
+    wheel_offsets = point_offsets(wheel_offsets)
     rot = rotation_matrix(heading=heading, roll=roll, pitch=pitch)
     centre = np.stack(np.broadcast_arrays(*(np.asarray(a, float) for a in (x, y, z))), axis=-1)
     return centre[..., None, :] + np.einsum("...jk,ik->...ij", rot, wheel_offsets)
@@ -150,7 +161,7 @@ def _validate(
         if not np.all(np.isfinite(arr)):
             raise InputError(f"{name} must be finite, got {value!r}")
         arrays.append(arr)
-    offsets = np.asarray(wheel_offsets, dtype=float)
+    offsets = point_offsets(wheel_offsets)
     if offsets.shape != (4, 3):
         raise InputError(f"wheel_offsets must have shape (4, 3), got {offsets.shape}")
     xb, yb, hb = np.broadcast_arrays(*arrays)
@@ -353,7 +364,7 @@ def derivatives(
     wheel gaps are not zero.
     """
     posture = exact(terrain, wheel_offsets, x, y, heading)
-    offsets = np.asarray(wheel_offsets, dtype=float)
+    offsets = point_offsets(wheel_offsets)
     shape = posture.z.shape
     p = np.stack([posture.x.ravel(), posture.y.ravel(), posture.heading.ravel()], axis=-1)
     q = np.stack([posture.z.ravel(), posture.roll.ravel(), posture.pitch.ravel()], axis=-1)

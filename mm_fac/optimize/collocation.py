@@ -702,7 +702,7 @@ class _Problem:
         guess = np.zeros(lay.size)
         guess[lay.duration] = t_ref
         guess[lay.states] = states
-        offsets = robot.wheel_offsets
+        offsets = robot.wheels
         pose = posture_mod.exact(self.terrain, offsets, states[:, 0], states[:, 1], states[:, 2])
         guess[lay.postures] = np.column_stack([pose.z, pose.roll, pose.pitch])
         guess[lay.controls] = controls

@@ -41,6 +41,7 @@ import numpy as np
 
 from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError
+from mm_fac.motion.posture import point_offsets
 from mm_fac.robot.model import Robot
 from mm_fac.world.terrain import Plane, Sinusoid, Terrain
 
@@ -290,7 +291,7 @@ def symbolic_model(robot: Robot, terrain: Terrain) -> SymbolicModel:
         Unsupported terrain (:func:`terrain_height`) or arm joint type.
     """
     height_fn = terrain_height(terrain)
-    offsets = np.asarray(robot.wheel_offsets, dtype=float)
+    offsets = point_offsets(robot.wheels)
     n_arm = robot.n_arm
     state = ca.SX.sym("X", 5 + 2 * n_arm)
     q = ca.SX.sym("q", 3)

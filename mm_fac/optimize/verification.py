@@ -125,7 +125,7 @@ def verify(robot: Robot, terrain: Terrain, knots: Sequence[State], controls: np.
         scaled rows).
     """
     controls = np.atleast_2d(np.asarray(controls, dtype=float))
-    offsets = robot.wheel_offsets
+    offsets = robot.wheels
     states: list[State] = []
     applied: list[np.ndarray] = []
     times: list[float] = []

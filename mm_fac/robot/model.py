@@ -31,6 +31,8 @@ import pinocchio as pin
 
 from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError, RobotModelError
+from mm_fac.robot.drive import Drive
+from mm_fac.robot.wheels import Wheels
 
 __all__ = [
     "ARM_NAMES",
@@ -160,11 +162,12 @@ class Robot:
     base_inertia : numpy.ndarray
         (3, 3) rotational inertia of the base about the chassis centre of mass, in ``B``
         [kg m^2].
-    wheel_names : tuple of str
-        :data:`~mm_fac.conventions.WHEEL_NAMES`.
-    wheel_offsets : numpy.ndarray
-        (4, 3) wheel contact points in ``B``, from the chassis centre of mass [m], rows in
-        :data:`~mm_fac.conventions.WHEEL_NAMES` order.
+    wheels : Wheels
+        The ground contacts (:class:`~mm_fac.robot.wheels.Wheels`): names, hubs in ``B``
+        from the chassis centre of mass [m], radii, axes, shapes, what each carries; in the
+        robot's wheel order (counter-clockwise seen from above).
+    drive : Drive
+        Drive type and speed limits (:class:`~mm_fac.robot.drive.Drive`).
     arm_mount : numpy.ndarray
         (3,) position of the arm mount frame in ``B`` [m].
     arm_joint_names : tuple of str
@@ -200,8 +203,8 @@ class Robot:
     visual_model: pin.GeometryModel
     base_mass: float
     base_inertia: np.ndarray
-    wheel_names: tuple[str, ...]
-    wheel_offsets: np.ndarray
+    wheels: Wheels
+    drive: Drive
     arm_mount: np.ndarray
     arm_joint_names: tuple[str, ...]
     arm_lower: np.ndarray
@@ -634,8 +637,8 @@ def load_base(
         visual_model=visual,
         base_mass=float(inertia.mass),
         base_inertia=_readonly(inertia.inertia),
-        wheel_names=WHEEL_NAMES,
-        wheel_offsets=_readonly(offsets),
+        wheels=Wheels.points(offsets, WHEEL_NAMES),
+        drive=Drive("skid", track=float(np.ptp(offsets[:, 1]))),
         arm_mount=_readonly(mount),
         arm_joint_names=(),
         arm_lower=_readonly(empty),
@@ -787,8 +790,8 @@ def load_robot(
         visual_model=visual,
         base_mass=base.base_mass,
         base_inertia=base.base_inertia,
-        wheel_names=base.wheel_names,
-        wheel_offsets=base.wheel_offsets,
+        wheels=base.wheels,
+        drive=base.drive,
         arm_mount=base.arm_mount,
         arm_joint_names=names,
         arm_lower=_readonly(lower),

@@ -204,7 +204,7 @@ def stability_map(
     model = as_contact_model(contact_model)
     _check_state(robot, state)
     n_u = 2 + robot.n_arm
-    motion = kinematics.base_motion(terrain, robot.wheel_offsets, state, n_controls=n_u,
+    motion = kinematics.base_motion(terrain, robot.wheels, state, n_controls=n_u,
                                     derivs=derivs)
     wrench = dynamics.required_wrench(robot, motion, state)
     pose = motion.posture
@@ -212,14 +212,14 @@ def stability_map(
     frames = contact.contact_frames(normals, pose.contacts, motion.com_position,
                                     motion.rotation)
     matrix = contact.contact_matrix(frames, model.name)
-    forces = contact.solve_contact(matrix, wrench, model, robot.wheel_names)
+    forces = contact.solve_contact(matrix, wrench, model, robot.wheels.names)
     com = motion.com_position + motion.rotation @ robot.com(state.arm_angles)
     geometry = tipover.tipover_axes(pose.contacts, com)
     net = tipover.net_wrench_at_com(wrench, motion.com_position, com)
     tip_g, tip_h = tipover.tipover_constraints(geometry, net)
     return StabilityMap(robot=robot, state=state, contact=model, motion=motion, wrench=wrench,
                         forces=forces, tipover_geometry=geometry, net_wrench=net,
-                        tipover=Constraints(tip_g, tip_h, _tipover_names(robot.wheel_names)))
+                        tipover=Constraints(tip_g, tip_h, _tipover_names(robot.wheels.names)))
 
 
 def _check_state(robot: Robot, state: State) -> None:
@@ -254,7 +254,7 @@ def stability_map_batch(
         _check_state(robot, state)
     states = list(states)
     n_u = 2 + robot.n_arm
-    derivs = posture.derivatives(terrain, robot.wheel_offsets, [s.x for s in states],
+    derivs = posture.derivatives(terrain, robot.wheels, [s.x for s in states],
                                  [s.y for s in states], [s.heading for s in states])
     motions = kinematics.base_motion_batch(states, n_u, derivs)
     offsets, gains = dynamics.required_wrench_batch(robot, motions, states)
@@ -263,7 +263,7 @@ def stability_map_batch(
     matrices = contact.contact_matrix_batch(normals, contacts, motions.com_position,
                                             motions.rotation, contact_model.name)
     wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
-    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, robot.wheel_names)
+    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, robot.wheels.names)
     body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
                 else robot.com(None)[None, :])
     com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
@@ -272,7 +272,7 @@ def stability_map_batch(
     net_offsets, net_gains = tipover.net_wrench_at_com_batch(offsets, gains, motions.com_position,
                                                              com)
     tip_g, tip_h = tipover.tipover_constraints_batch(axes, levers, net_offsets, net_gains)
-    tip_names = _tipover_names(robot.wheel_names)
+    tip_names = _tipover_names(robot.wheels.names)
     maps = []
     for i, state in enumerate(states):
         motion = motions.at(i, derivs.posture_at(i))

@@ -233,7 +233,7 @@ def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mo
     n_u = 2 + robot.n_arm
     rows = scaled.force_rows()
     normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = list(scaled.row_names(robot.wheel_names, normal_floor="N_min"))
+    names = list(scaled.row_names(robot.wheels.names, normal_floor="N_min"))
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)

@@ -223,8 +223,8 @@ def retime(
     if n_grid == "auto":
         n_grid = max(100, GRID_PER_STEP * (path.knots.size - 1) + 1)
     grid_s = np.linspace(0.0, path.length, n_grid)
-    samples = path.sample(terrain, robot.wheel_offsets, grid_s)
-    at_knots = path.sample(terrain, robot.wheel_offsets, path.knots)
+    samples = path.sample(terrain, robot.wheels, grid_s)
+    at_knots = path.sample(terrain, robot.wheels, path.knots)
     planned_sd = planned_path_speed(trajectory, path, at_knots)
     problem = constraint_coefficients(robot, terrain, samples, contact_model, limits).with_ends(
         _boundary_x("start", start, planned_sd[0]), _boundary_x("end", end, planned_sd[-1]))

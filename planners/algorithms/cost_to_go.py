@@ -70,7 +70,7 @@ class CostToGo:
         self.terrain, self.contact = terrain, config.contact
         self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
-        reach = float(np.max(np.linalg.norm(robot.wheel_offsets[:, :2], axis=1)))
+        reach = float(np.max(np.linalg.norm(robot.wheels.rest_contacts[:, :2], axis=1)))
         if terrain.bounds is not None:
             xmin, xmax, ymin, ymax = terrain.bounds
             self.extent = (xmin + reach, xmax - reach, ymin + reach, ymax - reach)

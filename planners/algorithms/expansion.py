@@ -320,15 +320,15 @@ def integrate_each(terrain: Terrain, robot: Robot, state: State | list[State],
     starts = state if isinstance(state, list) else [state] * len(controls)
     try:
         if isinstance(state, list):
-            return list(evolution.integrate_pairs(terrain, robot.wheel_offsets, starts,
+            return list(evolution.integrate_pairs(terrain, robot.wheels, starts,
                                                   controls, dt))
-        return list(evolution.integrate(terrain, robot.wheel_offsets, state, controls, dt))
+        return list(evolution.integrate(terrain, robot.wheels, state, controls, dt))
     except (OutOfMapError, PostureError):
         pass
     out: list[State | str] = []
     for start, u in zip(starts, controls, strict=True):
         try:
-            out.append(evolution.integrate(terrain, robot.wheel_offsets, start, u[None], dt)[0])
+            out.append(evolution.integrate(terrain, robot.wheels, start, u[None], dt)[0])
         except (OutOfMapError, PostureError) as error:
             out.append(_failure(error))
     return out

@@ -163,7 +163,7 @@ def step(terrain: Terrain, robot: Robot, state: State, control: np.ndarray, dt: 
     The propagator OMPL plans with, and the re-integration of its solution (OutOfMapError if
     the step leaves the map).
     """
-    after = evolution.integrate(terrain, robot.wheel_offsets, state, control[None], dt)[0]
+    after = evolution.integrate(terrain, robot.wheels, state, control[None], dt)[0]
     return after.replace(heading=math.remainder(after.heading, 2.0 * math.pi))
 
 

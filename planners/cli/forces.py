@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
         "contact_model": contact.name, "inverse": contact.inverse, "rho": contact.rho,
         "z": float(smap.motion.posture.z), "roll": float(smap.motion.posture.roll),
-        "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheel_names),
+        "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheels.names),
     }
     if contact.name != "paper":
         payload["L"] = wheel_forces[8:12].tolist()
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     header = f"{'wheel':<13}{'N [N]':>11}{'T [N]':>11}"
     header += f"{'L [N]':>11}" if "L" in payload else ""
     print(header)
-    for i, name in enumerate(robot.wheel_names):
+    for i, name in enumerate(robot.wheels.names):
         line = f"{name:<13}{payload['N'][i]:>11.3f}{payload['T'][i]:>11.3f}"
         line += f"{payload['L'][i]:>11.3f}" if "L" in payload else ""
         print(line)

@@ -36,9 +36,9 @@ def run(args: argparse.Namespace) -> int:
     base = mm_fac.load_base()
     from mm_fac.motion import posture
 
-    result = posture.solve(terrain, base.wheel_offsets, x, y, heading, method=args.posture)
+    result = posture.solve(terrain, base.wheels, x, y, heading, method=args.posture)
     wheels = [{"name": name, "contact": [float(v) for v in result.contacts[i]],
-               "gap": float(result.gaps[i])} for i, name in enumerate(base.wheel_names)]
+               "gap": float(result.gaps[i])} for i, name in enumerate(base.wheels.names)]
     if args.json:
         print_json({"x": x, "y": y, "heading": heading, "z": float(result.z),
                     "roll": float(result.roll), "pitch": float(result.pitch),

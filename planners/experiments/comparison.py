@@ -106,7 +106,7 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     plots.plot_stability_along(trajectories, path=out / "stability.png")
     files.append(out / "stability.png")
     main = trajectories[main_label]
-    offsets = load_base().wheel_offsets
+    offsets = load_base().wheels
     plots.plot_posture_comparison(terrain, main, offsets, path=out / "posture.png")
     plots.plot_wheel_forces(main, path=out / "wheel_forces.png")
     files.extend([out / "posture.png", out / "wheel_forces.png"])

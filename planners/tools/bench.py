@@ -74,7 +74,7 @@ def _parents(robot: Robot, n: int, seed: int) -> list[State]:
 def node_children(robot: Robot, terrain: Sinusoid, parent: State, controls: np.ndarray,
                   grid: AccelerationGrid, contact: ContactModel | None = None) -> list[int]:
     """One planner node: integrate ``controls`` from ``parent``, map and count the children."""
-    children = evolution.integrate(terrain, robot.wheel_offsets, parent, controls, NODE_DT)
+    children = evolution.integrate(terrain, robot.wheels, parent, controls, NODE_DT)
     maps = stability_map_batch(robot, terrain, children, contact or ContactModel())
     return [fac.count(m.G, m.h, grid) for m in maps]
 

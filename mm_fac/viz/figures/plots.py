@@ -286,7 +286,7 @@ def posture_differences(
     trajectory
         Its ``roll``, ``pitch``, ``z`` are the exact posture.
     robot_wheel_offsets
-        (4, 3) wheel contact points in B [m] (``Robot.wheel_offsets``), or a robot.
+        (4, 3) wheel contact points in B [m] (``Robot.wheels``), or a robot.
 
     Returns
     -------
@@ -295,7 +295,7 @@ def posture_differences(
         ``max |exact - closed form|`` per quantity: ``"roll"``, ``"pitch"`` [rad], ``"z"`` [m].
     """
     traj = check_trajectory(trajectory)
-    offsets = getattr(robot_wheel_offsets, "wheel_offsets", robot_wheel_offsets)
+    offsets = getattr(robot_wheel_offsets, "wheels", robot_wheel_offsets)
     closed = posture.closed_form(_as_terrain(terrain), offsets, traj.x, traj.y, traj.heading)
     diffs = {name: float(np.max(np.abs(getattr(traj, name) - getattr(closed, name))))
              for name in ("roll", "pitch", "z")}

@@ -485,8 +485,8 @@ class TrajectoryScene:
         scale = force_scale(robot)
         contacts = posture.contact_points(states["x"], states["y"], states["z"],
                                           heading=states["heading"], roll=states["roll"],
-                                          pitch=states["pitch"], wheel_offsets=robot.wheel_offsets)
-        for i, wheel in enumerate(robot.wheel_names):
+                                          pitch=states["pitch"], wheel_offsets=robot.wheels)
+        for i, wheel in enumerate(robot.wheels.names):
             arrow = node[wheel]
             shaft = np.eye(4)
             shaft[1, 3] = 0.5
