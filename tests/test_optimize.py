@@ -1,6 +1,7 @@
 """Trajectory optimisation: the CasADi physics against the project's numeric chain, the closed
 form on flat ground, the normal-force floor, the independent check, and ``mm-fac optimize``."""
 
+import dataclasses
 import json
 import math
 
@@ -22,6 +23,7 @@ from mm_fac.optimize import (
 )
 from mm_fac.physics.contact import ContactModel
 from mm_fac.recording import record_trajectory
+from mm_fac.robot.wheels import Wheels
 from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.timescaling import Limits
 from mm_fac.trajectory import Trajectory
@@ -95,6 +97,28 @@ def test_casadi_posture_equals_the_exact_posture(wheel_offsets, terrain, xy, hea
     found = np.asarray(solve([float(start.z), float(start.roll), float(start.pitch)],
                              [xy[0], xy[1], heading]), float).ravel()
     exact = posture.exact(ground, wheel_offsets, *xy, heading)
+    np.testing.assert_allclose(found, [exact.z, exact.roll, exact.pitch], atol=1e-9)
+
+
+@settings(max_examples=10, deadline=None)
+@given(terrain=st.sampled_from(range(len(TERRAINS))),
+       xy=st.tuples(st.floats(-5, 5), st.floats(-5, 5)), heading=st.floats(-math.pi, math.pi))
+def test_casadi_posture_with_rims_equals_the_exact_posture(base_robot, terrain, xy, heading):
+    """Disk front wheels, ball casters behind: the CasADi residual's rim contacts (their fixed
+    point on the analytic terrain) land on mm_fac.motion.posture.exact's solution too."""
+    ground = TERRAINS[terrain]
+    wheels = base_robot.wheels
+    radii = np.full(wheels.n, 0.3)
+    rims = Wheels(wheels.names, wheels.hubs + [0.0, 0.0, 0.3], radii, wheels.axes,
+                  ("disk", "sphere", "sphere", "disk"), ("wheel", "caster", "caster", "wheel"))
+    model = symbolic_model(dataclasses.replace(base_robot, wheels=rims), ground)
+    q, p = ca.SX.sym("q", 3), ca.SX.sym("p", 3)
+    solve = ca.rootfinder("posture", "newton", ca.Function("F", [q, p], [model.residual(q, p)]),
+                          {"abstol": 1e-13})
+    start = posture.closed_form(ground, rims, *xy, heading)
+    found = np.asarray(solve([float(start.z), float(start.roll), float(start.pitch)],
+                             [xy[0], xy[1], heading]), float).ravel()
+    exact = posture.exact(ground, rims, *xy, heading)
     np.testing.assert_allclose(found, [exact.z, exact.roll, exact.pitch], atol=1e-9)
 
 

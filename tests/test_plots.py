@@ -167,8 +167,8 @@ def test_posture_comparison(waves, tmp_path, arm_robot, arm_traj):
 
 
 def test_posture_comparison_rejects_bad_offsets(waves, arm_traj):
-    with pytest.raises(InputError, match=r"wheel_offsets must have shape \(4, 3\)"):
-        plots.plot_posture_comparison(waves, arm_traj, np.zeros((3, 3)))
+    with pytest.raises(InputError, match=r"wheel_offsets must have shape \(n, 3\) with n >= 3"):
+        plots.plot_posture_comparison(waves, arm_traj, np.zeros((2, 3)))
 
 
 # ---------------------------------------------------------------------------- forces

@@ -200,6 +200,6 @@ def test_errors_name_the_input(wheel_offsets):
     with pytest.raises(InputError, match="heading must be finite"):
         posture.exact(terrain, wheel_offsets, 4.0, 4.0, np.nan)
     with pytest.raises(InputError, match="wheel_offsets"):
-        posture.exact(terrain, wheel_offsets[:3], 4.0, 4.0, 0.0)
+        posture.exact(terrain, wheel_offsets[:2], 4.0, 4.0, 0.0)
     with pytest.raises(InputError, match="method"):
         posture.solve(terrain, wheel_offsets, 4.0, 4.0, 0.0, method="magic")

@@ -14,10 +14,11 @@ import numpy as np
 from mm_fac.errors import InputError
 from mm_fac.motion import posture
 from mm_fac.motion.state import State
+from mm_fac.robot.wheels import Wheels
 from mm_fac.world.terrain import Terrain
 
 
-def integrate(terrain: Terrain, wheel_offsets: np.ndarray, state: State, controls: np.ndarray,
+def integrate(terrain: Terrain, wheels: Wheels | np.ndarray, state: State, controls: np.ndarray,
               dt: float) -> list[State]:
     """States after ``dt`` [s] from ``state`` under each row of ``controls``.
 
@@ -25,8 +26,9 @@ def integrate(terrain: Terrain, wheel_offsets: np.ndarray, state: State, control
     ----------
     terrain : Terrain
         Ground (the pitch of each stage comes from the exact posture).
-    wheel_offsets : np.ndarray
-        (4, 3) contact points in B [m].
+    wheels : Wheels or np.ndarray
+        The robot's wheels (:class:`~mm_fac.robot.wheels.Wheels`), or (n, 3) point contacts
+        in B [m].
     state : State
         Start state.
     controls : np.ndarray
@@ -43,13 +45,13 @@ def integrate(terrain: Terrain, wheel_offsets: np.ndarray, state: State, control
     controls = np.atleast_2d(np.asarray(controls, dtype=float))
     _check(state, controls, dt)
     # the first stage is the start pose for every control: one posture solve serves them all
-    start_pitch = posture.exact(terrain, wheel_offsets, np.array([state.x]),
+    start_pitch = posture.exact(terrain, wheels, np.array([state.x]),
                                 np.array([state.y]), np.array([state.heading])).pitch
-    return _integrate_rows(terrain, wheel_offsets, [state] * controls.shape[0], controls, dt,
+    return _integrate_rows(terrain, wheels, [state] * controls.shape[0], controls, dt,
                            np.repeat(start_pitch, controls.shape[0]))
 
 
-def integrate_pairs(terrain: Terrain, wheel_offsets: np.ndarray, states: list[State],
+def integrate_pairs(terrain: Terrain, wheels: Wheels | np.ndarray, states: list[State],
                     controls: np.ndarray, dt: float) -> list[State]:
     """The state after ``dt`` [s] from ``states[i]`` under ``controls[i]``, for every ``i``.
 
@@ -61,10 +63,10 @@ def integrate_pairs(terrain: Terrain, wheel_offsets: np.ndarray, states: list[St
         raise InputError(f"{len(states)} states for {controls.shape[0]} controls")
     for state in states[:1]:
         _check(state, controls, dt)
-    start_pitch = posture.exact(terrain, wheel_offsets, np.array([s.x for s in states]),
+    start_pitch = posture.exact(terrain, wheels, np.array([s.x for s in states]),
                                 np.array([s.y for s in states]),
                                 np.array([s.heading for s in states])).pitch
-    return _integrate_rows(terrain, wheel_offsets, states, controls, dt, start_pitch)
+    return _integrate_rows(terrain, wheels, states, controls, dt, start_pitch)
 
 
 def _check(state: State, controls: np.ndarray, dt: float) -> None:
@@ -75,7 +77,7 @@ def _check(state: State, controls: np.ndarray, dt: float) -> None:
                          f"{controls.shape}")
 
 
-def _integrate_rows(terrain: Terrain, wheel_offsets: np.ndarray, states: list[State],
+def _integrate_rows(terrain: Terrain, wheels: Wheels | np.ndarray, states: list[State],
                     controls: np.ndarray, dt: float, start_pitch: np.ndarray) -> list[State]:
     """Row ``i``: ``states[i]`` under ``controls[i]`` for ``dt`` (RK4 on the unicycle)."""
     n = controls.shape[0]
@@ -92,7 +94,7 @@ def _integrate_rows(terrain: Terrain, wheel_offsets: np.ndarray, states: list[St
 
     def velocity(xy: np.ndarray, t: float) -> np.ndarray:
         v, heading = speeds(t)
-        pitch = posture.exact(terrain, wheel_offsets, xy[:, 0], xy[:, 1], heading).pitch
+        pitch = posture.exact(terrain, wheels, xy[:, 0], xy[:, 1], heading).pitch
         return (v * np.cos(pitch))[:, None] * np.stack([np.cos(heading), np.sin(heading)], 1)
 
     xy = np.stack([x0, y0], 1)

@@ -28,6 +28,7 @@ from mm_fac.errors import InputError
 from mm_fac.motion import posture as posture_mod
 from mm_fac.motion.posture import Posture
 from mm_fac.motion.state import State
+from mm_fac.robot.wheels import Wheels
 from mm_fac.world.terrain import Terrain
 
 
@@ -89,7 +90,7 @@ def euler_rate_axes(heading: float, pitch: float) -> np.ndarray:
     return np.array([[ch * cp, -sh, 0.0], [sh * cp, ch, 0.0], [-sp, 0.0, 1.0]])
 
 
-def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
+def base_motion(terrain: Terrain, wheels: Wheels | np.ndarray, state: State,
                 n_controls: int | None = None,
                 derivs: posture_mod.PostureDerivatives | None = None) -> BaseMotion:
     """Affine chassis motion at ``state`` (eq. 16, 34 with the exact posture).
@@ -98,8 +99,9 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
     ----------
     terrain : Terrain
         Ground surface.
-    wheel_offsets : np.ndarray
-        (4, 3) contact points in B [m].
+    wheels : Wheels or np.ndarray
+        The robot's wheels (:class:`~mm_fac.robot.wheels.Wheels`), or (n, 3) point contacts
+        in B [m].
     state : State
         Base pose, speeds and arm state.
     n_controls : int, optional
@@ -112,7 +114,7 @@ def base_motion(terrain: Terrain, wheel_offsets: np.ndarray, state: State,
     if n_u < 2:
         raise InputError(f"n_controls must be >= 2, got {n_u}")
     if derivs is None:
-        derivs = posture_mod.derivatives(terrain, wheel_offsets, state.x, state.y,
+        derivs = posture_mod.derivatives(terrain, wheels, state.x, state.y,
                                          state.heading)
     batch = posture_mod.PostureDerivatives(derivs.posture, derivs.value[None],
                                            derivs.jacobian[None], derivs.hessian[None])

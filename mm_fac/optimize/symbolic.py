@@ -9,8 +9,11 @@ independent way so that CasADi can differentiate it inside the trajectory optimi
 - **posture** (eq. 3, the project's exact posture): ``q = (z, roll, pitch)`` is not solved
   here but kept as a decision variable with the optimality condition
   ``F(q, p) = d/dq (1/2 sum_i gap_i^2) = 0`` (:func:`posture_residual`) as an equality
-  constraint, ``p = (x, y, heading)``. Its rates follow from differentiating ``F = 0`` along
-  the motion (the implicit function theorem, as in :mod:`mm_fac.motion.posture`):
+  constraint, ``p = (x, y, heading)``. The ``n`` contacts and gaps are
+  :func:`mm_fac.motion.posture.contact_expressions` on the analytic terrain (point contacts
+  or rims, whose contact follows the terrain's normal there). Its rates follow from
+  differentiating ``F = 0`` along the motion (the implicit function theorem, as in
+  :mod:`mm_fac.motion.posture`):
   ``q_dot = -F_q^{-1} F_p p_dot`` and
   ``q_ddot = -F_q^{-1} (F_p p_ddot + w_dot^T (d^2 F / dw^2) w_dot)``, ``w = (q, p)``;
 - **base kinematics** (eq. 16, 34): the unicycle ``(x, y)' = v cos(pitch) (cos, sin)(heading)``;
@@ -41,8 +44,9 @@ import numpy as np
 
 from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError
-from mm_fac.motion.posture import point_offsets
+from mm_fac.motion.posture import contact_expressions
 from mm_fac.robot.model import Robot
+from mm_fac.robot.wheels import Wheels
 from mm_fac.world.terrain import Plane, Sinusoid, Terrain
 
 HeightFunction = Callable[[ca.SX, ca.SX], ca.SX]
@@ -90,23 +94,34 @@ def _axis_rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
     return ca.DM.eye(3) + ca.sin(angle) * skew + (1 - ca.cos(angle)) * (skew @ skew)
 
 
-def contact_points(height_fn: HeightFunction, offsets: np.ndarray, q: ca.SX, p: ca.SX
+def _slope_function(height_fn: HeightFunction) -> ca.Function:
+    """``(x, y) -> (g_x, g_y)`` of ``height_fn``."""
+    sx, sy = ca.SX.sym("sx"), ca.SX.sym("sy")
+    return ca.Function("slope", [sx, sy], [ca.gradient(height_fn(sx, sy), ca.vertcat(sx, sy))])
+
+
+def contact_points(height_fn: HeightFunction, wheels: Wheels, q: ca.SX, p: ca.SX
                    ) -> tuple[ca.SX, ca.SX]:
-    """Contact points ``c_i = p + R o_i`` (4 x 3) and wheel gaps ``c_iz - g(c_ix, c_iy)`` (4)."""
-    rot = rotation(p[2], q[1], q[2])
-    centre = ca.vertcat(p[0], p[1], q[0])
-    points, gaps = [], []
-    for i in range(4):
-        c = centre + rot @ ca.DM(offsets[i])
-        points.append(c.T)
-        gaps.append(c[2] - height_fn(c[0], c[1]))
-    return ca.vertcat(*points), ca.vertcat(*gaps)
+    """Contact points (n x 3) and wheel gaps ``c_iz - g(c_ix, c_iy)`` (n) (eq. 3).
+
+    :func:`mm_fac.motion.posture.contact_expressions` with the terrain ``height_fn``: point
+    contacts ``c_i = p + R h_i``, rims at the fixed point ``c = h_W - r d(n(c))``.
+    """
+    slope = _slope_function(height_fn)
+
+    def wheel_slope(x: ca.SX, y: ca.SX) -> tuple[ca.SX, ca.SX]:
+        g_xy = slope(x, y)
+        return g_xy[0], g_xy[1]
+
+    return contact_expressions(ca.vertcat(p[0], p[1], q[0]), rotation(p[2], q[1], q[2]),
+                               ca.DM(wheels.hubs), ca.DM(wheels.radii), ca.DM(wheels.axes),
+                               wheels.shapes, lambda _: height_fn, lambda _: wheel_slope)
 
 
-def posture_residual(height_fn: HeightFunction, offsets: np.ndarray, q: ca.SX, p: ca.SX
+def posture_residual(height_fn: HeightFunction, wheels: Wheels, q: ca.SX, p: ca.SX
                      ) -> ca.SX:
     """``F(q, p) = d/dq (1/2 sum_i gap_i^2)`` (3): zero at the exact posture (eq. 3)."""
-    gaps = contact_points(height_fn, offsets, q, p)[1]
+    gaps = contact_points(height_fn, wheels, q, p)[1]
     return ca.gradient(0.5 * ca.dot(gaps, gaps), q)
 
 
@@ -222,13 +237,13 @@ def _multibody_wrench(robot: Robot, theta: ca.SX, theta_dot: ca.SX, theta_ddot: 
     return total
 
 
-def _generalised(height_fn: HeightFunction, offsets: np.ndarray, n_arm: int, state: ca.SX,
+def _generalised(height_fn: HeightFunction, wheels: Wheels, n_arm: int, state: ca.SX,
                  q: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
     """``theta, theta_dot, theta_ddot`` of a state (eq. 16, 34, implicit posture rates)."""
     x, y, heading, v, heading_rate = (state[i] for i in range(5))
     angles, rates = state[5:5 + n_arm], state[5 + n_arm:5 + 2 * n_arm]
     p = ca.vertcat(x, y, heading)
-    residual = posture_residual(height_fn, offsets, q, p)
+    residual = posture_residual(height_fn, wheels, q, p)
     f_q, f_p = ca.jacobian(residual, q), ca.jacobian(residual, p)
     pitch = q[2]
     ch, sh, cp, sp = ca.cos(heading), ca.sin(heading), ca.cos(pitch), ca.sin(pitch)
@@ -252,15 +267,14 @@ def _generalised(height_fn: HeightFunction, offsets: np.ndarray, n_arm: int, sta
     return theta, theta_dot, theta_ddot
 
 
-def _contact_matrix(height_fn: HeightFunction, offsets: np.ndarray, state: ca.SX, q: ca.SX
+def _contact_matrix(height_fn: HeightFunction, wheels: Wheels, state: ca.SX, q: ca.SX
                     ) -> ca.SX:
     """``A`` (6 x 12) in ``C`` order ``[T, N, L]`` (eq. 17-18, 28; lateral columns)."""
     p = state[0:3]
-    points = contact_points(height_fn, offsets, q, p)[0]
+    points = contact_points(height_fn, wheels, q, p)[0]
     axle = rotation(p[2], q[1], q[2])[:, 1]
     centre = ca.vertcat(p[0], p[1], q[0])
-    sx, sy = ca.SX.sym("sx"), ca.SX.sym("sy")
-    slope = ca.Function("slope", [sx, sy], [ca.gradient(height_fn(sx, sy), ca.vertcat(sx, sy))])
+    slope = _slope_function(height_fn)
     columns: dict[str, list[ca.SX]] = {"T": [], "N": [], "L": []}
     levers = []
     for i in range(4):
@@ -291,15 +305,15 @@ def symbolic_model(robot: Robot, terrain: Terrain) -> SymbolicModel:
         Unsupported terrain (:func:`terrain_height`) or arm joint type.
     """
     height_fn = terrain_height(terrain)
-    offsets = point_offsets(robot.wheels)
+    wheels = robot.wheels
     n_arm = robot.n_arm
     state = ca.SX.sym("X", 5 + 2 * n_arm)
     q = ca.SX.sym("q", 3)
     u = ca.SX.sym("u", 2 + n_arm)
     p = ca.SX.sym("p", 3)
     residual = ca.Function("posture_residual", [q, p],
-                           [posture_residual(height_fn, offsets, q, p)], ["q", "p"], ["F"])
-    theta, theta_dot, theta_ddot = _generalised(height_fn, offsets, n_arm, state, q, u)
+                           [posture_residual(height_fn, wheels, q, p)], ["q", "p"], ["F"])
+    theta, theta_dot, theta_ddot = _generalised(height_fn, wheels, n_arm, state, q, u)
     generalised = ca.Function("generalised", [state, q, u], [theta, theta_dot, theta_ddot],
                               ["X", "q", "u"], ["theta", "theta_dot", "theta_ddot"])
     n_theta = 6 + n_arm
@@ -308,7 +322,7 @@ def symbolic_model(robot: Robot, terrain: Terrain) -> SymbolicModel:
                          [_multibody_wrench(robot, th, thd, thdd)],
                          ["theta", "theta_dot", "theta_ddot"], ["D"])
     matrix = ca.Function("contact_matrix", [state, q],
-                         [_contact_matrix(height_fn, offsets, state, q)], ["X", "q"], ["A"])
+                         [_contact_matrix(height_fn, wheels, state, q)], ["X", "q"], ["A"])
     knot = ca.Function(
         "knot", [state, q, u],
         [residual(q, state[0:3]), matrix(state, q), wrench(theta, theta_dot, theta_ddot)],

@@ -16,6 +16,7 @@ from scipy.interpolate import CubicSpline
 from mm_fac.errors import InputError
 from mm_fac.motion import posture
 from mm_fac.motion.state import State
+from mm_fac.robot.wheels import Wheels
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
 
@@ -89,9 +90,13 @@ class PathSpline:
         """``s`` at the path's end (starts at 0)."""
         return float(self.knots[-1])
 
-    def sample(self, terrain: Terrain, wheel_offsets: np.ndarray,
+    def sample(self, terrain: Terrain, wheels: Wheels | np.ndarray,
                s: np.ndarray) -> PathSamples:
-        """Path values and derivatives at ``s``, with ``v_s, v_s'`` from the exact posture."""
+        """Path values and derivatives at ``s``, with ``v_s, v_s'`` from the exact posture.
+
+        ``wheels``: the robot's :class:`~mm_fac.robot.wheels.Wheels`, or (n, 3) point
+        contacts in B [m].
+        """
         s = np.asarray(s, dtype=float)
         q, dq, ddq = (self.spline(s, nu) for nu in (0, 1, 2))
         x, y, heading = q[:, 0], q[:, 1], q[:, 2]
@@ -101,7 +106,7 @@ class PathSpline:
         w = xs * ch + ys * sh  # horizontal speed along the heading, per unit s
         lateral = -xs * sh + ys * ch
         w_s = xss * ch + yss * sh + hs * lateral
-        derivs = posture.derivatives(terrain, wheel_offsets, x, y, heading)
+        derivs = posture.derivatives(terrain, wheels, x, y, heading)
         pitch = derivs.value[:, 2]
         cp, sp = np.cos(pitch), np.sin(pitch)
         # pitch' with the unicycle's horizontal velocity (what kinematics.base_motion uses)

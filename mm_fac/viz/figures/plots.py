@@ -286,7 +286,7 @@ def posture_differences(
     trajectory
         Its ``roll``, ``pitch``, ``z`` are the exact posture.
     robot_wheel_offsets
-        (4, 3) wheel contact points in B [m] (``Robot.wheels``), or a robot.
+        The wheels (``Robot.wheels``), (n, 3) point contacts in B [m], or a robot.
 
     Returns
     -------
@@ -319,7 +319,7 @@ def plot_posture_comparison(
     trajectory
         Recorded trajectory (its posture is the exact one, eq. 3).
     robot_wheel_offsets
-        (4, 3) wheel contact points in B [m], or a robot.
+        The wheels (``Robot.wheels``), (n, 3) point contacts in B [m], or a robot.
     path
         Where to save the PNG.
     x_axis

@@ -485,7 +485,8 @@ class TrajectoryScene:
         scale = force_scale(robot)
         contacts = posture.contact_points(states["x"], states["y"], states["z"],
                                           heading=states["heading"], roll=states["roll"],
-                                          pitch=states["pitch"], wheel_offsets=robot.wheels)
+                                          pitch=states["pitch"], wheel_offsets=robot.wheels,
+                                          terrain=self.terrain)
         for i, wheel in enumerate(robot.wheels.names):
             arrow = node[wheel]
             shaft = np.eye(4)
