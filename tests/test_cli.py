@@ -737,6 +737,7 @@ def test_the_study_options_reach_the_study(tmp_path):
         ("model_survey", ["--states", "-1"], "--states must be >= 1, got -1"),
         ("optimize_survey", ["--objective", "fast"], "invalid choice: 'fast'"),
         ("retime_survey", ["--contact-model", "soft"], "invalid choice: 'soft'"),
+        ("rim_survey", ["--poses", "-4"], "--poses must be >= 1, got -4"),
         ("study_bench", ["--pairs-seed", "-3"], "--pairs-seed must be >= 0, got -3"),
     ],
 )
