@@ -37,7 +37,7 @@ from mm_fac.motion.state import State
 from mm_fac.optimize import OptimizeResult, optimize_trajectory
 from mm_fac.physics.contact import CONTACT_MODELS, ContactModel
 from mm_fac.recording import record_trajectory
-from mm_fac.robot.model import ARM_NAMES, Robot, load_base, load_robot
+from mm_fac.robot.model import Robot, load_robot, robot_names
 from mm_fac.stability.map import (
     StabilityMap,
     default_grid,
@@ -53,7 +53,6 @@ from mm_fac.world.spec import parse_terrain
 from mm_fac.world.terrain import Plane, Sinusoid, Terrain
 
 __all__ = [
-    "ARM_NAMES",
     "CONTACT_MODELS",
     "AccelerationGrid",
     "Constraints",
@@ -80,12 +79,12 @@ __all__ = [
     "conventions",
     "default_grid",
     "flat_ground_fac",
-    "load_base",
     "load_robot",
     "normalized_estimate",
     "optimize_trajectory",
     "parse_terrain",
     "record_trajectory",
+    "robot_names",
     "retime",
     "stability_map",
 ]

@@ -77,8 +77,10 @@ Default robot
 -------------
 
 The "paper" robot (section 6 of the paper), loaded by ``mm_fac.robot.model.load_robot("paper")``;
-``load_base()`` is the same base without the arm. The URDFs shipped in ``mm_fac.urdf`` are the
-single source of truth for these numbers: the code reads them, never repeats them.
+``load_robot("paper").without_arm()`` is the same base without the arm. The URDFs shipped in
+``mm_fac.urdf`` are the single source of truth for these numbers: the code reads them, never
+repeats them. Other robots (``mm_fac.robot.model.robot_names``) have as many ground contacts
+as their wheels and casters, in the same counter-clockwise order from B's forward axis.
 
 - **Chassis**: box 1.2 x 1.2 x 1.2 m, 10 kg, uniform-box inertia, centre of mass at its centre.
   The base's whole mass is the chassis: the wheels are visuals and contact frames, massless.

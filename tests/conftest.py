@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, settings
 from mm_fac.motion.evolution import integrate
 from mm_fac.physics.contact import ContactModel
 from mm_fac.recording import record_trajectory
-from mm_fac.robot.model import load_base, load_robot
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Sinusoid
 
@@ -33,8 +33,8 @@ def arm_robot():
 
 @pytest.fixture(scope="session")
 def base_robot():
-    """The paper's base alone (``load_base()``)."""
-    return load_base()
+    """The paper's base alone (``load_robot("paper").without_arm()``)."""
+    return load_robot("paper").without_arm()
 
 
 @pytest.fixture(scope="session")

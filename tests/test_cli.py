@@ -396,9 +396,9 @@ def test_locked_arm_and_base_grids_pass_the_budget(capsys):
 def test_arm_joint_count_without_meshes_matches_the_loaded_robot():
     from mm_fac.robot.model import arm_joint_count, load_robot
 
-    for arm in ("paper", "z1"):
-        assert arm_joint_count(arm) == load_robot(arm).n_arm
-    assert arm_joint_count("no_such_arm") is None
+    for robot in ("paper", "paper_z1", "tiago"):
+        assert arm_joint_count(robot) == load_robot(robot).n_arm
+    assert arm_joint_count("no_such_robot") is None
 
 
 def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):

@@ -140,7 +140,7 @@ def _assert_two_paths_agree(waves, robot, state):
 
 
 def test_example_robot_data_arm_paths_agree(waves):
-    arm = load_robot("z1")
+    arm = load_robot("paper_z1")
     _assert_two_paths_agree(waves, arm, State(0.3, 0.2, 0.4, 0.8, 0.2,
                                               arm_angles=np.linspace(-0.5, 0.5, arm.n_arm),
                                               arm_rates=np.linspace(0.3, -0.3, arm.n_arm)))

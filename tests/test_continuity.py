@@ -9,7 +9,7 @@ import planners
 from mm_fac import timescaling
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from planners.tools.model_survey import TERRAINS, line_states, max_force_step
 from planners.tools.retime_survey import PAIRS
 
@@ -41,7 +41,8 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
 def test_paths_planned_with_the_default_model_retime_with_casadi_and_toppra(name):
     start, goal = PAIRS[name]
     config = planners.PlannerConfig(first_solution=True, time_limit=600.0)  # a safety net
-    planned = planners.plan(load_base(), TERRAINS[name], State(*start), goal, config)
+    base = load_robot("paper").without_arm()
+    planned = planners.plan(base, TERRAINS[name], State(*start), goal, config)
     assert planned.status == "reached"
     result = timescaling.retime(planned, start="rest", end="rest", check="toppra")
     assert result.solution.duration == pytest.approx(result.toppra.duration, rel=0.01)

@@ -16,7 +16,7 @@ from mm_fac.robot.model import RobotSpec, load_robot
 from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.world.terrain import Sinusoid
 
-Z1 = load_robot("z1")
+Z1 = load_robot("paper_z1")
 TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 
 
@@ -136,7 +136,7 @@ def test_a_locked_selection_normalises_against_the_whole_arm_locked_at_home():
 
 def test_a_home_outside_the_limits_is_clipped_into_them():
     """The panda's joint 4 only goes up to -0.07 rad: its home (and a reference) too."""
-    panda = load_robot("panda")
+    panda = load_robot("paper_panda")
     assert np.all(panda.arm_lower <= panda.arm_home) and np.all(panda.arm_home <= panda.arm_upper)
     assert panda.arm_home[3] == panda.arm_upper[3] < 0
     angles = np.radians([0, 20, 0, -90, 0, 100, 45])

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, smooth_pinv_batch, truncated_pinv_batch
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import stability_map
 from mm_fac.world.terrain import Plane, Sinusoid
 
@@ -51,7 +51,7 @@ def test_continuous_across_the_cut_off():
 
 
 def test_forces_along_a_fine_heading_sweep_across_a_rank_switch():
-    base = load_base()
+    base = load_robot("paper").without_arm()
     terrain = Sinusoid(A=0.7, a=0.5, B=0.7, b=0.5)
     line = [State(-1.4, 5.0, math.radians(h)) for h in np.linspace(-22.0, -24.0, 41)]
     smooth = [stability_map(base, terrain, s, SMOOTH) for s in line]
@@ -68,7 +68,7 @@ def test_forces_along_a_fine_heading_sweep_across_a_rank_switch():
 
 
 def test_smooth_inverse_on_flat_ground_and_its_settings():
-    base = load_base()
+    base = load_robot("paper").without_arm()
     rest = State(0.0, 0.0, 0.0)
     assert stability_map(base, Plane(0.0), rest, SMOOTH).fac() == stability_map(
         base, Plane(0.0), rest, "paper").fac() == 3408

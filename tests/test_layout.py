@@ -77,7 +77,7 @@ def test_flat_api_has_what_a_script_needs():
     import mm_fac as mf
     import planners
 
-    for name in ("load_robot", "load_base", "Plane", "Sinusoid", "ElevationMap", "parse_terrain",
+    for name in ("load_robot", "robot_names", "Plane", "Sinusoid", "ElevationMap", "parse_terrain",
                  "State", "stability_map", "StabilityMap", "ContactModel", "Constraints",
                  "Trajectory", "AccelerationGrid", "default_grid", "flat_ground_fac",
                  "normalized_estimate", "record_trajectory", "retime", "optimize_trajectory"):

@@ -85,9 +85,9 @@ def test_casadi_posture_equals_the_exact_posture(wheel_offsets, terrain, xy, hea
     """A CasADi Newton rootfinder on F(q, p) = 0, from the paper's closed form, lands on
     mm_fac.motion.posture.exact's solution."""
     ground = TERRAINS[terrain]
-    from mm_fac.robot.model import load_base
+    from mm_fac.robot.model import load_robot
 
-    model = symbolic_model(load_base(), ground)
+    model = symbolic_model(load_robot("paper").without_arm(), ground)
     q, p = ca.SX.sym("q", 3), ca.SX.sym("p", 3)
     solve = ca.rootfinder("posture", "newton", ca.Function("F", [q, p], [model.residual(q, p)]),
                           {"abstol": 1e-13})

@@ -1,4 +1,5 @@
-"""Tests of mm_fac.robot.model: URDF -> Pinocchio against an independent D-H chain and hand sums."""
+"""Tests of mm_fac.robot.model on the paper robot: URDF -> Pinocchio against an independent D-H
+chain and hand sums, the example-robot-data arms on its base, and the loader's errors."""
 
 from __future__ import annotations
 
@@ -14,12 +15,15 @@ from hypothesis import strategies as st
 
 from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError, RobotModelError
-from mm_fac.robot.model import (
-    WHEEL_CONTACT_FRAMES,
-    load_base,
-    load_robot,
-    urdf_path,
-)
+from mm_fac.robot.model import RobotSpec, load_robot
+from mm_fac.robot.urdf import shipped_dir
+
+WHEEL_CONTACT_FRAMES = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
+
+
+def urdf_path(name: str) -> pathlib.Path:
+    return shipped_dir() / f"{name}.urdf"
+
 
 # ---------------------------------------------------------------- independent reference model
 # Craig's modified D-H, tables 1-2 of the paper (rows: alpha_{i-1}, a_{i-1}, d_i); theta_i = phi_i
@@ -271,7 +275,7 @@ def test_composed_urdf_equals_programmatic(arm_robot, phi1: float, phi2: float) 
 
 # ---------------------------------------------------------------- example-robot-data arms
 def test_z1_mounts() -> None:
-    r = load_robot("z1")
+    r = load_robot("paper_z1")
     assert r.n_arm == 6
     assert r.model.nq == 13 and r.model.nv == 12
     # arm mass summed from the z1 URDF itself (locking the gripper joint keeps its mass)
@@ -283,19 +287,23 @@ def test_z1_mounts() -> None:
     assert r.com()[2] > 0  # the arm sits on top of the chassis
 
 
-@pytest.mark.parametrize("arm, n", [("ur5", 6), ("asr_twodof", 2)])
-def test_other_erd_arms(arm: str, n: int) -> None:
-    r = load_robot(arm)
+@pytest.mark.parametrize("robot, n", [("paper_ur5", 6), ("paper_asr_twodof", 2)])
+def test_other_erd_arms(robot: str, n: int) -> None:
+    r = load_robot(robot)
     assert r.n_arm == n
     arm_mass = sum(m for m, _, _ in parse_inertials(pathlib.Path(r.urdf_paths[1])).values())
     assert r.total_mass == pytest.approx(10.0 + arm_mass, abs=1e-9)
 
 
-def test_no_arm_and_arm_by_path() -> None:
-    assert load_robot(None).n_arm == 0
-    assert load_robot("none").total_mass == 10.0
-    r = load_robot(str(urdf_path("paper_arm")))
-    assert r.n_arm == 2 and r.total_mass == pytest.approx(11.5)
+def test_no_arm_and_arm_by_path(tmp_path) -> None:
+    assert load_robot("paper", with_arm=False).n_arm == 0
+    assert load_robot("paper").without_arm().total_mass == 10.0
+    description = tmp_path / "mine.toml"
+    description.write_text(f'urdf = "{urdf_path("paper_base")}"\n[arm]\n'
+                           f'urdf = "{urdf_path("paper_arm")}"\nmount = "arm_mount"\n')
+    r = load_robot(description)
+    assert r.n_arm == 2 and r.total_mass == pytest.approx(11.5) and r.name == "mine"
+    assert r.spec.robot == str(description) and r.spec.load().n_arm == 2
 
 
 # ---------------------------------------------------------------- errors
@@ -306,26 +314,28 @@ def write(tmp_path: pathlib.Path, text: str, name: str = "robot.urdf") -> pathli
 
 
 def test_missing_file(tmp_path) -> None:
-    with pytest.raises(RobotModelError, match=r"base URDF not found: .*nope\.urdf"):
-        load_base(tmp_path / "nope.urdf")
+    with pytest.raises(RobotModelError, match=r"robot URDF not found: .*nope\.urdf"):
+        load_robot(tmp_path / "nope.urdf")
+    description = write(tmp_path, f'urdf = "{urdf_path("paper_base")}"\n[arm]\n'
+                        'urdf = "nope.urdf"\nmount = "arm_mount"\n', "arm.toml")
     with pytest.raises(RobotModelError, match=r"arm URDF not found: .*nope\.urdf"):
-        load_robot(str(tmp_path / "nope.urdf"))
-    with pytest.raises(RobotModelError, match=r"no URDF named 'nope\.urdf'.*paper_base\.urdf"):
-        urdf_path("nope")
+        load_robot(description)
+    with pytest.raises(RobotModelError, match=r"unknown robot 'nope'.*'paper', 'paper_asr"):
+        load_robot("nope")
 
 
 def test_malformed_xml(tmp_path) -> None:
     p = write(tmp_path, "<robot name='x'><link name='chassis'></robot>", "bad.urdf")
     with pytest.raises(RobotModelError, match=r"bad\.urdf is malformed XML"):
-        load_base(p)
+        load_robot(p)
     q = write(tmp_path, "<sdf version='1.6'/>", "sdf.urdf")
     with pytest.raises(RobotModelError, match=r"sdf\.urdf is not a URDF.*<sdf>"):
-        load_base(q)
+        load_robot(q)
 
 
 def base_text(
     drop_inertial: bool = False,
-    drop_wheel: str | None = None,
+    drop_wheel: tuple[str, ...] = (),
     drop_mount: bool = False,
     com_x: float = 0.0,
 ) -> str:
@@ -335,9 +345,7 @@ def base_text(
         chassis.remove(chassis.find("inertial"))
     if com_x:
         root.find("link[@name='chassis']/inertial/origin").set("xyz", f"{com_x} 0 0")
-    drops = []
-    if drop_wheel:
-        drops.append(drop_wheel)
+    drops = list(drop_wheel)
     if drop_mount:
         drops.append("arm_mount")
     for name in drops:
@@ -348,47 +356,59 @@ def base_text(
 
 def test_missing_chassis_inertial(tmp_path) -> None:
     p = write(tmp_path, base_text(drop_inertial=True))
-    with pytest.raises(RobotModelError, match=r"robot\.urdf: root link 'chassis'.*no <inertial>"):
-        load_base(p)
+    with pytest.raises(RobotModelError, match=r"robot\.urdf: the chassis .*'chassis'.* no mass"):
+        load_robot(p)
 
 
-def test_chassis_com_off_origin(tmp_path) -> None:
-    p = write(tmp_path, base_text(com_x=0.1))
-    with pytest.raises(RobotModelError, match=r"frame B must be at the chassis centre of mass"):
-        load_base(p)
+def test_chassis_com_off_origin_moves_frame_b(tmp_path, base_robot) -> None:
+    """B is the composed centre of mass, wherever the root link's origin is."""
+    base = load_robot(write(tmp_path, base_text(com_x=0.1)))
+    np.testing.assert_allclose(base.wheels.hubs, base_robot.wheels.hubs - [0.1, 0, 0],
+                               atol=1e-15)
+    np.testing.assert_allclose(base.base_inertia, base_robot.base_inertia, atol=1e-15)
+    np.testing.assert_allclose(base.com(), 0.0, atol=1e-15)
 
 
-def test_missing_wheel_frame(tmp_path) -> None:
-    p = write(tmp_path, base_text(drop_wheel="wheel_rear_right_contact"))
-    with pytest.raises(
-        RobotModelError,
-        match=r"robot\.urdf lacks wheel contact frame\(s\): "
-        r"\['wheel_rear_right_contact'\]",
-    ):
-        load_base(p)
+def test_three_contact_frames_stand_two_do_not(tmp_path) -> None:
+    three = load_robot(write(tmp_path, base_text(drop_wheel=("wheel_rear_right_contact",))))
+    assert three.wheels.names == ("front_left", "rear_left", "front_right")
+    p = write(tmp_path, base_text(drop_wheel=("wheel_rear_right_contact",
+                                              "wheel_rear_left_contact")), "two.urdf")
+    with pytest.raises(RobotModelError, match=r"at least 3 ground contacts, got 2"):
+        load_robot(p)
 
 
 def test_missing_mount_frame(tmp_path) -> None:
     p = write(tmp_path, base_text(drop_mount=True))
+    mounted = write(tmp_path, f'urdf = "{p}"\n[arm]\nurdf = "paper"\nmount = "arm_mount"\n',
+                    "mounted.toml")
     with pytest.raises(RobotModelError, match=r"lacks the arm mount frame 'arm_mount'"):
-        load_robot("paper", base_path=p)
-    # base-only use works without it when asked
-    assert load_base(p, mount_frame=None).total_mass == 10.0
-    with pytest.raises(RobotModelError, match=r"lacks the arm mount frame 'tool_plate'"):
-        load_robot("paper", mount_frame="tool_plate")
+        load_robot(mounted)
+    # the base alone works without it
+    assert load_robot(p).total_mass == 10.0
+    assert load_robot(mounted, with_arm=False).total_mass == 10.0
 
 
-def test_unknown_arm_name() -> None:
+def test_unknown_arm_name(tmp_path) -> None:
+    p = write(tmp_path, 'urdf = "paper_base.urdf"\n[arm]\nurdf = "kuka"\nmount = "arm_mount"\n',
+              "kuka.toml")
     with pytest.raises(RobotModelError, match=r"unknown arm 'kuka'.*'paper', 'z1', 'ur5'"):
-        load_robot("kuka")
+        load_robot(p)
 
 
-def test_base_with_movable_joint_rejected() -> None:
-    with pytest.raises(RobotModelError, match=r"has movable joints \['arm_joint1', 'arm_joint2'\]"):
-        load_base(urdf_path("paper_mobile_manipulator"))
+def test_one_file_robot_is_the_composed_one(arm_robot) -> None:
+    """paper_mobile_manipulator.urdf alone: the arm found as the longest movable chain."""
+    robot = load_robot(urdf_path("paper_mobile_manipulator"))
+    assert robot.arm_joint_names == arm_robot.arm_joint_names and robot.arm_name == "chain"
+    assert robot.total_mass == pytest.approx(arm_robot.total_mass, abs=1e-12)
+    np.testing.assert_allclose(robot.arm_mount, arm_robot.arm_mount, atol=1e-15)
+    np.testing.assert_array_equal(robot.wheels.hubs, arm_robot.wheels.hubs)
+    for phi in ([0.0, 0.0], [0.4, -1.1]):
+        np.testing.assert_allclose(robot.com(phi), arm_robot.com(phi), atol=1e-12)
+    assert robot.without_arm().total_mass == pytest.approx(10.0)
 
 
-@pytest.mark.parametrize("name", ["paper_base", "paper_arm", "paper_mobile_manipulator"])
+@pytest.mark.parametrize("name", ["paper_base", "paper_arm", "paper_mobile_manipulator", "husky"])
 def test_shipped_urdfs_validate_with_an_independent_parser(name: str) -> None:
     """yourdfpy (a second URDF parser) accepts each file; its masses match Pinocchio's."""
     import yourdfpy
@@ -403,14 +423,12 @@ def test_shipped_urdfs_validate_with_an_independent_parser(name: str) -> None:
 
 def test_spec_rebuilds_a_base_without_mount_frame_from_another_folder(tmp_path, monkeypatch
                                                                       ) -> None:
-    from mm_fac.robot.model import RobotSpec
-
     (tmp_path / "robots").mkdir()
     write(tmp_path / "robots", base_text(drop_mount=True))
     monkeypatch.chdir(tmp_path)
-    base = load_base("robots/robot.urdf", mount_frame=None)  # a relative path
-    assert base.spec.base == str((tmp_path / "robots" / "robot.urdf").resolve())
-    assert base.spec.mount_frame is None
+    base = load_robot("robots/robot.urdf")  # a relative path
+    assert base.spec.robot == str((tmp_path / "robots" / "robot.urdf").resolve())
+    assert not base.spec.with_arm
     monkeypatch.chdir(tmp_path / "robots")
     again = RobotSpec.from_dict(base.spec.as_dict()).load()
     assert again.total_mass == base.total_mass and again.n_arm == 0
@@ -422,7 +440,7 @@ def test_locked_angles_are_checked(arm_robot) -> None:
     with pytest.raises(InputError, match="needs 2 arm angles"):
         arm_robot.locked(None)
     with pytest.raises(InputError, match="has no arm"):
-        load_base().locked([0.0])
+        load_robot("paper", with_arm=False).locked([0.0])
     held = arm_robot.locked([0.1, 0.2])
     with pytest.raises(InputError, match="is locked already"):
         held.locked([0.1, 0.2])
@@ -433,7 +451,7 @@ def test_arm_properties_say_what_they_hold(arm_robot, base_robot) -> None:
     """``has_free_arm``: arm accelerations are controls; ``carries_arm``: an arm is mounted;
     ``unlocked_robot``: what a locked or partly held robot was made from."""
     locked = arm_robot.locked([0.0, 0.8])
-    held = load_robot("z1").with_free_joints(["joint2"])
+    held = load_robot("paper_z1").with_free_joints(["joint2"])
     rows = [(base_robot, False, False, None), (arm_robot, True, True, None),
             (locked, False, True, arm_robot), (held, True, True, held.unlocked_robot)]
     for robot, free, carries, unlocked in rows:

@@ -150,10 +150,10 @@ def test_a_study_from_python_refuses_no_pairs():
 
 
 def test_misses_are_told_apart():
-    from mm_fac.robot.model import load_base
+    from mm_fac.robot.model import load_robot
     from mm_fac.world.terrain import Plane
 
-    base = load_base()
+    base = load_robot("paper").without_arm()
     from mm_fac.physics.contact import ContactModel
 
     assert table.goal_stability(base, Plane(0.0), (1.0, 2.0), ContactModel()) == 1.0

@@ -14,11 +14,11 @@ from mm_fac.fac import AccelerationGrid
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
 from mm_fac.physics.wrench_cone import cone_facets, cone_facets_enumerated
-from mm_fac.robot.model import load_base, load_robot
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import stability_map
 from mm_fac.world.terrain import Plane, Sinusoid
 
-BASE = load_base()
+BASE = load_robot("paper").without_arm()
 ARM = load_robot("paper")
 SINUSOIDS = (Sinusoid(0.45, 0.8, 0.35, 0.6), Sinusoid(0.3, 1.1, 0.4, 0.7),
              Sinusoid(0.5, 0.6, 0.2, 1.2), Sinusoid(0.25, 0.6, 0.2, 0.8),

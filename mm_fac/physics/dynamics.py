@@ -168,13 +168,17 @@ def _arm_v_indices(robot: Robot) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def _floating_arm(robot: Robot) -> pin.Model:
-    """The arm alone, carried by a massless free-flyer placed at the chassis CoM."""
+    """The arm alone, carried by a massless free-flyer placed at the chassis CoM.
+
+    The arm's root sits at the robot's mount pose in B (``arm_mount``, ``arm_mount_rotation``).
+    """
     root = pin.Model()
     root.name = "floating_arm"
     joint = root.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "carrier")
     root.appendBodyToJoint(joint, pin.Inertia.Zero(), pin.SE3.Identity())
     frame = root.addJointFrame(joint)
-    mount = pin.SE3(np.eye(3), np.asarray(robot.arm_mount, dtype=float))
+    mount = pin.SE3(np.asarray(robot.arm_mount_rotation, dtype=float),
+                    np.asarray(robot.arm_mount, dtype=float))
     return pin.appendModel(root, robot.arm_model, frame, mount)
 
 

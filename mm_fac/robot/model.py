@@ -1,27 +1,37 @@
-"""Robot models: URDF -> Pinocchio, wheel contact geometry and arm composition.
+"""The robot: a Pinocchio model of chassis and arm, its wheels and drive, locked arms.
 
-The URDFs in the package ``mm_fac.urdf`` are the single source of truth for every number of
-the "paper" robot (Singh & Krishna 2015, section 6; see mm_fac.conventions). This module
-reads them; it never repeats them.
+:func:`load_robot` builds a :class:`Robot` from a shipped robot NAME, a robot description
+(TOML, :mod:`mm_fac.robot.description`) or a URDF file (a whole mobile manipulator, or a base
+alone). The URDFs and descriptions in the package ``mm_fac.urdf`` are the single source of
+truth for every number of the shipped robots (the "paper" robot of Singh & Krishna 2015,
+section 6, see mm_fac.conventions; a Husky with a UR5; a TIAGo): this module reads them.
 
 Frames
 ------
-``B`` is the base frame: origin at the chassis centre of mass, x forward, y left, z up. Every
-model built here has a free-flyer root joint placed at ``B`` (``q[:7]`` = position and
-quaternion ``(x, y, z, qx, qy, qz, qw)`` of ``B`` in the world), followed by the arm joints.
-With the free flyer at identity (see :meth:`Robot.configuration`) world coordinates are ``B``
-coordinates.
+``B`` is the base frame: origin at the chassis centre of mass, the axes of the robot URDF's
+root link (x forward, y left, z up). Every model built here has a free-flyer root joint placed
+at ``B`` (``q[:7]`` = position and quaternion ``(x, y, z, qx, qy, qz, qw)`` of ``B`` in the
+world), followed by the arm joints. With the free flyer at identity (see
+:meth:`Robot.configuration`) world coordinates are ``B`` coordinates.
+
+How a robot is built
+--------------------
+1. The robot URDF with a free flyer at its root link; wheels, arm chain and held joints found
+   (:mod:`mm_fac.robot.parts`).
+2. The wheel joints and held joints locked at their values (``pinocchio.buildReducedModel``):
+   the free-flyer body is the chassis, its mass, centre of mass and inertia composed by
+   Pinocchio; then re-rooted at that centre of mass (:mod:`mm_fac.robot.composition`).
+3. An arm URDF appended at its mount (``pinocchio.appendModel``), or a one-file robot's arm
+   chain kept; ``arm_model`` is the arm alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.metadata
-import importlib.resources
+import os
 import pathlib
 import warnings
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Final
@@ -29,43 +39,35 @@ from typing import Final
 import numpy as np
 import pinocchio as pin
 
-from mm_fac.conventions import WHEEL_NAMES
-from mm_fac.errors import InputError, RobotModelError
+from mm_fac.errors import InputError, MmFacError, RobotModelError
+from mm_fac.robot.composition import lock_joints, reroot_at_com, submodel
+from mm_fac.robot.description import (
+    DriveDescription,
+    RobotDescription,
+    find_description,
+    robot_names,
+)
 from mm_fac.robot.drive import Drive
-from mm_fac.robot.wheels import Wheels
+from mm_fac.robot.parts import WheelPart, find_arm_chain, find_wheels, held_joints
+from mm_fac.robot.urdf import (
+    UrdfTree,
+    build_model,
+    build_visual,
+    read_urdf,
+    rename_duplicate_frames,
+)
+from mm_fac.robot.wheels import Wheels, counter_clockwise
 
 __all__ = [
-    "ARM_NAMES",
-    "arm_joint_count",
-    "RobotSpec",
-    "WHEEL_CONTACT_FRAMES",
+    "UNLIMITED_JOINT_RANGE",
     "Robot",
-    "load_base",
+    "RobotSpec",
+    "arm_joint_count",
     "load_robot",
-    "urdf_path",
+    "robot_names",
 ]
 
-WHEEL_CONTACT_FRAMES: tuple[str, ...] = tuple(f"wheel_{n}_contact" for n in WHEEL_NAMES)
-"""Names of the base URDF's wheel contact frames, in ``mm_fac.conventions.WHEEL_NAMES`` order."""
-
-_DEFAULT_BASE: Final = "paper_base"
-_PAPER_ARM: Final = "paper_arm"
-_COM_TOL: Final = 1e-9  # m, tolerance on "chassis link origin = chassis CoM"
-
-# Arms shipped by example-robot-data: URDF relative to its ``robots/`` folder, and the joints
-# locked at 0 (grippers / fingers), so that the arm keeps only its arm joints.
-_ERD_ARMS: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
-    "z1": ("z1_description/urdf/z1.urdf", ("jointGripper",)),
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
-    "asr_twodof": ("asr_twodof_description/urdf/TwoDofs.urdf", ()),
-    "panda": (
-        "panda_description/urdf/panda.urdf",
-        ("panda_finger_joint1", "panda_finger_joint2"),
-    ),
-}
-
-ARM_NAMES: tuple[str, ...] = ("paper", *_ERD_ARMS)
-"""Arm names :func:`load_robot` accepts (besides ``None``/``"none"`` and a URDF path)."""
+_LEGACY_ARMS: Final = ("paper", "z1", "ur5", "panda", "asr_twodof")  # RobotSpec before names
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -76,72 +78,79 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """How to rebuild a robot: the arguments of :func:`load_robot` and the held arm angles.
+    """How to rebuild a robot: what :func:`load_robot` loaded, and the held arm angles.
 
     Attributes
     ----------
-    arm : str or None
-        The ``arm`` of :func:`load_robot` (``"paper"``, an example-robot-data name, or an
-        absolute URDF path) or ``None`` for the base alone.
-    base : str or None
-        Absolute base URDF path, ``None`` for the shipped ``paper_base.urdf``.
+    robot : str
+        A shipped robot name or an absolute path (URDF or description).
+    with_arm : bool
+        Whether the arm is kept (``False``: :meth:`Robot.without_arm`, or a robot without one).
     held : tuple of float or None
         Arm joint angles [rad] the arm is locked at (:meth:`Robot.locked`), ``None`` if free.
         With ``free_joints``, the angles of every arm joint, the held ones at theirs.
-    mount_frame : str or None
-        Base frame the arm is mounted at (``None``: a base loaded without one).
     free_joints : tuple of str or None
         The arm joints whose accelerations are controls (:meth:`Robot.with_free_joints`);
         ``None``: all of them (or none, when ``held`` locks the arm).
     """
 
-    arm: str | None = None
-    base: str | None = None
+    robot: str = "paper"
+    with_arm: bool = True
     held: tuple[float, ...] | None = None
-    mount_frame: str | None = "arm_mount"
     free_joints: tuple[str, ...] | None = None
 
     @property
     def arm_mode(self) -> str:
         """``"none"`` (no arm), ``"free"`` (arm accelerations are controls) or ``"locked"``."""
-        if self.arm is None:
+        if not self.with_arm:
             return "none"
         return "free" if self.held is None or self.free_joints else "locked"
 
     def load(self) -> Robot:
         """Build the robot this spec describes."""
-        if self.arm is None:
-            return load_base(self.base, mount_frame=self.mount_frame)
-        robot = load_robot(self.arm, self.base, mount_frame=self.mount_frame or "arm_mount")
+        robot = load_robot(self.robot, with_arm=self.with_arm)
         if self.free_joints is not None:
             return robot.with_free_joints(self.free_joints, self.held)
         return robot if self.held is None else robot.locked(self.held)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
-        return {"arm": self.arm, "base": self.base,
+        return {"robot": self.robot, "with_arm": self.with_arm,
                 "held": None if self.held is None else list(self.held),
-                "mount_frame": self.mount_frame,
                 "free_joints": None if self.free_joints is None else list(self.free_joints)}
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> RobotSpec:
-        """Inverse of :meth:`as_dict`: exactly the keys it writes (else :class:`InputError`)."""
-        keys = {"arm", "base", "held", "mount_frame", "free_joints"}
-        if not isinstance(data, dict) or set(data) != keys:
+        """Inverse of :meth:`as_dict`: exactly the keys it writes (else :class:`InputError`).
+
+        Also reads the spec of files written before robot descriptions (keys ``arm``,
+        ``base``, ``held``, ``mount_frame``, ``free_joints``): an arm name on the paper's base
+        is the shipped robot ``paper`` / ``paper_<arm>``, no arm the paper base without arm,
+        a base URDF without arm that URDF.
+        """
+        keys = {"robot", "with_arm", "held", "free_joints"}
+        legacy = {"arm", "base", "held", "mount_frame", "free_joints"}
+        if not isinstance(data, dict) or set(data) not in (keys, legacy):
             got = sorted(data) if isinstance(data, dict) else type(data).__name__
-            raise InputError(f"a robot spec needs exactly the keys {sorted(keys)}, got {got}")
-        arm, base, held = data["arm"], data["base"], data["held"]
-        mount, free = data["mount_frame"], data["free_joints"]
-        return cls(None if arm is None else str(arm),
-                   None if base is None else str(base),
-                   None if held is None else tuple(float(a) for a in held),  # type: ignore[union-attr]
-                   None if mount is None else str(mount),
-                   None if free is None else tuple(str(n) for n in free))  # type: ignore[union-attr]
-
-
-def _absolute(path: str | pathlib.Path | None) -> str | None:
-    return None if path is None else str(pathlib.Path(path).resolve())
+            raise InputError(f"a robot spec needs exactly the keys {sorted(keys)} (or, written "
+                             f"before robot descriptions, {sorted(legacy)}), got {got}")
+        held, free = data["held"], data["free_joints"]
+        held_angles = None if held is None else tuple(float(a) for a in held)  # type: ignore[union-attr]
+        free_joints = None if free is None else tuple(str(n) for n in free)  # type: ignore[union-attr]
+        if set(data) == keys:
+            if not isinstance(data["with_arm"], bool):
+                raise InputError(f"robot spec with_arm must be true or false, got "
+                                 f"{data['with_arm']!r}")
+            return cls(str(data["robot"]), data["with_arm"], held_angles, free_joints)
+        arm, base, mount = data["arm"], data["base"], data["mount_frame"]
+        if arm is None:
+            return cls("paper" if base is None else str(base), False, held_angles, free_joints)
+        if base is None and arm in _LEGACY_ARMS and mount == "arm_mount":
+            return cls("paper" if arm == "paper" else f"paper_{arm}", True, held_angles,
+                       free_joints)
+        raise InputError(f"a robot spec written before robot descriptions (arm {arm!r} on base "
+                         f"{base!r} at {mount!r}) names no shipped robot; write a robot "
+                         "description (.toml) for it and load that")
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,17 +160,18 @@ class Robot:
     Attributes
     ----------
     name : str
-        Model name (``"<base>+<arm>"`` when an arm is attached).
+        The robot's name (its description's), with what was held or locked.
     model : pinocchio.Model
         Free-flyer root joint at the chassis centre of mass (frame ``B``), then the arm joints:
         ``nq = 7 + n_arm``, ``nv = 6 + n_arm``.
     visual_model : pinocchio.GeometryModel
         Visual geometry; empty for parts whose meshes could not be resolved.
     base_mass : float
-        Mass of the rigid base (the chassis; wheels are massless) [kg].
+        Mass of the chassis [kg]: every link rigidly attached to the root, the wheels and the
+        held joints' links (composed by Pinocchio), the arm excluded.
     base_inertia : numpy.ndarray
-        (3, 3) rotational inertia of the base about the chassis centre of mass, in ``B``
-        [kg m^2].
+        (3, 3) rotational inertia of the chassis about its centre of mass (B's origin), in
+        ``B`` [kg m^2].
     wheels : Wheels
         The ground contacts (:class:`~mm_fac.robot.wheels.Wheels`): names, hubs in ``B``
         from the chassis centre of mass [m], radii, axes, shapes, what each carries; in the
@@ -169,7 +179,7 @@ class Robot:
     drive : Drive
         Drive type and speed limits (:class:`~mm_fac.robot.drive.Drive`).
     arm_mount : numpy.ndarray
-        (3,) position of the arm mount frame in ``B`` [m].
+        (3,) position of the arm's root in ``B`` [m] (zeros for a robot without arm mount).
     arm_joint_names : tuple of str
         Arm joints in configuration order (empty without an arm).
     arm_lower, arm_upper : numpy.ndarray
@@ -180,10 +190,11 @@ class Robot:
         (n_arm,) home configuration [rad]: zeros (see mm_fac.conventions), each clipped into
         its joint's limits (the panda's joint 4 only goes up to -0.07 rad).
     urdf_paths : tuple of str
-        The URDF files the model was built from: base first, then the arm if any.
+        The URDF files the model was built from: the robot's first, then an appended arm's.
     arm_model : pinocchio.Model or None
-        The arm alone, fixed base at its root (after locking gripper joints), as appended to
-        the base; ``None`` without an arm. Used for the arm's reaction wrench (eq. 37-38).
+        The arm alone, fixed base at its root (held joints such as grippers locked), carried
+        at :attr:`arm_mount` / :attr:`arm_mount_rotation`; ``None`` without an arm. Used for
+        the arm's reaction wrench (eq. 37-38).
     held_arm_angles : numpy.ndarray
         Angles [rad] of the arm's joints when the arm is locked (:meth:`locked`): the arm is
         then part of the rigid body, ``n_arm == 0``, and ``arm_model`` still describes it.
@@ -196,6 +207,11 @@ class Robot:
     held_joints : tuple of (str, float)
         Arm joints held at an angle [rad] while the others are free
         (:meth:`with_free_joints`); empty otherwise.
+    arm_mount_rotation : numpy.ndarray
+        (3, 3) orientation of the arm's root in ``B``.
+    arm_name : str or None
+        The arm: a name of :data:`~mm_fac.robot.description.ARM_URDFS`, an arm URDF path, or
+        ``"chain"`` for an arm inside the robot's URDF; ``None`` without an arm.
     """
 
     name: str
@@ -217,6 +233,9 @@ class Robot:
     spec: RobotSpec = dataclasses.field(default_factory=RobotSpec)
     unlocked_robot: Robot | None = None
     held_joints: tuple[tuple[str, float], ...] = ()
+    arm_mount_rotation: np.ndarray = dataclasses.field(default_factory=lambda: _readonly(
+        np.eye(3)))
+    arm_name: str | None = None
 
     @property
     def n_arm(self) -> int:
@@ -301,12 +320,10 @@ class Robot:
         return np.array(pin.centerOfMass(self.model, data, self.configuration(arm_angles)))
 
     def without_arm(self) -> Robot:
-        """The same base without the arm (reloaded from :attr:`urdf_paths` ``[0]``)."""
+        """The same base without the arm (reloaded from :attr:`spec` without it)."""
         if self.arm_model is None:
             return self
-        base = load_base(self.urdf_paths[0], mount_frame=None)
-        return dataclasses.replace(base, arm_mount=self.arm_mount, spec=RobotSpec(
-            None, self.spec.base, mount_frame=None))
+        return load_robot(self.spec.robot, with_arm=False)
 
     @functools.cached_property
     def reference_robot(self) -> Robot:
@@ -452,249 +469,16 @@ def _scratch_data(model: pin.Model) -> pin.Data:
 
 
 # ----------------------------------------------------------------------------------------------
-# files
-
-
-def urdf_path(name: str) -> pathlib.Path:
-    """Path of a URDF shipped in the package ``mm_fac.urdf``.
-
-    Parameters
-    ----------
-    name : str
-        File stem or name, e.g. ``"paper_base"`` or ``"paper_base.urdf"``.
-
-    Raises
-    ------
-    RobotModelError
-        If no such file is installed (the message lists the available ones).
-    """
-    root = importlib.resources.files("mm_fac.urdf")
-    file_name = name if name.endswith(".urdf") else f"{name}.urdf"
-    path = pathlib.Path(str(root / file_name))
-    if not path.is_file():
-        available = sorted(p.name for p in pathlib.Path(str(root)).glob("*.urdf"))
-        raise RobotModelError(
-            f"no URDF named {file_name!r} in mm_fac.urdf ({root}); available: {available}"
-        )
-    return path
-
-
-def _erd_robots_dir() -> pathlib.Path:
-    """``.../share/example-robot-data/robots`` of the installed example-robot-data."""
-    try:
-        files = importlib.metadata.files("example-robot-data")
-    except importlib.metadata.PackageNotFoundError as exc:
-        raise RobotModelError(
-            "example-robot-data is not installed (pip install example-robot-data)"
-        ) from exc
-    for f in files or ():
-        parts = f.parts
-        if "example-robot-data" in parts and "robots" in parts:
-            i = parts.index("robots")
-            if i > 0 and parts[i - 1] == "example-robot-data" and parts[i - 2] == "share":
-                located = pathlib.Path(str(f.locate()))
-                return located.parents[len(parts) - i - 2]
-    raise RobotModelError("cannot find share/example-robot-data/robots among the package files")
-
-
-def _check_urdf_file(path: pathlib.Path, what: str) -> ET.Element:
-    """Check that ``path`` is a readable, well-formed URDF; return its ``<robot>`` element."""
-    if not path.is_file():
-        raise RobotModelError(f"{what} URDF not found: {path}")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise RobotModelError(f"{what} URDF {path} is malformed XML: {exc}") from exc
-    if root.tag != "robot":
-        raise RobotModelError(
-            f"{what} URDF {path} is not a URDF: root element is <{root.tag}>, not <robot>"
-        )
-    return root
-
-
-def _root_link(root: ET.Element, path: pathlib.Path) -> ET.Element:
-    links = {link.get("name"): link for link in root.findall("link")}
-    children = {c.get("link") for c in root.findall("joint/child")}
-    roots = [link for name, link in links.items() if name not in children]
-    if len(roots) != 1:
-        raise RobotModelError(
-            f"URDF {path} must have exactly one root link, found {[r.get('name') for r in roots]}"
-        )
-    return roots[0]
-
-
-def _build_model(path: pathlib.Path, what: str, free_flyer: bool) -> pin.Model:
-    try:
-        if free_flyer:
-            return pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-        return pin.buildModelFromUrdf(str(path))
-    except (RuntimeError, ValueError) as exc:
-        raise RobotModelError(
-            f"{what} URDF {path} could not be parsed by Pinocchio: {exc}"
-        ) from exc
-
-
-def _build_visual(
-    model: pin.Model, path: pathlib.Path, package_dirs: list[str]
-) -> pin.GeometryModel:
-    """Visual geometry of ``model``; an empty model (with a warning) if meshes don't load."""
-    try:
-        return pin.buildGeomFromUrdf(
-            model, str(path), pin.GeometryType.VISUAL, package_dirs=package_dirs
-        )
-    except (RuntimeError, ValueError, OSError) as exc:
-        warnings.warn(
-            f"visual geometry of {path} not loaded ({exc}); using a model without visuals",
-            stacklevel=3,
-        )
-        return pin.GeometryModel()
-
-
-def _rename_duplicate_frames(model: pin.Model) -> None:
-    """Make frame names unique (a URDF may name a fixed joint like its child link).
-
-    ``pinocchio.appendModel`` looks frames up by name; a non-body frame sharing its name with
-    another frame gets the suffix ``_<type>`` (e.g. ``gripperStator_FIXED_JOINT``).
-    """
-    names = [f.name for f in model.frames]
-    for i, f in enumerate(model.frames):
-        if names.count(f.name) > 1 and f.type != pin.FrameType.BODY:
-            model.frames[i].name = f"{f.name}_{f.type.name}"
-
-
-def _frame_translation(model: pin.Model, data: pin.Data, frame: str) -> np.ndarray:
-    return np.array(data.oMf[model.getFrameId(frame)].translation)
-
-
-# ----------------------------------------------------------------------------------------------
-# loaders
-
-
-def load_base(
-    path: str | pathlib.Path | None = None, mount_frame: str | None = "arm_mount"
-) -> Robot:
-    """Load a wheeled base (no arm) from its URDF.
-
-    The URDF's root link is the chassis. Its origin must be at its centre of mass (it becomes
-    frame ``B``), it must carry an ``<inertial>``, and the base must have the frames
-    :data:`WHEEL_CONTACT_FRAMES` and ``mount_frame``, and no movable joint.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path, optional
-        Base URDF; default the shipped ``paper_base.urdf``.
-    mount_frame : str or None
-        Frame where an arm is mounted; its position in ``B`` becomes :attr:`Robot.arm_mount`.
-        ``None`` accepts a base without it (``arm_mount`` is then ``(0, 0, 0)``).
-
-    Raises
-    ------
-    RobotModelError
-        Missing file, malformed XML/URDF, chassis without ``<inertial>`` or with its centre of
-        mass off the link origin, missing wheel contact or mount frame, movable joints.
-    """
-    p = urdf_path(_DEFAULT_BASE) if path is None else pathlib.Path(path)
-    root = _check_urdf_file(p, "base")
-    chassis = _root_link(root, p)
-    if chassis.find("inertial") is None:
-        raise RobotModelError(
-            f"base URDF {p}: root link {chassis.get('name')!r} (the chassis) has no <inertial>; "
-            "the chassis must carry the base's mass and inertia"
-        )
-    model = _build_model(p, "base", free_flyer=True)
-    if model.njoints != 2:
-        movable = [model.names[i] for i in range(2, model.njoints)]
-        raise RobotModelError(
-            f"base URDF {p} has movable joints {movable}; a base must be one rigid body "
-            "(attach arms with load_robot)"
-        )
-    missing = [f for f in WHEEL_CONTACT_FRAMES if not model.existFrame(f)]
-    if missing:
-        raise RobotModelError(f"base URDF {p} lacks wheel contact frame(s): {missing}")
-    if mount_frame is not None and not model.existFrame(mount_frame):
-        raise RobotModelError(f"base URDF {p} lacks the arm mount frame {mount_frame!r}")
-
-    inertia = model.inertias[1]
-    if np.linalg.norm(inertia.lever) > _COM_TOL:
-        raise RobotModelError(
-            f"base URDF {p}: the base centre of mass is at {np.array(inertia.lever)} m from the "
-            f"origin of link {chassis.get('name')!r}; frame B must be at the chassis centre of "
-            "mass (put the link origin there)"
-        )
-    if inertia.mass <= 0.0:
-        raise RobotModelError(f"base URDF {p}: chassis mass must be > 0, got {inertia.mass} kg")
-
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    offsets = np.array([_frame_translation(model, data, f) for f in WHEEL_CONTACT_FRAMES])
-    mount = np.zeros(3) if mount_frame is None else _frame_translation(model, data, mount_frame)
-    visual = _build_visual(model, p, [str(p.parent)])
-    empty = np.zeros(0)
-    return Robot(
-        spec=RobotSpec(None, _absolute(path), mount_frame=mount_frame),
-        name=model.name,
-        model=model,
-        visual_model=visual,
-        base_mass=float(inertia.mass),
-        base_inertia=_readonly(inertia.inertia),
-        wheels=Wheels.points(offsets, WHEEL_NAMES),
-        drive=Drive("skid", track=float(np.ptp(offsets[:, 1]))),
-        arm_mount=_readonly(mount),
-        arm_joint_names=(),
-        arm_lower=_readonly(empty),
-        arm_upper=_readonly(empty),
-        arm_velocity_limit=_readonly(empty),
-        arm_home=_readonly(empty),
-        urdf_paths=(str(p),),
-    )
-
-
-def _resolve_arm(arm: str) -> tuple[pathlib.Path, tuple[str, ...], list[str]]:
-    """Arm URDF path, joints to lock, and package dirs for its meshes."""
-    if arm == "paper":
-        p = urdf_path(_PAPER_ARM)
-        return p, (), [str(p.parent)]
-    if arm in _ERD_ARMS:
-        robots = _erd_robots_dir()
-        rel, locked = _ERD_ARMS[arm]
-        # package://example-robot-data/robots/... resolves against .../share
-        return robots / rel, locked, [str(robots.parent.parent)]
-    looks_like_path = arm.endswith(".urdf") or "/" in arm or "\\" in arm
-    if looks_like_path:
-        p = pathlib.Path(arm)
-        return p, (), [str(p.parent)]
-    raise RobotModelError(
-        f"unknown arm {arm!r}; valid names: {list(ARM_NAMES)}, None/'none' for no arm, "
-        "or a path to an arm URDF"
-    )
-
-
-def arm_joint_count(arm: str | None) -> int | None:
-    """Movable joints :func:`load_robot` would give ``arm``, from its kinematics alone.
-
-    Loading a robot builds its visual geometry too (about 1 s for the example-robot-data arms);
-    this reads only the URDF's joints, so a caller can size a grid before loading. ``None``
-    if the arm cannot be resolved or has a joint :func:`load_robot` refuses (it says why).
-    """
-    if arm is None or arm == "none":
-        return 0
-    try:
-        path, locked, _ = _resolve_arm(arm)
-        model = pin.buildModelFromUrdf(str(path))
-    except (RobotModelError, RuntimeError, ValueError, OSError):
-        return None
-    joints = [model.joints[i] for i in range(1, model.njoints)]
-    if any(j.nq != 1 or j.nv != 1 for j in joints):
-        return None
-    return len(joints) - sum(1 for name in locked if model.existJointName(name))
-
+# loading
 
 UNLIMITED_JOINT_RANGE: Final = (-np.pi, np.pi)
 """Position range [rad] of an arm joint whose URDF gives none (``lower = upper``)."""
 
+_FREE_FLYER: Final = 1  # joint id of the root joint
+
 
 def _position_limits(names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray,
-                     path: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
+                     path: str) -> tuple[np.ndarray, np.ndarray]:
     """The URDF's joint ranges, [rad] or [m].
 
     A joint without one (urdfdom reads ``lower = upper = 0``) gets
@@ -706,100 +490,263 @@ def _position_limits(names: tuple[str, ...], lower: np.ndarray, upper: np.ndarra
         lower[missing], upper[missing] = UNLIMITED_JOINT_RANGE
         joints = [n for n, m in zip(names, missing, strict=True) if m]
         warnings.warn(f"arm URDF {path}: joints {joints} have no position range (lower = "
-                      "upper); using [-pi, pi] rad", stacklevel=3)
+                      "upper); using [-pi, pi] rad", stacklevel=4)
     return lower, upper
 
 
-def load_robot(
-    arm: str | None = "paper",
-    base_path: str | pathlib.Path | None = None,
-    mount_frame: str = "arm_mount",
-) -> Robot:
-    """Load a base and mount an arm on it (``pinocchio.appendModel``).
+def _hold_configuration(model: pin.Model, held: dict[str, float]) -> np.ndarray:
+    """Neutral configuration with the held joints at their values, clipped into their limits."""
+    q = pin.neutral(model)
+    for name, value in held.items():
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq == 1:
+            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+            q[joint.idx_q] = np.clip(value, lo, hi) if hi > lo else value
+        elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+            q[joint.idx_q:joint.idx_q + 2] = (np.cos(value), np.sin(value))
+        else:
+            raise RobotModelError(f"joint {name!r} ({joint.shortname()}) cannot be held")
+    return q
 
-    The arm's root (its URDF root link, or its ``universe`` frame) is attached with the
-    identity pose at the base frame ``mount_frame``.
+
+def _canonical_axis(axis: np.ndarray) -> np.ndarray:
+    """``axis`` or ``-axis``: the one pointing left (B's +y), else forward, else up."""
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    for k in (1, 0, 2):
+        if abs(axis[k]) > 1e-12:
+            return axis if axis[k] > 0 else -axis
+    return axis
+
+
+def _contact_name(link: str) -> str:
+    name = link[:-len("_contact")] if link.endswith("_contact") else link
+    return name[len("wheel_"):] if name.startswith("wheel_") and len(name) > 6 else name
+
+
+def _place_wheels(model: pin.Model, parts: list[WheelPart], path: pathlib.Path) -> Wheels:
+    """The wheels in B (``model`` re-rooted), counter-clockwise from above."""
+    hubs, axes = [], []
+    for part in parts:
+        if not model.existFrame(part.link):
+            raise RobotModelError(f"URDF {path}: no frame {part.link!r} for {part.kind} "
+                                  f"{part.name!r}")
+        frame = model.frames[model.getFrameId(part.link)]
+        if frame.parentJoint != _FREE_FLYER:
+            raise RobotModelError(f"URDF {path}: {part.kind} {part.name!r} moves with joint "
+                                  f"{model.names[frame.parentJoint]!r}, not with the chassis")
+        rotation, hub = np.array(frame.placement.rotation), np.array(frame.placement.translation)
+        axis = np.array([0.0, 1.0, 0.0]) if part.axis is None else rotation @ part.axis
+        if part.shape == "point":
+            hub = hub - part.radius * np.array([0.0, 0.0, 1.0])
+        hubs.append(hub)
+        axes.append(_canonical_axis(axis))
+    order = counter_clockwise(np.array(hubs)[:, :2])
+    return Wheels(
+        names=tuple(_contact_name(parts[i].name) if parts[i].kind == "point" else parts[i].name
+                    for i in order),
+        hubs=np.array(hubs)[order],
+        radii=np.array([0.0 if parts[i].shape == "point" else parts[i].radius for i in order]),
+        axes=np.array(axes)[order], shapes=tuple(parts[i].shape for i in order),
+        kinds=tuple("caster" if parts[i].kind == "caster" else "wheel" for i in order),
+        joints=tuple(None if parts[i].kind == "point" else parts[i].name for i in order))
+
+
+def _drive(drive: DriveDescription, parts: list[WheelPart], wheels: Wheels,
+           where: str) -> Drive:
+    """The drive of the description, its defaults from the wheels."""
+    told = f"robot description {where} [drive]" + (f" ({drive.source})" if drive.source else "")
+    sources: dict[str, str] = {}
+    driven = [i for i, k in enumerate(wheels.kinds) if k == "wheel"]
+    kind = drive.type or ("differential" if "caster" in wheels.kinds else "skid")
+    sources["type"] = told if drive.type else (
+        "default: differential (the base has casters)" if kind == "differential"
+        else "default: skid (no casters)")
+    track = drive.track
+    if track is not None:
+        sources["track"] = told
+    elif len(driven) >= 2 and np.ptp(wheels.hubs[driven, 1]) > 0:
+        track = float(np.ptp(wheels.hubs[driven, 1]))
+        sources["track"] = "lateral distance between the driven wheels' hubs"
+    wheel_speed = drive.max_wheel_speed
+    if wheel_speed is not None:
+        sources["max_wheel_speed"] = told
+    else:
+        by_joint = [(p.velocity * p.radius, p) for p in parts
+                    if p.kind == "wheel" and p.joint is not None]
+        if by_joint and len(by_joint) == len(driven) and all(
+                p.velocity is not None and p.velocity > 0 and p.radius > 0 for _, p in by_joint):
+            wheel_speed, part = min(by_joint, key=lambda vp: vp[0])
+            sources["max_wheel_speed"] = (f"URDF wheel joint {part.joint} velocity limit "
+                                          f"{part.velocity:g} rad/s x radius {part.radius:g} m")
+    for name in ("max_speed", "max_heading_rate"):
+        if getattr(drive, name) is not None:
+            sources[name] = told
+    if not drive.reverse:
+        sources["reverse"] = told
+    try:
+        return Drive(kind, track=track, max_wheel_speed=wheel_speed, max_speed=drive.max_speed,
+                     max_heading_rate=drive.max_heading_rate, reverse=drive.reverse,
+                     sources=sources)
+    except InputError as error:
+        raise RobotModelError(f"robot description {where}: {error}") from None
+
+
+def _arm_urdf_model(description: RobotDescription, visuals: bool
+                    ) -> tuple[pin.Model, pin.GeometryModel, pathlib.Path]:
+    """An appended arm: its fixed-base model (locked joints locked, names prefixed)."""
+    assert description.arm is not None
+    arm = description.arm
+    path, package_dirs = description.arm_file()
+    read_urdf(path, "arm")
+    model = build_model(path, "arm", free_flyer=False)
+    visual = build_visual(model, path, package_dirs) if visuals else pin.GeometryModel()
+    missing = [n for n in arm.lock if not model.existJointName(n)]
+    if missing and arm.name is None:
+        raise RobotModelError(f"arm URDF {path} has no joints {missing} to lock")
+    model, visual = lock_joints(model, visual, [n for n in arm.lock if n not in missing],
+                                pin.neutral(model))
+    if model.njoints < 2:
+        raise RobotModelError(f"arm URDF {path} has no movable joint")
+    bad = [model.names[i] for i in range(1, model.njoints)
+           if model.joints[i].nq != 1 or model.joints[i].nv != 1]
+    if bad:
+        raise RobotModelError(f"arm URDF {path}: joints {bad} are not 1-DoF (revolute/prismatic);"
+                              " continuous and multi-DoF arm joints are not supported")
+    rename_duplicate_frames(model)
+    if arm.prefix:
+        for i in range(1, model.njoints):
+            model.names[i] = arm.prefix + model.names[i]
+        for i in range(1, len(model.frames)):
+            model.frames[i].name = arm.prefix + model.frames[i].name
+        for geometry in visual.geometryObjects:
+            geometry.name = arm.prefix + geometry.name
+    return model, visual, path
+
+
+def _build(description: RobotDescription, spec_name: str, with_arm: bool, visuals: bool
+           ) -> Robot:
+    path, package_dirs = description.urdf_file()
+    where = str(description.path or path)
+    tree: UrdfTree = read_urdf(path)
+    arm = description.arm
+    appended = arm is not None and arm.appended
+    named_chain = arm.joints if arm is not None and not appended else None
+    if appended:
+        parts = find_wheels(tree, description, exclude=set())
+    else:
+        parts = find_wheels(tree, description, exclude=set(named_chain or ()))
+    wheel_joints = {p.joint for p in parts if p.joint is not None}
+    chain = () if appended else find_arm_chain(tree, named_chain, wheel_joints)
+    held = held_joints(tree, description, wheel_joints, chain)
+
+    full = build_model(path, "robot", free_flyer=True)
+    visual = build_visual(full, path, package_dirs) if visuals else pin.GeometryModel()
+    q = _hold_configuration(full, held)
+    model, visual = lock_joints(full, visual, sorted(wheel_joints) + sorted(held), q)
+    if model.inertias[_FREE_FLYER].mass <= 0.0:
+        raise RobotModelError(f"URDF {path}: the chassis (the links fixed to {tree.root!r}, the "
+                              "wheels and held joints) has no mass; give its links <inertial>")
+    model, visual, _ = reroot_at_com(model, visual)
+    base_inertia = model.inertias[_FREE_FLYER]
+    wheels = _place_wheels(model, parts, path)
+    drive = _drive(description.drive, parts, wheels, where)
+
+    mount = pin.SE3.Identity()
+    if appended:
+        assert arm is not None and arm.mount is not None
+        if model.existFrame(arm.mount):
+            frame = model.frames[model.getFrameId(arm.mount)]
+            mount = frame.placement * pin.SE3(pin.rpy.rpyToMatrix(*arm.rpy), np.array(arm.xyz))
+        elif with_arm:
+            raise RobotModelError(f"URDF {path} lacks the arm mount frame {arm.mount!r}")
+    elif chain:
+        parent = tree.joints[chain[0]].parent
+        mount = model.frames[model.getFrameId(parent)].placement
+
+    arm_model, urdf_paths, arm_name = None, (str(path),), None
+    if appended and with_arm:
+        assert arm is not None and arm.mount is not None
+        arm_model, arm_visual, arm_path = _arm_urdf_model(description, visuals)
+        clash = {f.name for f in model.frames} & {f.name for f in arm_model.frames}
+        clash.discard("universe")
+        if clash:
+            raise RobotModelError(f"arm URDF {arm_path} and robot URDF {path} share names "
+                                  f"{sorted(clash)}; give the arm a prefix ([arm] prefix)")
+        model, visual = pin.appendModel(
+            model, arm_model, visual, arm_visual, model.getFrameId(arm.mount),
+            pin.SE3(pin.rpy.rpyToMatrix(*arm.rpy), np.array(arm.xyz)))
+        urdf_paths, arm_name = (str(path), str(arm_path)), arm.name or str(arm_path)
+    elif chain and with_arm:
+        ids = [model.getJointId(n) for n in chain]
+        for before, after in zip([_FREE_FLYER, *ids], ids, strict=False):
+            if model.parents[after] != before:
+                raise RobotModelError(f"URDF {path}: arm joints {list(chain)} are not one chain")
+        arm_model, _ = submodel(model, range(2, model.njoints), anchor=_FREE_FLYER, root=mount,
+                                name=f"{description.name}_arm")
+        arm_name = "chain"
+    elif model.njoints > 2:  # a one-file robot without its arm: the chassis alone
+        model, visual = submodel(model, [_FREE_FLYER], visual=visual)
+    dropped = not with_arm and (appended or bool(chain))
+    model.name = f"{description.name}[no arm]" if dropped else description.name
+
+    names = tuple(model.names[i] for i in range(2, model.njoints))
+    idx_q = [model.joints[model.getJointId(n)].idx_q for n in names]
+    idx_v = [model.joints[model.getJointId(n)].idx_v for n in names]
+    lower, upper = _position_limits(names, model.lowerPositionLimit[idx_q],
+                                    model.upperPositionLimit[idx_q], urdf_paths[-1])
+    velocity = np.array(model.velocityLimit[idx_v], dtype=float)
+    still = [n for n, v in zip(names, velocity, strict=True) if not v > 0]
+    if still:
+        warnings.warn(f"arm URDF {urdf_paths[-1]}: joints {still} have velocity limit 0: the "
+                      "planners keep them still (set <limit velocity=...> to move them)",
+                      stacklevel=3)
+    return Robot(
+        name=model.name, model=model, visual_model=visual,
+        base_mass=float(base_inertia.mass), base_inertia=_readonly(base_inertia.inertia),
+        wheels=wheels, drive=drive, arm_mount=_readonly(mount.translation),
+        arm_mount_rotation=_readonly(mount.rotation), arm_joint_names=names,
+        arm_lower=_readonly(lower), arm_upper=_readonly(upper),
+        arm_velocity_limit=_readonly(velocity),
+        arm_home=_readonly(np.clip(np.zeros(len(names)), lower, upper)),
+        urdf_paths=urdf_paths, arm_model=arm_model, arm_name=arm_name,
+        spec=RobotSpec(spec_name, with_arm=arm_model is not None))
+
+
+def load_robot(robot: str | os.PathLike[str] = "paper", *, with_arm: bool = True,
+               visuals: bool = True) -> Robot:
+    """Load a robot: a shipped NAME, a robot description (``.toml``) or a URDF file.
 
     Parameters
     ----------
-    arm : str or None
-        ``"paper"`` (the shipped ``paper_arm.urdf``); ``None`` or ``"none"`` for the base only;
-        an example-robot-data arm (``"z1"``, ``"ur5"``, ``"asr_twodof"``, ``"panda"``; gripper
-        and finger joints are locked at 0); or a path to an arm URDF (fixed base, 1-DoF joints).
-    base_path : str or pathlib.Path, optional
-        Base URDF (default ``paper_base.urdf``), see :func:`load_base`.
-    mount_frame : str
-        Base frame the arm is mounted at.
+    robot : str or os.PathLike
+        A shipped robot (:func:`robot_names`: ``paper``, ``paper_z1``, ``paper_ur5``,
+        ``paper_panda``, ``paper_asr_twodof``, ``husky_ur5``, ``tiago``), or a path: a robot
+        description (format: the README of ``mm_fac.urdf``) or a URDF, a whole mobile
+        manipulator or a base alone (its parts found by the rules of
+        :mod:`mm_fac.robot.parts`).
+    with_arm : bool
+        ``False``: the base alone (:meth:`Robot.without_arm`).
+    visuals : bool
+        ``False`` skips the visual geometry (meshes), for a robot that is not shown.
 
     Raises
     ------
     RobotModelError
-        Bad base (see :func:`load_base`), unknown arm name, missing or malformed arm URDF, arm
-        joints with more than one degree of freedom, name clashes between base and arm.
+        An unknown name (the message lists the valid ones), a missing or malformed file, an
+        unknown key in a description, no wheels found, a wheel without radius, an ambiguous
+        or non-1-DoF arm chain, fewer than 3 contacts, a chassis without mass, a missing mount
+        frame, name clashes between robot and arm.
     """
-    base = load_base(base_path, mount_frame=mount_frame)
-    if arm is None or arm == "none":
-        return base
-    arm_file, locked, package_dirs = _resolve_arm(arm)
-    _check_urdf_file(arm_file, "arm")
-    arm_model = _build_model(arm_file, "arm", free_flyer=False)
-    arm_visual = _build_visual(arm_model, arm_file, package_dirs)
-    if locked:
-        ids = [arm_model.getJointId(n) for n in locked if arm_model.existJointName(n)]
-        arm_model, arm_visual = pin.buildReducedModel(
-            arm_model, arm_visual, ids, pin.neutral(arm_model)
-        )
-    if arm_model.njoints < 2:
-        raise RobotModelError(f"arm URDF {arm_file} has no movable joint")
-    bad = [
-        arm_model.names[i]
-        for i in range(1, arm_model.njoints)
-        if arm_model.joints[i].nq != 1 or arm_model.joints[i].nv != 1
-    ]
-    if bad:
-        raise RobotModelError(
-            f"arm URDF {arm_file}: joints {bad} are not 1-DoF (revolute/prismatic); "
-            "continuous and multi-DoF arm joints are not supported"
-        )
-    _rename_duplicate_frames(arm_model)
-    clash = {f.name for f in base.model.frames} & {f.name for f in arm_model.frames}
-    clash.discard("universe")
-    if clash:
-        raise RobotModelError(
-            f"arm URDF {arm_file} and base URDF {base.urdf_paths[0]} share names {sorted(clash)}"
-        )
+    description, spec_name = find_description(robot)
+    return _build(description, spec_name, with_arm, visuals)
 
-    mount_id = base.model.getFrameId(mount_frame)
-    model, visual = pin.appendModel(
-        base.model, arm_model, base.visual_model, arm_visual, mount_id, pin.SE3.Identity()
-    )
-    model.name = f"{base.model.name}+{arm_model.name}"
-    names = tuple(arm_model.names[i] for i in range(1, arm_model.njoints))
-    idx_q = [model.joints[model.getJointId(n)].idx_q for n in names]
-    idx_v = [model.joints[model.getJointId(n)].idx_v for n in names]
-    lower, upper = _position_limits(names, model.lowerPositionLimit[idx_q],
-                                    model.upperPositionLimit[idx_q], arm_file)
-    velocity = np.array(model.velocityLimit[idx_v], dtype=float)
-    still = [n for n, v in zip(names, velocity, strict=True) if not v > 0]
-    if still:
-        warnings.warn(f"arm URDF {arm_file}: joints {still} have velocity limit 0: the planners "
-                      "keep them still (set <limit velocity=...> to move them)", stacklevel=2)
-    return Robot(
-        name=model.name,
-        model=model,
-        visual_model=visual,
-        base_mass=base.base_mass,
-        base_inertia=base.base_inertia,
-        wheels=base.wheels,
-        drive=base.drive,
-        arm_mount=base.arm_mount,
-        arm_joint_names=names,
-        arm_lower=_readonly(lower),
-        arm_upper=_readonly(upper),
-        arm_velocity_limit=_readonly(velocity),
-        arm_home=_readonly(np.clip(np.zeros(len(names)), lower, upper)),
-        urdf_paths=(base.urdf_paths[0], str(arm_file)),
-        arm_model=arm_model,
-        spec=RobotSpec(arm if arm in ARM_NAMES else _absolute(arm), _absolute(base_path),
-                       mount_frame=mount_frame),
-    )
+
+def arm_joint_count(robot: str | os.PathLike[str]) -> int | None:
+    """Free arm joints of :func:`load_robot` ``(robot)``, without loading its meshes.
+
+    ``None`` if the robot cannot be loaded (:func:`load_robot` says why).
+    """
+    try:
+        return load_robot(robot, visuals=False).n_arm
+    except MmFacError:
+        return None

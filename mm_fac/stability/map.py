@@ -299,7 +299,7 @@ def default_grid(robot: Robot, *, points: int = GRID_POINTS) -> AccelerationGrid
     :meth:`~mm_fac.robot.model.Robot.with_free_joints`).
     """
     if robot.has_free_arm:
-        paper = robot.spec.arm == "paper" and not robot.held_joints
+        paper = robot.arm_name == "paper" and not robot.held_joints
         names = None if paper else robot.arm_joint_names
         return AccelerationGrid.with_arm(points=points, n_arm=robot.n_arm, joint_names=names)
     return AccelerationGrid.base(points=points)

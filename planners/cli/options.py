@@ -648,13 +648,13 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """
     from mm_fac.motion.state import State
     from mm_fac.physics.contact import ContactModel
-    from mm_fac.robot.model import load_robot
     from mm_fac.world.spec import parse_terrain
+    from planners.experiments.scenario import load_arm_robot
 
     arm, mode, locked = state_arm(args)
     terrain = parse_terrain(args.terrain)
     x, y, heading = resolve_pose(args, terrain)
-    robot = load_robot(arm)
+    robot = load_arm_robot(arm)
     n_arm = robot.n_arm
     degrees = locked if locked is not None else args.arm_deg
     angles = ([math.radians(a) for a in degrees] if degrees is not None

@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
 
     terrain = mm_fac.parse_terrain(args.terrain)
     x, y, heading = resolve_pose(args, terrain)
-    base = mm_fac.load_base()
+    base = mm_fac.load_robot("paper", with_arm=False)
     from mm_fac.motion import posture
 
     result = posture.solve(terrain, base.wheels, x, y, heading, method=args.posture)

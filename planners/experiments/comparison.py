@@ -24,7 +24,7 @@ import numpy as np
 
 from mm_fac.errors import InputError, TrajectoryFileError
 from mm_fac.files import write_text_atomic
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory
 from planners.experiments.runs import fac_along, run_plan, summary
@@ -106,7 +106,7 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     plots.plot_stability_along(trajectories, path=out / "stability.png")
     files.append(out / "stability.png")
     main = trajectories[main_label]
-    offsets = load_base().wheels
+    offsets = load_robot("paper", with_arm=False).wheels
     plots.plot_posture_comparison(terrain, main, offsets, path=out / "posture.png")
     plots.plot_wheel_forces(main, path=out / "wheel_forces.png")
     files.extend([out / "posture.png", out / "wheel_forces.png"])
@@ -206,7 +206,7 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
 
     terrain = scenario.terrain()
     free = comparison.trajectories[first]
-    base = load_base()
+    base = load_robot("paper", with_arm=False)
     along = {"mobile manipulator": free.normalized_fac,
              "base alone on the same states": fac_along(base, terrain, free)}
     if locked and scenario.locked_configurations:

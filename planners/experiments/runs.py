@@ -19,7 +19,7 @@ import numpy as np
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.robot.model import Robot, load_base
+from mm_fac.robot.model import Robot, load_robot
 from mm_fac.stability.map import default_grid, flat_ground_fac, stability_map_batch, state_fac
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
@@ -66,7 +66,7 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
     """
     variant, locked = parse_arm(arm, scenario.locked_configurations)
     if variant == "none" or scenario.arm is None:
-        robot = load_base()
+        robot = load_robot("paper", with_arm=False)
         return robot, scenario.start_state(robot), "none"
     robot = scenario.robot()
     if variant == "free":

@@ -22,6 +22,29 @@ from mm_fac.world.spec import parse_terrain
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig
 
+ARM_ROBOTS = {"paper": "paper", "z1": "paper_z1", "ur5": "paper_ur5", "panda": "paper_panda",
+              "asr_twodof": "paper_asr_twodof"}
+"""A scenario's (and the CLI's) arm name -> the shipped robot of that arm on the paper's base."""
+
+
+def arm_robot_name(arm: str | None) -> tuple[str, bool]:
+    """The robot (a :func:`~mm_fac.robot.model.load_robot` argument) of an arm value.
+
+    Returns the robot and whether it keeps its arm: ``None``/``"none"`` the paper base alone,
+    an arm name of :data:`ARM_ROBOTS` that arm on the paper base, anything else a robot name
+    or path as it is.
+    """
+    if arm is None or arm == "none":
+        return "paper", False
+    return ARM_ROBOTS.get(arm, arm), True
+
+
+def load_arm_robot(arm: str | None) -> Robot:
+    """The robot of an arm value (:func:`arm_robot_name`)."""
+    name, with_arm = arm_robot_name(arm)
+    return load_robot(name, with_arm=with_arm)
+
+
 PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
 """``[planner]`` keys of a scenario file: the fields of :class:`PlannerConfig`."""
 CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond", "inverse": "inverse"}
@@ -39,7 +62,7 @@ class Scenario:
     terrain_spec : str
         Terrain spec (``mm_fac.world.spec.parse_terrain``).
     arm : str or None
-        Arm mounted on the base (``load_robot``), None for the base only.
+        Arm mounted on the paper's base (:func:`arm_robot_name`), None for the base only.
     start : tuple
         ``(x [m], y [m], heading [rad])``.
     goal : tuple
@@ -76,7 +99,7 @@ class Scenario:
 
     def robot(self) -> Robot:
         """The scenario's robot."""
-        return load_robot(self.arm)
+        return load_arm_robot(self.arm)
 
     def arm_angles(self, robot: Robot, arm_start: str | None = None) -> tuple[float, ...]:
         """Every arm joint's start angle [rad]: ``arm_starts[arm_start]``.

@@ -35,7 +35,7 @@ from mm_fac.fac import AccelerationGrid
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, as_contact_model
-from mm_fac.robot.model import Robot, load_base, load_robot
+from mm_fac.robot.model import Robot, load_robot
 from mm_fac.stability.map import default_grid, stability_map, stability_map_batch
 from mm_fac.world.terrain import Sinusoid
 
@@ -117,7 +117,7 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
         raise InputError(f"n_parents must be >= 1, got {n_parents}")
     n_brute = min(n_brute, n_states)
     terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
-    base, arm = load_base(), load_robot("paper")
+    base, arm = load_robot("paper", with_arm=False), load_robot("paper")
     grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
     states = _states(n_states, seed)
     base_states = [s.replace(arm_angles=np.zeros(0), arm_rates=np.zeros(0)) for s in states]

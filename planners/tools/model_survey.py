@@ -32,7 +32,7 @@ from mm_fac.fac import AccelerationGrid
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.physics.wrench_cone import cone_facets
-from mm_fac.robot.model import load_base, load_robot
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import flat_ground_fac, stability_map, stability_map_batch
 from mm_fac.world.terrain import Sinusoid
 
@@ -70,7 +70,7 @@ def line_states(spacing: float = 1e-3, length: float = 2.0) -> list[State]:
 
 def max_force_step(terrain: Sinusoid, contact: ContactModel, states: Sequence[State]) -> float:
     """Largest change of any wheel force [N] between consecutive ``states`` at ``u = 0``."""
-    base = load_base()
+    base = load_robot("paper", with_arm=False)
     maps = stability_map_batch(base, terrain, list(states), contact)
     forces = np.array([m.forces.forces(np.zeros(2)) for m in maps])
     return float(np.abs(np.diff(forces, axis=0)).max())
@@ -78,7 +78,7 @@ def max_force_step(terrain: Sinusoid, contact: ContactModel, states: Sequence[St
 
 def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dict[str, Any]]:
     """One row per terrain and model (module docstring)."""
-    base, arm = load_base(), load_robot("paper")
+    base, arm = load_robot("paper", with_arm=False), load_robot("paper")
     grid2, grid4 = AccelerationGrid.base(), AccelerationGrid.with_arm()
     states = random_states(n_states, seed)
     line = line_states()

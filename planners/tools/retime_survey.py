@@ -19,7 +19,7 @@ from mm_fac.conventions import CONTACT_MODELS, DEFAULT_CONTACT_MODEL
 from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from planners.algorithms.config import PlannerConfig
 from planners.algorithms.dispatch import plan
 from planners.tools.model_survey import TERRAINS
@@ -36,7 +36,7 @@ PAIRS: dict[str, tuple[tuple[float, float, float], tuple[float, float]]] = {
 def survey(contact: ContactModel | None = None) -> list[dict[str, Any]]:
     """One row per terrain: planning and re-timing (module docstring)."""
     contact = contact or ContactModel()
-    base = load_base()
+    base = load_robot("paper", with_arm=False)
     rows = []
     for name, (start, goal) in PAIRS.items():
         config = PlannerConfig(first_solution=True, time_limit=60.0, contact=contact)
