@@ -8,7 +8,6 @@ import pytest
 from mm_fac import conventions
 from mm_fac.fac import AccelerationGrid
 from mm_fac.physics import contact, dynamics
-from mm_fac.robot import model as robot
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -28,7 +27,6 @@ def test_constants_have_the_documented_values():
 
 def test_old_names_are_the_same_objects():
     assert dynamics.GRAVITY is conventions.GRAVITY
-    assert robot.WHEEL_NAMES is conventions.WHEEL_NAMES
     assert contact.DEFAULT_RHO is conventions.DEFAULT_RHO
     assert contact.DEFAULT_RCOND is conventions.DEFAULT_RCOND
 

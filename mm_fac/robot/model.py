@@ -320,10 +320,14 @@ class Robot:
         return np.array(pin.centerOfMass(self.model, data, self.configuration(arm_angles)))
 
     def without_arm(self) -> Robot:
-        """The same base without the arm (reloaded from :attr:`spec` without it)."""
+        """The same base without the arm (reloaded from :attr:`spec` without it).
+
+        Visuals are loaded if this robot has any.
+        """
         if self.arm_model is None:
             return self
-        return load_robot(self.spec.robot, with_arm=False)
+        return load_robot(self.spec.robot, with_arm=False,
+                          visuals=self.visual_model.ngeoms > 0)
 
     @functools.cached_property
     def reference_robot(self) -> Robot:
@@ -571,11 +575,11 @@ def _drive(drive: DriveDescription, parts: list[WheelPart], wheels: Wheels,
     if wheel_speed is not None:
         sources["max_wheel_speed"] = told
     else:
-        by_joint = [(p.velocity * p.radius, p) for p in parts
-                    if p.kind == "wheel" and p.joint is not None]
+        by_joint = [p for p in parts if p.kind == "wheel" and p.joint is not None]
         if by_joint and len(by_joint) == len(driven) and all(
-                p.velocity is not None and p.velocity > 0 and p.radius > 0 for _, p in by_joint):
-            wheel_speed, part = min(by_joint, key=lambda vp: vp[0])
+                p.velocity is not None and p.velocity > 0 and p.radius > 0 for p in by_joint):
+            part = min(by_joint, key=lambda p: (p.velocity or 0.0) * p.radius)
+            wheel_speed = (part.velocity or 0.0) * part.radius
             sources["max_wheel_speed"] = (f"URDF wheel joint {part.joint} velocity limit "
                                           f"{part.velocity:g} rad/s x radius {part.radius:g} m")
     for name in ("max_speed", "max_heading_rate"):

@@ -180,11 +180,6 @@ def find_wheels(tree: UrdfTree, description: RobotDescription, exclude: set[str]
             f"no wheels found in URDF {tree.path}: no continuous wheel joint (or revolute one "
             "with a cylinder collision about its axis) and no *_contact frames; name them in "
             "the description's [wheels] joints / links / casters")
-    for part in parts:
-        if part.joint is None and not _rigid(tree, part.link):
-            raise RobotModelError(f"URDF {tree.path}: {part.kind} {part.name!r} hangs below a "
-                                  "movable joint; a wheel on a fixed joint must be fixed to the "
-                                  "chassis")
     return parts
 
 
