@@ -629,16 +629,14 @@ def _arm_urdf_model(description: RobotDescription, visuals: bool
 
 def _build(description: RobotDescription, spec_name: str, with_arm: bool, visuals: bool
            ) -> Robot:
+    """The robot of a description (steps in the module docstring)."""
     path, package_dirs = description.urdf_file()
     where = str(description.path or path)
     tree: UrdfTree = read_urdf(path)
     arm = description.arm
     appended = arm is not None and arm.appended
     named_chain = arm.joints if arm is not None and not appended else None
-    if appended:
-        parts = find_wheels(tree, description, exclude=set())
-    else:
-        parts = find_wheels(tree, description, exclude=set(named_chain or ()))
+    parts = find_wheels(tree, description, exclude=set(named_chain or ()))
     wheel_joints = {p.joint for p in parts if p.joint is not None}
     chain = () if appended else find_arm_chain(tree, named_chain, wheel_joints)
     held = held_joints(tree, description, wheel_joints, chain)
