@@ -28,7 +28,7 @@ import numpy as np
 
 from mm_fac.motion import posture
 from mm_fac.optimize.symbolic import rotation
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from mm_fac.robot.wheels import Wheels
 from mm_fac.world.elevation_map import ElevationMap
 from mm_fac.world.terrain import Sinusoid, Terrain
@@ -48,7 +48,7 @@ REFERENCE_STEPS = 30
 
 def rim_base(shape: str, radius: float) -> Wheels:
     """The paper base's wheels as ``shape`` rims of ``radius`` [m], the same leg length."""
-    points = load_base().wheels
+    points = load_robot("paper", with_arm=False, visuals=False).wheels
     return Wheels(points.names, points.hubs + [0.0, 0.0, radius], np.full(points.n, radius),
                   points.axes, (shape,) * points.n, points.kinds)
 
@@ -115,7 +115,8 @@ def solve_times(states: int, repeats: int, seed: int = 0) -> dict[str, Any]:
     x, y = rng.uniform(-4, 4, states), rng.uniform(-4, 4, states)
     heading = rng.uniform(-np.pi, np.pi, states)
     rows: dict[str, Any] = {"states": states}
-    for name, wheels in (("point", load_base().wheels), ("disk", rim_base("disk", 0.3))):
+    points = load_robot("paper", with_arm=False, visuals=False).wheels
+    for name, wheels in (("point", points), ("disk", rim_base("disk", 0.3))):
         for what, solve in (("exact", posture.exact), ("derivatives", posture.derivatives)):
             began = time.perf_counter()
             solve(terrain, wheels, x, y, heading)
