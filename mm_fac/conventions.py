@@ -34,14 +34,18 @@ base speed        ``v`` [m/s] is the speed along the chassis forward axis (paper
 controls          base: ``(vdot [m/s^2], heading_accel [rad/s^2])``; arm: joint accelerations
                   ``(phi1_ddot, phi2_ddot)`` [rad/s^2]. Every 4-D control array is ordered
                   ``(vdot, heading_accel, phi1_ddot, phi2_ddot)``.
-wheels            four contact points, counter-clockwise seen from above: 1 front-left,
-                  2 rear-left, 3 rear-right, 4 front-right (:data:`WHEEL_NAMES`). Arrays of
-                  per-wheel values have shape ``(4,)`` in that order.
+wheels            ``n >= 3`` ground contacts (``robot.wheels``, a
+                  :class:`mm_fac.robot.wheels.Wheels`), counter-clockwise seen from above;
+                  the paper's base has four: 1 front-left, 2 rear-left, 3 rear-right,
+                  4 front-right (:data:`WHEEL_NAMES`). Arrays of per-wheel values have shape
+                  ``(n,)`` in that order. A ``"wheel"`` carries traction and side force, an
+                  ``"omni"`` wheel traction only, a ``"caster"`` neither (the normal only).
 contact forces    ``N_i`` [N] along the terrain's upward unit normal ``n_i`` (paper eq. 17, sign
                   chosen so that ``n_i . z > 0``); ``T_i`` [N] along
                   ``t_i = mu_i x n_i / |mu_i x n_i|``, ``mu_i`` the wheel axis (B's y), so that
                   ``T_i > 0`` pushes the robot forward. Solver vector
-                  ``C = [T_1..T_4, N_1..N_4]`` (eq. 28).
+                  ``C = [T_1..T_n, N_1..N_n]`` (eq. 28); an entry a contact does not carry
+                  is 0 (a zero column of ``A``).
 required wrench   ``D`` [N, N m]: the wrench, at the chassis centre of mass and in W, that the
                   wheel contacts must apply for the commanded motion under gravity (it includes
                   the arm's reaction ``F0, M0``): ``A C = D``.
@@ -49,9 +53,9 @@ stability         ``N_i > 0`` and ``|T_i| <= rho N_i`` for every wheel (eq. 31-3
                   coefficient ``rho =`` :data:`DEFAULT_RHO` ``= 0.7`` by default.
 contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T, N, L]``, a
                   lateral friction force ``L_i`` [N] along ``n_i x t_i`` (``mu_i`` projected onto
-                  the contact plane) per wheel (6 x 12 ``A``),
+                  the contact plane) per wheel (6 x 3n ``A``),
                   the minimum-norm distribution ``C = A^+ D``, friction pyramid
-                  ``|T_i| + |L_i| <= rho N_i``. ``paper``: the 6 x 8 ``A`` of eq. 28 as
+                  ``|T_i| + |L_i| <= rho N_i``. ``paper``: the 6 x 2n ``A`` of eq. 28 as
                   published, pseudo-inverse truncated at singular values below
                   ``rcond * sigma_max`` with ``rcond =`` :data:`DEFAULT_RCOND` ``= 1e-2``
                   (configurable); ``inverse = "smooth"`` is its continuous variant.
@@ -69,7 +73,8 @@ FAC grid          ``numpy.linspace(lo, hi, n)`` on each axis, inclusive,
                   stability constraints. Normalised FAC = FAC / FAC of the same robot at rest on
                   flat ground, arm at its home configuration.
 tip-over          the force-angle stability measure of Papadopoulos & Rey (the paper's ref. [4])
-                  [N rad] over the support polygon of the four contacts, with the net force and
+                  [N rad] over the support polygon (the convex hull of the contacts,
+                  ``Wheels.support_order()``: one axis per edge), with the net force and
                   moment of gravity, inertia and the arm's reaction. Positive is stable.
 ================  ==============================================================================
 
@@ -136,7 +141,7 @@ Notes on the paper's model
   alone and ``sigma_min / sigma_max`` is 0.4065 on every state of the 1.2 m chassis, far from
   any cut-off: its forces are continuous, hence the default for planning and re-timing;
   ``paper`` stays for reproducing the paper's figures.
-- **Force distribution.** Four wheels on a rigid chassis admit infinitely many force
+- **Force distribution.** Four or more wheels on a rigid chassis admit infinitely many force
   distributions for one wrench; the pseudo-inverse picks the minimum-norm one. ``cwc`` asks
   only that one within the friction pyramids exists: an upper bound on every model's set.
 - **Thin feasible sets.** With the arm the feasible set can be a thin slab (the arm cancelling

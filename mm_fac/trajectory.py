@@ -40,6 +40,7 @@ FORMAT_VERSION = 2
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
               "normalized_fac", "tipover_margin", "residual")
 _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
+_WHEEL_FORCES = ("normal", "traction", "lateral")
 
 
 @dataclass(frozen=True)
@@ -160,8 +161,9 @@ class Trajectory:
     fac : (K,) int64, the Feasible Acceleration Count on the planning grid
     normalized_fac : (K,) FAC / FAC on flat ground at rest
     tipover_margin : (K,) force-angle measure [N rad]
-    normal, traction, lateral : (K, 4) wheel forces ``N_i, T_i, L_i`` [N] (``L`` zero for the
-        paper model)
+    normal, traction, lateral : (K, n) wheel forces ``N_i, T_i, L_i`` [N] of the robot's ``n``
+        contacts in its wheel order (``L`` zero for the paper model; ``T``, ``L`` zero where a
+        contact does not carry them)
     residual : (K,) ``||A C - D||``
     metadata : dict
         JSON-serialisable: robot, terrain spec, planner, contact model, grid, seed, status,
@@ -200,6 +202,10 @@ class Trajectory:
                                  f"({expected_ndim}-D), got shape {arr.shape}")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        widths = {getattr(self, name).shape[1] for name in _WHEEL_FORCES}
+        if len(widths) != 1:
+            raise InputError(f"trajectory fields {', '.join(_WHEEL_FORCES)} must have one column "
+                             f"per wheel each, got {sorted(widths)} columns")
         try:
             json.dumps(self.metadata)
         except TypeError as error:

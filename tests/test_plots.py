@@ -283,8 +283,10 @@ def test_table3_values_markdown_and_bars(tmp_path, arm_traj, base_traj):
 
 def test_table3_errors():
     good = (np.ones(4), np.zeros(4))
-    with pytest.raises(InputError, match="base_only_forces N must be 4 finite"):
+    with pytest.raises(InputError, match="base_only_forces N and T must have one force per"):
         tables.table3((np.ones(3), np.zeros(4)), good, 0.7)
+    with pytest.raises(InputError, match="base_only_forces N must be n >= 3 finite"):
+        tables.table3((np.ones(2), np.zeros(2)), good, 0.7)
     with pytest.raises(InputError, match=r"manipulator_forces has no key\(s\) \['traction'\]"):
         tables.table3(good, {"normal": np.ones(4)}, 0.7)
     with pytest.raises(InputError, match="rho must be a positive"):

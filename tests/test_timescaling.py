@@ -78,7 +78,7 @@ def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot
     path = timescaling.path_from_trajectory(planned)
     samples = path.sample(waves, robot.wheels, np.linspace(0, path.length, 7))
     problem = timescaling.constraint_coefficients(robot, waves, samples, contact_model)
-    rows = contact.constraint_rows(model, RHO)
+    rows = contact.constraint_rows(model, RHO, robot.wheels.n)
     n_u = 2 + robot.n_arm
     rng = np.random.default_rng(7)
     for k in range(samples.n):

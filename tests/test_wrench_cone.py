@@ -31,7 +31,7 @@ states = st.builds(
 
 def _lp_feasible(matrix: np.ndarray, wrench: np.ndarray, rho: float) -> bool:
     """Some C within the pyramids with A C = D: scipy's HiGHS LP, independently of the facets."""
-    rows = constraint_rows("lateral", rho)
+    rows = constraint_rows("lateral", rho, 4)
     result = linprog(np.zeros(12), A_ub=rows, b_ub=np.zeros(rows.shape[0]), A_eq=matrix,
                      b_eq=wrench, bounds=[(None, None)] * 12, method="highs")
     return result.status == 0
@@ -69,7 +69,7 @@ def test_facets_agree_with_an_lp_at_random_controls(case, seed):
         assert (inside is not None) == smap.forces.feasible(u)
         if inside is not None:  # the reported distribution applies D within the pyramids
             np.testing.assert_allclose(smap.forces.matrix @ inside, wrench, atol=1e-6)
-            assert np.max(constraint_rows("cwc", 0.7) @ inside) < 1e-6
+            assert np.max(constraint_rows("cwc", 0.7, 4) @ inside) < 1e-6
 
 
 def test_flat_ground_at_rest_has_the_hand_derived_count():
@@ -134,9 +134,11 @@ def test_cwc_count_is_monotone_in_rho():
 
 
 def test_cone_inputs():
-    with pytest.raises(InputError, match="6 x 12"):
+    with pytest.raises(InputError, match="6 x 3n"):
         cone_facets(np.zeros((6, 8)), 0.7)
     with pytest.raises(InputError, match="rho"):
         cone_facets(np.eye(6, 12), -0.1)
     matrix = stability_map(BASE, Plane(0.0), State(0, 0, 0), "cwc").forces.matrix
-    assert cone_facets(matrix, 0.0).shape == (8, 6)  # 4 rays: lambda >= 0 and 2 equalities
+    # 4 rays spanning 3 dimensions (f_z, m_x, m_y): the support square's 4 facets, and the
+    # 3 equalities of the complement (f_x, f_y, m_z) with both signs
+    assert cone_facets(matrix, 0.0).shape == (10, 6)

@@ -7,9 +7,11 @@ as the planner and the re-timing apply controls). Decision variables:
 - the state ``X_k = (x, y, heading, v, heading_rate, arm angles, arm rates)`` at every knot
   ``k = 0..N`` and the posture ``q_k = (z, roll, pitch)`` there;
 - ``u_k`` and the posture ``q_k^m`` at each interval's midpoint;
-- the wheel forces ``C = [T_1..T_4, N_1..N_4, L_1..L_4]`` [N] at three force points per
-  interval: its start (``X_k``), its midpoint and its end (``X_{k+1}``), each under ``u_k``, so
-  that every knot holds with the control leaving it and the one arriving at it;
+- the wheel forces ``C = [T_1..T_n, N_1..N_n, L_1..L_n]`` [N] of the ``n`` contacts at three
+  force points per interval: its start (``X_k``), its midpoint and its end (``X_{k+1}``), each
+  under ``u_k``, so that every knot holds with the control leaving it and the one arriving at
+  it; an entry a contact does not carry (a caster's ``T`` and ``L``, an omni wheel's ``L``) is
+  fixed at 0;
 - with the ``stability`` and ``mixed`` objectives, the smallest normalised slack ``s``.
 
 Constraints:
@@ -23,7 +25,8 @@ Constraints:
 - **posture** (eq. 3): ``F(q, p) = 0`` at every knot and midpoint
   (:func:`mm_fac.optimize.symbolic.posture_residual`);
 - **contact** (eq. 28): ``A(X, q) C = D(X, q, u)`` at every force point, with the friction
-  pyramids ``+-T_i +-L_i <= rho N_i`` (16 rows, ``rho`` times the friction scale) and
+  rows of :func:`~mm_fac.physics.contact.constraint_rows` (the pyramids
+  ``+-T_i +-L_i <= rho N_i``, 16 rows for four wheels, ``rho`` times the friction scale) and
   ``N_i >= N_min``: the contact-wrench-cone condition written with the forces;
 - start state fixed (position, heading, arm angles; speeds by the ``start`` option), the
   final ``(x, y)`` within the goal region (the planner's goal and ``goal_radius``, else the
@@ -72,7 +75,13 @@ from mm_fac.motion.state import State
 from mm_fac.optimize.assembly import Piece, derivatives
 from mm_fac.optimize.symbolic import SymbolicModel, symbolic_model
 from mm_fac.optimize.verification import Verification, verify
-from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
+from mm_fac.physics.contact import (
+    ContactModel,
+    cone_distribution,
+    constraint_rows,
+    normal_rows,
+)
+from mm_fac.physics.layout import carried_columns, carry_key
 from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import stability_map_batch
@@ -180,25 +189,26 @@ def _json_float(value: float) -> float | None:
 
 
 def weight_bound(robot: Robot) -> float:
-    """Largest ``N_min`` [N] the weight allows: ``m g / 4``.
+    """Largest ``N_min`` [N] the weight allows: ``m g / n`` for ``n`` contacts.
 
-    The four normal forces carry the weight: at rest on flat ground ``sum_i N_i = m g``; on a
+    The ``n`` normal forces carry the weight: at rest on flat ground ``sum_i N_i = m g``; on a
     slope less (``m g cos(slope)``, friction carries the rest), and an arm can raise the sum
     only while it accelerates upward, which it cannot do for a whole trajectory that starts
     and ends at rest (the time average of the vertical force is ``m g`` then).
     """
-    return robot.total_mass * float(-GRAVITY[2]) / 4.0
+    return robot.total_mass * float(-GRAVITY[2]) / robot.wheels.n
 
 
 def check_min_normal(robot: Robot, min_normal: float) -> None:
     """Refuse a normal-force floor above :func:`weight_bound`, naming the constraint."""
     bound = weight_bound(robot)
+    n = robot.wheels.n
     if min_normal > bound:
         raise InputError(
             f"min_normal = {min_normal:g} N is infeasible: the constraint N_i >= N_min on all "
-            f"four wheels needs sum N_i >= {4 * min_normal:g} N, but the normal forces carry "
-            f"the robot's weight m g = {4 * bound:.4g} N (m = {robot.total_mass:g} kg), so "
-            f"N_min <= m g / 4 = {bound:.4g} N")
+            f"{n} wheels needs sum N_i >= {n * min_normal:g} N, but the normal forces carry "
+            f"the robot's weight m g = {n * bound:.4g} N (m = {robot.total_mass:g} kg), so "
+            f"N_min <= m g / {n} = {bound:.4g} N")
 
 
 def _boundary_option(which: str, option: str | float) -> str | float:
@@ -277,12 +287,12 @@ class _Layout:
     postures: np.ndarray  # (N + 1, 3)
     controls: np.ndarray  # (N, n_u)
     mid_postures: np.ndarray  # (N, 3)
-    forces: np.ndarray  # (N, 3, 12), scaled by the weight
+    forces: np.ndarray  # (N, 3, n_C), scaled by the weight
     slack: int | None
     size: int
 
 
-def _layout(n: int, n_x: int, n_u: int, with_slack: bool) -> _Layout:
+def _layout(n: int, n_x: int, n_u: int, n_forces: int, with_slack: bool) -> _Layout:
     counter = iter(range(10**9))
 
     def take(*shape: int) -> np.ndarray:
@@ -290,7 +300,7 @@ def _layout(n: int, n_x: int, n_u: int, with_slack: bool) -> _Layout:
 
     duration = next(counter)
     states, postures = take(n + 1, n_x), take(n + 1, 3)
-    controls, mids, forces = take(n, n_u), take(n, 3), take(n, 3, 12)
+    controls, mids, forces = take(n, n_u), take(n, 3), take(n, 3, n_forces)
     slack = next(counter) if with_slack else None
     return _Layout(duration, states, postures, controls, mids, forces, slack, next(counter))
 
@@ -325,14 +335,21 @@ def _interpolate(reference: Trajectory, times: np.ndarray) -> np.ndarray:
 
 def _warm_forces(robot: Robot, terrain: Terrain, states: list[State], controls: np.ndarray,
                  rho: float) -> np.ndarray:
-    """Force guesses (k, 12) [N]: the cwc distribution, else the least-squares one."""
+    """Force guesses (k, n_C) [N]: the cwc distribution, else the least-squares one.
+
+    The least-squares one of the carried columns: the entries not carried are 0.
+    """
+    carries = robot.wheels.carries
+    carried = carried_columns(carry_key(robot.wheels.n, carries), lateral=True)
     guesses = []
     for smap, u in zip(stability_map_batch(robot, terrain, states, ContactModel("lateral")),
                        controls, strict=True):
         matrix, wrench = smap.forces.matrix, smap.wrench(u)
-        inside = cone_distribution(matrix, wrench, rho)
-        guesses.append(inside if inside is not None
-                       else np.linalg.lstsq(matrix, wrench, rcond=None)[0])
+        inside = cone_distribution(matrix, wrench, rho, carries=carries)
+        if inside is None:
+            inside = np.zeros(carried.shape[0])
+            inside[carried] = np.linalg.lstsq(matrix[:, carried], wrench, rcond=None)[0]
+        guesses.append(inside)
     return np.array(guesses)
 
 
@@ -519,9 +536,13 @@ class _Problem:
         self.v_min = v_min
         self.t_max = t_ref if objective != "stability" else max(t_ref, t_planned)
         self.weight = robot.total_mass * float(-GRAVITY[2])
-        self.layout = _layout(n, model.n_x, model.n_u, objective != "time")
-        rows = constraint_rows("cwc", rho)
-        self.friction_rows = rows[np.count_nonzero(rows, axis=1) > 1]  # (16, 12)
+        self.n_contacts = robot.wheels.n
+        key = carry_key(self.n_contacts, robot.wheels.carries)
+        self.carried = carried_columns(key, lateral=True)  # (n_C,): the others fixed at 0
+        self.layout = _layout(n, model.n_x, model.n_u, self.carried.shape[0],
+                              objective != "time")
+        rows = constraint_rows("cwc", rho, self.n_contacts, key)
+        self.friction_rows = rows[~normal_rows(rows, self.n_contacts)]  # (16, 12) for 4 wheels
 
     # ---------------------------------------------------------------------------------
     def _interval_function(self, with_slack: bool) -> tuple[ca.Function, np.ndarray, np.ndarray]:
@@ -530,11 +551,12 @@ class _Problem:
         Input ``z = (T, X_k, X_k+1, q_k, q_k+1, u_k, q_m, C_start, C_mid, C_end[, s])``,
         forces scaled by the weight (:meth:`_interval_index` picks it out of ``w``); output:
         the exact-channel defects, the Hermite-Simpson defect of ``(x, y)``, the midpoint's
-        posture residual, then per force point ``A C - D`` (scaled), the 16 pyramid rows
+        posture residual, then per force point ``A C - D`` (scaled), the friction rows
         (``+ s``) and, with a slack, ``N - N_min - s``.
         """
         model, n_arm, n_x = self.model, self.model.n_arm, self.model.n_x
-        sizes = [1, n_x, n_x, 3, 3, model.n_u, 3, 12, 12, 12] + ([1] if with_slack else [])
+        n_c, n_rows, n_w = self.carried.shape[0], self.friction_rows.shape[0], self.n_contacts
+        sizes = [1, n_x, n_x, 3, 3, model.n_u, 3, n_c, n_c, n_c] + ([1] if with_slack else [])
         z = ca.SX.sym("z", sum(sizes))
         split = ca.vertsplit(z, np.cumsum([0, *sizes]).tolist())
         duration, x0, x1, q0, q1, u, qm, *forces = split[:10]
@@ -555,14 +577,14 @@ class _Problem:
         for (xs, qs), c in zip(((x0, q0), (mid, qm), (x1, q1)), forces, strict=True):
             _, matrix, wrench = model.knot(xs, qs, u)
             parts += [matrix @ c - wrench / self.weight, rows @ c + slack]
-            lower += [np.zeros(6), np.full(16, -np.inf)]
-            upper += [np.zeros(6), np.zeros(16)]
-            kinds += [np.zeros(6, dtype=int), np.ones(16, dtype=int)]
+            lower += [np.zeros(6), np.full(n_rows, -np.inf)]
+            upper += [np.zeros(6), np.zeros(n_rows)]
+            kinds += [np.zeros(6, dtype=int), np.ones(n_rows, dtype=int)]
             if with_slack:
-                parts.append(c[4:8] - floor - slack)
-                lower.append(np.zeros(4))
-                upper.append(np.full(4, np.inf))
-                kinds.append(np.full(4, 2))
+                parts.append(c[n_w:2 * n_w] - floor - slack)
+                lower.append(np.zeros(n_w))
+                upper.append(np.full(n_w, np.inf))
+                kinds.append(np.full(n_w, 2))
         function = ca.Function("interval", [z], [ca.vertcat(*parts)])
         self._kinds = np.concatenate(kinds)
         return function, np.concatenate(lower), np.concatenate(upper)
@@ -609,7 +631,8 @@ class _Problem:
             lbx[lay.slack] = 0.0  # the rows must hold: s is their least slack, not a relaxation
         # N_i >= N_min as bounds too (implied by the slack rows, s >= 0): the interior point
         # then keeps every iterate's normal forces inside, which it needs to converge
-        lbx[lay.forces[:, :, 4:8]] = self.limits.min_normal / self.weight
+        lbx[self._normal_forces()] = self.limits.min_normal / self.weight
+        lbx[lay.forces[:, :, ~self.carried]] = ubx[lay.forces[:, :, ~self.carried]] = 0.0
         self._state_bounds(lbx, ubx, start_state, start_speeds, end_speeds)
         nlp = {"x": w, "f": self._objective(w), "g": g}
         self.time_nlp = {"x": w, "f": self._objective(w, "time"), "g": g}
@@ -628,9 +651,13 @@ class _Problem:
         out = {k: v.copy() for k, v in bounds.items()}
         out["ubg"][self._row_kinds == 1] = -backoff
         out["lbg"][self._row_kinds == 2] = backoff
-        out["lbx"][self.layout.forces[:, :, 4:8]] = (self.limits.min_normal / self.weight
-                                                     + backoff)
+        out["lbx"][self._normal_forces()] = self.limits.min_normal / self.weight + backoff
         return out
+
+    def _normal_forces(self) -> np.ndarray:
+        """Where the normal forces ``N_i`` of every force point sit in ``w``."""
+        n = self.n_contacts
+        return self.layout.forces[:, :, n:2 * n]
 
     def _state_bounds(self, lbx: np.ndarray, ubx: np.ndarray, start_state: np.ndarray,
                       start_speeds: np.ndarray | None, end_speeds: np.ndarray | None) -> None:
@@ -713,7 +740,7 @@ class _Problem:
                   for row in (states[k], mids[k], states[k + 1])]
         forces = _warm_forces(robot, self.terrain, points, np.repeat(controls, 3, axis=0),
                               self.rho) / self.weight
-        guess[lay.forces] = forces.reshape(n, 3, 12)
+        guess[lay.forces] = forces.reshape(n, 3, -1)
         slacks = [self._slack_of(f) for f in forces]
         if lay.slack is not None:
             guess[lay.slack] = min(slacks)
@@ -721,12 +748,13 @@ class _Problem:
 
     def _slack_of(self, scaled_forces: np.ndarray) -> float:
         pyramid = -(self.friction_rows @ scaled_forces)
-        normal = scaled_forces[4:8] - self.limits.min_normal / self.weight
+        n = self.n_contacts
+        normal = scaled_forces[n:2 * n] - self.limits.min_normal / self.weight
         return float(min(pyramid.min(), normal.min()))
 
     def min_slack(self, w: np.ndarray) -> float:
         """Smallest normalised slack over all force points of solution ``w``."""
-        forces = w[self.layout.forces].reshape(-1, 12)
+        forces = w[self.layout.forces].reshape(-1, self.carried.shape[0])
         return float(min(self._slack_of(f) for f in forces))
 
     def unpack(self, w: np.ndarray) -> tuple[list[State], np.ndarray, float]:

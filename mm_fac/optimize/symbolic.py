@@ -23,7 +23,8 @@ independent way so that CasADi can differentiate it inside the trajectory optimi
   :func:`mm_fac.physics.dynamics.required_wrench`;
 - **contact matrix** ``A`` (eq. 17-28, the lateral/cwc model): columns ``[f; r x f]`` for the
   traction ``t_i``, normal ``n_i`` and side ``l_i = n_i x t_i`` directions, in ``C`` order
-  ``[T_1..T_4, N_1..N_4, L_1..L_4]``.
+  ``[T_1..T_n, N_1..N_n, L_1..L_n]``; a direction a contact does not carry is a zero column
+  (:func:`mm_fac.physics.contact.contact_matrix`).
 
 State vector ``X = (x, y, heading, v, heading_rate, arm angles, arm rates)`` [m, m, rad,
 m/s, rad/s, rad, rad/s], control ``u = (vdot, heading_accel, arm accels)`` [m/s^2, rad/s^2,
@@ -138,9 +139,9 @@ class SymbolicModel:
         ``(theta, theta_dot, theta_ddot) -> D (6)``: required wrench at the chassis CoM in W
         [N, N m] (eq. 19-28, 37-38).
     matrix : casadi.Function
-        ``(X, q) -> A (6 x 12)``: the contact matrix (eq. 28, lateral/cwc columns).
+        ``(X, q) -> A (6 x 3n)``: the contact matrix (eq. 28, lateral/cwc columns).
     knot : casadi.Function
-        ``(X, q, u) -> (F (3), A (6 x 12), D (6))``: all of the above at one state.
+        ``(X, q, u) -> (F (3), A (6 x 3n), D (6))``: all of the above at one state.
     """
 
     n_arm: int
@@ -252,18 +253,23 @@ def _generalised(height_fn: HeightFunction, offsets: np.ndarray, n_arm: int, sta
     return theta, theta_dot, theta_ddot
 
 
-def _contact_matrix(height_fn: HeightFunction, offsets: np.ndarray, state: ca.SX, q: ca.SX
-                    ) -> ca.SX:
-    """``A`` (6 x 12) in ``C`` order ``[T, N, L]`` (eq. 17-18, 28; lateral columns)."""
+def _contact_matrix(height_fn: HeightFunction, offsets: np.ndarray, carries: np.ndarray,
+                    state: ca.SX, q: ca.SX) -> ca.SX:
+    """``A`` (6 x 3n) in ``C`` order ``[T, N, L]`` (eq. 17-18, 28; lateral columns).
+
+    ``carries`` (n, 2) bool (:attr:`Wheels.carries`): what a contact does not carry is a
+    zero column.
+    """
     p = state[0:3]
     points = contact_points(height_fn, offsets, q, p)[0]
+    n = points.size1()
     axle = rotation(p[2], q[1], q[2])[:, 1]
     centre = ca.vertcat(p[0], p[1], q[0])
     sx, sy = ca.SX.sym("sx"), ca.SX.sym("sy")
     slope = ca.Function("slope", [sx, sy], [ca.gradient(height_fn(sx, sy), ca.vertcat(sx, sy))])
     columns: dict[str, list[ca.SX]] = {"T": [], "N": [], "L": []}
     levers = []
-    for i in range(4):
+    for i in range(n):
         g_xy = slope(points[i, 0], points[i, 1])
         normal = ca.vertcat(-g_xy[0], -g_xy[1], 1.0)
         normal = normal / ca.norm_2(normal)
@@ -273,11 +279,13 @@ def _contact_matrix(height_fn: HeightFunction, offsets: np.ndarray, state: ca.SX
         columns["N"].append(normal)
         columns["L"].append(_cross(normal, traction))
         levers.append(points[i, :].T - centre)
+    carried = {"T": carries[:, 0], "N": np.ones(n, dtype=bool), "L": carries[:, 1]}
     blocks = []
     for name in ("T", "N", "L"):
-        for i in range(4):
+        for i in range(n):
             force = columns[name][i]
-            blocks.append(ca.vertcat(force, _cross(levers[i], force)))
+            blocks.append(ca.vertcat(force, _cross(levers[i], force)) if carried[name][i]
+                          else ca.SX.zeros(6))
     return ca.horzcat(*blocks)
 
 
@@ -308,7 +316,8 @@ def symbolic_model(robot: Robot, terrain: Terrain) -> SymbolicModel:
                          [_multibody_wrench(robot, th, thd, thdd)],
                          ["theta", "theta_dot", "theta_ddot"], ["D"])
     matrix = ca.Function("contact_matrix", [state, q],
-                         [_contact_matrix(height_fn, offsets, state, q)], ["X", "q"], ["A"])
+                         [_contact_matrix(height_fn, offsets, robot.wheels.carries, state, q)],
+                         ["X", "q"], ["A"])
     knot = ca.Function(
         "knot", [state, q, u],
         [residual(q, state[0:3]), matrix(state, q), wrench(theta, theta_dot, theta_ddot)],

@@ -87,10 +87,11 @@ def check_states(robot: Robot, terrain: Terrain, states: Sequence[State],
         ok = worst >= -tolerance
         least = float(np.min(forces.normal(u)))
         if ok and min_normal > 0:
+            n = forces.n_contacts
             floored = cone_distribution(forces.matrix, forces.wrench(u), rho,
-                                        min_normal=min_normal)
+                                        carries=forces.carries, min_normal=min_normal)
             ok = floored is not None
-            least = float(np.min(floored[4:8])) if floored is not None else least
+            least = float(np.min(floored[n:2 * n])) if floored is not None else least
         margins.append(worst)
         normals.append(least)
         passed.append(ok)

@@ -1,16 +1,27 @@
 r"""Wheel contact forces and the stability constraints (paper eq. 17-18, 28-33).
 
-At the four contact points, the upward terrain normals ``n_i`` (eq. 17, sign fixed: see
-mm_fac.conventions) and the traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18,
-``mu_i`` the wheel axis, body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
+At the ``n >= 3`` contact points (``robot.wheels``, in the wheel order of mm_fac.conventions),
+the upward terrain normals ``n_i`` (eq. 17, sign fixed: see mm_fac.conventions) and the
+traction directions ``t_i = mu_i x n_i / |mu_i x n_i|`` (eq. 18, ``mu_i`` the wheel axis,
+body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
 
-- ``paper`` model: ``C = [T_1..T_4, N_1..N_4]``, ``A`` 6 x 8;
-- ``lateral`` model (the default): ``C = [T_1..T_4, N_1..N_4, L_1..L_4]``, ``A`` 6 x 12,
+- ``paper`` model: ``C = [T_1..T_n, N_1..N_n]``, ``A`` 6 x 2n;
+- ``lateral`` model (the default): ``C = [T_1..T_n, N_1..N_n, L_1..L_n]``, ``A`` 6 x 3n,
   ``L_i`` along ``l_i = n_i x t_i``, the wheel axis projected onto the contact plane (the
   side force the paper's model cannot produce; see
   mm_fac.conventions);
 - ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
   pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`).
+
+What a contact carries (:attr:`mm_fac.robot.wheels.Wheels.carries`: a ``"wheel"`` ``T`` and
+``L``, an ``"omni"`` wheel ``T`` only, a ``"caster"`` neither) keeps the layout of ``C``: every
+contact has its ``T``, ``N`` (and ``L``) entry, and a direction a contact does not carry is a
+zero column of ``A``. The minimum-norm solution gives such an entry 0, and it is computed so
+(:func:`solve_contact_batch` inverts the carried columns only and leaves the others exactly 0;
+the pseudo-inverse of the whole ``A`` would give them rounding noise of 1e-17 N). The layout
+stays the same for every robot with ``n`` contacts (``C[:n]`` is ``T``, ``C[n:2n]`` is ``N``),
+and the friction rows name only what is carried: a caster has its ``N_i >= 0`` row alone, an omni
+wheel ``+-T_i <= rho N_i``, a wheel its pyramid (no row reads ``0 <= 0``).
 
 The forces of ``paper`` and ``lateral`` are the truncated pseudo-inverse solution ``C = A^+ D``
 (singular values below ``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the
@@ -38,7 +49,9 @@ from mm_fac.conventions import (
 from mm_fac.errors import InputError
 from mm_fac.fac.constraints import Constraints
 from mm_fac.physics.dynamics import Wrench
+from mm_fac.physics.layout import Carries, CarryKey, carried_columns, carry_key, contact_count
 from mm_fac.physics.wrench_cone import cone_facets
+from mm_fac.robot.wheels import Wheels
 from mm_fac.vectors import cross_rows
 
 
@@ -50,10 +63,10 @@ class ContactModel:
     ----------
     name : str
         ``"lateral"`` (default): traction ``T_i``, normal ``N_i`` and a side force ``L_i``
-        along each wheel axis projected onto its contact plane (``A`` 6 x 12), the
+        along each wheel axis projected onto its contact plane (``A`` 6 x 3n), the
         minimum-norm ``C = A^+ D``, stable when ``N_i >= 0`` and
         ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on smooth terrain.
-        ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 8), stable when
+        ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 2n), stable when
         ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable when some ``C``
         within the friction pyramids applies ``D`` (the contact wrench cone,
         :mod:`mm_fac.physics.wrench_cone`); its forces are the least-norm such ``C``.
@@ -93,23 +106,21 @@ class ContactModel:
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "rcond", rcond)
 
-    @property
-    def n_forces(self) -> int:
-        """Length of ``C``: 8 (paper) or 12 (lateral, cwc)."""
-        return 8 if self.name == "paper" else 12
+    def n_forces(self, n: int) -> int:
+        """Length of ``C`` for ``n`` contacts: ``2 n`` (paper) or ``3 n`` (lateral, cwc)."""
+        return (2 if self.name == "paper" else 3) * n
 
-    def force_rows(self) -> np.ndarray:
+    def force_rows(self, wheels: Wheels) -> np.ndarray:
         """Rows ``S`` of the stability constraints ``S C <= 0`` (see :func:`constraint_rows`)."""
-        return constraint_rows(self.name, self.rho)
+        return constraint_rows(self.name, self.rho, wheels.n, wheels.carries)
 
-    def row_names(self, wheel_names: Sequence[str], normal_floor: str = "0"
-                  ) -> tuple[str, ...]:
+    def row_names(self, wheels: Wheels, normal_floor: str = "0") -> tuple[str, ...]:
         """Names of the rows of :meth:`force_rows`, e.g. ``"front_left: +T <= rho N"``.
 
         ``normal_floor`` names the bound of the normal-force rows (``"N >= 0"``; the time
         scaling's rows hold ``N >= N_min``).
         """
-        return constraint_names(self.name, tuple(wheel_names), normal_floor)
+        return constraint_names(self.name, wheels.names, normal_floor, wheels.carries)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (``ContactModel(**d)`` rebuilds it)."""
@@ -155,13 +166,13 @@ class ContactFrames:
     Attributes
     ----------
     points : np.ndarray
-        (4, 3) contact points [m].
+        (n, 3) contact points [m].
     levers : np.ndarray
-        (4, 3) ``r_i`` from the chassis CoM to each contact point [m] (eq. 21).
+        (n, 3) ``r_i`` from the chassis CoM to each contact point [m] (eq. 21).
     normals, tractions, axles : np.ndarray
-        (4, 3) unit vectors ``n_i`` (eq. 17), ``t_i`` (eq. 18), ``mu_i`` (body y).
+        (n, 3) unit vectors ``n_i`` (eq. 17), ``t_i`` (eq. 18), ``mu_i`` (body y).
     laterals : np.ndarray
-        (4, 3) unit side directions ``l_i = n_i x t_i``: ``mu_i`` projected onto the contact
+        (n, 3) unit side directions ``l_i = n_i x t_i``: ``mu_i`` projected onto the contact
         plane (tangent to the ground, unlike ``mu_i`` where the ground curves under a wheel).
     """
 
@@ -180,9 +191,9 @@ def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndar
     Parameters
     ----------
     terrain_normals : np.ndarray
-        (4, 3) upward unit terrain normals at the contact points.
+        (n, 3) upward unit terrain normals at the contact points.
     points : np.ndarray
-        (4, 3) contact points in W [m].
+        (n, 3) contact points in W [m].
     com : np.ndarray
         (3,) chassis CoM in W [m].
     rotation : np.ndarray
@@ -192,19 +203,33 @@ def contact_frames(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndar
     cross = cross_rows(axle[None, :], terrain_normals)
     tractions = cross / np.linalg.norm(cross, axis=1, keepdims=True)
     return ContactFrames(points=points, levers=points - com, normals=terrain_normals,
-                         tractions=tractions, axles=np.tile(axle, (4, 1)),
+                         tractions=tractions, axles=np.tile(axle, (len(points), 1)),
                          laterals=cross_rows(terrain_normals, tractions))
 
 
-def contact_matrix(frames: ContactFrames, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
-    """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order."""
+def contact_matrix(frames: ContactFrames, model: str = DEFAULT_CONTACT_MODEL,
+                   carries: Carries = None) -> np.ndarray:
+    """``A`` of eq. 28: columns ``[f; r x f]`` for each unit force direction, in ``C`` order.
+
+    ``carries`` (n, 2) bool (:attr:`Wheels.carries`: ``T``, ``L`` per contact; default every
+    contact carries both): a direction a contact does not carry is a zero column.
+    """
     _check_model(model)
     directions = [frames.tractions, frames.normals]
     if model != "paper":
         directions.append(frames.laterals)
     forces = np.concatenate(directions)  # (n_C, 3) in C order
     levers = np.tile(frames.levers, (len(directions), 1))
-    return np.concatenate([forces, cross_rows(levers, forces)], axis=1).T
+    matrix = np.concatenate([forces, cross_rows(levers, forces)], axis=1).T
+    return _zero_uncarried(matrix, model, len(frames.points), carries)
+
+
+def _zero_uncarried(matrices: np.ndarray, model: str, n: int, carries: Carries
+                    ) -> np.ndarray:
+    """``matrices`` (..., 6, n_C) with the columns of what no contact carries zeroed."""
+    if carries is None:
+        return matrices
+    return np.where(carried_columns(carry_key(n, carries), model != "paper"), matrices, 0.0)
 
 
 def _check_model(model: str) -> None:
@@ -218,46 +243,86 @@ def truncated_pinv(matrix: np.ndarray, rcond: float) -> tuple[np.ndarray, int, n
     return inverses[0], int(ranks[0]), sigmas[0]
 
 
-@lru_cache(maxsize=64)
-def constraint_rows(model: str, rho: float) -> np.ndarray:
-    """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 33), shape (12 or 20, n_C).
+def constraint_rows(model: str, rho: float, n: int, carries: Carries = None) -> np.ndarray:
+    """Rows ``S`` with the stability constraints ``S C <= 0`` (eq. 31-33), shape (m, n_C).
 
-    Per wheel: ``-N_i <= 0``, ``+-T_i - rho N_i <= 0`` (paper); for the lateral and cwc
-    models the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` replaces the two traction rows.
+    Per contact ``i`` (``n`` of them, ``carries`` (n, 2) bool what each carries, ``T`` and
+    ``L``; default every contact both): ``-N_i <= 0``, then its friction rows
+    ``+-T_i - rho N_i <= 0`` (paper; lateral and cwc for a contact without ``L``, an omni
+    wheel) or the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` (lateral, cwc). A caster
+    has its ``N_i`` row alone: no row holds a force it cannot carry (none reads ``0 <= 0``).
+    Cached per ``(model, rho, carries)``; read-only.
     """
     _check_model(model)
-    n_c = 8 if model == "paper" else 12
+    return _constraint_rows(model, float(rho), carry_key(n, carries))
+
+
+@lru_cache(maxsize=64)
+def _constraint_rows(model: str, rho: float, key: CarryKey) -> np.ndarray:
+    n = len(key)
+    n_c = (2 if model == "paper" else 3) * n
     rows = []
-    for i in range(4):
-        t, n, lat = i, 4 + i, 8 + i
+    for i, signs in enumerate(_friction_signs(model, key)):
         row = np.zeros(n_c)
-        row[n] = -1.0
+        row[n + i] = -1.0
         rows.append(row)
-        signs = [(1.0, None), (-1.0, None)] if model == "paper" else [
-            (st, sl) for st in (1.0, -1.0) for sl in (1.0, -1.0)]
         for sign_t, sign_l in signs:
             row = np.zeros(n_c)
-            row[t], row[n] = sign_t, -rho
-            if sign_l is not None:
-                row[lat] = sign_l
+            row[n + i] = -rho
+            if sign_t:
+                row[i] = sign_t
+            if sign_l:
+                row[2 * n + i] = sign_l
             rows.append(row)
     out = np.array(rows)
     out.setflags(write=False)
     return out
 
 
-@lru_cache(maxsize=16)
-def constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: str = "0"
-                     ) -> tuple[str, ...]:
-    """Names of the rows of :func:`constraint_rows`, in the same order."""
+def _friction_signs(model: str, key: CarryKey) -> list[list[tuple[float, float]]]:
+    """Per contact, the signs ``(s_T, s_L)`` of its friction rows ``s_T T + s_L L <= rho N``.
+
+    0 for a direction it does not carry; no rows for a contact that carries neither.
+    """
+    out = []
+    for carries_t, carries_l in key:
+        signs_t = (1.0, -1.0) if carries_t else (0.0,)
+        signs_l = (1.0, -1.0) if carries_l and model != "paper" else (0.0,)
+        out.append([(st, sl) for st in signs_t for sl in signs_l if st or sl])
+    return out
+
+
+def normal_rows(rows: np.ndarray, n: int) -> np.ndarray:
+    """(m,) bool: which rows of :func:`constraint_rows` are the normal-force rows ``-N_i <= 0``.
+
+    The rows that read no traction or side force (every friction row reads one).
+    """
+    rows = np.asarray(rows)
+    return ~np.any(np.delete(rows, np.s_[n:2 * n], axis=1) != 0.0, axis=1)
+
+
+def constraint_names(model: str, wheel_names: Sequence[str], normal_floor: str = "0",
+                     carries: Carries = None) -> tuple[str, ...]:
+    """Names of the rows of :func:`constraint_rows`, in the same order.
+
+    ``"<wheel>: N >= <normal_floor>"``, ``"<wheel>: +T <= rho N"``, ``"<wheel>: +T -L <= rho N"``.
+    """
     _check_model(model)
+    names = tuple(wheel_names)
+    return _constraint_names(model, names, normal_floor, carry_key(len(names), carries))
+
+
+@lru_cache(maxsize=16)
+def _constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: str,
+                      key: CarryKey) -> tuple[str, ...]:
+    def term(sign: float, force: str) -> str:
+        return f"{'+' if sign > 0 else '-'}{force}" if sign else ""
+
     names = []
-    for wheel in wheel_names:
+    for wheel, signs in zip(wheel_names, _friction_signs(model, key), strict=True):
         names.append(f"{wheel}: N >= {normal_floor}")
-        if model == "paper":
-            names += [f"{wheel}: +T <= rho N", f"{wheel}: -T <= rho N"]
-        else:
-            names += [f"{wheel}: {st}T {sl}L <= rho N" for st in "+-" for sl in "+-"]
+        names += [f"{wheel}: {' '.join(filter(None, (term(st, 'T'), term(sl, 'L'))))} <= rho N"
+                  for st, sl in signs]
     return tuple(names)
 
 
@@ -275,7 +340,7 @@ class ContactForces:
     contact : ContactModel
         Contact model, friction and cut-off.
     matrix : np.ndarray
-        ``A`` (6 x 8 or 6 x 12).
+        ``A`` (6 x 2n or 6 x 3n), zero columns for the directions a contact does not carry.
     rank : int
         Rank of ``A`` kept by the truncated pseudo-inverse.
     singular_values : np.ndarray
@@ -286,6 +351,8 @@ class ContactForces:
         ``c0`` (n_C,) [N] and ``K`` (n_C, n_u).
     constraints : Constraints
         Stability constraints ``G u <= h`` (eq. 33) with their row names.
+    carries : CarryKey
+        What each of the ``n`` contacts carries, ``(T_i, L_i)`` (:attr:`Wheels.carries`).
     facets : np.ndarray or None
         ``cwc``: the cone's unit facet rows ``F`` (m, 6), ``G = F J``, ``h = -F D0``.
     """
@@ -298,6 +365,7 @@ class ContactForces:
     offset: np.ndarray
     gain: np.ndarray
     constraints: Constraints
+    carries: CarryKey
     facets: np.ndarray | None = None
     _inside: dict[bytes, np.ndarray | None] = field(
         default_factory=dict, init=False, repr=False, compare=False)
@@ -322,8 +390,16 @@ class ContactForces:
         """Friction coefficient."""
         return self.contact.rho
 
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts ``n``."""
+        return len(self.carries)
+
     def minimum_norm(self, u: np.ndarray) -> np.ndarray:
-        """``A^+ D(u)`` in the model's order ``[T, N(, L)]`` [N] (affine in ``u``)."""
+        """``A^+ D(u)`` in the model's order ``[T, N(, L)]`` [N] (affine in ``u``).
+
+        An entry a contact does not carry is exactly 0.
+        """
         return self.offset + self.gain @ np.asarray(u, dtype=float)
 
     def forces(self, u: np.ndarray) -> np.ndarray:
@@ -346,20 +422,23 @@ class ContactForces:
         u = np.asarray(u, dtype=float)
         key = u.tobytes()
         if key not in self._inside:
-            self._inside[key] = cone_distribution(self.matrix, self.wrench(u), self.rho)
+            self._inside[key] = cone_distribution(self.matrix, self.wrench(u), self.rho,
+                                                  carries=self.carries)
         return self._inside[key]
 
     def traction(self, u: np.ndarray) -> np.ndarray:
-        """``T_i`` (4,) [N], positive pushes the robot forward."""
-        return self.forces(u)[:4]
+        """``T_i`` (n,) [N], positive pushes the robot forward (0 where not carried)."""
+        return self.forces(u)[:self.n_contacts]
 
     def normal(self, u: np.ndarray) -> np.ndarray:
-        """``N_i`` (4,) [N]."""
-        return self.forces(u)[4:8]
+        """``N_i`` (n,) [N]."""
+        n = self.n_contacts
+        return self.forces(u)[n:2 * n]
 
     def lateral(self, u: np.ndarray) -> np.ndarray:
-        """``L_i`` (4,) [N] along the wheel axes (zeros for the paper model)."""
-        return self.forces(u)[8:12] if self.model != "paper" else np.zeros(4)
+        """``L_i`` (n,) [N] along the wheel axes (0 for the paper model and where not carried)."""
+        n = self.n_contacts
+        return self.forces(u)[2 * n:3 * n] if self.model != "paper" else np.zeros(n)
 
     def residual(self, u: np.ndarray) -> float:
         """``||A C(u) - D(u)||`` [N, N m mixed]: the part of ``D`` the contacts cannot apply."""
@@ -374,44 +453,55 @@ class ContactForces:
         return self.constraints.feasible(u)
 
 
-def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float,
-                      tolerance: float = 1e-6, min_normal: float = 0.0) -> np.ndarray | None:
+def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float, *,
+                      carries: Carries = None, tolerance: float = 1e-6,
+                      min_normal: float = 0.0) -> np.ndarray | None:
     """The least-norm ``C = [T, N, L]`` [N] with ``A C = D`` within the friction pyramids.
 
-    A QP (daqp through :func:`casadi.conic`): minimise ``|C|^2`` subject to ``A C = wrench``,
-    the pyramid rows of :func:`constraint_rows` and ``N_i >= min_normal`` [N]. Returns None
-    when no such ``C`` exists (the QP fails, or its answer misses ``A C = D``, a row or the
-    floor by more than ``tolerance`` times the wrench's size).
+    A QP (daqp through :func:`casadi.conic`) over the entries the contacts carry
+    (``carries`` (n, 2) bool, default all; ``A`` 6 x 3n): minimise ``|C|^2`` subject to
+    ``A C = wrench``, the rows of :func:`constraint_rows` and ``N_i >= min_normal`` [N]; the
+    entries not carried are exactly 0. Returns None when no such ``C`` exists (the QP fails,
+    or its answer misses ``A C = D``, a row or the floor by more than ``tolerance`` times the
+    wrench's size).
     """
     matrix = np.asarray(matrix, dtype=float)
     wrench = np.asarray(wrench, dtype=float)
-    rows = constraint_rows("cwc", float(rho))
-    solver = _distribution_qp()
+    n = contact_count(matrix.shape[1], lateral=True)
+    key = carry_key(n, carries)
+    carried = carried_columns(key, lateral=True)
+    rows = constraint_rows("cwc", float(rho), n, key)[:, carried]
+    n_vars = int(np.count_nonzero(carried))
+    solver = _distribution_qp(n_vars, rows.shape[0])
     bounds = np.concatenate([wrench, np.zeros(rows.shape[0])])
     lower = np.concatenate([wrench, np.full(rows.shape[0], -np.inf)])
-    lower_forces = np.full(12, -np.inf)
-    lower_forces[4:8] = min_normal
+    lower_forces = np.full(3 * n, -np.inf)
+    lower_forces[n:2 * n] = min_normal
+    lower_forces = lower_forces[carried]
     try:
-        solution = solver(h=np.eye(12), g=np.zeros(12), a=np.vstack([matrix, rows]),
-                          lba=lower, uba=bounds, lbx=lower_forces, ubx=np.full(12, np.inf))
+        solution = solver(h=np.eye(n_vars), g=np.zeros(n_vars),
+                          a=np.vstack([matrix[:, carried], rows]), lba=lower, uba=bounds,
+                          lbx=lower_forces, ubx=np.full(n_vars, np.inf))
     except RuntimeError:
         return None
     if not solver.stats().get("success", False):
         return None
-    forces = np.asarray(solution["x"], dtype=float).ravel()
+    forces = np.zeros(3 * n)
+    forces[carried] = np.asarray(solution["x"], dtype=float).ravel()
     size = tolerance * (1.0 + float(np.linalg.norm(wrench)))
-    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces) > size
-            or np.min(forces[4:8]) < min_normal - size):
+    if (np.max(np.abs(matrix @ forces - wrench)) > size or np.max(rows @ forces[carried]) > size
+            or np.min(forces[n:2 * n]) < min_normal - size):
         return None
     return forces
 
 
-@lru_cache(maxsize=1)
-def _distribution_qp() -> Any:
+@lru_cache(maxsize=16)
+def _distribution_qp(n_vars: int, n_rows: int) -> Any:
     import casadi
 
     return casadi.conic("cwc_distribution", "daqp",
-                        {"h": casadi.Sparsity.dense(12, 12), "a": casadi.Sparsity.dense(26, 12)},
+                        {"h": casadi.Sparsity.dense(n_vars, n_vars),
+                         "a": casadi.Sparsity.dense(6 + n_rows, n_vars)},
                         {"error_on_fail": False})
 
 
@@ -421,21 +511,22 @@ def _facet_names(count: int) -> tuple[str, ...]:
 
 
 def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
-                  wheel_names: Sequence[str]) -> ContactForces:
+                  wheels: Wheels) -> ContactForces:
     """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
 
-    ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name``; ``wheel_names`` name
-    the constraint rows.
+    ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name`` and ``wheels`` (what
+    each contact carries; their names name the constraint rows).
     """
-    return solve_contact_batch(np.asarray(matrix)[None], [wrench], contact, wheel_names)[0]
+    return solve_contact_batch(np.asarray(matrix)[None], [wrench], contact, wheels)[0]
 
 
 def contact_matrix_batch(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
-                         rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL) -> np.ndarray:
-    """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 8 or 12).
+                         rotation: np.ndarray, model: str = DEFAULT_CONTACT_MODEL,
+                         carries: Carries = None) -> np.ndarray:
+    """``A`` of eq. 28 for ``k`` poses at once, shape (k, 6, 2n or 3n).
 
     The batched :func:`contact_frames` then :func:`contact_matrix`: ``terrain_normals`` and
-    ``points`` (k, 4, 3), ``com`` (k, 3), ``rotation`` (k, 3, 3).
+    ``points`` (k, n, 3), ``com`` (k, 3), ``rotation`` (k, 3, 3), ``carries`` (n, 2).
     """
     _check_model(model)
     axle = rotation[:, :, 1]  # (k, 3)
@@ -448,7 +539,8 @@ def contact_matrix_batch(terrain_normals: np.ndarray, points: np.ndarray, com: n
         directions.append(_cross_last(terrain_normals, tractions))
     forces = np.concatenate(directions, axis=1)  # (k, n_C, 3) in C order
     lever_rows = np.concatenate([levers] * len(directions), axis=1)
-    return np.concatenate([forces, _cross_last(lever_rows, forces)], axis=2).transpose(0, 2, 1)
+    matrices = np.concatenate([forces, _cross_last(lever_rows, forces)], axis=2)
+    return _zero_uncarried(matrices.transpose(0, 2, 1), model, points.shape[1], carries)
 
 
 def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -500,33 +592,45 @@ def pseudo_inverse_batch(matrices: np.ndarray, contact: ContactModel
 
 
 def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
-                        wheel_names: Sequence[str]) -> list[ContactForces]:
+                        wheels: Wheels) -> list[ContactForces]:
     """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
 
     ``matrices`` (k, 6, n_C) from :func:`contact_matrix_batch`, one required wrench per state.
+    The pseudo-inverse is that of the columns the contacts carry (the others are zero): the
+    same minimum-norm ``C``, with exactly 0 in the entries not carried. Its singular values
+    are those of ``A`` (six; zero columns add none).
     """
-    if matrices.ndim != 3 or matrices.shape[1:] != (6, contact.n_forces):
-        raise InputError(f"A must be 6 x {contact.n_forces} for the {contact.name!r} model, "
-                         f"got {matrices.shape[1:]}")
-    inverse, ranks, sigma = pseudo_inverse_batch(matrices, contact)
+    n_forces = contact.n_forces(wheels.n)
+    if matrices.ndim != 3 or matrices.shape[1:] != (6, n_forces):
+        raise InputError(f"A must be 6 x {n_forces} for the {contact.name!r} model and "
+                         f"{wheels.n} contacts, got {matrices.shape[1:]}")
+    key = carry_key(wheels.n, wheels.carries)
+    carried = carried_columns(key, contact.name != "paper")
+    carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(matrices[:, :, carried],
+                                                                 contact)
+    inverse = np.zeros((matrices.shape[0], n_forces, 6))
+    inverse[:, carried] = carried_inverse
+    sigma = np.zeros((matrices.shape[0], 6))
+    sigma[:, :carried_sigma.shape[1]] = carried_sigma
     wrench_offsets = np.stack([w.offset for w in wrenches])
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
     gains = inverse @ wrench_gains
     if contact.name == "cwc":  # the cone's facets on D(u): rows differ in number per state
-        facets = [cone_facets(m, contact.rho) for m in matrices]
+        facets = [cone_facets(m, contact.rho, key) for m in matrices]
         constraints = [Constraints(f @ wrench_gains[i], -(f @ wrench_offsets[i]),
                                    _facet_names(f.shape[0])) for i, f in enumerate(facets)]
     else:  # the pyramid rows on C(u), every state at once
-        rows = contact.force_rows()
+        rows = constraint_rows(contact.name, contact.rho, wheels.n, key)
         g_rows = rows @ gains  # (k, m, n_u)
         h_rows = -np.einsum("rc,kc->kr", rows, offsets)
-        names = contact.row_names(wheel_names)
+        names = constraint_names(contact.name, wheels.names, "0", key)
         facets = [None] * len(wrenches)
         constraints = [Constraints(g_rows[i], h_rows[i], names) for i in range(len(wrenches))]
     return [ContactForces(contact=contact, matrix=matrices[i], rank=int(ranks[i]),
                           singular_values=sigma[i], wrench=wrenches[i], offset=offsets[i],
-                          gain=gains[i], constraints=constraints[i], facets=facets[i])
+                          gain=gains[i], constraints=constraints[i], carries=key,
+                          facets=facets[i])
             for i in range(matrices.shape[0])]
 
 

@@ -1,10 +1,13 @@
 r"""Force-angle tip-over stability (Papadopoulos & Rey 2000, the paper's ref. [4]).
 
-The support polygon is the four contact points in the wheel order of mm_fac.conventions
-(counter-clockwise seen from above); edge ``i`` is the tip-over axis from contact ``i`` to
-contact ``i+1``. With ``p_c`` the whole robot's centre of mass and ``(f_r, n_r)`` the net
-force and moment about ``p_c`` of gravity, inertia and the arm — the negative of the required
-contact wrench ``D`` moved to ``p_c`` — for each axis ``a_i``:
+The support polygon is the convex hull of the contact points, its ``k`` vertices
+counter-clockwise seen from above (:meth:`mm_fac.robot.wheels.Wheels.support_order`: ``k = n``
+for a convex layout such as the paper's four wheels; a contact inside the polygon or on an edge
+between two others is no vertex); edge ``i`` is the tip-over axis from vertex ``i`` to
+vertex ``i+1``. The functions here take the vertices, in that order. With ``p_c`` the whole
+robot's centre of mass and ``(f_r, n_r)`` the net force and moment about ``p_c`` of gravity,
+inertia and the arm — the negative of the required contact wrench ``D`` moved to ``p_c`` — for
+each axis ``a_i``:
 
 .. math::
 
@@ -16,8 +19,8 @@ contact wrench ``D`` moved to ``p_c`` — for each axis ``a_i``:
     \sigma_i = \operatorname{sign}\big((\hat l_i \times f_i^*) \cdot \hat a_i\big),
 
 and the measure is ``beta = min_i(theta_i) * ||f_r||`` [N rad]; positive is stable. As ``f_i^*``
-is linear in ``(f_r, n_r)``, hence affine in the control, "every ``theta_i > 0``" is four linear
-inequalities ``G u <= h`` counted on the FAC grid like the contact constraints.
+is linear in ``(f_r, n_r)``, hence affine in the control, "every ``theta_i > 0``" is ``k``
+linear inequalities ``G u <= h`` counted on the FAC grid like the contact constraints.
 """
 
 from __future__ import annotations
@@ -39,9 +42,9 @@ class TipoverAxes:
     com : np.ndarray
         (3,) the whole robot's centre of mass [m].
     axes : np.ndarray
-        (4, 3) unit tip-over axes ``a_i`` (contact i -> i+1).
+        (k, 3) unit tip-over axes ``a_i`` (support polygon vertex i -> i+1).
     levers : np.ndarray
-        (4, 3) lever vectors ``l_i`` from the CoM to each axis, perpendicular to it [m].
+        (k, 3) lever vectors ``l_i`` from the CoM to each axis, perpendicular to it [m].
     """
 
     com: np.ndarray
@@ -50,7 +53,7 @@ class TipoverAxes:
 
 
 def tipover_axes(contact_points: np.ndarray, com: np.ndarray) -> TipoverAxes:
-    """Axes ``a_i`` and levers ``l_i`` of the support polygon (contacts in CCW order)."""
+    """Axes ``a_i`` and levers ``l_i`` of the support polygon, its vertices (k, 3) in CCW order."""
     nxt = np.roll(contact_points, -1, axis=0)
     edges = nxt - contact_points
     axes = edges / np.linalg.norm(edges, axis=1, keepdims=True)
@@ -72,12 +75,12 @@ def net_wrench_at_com(required: Wrench, chassis_com: np.ndarray, com: np.ndarray
 
 
 def equivalent_forces(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
-    """``f_i^*`` for each axis, shape (4, 3) for a (6,) net wrench or (4, 3, k) for (6, k)."""
+    """``f_i^*`` for each of the ``k`` axes: (k, 3) for a (6,) net wrench, (k, 3, j) for (6, j)."""
     force, moment = net[:3], net[3:]
     axes, levers = geometry.axes, geometry.levers
     lengths = np.linalg.norm(levers, axis=1)
     unit_l = levers / lengths[:, None]
-    along_f = np.tensordot(axes, force, axes=(1, 0))  # (4,) or (4, k): a_i . f
+    along_f = np.tensordot(axes, force, axes=(1, 0))  # (k,) or (k, j): a_i . f
     along_n = np.tensordot(axes, moment, axes=(1, 0))
     if force.ndim == 1:
         f_perp = force[None, :] - along_f[:, None] * axes
@@ -90,8 +93,8 @@ def equivalent_forces(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
 
 
 def tipover_angles(geometry: TipoverAxes, net: np.ndarray) -> np.ndarray:
-    """Signed angles ``theta_i`` [rad] for a (6,) net wrench at the CoM, shape (4,)."""
-    angles = np.empty(4)
+    """Signed angles ``theta_i`` [rad] for a (6,) net wrench at the CoM, shape (k,)."""
+    angles = np.empty(len(geometry.axes))
     for i, f_star in enumerate(equivalent_forces(geometry, net)):
         unit_l = geometry.levers[i] / np.linalg.norm(geometry.levers[i])
         norm = np.linalg.norm(f_star)
@@ -111,10 +114,10 @@ def tipover_margin(geometry: TipoverAxes, net: np.ndarray) -> float:
 
 def tipover_constraints(geometry: TipoverAxes, net: Wrench) -> tuple[np.ndarray, np.ndarray]:
     """``G u <= h`` for "every ``theta_i >= 0``": ``-(l_i x f_i^*(u)) . a_i <= 0``."""
-    f_offset = equivalent_forces(geometry, net.offset)  # (4, 3)
-    f_gain = equivalent_forces(geometry, net.gain)  # (4, 3, k)
+    f_offset = equivalent_forces(geometry, net.offset)  # (k, 3)
+    f_gain = equivalent_forces(geometry, net.gain)  # (k, 3, n_u)
     rows_g, rows_h = [], []
-    for i in range(4):
+    for i in range(len(geometry.axes)):
         unit_l = geometry.levers[i] / np.linalg.norm(geometry.levers[i])
         direction = cross(geometry.axes[i], unit_l)  # (l x f) . a == f . (a x l)
         rows_g.append(-(direction @ f_gain[i]))
@@ -123,7 +126,7 @@ def tipover_constraints(geometry: TipoverAxes, net: Wrench) -> tuple[np.ndarray,
 
 
 # ----------------------------------------------------------------------------------------------
-# many states at once (leading axis k), same formulas
+# many states at once (leading axis k; p support polygon vertices), same formulas
 
 
 def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -134,7 +137,7 @@ def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def tipover_axes_batch(contact_points: np.ndarray, com: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`tipover_axes` of ``k`` states: axes and levers (k, 4, 3) from (k, 4, 3), (k, 3)."""
+    """:func:`tipover_axes` of ``k`` states: axes and levers (k, p, 3) from (k, p, 3), (k, 3)."""
     nxt = np.roll(contact_points, -1, axis=1)
     edges = nxt - contact_points
     axes = edges / np.linalg.norm(edges, axis=2, keepdims=True)
@@ -157,21 +160,21 @@ def net_wrench_at_com_batch(offsets: np.ndarray, gains: np.ndarray, chassis_com:
 
 def tipover_constraints_batch(axes: np.ndarray, levers: np.ndarray, net_offsets: np.ndarray,
                               net_gains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`tipover_constraints` of ``k`` states: ``G`` (k, 4, n_u) and ``h`` (k, 4).
+    """:func:`tipover_constraints` of ``k`` states: ``G`` (k, p, n_u) and ``h`` (k, p).
 
-    ``axes``, ``levers`` (k, 4, 3) of :func:`tipover_axes_batch`, the net wrenches (k, 6) and
+    ``axes``, ``levers`` (k, p, 3) of :func:`tipover_axes_batch`, the net wrenches (k, 6) and
     (k, 6, n_u) of :func:`net_wrench_at_com_batch`.
     """
     net = np.concatenate([net_offsets[:, :, None], net_gains], axis=2)  # (k, 6, 1 + n_u)
     force, moment = net[:, :3], net[:, 3:]
-    lengths = np.linalg.norm(levers, axis=2)  # (k, 4)
+    lengths = np.linalg.norm(levers, axis=2)  # (k, p)
     unit_l = levers / lengths[..., None]
-    along_f = np.einsum("kij,kjc->kic", axes, force)  # (k, 4, 1 + n_u)
+    along_f = np.einsum("kij,kjc->kic", axes, force)  # (k, p, 1 + n_u)
     along_n = np.einsum("kij,kjc->kic", axes, moment)
     f_perp = force[:, None, :, :] - along_f[:, :, None, :] * axes[..., None]
     couple = (along_n[:, :, None, :] * _cross_last(unit_l, axes)[..., None]
               / lengths[:, :, None, None])
-    f_star = f_perp + couple  # (k, 4, 3, 1 + n_u)
+    f_star = f_perp + couple  # (k, p, 3, 1 + n_u)
     direction = _cross_last(axes, unit_l)  # (l x f) . a == f . (a x l)
     rows = np.einsum("kij,kijc->kic", direction, f_star)
     return -rows[:, :, 1:], rows[:, :, 0]

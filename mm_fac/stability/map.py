@@ -31,6 +31,7 @@ from mm_fac.motion.state import State
 from mm_fac.physics import contact, dynamics, tipover
 from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
+from mm_fac.robot.wheels import Wheels
 from mm_fac.world.terrain import Plane, Terrain
 
 ESTIMATE_HALF_WIDTH = 0.002
@@ -58,11 +59,12 @@ class StabilityMap:
     forces : contact.ContactForces
         ``C(u)`` and the stability constraints ``G u <= h`` (eq. 33).
     tipover_geometry : tipover.TipoverAxes
-        Support polygon axes about the whole robot's CoM.
+        Support polygon axes about the whole robot's CoM (the ``k`` edges of
+        ``robot.wheels.support_order()``).
     net_wrench : dynamics.Wrench
         Net gravity + inertia wrench about the whole robot's CoM (for tip-over).
     tipover : Constraints
-        "Every force angle >= 0" as ``G u <= h`` (4 rows).
+        "Every force angle >= 0" as ``G u <= h`` (``k`` rows, one per support polygon edge).
     """
 
     robot: Robot
@@ -94,12 +96,12 @@ class StabilityMap:
 
     @property
     def tipover_G(self) -> np.ndarray:  # noqa: N802 - the paper's name
-        """Tip-over rows' matrix (4, n_u)."""
+        """Tip-over rows' matrix (k, n_u)."""
         return self.tipover.G
 
     @property
     def tipover_h(self) -> np.ndarray:
-        """Tip-over rows' bounds (4,)."""
+        """Tip-over rows' bounds (k,)."""
         return self.tipover.h
 
     @property
@@ -211,15 +213,17 @@ def stability_map(
     normals = terrain.normal(pose.contacts[:, 0], pose.contacts[:, 1])
     frames = contact.contact_frames(normals, pose.contacts, motion.com_position,
                                     motion.rotation)
-    matrix = contact.contact_matrix(frames, model.name)
-    forces = contact.solve_contact(matrix, wrench, model, robot.wheels.names)
+    wheels = robot.wheels
+    matrix = contact.contact_matrix(frames, model.name, wheels.carries)
+    forces = contact.solve_contact(matrix, wrench, model, wheels)
     com = motion.com_position + motion.rotation @ robot.com(state.arm_angles)
-    geometry = tipover.tipover_axes(pose.contacts, com)
+    support = _support_order(wheels)
+    geometry = tipover.tipover_axes(pose.contacts[list(support)], com)
     net = tipover.net_wrench_at_com(wrench, motion.com_position, com)
     tip_g, tip_h = tipover.tipover_constraints(geometry, net)
     return StabilityMap(robot=robot, state=state, contact=model, motion=motion, wrench=wrench,
                         forces=forces, tipover_geometry=geometry, net_wrench=net,
-                        tipover=Constraints(tip_g, tip_h, _tipover_names(robot.wheels.names)))
+                        tipover=Constraints(tip_g, tip_h, _tipover_names(wheels.names, support)))
 
 
 def _check_state(robot: Robot, state: State) -> None:
@@ -230,11 +234,21 @@ def _check_state(robot: Robot, state: State) -> None:
             + held)
 
 
-@lru_cache(maxsize=8)
-def _tipover_names(wheel_names: tuple[str, ...]) -> tuple[str, ...]:
-    """Names of the tip-over rows: one per support-polygon edge, contact i -> i + 1."""
-    following = wheel_names[1:] + wheel_names[:1]
-    return tuple(f"tip-over axis {a}-{b}" for a, b in zip(wheel_names, following, strict=True))
+@lru_cache(maxsize=16)
+def _support_order(wheels: Wheels) -> tuple[int, ...]:
+    """The support polygon's vertices (:meth:`Wheels.support_order`), once per wheel set."""
+    return tuple(int(i) for i in wheels.support_order())
+
+
+@lru_cache(maxsize=16)
+def _tipover_names(wheel_names: tuple[str, ...], support: tuple[int, ...]) -> tuple[str, ...]:
+    """Names of the tip-over rows: one per support polygon edge, vertex i -> i + 1.
+
+    ``"tip-over axis front_left-rear_left"``: the contacts at the edge's ends.
+    """
+    ends = [wheel_names[i] for i in support]
+    return tuple(f"tip-over axis {a}-{b}" for a, b in zip(ends, ends[1:] + ends[:1],
+                                                           strict=True))
 
 
 def stability_map_batch(
@@ -258,21 +272,24 @@ def stability_map_batch(
                                  [s.y for s in states], [s.heading for s in states])
     motions = kinematics.base_motion_batch(states, n_u, derivs)
     offsets, gains = dynamics.required_wrench_batch(robot, motions, states)
-    contacts = derivs.posture.contacts  # (k, 4, 3)
+    wheels = robot.wheels
+    contacts = derivs.posture.contacts  # (k, n, 3)
     normals = terrain.normal(contacts[..., 0], contacts[..., 1])
     matrices = contact.contact_matrix_batch(normals, contacts, motions.com_position,
-                                            motions.rotation, contact_model.name)
+                                            motions.rotation, contact_model.name,
+                                            wheels.carries)
     wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
-    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, robot.wheels.names)
+    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, wheels)
     body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
                 else robot.com(None)[None, :])
     com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
                                            np.broadcast_to(body_com, (len(states), 3)))
-    axes, levers = tipover.tipover_axes_batch(contacts, com)
+    support = _support_order(wheels)
+    axes, levers = tipover.tipover_axes_batch(contacts[:, list(support)], com)
     net_offsets, net_gains = tipover.net_wrench_at_com_batch(offsets, gains, motions.com_position,
                                                              com)
     tip_g, tip_h = tipover.tipover_constraints_batch(axes, levers, net_offsets, net_gains)
-    tip_names = _tipover_names(robot.wheels.names)
+    tip_names = _tipover_names(wheels.names, support)
     maps = []
     for i, state in enumerate(states):
         motion = motions.at(i, derivs.posture_at(i))

@@ -28,7 +28,7 @@ wrench ``D = D0(sd) + J u`` (:mod:`mm_fac.physics.wrench_cone`), the same form w
 place of ``C``; ``N_i >= N_min`` is asked of the cone through ``D - N_min sum_i A n_i`` (every wheel
 keeps ``N_min`` along its normal, the rest within its pyramid: sufficient, slightly
 conservative). The facet count varies along the path (26 on flat ground, about 80 on curved
-ground); samples with fewer facets repeat their last one.
+ground, for four wheels); samples with fewer facets repeat their last one.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mm_fac.errors import InputError
-from mm_fac.physics.contact import ContactModel
+from mm_fac.physics.contact import ContactModel, normal_rows
 from mm_fac.physics.wrench_cone import cone_facets
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import stability_map
@@ -231,9 +231,9 @@ def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mo
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """``a, b, c`` (n, m) of the pyramid rows ``S C <= 0`` and their names (paper, lateral)."""
     n_u = 2 + robot.n_arm
-    rows = scaled.force_rows()
-    normal_rows = np.any(rows[:, 4:8] == -1.0, axis=1) & (np.count_nonzero(rows, axis=1) == 1)
-    names = list(scaled.row_names(robot.wheels.names, normal_floor="N_min"))
+    rows = scaled.force_rows(robot.wheels)
+    floors = np.where(normal_rows(rows, robot.wheels.n), min_normal, 0.0)
+    names = list(scaled.row_names(robot.wheels, normal_floor="N_min"))
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
@@ -245,7 +245,7 @@ def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mo
         u_ss = samples.accel[k, :n_u]
         a_rows.append(rows @ (gain @ u_s))
         b_rows.append(rows @ (c2 + gain @ u_ss))
-        c_rows.append(rows @ c0 + np.where(normal_rows, min_normal, 0.0))
+        c_rows.append(rows @ c0 + floors)
     return np.array(a_rows), np.array(b_rows), np.array(c_rows), names
 
 
@@ -255,13 +255,15 @@ def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mod
     """``a, b, c`` (n, m) of the cone's facet rows ``F D <= 0`` and their names (cwc)."""
     n_u = 2 + robot.n_arm
     lateral = replace(contact_model, name="lateral")  # the same A and D, without facets
+    wheels = robot.wheels
+    n = wheels.n
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), lateral)
         moving = stability_map(robot, terrain, samples.state(k, 1.0), lateral)
         matrix = still.forces.matrix
-        facets = cone_facets(matrix, rho)
-        kept = matrix[:, 4:8].sum(axis=1) * min_normal  # N_min along every normal
+        facets = cone_facets(matrix, rho, wheels.carries)
+        kept = matrix[:, n:2 * n].sum(axis=1) * min_normal  # N_min along every normal
         gain = still.wrench.gain
         d0 = still.wrench.offset
         d2 = moving.wrench.offset - d0

@@ -155,9 +155,10 @@ def _contact_context(robot: Robot, terrain: Terrain, samples: PathSamples,
     ranks = [stability_map(robot, terrain, samples.state(j, 0.0), contact_model).forces.rank
              for j in neighbours]
     sigma = forces.singular_values
+    n = forces.n_contacts
     text = (f". The contact matrix A there has rank {forces.rank} (sigma_min / sigma_max = "
             f"{sigma[-1] / sigma[0]:.4g}, rcond = {contact_model.rcond:g}); at rest its wheel "
-            f"forces are N = {np.round(forces.offset[4:8], 1).tolist()} N")
+            f"forces are N = {np.round(forces.offset[n:2 * n], 1).tolist()} N")
     if ranks and any(r != forces.rank for r in ranks):
         text += (f", while the neighbouring grid points have rank {ranks}: the truncated "
                  "pseudo-inverse switches rank along the path, and the planned states on "

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     forces = smap.forces
     wheel_forces = forces.forces(u)
     payload: dict[str, Any] = {
-        "N": wheel_forces[4:8].tolist(), "T": wheel_forces[:4].tolist(),
+        "N": forces.normal(u).tolist(), "T": forces.traction(u).tolist(),
         "residual": float(np.linalg.norm(forces.matrix @ wheel_forces - smap.wrench(u))),
         "rank": forces.rank, "feasible": forces.feasible(u),
         "tipover_margin": smap.tipover_margin(u), "control": u.tolist(),
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         "pitch": float(smap.motion.posture.pitch), "wheels": list(robot.wheels.names),
     }
     if contact.name != "paper":
-        payload["L"] = wheel_forces[8:12].tolist()
+        payload["L"] = forces.lateral(u).tolist()
     if contact.name == "cwc":  # which of the many distributions is shown
         payload["distribution"] = ("least-norm within the friction pyramids"
                                    if forces.distribution(u) is not None else

@@ -93,7 +93,7 @@ def survey(n_states: int = 80, n_arm_states: int = 5, seed: int = 0) -> list[dic
                 seconds = []
                 for m in maps:
                     began = time.perf_counter()
-                    cone_facets(m.forces.matrix, contact.rho)
+                    cone_facets(m.forces.matrix, contact.rho, base.wheels.carries)
                     seconds.append(time.perf_counter() - began)
                 cone = {"facets": [min(sizes), max(sizes)],
                         "facets_ms": 1e3 * statistics.median(seconds)}

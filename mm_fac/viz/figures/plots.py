@@ -31,7 +31,6 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from mm_fac.conventions import WHEEL_NAMES
 from mm_fac.errors import InputError
 from mm_fac.motion import posture
 from mm_fac.trajectory import Trajectory
@@ -57,7 +56,6 @@ __all__ = [
 ]
 
 _X_AXES = ("step", "time")
-_WHEEL_LABELS = tuple(name.replace("_", " ") for name in WHEEL_NAMES)
 _GRID_POINTS = 160  # height samples per axis of the terrain map
 
 
@@ -286,7 +284,7 @@ def posture_differences(
     trajectory
         Its ``roll``, ``pitch``, ``z`` are the exact posture.
     robot_wheel_offsets
-        (4, 3) wheel contact points in B [m] (``Robot.wheels``), or a robot.
+        (n, 3) wheel contact points in B [m] (``Robot.wheels``), or a robot.
 
     Returns
     -------
@@ -319,7 +317,7 @@ def plot_posture_comparison(
     trajectory
         Recorded trajectory (its posture is the exact one, eq. 3).
     robot_wheel_offsets
-        (4, 3) wheel contact points in B [m], or a robot.
+        (n, 3) wheel contact points in B [m], or a robot.
     path
         Where to save the PNG.
     x_axis
@@ -356,6 +354,7 @@ def plot_wheel_forces(
     path: PathLike | None = None,
     *,
     x_axis: str = "step",
+    wheel_names: Sequence[str] | None = None,
 ) -> Figure:
     """Permanent contact ``N_i > 0`` and no-slip ``|T_i| - rho N_i <= 0`` along a trajectory.
 
@@ -373,6 +372,9 @@ def plot_wheel_forces(
         Where to save the PNG.
     x_axis
         ``"step"`` or ``"time"``.
+    wheel_names
+        One per force column; default the wheel names of the robot the trajectory's metadata
+        rebuilds (:attr:`Trajectory.info`).
 
     Returns
     -------
@@ -385,6 +387,7 @@ def plot_wheel_forces(
     if rho is None:
         rho = _metadata(traj, "contact", "rho")
     rho = check_rho(rho)
+    labels = _wheel_labels(traj, wheel_names)
     xs, xlabel = _abscissa(traj, x_axis)
     normal, traction, lateral = traj.normal, traj.traction, traj.lateral
     panels = [(normal, "N_i [N]", "permanent contact: N_i > 0"),
@@ -396,7 +399,7 @@ def plot_wheel_forces(
     fig = new_figure(8.0, 2.8 * len(panels) + 0.4)
     axes = fig.subplots(len(panels), 1, sharex=True)
     for ax, (values, ylabel, title) in zip(axes, panels, strict=True):
-        for i, wheel in enumerate(_WHEEL_LABELS):
+        for i, wheel in enumerate(labels):
             ax.plot(xs, values[:, i], color=f"C{i}", label=wheel)
         zero_line(ax)
         ax.set(ylabel=ylabel, title=title)
@@ -405,6 +408,16 @@ def plot_wheel_forces(
     axes[-1].set_xlabel(xlabel)
     fig.suptitle(f"wheel forces ({model} contact model)")
     return finish(fig, path)
+
+
+def _wheel_labels(trajectory: Trajectory, wheel_names: Sequence[str] | None) -> list[str]:
+    """Legend labels of the force columns: ``wheel_names`` or the trajectory's robot's."""
+    names = (trajectory.info.load_robot().wheels.names if wheel_names is None
+             else tuple(wheel_names))
+    if len(names) != trajectory.normal.shape[1]:
+        raise InputError(f"{len(names)} wheel names for {trajectory.normal.shape[1]} force "
+                         f"columns: {list(names)}")
+    return [name.replace("_", " ") for name in names]
 
 
 # ---------------------------------------------------------------------------- Fig. 15c

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 
 from mm_fac.errors import InputError
 from mm_fac.files import atomic_open, write_text_atomic
+from mm_fac.robot.wheels import MIN_WHEELS
 from mm_fac.trajectory import Trajectory
 from mm_fac.viz.figures.figure import (
     PathLike,
@@ -70,10 +71,13 @@ def _normal_traction(forces: object, name: str) -> tuple[np.ndarray, np.ndarray]
     arrays = []
     for label, value in zip(("N", "T"), pair, strict=True):
         arr = np.asarray(value, dtype=float)
-        if arr.shape != (4,) or not np.all(np.isfinite(arr)):
-            raise InputError(f"{name} {label} must be 4 finite wheel forces [N], got shape "
-                             f"{arr.shape}")
+        if arr.ndim != 1 or arr.shape[0] < MIN_WHEELS or not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} {label} must be n >= {MIN_WHEELS} finite wheel forces "
+                             f"[N], got shape {arr.shape}")
         arrays.append(arr)
+    if arrays[0].shape != arrays[1].shape:
+        raise InputError(f"{name} N and T must have one force per wheel each, got shapes "
+                         f"{arrays[0].shape} and {arrays[1].shape}")
     return arrays[0], arrays[1]
 
 
@@ -89,7 +93,7 @@ def table3(base_only_forces: object, manipulator_forces: object, rho: float) -> 
     Parameters
     ----------
     base_only_forces, manipulator_forces
-        ``(N, T)``: (4,) normal and traction forces [N] (or a dict with keys ``"normal"``,
+        ``(N, T)``: (n,) normal and traction forces [N] (or a dict with keys ``"normal"``,
         ``"traction"``), e.g. ``(traj.normal[k], traj.traction[k])`` at
         ``k = first_zero_fac(base_traj)``.
     rho

@@ -275,6 +275,9 @@ class TrajectoryScene:
         if robot.n_arm != trajectory.arm_angles.shape[1]:
             raise InputError(f"robot {robot.name!r} has {robot.n_arm} arm joints, the "
                              f"trajectory {trajectory.arm_angles.shape[1]}")
+        if forces and robot.wheels.n != trajectory.normal.shape[1]:
+            raise InputError(f"robot {robot.name!r} has {robot.wheels.n} wheels, the "
+                             f"trajectory's forces {trajectory.normal.shape[1]}")
         if name is None:
             base = trajectory_name(trajectory, default=f"trajectory{len(self._entries) + 1}",
                                    robot=robot)
@@ -595,8 +598,11 @@ replay; Scene lists the nodes</div></div>"""
 
 
 def force_scale(robot: Robot) -> float:
-    """Arrow length per newton [m/N]: the static load per wheel on flat ground is 0.5 m."""
-    return 0.5 / (robot.total_mass * 9.81 / 4.0)
+    """Arrow length per newton [m/N]: the mean static wheel load on flat ground is 0.5 m.
+
+    That load is ``m g / n`` for ``n`` contacts.
+    """
+    return 0.5 / (robot.total_mass * 9.81 / robot.wheels.n)
 
 
 def _chassis_geometries(robot: Robot) -> list[Any]:
