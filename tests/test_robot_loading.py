@@ -107,16 +107,23 @@ def test_restructured_paper_base_has_the_paper_base_mass_properties(
     assert "velocity limit 4 rad/s" in robot.drive.sources["max_wheel_speed"]
 
 
-def test_restructured_base_counts_the_paper_base_fac_at_rest(tmp_path):
-    """The same FAC at rest on flat ground (rim contacts: the posture must support r > 0)."""
+@pytest.mark.parametrize(("slope_deg", "direction_deg", "heading_deg", "v", "rate"), [
+    (0.0, 0.0, 40.0, 0.0, 0.0), (10.0, 0.0, 0.0, 0.0, 0.0), (10.0, 30.0, 100.0, 0.8, 0.4),
+    (18.0, -60.0, -150.0, 0.5, -0.6)])
+def test_restructured_base_counts_the_paper_base_fac_on_planes(tmp_path, slope_deg,
+                                                               direction_deg, heading_deg, v,
+                                                               rate):
+    """Rim wheels count the paper base's FAC on planes: the chassis lies parallel to a plane,
+    so each rim touches at ``h - r z_B``, the paper's point contact (at rest and moving)."""
     robot = load_robot(_write(tmp_path, restructured_paper_base(), "base.urdf"), visuals=False)
-    state = mm_fac.State(0.5, -0.3, 0.7)
-    expected = mm_fac.stability_map(PAPER, mm_fac.Plane(0.0), state).fac()
-    try:
-        count = mm_fac.stability_map(robot, mm_fac.Plane(0.0), state).fac()
-    except NotImplementedError:
-        pytest.skip("needs rim posture")
-    assert count == expected > 0
+    assert robot.wheels.shapes == ("disk",) * 4
+    terrain = mm_fac.Plane(np.radians(slope_deg), np.radians(direction_deg))
+    state = mm_fac.State(0.5, -0.3, np.radians(heading_deg), v, rate)
+    expected = mm_fac.stability_map(PAPER, terrain, state)
+    smap = mm_fac.stability_map(robot, terrain, state)
+    np.testing.assert_allclose(smap.motion.posture.contacts, expected.motion.posture.contacts,
+                               atol=1e-9)
+    assert smap.fac() == expected.fac() > 0
 
 
 # ------------------------------------------------------------------ (b) Husky + UR5
