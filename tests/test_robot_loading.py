@@ -215,6 +215,11 @@ def test_tiago_wheels_casters_drive_and_arm():
     assert drive.max_heading_rate == pytest.approx(math.radians(120.0))
     assert robot.arm_joint_names == tuple(f"arm_{i}_joint" for i in range(1, 8))
     assert robot.model.nq == 7 + 7 and robot.arm_name == "chain"
+    # PAL's tucked arm is home; backwards at most 0.2 m/s
+    np.testing.assert_allclose(robot.arm_home, np.radians(
+        [11.46, -76.78, -11.46, 111.15, -89.95, 78.5, 0.0]))
+    assert drive.max_reverse_speed == 0.2
+    assert drive.admits([-0.2, -0.21, 0.9], [0.0, 0.0, 0.0]).tolist() == [True, False, True]
 
 
 def test_tiago_mass_and_com_against_the_urdf():
@@ -224,8 +229,9 @@ def test_tiago_mass_and_com_against_the_urdf():
     robot = TIAGO
     assert robot.total_mass == pytest.approx(pin.computeTotalMass(whole), abs=1e-12)
     footprint = robot.model.frames[robot.model.getFrameId("base_footprint")].placement.translation
-    np.testing.assert_allclose(robot.com(), com + footprint, atol=1e-12)
-    np.testing.assert_allclose(_com_and_centroidal(robot.model, robot.configuration())[1], ig,
+    zeros = np.zeros(robot.n_arm)  # the URDF's neutral configuration (home is the tucked arm)
+    np.testing.assert_allclose(robot.com(zeros), com + footprint, atol=1e-12)
+    np.testing.assert_allclose(_com_and_centroidal(robot.model, robot.configuration(zeros))[1], ig,
                                atol=1e-11)
     arm_mass = sum(whole.inertias[i].mass for i in range(1, whole.njoints)
                    if any(whole.names[j] == "arm_1_joint" for j in whole.supports[i]))
@@ -271,6 +277,9 @@ def _toml(text):
     return lambda tmp: _write(tmp, text, "r.toml")
 
 
+HUSKY_ARM = (f'urdf = "{shipped_dir() / "husky.urdf"}"\n[arm]\nurdf = "ur5"\n'
+             'mount = "top_plate_link"\nprefix = "ur5_arm_"\n')
+
 ERRORS = {
     "no wheels": (_no_wheels, r"no wheels found in URDF .*r\.urdf.*\*_contact"),
     "wheel without radius": (_bare_wheels, r"wheel 'w0_joint' .*no cylinder or sphere collision"
@@ -292,6 +301,10 @@ ERRORS = {
     "unknown name": (lambda tmp: "husky", r"unknown robot 'husky'; shipped robots: \['husky_ur5',"),
     "bad drive": (_toml(f'urdf = "{shipped_dir() / "husky.urdf"}"\n[drive]\ntype = "tank"\n'),
                   r"\[drive\] type must be one of \['skid', 'differential', 'steered'\]"),
+    "home of the wrong length": (_toml(HUSKY_ARM + 'home_deg = [10.0, 20.0]\n'),
+                                 r"home_deg has 2 angles for the 6 arm joints"),
+    "home outside the limits": (_toml(HUSKY_ARM + 'home_deg = [0, 0, 200, 0, 0, 0]\n'),
+                                r"home_deg outside the joint limits: ur5_arm_elbow_joint = 200"),
     "hold in the wrong unit": (_toml(f'urdf = "{TIAGO_URDF}"\nhold_deg = {{torso_lift_joint = 3}}'
                                      '\n[arm]\njoints = ["arm_1_joint"]\n'),
                                r"joint 'torso_lift_joint' is prismatic: hold it in hold_m"),

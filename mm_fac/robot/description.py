@@ -49,9 +49,11 @@ ARM_URDFS: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
 ``erd:`` in example-robot-data) and the joints held at 0 (grippers, fingers)."""
 
 _TOP_KEYS: Final = {"name", "urdf", "hold_deg", "hold_m", "arm", "wheels", "drive"}
-_ARM_KEYS: Final = {"urdf", "mount", "xyz", "rpy", "rpy_deg", "lock", "prefix", "joints"}
+_ARM_KEYS: Final = {"urdf", "mount", "xyz", "rpy", "rpy_deg", "lock", "prefix", "joints",
+                    "home_deg"}
 _WHEEL_KEYS: Final = {"joints", "links", "casters", "shape", "radius"}
-_DRIVE_KEYS: Final = {"type", "track", "max_wheel_speed", "max_speed", "max_heading_rate",
+_DRIVE_KEYS: Final = {"type", "track", "max_wheel_speed", "max_speed", "max_reverse_speed",
+                      "max_heading_rate",
                       "max_heading_rate_deg", "reverse", "source"}
 
 
@@ -80,6 +82,11 @@ class ArmDescription:
     joints : tuple of str or None
         A one-file robot's arm chain; ``None``: found by the rule of
         :func:`mm_fac.robot.parts.find_arm_chain`; ``()``: no arm.
+    home : tuple of float or None
+        The arm's home configuration [rad] (``home_deg`` in the file, one angle per arm
+        joint in chain order): where a state's arm sits by default and the configuration
+        normalised FAC is measured against; ``None``: every joint at 0 (clipped into its
+        limits).
     """
 
     urdf: str | None = None
@@ -90,6 +97,7 @@ class ArmDescription:
     lock: tuple[str, ...] = ()
     prefix: str = ""
     joints: tuple[str, ...] | None = None
+    home: tuple[float, ...] | None = None
 
     @property
     def appended(self) -> bool:
@@ -144,6 +152,8 @@ class DriveDescription:
         Rim speed [m/s]; default from the wheel joints' ``<limit velocity>`` x radius.
     max_speed : float or None
         [m/s].
+    max_reverse_speed : float or None
+        Backward speed limit [m/s], when lower than ``max_speed``.
     max_heading_rate : float or None
         [rad/s] (``max_heading_rate_deg`` in the file: [deg/s]).
     reverse : bool
@@ -156,6 +166,7 @@ class DriveDescription:
     track: float | None = None
     max_wheel_speed: float | None = None
     max_speed: float | None = None
+    max_reverse_speed: float | None = None
     max_heading_rate: float | None = None
     reverse: bool = True
     source: str | None = None
@@ -359,8 +370,9 @@ def _arm(value: object, where: str) -> ArmDescription | None:
     if urdf is None and appended_only:
         raise RobotModelError(f"robot description {where}: [arm] keys {appended_only} need "
                               "[arm] urdf (the arm's own URDF)")
+    home = _home(table, where)
     if urdf is None:
-        return ArmDescription(joints=joints if joints is not None else None)
+        return ArmDescription(joints=joints if joints is not None else None, home=home)
     mount = _string(table, "mount", where)
     if mount is None:
         raise RobotModelError(f"robot description {where}: [arm] urdf needs mount (the frame "
@@ -381,7 +393,21 @@ def _arm(value: object, where: str) -> ArmDescription | None:
                               f" arm names: {list(ARM_URDFS)}, or a path to an arm URDF")
     return ArmDescription(urdf=urdf, name=name, mount=mount,
                           xyz=_vector(table, "xyz", where) or (0.0, 0.0, 0.0), rpy=rpy,
-                          lock=lock or (), prefix=_string(table, "prefix", where) or "")
+                          lock=lock or (), prefix=_string(table, "prefix", where) or "",
+                          home=home)
+
+
+def _home(table: dict[str, Any], where: str) -> tuple[float, ...] | None:
+    """``[arm] home_deg``: a list of angles [deg] -> [rad]."""
+    value = table.get("home_deg")
+    if value is None:
+        return None
+    if not (isinstance(value, list) and value and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value)):
+        raise RobotModelError(f"robot description {where}: [arm] home_deg must be a list of "
+                              f"finite angles [deg], one per arm joint, got {value!r}")
+    return tuple(math.radians(float(v)) for v in value)
 
 
 def _wheels(value: object, where: str) -> WheelsDescription:
@@ -427,5 +453,6 @@ def _drive(value: object, where: str) -> DriveDescription:
         type=kind, track=_number(table, "track", where, positive=True),
         max_wheel_speed=_number(table, "max_wheel_speed", where, positive=True),
         max_speed=_number(table, "max_speed", where, positive=True),
+        max_reverse_speed=_number(table, "max_reverse_speed", where, positive=True),
         max_heading_rate=rate if rate_deg is None else math.radians(rate_deg),
         reverse=reverse, source=_string(table, "source", where))

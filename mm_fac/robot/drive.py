@@ -56,6 +56,9 @@ class Drive:
         Largest ``|v|`` [m/s] the description allows (on top of the wheel speeds).
     max_heading_rate : float or None
         Largest ``|heading_rate|`` [rad/s] the description allows.
+    max_reverse_speed : float or None
+        Largest backward speed ``-v`` [m/s] when it is lower than :attr:`max_speed` (TIAGo's
+        base backs at 0.2 m/s at most).
     reverse : bool
         Whether the base drives backwards (``v < 0``); real wheeled bases do.
     sources : dict of str to str
@@ -68,13 +71,15 @@ class Drive:
     max_wheel_speed: float | None = None
     max_speed: float | None = None
     max_heading_rate: float | None = None
+    max_reverse_speed: float | None = None
     reverse: bool = True
     sources: dict[str, str] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in DRIVES:
             raise InputError(f"drive type must be one of {list(DRIVES)}, got {self.kind!r}")
-        for name in ("track", "max_wheel_speed", "max_speed", "max_heading_rate"):
+        for name in ("track", "max_wheel_speed", "max_speed", "max_heading_rate",
+                     "max_reverse_speed"):
             object.__setattr__(self, name, _limit(name, getattr(self, name)))
         if not isinstance(self.reverse, bool):
             raise InputError(f"drive reverse must be true or false, got {self.reverse!r}")
@@ -91,7 +96,8 @@ class Drive:
 
         Skid and differential: ``|v| + |heading_rate| b / 2 <= max_wheel_speed`` (four rows:
         each side's wheel speed, both signs); every drive: ``|v| <= max_speed``,
-        ``|heading_rate| <= max_heading_rate``; ``v >= 0`` without reverse. Empty without
+        ``|heading_rate| <= max_heading_rate``; ``-v <= max_reverse_speed``; ``v >= 0``
+        without reverse. Empty without
         limits.
         """
         rows: list[tuple[float, float]] = []
@@ -115,6 +121,10 @@ class Drive:
             rows += [(1.0, 0.0), (-1.0, 0.0)]
             bounds += [self.max_speed] * 2
             names += ["v <= max_speed", "-v <= max_speed"]
+        if self.max_reverse_speed is not None and self.reverse:
+            rows.append((-1.0, 0.0))
+            bounds.append(self.max_reverse_speed)
+            names.append("-v <= max_reverse_speed")
         if self.max_heading_rate is not None:
             rows += [(0.0, 1.0), (0.0, -1.0)]
             bounds += [self.max_heading_rate] * 2
@@ -145,4 +155,5 @@ class Drive:
         """JSON-ready form (``Drive(**d)`` rebuilds it)."""
         return {"kind": self.kind, "track": self.track, "max_wheel_speed": self.max_wheel_speed,
                 "max_speed": self.max_speed, "max_heading_rate": self.max_heading_rate,
-                "reverse": self.reverse, "sources": dict(self.sources)}
+                "max_reverse_speed": self.max_reverse_speed, "reverse": self.reverse,
+                "sources": dict(self.sources)}

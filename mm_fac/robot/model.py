@@ -582,14 +582,15 @@ def _drive(drive: DriveDescription, parts: list[WheelPart], wheels: Wheels,
             wheel_speed = (part.velocity or 0.0) * part.radius
             sources["max_wheel_speed"] = (f"URDF wheel joint {part.joint} velocity limit "
                                           f"{part.velocity:g} rad/s x radius {part.radius:g} m")
-    for name in ("max_speed", "max_heading_rate"):
+    for name in ("max_speed", "max_heading_rate", "max_reverse_speed"):
         if getattr(drive, name) is not None:
             sources[name] = told
     if not drive.reverse:
         sources["reverse"] = told
     try:
         return Drive(kind, track=track, max_wheel_speed=wheel_speed, max_speed=drive.max_speed,
-                     max_heading_rate=drive.max_heading_rate, reverse=drive.reverse,
+                     max_heading_rate=drive.max_heading_rate,
+                     max_reverse_speed=drive.max_reverse_speed, reverse=drive.reverse,
                      sources=sources)
     except InputError as error:
         raise RobotModelError(f"robot description {where}: {error}") from None
@@ -709,9 +710,29 @@ def _build(description: RobotDescription, spec_name: str, with_arm: bool, visual
         arm_mount_rotation=_readonly(mount.rotation), arm_joint_names=names,
         arm_lower=_readonly(lower), arm_upper=_readonly(upper),
         arm_velocity_limit=_readonly(velocity),
-        arm_home=_readonly(np.clip(np.zeros(len(names)), lower, upper)),
+        arm_home=_readonly(_arm_home(description, names, lower, upper)),
         urdf_paths=urdf_paths, arm_model=arm_model, arm_name=arm_name,
         spec=RobotSpec(spec_name, with_arm=arm_model is not None))
+
+
+def _arm_home(description: RobotDescription, names: tuple[str, ...], lower: np.ndarray,
+              upper: np.ndarray) -> np.ndarray:
+    """The description's ``[arm] home_deg`` [rad], or zeros clipped into the joint limits."""
+    home = None if description.arm is None else description.arm.home
+    where = description.path or description.name
+    if home is None or not names:
+        return np.clip(np.zeros(len(names)), lower, upper)
+    if len(home) != len(names):
+        raise RobotModelError(f"robot description {where}: [arm] home_deg has "
+                              f"{len(home)} angles for the {len(names)} arm joints "
+                              f"{list(names)}")
+    home_arr = np.array(home)
+    outside = [f"{n} = {np.degrees(a):.6g} deg" for n, a, lo, hi in zip(
+        names, home_arr, lower, upper, strict=True) if not lo - 1e-12 <= a <= hi + 1e-12]
+    if outside:
+        raise RobotModelError(f"robot description {where}: [arm] home_deg "
+                              f"outside the joint limits: {'; '.join(outside)}")
+    return home_arr
 
 
 def load_robot(robot: str | os.PathLike[str] = "paper", *, with_arm: bool = True,
