@@ -95,13 +95,13 @@ def test_bad_input_is_one_line_exit_2(cli, capsys, argv, message):
 
 
 def test_forces_json_flat_ground_at_rest(capsys):
-    out = _json(capsys, ["forces", "--terrain", "flat", "--robot", "none", "--json"])
+    out = _json(capsys, ["forces", "--terrain", "flat", "--arm", "none", "--json"])
     assert {"N", "T", "L", "residual", "rank", "feasible", "tipover_margin"} <= out.keys()
     assert out["contact_model"] == "lateral"  # the default
     assert out["N"] == pytest.approx([9.81 * 10 / 4] * 4)
     assert out["T"] == pytest.approx([0.0] * 4, abs=1e-9)
     assert out["feasible"] is True and out["rank"] == 6
-    paper = _json(capsys, ["forces", "--terrain", "flat", "--robot", "none", "--contact-model",
+    paper = _json(capsys, ["forces", "--terrain", "flat", "--arm", "none", "--contact-model",
                            "paper", "--json"])
     assert paper["N"] == pytest.approx(out["N"]) and paper["rank"] == 5 and "L" not in paper
 
@@ -110,7 +110,7 @@ def test_forces_cwc_reports_a_distribution_within_the_pyramids(capsys):
     """vdot 3 m/s^2 and heading_accel 10 rad/s^2 on flat ground: beyond the minimum-norm
     distribution's reach (lateral is infeasible), within the cone's (the closed form of
     tests/test_wrench_cone.py); the least-norm distribution inside it is reported."""
-    argv = ["forces", "--terrain", "flat", "--robot", "none", "--vdot", "3",
+    argv = ["forces", "--terrain", "flat", "--arm", "none", "--vdot", "3",
             "--heading-accel-deg", str(math.degrees(10)), "--json"]
     lateral = _json(capsys, argv)
     cone = _json(capsys, [*argv, "--contact-model", "cwc"])
@@ -122,7 +122,7 @@ def test_forces_cwc_reports_a_distribution_within_the_pyramids(capsys):
 
 
 def test_forces_lateral_model_reports_L(capsys):
-    out = _json(capsys, ["forces", "--terrain", "plane:slope_deg=10,dir_deg=90", "--robot",
+    out = _json(capsys, ["forces", "--terrain", "plane:slope_deg=10,dir_deg=90", "--arm",
                          "none", "--contact-model", "lateral", "--json"])
     assert out["L"] == pytest.approx([10 * 9.81 * math.sin(math.radians(10)) / 4] * 4)
     assert out["residual"] < 1e-9
@@ -143,7 +143,7 @@ def test_fac_json_fast_equals_brute(capsys):
 
 def test_fac_flat_ground_is_invariant_under_moves_and_turns(capsys):
     """Flat ground at rest anywhere, facing anywhere, has the reference FAC (normalised 1)."""
-    out = _json(capsys, ["fac", "--terrain", "flat", "--robot", "none", "--pose", "3.5,-2,127",
+    out = _json(capsys, ["fac", "--terrain", "flat", "--arm", "none", "--pose", "3.5,-2,127",
                          "--json"])
     assert out["count"] == out["flat_ground_count"] == 3408  # the hand count, test_fac_states
     assert out["normalized"] == 1.0 and out["grid_points"] == 10_000
@@ -158,14 +158,14 @@ def test_fac_flat_ground_is_invariant_under_moves_and_turns(capsys):
         (["fac", "--terrain", "flat", "--counter", "exact"], "invalid choice"),
         (["forces", "--terrain", "flat", "--arm-accel-deg", "1"],
          "--arm-accel-deg needs 2 values"),
-        (["forces", "--terrain", "flat", "--rho", "-1", "--robot", "none"], "rho must be"),
+        (["forces", "--terrain", "flat", "--rho", "-1", "--arm", "none"], "rho must be"),
         (["forces", "--terrain", "flat", "--arm", "stiff"], "--arm must be free, none, locked"),
         (["fac", "--terrain", "flat", "--arm", "locked:forward"],
          "a named configuration needs a scenario"),
         (["fac", "--terrain", "flat", "--arm", "locked:0,0", "--arm-deg", "0,0"],
          "drop --arm-deg"),
-        (["fac", "--terrain", "flat", "--robot", "none", "--arm-deg", "0,0"],
-         "--arm-deg needs an arm; --robot none is the base alone"),
+        (["fac", "--terrain", "flat", "--arm", "none", "--arm-deg", "0,0"],
+         "--arm-deg needs an arm; --arm none is the base alone"),
         (["fac", "--terrain", "flat", "--arm", "none", "--free-joints", "1"],
          "--free-joints needs an arm; --arm none is the base alone"),
         (["fac", "--terrain", "flat", "--arm", "locked", "--free-joints", "1"],
@@ -241,10 +241,10 @@ def test_negative_values_of_state_options(capsys, prefix, option, value, dest, p
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["forces", "--terrain", "flat", "--robot", "none", "--rho", "-1"], "rho must be"),
-        (["forces", "--terrain", "flat", "--robot", "none", "--rcond", "-1e-3"],
+        (["forces", "--terrain", "flat", "--arm", "none", "--rho", "-1"], "rho must be"),
+        (["forces", "--terrain", "flat", "--arm", "none", "--rcond", "-1e-3"],
          "rcond must be"),
-        (["forces", "--terrain", "flat", "--robot", "none", "--pose", "-inf,0,0"],
+        (["forces", "--terrain", "flat", "--arm", "none", "--pose", "-inf,0,0"],
          "--pose must be 3 comma-separated finite numbers X,Y,HEADING_DEG"),
         (["fac", "--terrain", "flat", "--grid-points", "-5"], "--grid-points must be >= 2"),
         (["plan", "--terrain", "flat", "--start", "-2,-2", "--goal", "1,1", "--out", "r.npz"],
@@ -367,7 +367,7 @@ def test_oversized_fac_grid_is_refused_before_any_work(capsys, tmp_path, monkeyp
 
 
 def test_fac_budget_error_names_the_largest_grid_that_fits(capsys):
-    assert main(["fac", "--terrain", "flat", "--robot", "none", "--grid-points", "20000",
+    assert main(["fac", "--terrain", "flat", "--arm", "none", "--grid-points", "20000",
                  "--counter", "brute"]) == 2
     assert capsys.readouterr().err.strip().endswith(
         "use --grid-points 10000 or less, or --counter fast")
@@ -376,7 +376,7 @@ def test_fac_budget_error_names_the_largest_grid_that_fits(capsys):
 def test_fac_json_says_exact_or_estimated(capsys):
     """z1: two free joints count exactly (4-D); all six are estimated (8-D) with an interval."""
     state = ["fac", "--terrain", "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5", "--pose", "1,-2,0",
-             "--robot", "z1", "--arm-deg", "10,20,-30,5,15,25", "--json"]
+             "--robot", "paper_z1", "--arm-deg", "10,20,-30,5,15,25", "--json"]
     two = _json(capsys, [*state, "--free-joints", "joint2,3"])
     assert two["exact"] is True and "normalized_interval" not in two
     assert two["arm_joints"] == ["joint2", "joint3"] and len(two["held_joints"]) == 4
@@ -388,7 +388,7 @@ def test_fac_json_says_exact_or_estimated(capsys):
 
 
 def test_locked_arm_and_base_grids_pass_the_budget(capsys):
-    out = _json(capsys, ["fac", "--terrain", "flat", "--robot", "z1", "--arm", "locked",
+    out = _json(capsys, ["fac", "--terrain", "flat", "--robot", "paper_z1", "--arm", "locked",
                          "--grid-points", "20", "--json"])
     assert out["grid_points"] == 400 and out["axes"] == ["vdot", "heading_accel"]
 
@@ -408,7 +408,7 @@ def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(cli, "resolve_state", interrupted)
-    assert main(["fac", "--terrain", "flat", "--robot", "none"]) == 130
+    assert main(["fac", "--terrain", "flat", "--arm", "none"]) == 130
     captured = capsys.readouterr()
     assert captured.err == "mm-fac fac: interrupted\n" and captured.out == ""
 
@@ -417,7 +417,7 @@ def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
 
 _Z1_SCENARIO = """name = "z1_free"
 terrain = "flat"
-arm = "z1"
+robot = "paper_z1"
 start = { x = 0.0, y = 0.0 }
 goal = { x = 3.0, y = 0.0 }
 [locked]
@@ -476,7 +476,7 @@ def test_held_and_absent_arms_reach_the_planner(tmp_path, monkeypatch):
     for arm in ("none", "locked:0,0,0,0,0,0", "locked"):
         with pytest.raises(Planned):
             main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "3,0",
-                  "--robot", "z1", "--arm", arm, "--out", str(tmp_path / "r.npz")])
+                  "--robot", "paper_z1", "--arm", arm, "--out", str(tmp_path / "r.npz")])
     assert arms == ["none", "locked:0,0,0,0,0,0", "locked"]
 
 
@@ -644,8 +644,10 @@ def test_plan_holds_the_arm_at_a_named_configuration(capsys, tmp_path):
         (["--arm", "locked:nope"], "no locked configuration 'nope' (the scenario's: forward, "),
         (["--arm-deg", "X_m9"], "has no arm start 'X_m9'; choose from ['X_m0', 'X_m1']"),
         (["--arm-deg", "1,2,3,"], "--arm-deg must be comma-separated angles"),
-        (["--robot", "none", "--arm", "locked"], "--arm locked holds an arm, but the robot has"),
-        (["--robot", "none", "--free-joints", "1"], "--free-joints selects arm joints, but the "),
+        (["--scenario", "paper_base_1", "--arm", "locked"],
+         "--arm locked holds an arm, but the robot has"),
+        (["--scenario", "paper_base_1", "--free-joints", "1"],
+         "--free-joints selects arm joints, but the "),
         (["--arm", "locked:left", "--arm-deg", "0,0"], "does not start from --arm-deg; drop one"),
         (["--planner", "fac"], "argument --planner: invalid choice: 'fac'"),
         (["--start", "0,0"], "--start must be 3 comma-separated finite numbers X,Y,HEADING_DEG"),
@@ -720,7 +722,7 @@ def test_the_study_options_reach_the_study(tmp_path):
     assert data["planner"]["max_steps"] == 4
     assert data["arms"] == ["free", "locked:left"] and data["planners"] == ["greedy", "search"]
     assert data["contact_models"] == ["lateral", "cwc"] and data["terrains"] == ["flat"]
-    assert data["scenario"].arm == "paper"  # --robot: the scenario itself, its arm replaced
+    assert data["scenario"].robot_name == "paper"  # --robot: the scenario with that robot
     import planners
 
     study = planners.study_from_dict(data, source)

@@ -87,7 +87,7 @@ def test_mm_fac_fac_takes_the_inverse(capsys):
     from planners.cli import main
 
     state = ["--terrain", "sinusoid:A=0.7,a=0.5,B=0.7,b=0.5", "--pose", "-1.4,5,-35",
-             "--robot", "none", "--contact-model", "paper", "--json"]
+             "--arm", "none", "--contact-model", "paper", "--json"]
     counts = {}
     for inverse in ("truncated", "smooth"):
         assert main(["fac", *state, "--inverse", inverse]) == 0

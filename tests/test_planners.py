@@ -308,7 +308,7 @@ def test_robot_arm_overrides_the_scenarios_arm(tmp_path, capsys):
     from mm_fac.trajectory import Trajectory
 
     out = tmp_path / "z1.npz"
-    code = main(["plan", "--scenario", "paper_base_1", "--robot", "z1", "--arm", "free",
+    code = main(["plan", "--scenario", "paper_base_1", "--robot", "paper_z1", "--arm", "free",
                  "--free-joints", "2,3", "--max-expansions", "3", "--time-limit", "600",
                  "--goal", "-3.5,-3", "--quiet", "--out", str(out)])  # a near goal: a small guide
     assert code == 0

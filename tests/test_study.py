@@ -20,7 +20,7 @@ from planners.studies.runner import run_study
 
 SCENARIO = """name = "tiny_arm"
 terrain = "sinusoid:A=0.3,a=0.5,B=0.3,b=0.5"
-arm = "paper"
+robot = "paper"
 start = { x = -5.0, y = -4.0, heading_deg = 30.0 }
 goal = { x = 5.0, y = 4.0 }
 [arm_starts]

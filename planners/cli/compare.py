@@ -111,7 +111,7 @@ def run_compare_locked(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     if args.arm is not None:
         scenario = _with_locked(scenario, args.arm)
-    if scenario.arm is None or not scenario.locked_configurations:
+    if not scenario.with_arm or not scenario.locked_configurations:
         raise InputError(f"scenario {scenario.name!r} has no arm or no [locked] configurations")
     check_out_folder(args.out, args.overwrite)
     result = planners.compare_locked(scenario, args.out, quiet=args.quiet,

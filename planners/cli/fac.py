@@ -82,11 +82,10 @@ def check_budget(points: tuple[int, ...], method: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Count (or estimate) the FAC of the state the options give; the exit code."""
     from mm_fac.robot.model import arm_joint_count
-    from planners.experiments.scenario import arm_robot_name
 
-    arm, mode, _ = state_arm(args)
+    robot_name, mode, _ = state_arm(args)
     joints = (0 if mode != "free" else len(args.free_joints) if args.free_joints is not None
-              else arm_joint_count(arm_robot_name(arm)[0]))
+              else arm_joint_count(robot_name))
     if joints is not None and args.counter == "brute":  # before loading the robot
         check_budget((args.grid_points,) * (2 + joints), args.counter)
 

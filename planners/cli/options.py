@@ -321,11 +321,14 @@ def add_pose(parser: argparse.ArgumentParser) -> None:
 
 
 def add_robot(parser: argparse.ArgumentParser, default: str | None = None) -> None:
-    """``--robot NAME|URDF``: the arm model on the paper's base (``none``: the base alone)."""
-    parser.add_argument("--robot", default=default, metavar="NAME|URDF",
-                        help="the arm mounted on the paper's base: paper, z1, ur5, panda, "
-                             "asr_twodof or a URDF path; none: the base alone (default: "
-                             + (default or "the scenario's, paper without one") + ")")
+    """``--robot NAME|PATH``: a shipped robot, a robot description (.toml) or a URDF."""
+    from mm_fac.robot.model import robot_names
+
+    parser.add_argument("--robot", default=default, metavar="NAME|PATH",
+                        help="the robot: " + ", ".join(robot_names()) + ", a robot "
+                             "description (.toml) or a URDF path; --arm none drops its arm "
+                             "(default: " + (default or "the scenario's, paper without one")
+                             + ")")
 
 
 def add_arm(parser: argparse.ArgumentParser, repeatable: bool = False,
@@ -510,16 +513,19 @@ def check_out_folder(path: str, overwrite: bool) -> pathlib.Path:
 
 
 def with_robot(scenario: Scenario, robot: str | None) -> Scenario:
-    """``--robot``: the scenario with another arm (its arm starts and configurations dropped)."""
+    """``--robot``: the scenario with another robot, with its arm (``--arm none`` drops it).
+
+    The scenario's arm starts and locked configurations are another arm's: they go. A path
+    is made absolute (the scenario may be run from elsewhere).
+    """
     from dataclasses import replace
 
-    if robot is None:
+    if robot is None or robot == scenario.robot_name:
         return scenario
-    arm = None if robot == "none" else robot
-    if arm == scenario.arm:
-        return scenario
-    return replace(scenario, arm=arm, arm_starts={}, locked_configurations={},
-                   free_joints=None)  # the scenario's angles are another arm's
+    if robot.endswith((".toml", ".urdf")):
+        robot = str(pathlib.Path(robot).resolve())
+    return replace(scenario, robot_name=robot, with_arm=True, arm_starts={},
+                   locked_configurations={}, free_joints=None)
 
 
 def with_arm_start(scenario: Scenario, start: tuple[float, ...] | str | None) -> Scenario:
@@ -534,7 +540,7 @@ def with_arm_start(scenario: Scenario, start: tuple[float, ...] | str | None) ->
                              f"{start!r}; choose from {sorted(scenario.arm_starts) or 'none'}, "
                              "or give angles DEG,DEG,...")
         return replace(scenario, arm_starts={start: scenario.arm_starts[start]})
-    if scenario.arm is None:
+    if not scenario.with_arm:
         raise InputError("--arm-deg gives arm angles, but the robot has no arm")
     return replace(scenario, arm_starts={"arm_deg": tuple(math.radians(a) for a in start)})
 
@@ -562,10 +568,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
                              f"(shipped scenarios: {', '.join(list_scenarios())})")
         x, y, heading_deg = args.start
         scenario = Scenario(name="command_line", description="", terrain_spec=args.terrain,
-                            arm="paper", start=(x, y, math.radians(heading_deg)), goal=args.goal)
+                            start=(x, y, math.radians(heading_deg)), goal=args.goal)
     scenario = with_arm_start(with_robot(scenario, args.robot), args.arm_deg)
     if args.free_joints is not None:
-        if scenario.arm is None:
+        if not scenario.with_arm:
             raise InputError("--free-joints selects arm joints, but the robot has no arm")
         scenario = replace(scenario, free_joints=tuple(args.free_joints))
     settings = {key: getattr(args, key) for key in ("contact_model", "inverse", "rho", "rcond",
@@ -593,12 +599,12 @@ def add_state(parser: argparse.ArgumentParser) -> None:
     add_json(parser)
 
 
-def state_arm(args: argparse.Namespace) -> tuple[str | None, str, list[float] | None]:
-    """(arm model or None, mode free|none|locked, locked angles [deg] or None) of the options.
+def state_arm(args: argparse.Namespace) -> tuple[str, str, list[float] | None]:
+    """(robot, mode free|none|locked, locked angles [deg] or None) of the options.
 
     Refuses the combinations that say two things at once, before any robot is loaded.
     """
-    arm = None if args.robot == "none" else args.robot
+    robot = args.robot
     mode, locked = args.arm, None
     if mode.startswith("locked:"):
         locked = _degrees(mode[len("locked:"):])
@@ -609,20 +615,19 @@ def state_arm(args: argparse.Namespace) -> tuple[str | None, str, list[float] | 
             raise InputError(f"--arm {mode} gives the angles; drop --arm-deg (or use --arm "
                              "locked --arm-deg DEG,...)")
         mode = "locked"
-    if arm is None or mode == "none":
+    if mode == "none":
         given = [name for name, value in (("--arm-deg", args.arm_deg),
                                           ("--arm-rate-deg", args.arm_rate_deg),
                                           ("--free-joints", args.free_joints))
                  if value is not None]
-        if given or mode == "locked":
-            why = "--robot none" if arm is None else "--arm none"
-            raise InputError(f"{' and '.join(given) or '--arm ' + args.arm} needs an arm; "
-                             f"{why} is the base alone")
-        return None, "none", None
+        if given:
+            raise InputError(f"{' and '.join(given)} needs an arm; --arm none is the base "
+                             "alone")
+        return robot, "none", None
     if mode == "locked" and args.free_joints is not None:
         raise InputError("--free-joints selects the free joints; with --arm locked none is "
                          "free (drop one of them)")
-    return arm, mode, locked
+    return robot, mode, locked
 
 
 def resolve_pose(args: argparse.Namespace, terrain: Any) -> tuple[float, float, float]:
@@ -648,13 +653,17 @@ def resolve_state(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """
     from mm_fac.motion.state import State
     from mm_fac.physics.contact import ContactModel
+    from mm_fac.robot.model import load_robot
     from mm_fac.world.spec import parse_terrain
-    from planners.experiments.scenario import load_arm_robot
 
-    arm, mode, locked = state_arm(args)
+    robot_name, mode, locked = state_arm(args)
     terrain = parse_terrain(args.terrain)
     x, y, heading = resolve_pose(args, terrain)
-    robot = load_arm_robot(arm)
+    robot = load_robot(robot_name, with_arm=mode != "none")
+    if mode != "none" and not robot.has_free_arm:
+        if args.arm_deg is not None or args.arm_rate_deg is not None or mode == "locked":
+            raise InputError(f"robot {robot.name!r} has no arm: give --arm none")
+        mode = "none"
     n_arm = robot.n_arm
     degrees = locked if locked is not None else args.arm_deg
     angles = ([math.radians(a) for a in degrees] if degrees is not None

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = scenario_from_args(args)
     parse_arm(args.arm, scenario.locked_configurations)  # before anything is planned
-    if args.arm.startswith("locked") and scenario.arm is None:
+    if args.arm.startswith("locked") and not scenario.with_arm:
         raise InputError(f"--arm {args.arm} holds an arm, but the robot has none")
     if args.arm_deg is not None and (args.arm == "none" or args.arm.startswith("locked:")):
         raise InputError(f"--arm {args.arm} does not start from --arm-deg; drop one of them")

@@ -11,7 +11,14 @@ import argparse
 import math
 from typing import Any
 
-from planners.cli.options import add_json, add_pose, add_terrain, print_json, resolve_pose
+from planners.cli.options import (
+    add_json,
+    add_pose,
+    add_robot,
+    add_terrain,
+    print_json,
+    resolve_pose,
+)
 
 
 def register(commands: Any) -> None:
@@ -20,6 +27,7 @@ def register(commands: Any) -> None:
                                  help="z, roll, pitch and wheel contacts of the base at one pose")
     add_terrain(parser, required=True)
     add_pose(parser)
+    add_robot(parser, default="paper")
     parser.add_argument("--posture", choices=("exact", "closed-form"), default="exact",
                         help="exact: the solve of eq. 3; closed-form: the paper's eq. 8-15 "
                              "(default: %(default)s)")
@@ -33,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     terrain = mm_fac.parse_terrain(args.terrain)
     x, y, heading = resolve_pose(args, terrain)
-    base = mm_fac.load_robot("paper", with_arm=False)
+    base = mm_fac.load_robot(args.robot, with_arm=False, visuals=False)
     from mm_fac.motion import posture
 
     result = posture.solve(terrain, base.wheels, x, y, heading, method=args.posture)
@@ -50,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"posture  z = {float(result.z):.4f} m   roll = {math.degrees(result.roll):.3f} deg"
           f"   pitch = {math.degrees(result.pitch):.3f} deg")
     print()
-    print(f"{'wheel':<13}{'x [m]':>10}{'y [m]':>10}{'z [m]':>10}{'gap [mm]':>11}")
+    print(f"{'wheel':<26}{'x [m]':>10}{'y [m]':>10}{'z [m]':>10}{'gap [mm]':>11}")
     for wheel in wheels:
         cx, cy, cz = wheel["contact"]
-        print(f"{wheel['name']:<13}{cx:>10.4f}{cy:>10.4f}{cz:>10.4f}{1e3 * wheel['gap']:>11.3f}")
+        print(f"{wheel['name']:<26}{cx:>10.4f}{cy:>10.4f}{cz:>10.4f}{1e3 * wheel['gap']:>11.3f}")
     return 0

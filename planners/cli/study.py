@@ -1,7 +1,7 @@
 """``mm-fac study``: many plans (terrains x pairs x arms x contact models x planners x metrics).
 
 ``mm-fac study [STUDY.toml | NAME] [--pairs N] [--pairs-seed S] [--scenario NAME|FILE]
-[--terrain SPEC]... [--robot NAME|URDF] [--arm MODE]... [--contact-model M]... [--planner P]...
+[--terrain SPEC]... [--robot NAME|PATH] [--arm MODE]... [--contact-model M]... [--planner P]...
 [--metric M]... [--time-limit S] [--max-expansions E] [--out DIR [--overwrite]] [--workers N |
 --address ADDR] [--json]``. A study (:mod:`planners.studies.definition`: a TOML file, a shipped
 one by name, or these options, which replace the file's keys) expands to jobs, one plan each,

@@ -106,7 +106,7 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
     plots.plot_stability_along(trajectories, path=out / "stability.png")
     files.append(out / "stability.png")
     main = trajectories[main_label]
-    offsets = load_robot("paper", with_arm=False).wheels
+    offsets = load_robot(scenario.robot_name, with_arm=False, visuals=False).wheels
     plots.plot_posture_comparison(terrain, main, offsets, path=out / "posture.png")
     plots.plot_wheel_forces(main, path=out / "wheel_forces.png")
     files.extend([out / "posture.png", out / "wheel_forces.png"])
@@ -129,7 +129,7 @@ def compare_runs(scenario: Scenario, runs: tuple[str, ...] = MANIPULATOR_RUNS) -
     The label names the run in the rows, the figures and the trajectory file
     (``label.npz``, spaces and commas as ``_``).
     """
-    if scenario.arm is None:
+    if not scenario.with_arm:
         return [(metric, metric, "none", None) for metric in ("fac", "distance", "tipover")]
     arm_starts = list(scenario.arm_starts) or [None]
     planned: list[Run] = [(f"fac free {s}" if s else "fac free", "fac", "free", s)
@@ -164,7 +164,7 @@ def compare(scenario: Scenario, out_dir: str | pathlib.Path, quiet: bool = True,
     if optimize:
         add_optimized(comparison, out, first, overwrite)
     _figures(comparison, scenario, out, first)
-    if scenario.arm is not None:
+    if scenario.with_arm:
         _manipulator_analysis(comparison, scenario, out, first, locked)
     return _finish(comparison, out)
 
@@ -206,7 +206,7 @@ def _manipulator_analysis(comparison: Comparison, scenario: Scenario, out: pathl
 
     terrain = scenario.terrain()
     free = comparison.trajectories[first]
-    base = load_robot("paper", with_arm=False)
+    base = load_robot(scenario.robot_name, with_arm=False, visuals=False)
     along = {"mobile manipulator": free.normalized_fac,
              "base alone on the same states": fac_along(base, terrain, free)}
     if locked and scenario.locked_configurations:

@@ -65,8 +65,8 @@ def robot_and_start(scenario: Scenario, arm: str = "free", arm_start: str | None
     configuration NAME: :meth:`Robot.locked`).
     """
     variant, locked = parse_arm(arm, scenario.locked_configurations)
-    if variant == "none" or scenario.arm is None:
-        robot = load_robot("paper", with_arm=False)
+    if variant == "none" or not scenario.with_arm:
+        robot = load_robot(scenario.robot_name, with_arm=False)
         return robot, scenario.start_state(robot), "none"
     robot = scenario.robot()
     if variant == "free":

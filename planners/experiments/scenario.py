@@ -22,29 +22,6 @@ from mm_fac.world.spec import parse_terrain
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig
 
-ARM_ROBOTS = {"paper": "paper", "z1": "paper_z1", "ur5": "paper_ur5", "panda": "paper_panda",
-              "asr_twodof": "paper_asr_twodof"}
-"""A scenario's (and the CLI's) arm name -> the shipped robot of that arm on the paper's base."""
-
-
-def arm_robot_name(arm: str | None) -> tuple[str, bool]:
-    """The robot (a :func:`~mm_fac.robot.model.load_robot` argument) of an arm value.
-
-    Returns the robot and whether it keeps its arm: ``None``/``"none"`` the paper base alone,
-    an arm name of :data:`ARM_ROBOTS` that arm on the paper base, anything else a robot name
-    or path as it is.
-    """
-    if arm is None or arm == "none":
-        return "paper", False
-    return ARM_ROBOTS.get(arm, arm), True
-
-
-def load_arm_robot(arm: str | None) -> Robot:
-    """The robot of an arm value (:func:`arm_robot_name`)."""
-    name, with_arm = arm_robot_name(arm)
-    return load_robot(name, with_arm=with_arm)
-
-
 PLANNER_KEYS = {f.name for f in fields(PlannerConfig)} - {"contact"}
 """``[planner]`` keys of a scenario file: the fields of :class:`PlannerConfig`."""
 CONTACT_KEYS = {"contact_model": "name", "rho": "rho", "rcond": "rcond", "inverse": "inverse"}
@@ -61,8 +38,11 @@ class Scenario:
         Identification.
     terrain_spec : str
         Terrain spec (``mm_fac.world.spec.parse_terrain``).
-    arm : str or None
-        Arm mounted on the paper's base (:func:`arm_robot_name`), None for the base only.
+    robot_name : str
+        The robot: a shipped name (:func:`mm_fac.robot_names`), a robot description
+        (``.toml``) or a URDF path (:func:`mm_fac.load_robot`).
+    with_arm : bool
+        Whether the robot keeps its arm (``arm = "none"`` in the file: the base alone).
     start : tuple
         ``(x [m], y [m], heading [rad])``.
     goal : tuple
@@ -84,7 +64,6 @@ class Scenario:
     name: str
     description: str
     terrain_spec: str
-    arm: str | None
     start: tuple[float, float, float]
     goal: tuple[float, float]
     arm_starts: dict[str, tuple[float, ...]] = field(default_factory=dict)
@@ -92,6 +71,8 @@ class Scenario:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     source: str = ""
     free_joints: tuple[str, ...] | None = None
+    robot_name: str = "paper"
+    with_arm: bool = True
 
     def terrain(self) -> Terrain:
         """The scenario's terrain."""
@@ -99,7 +80,7 @@ class Scenario:
 
     def robot(self) -> Robot:
         """The scenario's robot."""
-        return load_arm_robot(self.arm)
+        return load_robot(self.robot_name, with_arm=self.with_arm)
 
     def arm_angles(self, robot: Robot, arm_start: str | None = None) -> tuple[float, ...]:
         """Every arm joint's start angle [rad]: ``arm_starts[arm_start]``.
@@ -170,6 +151,22 @@ def _angles(name: str, values: Any) -> tuple[float, ...]:
         raise InputError(f"{name} must be a list of numbers [deg], got {values!r}") from None
 
 
+def _robot(data: dict[str, Any], path: pathlib.Path) -> tuple[str, bool]:
+    """``robot`` (a name, or a path relative to the scenario file) and ``arm = "none"``."""
+    robot = data.get("robot", "paper")
+    arm = data.get("arm", "free")
+    if not isinstance(robot, str) or not robot:
+        raise InputError(f"scenario file {path}: robot must be a robot name or a path, got "
+                         f"{robot!r}")
+    if arm not in ("free", "none"):
+        raise InputError(f"scenario file {path}: arm must be 'free' (the robot's arm, the "
+                         f"default) or 'none' (the base alone), got {arm!r}; name the robot "
+                         "with robot = NAME|PATH (e.g. robot = \"paper_z1\")")
+    if robot.endswith((".toml", ".urdf")) and not pathlib.Path(robot).is_absolute():
+        robot = str((path.parent / robot).resolve())
+    return robot, arm == "free"
+
+
 def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
     """Read a shipped scenario by name, or a scenario file by path."""
     text = str(name_or_path)
@@ -194,7 +191,7 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
     except (KeyError, TypeError, ValueError) as error:
         raise InputError(f"scenario file {path} needs terrain, start.x/y[/heading_deg] and "
                          f"goal.x/y: {error!r}") from None
-    arm = data.get("arm", "none")
+    robot_name, with_arm = _robot(data, path)
     free_joints = data.get("free_joints")
     if free_joints is not None and not (isinstance(free_joints, list) and all(
             isinstance(j, str | int) and not isinstance(j, bool) for j in free_joints)):
@@ -210,7 +207,7 @@ def load_scenario(name_or_path: str | pathlib.Path) -> Scenario:
     planner = PlannerConfig(contact=contact, **planner_table)
     return Scenario(
         name=str(data.get("name", path.stem)), description=str(data.get("description", "")),
-        terrain_spec=terrain_spec, arm=None if arm in (None, "none") else str(arm),
+        terrain_spec=terrain_spec, robot_name=robot_name, with_arm=with_arm,
         start=start_pose, goal=goal_xy,
         arm_starts={k: _angles(f"arm_starts.{k}", v)
                     for k, v in data.get("arm_starts", {}).items()},

@@ -268,7 +268,7 @@ def _resolve_arms(values: Any, scenario: Scenario, source: str
         except InputError:
             raise InputError(f"{_where(source, 'arms')}: unknown arm {value!r}; accepted: "
                              f"{accepted}") from None
-        if variant != "none" and scenario.arm is None:
+        if variant != "none" and not scenario.with_arm:
             raise InputError(f"{_where(source, 'arms')}: {value!r} but scenario "
                              f"{scenario.name!r} has no arm; accepted: none")
         if value.startswith("locked:") and value[len("locked:"):] in named:

@@ -27,7 +27,6 @@ from mm_fac.motion.state import State
 from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import normalized_estimate, stability_map
 from mm_fac.world.terrain import Sinusoid
-from planners.experiments.scenario import ARM_ROBOTS
 
 ARMS: dict[str, tuple[tuple[str, str], tuple[float, ...]]] = {
     "paper": (("arm_joint1", "arm_joint2"), (0.0, 0.0)),
@@ -43,7 +42,7 @@ TERRAIN = Sinusoid(0.3, 0.5, 0.3, 0.5)
 def survey_arm(name: str) -> dict[str, Any]:
     """One arm's row (module docstring)."""
     pair, degrees = ARMS[name]
-    robot = load_robot(ARM_ROBOTS[name])
+    robot = load_robot("paper" if name == "paper" else f"paper_{name}")
     angles = np.radians(degrees)
     pose = (1.0, -2.0, 0.4, 0.6, 0.2)
     two = robot.with_free_joints(pair, angles) if robot.n_arm > 2 else robot
