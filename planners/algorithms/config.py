@@ -16,7 +16,7 @@ how a state is measured, not how the tree is grown.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -57,8 +57,18 @@ class PlannerConfig:
         Step budget: the greedy planner's steps, the longest path of ``search``.
     goal_radius : float
         Goal region radius (horizontal) [m].
-    v_min, v_max : float
-        Speed limits along the chassis axis [m/s].
+    v_min : float or None
+        Least speed along the chassis axis [m/s]; negative drives in reverse. ``None`` (the
+        default): resolved once per plan from the robot by :func:`resolve_v_min` (``-v_max``
+        when reversing is on and the robot's drive reverses, else 0) and recorded resolved
+        in the trajectory's ``planner_config``. An explicit value wins.
+    v_max : float
+        Largest speed along the chassis axis [m/s].
+    reverse : bool or None
+        Whether the planner may drive in reverse when ``v_min`` is ``None``: ``False`` keeps
+        it forward (``v_min = 0``, ``--no-reverse``), ``True`` reverses if the drive can;
+        ``None`` (the default) is ``True`` for every planner but ``greedy``, the paper's
+        incremental planner, which stays forward as in the paper.
     heading_rate_max : float
         ``|heading_rate|`` limit [rad/s].
     arm_brake_accel : float
@@ -122,8 +132,9 @@ class PlannerConfig:
     candidates: int = 24
     max_steps: int = 250
     goal_radius: float = 0.25
-    v_min: float = 0.0
+    v_min: float | None = None
     v_max: float = 1.0
+    reverse: bool | None = None
     heading_rate_max: float = 1.0
     lookahead: float = 1.0
     arm_brake_accel: float = 10.0
@@ -158,8 +169,10 @@ class PlannerConfig:
         get_metric(self.metric)
         checks = (("dt", self.dt > 0), ("candidates", self.candidates >= 1),
                   ("max_steps", self.max_steps >= 1), ("goal_radius", self.goal_radius > 0),
-                  ("v_max", self.v_max > self.v_min), ("heading_rate_max",
-                                                       self.heading_rate_max > 0),
+                  ("v_min", self.v_min is None or math.isfinite(self.v_min)),
+                  ("v_max", self.v_max > (0.0 if self.v_min is None else self.v_min)),
+                  ("reverse", self.reverse is None or isinstance(self.reverse, bool)),
+                  ("heading_rate_max", self.heading_rate_max > 0),
                   ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0),
                   ("arm_brake_accel", self.arm_brake_accel > 0), ("seed", self.seed >= 0),
                   ("time_limit", self.time_limit > 0), ("min_fac", 0 <= self.min_fac <= 1),
@@ -175,6 +188,23 @@ class PlannerConfig:
             if not ok:
                 raise InputError(f"planner setting {name} is out of range: "
                                  f"{getattr(self, name)!r}")
+        if self.reverse is False and self.v_min is not None and self.v_min < 0:
+            raise InputError(f"planner settings reverse = false and v_min = {self.v_min!r} < 0 "
+                             "contradict each other: drop one")
+
+    @property
+    def top_speed(self) -> float:
+        """Largest ``|v|`` [m/s] the settings allow, forward or in reverse.
+
+        ``max(v_max, -v_min)``; with ``v_min`` unresolved, ``v_max`` (its default is at least
+        ``-v_max``).
+        """
+        return max(self.v_max, 0.0 if self.v_min is None else -self.v_min)
+
+    @property
+    def reverses(self) -> bool:
+        """Whether the (resolved) settings drive in reverse: ``v_min < 0``."""
+        return self.v_min is not None and self.v_min < 0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -183,10 +213,54 @@ class PlannerConfig:
         return out
 
 
-def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints:
-    """Velocity and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
+def default_v_min(robot: Robot, config: PlannerConfig, planner: str | None = None) -> float:
+    """The ``v_min`` [m/s] of ``config`` for ``robot``: its own if set, else from the robot.
 
-    ``v_min <= v + vdot dt <= v_max``, ``|heading_rate + heading_accel dt| <= max`` and, for
+    ``-v_max`` when the robot's drive reverses (``robot.drive.reverse``) and ``config.reverse``
+    is ``True``, or ``None`` for any planner but ``greedy`` (the paper's, forward only); else 0.
+    ``planner``: the algorithm that plans (default ``config.planner``).
+    """
+    if config.v_min is not None:
+        return float(config.v_min)
+    planner = planner or config.planner
+    wanted = planner != "greedy" if config.reverse is None else config.reverse
+    return -float(config.v_max) if wanted and robot.drive.reverse else 0.0
+
+
+def resolve_v_min(robot: Robot, config: PlannerConfig, planner: str | None = None
+                  ) -> PlannerConfig:
+    """``config`` with ``v_min`` a number (:func:`default_v_min`): what a plan runs and records.
+
+    Every planning entry point calls it once (``planner``: its algorithm, default
+    ``config.planner``); a resolved config is returned as it is.
+    """
+    if config.v_min is not None:
+        return config
+    return replace(config, v_min=default_v_min(robot, config, planner))
+
+
+def drive_rows(robot: Robot, state: State, dt: float) -> Constraints:
+    """The drive's limits after one step as rows ``G u <= h`` (exact: linear in u).
+
+    ``robot.drive.speed_rows()`` gives ``G_d (v, heading_rate) <= h_d``; after the step
+    ``(v, heading_rate)' = (v + vdot dt, heading_rate + heading_accel dt)``, so
+    ``G_d dt (vdot, heading_accel) <= h_d - G_d (v, heading_rate)``: the wheel-speed coupling
+    ``|v| + |heading_rate| track / 2 <= max_wheel_speed`` of a skid or differential drive,
+    ``|v| <= max_speed``, ``|heading_rate| <= max_heading_rate``, ``v >= 0`` without reverse.
+    No rows for a drive without limits (the paper's).
+    """
+    g, h, names = robot.drive.speed_rows()
+    rows = np.zeros((g.shape[0], 2 + robot.n_arm))
+    rows[:, :2] = g * dt
+    bounds = h - g @ np.array([state.v, state.heading_rate])
+    return Constraints(rows, bounds, tuple(f"drive: {n} after the step" for n in names))
+
+
+def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints:
+    """Velocity, drive and joint limits after one step as rows ``G u <= h`` (exact: linear in u).
+
+    ``v_min <= v + vdot dt <= v_max`` (``v_min`` unresolved: :func:`default_v_min`),
+    ``|heading_rate + heading_accel dt| <= max``, the drive's limits (:func:`drive_rows`) and, for
     a free arm, ``|phi_dot + phi_ddot dt| <= limit`` and the joint able to stop before its
     position limit: ``phi' + phi_dot' * limit / (2 a) <= upper`` (and the mirror for
     ``lower``), with ``phi'``, ``phi_dot'`` after the step and ``a = arm_brake_accel`` — a
@@ -204,7 +278,8 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints
         bounds.extend([upper, -lower])
         names.extend([f"{what} <= max", f"{what} >= min"])
 
-    add(0, dt, config.v_max - state.v, config.v_min - state.v, "v after the step")
+    add(0, dt, config.v_max - state.v, default_v_min(robot, config) - state.v,
+        "v after the step")
     add(1, dt, config.heading_rate_max - state.heading_rate,
         -config.heading_rate_max - state.heading_rate, "heading_rate after the step")
     for j in range(robot.n_arm):
@@ -221,6 +296,8 @@ def limit_rows(robot: Robot, state: State, config: PlannerConfig) -> Constraints
                        reach - rate * brake - robot.arm_lower[j]])
         names.extend([f"{joint} stops before its upper limit",
                       f"{joint} stops before its lower limit"])
-    return Constraints(np.array(rows), np.array(bounds), tuple(names))
+    limits = Constraints(np.array(rows), np.array(bounds), tuple(names))
+    drive = drive_rows(robot, state, dt)
+    return limits & drive if drive.n_rows else limits
 
 

@@ -3,12 +3,13 @@
 The straight-line time to the goal knows nothing of a ridge in the way: a best-first search
 guided by it fills the whole basin in front of the ridge before it tries the way round. This
 map tells it the way round. Over a grid of ``cell`` [m] cells, a step from a cell to one of
-its 8 neighbours is open when the robot at rest in the cell, facing the neighbour (the
-unicycle drives forward: ``v_min >= 0``), is stable (FAC > 0); the cost-to-go of a cell is
-its path length over open steps to the goal's cells [m] (steps out of a cell with a closed
-step count :data:`WALL_SLOWDOWN` times), divided by ``v_max`` [s]. The grid covers the map
-less the robot's reach, or on an unbounded terrain the box around start and goal with a
-margin of half their distance (at least :data:`MARGIN`).
+its 8 neighbours is open when the robot at rest in the cell, facing the neighbour, is stable
+(FAC > 0), or, when the planner reverses (``v_min < 0``), facing away from it (backing
+towards it; tested only where facing it is not stable); the cost-to-go of a cell is its path
+length over open steps to the goal's cells [m] (steps out of a cell with a closed step count
+:data:`WALL_SLOWDOWN` times), divided by the top speed ``max(v_max, -v_min)`` [s]. The grid
+covers the map less the robot's reach, or on an unbounded terrain the box around start and
+goal with a margin of half their distance (at least :data:`MARGIN`).
 
 It is computed lazily, by a reverse resumable A* (Silver, "Cooperative pathfinding", 2005):
 an A* from the goal towards the start, resumed whenever a cell it has not closed yet is asked
@@ -33,7 +34,7 @@ from mm_fac.motion.state import State
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig
+from planners.algorithms.config import PlannerConfig, default_v_min
 from planners.algorithms.expansion import stable_states
 
 MARGIN = 3.0
@@ -60,13 +61,15 @@ class CostToGo:
     Attributes
     ----------
     tested : int
-        Steps tested so far (one stability map each).
+        Steps tested so far (one stability map each; a reversing planner's step closed facing
+        the neighbour is tested again facing away).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, start: State,
                  goal: tuple[float, float], config: PlannerConfig):
         self.cell = config.guide_cell
-        self.v_max = config.v_max
+        self.v_max = config.top_speed  # the fastest way, forward or in reverse
+        self.reverses = default_v_min(robot, config) < 0
         self.terrain, self.contact = terrain, config.contact
         self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
@@ -183,14 +186,25 @@ class CostToGo:
     def _open(self, steps: list[tuple[Cell, Cell]]) -> list[bool]:
         """Whether each step is open: the robot at rest in its first cell, facing the second.
 
-        Memoised.
+        When the planner reverses, also open if it is stable facing away from the second
+        (tested only for the steps closed facing it). Memoised.
         """
         unknown = [s for s in dict.fromkeys(steps) if s not in self.open_steps]
         if unknown:
-            states = [State(*self._centre(a), math.atan2(b[1] - a[1], b[0] - a[0]))
-                      for a, b in unknown]
-            stable = stable_states(self.robot, self.terrain, states, self.contact, self.grid)
+            stable = self._stable_facing(unknown, 0.0)
+            if self.reverses:
+                closed = [s for s, ok in zip(unknown, stable, strict=True) if not ok]
+                backing = dict(zip(closed, self._stable_facing(closed, math.pi), strict=True))
+                stable = [ok or backing[s] for s, ok in zip(unknown, stable, strict=True)]
             for step, is_stable in zip(unknown, stable, strict=True):
                 self.open_steps[step] = is_stable
-            self.tested += len(unknown)
         return [self.open_steps[s] for s in steps]
+
+    def _stable_facing(self, steps: list[tuple[Cell, Cell]], turn: float) -> list[bool]:
+        """FAC > 0 at rest in each step's first cell, heading towards the second plus ``turn``."""
+        if not steps:
+            return []
+        states = [State(*self._centre(a), math.atan2(b[1] - a[1], b[0] - a[0]) + turn)
+                  for a, b in steps]
+        self.tested += len(steps)
+        return stable_states(self.robot, self.terrain, states, self.contact, self.grid)

@@ -17,7 +17,7 @@ from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
 from planners.algorithms import greedy, search
-from planners.algorithms.config import PLANNER_NAMES, PlannerConfig
+from planners.algorithms.config import PLANNER_NAMES, PlannerConfig, resolve_v_min
 
 Progress = Callable[[int, float, float | None], None]
 """Called as the planner goes with (steps or expansions, distance to the goal [m], normalised
@@ -33,9 +33,10 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     """Plan from ``start`` to the goal region around ``goal`` = (x [m], y [m]).
 
     ``config.planner`` selects the algorithm (default ``search``); the trajectory's
-    ``metadata`` holds ``status``, ``message``, ``planner``, ``metric`` and the settings.
+    ``metadata`` holds ``status``, ``message``, ``planner``, ``metric`` and the settings
+    (``planner_config``, with ``v_min`` resolved from the robot: reverse or forward only).
     """
-    config = config or PlannerConfig()
+    config = resolve_v_min(robot, config or PlannerConfig())  # recorded resolved
     assert config.planner in PLANNER_NAMES  # checked by PlannerConfig
     if config.planner == "greedy":
         return greedy.plan(robot, terrain, start, goal, config, progress, metadata)

@@ -1,7 +1,8 @@
 """Expanding a state: its stable candidate controls and the children they lead to.
 
 Shared by every planner of :mod:`planners`. From a state: draw candidate controls from the
-metric's feasible set intersected with the limits after one step (:func:`candidate_rows`) on
+metric's feasible set intersected with the limits after one step (:func:`candidate_rows`: the
+speeds, the drive's wheel speeds, the arm's joints; ``v_min < 0`` drives in reverse) on
 the fine grid (never a coarse sub-grid: thin feasible sets, see mm_fac.conventions), integrate
 the evolution model (eq. 16 with the unicycle of mm_fac.conventions, plus the arm) for ``dt``
 with each, build the children's stability maps in one batch and measure them
@@ -31,7 +32,7 @@ from mm_fac.stability.map import (
     stability_map_batch,
 )
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig, limit_rows
+from planners.algorithms.config import PlannerConfig, default_v_min, limit_rows
 from planners.algorithms.metrics import Child, Metric, get_metric, lookahead_point, surface_distance
 
 PLANNING_HALF_WIDTH = 0.01
@@ -148,10 +149,18 @@ class Evaluator:
         """Up to ``n`` (default ``config.candidates``) controls of :func:`candidate_rows`.
 
         ``varied`` (the search): a quarter of them are drawn where the speed after the step
-        is at most :data:`CREEP_SPEED` (turning on the spot, braking), with a free arm a
+        is at most :data:`CREEP_SPEED` (turning on the spot, braking; ``|v|`` when reversing:
+        braking a reverse and the gear change count as slow), with a free arm a
         quarter where every joint's rate after the step is at most :data:`CALM_ARM_RATE`
         (the arm keeping still), the rest from the whole set. The whole set alone is drawn
         in the order of the grid's first axis, ``vdot``, and leaves the slow controls few.
+        When the settings reverse (``v_min < 0``) the rest is drawn where the state keeps its
+        direction of travel (:func:`onward_rows`: braking to a stop included; forward from
+        rest), so that a reversing planner spends no more children on turning back than a
+        forward one: the gear change is a slow control (the slow quarter holds
+        ``|v'| <= CREEP_SPEED`` both ways), and a state already reversing goes on reversing
+        at any speed. Where too few ways on are stable (at rest facing up a slope too steep
+        to hold: none) the whole set fills the draw.
         ``config``: the settings whose ``dt`` the limits hold after (default the planner's).
         """
         config = config or self.config
@@ -159,13 +168,20 @@ class Evaluator:
         rows = candidate_rows(self.robot, self.metric, current, config)
         if not varied:
             return fac.sample_feasible(rows.G, rows.h, self.grid, n, seed=seed)
-        subsets = [rows & creep_rows(self.robot, current.state, config.dt)]
+        reverses = default_v_min(self.robot, config) < 0
+        subsets = [rows & creep_rows(self.robot, current.state, config.dt, reverses)]
         if self.robot.n_arm:
             subsets.append(rows & calm_arm_rows(self.robot, current.state, config.dt))
         drawn = [fac.sample_feasible(sub.G, sub.h, self.grid, n // 4, seed=seed)
                  for sub in subsets]
         taken = sum(d.shape[0] for d in drawn)
-        drawn.append(fac.sample_feasible(rows.G, rows.h, self.grid, n - taken, seed=seed))
+        rest = rows
+        if reverses:  # on its way: the direction of travel, forward from creep speed or rest
+            rest = rows & onward_rows(self.robot, current.state, config.dt)
+        drawn.append(fac.sample_feasible(rest.G, rest.h, self.grid, n - taken, seed=seed))
+        taken += drawn[-1].shape[0]
+        if rest is not rows and taken < n:  # too few ways on: turning back fills the draw
+            drawn.append(fac.sample_feasible(rows.G, rows.h, self.grid, n - taken, seed=seed))
         both = np.concatenate(drawn)
         return np.unique(both, axis=0) if both.shape[0] else both
 
@@ -236,11 +252,28 @@ CALM_ARM_RATE = 0.5
 candidates (:meth:`Evaluator.candidates`)."""
 
 
-def creep_rows(robot: Robot, state: State, dt: float) -> Constraints:
-    """``v + vdot dt <= CREEP_SPEED`` as ``G u <= h``."""
-    G = np.zeros((1, 2 + robot.n_arm))  # noqa: N806 - the name of the math
+def creep_rows(robot: Robot, state: State, dt: float, reverses: bool = False) -> Constraints:
+    """``v + vdot dt <= CREEP_SPEED`` as ``G u <= h``; ``reverses``: ``|v + vdot dt|``."""
+    G = np.zeros((1 + reverses, 2 + robot.n_arm))  # noqa: N806 - the name of the math
     G[0, 0] = dt
-    return Constraints(G, np.array([CREEP_SPEED - state.v]), ("speed after the step <= creep",))
+    h = [CREEP_SPEED - state.v]
+    names = ["speed after the step <= creep"]
+    if reverses:
+        G[1, 0] = -dt
+        h.append(CREEP_SPEED + state.v)
+        names.append("reverse speed after the step <= creep")
+    return Constraints(G, np.array(h), tuple(names))
+
+
+def onward_rows(robot: Robot, state: State, dt: float) -> Constraints:
+    """``d (v + vdot dt) >= 0`` as ``G u <= h``: on its way after the step.
+
+    ``d = -1`` when reversing (``v < 0``), else ``+1``: from rest a robot's way is forward.
+    """
+    direction = -1.0 if state.v < 0 else 1.0
+    G = np.zeros((1, 2 + robot.n_arm))  # noqa: N806 - the name of the math
+    G[0, 0] = -direction * dt
+    return Constraints(G, np.array([direction * state.v]), ("direction of travel kept",))
 
 
 def calm_arm_rows(robot: Robot, state: State, dt: float) -> Constraints:

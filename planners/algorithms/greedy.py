@@ -3,7 +3,10 @@
 From the current state: expand it (:mod:`planners.algorithms.expansion`: stable candidate controls
 on the fine grid, one step of the evolution model each), score every child with the metric (eq. 35
 for ``fac``), keep the best, repeat until the goal region is reached. One step deep: it never backs
-up (the search of :mod:`planners.algorithms.search` does).
+up (the search of :mod:`planners.algorithms.search` does). Forward only by default, as in the
+paper (``v_min`` resolves to 0, :func:`planners.algorithms.config.default_v_min`); ``reverse =
+true`` or a ``v_min < 0`` lets it reverse, ``d`` then measured from the look-ahead point behind
+a reversing child.
 
 It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
 current state keeps the velocity and joint limits), ``max_steps`` or
@@ -23,7 +26,7 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig
+from planners.algorithms.config import PlannerConfig, resolve_v_min
 from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
 
 STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
@@ -44,7 +47,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     Returns the :class:`Trajectory` (status in ``metadata["status"]``, and the reason in
     ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps.
     """
-    config = config or PlannerConfig()
+    config = resolve_v_min(robot, config or PlannerConfig(), "greedy")  # forward by default
     contact = config.contact
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config)
@@ -63,7 +66,9 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
             status = "no_feasible_control"
             message = (f"no stable control within the velocity limits at step {step}, state "
                        f"x={current.state.x:.3f} m, y={current.state.y:.3f} m, heading="
-                       f"{current.state.heading:.3f} rad, v={current.state.v:.3f} m/s")
+                       f"{current.state.heading:.3f} rad, v={current.state.v:.3f} m/s"
+                       + ("" if config.reverses else "; forward only (v_min = "
+                          f"{config.v_min:g} m/s)"))
             break
         if not expansion.children:
             status, message = "out_of_map", f"every candidate leaves the map at step {step}"

@@ -13,7 +13,8 @@ and how to score a child state. Three are shipped:
 ``d`` is the geodesic distance to the goal over the terrain surface, approximated by the
 length of the surface curve above the straight horizontal segment to the goal
 (:func:`surface_distance`), measured from where the child would be after a short look-ahead
-at constant speed and heading rate (:func:`lookahead_point`). With ``lookahead = 0`` this is
+at constant speed and heading rate (:func:`lookahead_point`; behind a reversing state, where
+it goes). With ``lookahead = 0`` this is
 the paper's ``d`` of the child itself; but a one-step greedy choice then cannot steer a
 second-order unicycle (a heading change barely moves the child within one ``dt``), and the
 planner wanders around the goal, so the default looks ahead 1 s.
@@ -58,7 +59,8 @@ def lookahead_point(state: State, horizon: float,
                     bounds: tuple[float, float, float, float] | None = None) -> tuple[float, float]:
     """Horizontal position after ``horizon`` [s] at constant ``v`` and ``heading_rate``.
 
-    The unicycle's arc in closed form (flat-ground kinematics), clipped to ``bounds``.
+    The unicycle's arc in closed form (flat-ground kinematics), clipped to ``bounds``; a
+    reversing state (``v < 0``) looks behind it, along its way.
     """
     x, y, heading, v, rate = state.x, state.y, state.heading, state.v, state.heading_rate
     if abs(rate) < 1e-9:

@@ -6,8 +6,9 @@ KPIECE1, EST of ``ompl.control``; the ``[ompl]`` extra, ``pip install 'mm_fac[om
 - **State space**: ``SE2 (x [m], y [m], heading [rad] on SO2) x R^(2 + 2 n_arm)`` (``v``
   [m/s], ``heading_rate`` [rad/s], then a free arm's angles [rad] and rates [rad/s]); ``(x,
   y)`` bounded by the terrain's extent (an unbounded terrain: the box around start and goal
-  widened by :data:`WORKSPACE_MARGIN`), speeds by ``v_min``/``v_max`` and
-  ``heading_rate_max``, the arm by its joint limits.
+  widened by :data:`WORKSPACE_MARGIN`), speeds by ``v_min``/``v_max`` (``v_min`` resolved from
+  the robot, :func:`planners.algorithms.config.resolve_v_min`: ``-v_max`` for a drive that
+  reverses) and ``heading_rate_max``, the arm by its joint limits.
 - **Control space**: ``u = (vdot [m/s^2], heading_accel [rad/s^2], arm accelerations
   [rad/s^2])`` bounded by the FAC grid (:func:`mm_fac.stability.map.default_grid`).
 - **Propagation**: one OMPL control is one project step: propagation step ``config.dt``, control
@@ -16,7 +17,7 @@ KPIECE1, EST of ``ompl.control``; the ``[ompl]`` extra, ``pip install 'mm_fac[om
 - **Stable-control projection**: OMPL samples controls uniformly in the grid's box (a Python
   control sampler cannot be plugged into OMPL 2.0.1's bindings) and most are unstable, so the
   propagator projects: a sampled control inside the state's candidate set (the metric's stable
-  set ``G u <= h`` intersected with the velocity and joint limits after the step,
+  set ``G u <= h`` intersected with the velocity, drive and joint limits after the step,
   :func:`planners.algorithms.expansion.candidate_rows`) is applied as it is; any other is
   replaced by the nearest (in grid-range-scaled coordinates) of :data:`PROJECTION_CANDIDATES`
   stable controls drawn on the fine grid
@@ -74,7 +75,7 @@ from mm_fac.robot.model import Robot
 from mm_fac.stability.map import stability_map, stability_map_batch
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig, limit_rows
+from planners.algorithms.config import PlannerConfig, limit_rows, resolve_v_min
 from planners.algorithms.expansion import Evaluator, at_goal, candidate_rows, checked_problem
 from planners.algorithms.metrics import Child
 
@@ -483,7 +484,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     MissingExtraError
         If OMPL's Python bindings (the ``[ompl]`` extra) are not installed.
     """
-    config = config or PlannerConfig(planner="ompl-rrt")
+    config = resolve_v_min(robot, config or PlannerConfig(planner="ompl-rrt"))
     if config.planner not in OMPL_PLANNERS:
         raise InputError(f"planners.algorithms.ompl_peer runs {sorted(OMPL_PLANNERS)}, got "
                          f"{config.planner!r}")

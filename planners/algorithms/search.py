@@ -20,16 +20,22 @@ over the same evolution model and the same stable-control sampling
   penalty that grows without bound as the state nears FAC 0 (with the default weight 0.2: 0.2
   dt at half the flat-ground FAC, 1.8 dt at a tenth), so that the least FAC along the path
   counts, not only its mean.
-- **Bound**: ``h = max(0, |goal - (x, y)| - goal_radius) / v_max`` [s], a lower bound of
-  the remaining cost (every step costs at least ``dt`` and moves at most ``v_max dt``).
+- **Bound**: ``h = max(0, |goal - (x, y)| - goal_radius) / max(v_max, -v_min)`` [s], a lower
+  bound of the remaining cost (every step costs at least ``dt`` and moves at most ``|v| dt``,
+  forward or in reverse).
 - **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse cost-to-go
   around ground the robot cannot stand on (:mod:`planners.algorithms.cost_to_go`, hybrid A*'s
   second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after ``T``
   [s] at constant speed and heading rate (:func:`planners.algorithms.metrics.lookahead_point`;
   ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading the
-  wrong way, too slowly, or at a wall, looks ahead to a worse place; plus ``turn_weight`` times
-  the time to turn towards where ``c`` leads (at rest, a state facing away from the goal sees no
-  worse place ahead). ``c`` is informed, not admissible: it orders, the bound ``h`` prunes.
+  wrong way, too slowly, or at a wall, looks ahead to a worse place (a reversing state looks
+  behind it); plus ``turn_weight`` times the time to turn towards where ``c`` leads (at rest, a
+  state facing away from the goal sees no worse place ahead), or, when the search reverses
+  (``v_min < 0``), the lesser of turning to face it and turning to back towards it. ``c`` is
+  informed, not admissible: it orders, the bound ``h`` prunes.
+- **Reverse** (``v_min < 0``, the default for a robot whose drive reverses,
+  :func:`planners.algorithms.config.resolve_v_min`): the gear change is an ordinary control,
+  the speed passing through 0; the lattice's speed cells are symmetric about 0.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
@@ -74,7 +80,7 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
-from planners.algorithms.config import PlannerConfig
+from planners.algorithms.config import PlannerConfig, resolve_v_min
 from planners.algorithms.cost_to_go import CostToGo
 from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
 from planners.algorithms.metrics import Child, lookahead_point
@@ -156,9 +162,25 @@ def step_cost(child: Child, config: PlannerConfig) -> float:
 
 
 def time_to_go(state: State, goal: tuple[float, float], config: PlannerConfig) -> float:
-    """Lower bound [s] of the remaining cost: horizontal distance past the goal radius / v_max."""
+    """Lower bound [s] of the remaining cost: horizontal distance past the goal radius / top speed.
+
+    The top speed is ``max(v_max, -v_min)`` (:attr:`PlannerConfig.top_speed`): reversing
+    never moves faster than that either.
+    """
     distance = math.hypot(goal[0] - state.x, goal[1] - state.y) - config.goal_radius
-    return max(0.0, distance) / config.v_max
+    return max(0.0, distance) / config.top_speed
+
+
+def turn_time(heading: float, direction: float, config: PlannerConfig) -> float:
+    """Time [s] to turn from ``heading`` to face ``direction`` [rad] at ``heading_rate_max``.
+
+    When the search reverses (``v_min < 0``) backing towards ``direction`` serves as well: the
+    lesser of the turn to face it and the turn to face away from it.
+    """
+    turn = abs(math.remainder(heading - direction, 2 * math.pi))
+    if config.reverses:
+        turn = min(turn, math.pi - turn)
+    return turn / config.heading_rate_max
 
 
 def lattice_cell(state: State, config: PlannerConfig) -> tuple[int, ...]:
@@ -206,7 +228,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     ``min_fac``, bisecting between the incumbent's least FAC and the start's, each path found
     replacing the incumbent; ``metadata["floors"]`` lists the least FAC of each path in turn.
     """
-    config = config or PlannerConfig()
+    config = resolve_v_min(robot, config or PlannerConfig(), "search")
     if config.first_solution or config.floor_step <= 0 or config.metric != "fac":
         return _search(robot, terrain, start, goal, config, progress, metadata)
     began = time.perf_counter()
@@ -296,9 +318,8 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
             if config.turn_weight:
                 descent = guide.descent(state.x, state.y)
                 direction = direction if math.isnan(descent) else descent
-        turn = abs(math.remainder(state.heading - direction, 2 * math.pi))
-        return cost + config.heuristic_weight * (bound + config.turn_weight * turn
-                                                 / config.heading_rate_max)
+        return cost + config.heuristic_weight * (
+            bound + config.turn_weight * turn_time(state.heading, direction, config))
 
     deadline = began + config.time_limit
     stats = SearchStats()
@@ -422,8 +443,11 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
             message = "every candidate of the start leaves the map"
         elif stats.nodes == 1 and stats.without_control:
             message = ("the start is stable (FAC > 0) but none of its stable controls keeps "
-                       "the limits (v_min <= v <= v_max, heading rate, joints) after a step: "
-                       "e.g. at rest facing up a slope it can only roll back, below v_min")
+                       "the limits (v_min <= v <= v_max, heading rate, drive, joints) after a "
+                       "step: e.g. at rest facing up a slope it can only roll back, below v_min"
+                       + ("" if config.reverses else f" = {config.v_min:g} m/s: reversing "
+                          "is off (reverse = false or --no-reverse, a v_min >= 0, or a drive "
+                          "that does not reverse)"))
         else:
             message = (f"no stable path within the lattice's resolution: {stats.expansions} "
                        f"expansions, {stats.nodes} nodes, {stats.dropped_unstable} children "

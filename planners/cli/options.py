@@ -408,7 +408,7 @@ def add_plan_problem(parser: argparse.ArgumentParser) -> None:
 
 
 PLANNER_SETTINGS = ("max_steps", "seed", "dt", "candidates", "time_limit", "min_fac",
-                    "first_solution", "max_expansions")
+                    "first_solution", "max_expansions", "reverse")
 """The planner settings of :func:`add_planner` (fields of ``PlannerConfig``)."""
 
 
@@ -433,6 +433,11 @@ def add_planner(parser: argparse.ArgumentParser, algorithm: bool = True) -> None
                              "a run bounded by it repeats exactly for a seed)")
     parser.add_argument("--max-steps", type=int, default=None,
                         help="greedy: step budget (default: the scenario's)")
+    parser.add_argument("--no-reverse", dest="reverse", action="store_const", const=False,
+                        default=None,
+                        help="drive forward only (v_min = 0) (default: the scenario's; the "
+                             "search and OMPL reverse when the robot's drive does, the greedy "
+                             "planner is forward only as in the paper)")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the planner's random draws (default: the scenario's)")
     parser.add_argument("--dt", type=finite_float("--dt"), default=None,
