@@ -28,9 +28,11 @@ Constraints:
 - start state fixed (position, heading, arm angles; speeds by the ``start`` option), the
   final ``(x, y)`` within the goal region (the planner's goal and ``goal_radius``, else the
   planned end point with the default radius), end speeds by the ``end`` option;
-- ``v >= v_min`` (the planner's, 0 by default: forward only), the arm's position and rate
-  limits (URDF), and the optional speed, rate and acceleration limits of
-  :class:`~mm_fac.timescaling.Limits`;
+- ``v >= v_min``: the planner's recorded ``v_min`` when it is >= 0 (0: forward only, as the
+  planner drove); a planner that reversed (``v_min < 0``) leaves ``v`` as free backwards as
+  forwards (its ``v_min = -v_max`` is a planning setting, like ``v_max``, which the optimiser
+  does not keep either); the arm's position and rate limits (URDF), and the optional speed,
+  rate and acceleration limits of :class:`~mm_fac.timescaling.Limits`;
 - ``T <= T_ref``, the re-timed duration of the same path under the same condition (so the
   optimum may only improve on it; with the ``stability`` objective ``T`` may take up to the
   planned duration instead), ``T >= T_ref / 100``.
@@ -421,7 +423,8 @@ def optimize_trajectory(
     goal, radius = _goal_region(trajectory, notes)
     start_speeds = _end_speeds(start, trajectory, reference, 0, robot.n_arm)
     end_speeds = _end_speeds(end, trajectory, reference, -1, robot.n_arm)
-    v_min = float((trajectory.metadata.get("planner_config") or {}).get("v_min", 0.0))
+    v_min = float((trajectory.metadata.get("planner_config") or {}).get("v_min") or 0.0)
+    v_min = -math.inf if v_min < 0 else v_min  # reversing allowed: as free as forward
     problem = _Problem(model, robot, terrain, n, rho, limits, objective, stability_weight,
                        smoothing, t_ref, v_min, trajectory.duration)
     nlp, bounds, derivative_options = problem.build(

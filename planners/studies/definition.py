@@ -25,6 +25,7 @@ optional; the defaults are those of ``mm-fac study``::
 
     [planner]                            # any other planner setting of a scenario's [planner]
     dt = 0.5
+    reverse = false                      # forward only (default: reverse if the drive can)
 
 An arm is held at the start's angles by ``locked``, at given angles [deg] by
 ``locked:DEG,DEG,...``, at one of the scenario's ``[locked]`` configurations by

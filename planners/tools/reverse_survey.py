@@ -108,11 +108,21 @@ def sweep(pairs: int = 30, seed: int = 0, time_limit: float | None = None,
     on, off = runs["reverse"], runs["forward only"]
     changed = [(a["pair"], a["status"], b["status"]) for a, b in zip(on, off, strict=True)
                if (a["status"] == "reached") != (b["status"] == "reached")]
+    both = {a["pair"] for a, b in zip(on, off, strict=True)
+            if a["status"] == b["status"] == "reached"}
     summary = {}
     for label, rows in runs.items():
         reached = [r for r in rows if r["status"] == "reached"]
         firsts = [r["first_path_seconds"] for r in reached if r["first_path_seconds"] is not None]
+        common = [r for r in reached if r["pair"] in both]
         summary[label] = {
+            "both_reached": len(common),
+            "median_first_path_seconds_both": statistics.median(
+                r["first_path_seconds"] for r in common) if common else None,
+            "median_path_length_both": statistics.median(
+                r["path_length"] for r in common) if common else None,
+            "median_least_fac_both": statistics.median(
+                r["min_normalized_fac"] for r in common) if common else None,
             "jobs": len(rows), "reached": len(reached),
             "reach_rate": len(reached) / len(rows) if rows else math.nan,
             "median_planning_seconds": statistics.median(r["planning_seconds"] for r in rows),
@@ -184,6 +194,13 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{s['median_planning_seconds']:>17.2f}"
               f"{'-' if first is None else f'{first:.2f}':>16}"
               f"{'-' if args.out is None else s['paths_reversing']:>11}  {s['statuses']}")
+    common = next(iter(swept["summary"].values()))["both_reached"]
+    print(f"on the {common} pairs both reached, medians of the first path's time, the path's "
+          "length and least normalised FAC:")
+    for label, s in swept["summary"].items():
+        if s["both_reached"]:
+            print(f"{label:<14}{s['median_first_path_seconds_both']:>8.2f} s"
+                  f"{s['median_path_length_both']:>8.2f} m{s['median_least_fac_both']:>8.3f}")
     print(f"pairs whose outcome changed: {len(swept['changed'])}"
           + "".join(f"\n  pair {p}: reverse {a}, forward only {b}"
                     for p, a, b in swept["changed"]))
