@@ -35,7 +35,10 @@ over the same evolution model and the same stable-control sampling
   informed, not admissible: it orders, the bound ``h`` prunes.
 - **Reverse** (``v_min < 0``, the default for a robot whose drive reverses,
   :func:`planners.algorithms.config.resolve_v_min`): the gear change is an ordinary control,
-  the speed passing through 0; the lattice's speed cells are symmetric about 0.
+  the speed passing through 0 (one of the slow candidates); a node's other children keep its
+  direction of travel (:meth:`planners.algorithms.expansion.Evaluator.candidates`); the
+  lattice's speed cells are symmetric about 0. A step in reverse costs what one forward does:
+  a start facing away from the goal may back all the way there.
 - **Pruning** (hybrid A*): one node per lattice cell of ``(x, y, heading, v, heading rate,
   arm angles, arm rates)``, the cheapest seen; a child entering a cell held by a cheaper node
   is dropped. A child in its parent's own cell (a step shorter than a cell) is kept without
