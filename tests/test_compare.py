@@ -72,12 +72,13 @@ def test_demo_writes_figures_tables_trajectories_and_the_3d_page(tmp_path):
     from planners.experiments.demo import run_demo
 
     scenario = load_scenario("paper_mobile_manipulator").with_planner(**SMALL)
-    result, seconds = run_demo(tmp_path, quiet=True, scenario=scenario)
+    result, seconds = run_demo(tmp_path, quiet=True, scenarios=[scenario])
     names = {f.name for f in result.files}
     assert {"paths.png", "stability.png", "fac_along_free_arm.png", "table3.md", "summary.md",
             "view.html", "fac_free_X_m0.npz", "fac_none_X_v.npz"} <= names
     page = (tmp_path / "view.html").read_text()
     assert "fac_free_X_m0" in page and "fac_none_X_v" in page and seconds > 0
+    assert {row["scenario"] for row in result.rows} == {"paper_mobile_manipulator"}
 
 
 def test_comparison_with_the_optimized_run(tmp_path):

@@ -25,7 +25,8 @@ from planners.experiments.demo import DEMO_DIR
 
 def register(commands: Any) -> None:
     """Add ``demo`` to ``commands`` (an argparse sub-parsers object)."""
-    parser = commands.add_parser("demo", help="the mobile-manipulator scenario end to end")
+    parser = commands.add_parser(
+        "demo", help="the mobile manipulators (the paper's, a Husky + UR5) end to end")
     add_planner(parser)
     add_out(parser, "the output folder", "DIR", required=False, default=DEMO_DIR,
             overwrite="replace what --out holds")
@@ -39,14 +40,15 @@ def run(args: argparse.Namespace) -> int:
     """Run :func:`planners.run_demo` into ``--out``; the exit code."""
     import planners
     from planners.cli.options import PLANNER_SETTINGS
-    from planners.experiments.demo import DEMO_SCENARIO
+    from planners.experiments.demo import DEMO_SCENARIOS
 
     check_out_folder(args.out, args.overwrite)
     changes = {key: getattr(args, key) for key in ("planner", *PLANNER_SETTINGS)
                if getattr(args, key) is not None}
-    scenario = planners.load_scenario(DEMO_SCENARIO).with_planner(**changes)
+    scenarios = [planners.load_scenario(name).with_planner(**changes)
+                 for name in DEMO_SCENARIOS]
     result, seconds = planners.run_demo(args.out, quiet=args.quiet, overwrite=args.overwrite,
-                                        html=not args.no_html, scenario=scenario)
+                                        html=not args.no_html, scenarios=scenarios)
     if args.json:
         print_json({"rows": result.rows, "files": [str(f) for f in result.files],
                     "extras": result.extras, "seconds": seconds})
