@@ -20,60 +20,12 @@ from mm_fac.robot.model import RobotSpec, load_robot
 from mm_fac.robot.urdf import erd_robots_dir, shipped_dir
 from mm_fac.robot.wheels import counter_clockwise
 from mm_fac.trajectory import Trajectory
+from planners.tools.wheel_contacts import restructured_paper_base
 
 PAPER = load_robot("paper", with_arm=False, visuals=False)
 HUSKY_UR5 = load_robot("husky_ur5", visuals=False)
 TIAGO = load_robot("tiago", visuals=False)
 TIAGO_URDF = erd_robots_dir() / "tiago_description/robots/tiago.urdf"
-
-
-def _fmt(values) -> str:
-    return " ".join(repr(float(v)) for v in values)
-
-
-def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
-    i = {f"i{a}{b}": repr(float(inertia["xyz".index(a), "xyz".index(b)]))
-         for a, b in ("xx", "xy", "xz", "yy", "yz", "zz")}
-    return (f'<inertial><origin xyz="{_fmt(com)}"/><mass value="{float(mass)!r}"/><inertia '
-            + " ".join(f'{k}="{v}"' for k, v in i.items()) + "/></inertial>")
-
-
-def _steiner(mass: float, d: np.ndarray) -> np.ndarray:
-    return mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
-
-
-def restructured_paper_base(wheel_mass: float = 0.5, radius: float = 0.15,
-                            com_in_root: tuple[float, float, float] = (0.05, -0.02, 0.6),
-                            chassis_above_com: float = 0.1) -> str:
-    """The paper's base as a real robot's URDF: a massless base_footprint root on the ground,
-    a chassis link and four wheel links on continuous joints with cylinder collisions, 10 kg,
-    CoM and inertia about it (2.4 I) those of paper_base.urdf, rims touching the ground at the
-    paper's contact points: hubs at (+-0.6, +-0.6, -0.6 + r) from the CoM."""
-    length = 0.1
-    chassis_mass = 10.0 - 4 * wheel_mass
-    hubs = [np.array([sx * 0.6, sy * 0.6, -0.6 + radius])
-            for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
-    e = -wheel_mass * sum(hubs) / chassis_mass  # chassis CoM from the total CoM
-    axle, across = wheel_mass * radius**2 / 2, wheel_mass * (3 * radius**2 + length**2) / 12
-    wheel_inertia = np.diag([across, axle, across])
-    chassis_inertia = (2.4 * np.eye(3) - _steiner(chassis_mass, e)
-                       - sum(wheel_inertia + _steiner(wheel_mass, h) for h in hubs))
-    assert np.all(np.linalg.eigvalsh(chassis_inertia) > 0)
-    chassis_origin = np.array([0.0, 0.0, chassis_above_com])  # from the CoM
-    wheels = "".join(
-        f'<link name="w{k}_link">{_inertial(wheel_mass, np.zeros(3), wheel_inertia)}'
-        f'<collision><origin rpy="{math.pi / 2!r} 0 0"/><geometry><cylinder radius="{radius!r}" '
-        f'length="{length!r}"/></geometry></collision></link>'
-        f'<joint name="w{k}_joint" type="continuous"><parent link="chassis_link"/>'
-        f'<child link="w{k}_link"/><origin xyz="{_fmt(h - chassis_origin)}"/>'
-        '<axis xyz="0 1 0"/><limit effort="10" velocity="4.0"/></joint>'
-        for k, h in enumerate(hubs))
-    chassis = _inertial(chassis_mass, e - chassis_origin, chassis_inertia)
-    origin = _fmt(np.array(com_in_root) + chassis_origin)
-    return (f'<robot name="restructured"><link name="base_footprint"/>'
-            f'<link name="chassis_link">{chassis}</link><joint name="footprint_joint" '
-            'type="fixed"><parent link="base_footprint"/><child link="chassis_link"/>'
-            f'<origin xyz="{origin}"/></joint>{wheels}</robot>')
 
 
 def _write(tmp_path: pathlib.Path, text: str, name: str) -> pathlib.Path:

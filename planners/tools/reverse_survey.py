@@ -33,7 +33,7 @@ import numpy as np
 
 import planners
 from mm_fac.motion.state import State
-from mm_fac.robot.model import load_base
+from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import default_grid, stability_map
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.spec import parse_terrain
@@ -53,7 +53,7 @@ DOWNHILL_GOAL = (-math.pi, -2.0 * math.pi)
 
 def max_stable_vdot(state: State = UPHILL, terrain_spec: str = TERRAIN) -> float:
     """The largest ``vdot`` [m/s^2] over the FAC grid's stable points at ``state`` (-inf: none)."""
-    robot = load_base()
+    robot = load_robot("paper", with_arm=False, visuals=False)
     grid = default_grid(robot)
     smap = stability_map(robot, parse_terrain(terrain_spec), state, PlannerConfig().contact)
     points = np.stack([a.ravel() for a in np.meshgrid(*grid.axes, indexing="ij")], axis=1)
@@ -63,7 +63,7 @@ def max_stable_vdot(state: State = UPHILL, terrain_spec: str = TERRAIN) -> float
 
 def uphill(time_limit: float = 10.0) -> list[dict[str, Any]]:
     """The uphill start planned with reversing on and off (module docstring, 1)."""
-    robot, terrain = load_base(), parse_terrain(TERRAIN)
+    robot, terrain = load_robot("paper", with_arm=False, visuals=False), parse_terrain(TERRAIN)
     rows = []
     for label, reverse in (("reverse", None), ("forward only", False)):
         config = PlannerConfig(reverse=reverse, time_limit=time_limit)
