@@ -30,7 +30,10 @@ terrains          ``Plane(slope, direction)`` [rad] rises at angle ``slope`` tow
                   ``z = A sin(a x) + B cos(b y)`` with ``A, B`` in [m], ``a, b`` in [rad/m].
 base speed        ``v`` [m/s] is the speed along the chassis forward axis (paper eq. 34);
                   ``heading_rate`` [rad/s] is d(heading)/dt. The horizontal motion is the
-                  unicycle ``(x, y)' = v cos(pitch) (cos heading, sin heading)``.
+                  unicycle ``(x, y)' = v cos(pitch) (cos heading, sin heading)``; ``v < 0``
+                  drives backwards (the search and OMPL planners reverse when the robot's
+                  drive does, :class:`mm_fac.robot.drive.Drive`; the greedy planner, as in the
+                  paper, drives forward only).
 controls          base: ``(vdot [m/s^2], heading_accel [rad/s^2])``; arm: joint accelerations
                   ``(phi1_ddot, phi2_ddot)`` [rad/s^2]. Every 4-D control array is ordered
                   ``(vdot, heading_accel, phi1_ddot, phi2_ddot)``.
@@ -40,6 +43,10 @@ wheels            ``n >= 3`` ground contacts (``robot.wheels``, a
                   4 front-right (:data:`WHEEL_NAMES`). Arrays of per-wheel values have shape
                   ``(n,)`` in that order. A ``"wheel"`` carries traction and side force, an
                   ``"omni"`` wheel traction only, a ``"caster"`` neither (the normal only).
+                  A rim touches where it meets the ground: a disk of radius ``r`` about hub
+                  ``h`` at ``h - r d``, ``d`` the direction in its plane closest to the ground
+                  normal; a ball at ``h - r n``; the paper's base has fixed point contacts
+                  (:mod:`mm_fac.motion.posture`).
 contact forces    ``N_i`` [N] along the terrain's upward unit normal ``n_i`` (paper eq. 17, sign
                   chosen so that ``n_i . z > 0``); ``T_i`` [N] along
                   ``t_i = mu_i x n_i / |mu_i x n_i|``, ``mu_i`` the wheel axis (B's y), so that
