@@ -607,10 +607,12 @@ def force_scale(robot: Robot) -> float:
 
 
 def _chassis_geometries(robot: Robot) -> list[Any]:
-    """Visual geometries of the chassis: the first body frame on the free-flyer joint."""
-    bodies = [i for i, f in enumerate(robot.model.frames)
-              if f.type == pin.FrameType.BODY and f.parentJoint == 1]
-    return [g for g in robot.visual_model.geometryObjects if bodies and g.parentFrame == bodies[0]]
+    """Visual geometries of the chassis: every link on the free-flyer joint, wheels included.
+
+    A real robot's root (``base_footprint``) often carries no visual of its own, so the
+    chassis is every geometry moving with the free flyer, not only its first body's.
+    """
+    return [g for g in robot.visual_model.geometryObjects if g.parentJoint == 1]
 
 
 def _same_terrain(spec: str, scene_spec: str) -> bool:
