@@ -128,6 +128,22 @@ def test_scenarios_load():
         load_scenario("nope")
 
 
+def test_a_scenario_names_its_robot(tmp_path):
+    """robot = NAME|PATH (a path relative to the file), arm = "none"; old arm names refused."""
+    ends = 'terrain = "flat"\nstart = {x = 0, y = 0}\ngoal = {x = 1, y = 0}\n'
+    cases = {'robot = "tiago"\n': ("tiago", True), 'robot = "tiago"\narm = "none"\n':
+             ("tiago", False), "": ("paper", False),  # no robot named: the paper's base alone
+             'robot = "my/robot.toml"\n': (str(tmp_path / "my" / "robot.toml"), True)}
+    for text, expected in cases.items():
+        path = tmp_path / "s.toml"
+        path.write_text(text + ends)
+        scenario = load_scenario(path)
+        assert (scenario.robot_name, scenario.with_arm) == expected
+    path.write_text('arm = "z1"\n' + ends)
+    with pytest.raises(InputError, match="name the robot with robot = NAME"):
+        load_scenario(path)
+
+
 def test_bad_scenario_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('terrain = "flat"\nstart = {x = 0, y = 0}\ngoal = {x = 1, y = 0}\n'

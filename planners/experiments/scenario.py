@@ -152,9 +152,13 @@ def _angles(name: str, values: Any) -> tuple[float, ...]:
 
 
 def _robot(data: dict[str, Any], path: pathlib.Path) -> tuple[str, bool]:
-    """``robot`` (a name, or a path relative to the scenario file) and ``arm = "none"``."""
+    """``robot`` (a name, or a path relative to the scenario file) and ``arm = "none"``.
+
+    A file that names no robot has the paper's base alone (as before robots were named);
+    one that names a robot has its arm unless ``arm = "none"``.
+    """
     robot = data.get("robot", "paper")
-    arm = data.get("arm", "free")
+    arm = data.get("arm", "free" if "robot" in data else "none")
     if not isinstance(robot, str) or not robot:
         raise InputError(f"scenario file {path}: robot must be a robot name or a path, got "
                          f"{robot!r}")
