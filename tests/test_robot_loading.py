@@ -253,6 +253,9 @@ ERRORS = {
     "unknown name": (lambda tmp: "husky", r"unknown robot 'husky'; shipped robots: \['husky_ur5',"),
     "bad drive": (_toml(f'urdf = "{shipped_dir() / "husky.urdf"}"\n[drive]\ntype = "tank"\n'),
                   r"\[drive\] type must be one of \['skid', 'differential', 'steered'\]"),
+    "omni not a wheel": (_toml(f'urdf = "{shipped_dir() / "husky.urdf"}"\n[wheels]\n'
+                               'omni = ["top_plate_link"]\n'),
+                         r"\[wheels\] omni \['top_plate_link'\] are not among the wheels"),
     "home of the wrong length": (_toml(HUSKY_ARM + 'home_deg = [10.0, 20.0]\n'),
                                  r"home_deg has 2 angles for the 6 arm joints"),
     "home outside the limits": (_toml(HUSKY_ARM + 'home_deg = [0, 0, 200, 0, 0, 0]\n'),
@@ -292,6 +295,22 @@ radius = {{wheel_left_joint = 0.1}}
     left = robot.wheels.hubs[1] - robot.wheels.hubs[0]
     full = TIAGO.wheels.hubs[1] - TIAGO.wheels.hubs[0]
     assert left[2] == pytest.approx(full[2] - 0.1 + 0.025, abs=1e-9)
+
+
+def test_omni_wheels_carry_traction_only(tmp_path):
+    """[wheels] omni: those wheels carry T but no L (their rollers are free along the axle)."""
+    path = _write(tmp_path, f'urdf = "{shipped_dir() / "husky.urdf"}"\n[wheels]\n'
+                  'omni = ["front_left_wheel", "rear_right_wheel"]\n', "o.toml")
+    robot = load_robot(path, visuals=False)
+    kinds = dict(zip(robot.wheels.names, robot.wheels.kinds, strict=True))
+    assert kinds == {"front_left_wheel": "omni", "rear_left_wheel": "wheel",
+                     "rear_right_wheel": "omni", "front_right_wheel": "wheel"}
+    smap = mm_fac.stability_map(robot, mm_fac.Plane(np.radians(8), np.radians(90)),
+                                mm_fac.State(0.0, 0.0, 0.0))  # across the slope, at rest
+    u = np.zeros(2)
+    lateral = dict(zip(robot.wheels.names, smap.forces.lateral(u), strict=True))
+    assert lateral["front_left_wheel"] == lateral["rear_right_wheel"] == 0.0
+    assert abs(lateral["rear_left_wheel"]) > 1.0  # the others hold the side load
 
 
 # ------------------------------------------------------------------ specs written before

@@ -51,7 +51,7 @@ ARM_URDFS: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
 _TOP_KEYS: Final = {"name", "urdf", "hold_deg", "hold_m", "arm", "wheels", "drive"}
 _ARM_KEYS: Final = {"urdf", "mount", "xyz", "rpy", "rpy_deg", "lock", "prefix", "joints",
                     "home_deg"}
-_WHEEL_KEYS: Final = {"joints", "links", "casters", "shape", "radius"}
+_WHEEL_KEYS: Final = {"joints", "links", "casters", "omni", "shape", "radius"}
 _DRIVE_KEYS: Final = {"type", "track", "max_wheel_speed", "max_speed", "max_reverse_speed",
                       "max_heading_rate",
                       "max_heading_rate_deg", "reverse", "source"}
@@ -117,6 +117,9 @@ class WheelsDescription:
         Wheels on fixed joints, by link.
     casters : tuple of str
         Passive casters (links, or joints whose child is one): normal force only.
+    omni : tuple of str
+        Wheels (joints or links, among the wheels) that are omni wheels: rollers free along
+        the axle, so traction only, no side force.
     shape : str or None
         One of :data:`~mm_fac.robot.wheels.SHAPES` for every wheel and caster; ``None``: from
         each one's collision geometry.
@@ -127,6 +130,7 @@ class WheelsDescription:
     joints: tuple[str, ...] | None = None
     links: tuple[str, ...] = ()
     casters: tuple[str, ...] = ()
+    omni: tuple[str, ...] = ()
     shape: str | None = None
     radius: float | dict[str, float] | None = None
 
@@ -427,7 +431,8 @@ def _wheels(value: object, where: str) -> WheelsDescription:
         radius = _number(table, "radius", where, positive=True)
     return WheelsDescription(joints=_strings(table, "joints", where),
                              links=_strings(table, "links", where) or (),
-                             casters=_strings(table, "casters", where) or (), shape=shape,
+                             casters=_strings(table, "casters", where) or (),
+                             omni=_strings(table, "omni", where) or (), shape=shape,
                              radius=radius)
 
 

@@ -527,7 +527,8 @@ def _contact_name(link: str) -> str:
     return name[len("wheel_"):] if name.startswith("wheel_") and len(name) > 6 else name
 
 
-def _place_wheels(model: pin.Model, parts: list[WheelPart], path: pathlib.Path) -> Wheels:
+def _place_wheels(model: pin.Model, parts: list[WheelPart], path: pathlib.Path,
+                  omni: tuple[str, ...] = ()) -> Wheels:
     """The wheels in B (``model`` re-rooted), counter-clockwise from above."""
     hubs, axes = [], []
     for part in parts:
@@ -551,7 +552,8 @@ def _place_wheels(model: pin.Model, parts: list[WheelPart], path: pathlib.Path) 
         hubs=np.array(hubs)[order],
         radii=np.array([0.0 if parts[i].shape == "point" else parts[i].radius for i in order]),
         axes=np.array(axes)[order], shapes=tuple(parts[i].shape for i in order),
-        kinds=tuple("caster" if parts[i].kind == "caster" else "wheel" for i in order),
+        kinds=tuple("caster" if parts[i].kind == "caster" else
+                    "omni" if parts[i].name in omni else "wheel" for i in order),
         joints=tuple(None if parts[i].kind == "point" else parts[i].name for i in order))
 
 
@@ -651,7 +653,12 @@ def _build(description: RobotDescription, spec_name: str, with_arm: bool, visual
                               "wheels and held joints) has no mass; give its links <inertial>")
     model, visual, _ = reroot_at_com(model, visual)
     base_inertia = model.inertias[_FREE_FLYER]
-    wheels = _place_wheels(model, parts, path)
+    unknown = sorted(set(description.wheels.omni) - {p.name for p in parts if p.kind == "wheel"})
+    if unknown:
+        raise RobotModelError(f"robot description {description.path or description.name}: "
+                              f"[wheels] omni {unknown} are not among the wheels "
+                              f"{[p.name for p in parts if p.kind == 'wheel']}")
+    wheels = _place_wheels(model, parts, path, description.wheels.omni)
     drive = _drive(description.drive, parts, wheels, where)
 
     mount = pin.SE3.Identity()
