@@ -54,6 +54,32 @@ class OutOfMapError(TerrainError):
         )
 
 
+class UnknownGroundError(OutOfMapError):
+    """A query's interpolation depends on an unknown (NaN) cell of an elevation map.
+
+    Attributes
+    ----------
+    x, y : float
+        The query point [m].
+    cell : tuple of int
+        ``(row, col)`` of the unknown cell nearest to it.
+    cell_xy : tuple of float
+        That cell's position ``(x, y)`` [m].
+    """
+
+    def __init__(self, x: float, y: float, bounds: tuple[float, float, float, float],
+                 cell: tuple[int, int], cell_xy: tuple[float, float]):
+        self.x, self.y, self.bounds = float(x), float(y), tuple(float(b) for b in bounds)
+        self.cell = (int(cell[0]), int(cell[1]))
+        self.cell_xy = (float(cell_xy[0]), float(cell_xy[1]))
+        TerrainError.__init__(
+            self,
+            f"position (x={self.x:.4g}, y={self.y:.4g}) m depends on unknown ground: the "
+            f"nearest unknown cell is (row, col) = {self.cell} at (x={self.cell_xy[0]:.4g}, "
+            f"y={self.cell_xy[1]:.4g}) m",
+        )
+
+
 class PostureError(MmFacError):
     """The exact posture solve did not converge."""
 

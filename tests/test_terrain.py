@@ -358,12 +358,12 @@ def test_out_of_map_names_first_offending_position():
     Plane(0.1, 0.0).check_inside(1e9, -1e9)
 
 
-def test_nan_cells_named():
+def test_inf_cells_named():
     h = np.zeros((8, 9))
-    h[3, 4] = np.nan
+    h[3, 4] = np.inf
     h[6, 1] = np.inf
     with pytest.raises(
-        TerrainError, match=r"2 NaN/inf cell\(s\), first at \(row, col\) = \(3, 4\)"
+        TerrainError, match=r"2 inf cell\(s\), first at \(row, col\) = \(3, 4\)"
     ):
         ElevationMap(h, 1.0)
 

@@ -1,16 +1,17 @@
-"""Gridded elevation maps: heights on a regular grid, interpolated by a quintic spline (C4)."""
+"""Gridded elevation maps: heights on a regular grid (NaN = unknown), quintic splines (C4)."""
 
 from __future__ import annotations
 
 import math
 import os
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mm_fac.errors import TerrainError
-from mm_fac.world.terrain import JET_DERIVATIVES, Terrain, broadcast_xy, format_number
+from mm_fac.errors import TerrainError, UnknownGroundError
+from mm_fac.world.terrain import Terrain, broadcast_xy, format_number
 
 __all__ = ["JACKSBORO_DEFAULT_CELL", "ElevationMap"]
 
@@ -23,19 +24,36 @@ _EARTH_RADIUS = 6_371_000.0  # [m], spherical model, only to convert arc-seconds
 
 
 class ElevationMap(Terrain):
-    """A gridded elevation map interpolated by a quintic spline (C4, exact at the nodes).
+    """A gridded elevation map interpolated by quintic splines (C4, exact at the nodes).
 
     ``heights[iy, ix]`` is the height at ``x = origin[0] + ix * spacing[0]``,
     ``y = origin[1] + iy * spacing[1]`` (rows = y, as in an image with its origin at the lower
-    left). The interpolant is :class:`scipy.interpolate.RectBivariateSpline` with
-    ``kx = ky = 5`` and ``s = 0``; its derivatives exist up to order 4 in each variable, so the
-    third-order jet is continuous. The map covers ``[origin, origin + (n - 1) * spacing]`` on
-    each axis; queries outside raise :class:`OutOfMapError`.
+    left). The map covers ``[origin, origin + (n - 1) * spacing]`` on each axis; queries
+    outside raise :class:`OutOfMapError`.
+
+    **Interpolant.** A map of at most :attr:`SINGLE_PATCH` cells along both axes is one
+    :class:`scipy.interpolate.RectBivariateSpline` (``kx = ky = 5``, ``s = 0``). A larger one
+    is split into patches of :attr:`PATCH_CORE` cells plus a halo of :attr:`PATCH_HALO`
+    cells, each its own interpolating quintic spline, built on first use and kept in an LRU
+    cache, blended by a C4 partition of unity (:mod:`mm_fac.world.patches`). Either way the
+    interpolant equals the heights at the nodes, and it and all its partial derivatives up to
+    total order 4 (the jet's third order included) are continuous everywhere, across patch
+    borders included; fifth derivatives jump.
+
+    **Unknown ground.** NaN heights are unknown cells. For fitting only they are replaced by
+    the nearest known height. A query at ``(x, y)`` in cell ``(i, j)`` (``i = floor((y - y0)
+    / dy)``, ``j = floor((x - x0) / dx)``) raises :class:`UnknownGroundError` if an unknown
+    cell lies in rows ``i - 5 .. i + 6`` and columns ``j - 5 .. j + 6``, i.e. within
+    ``degree + 1 = 6`` cells of the point on each axis, the support of the quintic B-splines
+    that are non-zero there. Beyond that the placeholder values still have a (decaying,
+    non-local) influence on the interpolating spline; :meth:`fill_holes` fills small holes
+    properly.
 
     Parameters
     ----------
     heights
-        2-D array of heights in [m], at least 6 x 6, all finite.
+        2-D array of heights in [m], at least 6 x 6; NaN marks an unknown cell, inf is refused,
+        at least one cell must be known.
     spacing
         Grid step ``(dx, dy)`` in [m], or one number for both; positive.
     origin
@@ -43,9 +61,18 @@ class ElevationMap(Terrain):
     source_spec
         Spec string this map was loaded from (set by the loaders); ``None`` for an in-memory
         map, whose :attr:`spec` then raises.
+    variance
+        Optional height variance in [m^2], the shape of ``heights``, ``>= 0``, NaN where
+        unknown; :meth:`variance` interpolates it bilinearly.
+    metadata
+        Optional dict kept as :attr:`metadata` (CRS, transform, fill records ...).
     """
 
     DEGREE = 5
+    #: Largest number of cells along each axis of a map interpolated by a single spline.
+    SINGLE_PATCH = 512
+    #: Core size, halo and blending half-width of a patch in cells (larger maps).
+    PATCH_CORE, PATCH_HALO, PATCH_BLEND = 64, 12, 4
 
     def __init__(
         self,
@@ -53,6 +80,8 @@ class ElevationMap(Terrain):
         spacing: float | Sequence[float] = 1.0,
         origin: Sequence[float] = (0.0, 0.0),
         source_spec: str | None = None,
+        variance: ArrayLike | None = None,
+        metadata: dict[str, Any] | None = None,
     ):
         h = np.array(heights, dtype=float)
         if h.ndim != 2:
@@ -64,19 +93,35 @@ class ElevationMap(Terrain):
                     f"ElevationMap grid has {h.shape[axis]} points along {name}; a quintic "
                     f"spline needs at least {need} (shape {h.shape})"
                 )
-        bad = ~np.isfinite(h)
+        bad = np.isinf(h)
         if bad.any():
             r, c = np.argwhere(bad)[0]
             raise TerrainError(
-                f"ElevationMap heights has {int(bad.sum())} NaN/inf cell(s), first at "
+                f"ElevationMap heights has {int(bad.sum())} inf cell(s), first at "
                 f"(row, col) = ({int(r)}, {int(c)})"
             )
+        unknown = np.isnan(h)
+        if unknown.all():
+            raise TerrainError(f"ElevationMap heights are all unknown (NaN), shape {h.shape}")
         sp = np.broadcast_to(np.asarray(spacing, dtype=float), (2,)).copy()
         if not (np.all(np.isfinite(sp)) and np.all(sp > 0)):
             raise TerrainError(f"ElevationMap spacing must be positive and finite, got {sp}")
         org = np.asarray(origin, dtype=float)
         if org.shape != (2,) or not np.all(np.isfinite(org)):
             raise TerrainError(f"ElevationMap origin must be finite (x, y), got {origin!r}")
+        if variance is not None:
+            var = np.array(variance, dtype=float)
+            if var.shape != h.shape:
+                raise TerrainError(
+                    f"ElevationMap variance has shape {var.shape}, heights {h.shape}"
+                )
+            if np.isinf(var).any() or (var < 0).any():
+                raise TerrainError("ElevationMap variance must be >= 0 and not inf (NaN: unknown)")
+            var.setflags(write=False)
+            self._variance: NDArray[np.float64] | None = var
+        else:
+            self._variance = None
+        self.metadata: dict[str, Any] = dict(metadata or {})
         h.setflags(write=False)
         self.heights = h
         self.spacing = (float(sp[0]), float(sp[1]))
@@ -90,12 +135,26 @@ class ElevationMap(Terrain):
             float(self._ys[0]),
             float(self._ys[-1]),
         )
-        # First spline variable is y (rows), second is x (columns).
-        from scipy.interpolate import RectBivariateSpline  # only elevation maps need scipy
+        self._unknown: NDArray[np.bool_] | None = None
+        self._blocked: NDArray[np.bool_] | None = None
+        values = h
+        if unknown.any():
+            from scipy import ndimage
 
-        self._spline = RectBivariateSpline(
-            self._ys, self._xs, h, kx=self.DEGREE, ky=self.DEGREE, s=0
-        )
+            self._unknown = unknown
+            # cell (i, j) is blocked if an unknown cell lies in rows i-5..i+6, cols j-5..j+6
+            size = 2 * (self.DEGREE + 1)
+            self._blocked = ndimage.maximum_filter(
+                unknown, size=size, mode="constant", cval=False, origin=-1
+            )
+            _, (ri, ci) = ndimage.distance_transform_edt(unknown, return_indices=True)
+            values = h[ri, ci]
+        from mm_fac.world.patches import PatchSplines
+
+        single = max(h.shape) <= self.SINGLE_PATCH
+        core = max(h.shape) if single else self.PATCH_CORE
+        self._patches = PatchSplines(values, self._xs, self._ys, core=core,
+                                     halo=self.PATCH_HALO, blend=self.PATCH_BLEND)
         self._source_spec = source_spec
 
     @property
@@ -127,15 +186,116 @@ class ElevationMap(Terrain):
 
     def jet(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
         """Height and spline derivatives to order 3 (see :meth:`Terrain.jet`)."""
-        self.check_inside(x, y)
         xa, ya = broadcast_xy(x, y)
+        xf, yf = self._known_points(xa, ya)
+        return self._patches.jet(xf, yf).reshape(xa.shape + (10,))
+
+    def _known_points(
+        self, xa: NDArray[np.float64], ya: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Flat, clipped query points; raises for points off the map or on unknown ground."""
+        self.check_inside(xa, ya)
         xmin, xmax, ymin, ymax = self._bounds
         xf = np.clip(xa.ravel(), xmin, xmax)
         yf = np.clip(ya.ravel(), ymin, ymax)
-        out = np.empty((xf.size, 10))
-        for k, (nx_, ny_) in enumerate(JET_DERIVATIVES):
-            out[:, k] = self._spline.ev(yf, xf, dx=ny_, dy=nx_)
-        return out.reshape(xa.shape + (10,))
+        if self._blocked is not None:
+            rows, cols = self._cells(xf, yf)
+            hit = self._blocked[rows, cols]
+            if hit.any():
+                k = int(np.argmax(hit))
+                self._raise_unknown(float(xf[k]), float(yf[k]))
+        return xf, yf
+
+    def _cells(self, xf: NDArray[np.float64], yf: NDArray[np.float64]):
+        """Cell ``(row, col)`` holding each point (the last node's cell for the far edge)."""
+        ny, nx = self.heights.shape
+        cols = np.clip(np.floor((xf - self._xs[0]) / self.spacing[0]).astype(int), 0, nx - 1)
+        rows = np.clip(np.floor((yf - self._ys[0]) / self.spacing[1]).astype(int), 0, ny - 1)
+        return rows, cols
+
+    def _raise_unknown(self, x: float, y: float) -> None:
+        assert self._unknown is not None
+        rows, cols = self._cells(np.array([x]), np.array([y]))
+        r0, c0 = int(rows[0]), int(cols[0])
+        span = self.DEGREE + 1
+        window = self._unknown[max(0, r0 - span):r0 + span + 1, max(0, c0 - span):c0 + span + 1]
+        rr, cc = np.nonzero(window)
+        rr, cc = rr + max(0, r0 - span), cc + max(0, c0 - span)
+        d2 = (self._xs[cc] - x) ** 2 + (self._ys[rr] - y) ** 2
+        k = int(np.argmin(d2))
+        cell = (int(rr[k]), int(cc[k]))
+        raise UnknownGroundError(x, y, self._bounds, cell,
+                                 (float(self._xs[cell[1]]), float(self._ys[cell[0]])))
+
+    @property
+    def known(self) -> NDArray[np.bool_]:
+        """Mask of known (non-NaN) cells, shape :attr:`shape`."""
+        return np.ones(self.shape, bool) if self._unknown is None else ~self._unknown
+
+    @property
+    def variance_layer(self) -> NDArray[np.float64] | None:
+        """The variance grid [m^2] given at construction, or ``None``."""
+        return self._variance
+
+    def variance(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+        """Height variance [m^2] at ``(x, y)``: bilinear interpolation of the variance layer.
+
+        Raises like :meth:`jet` (off the map, unknown ground); NaN where one of the four
+        surrounding cells has an unknown variance; :class:`TerrainError` if the map has no
+        variance layer.
+        """
+        if self._variance is None:
+            raise TerrainError("this ElevationMap has no variance layer")
+        xa, ya = broadcast_xy(x, y)
+        xf, yf = self._known_points(xa, ya)
+        ny, nx = self.heights.shape
+        u = (xf - self._xs[0]) / self.spacing[0]
+        v = (yf - self._ys[0]) / self.spacing[1]
+        c = np.clip(np.floor(u).astype(int), 0, nx - 2)
+        r = np.clip(np.floor(v).astype(int), 0, ny - 2)
+        fu, fv = u - c, v - r
+        var = self._variance
+        out = ((1 - fu) * (1 - fv) * var[r, c] + fu * (1 - fv) * var[r, c + 1]
+               + (1 - fu) * fv * var[r + 1, c] + fu * fv * var[r + 1, c + 1])
+        return out.reshape(xa.shape)
+
+    def fill_holes(self, max_cells: int) -> ElevationMap:
+        """A new map whose small enclosed holes are filled by harmonic interpolation.
+
+        A hole is a 4-connected region of unknown cells; it is filled if it has at most
+        ``max_cells`` cells and does not touch the map's edge (it is surrounded by known
+        cells). The filled heights solve Laplace's equation (5-point stencil, scipy sparse
+        solve) with the known neighbours as boundary values; the variance layer, if any, is
+        filled the same way. Larger or edge holes stay unknown. ``metadata["filled"]`` records
+        ``{"method": "harmonic", "max_cells": .., "regions": .., "cells": ..}``.
+        """
+        max_cells = int(max_cells)
+        if max_cells < 0:
+            raise TerrainError(f"fill_holes max_cells must be >= 0, got {max_cells}")
+        h = np.array(self.heights)
+        var = None if self._variance is None else np.array(self._variance)
+        regions = cells = 0
+        if self._unknown is not None and max_cells > 0:
+            from scipy import ndimage
+
+            labels, count = ndimage.label(self._unknown)
+            sizes = np.bincount(labels.ravel(), minlength=count + 1)
+            edge = np.unique(np.concatenate(
+                [labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+            keep = (sizes <= max_cells)
+            keep[0] = False
+            keep[edge] = False
+            fill = keep[labels]
+            regions, cells = int(keep.sum()), int(fill.sum())
+            if cells:
+                h = _harmonic_fill(h, fill)
+                if var is not None:
+                    var = _harmonic_fill(np.where(np.isnan(var) & ~fill, 0.0, var), fill,
+                                         keep_nan=np.isnan(var) & ~fill)
+        meta = dict(self.metadata)
+        meta["filled"] = {"method": "harmonic", "max_cells": max_cells, "regions": regions,
+                          "cells": cells}
+        return ElevationMap(h, self.spacing, self.origin, variance=var, metadata=meta)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ElevationMap):
@@ -144,7 +304,7 @@ class ElevationMap(Terrain):
             self.spacing == other.spacing
             and self.origin == other.origin
             and self.heights.shape == other.heights.shape
-            and bool(np.array_equal(self.heights, other.heights))
+            and bool(np.array_equal(self.heights, other.heights, equal_nan=True))
         )
 
     def __hash__(self) -> int:
@@ -155,8 +315,8 @@ class ElevationMap(Terrain):
         src = f", spec={self._source_spec!r}" if self._source_spec else ""
         return (
             f"ElevationMap(shape={self.shape}, spacing={self.spacing}, x=[{xmin:.4g}, "
-            f"{xmax:.4g}] m, y=[{ymin:.4g}, {ymax:.4g}] m, z=[{self.heights.min():.4g}, "
-            f"{self.heights.max():.4g}] m{src})"
+            f"{xmax:.4g}] m, y=[{ymin:.4g}, {ymax:.4g}] m, z=[{np.nanmin(self.heights):.4g}, "
+            f"{np.nanmax(self.heights):.4g}] m{src})"
         )
 
     # ------------------------------------------------------------------ loaders
@@ -167,8 +327,9 @@ class ElevationMap(Terrain):
         spacing: float | Sequence[float] | None = None,
         zscale: float = 1.0,
         origin: Sequence[float] | None = None,
+        fill: int | None = None,
     ) -> ElevationMap:
-        """Load a map from ``.npz`` or ``.npy``.
+        """Load a map from ``.npz`` or ``.npy`` (NaN cells are unknown ground).
 
         Parameters
         ----------
@@ -182,6 +343,8 @@ class ElevationMap(Terrain):
             Factor applied to the heights [-].
         origin
             Position of ``heights[0, 0]`` in [m]; overrides the file's, default ``(0, 0)``.
+        fill
+            If given, :meth:`fill_holes` with this ``max_cells`` (spec key ``fill=N``).
         """
         p = os.fspath(path)
         if not os.path.exists(p):
@@ -223,7 +386,11 @@ class ElevationMap(Terrain):
             spec += f",zscale={format_number(zscale)}"
         if origin is not None:
             spec += f",origin={format_number(origin[0])};{format_number(origin[1])}"
-        return cls(heights * zscale, sp, org, source_spec=spec)
+        if fill is None:
+            return cls(heights * zscale, sp, org, source_spec=spec)
+        filled = cls(heights * zscale, sp, org).fill_holes(int(fill))
+        filled._source_spec = spec + f",fill={int(fill)}"
+        return filled
 
     @classmethod
     def from_jacksboro(
@@ -288,3 +455,35 @@ class ElevationMap(Terrain):
 
 
 # ---------------------------------------------------------------------- spec parsing
+
+
+def _harmonic_fill(values: NDArray[np.float64], fill: NDArray[np.bool_],
+                   keep_nan: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
+    """``values`` with the cells ``fill`` replaced by the discrete harmonic interpolant.
+
+    Every ``fill`` cell has only ``fill`` or finite neighbours (holes off the edge); the
+    5-point Laplacian is solved with the finite neighbours as Dirichlet values.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import spsolve
+
+    rows, cols = np.nonzero(fill)
+    index = -np.ones(fill.shape, dtype=int)
+    index[rows, cols] = np.arange(rows.size)
+    a_i, a_j, a_v = [np.arange(rows.size)], [np.arange(rows.size)], [np.full(rows.size, 4.0)]
+    rhs = np.zeros(rows.size)
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        nr, nc = rows + dr, cols + dc
+        inner = index[nr, nc] >= 0
+        a_i.append(np.flatnonzero(inner))
+        a_j.append(index[nr[inner], nc[inner]])
+        a_v.append(-np.ones(int(inner.sum())))
+        rhs[~inner] += values[nr[~inner], nc[~inner]]
+    n = rows.size
+    a = coo_matrix((np.concatenate(a_v), (np.concatenate(a_i), np.concatenate(a_j))),
+                   shape=(n, n)).tocsr()
+    out = np.array(values)
+    out[rows, cols] = spsolve(a, rhs) if n > 1 else rhs / 4.0
+    if keep_nan is not None:
+        out[keep_nan] = np.nan
+    return out

@@ -18,7 +18,7 @@ __all__ = ["parse_terrain", "spec_or_none"]
 
 _SPEC_FORMS = (
     "'flat', 'plane:slope_deg=S[,dir_deg=D][,height=H]', 'sinusoid:A=..,a=..,B=..,b=..', "
-    "'dem:PATH[,spacing=DX[;DY]][,zscale=K]', "
+    "'dem:PATH[,spacing=DX[;DY]][,zscale=K][,origin=X;Y][,fill=N]', "
     "'dem:jacksboro[,cell=C][,zscale=K][,rows=R0:R1][,cols=C0:C1]'"
 )
 
@@ -89,11 +89,12 @@ def parse_terrain(spec: str) -> Terrain:
         flat                                     Plane(0, 0)
         plane:slope_deg=10,dir_deg=30,height=0   Plane(radians(10), radians(30), 0)
         sinusoid:A=0.3,a=0.5,B=0.3,b=0.5         Sinusoid(0.3, 0.5, 0.3, 0.5)
-        dem:PATH[,spacing=DX[;DY]][,zscale=K][,origin=X;Y]   ElevationMap.from_file
+        dem:PATH[,spacing=DX[;DY]][,zscale=K][,origin=X;Y][,fill=N]   ElevationMap.from_file
         dem:jacksboro[,cell=C][,zscale=K][,rows=R0:R1][,cols=C0:C1]  ElevationMap.from_jacksboro
 
-    ``PATH`` may not contain commas. Raises :class:`TerrainError` naming the spec, the bad
-    key or value, and the accepted forms.
+    ``fill=N`` fills enclosed holes of at most ``N`` unknown cells
+    (:meth:`ElevationMap.fill_holes`). ``PATH`` may not contain commas. Raises
+    :class:`TerrainError` naming the spec, the bad key or value, and the accepted forms.
     """
     if not isinstance(spec, str):
         raise _spec_error(str(spec), f"expected a string, got {type(spec).__name__}")
@@ -143,9 +144,15 @@ def parse_terrain(spec: str) -> Terrain:
                     _slice(spec, "cols", f["cols"]) if "cols" in f else slice(None),
                 )
             return ElevationMap.from_jacksboro(cell, zscale, crop)
-        f = _parse_fields(spec, rest, ("spacing", "zscale", "origin"))
+        f = _parse_fields(spec, rest, ("spacing", "zscale", "origin", "fill"))
         spacing = _pair(spec, "spacing", f["spacing"]) if "spacing" in f else None
         origin = _pair(spec, "origin", f["origin"]) if "origin" in f else None
         zscale = _float(spec, "zscale", f.get("zscale", "1"))
-        return ElevationMap.from_file(path, spacing=spacing, zscale=zscale, origin=origin)
+        fill = None
+        if "fill" in f:
+            if not f["fill"].isdigit():
+                raise _spec_error(spec, f"fill={f['fill']!r} is not a cell count (integer >= 0)")
+            fill = int(f["fill"])
+        return ElevationMap.from_file(path, spacing=spacing, zscale=zscale, origin=origin,
+                                      fill=fill)
     raise _spec_error(spec, f"unknown terrain kind {kind!r}")

@@ -8,7 +8,8 @@ Three families:
 
 - :class:`Plane` -- a tilted plane (``Plane(slope, direction, height)``),
 - :class:`Sinusoid` -- the paper's terrain of section 6, :math:`A \sin(a x) + B \cos(b y)`,
-- :class:`ElevationMap` -- a gridded elevation map interpolated by a quintic spline (C4).
+- :class:`ElevationMap` -- a gridded elevation map (NaN = unknown ground) interpolated by
+  quintic splines (one, or lazily built patches blended C4 on a large map).
 
 The elevation map lives in :mod:`mm_fac.world.elevation_map`;
 :func:`mm_fac.world.spec.parse_terrain` turns a spec string (the CLI/config surface, angles in
