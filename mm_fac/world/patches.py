@@ -154,15 +154,18 @@ class PatchSplines:
                 active = (wx[0] != 0) & (wy[0] != 0)
                 if not active.any():
                     continue
-                keys = kx[active] * self.counts[1] + ky[active]
                 idx = np.flatnonzero(active)
-                for key in np.unique(keys):
-                    sel = idx[keys == key]
-                    spline = self.patch(int(key // self.counts[1]), int(key % self.counts[1]))
-                    local = np.empty((sel.size, 10))
+                keys = kx[idx] * self.counts[1] + ky[idx]
+                local = np.empty((idx.size, 10))
+                order = np.argsort(keys, kind="stable")
+                starts = np.flatnonzero(np.diff(keys[order], prepend=-1))
+                for mine in np.split(order, starts[1:]):
+                    key = int(keys[mine[0]])
+                    sel = idx[mine]
+                    spline = self.patch(key // self.counts[1], key % self.counts[1])
                     for c, (i, j) in enumerate(JET_DERIVATIVES):
-                        local[:, c] = spline.ev(y[sel], x[sel], dx=j, dy=i)
-                    _leibniz(out, sel, local, wx[:, sel], wy[:, sel])
+                        local[mine, c] = spline.ev(y[sel], x[sel], dx=j, dy=i)
+                _leibniz(out, idx, local, wx[:, idx], wy[:, idx])
         return out
 
 
