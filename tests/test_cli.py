@@ -740,6 +740,7 @@ def test_the_study_options_reach_the_study(tmp_path):
         ("optimize_survey", ["--objective", "fast"], "invalid choice: 'fast'"),
         ("retime_survey", ["--contact-model", "soft"], "invalid choice: 'soft'"),
         ("rim_survey", ["--poses", "-4"], "--poses must be >= 1, got -4"),
+        ("map_readers_survey", ["--points", "-5"], "--points must be >= 1, got -5"),
         ("wheel_contacts", ["--states", "0"], "--states must be >= 1, got 0"),
         ("reverse_survey", ["--pairs", "-1"], "--pairs must be >= 0, got -1"),
         ("study_bench", ["--pairs-seed", "-3"], "--pairs-seed must be >= 0, got -3"),

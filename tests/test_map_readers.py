@@ -105,6 +105,24 @@ def test_point_cloud_empty_cells_are_unknown(tmp_path):
     assert raster.metadata["counts"][0].tolist() == [2, 0, 0, 0, 0, 0, 0, 0, 0, 2]
 
 
+def test_bin_points_medians_and_mads_equal_numpy_per_cell():
+    from mm_fac.world.readers.point_cloud import MAD_TO_SIGMA, bin_points
+
+    rng = np.random.default_rng(3)
+    x, y, z = rng.uniform(0, 1, 3000), rng.uniform(0, 0.7, 3000), rng.normal(0, 1, 3000)
+    raster = bin_points(x, y, z, 0.25)
+    assert raster.shape == (3, 4)
+    ix = np.minimum(((x - x.min()) / 0.25).astype(int), 3)
+    iy = np.minimum(((y - y.min()) / 0.25).astype(int), 2)
+    for b in range(3):
+        for a in range(4):
+            zs = z[(ix == a) & (iy == b)]
+            median = np.median(zs)
+            assert raster.heights[b, a] == median
+            assert raster.variance[b, a] == pytest.approx(
+                (MAD_TO_SIGMA * np.median(np.abs(zs - median))) ** 2, rel=1e-12)
+
+
 @pytest.mark.parametrize("ros", [1, 2])
 def test_grid_map_axes_pinned_by_hand(tmp_path, ros):
     """A GridMap built in grid_map's own terms, not by the reader's inverse.
