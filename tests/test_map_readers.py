@@ -262,16 +262,11 @@ def test_bad_files_give_one_line_errors(tmp_path, case):
 
 
 def test_missing_extra_names_the_maps_extra(monkeypatch):
-    import builtins
+    import sys
 
-    real = builtins.__import__
-
-    def no_rasterio(name, *args, **kwargs):
-        if name == "rasterio" or name.startswith("rasterio."):
-            raise ImportError(name)
-        return real(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_rasterio)
-    monkeypatch.delitem(__import__("sys").modules, "rasterio", raising=False)
-    with pytest.raises(MissingExtraError, match=r"read_geotiff needs the optional extra \[maps\]"):
-        read_geotiff("x.tif")
+    for name, call in (("rasterio", lambda: read_geotiff("x.tif")),
+                       ("laspy", lambda: read_point_cloud("x.las", 0.1)),
+                       ("rosbags.highlevel", lambda: read_grid_map("x.bag"))):
+        monkeypatch.setitem(sys.modules, name, None)  # import of NAME halted: as if absent
+        with pytest.raises(MissingExtraError, match=r"needs the optional extra \[maps\]"):
+            call()
