@@ -11,9 +11,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mm_fac.errors import TerrainError, UnknownGroundError
+from mm_fac.world.readers.raster import Raster
 from mm_fac.world.terrain import Terrain, broadcast_xy, format_number
 
-__all__ = ["JACKSBORO_DEFAULT_CELL", "ElevationMap"]
+__all__ = ["FIELD_FORMATS", "JACKSBORO_DEFAULT_CELL", "ElevationMap"]
+
+FIELD_FORMATS: dict[str, str] = {".tif": "GeoTIFF", ".tiff": "GeoTIFF", ".las": "point cloud",
+                                 ".laz": "point cloud", ".bag": "grid_map bag",
+                                 ".db3": "grid_map bag", ".mcap": "grid_map bag"}
+"""File extensions of the field formats (the ``maps`` extra) -> format."""
+
+
+def _field_format(path: str) -> str | None:
+    """The field format of ``path`` (a ROS 2 bag may be a folder), or None for arrays."""
+    if os.path.isdir(path):
+        return "grid_map bag"
+    return FIELD_FORMATS.get(os.path.splitext(path)[1].lower())
 
 #: Default horizontal size of one Jacksboro DEM cell after rescaling, in [m]. The full map is
 #: then 40.2 m x 34.3 m, the 1.2 m robot spans 12 cells and the fault's ridges are a few metres.
@@ -321,6 +334,27 @@ class ElevationMap(Terrain):
 
     # ------------------------------------------------------------------ loaders
     @classmethod
+    @classmethod
+    def from_raster(cls, raster: Raster, source_spec: str | None = None, zscale: float = 1.0,
+                    fill: int | None = None) -> ElevationMap:
+        """The map of a reader's :class:`~mm_fac.world.readers.Raster` (NaN cells unknown).
+
+        Its variance layer, CRS and metadata are kept (``metadata["crs"]``); ``zscale``
+        multiplies the heights (the variance by its square); ``fill``: :meth:`fill_holes`.
+        """
+        zscale = float(zscale)
+        variance = None if raster.variance is None else raster.variance * zscale**2
+        metadata = {**raster.metadata, "crs": raster.crs}
+        made = cls(raster.heights * zscale, raster.spacing, raster.origin,
+                   source_spec=source_spec if fill is None else None, variance=variance,
+                   metadata=metadata)
+        if fill is None:
+            return made
+        filled = made.fill_holes(int(fill))
+        filled._source_spec = source_spec
+        return filled
+
+    @classmethod
     def from_file(
         cls,
         path: str | os.PathLike[str],
@@ -328,15 +362,30 @@ class ElevationMap(Terrain):
         zscale: float = 1.0,
         origin: Sequence[float] | None = None,
         fill: int | None = None,
+        cell: float | None = None,
+        topic: str | None = None,
     ) -> ElevationMap:
-        """Load a map from ``.npz`` or ``.npy`` (NaN cells are unknown ground).
+        """Load a map from a file, by its extension (NaN or nodata cells are unknown ground).
+
+        - ``.npz`` / ``.npy``: arrays (below);
+        - ``.tif`` / ``.tiff``: a GeoTIFF (:func:`~mm_fac.world.readers.read_geotiff`: its
+          affine transform and CRS, world coordinates in metres of the CRS);
+        - ``.las`` / ``.laz``: a point cloud binned to cells of ``cell`` [m]
+          (:func:`~mm_fac.world.readers.read_point_cloud`: the median per cell, its spread as
+          the variance layer);
+        - ``.bag`` (ROS 1), ``.db3`` / ``.mcap`` or a bag folder (ROS 2): ETH ``grid_map``
+          messages (:func:`~mm_fac.world.readers.read_grid_map`, the last message of
+          ``topic``, layers ``elevation`` and ``variance``).
+
+        The field formats need the ``maps`` extra (``pip install 'mm_fac[maps]'``) and take
+        their grid from the file (``spacing`` and ``origin`` are refused for them).
 
         Parameters
         ----------
         path
             ``.npz`` with key ``heights`` or ``elevation`` (rows = y), optionally ``spacing``
             (one or two numbers) or ``dx``/``dy``, and ``origin``; or ``.npy`` holding the
-            heights alone (then ``spacing`` is required).
+            heights alone (then ``spacing`` is required); or a field format above.
         spacing
             Grid step in [m]; overrides the file's.
         zscale
@@ -345,10 +394,20 @@ class ElevationMap(Terrain):
             Position of ``heights[0, 0]`` in [m]; overrides the file's, default ``(0, 0)``.
         fill
             If given, :meth:`fill_holes` with this ``max_cells`` (spec key ``fill=N``).
+        cell
+            Cell size [m] of a point cloud (spec key ``cell=``; required for ``.las``/``.laz``).
+        topic
+            The grid_map topic of a bag (spec key ``topic=``; default: its only one).
         """
         p = os.fspath(path)
         if not os.path.exists(p):
             raise TerrainError(f"elevation map file {p!r} does not exist")
+        field = _field_format(p)
+        if field is not None:
+            return cls._from_field_file(p, field, spacing, zscale, origin, fill, cell, topic)
+        if cell is not None or topic is not None:
+            raise TerrainError(f"elevation map {p!r}: cell= is for point clouds and topic= for "
+                               "grid_map bags")
         file_spacing = None
         file_origin = None
         ext = os.path.splitext(p)[1].lower()
@@ -371,7 +430,8 @@ class ElevationMap(Terrain):
         elif ext == ".npy":
             heights = np.load(p).astype(float)
         else:
-            raise TerrainError(f"elevation map {p!r}: unknown extension {ext!r}; use .npz or .npy")
+            raise TerrainError(f"elevation map {p!r}: unknown extension {ext!r}; use .npz, .npy, "
+                               ".tif, .las, .laz, or a grid_map bag (.bag, .db3, .mcap)")
         sp = spacing if spacing is not None else file_spacing
         if sp is None:
             raise TerrainError(f"elevation map {p!r} has no spacing; pass spacing= (m)")
@@ -391,6 +451,39 @@ class ElevationMap(Terrain):
         filled = cls(heights * zscale, sp, org).fill_holes(int(fill))
         filled._source_spec = spec + f",fill={int(fill)}"
         return filled
+
+    @classmethod
+    def _from_field_file(cls, p: str, field: str, spacing: float | Sequence[float] | None,
+                         zscale: float, origin: Sequence[float] | None, fill: int | None,
+                         cell: float | None, topic: str | None) -> ElevationMap:
+        """:meth:`from_file` of a GeoTIFF, point cloud or grid_map bag."""
+        from mm_fac.world import readers
+
+        if spacing is not None or origin is not None:
+            raise TerrainError(f"elevation map {p!r}: a {field} file gives its own grid; drop "
+                               "spacing= and origin=")
+        if field != "point cloud" and cell is not None:
+            raise TerrainError(f"elevation map {p!r}: cell= is for point clouds (.las, .laz)")
+        if field != "grid_map bag" and topic is not None:
+            raise TerrainError(f"elevation map {p!r}: topic= is for grid_map bags")
+        spec = f"dem:{p}"
+        if field == "GeoTIFF":
+            raster = readers.read_geotiff(p)
+        elif field == "point cloud":
+            if cell is None or not cell > 0:
+                raise TerrainError(f"elevation map {p!r}: a point cloud needs its cell size, "
+                                   "cell=C [m] > 0 (e.g. dem:scan.laz,cell=0.1)")
+            raster = readers.read_point_cloud(p, float(cell))
+            spec += f",cell={format_number(float(cell))}"
+        else:
+            raster = readers.read_grid_map(p, topic=topic)
+            if topic is not None:
+                spec += f",topic={topic}"
+        if float(zscale) != 1.0:
+            spec += f",zscale={format_number(float(zscale))}"
+        if fill is not None:
+            spec += f",fill={int(fill)}"
+        return cls.from_raster(raster, spec, zscale, fill)
 
     @classmethod
     def from_jacksboro(

@@ -19,6 +19,7 @@ __all__ = ["parse_terrain", "spec_or_none"]
 _SPEC_FORMS = (
     "'flat', 'plane:slope_deg=S[,dir_deg=D][,height=H]', 'sinusoid:A=..,a=..,B=..,b=..', "
     "'dem:PATH[,spacing=DX[;DY]][,zscale=K][,origin=X;Y][,fill=N]', "
+    "'dem:MAP.tif', 'dem:SCAN.laz,cell=C', 'dem:RUN.bag[,topic=T]', "
     "'dem:jacksboro[,cell=C][,zscale=K][,rows=R0:R1][,cols=C0:C1]'"
 )
 
@@ -90,6 +91,9 @@ def parse_terrain(spec: str) -> Terrain:
         plane:slope_deg=10,dir_deg=30,height=0   Plane(radians(10), radians(30), 0)
         sinusoid:A=0.3,a=0.5,B=0.3,b=0.5         Sinusoid(0.3, 0.5, 0.3, 0.5)
         dem:PATH[,spacing=DX[;DY]][,zscale=K][,origin=X;Y][,fill=N]   ElevationMap.from_file
+        dem:MAP.tif[,zscale=K][,fill=N]          a GeoTIFF (the maps extra)
+        dem:SCAN.laz,cell=C[,zscale=K][,fill=N]  a LAS/LAZ point cloud binned to C [m] cells
+        dem:RUN.bag[,topic=T][,fill=N]           grid_map messages of a ROS 1/2 bag
         dem:jacksboro[,cell=C][,zscale=K][,rows=R0:R1][,cols=C0:C1]  ElevationMap.from_jacksboro
 
     ``fill=N`` fills enclosed holes of at most ``N`` unknown cells
@@ -144,7 +148,7 @@ def parse_terrain(spec: str) -> Terrain:
                     _slice(spec, "cols", f["cols"]) if "cols" in f else slice(None),
                 )
             return ElevationMap.from_jacksboro(cell, zscale, crop)
-        f = _parse_fields(spec, rest, ("spacing", "zscale", "origin", "fill"))
+        f = _parse_fields(spec, rest, ("spacing", "zscale", "origin", "fill", "cell", "topic"))
         spacing = _pair(spec, "spacing", f["spacing"]) if "spacing" in f else None
         origin = _pair(spec, "origin", f["origin"]) if "origin" in f else None
         zscale = _float(spec, "zscale", f.get("zscale", "1"))
@@ -153,6 +157,7 @@ def parse_terrain(spec: str) -> Terrain:
             if not f["fill"].isdigit():
                 raise _spec_error(spec, f"fill={f['fill']!r} is not a cell count (integer >= 0)")
             fill = int(f["fill"])
+        cell = _float(spec, "cell", f["cell"]) if "cell" in f else None
         return ElevationMap.from_file(path, spacing=spacing, zscale=zscale, origin=origin,
-                                      fill=fill)
+                                      fill=fill, cell=cell, topic=f.get("topic"))
     raise _spec_error(spec, f"unknown terrain kind {kind!r}")
