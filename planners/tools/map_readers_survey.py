@@ -12,6 +12,12 @@ time [s] (best of ``--repeats``):
 - **grid_map ros1**, **grid_map ros2**: the DEM grid as one ``grid_map_msgs/GridMap``
   (float32) with nonzero circular start indices, in a ROS 1 ``.bag`` and a ROS 2 bag.
 
+For each format it then builds the :class:`~mm_fac.world.elevation_map.ElevationMap` of what
+was read and compares, along ``--states`` states on a line through the map (the paper's base,
+at rest and heading 30 deg, at least 1.5 m from the edges), the exact posture (z, roll, pitch)
+and the normalised FAC (default ``lateral`` model) with those on the analytic
+:class:`~mm_fac.world.terrain.Sinusoid`: the largest differences per format.
+
 Needs the ``maps`` extra. Not a test: the numbers of the readers.
 """
 
@@ -84,8 +90,36 @@ def _row(name: str, raster: Raster, seconds: float, write_s: float) -> dict[str,
     return row
 
 
+def against_the_surface(raster: Raster, size: float, states: int) -> dict[str, float]:
+    """Largest posture and normalised-FAC differences, map against the analytic surface."""
+    from mm_fac.motion import posture
+    from mm_fac.motion.state import State
+    from mm_fac.robot.model import load_robot
+    from mm_fac.stability.map import stability_map
+    from mm_fac.world.elevation_map import ElevationMap
+    from mm_fac.world.terrain import Sinusoid
+
+    ground = ElevationMap.from_raster(raster)
+    exact = Sinusoid(0.3, 0.5, 0.3, 0.5)
+    robot = load_robot("paper", with_arm=False, visuals=False)
+    west = raster.origin[0] - 0.5 * raster.spacing[0]
+    south = raster.origin[1] - 0.5 * raster.spacing[1]
+    along = np.linspace(1.5, size - 1.5, states)
+    x, y = west + along, south + 0.5 * size + 0.3 * (along - 0.5 * size)
+    heading = np.radians(30.0)
+    on_map = posture.exact(ground, robot.wheels, x, y, np.full(states, heading))
+    on_surface = posture.exact(exact, robot.wheels, x, y, np.full(states, heading))
+    fac = [[stability_map(robot, terrain, State(float(a), float(b), heading)).normalized_fac()
+            for a, b in zip(x, y, strict=True)] for terrain in (ground, exact)]
+    return {"states": states,
+            "max_dz_m": float(np.max(np.abs(on_map.z - on_surface.z))),
+            "max_droll_deg": float(np.degrees(np.max(np.abs(on_map.roll - on_surface.roll)))),
+            "max_dpitch_deg": float(np.degrees(np.max(np.abs(on_map.pitch - on_surface.pitch)))),
+            "max_dnormalized_fac": float(np.max(np.abs(np.subtract(*fac))))}
+
+
 def survey(size: float, dem_cell: float, cloud_cell: float, points: int, noise: float,
-           repeats: int, seed: int = 0) -> list[dict[str, Any]]:
+           repeats: int, seed: int = 0, states: int = 12) -> list[dict[str, Any]]:
     """One row per format (module docstring)."""
     rows = []
     with tempfile.TemporaryDirectory(prefix="mm_fac_maps_") as folder:
@@ -95,12 +129,14 @@ def survey(size: float, dem_cell: float, cloud_cell: float, points: int, noise: 
         write_s = time.perf_counter() - began
         dem, seconds = _timed(lambda: read_geotiff(root / "dem.tif"), repeats)
         rows.append(_row("geotiff", dem, seconds, write_s))
+        rasters = [dem]
         for suffix in ("las", "laz"):
             path = root / f"cloud.{suffix}"
             began = time.perf_counter()
             write_cloud(path, size, points, noise, seed)
             write_s = time.perf_counter() - began
             cloud, seconds = _timed(lambda p=path: read_point_cloud(p, cloud_cell), repeats)
+            rasters.append(cloud)
             row = _row(suffix, cloud, seconds, write_s)
             row["points"], row["noise_variance_m2"] = points, noise**2
             rows.append(row)
@@ -113,9 +149,12 @@ def survey(size: float, dem_cell: float, cloud_cell: float, points: int, noise: 
                                ros=ros, start_index=start)
             write_s = time.perf_counter() - began
             grid, seconds = _timed(lambda p=path: read_grid_map(p), repeats)
+            rasters.append(grid)
             row = _row(f"grid_map ros{ros}", grid, seconds, write_s)
             row["start_index"] = list(start)
             rows.append(row)
+        for row, raster in zip(rows, rasters, strict=True):
+            row.update(against_the_surface(raster, size, states))
     return rows
 
 
@@ -138,10 +177,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                         "(default 0.01)")
     parser.add_argument("--repeats", type=int_at_least("--repeats", 1), default=3,
                         help="timed reads, the best kept (default 3)")
+    parser.add_argument("--states", type=int_at_least("--states", 1), default=12,
+                        help="states on the line of the posture and FAC comparison (default 12)")
     add_json(parser)
     args = parser.parse_args(argv)
     rows = survey(args.size, args.dem_cell, args.cloud_cell, args.points, args.noise,
-                  args.repeats)
+                  args.repeats, states=args.states)
     if args.json:
         print(json.dumps({"formats": rows}))
         return 0
@@ -153,6 +194,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{r['format']:<14} {r['shape'][0]}x{r['shape'][1]} cells of {r['cell']:g} m: "
               f"max |z - z_exact| {r['max_error_m']:.2e} m, read {r['read_s']:.3f} s "
               f"(write {r['write_s']:.2f} s){extra}")
+        print(f"{'':<14} {r['states']} states: max |dz| {r['max_dz_m']:.2e} m, |droll| "
+              f"{r['max_droll_deg']:.2e} deg, |dpitch| {r['max_dpitch_deg']:.2e} deg, "
+              f"|d normalised FAC| {r['max_dnormalized_fac']:.2e}")
     return 0
 
 
