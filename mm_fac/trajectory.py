@@ -29,12 +29,13 @@ if TYPE_CHECKING:
     from mm_fac.robot.model import Robot
     from mm_fac.world.terrain import Terrain
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 """Version of the saved file layout; :meth:`Trajectory.load` reads this version only.
 
-2: the metadata holds :class:`TrajectoryInfo` (``robot`` as a
-:class:`~mm_fac.robot.model.RobotSpec`, ``contact`` as a
-:class:`~mm_fac.physics.contact.ContactModel` with its model name).
+3: the metadata holds :class:`TrajectoryInfo` (``robot`` as a
+:class:`~mm_fac.robot.model.RobotSpec` naming the robot it loads, ``contact`` as a
+:class:`~mm_fac.physics.contact.ContactModel` with its model name); the wheel force columns
+are one per ground contact. 2 named an arm on the paper's base instead of a robot.
 """
 
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",

@@ -66,7 +66,7 @@ def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
     for name, array in tr.arrays().items():
         assert array.dtype == getattr(back, name).dtype
         assert np.array_equal(array, getattr(back, name)), name
-    assert back.metadata == {**tr.metadata, "format_version": 2}
+    assert back.metadata == {**tr.metadata, "format_version": 3}
     with pytest.raises(TrajectoryFileError, match="exists"):
         tr.save(path)
     tr.save(path, overwrite=True)

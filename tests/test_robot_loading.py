@@ -314,40 +314,35 @@ def test_omni_wheels_carry_traction_only(tmp_path):
 
 
 # ------------------------------------------------------------------ specs written before
-OLD_SPECS = [
-    ({"arm": "z1", "base": None, "held": None, "mount_frame": "arm_mount",
-      "free_joints": None}, RobotSpec("paper_z1", True)),
-    ({"arm": "paper", "base": None, "held": [0.1, 0.2], "mount_frame": "arm_mount",
-      "free_joints": None}, RobotSpec("paper", True, (0.1, 0.2))),
-    ({"arm": None, "base": None, "held": None, "mount_frame": None, "free_joints": None},
-     RobotSpec("paper", False)),
+OLD_SPECS = [  # as format version 2 wrote them: an arm on a base, not a robot
+    {"arm": "z1", "base": None, "held": None, "mount_frame": "arm_mount", "free_joints": None},
+    {"arm": None, "base": None, "held": None, "mount_frame": None, "free_joints": None},
 ]
 
 
-@pytest.mark.parametrize("old, new", OLD_SPECS)
-def test_old_robot_specs_map_onto_shipped_names(old, new):
-    assert RobotSpec.from_dict(old) == new
-    assert RobotSpec.from_dict(new.as_dict()) == new
-    with pytest.raises(mm_fac.InputError, match="names no shipped robot"):
-        RobotSpec.from_dict({**old, "arm": "/some/arm.urdf"})
+@pytest.mark.parametrize("old", OLD_SPECS)
+def test_a_spec_round_trips_and_old_specs_are_refused(old):
+    spec = RobotSpec("paper_z1", True, (0.1, 0.2, 0.0, 0.0, 0.0, 0.0), ("joint2", "joint3"))
+    assert RobotSpec.from_dict(spec.as_dict()) == spec
+    with pytest.raises(mm_fac.InputError, match="a robot spec needs exactly the keys"):
+        RobotSpec.from_dict(old)
 
 
-def test_a_trajectory_file_written_before_loads(tmp_path, record_constant, waves, arm_robot):
-    """A version-2 file whose robot spec is the old {"arm", "base", ...} dict."""
+def test_a_trajectory_file_of_version_2_is_refused(tmp_path, record_constant, waves, arm_robot):
+    """A file written before robots were named (format 2) says its version, not a key error."""
     state = mm_fac.State(0.0, 0.0, 0.3, 0.5, arm_angles=[0.2, -0.4])
     trajectory = record_constant(arm_robot, waves, state, [0.0, 0.0, 0.0, 0.0], [0.1], {},
                                  grid_points=8)
-    old = {"arm": "paper", "base": None, "held": None, "mount_frame": "arm_mount",
-           "free_joints": None}
-    path = tmp_path / "old.npz"
+    path = tmp_path / "new.npz"
     trajectory.save(path)
     data = dict(np.load(path, allow_pickle=False))
     meta = json.loads(str(data["metadata"]))
     assert meta["robot"] == {"robot": "paper", "with_arm": True, "held": None,
                              "free_joints": None}
-    meta["robot"] = old
+    meta.update(format_version=2, robot={"arm": "paper", "base": None, "held": None,
+                                         "mount_frame": "arm_mount", "free_joints": None})
     data["metadata"] = np.array(json.dumps(meta))
     np.savez(tmp_path / "written_before.npz", **data)
-    loaded = Trajectory.load(tmp_path / "written_before.npz")
-    assert loaded.info.robot == RobotSpec("paper", True)
-    assert loaded.info.load_robot().n_arm == 2
+    with pytest.raises(mm_fac.errors.TrajectoryFileError,
+                       match="format version 2; this mm_fac reads format version 3 only"):
+        Trajectory.load(tmp_path / "written_before.npz")

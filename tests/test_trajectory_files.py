@@ -44,7 +44,7 @@ def _refusal(path, match):
 
 def test_a_good_file_loads_and_says_its_version(traj, good):
     back = Trajectory.load(good)
-    assert back.metadata["format_version"] == FORMAT_VERSION == 2
+    assert back.metadata["format_version"] == FORMAT_VERSION == 3
     np.testing.assert_array_equal(back.fac, traj.fac)
     assert back.info.contact == traj.info.contact
 
@@ -86,7 +86,7 @@ def test_a_single_npy_array_is_refused(tmp_path):
     _refusal(path, r"is a single \.npy array")
 
 
-@pytest.mark.parametrize("version", [1, 3, "2", 2.0, True])
+@pytest.mark.parametrize("version", [1, 2, 4, "3", 3.0, True])
 def test_a_file_of_another_format_version_is_refused(traj, tmp_path, version):
     meta = {**traj.metadata, "format_version": version}
     if version == 1:  # as mm_fac 0.1 wrote it: settings, no robot spec or contact model
@@ -95,7 +95,7 @@ def test_a_file_of_another_format_version_is_refused(traj, tmp_path, version):
                                                   "rcond": 0.02, "arm_mode": "none"})
     path = _npz(tmp_path / "other.npz", meta, **traj.arrays())
     message = _refusal(path, "has trajectory format version")
-    assert f"version {version!r}; this mm_fac reads format version 2 only" in message
+    assert f"version {version!r}; this mm_fac reads format version 3 only" in message
 
 
 def test_missing_or_bad_metadata_is_refused(traj, tmp_path):

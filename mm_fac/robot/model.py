@@ -67,9 +67,6 @@ __all__ = [
     "robot_names",
 ]
 
-_LEGACY_ARMS: Final = ("paper", "z1", "ur5", "panda", "asr_twodof")  # RobotSpec before names
-
-
 def _readonly(a: np.ndarray) -> np.ndarray:
     out = np.array(a, dtype=float, copy=True)
     out.flags.writeable = False
@@ -121,36 +118,18 @@ class RobotSpec:
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> RobotSpec:
-        """Inverse of :meth:`as_dict`: exactly the keys it writes (else :class:`InputError`).
-
-        Also reads the spec of files written before robot descriptions (keys ``arm``,
-        ``base``, ``held``, ``mount_frame``, ``free_joints``): an arm name on the paper's base
-        is the shipped robot ``paper`` / ``paper_<arm>``, no arm the paper base without arm,
-        a base URDF without arm that URDF.
-        """
+        """Inverse of :meth:`as_dict`: exactly the keys it writes (else :class:`InputError`)."""
         keys = {"robot", "with_arm", "held", "free_joints"}
-        legacy = {"arm", "base", "held", "mount_frame", "free_joints"}
-        if not isinstance(data, dict) or set(data) not in (keys, legacy):
+        if not isinstance(data, dict) or set(data) != keys:
             got = sorted(data) if isinstance(data, dict) else type(data).__name__
-            raise InputError(f"a robot spec needs exactly the keys {sorted(keys)} (or, written "
-                             f"before robot descriptions, {sorted(legacy)}), got {got}")
+            raise InputError(f"a robot spec needs exactly the keys {sorted(keys)}, got {got}")
+        if not isinstance(data["with_arm"], bool):
+            raise InputError(f"robot spec with_arm must be true or false, got "
+                             f"{data['with_arm']!r}")
         held, free = data["held"], data["free_joints"]
-        held_angles = None if held is None else tuple(float(a) for a in held)  # type: ignore[union-attr]
-        free_joints = None if free is None else tuple(str(n) for n in free)  # type: ignore[union-attr]
-        if set(data) == keys:
-            if not isinstance(data["with_arm"], bool):
-                raise InputError(f"robot spec with_arm must be true or false, got "
-                                 f"{data['with_arm']!r}")
-            return cls(str(data["robot"]), data["with_arm"], held_angles, free_joints)
-        arm, base, mount = data["arm"], data["base"], data["mount_frame"]
-        if arm is None:
-            return cls("paper" if base is None else str(base), False, held_angles, free_joints)
-        if base is None and arm in _LEGACY_ARMS and mount == "arm_mount":
-            return cls("paper" if arm == "paper" else f"paper_{arm}", True, held_angles,
-                       free_joints)
-        raise InputError(f"a robot spec written before robot descriptions (arm {arm!r} on base "
-                         f"{base!r} at {mount!r}) names no shipped robot; write a robot "
-                         "description (.toml) for it and load that")
+        return cls(str(data["robot"]), data["with_arm"],
+                   None if held is None else tuple(float(a) for a in held),  # type: ignore[union-attr]
+                   None if free is None else tuple(str(n) for n in free))  # type: ignore[union-attr]
 
 
 @dataclass(frozen=True, eq=False)
