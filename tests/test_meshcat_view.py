@@ -225,11 +225,10 @@ def test_several_trajectories_get_distinct_named_subtrees(record_constant, waves
 
 def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, base_robot, traj):
     assert mv.robot_for_trajectory(traj).n_arm == 2
-    spec = {"arm": "paper", "base": None, "held": None, "mount_frame": "arm_mount",
-            "free_joints": None}
+    spec = {"robot": "paper", "with_arm": True, "held": None, "free_joints": None}
     assert mv.robot_for_trajectory(dataclasses.replace(
         traj, metadata={**traj.metadata, "robot": spec})).n_arm == 2
-    partial = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {"arm": "paper"}})
+    partial = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {"robot": "paper"}})
     with pytest.raises(TrajectoryFileError, match="exactly the keys"):
         mv.robot_for_trajectory(partial)  # nothing filled in for what the file lacks
     bare = _record(record_constant, waves, base_robot, steps=[0.1])
@@ -241,7 +240,7 @@ def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, b
     unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         mv.robot_for_trajectory(unknown)
-    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {**spec, "arm": None}})
+    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {**spec, "with_arm": False}})
     with pytest.raises(InputError, match="trajectory has 2 free arm joints but robot"):
         mv.robot_for_trajectory(wrong)
 
