@@ -240,7 +240,8 @@ def test_robot_for_trajectory_from_metadata(record_constant, waves, arm_robot, b
     unknown = dataclasses.replace(traj, metadata={"robot": "mystery", "n_arm": 2})
     with pytest.raises(TrajectoryFileError, match="lacks or garbles"):
         mv.robot_for_trajectory(unknown)
-    wrong = dataclasses.replace(traj, metadata={**traj.metadata, "robot": {**spec, "with_arm": False}})
+    wrong = dataclasses.replace(traj, metadata={**traj.metadata,
+                                                "robot": {**spec, "with_arm": False}})
     with pytest.raises(InputError, match="trajectory has 2 free arm joints but robot"):
         mv.robot_for_trajectory(wrong)
 

@@ -26,6 +26,7 @@ What a contact can push with (:attr:`Wheels.kinds`):
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -164,11 +165,16 @@ class Wheels:
         out.flags.writeable = False
         return out
 
-    @property
+    @functools.cached_property
     def carries(self) -> np.ndarray:
-        """(n, 2) bool: whether each contact carries traction ``T`` and side force ``L``."""
-        return np.array([(k in ("wheel", "omni"), k == "wheel") for k in self.kinds],
-                        dtype=bool).reshape(self.n, 2)
+        """(n, 2) bool: whether each contact carries traction ``T`` and side force ``L``.
+
+        Read for every state's constraint rows: made once (read-only).
+        """
+        out = np.array([(k in ("wheel", "omni"), k == "wheel") for k in self.kinds],
+                       dtype=bool).reshape(self.n, 2)
+        out.flags.writeable = False
+        return out
 
     def support_order(self) -> np.ndarray:
         """Indices of the contacts on the support polygon, counter-clockwise from above.
