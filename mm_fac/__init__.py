@@ -19,7 +19,7 @@ The layers, bottom to top (each imports only those below it): :mod:`~mm_fac.conv
 :mod:`mm_fac.physics` (required wrench, contact models, wrench cone, tip-over) ->
 :mod:`mm_fac.stability` (the per-state problem) -> :mod:`~mm_fac.trajectory`,
 :mod:`~mm_fac.recording` -> :mod:`mm_fac.timescaling`, :mod:`mm_fac.optimize` ->
-:mod:`mm_fac.viz`. The planners live in the top-level package ``planners``.
+:mod:`mm_fac.sim` (the check in MuJoCo) -> :mod:`mm_fac.viz`. The planners live in the top-level package ``planners``.
 """
 
 from mm_fac import conventions
@@ -38,6 +38,7 @@ from mm_fac.optimize import OptimizeResult, optimize_trajectory
 from mm_fac.physics.contact import CONTACT_MODELS, ContactModel
 from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot, load_robot, robot_names
+from mm_fac.sim import SimResult, SimSettings, simulate, simulate_parked
 from mm_fac.stability.map import (
     StabilityMap,
     default_grid,
@@ -68,6 +69,8 @@ __all__ = [
     "RetimeResult",
     "Robot",
     "RobotModelError",
+    "SimResult",
+    "SimSettings",
     "Sinusoid",
     "StabilityMap",
     "State",
@@ -86,5 +89,7 @@ __all__ = [
     "record_trajectory",
     "robot_names",
     "retime",
+    "simulate",
+    "simulate_parked",
     "stability_map",
 ]

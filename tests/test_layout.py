@@ -146,6 +146,7 @@ LAYERS = (
     ("mm_fac.trajectory", "mm_fac.recording"),
     ("mm_fac.timescaling",),
     ("mm_fac.optimize",),
+    ("mm_fac.sim",),
     ("mm_fac.viz",),
     ("mm_fac",),
     ("planners.algorithms",),

@@ -22,12 +22,14 @@ from planners.cli import (
     plan,
     posture,
     retime,
+    simulate,
     study,
     view,
 )
 from planners.cli.options import EXIT_INTERRUPTED, Parser, run_command
 
-COMMANDS = (posture, forces, fac, plan, compare, study, demo, retime, optimize, view)
+COMMANDS = (posture, forces, fac, plan, compare, study, demo, retime, optimize, simulate,
+            view)
 """The command modules, in the order ``mm-fac --help`` lists them; each has ``register``."""
 
 __all__ = ["build_parser", "main"]
