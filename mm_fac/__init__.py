@@ -19,7 +19,8 @@ The layers, bottom to top (each imports only those below it): :mod:`~mm_fac.conv
 :mod:`mm_fac.physics` (required wrench, contact models, wrench cone, tip-over) ->
 :mod:`mm_fac.stability` (the per-state problem) -> :mod:`~mm_fac.trajectory`,
 :mod:`~mm_fac.recording` -> :mod:`mm_fac.timescaling`, :mod:`mm_fac.optimize` ->
-:mod:`mm_fac.sim` (the check in MuJoCo) -> :mod:`mm_fac.viz`. The planners live in the top-level package ``planners``.
+:mod:`mm_fac.sim` (the check in MuJoCo) -> :mod:`mm_fac.viz`. The planners live in the
+top-level package ``planners``.
 """
 
 from mm_fac import conventions
