@@ -127,3 +127,41 @@ def test_a_robot_whose_wheels_cannot_hold_it_slides(base):
                              duration=0.5, settings=SimSettings(rho=0.1), contact_models=())
     assert result.x[-1] < result.x[0] - 0.05
     assert max(result.summary["slide_seconds"]) > 0.2
+
+
+def _turning(robot, terrain):
+    """Spin up to 0.5 m/s and 0.5 rad/s in 1 s, then hold the turn (radius 1 m) for 2 s."""
+    from mm_fac.motion.evolution import integrate
+
+    times = np.arange(0.0, 3.0 + 1e-9, 0.1)
+    states, controls = [mf.State(0.0, 0.0, 0.0)], []
+    for t in times:
+        controls.append([0.5, 0.5] if t < 1.0 - 1e-9 else [0.0, 0.0])
+        states.append(integrate(terrain, robot.wheels, states[-1], np.array([controls[-1]]),
+                                0.1)[0])
+    return mf.record_trajectory(robot, terrain, states[:-1], np.array(controls), times,
+                                mf.default_grid(robot, points=10))
+
+
+@pytest.mark.parametrize("drive", ["steered", "skid"])
+def test_a_steered_base_turns_without_sliding_a_skid_steer_scrubs(drive, tmp_path):
+    """The unicycle turn asks the hubs to move along circles: steered wheels roll along them;
+    skid-steer wheels, fixed along the chassis, must slide sideways (every wheel, all turn)."""
+    from mm_fac.robot.urdf import shipped_dir
+
+    description = tmp_path / "base.toml"
+    description.write_text(f'urdf = "{shipped_dir() / "paper_base.urdf"}"\n'
+                           f'[drive]\ntype = "{drive}"\n')
+    robot = mf.load_robot(description, visuals=False)
+    result = simulate(_turning(robot, mf.Plane(0.0)), contact_models=())
+    turning = result.t > 1.5
+    assert result.status == "completed"
+    assert result.heading_rate[turning].mean() == pytest.approx(0.5, abs=0.05)
+    sliding = np.array(result.summary["slide_seconds"])
+    if drive == "steered":
+        assert result.summary["max_tracking_error"] < 0.02
+        assert np.all(sliding == 0.0)
+        assert result.slip[turning].max() < 0.02
+    else:
+        assert np.all(sliding > 1.0)
+        assert np.all(np.median(result.slip[turning], axis=0) > 0.05)

@@ -33,12 +33,12 @@ from mm_fac.stability.map import stability_map
 from mm_fac.vectors import cross_rows
 from mm_fac.world.terrain import Terrain
 
-__all__ = ["predicted_normals", "simulate", "simulate_parked"]
+__all__ = ["model_label", "predicted_normals", "simulate", "simulate_parked"]
 
 
 def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain | None = None,
              settings: SimSettings | None = None,
-             contact_models: Sequence[str] = CONTACT_MODELS,
+             contact_models: Sequence[str | ContactModel] = CONTACT_MODELS,
              progress: Callable[[float], None] | None = None) -> SimResult:
     """Execute ``trajectory`` (a :class:`~mm_fac.trajectory.Trajectory`) in MuJoCo.
 
@@ -72,7 +72,7 @@ def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain
 
 def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: float = 2.0,
                     settings: SimSettings | None = None,
-                    contact_models: Sequence[str] = CONTACT_MODELS) -> SimResult:
+                    contact_models: Sequence[str | ContactModel] = CONTACT_MODELS) -> SimResult:
     """Stand ``robot`` parked at ``state``'s pose, its wheels braked: does it stay put.
 
     The pose (speeds ignored) for ``duration`` [s] after settling; the loads and slips are
@@ -99,7 +99,8 @@ def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: f
 
 def _execute(robot: Robot, terrain: Terrain, reference: Reference,
              start: tuple[float, float, float, float, float, float], arm0: np.ndarray,
-             settings: SimSettings, contact_models: Sequence[str], metadata: dict,
+             settings: SimSettings, contact_models: Sequence[str | ContactModel],
+             metadata: dict,
              progress: Callable[[float], None] | None, *, parked: bool) -> SimResult:
     try:
         import mujoco
@@ -336,7 +337,7 @@ class _Recorder:
         return None
 
     def result(self, status: str, message: str, metadata: dict,
-               contact_models: Sequence[str], began: float) -> SimResult:
+               contact_models: Sequence[str | ContactModel], began: float) -> SimResult:
         rows = self.rows
         settings = self.settings
         steps = len(rows["t"])
@@ -384,7 +385,7 @@ class _Recorder:
                          metadata=meta)
 
     def _summary(self, arrays: dict[str, np.ndarray], arm_rate: np.ndarray,
-                 contact_models: Sequence[str]) -> dict[str, object]:
+                 contact_models: Sequence[str | ContactModel]) -> dict[str, object]:
         dt = self.settings.timestep
         normal = arrays["normal"]
         steps = normal.shape[0]
@@ -415,13 +416,21 @@ class _Recorder:
         return summary
 
 
+def model_label(model: str | ContactModel) -> str:
+    """A contact model's name, ``"<name>-smooth"`` with the smooth inverse."""
+    if isinstance(model, str):
+        return model
+    return model.name + ("-smooth" if model.inverse == "smooth" else "")
+
+
 def predicted_normals(robot: Robot, terrain: Terrain, arrays: dict[str, np.ndarray],
                       arm_rate: np.ndarray, settings: SimSettings,
-                      contact_models: Sequence[str]) -> dict[str, np.ndarray]:
+                      contact_models: Sequence[str | ContactModel]) -> dict[str, np.ndarray]:
     """Each contact model's normal forces [N] at simulated states every ``predict_every``.
 
     The state is the simulated pose, speeds and arm; the control the simulated accelerations
-    (derivatives of the speeds averaged over 50 ms). Returns ``{model: (k, n)}`` (NaN where
+    (derivatives of the speeds averaged over 50 ms). ``contact_models``: names (friction
+    ``settings.rho``) or models. Returns ``{label: (k, n)}`` (:func:`model_label`; NaN where
     the model has no answer, e.g. off the map) and ``"_index"``, the rows sampled.
     """
     dt = settings.timestep
@@ -437,9 +446,10 @@ def predicted_normals(robot: Robot, terrain: Terrain, arrays: dict[str, np.ndarr
     vdot = rate(arrays["v"])
     heading_accel = rate(arrays["heading_rate"])
     arm_accel = rate(arm_rate) if arm_rate.size else arm_rate
-    out: dict[str, np.ndarray] = {name: np.full((len(index), robot.wheels.n), np.nan)
-                                  for name in contact_models}
-    models = {name: ContactModel(name, rho=settings.rho) for name in contact_models}
+    models = {model_label(m): (ContactModel(m, rho=settings.rho) if isinstance(m, str) else m)
+              for m in contact_models}
+    out: dict[str, np.ndarray] = {label: np.full((len(index), robot.wheels.n), np.nan)
+                                  for label in models}
     for row, k in enumerate(index):
         free = robot.n_arm
         state = State(float(arrays["x"][k]), float(arrays["y"][k]),
