@@ -99,7 +99,7 @@ def parked_cases(quick: bool = False, seed: int = 0) -> list[Case]:
             for facing in FACING_DEG:
                 cases.append(Case(label, f"plane:slope_deg={slope:g},dir_deg=0", 0.0, 0.0,
                                   math.radians(facing)))
-        for name, terrain in SINUSOIDS.items():
+        for terrain in SINUSOIDS.values():
             for x, y, heading in rng.uniform([-5, -5, -np.pi], [5, 5, np.pi],
                                              size=(POSES_PER_SINUSOID, 3)):
                 cases.append(Case(label, terrain.spec, float(x), float(y), float(heading)))
