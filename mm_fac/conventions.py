@@ -66,6 +66,12 @@ contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T
                   published, pseudo-inverse truncated at singular values below
                   ``rcond * sigma_max`` with ``rcond =`` :data:`DEFAULT_RCOND` ``= 1e-2``
                   (configurable); ``inverse = "smooth"`` is its continuous variant.
+                  ``compliant``: the lateral ``A``, ``C`` and pyramids, the forces of a rigid
+                  chassis on a spring per contact ``K_i = diag(k_t, k_n, k_l)`` [N/m]
+                  (``Wheels.stiffness``, the description's ``[wheels]`` stiffness keys):
+                  ``C = K A^T (A K A^T)^{-1} D = S (A S)^+ D``, ``S = K^{1/2}``, the
+                  stiffness-weighted minimum-norm distribution; only the ratios of the
+                  stiffnesses matter (``K = c I`` is ``lateral``).
                   ``cwc``: stable when *some* distribution within the friction pyramids
                   applies ``D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`): the
                   largest feasible set any distribution model can have. All report the
@@ -151,8 +157,11 @@ Notes on the paper's model
   any cut-off: its forces are continuous, hence the default for planning and re-timing;
   ``paper`` stays for reproducing the paper's figures.
 - **Force distribution.** Four or more wheels on a rigid chassis admit infinitely many force
-  distributions for one wrench; the pseudo-inverse picks the minimum-norm one. ``cwc`` asks
-  only that one within the friction pyramids exists: an upper bound on every model's set.
+  distributions for one wrench; the pseudo-inverse picks the minimum-norm one, the one of
+  four identical isotropic springs. ``compliant`` weighs it by each contact's stiffness
+  (tyres and suspension stiffer along the normal than sideways, casters without traction).
+  ``cwc`` asks only that one within the friction pyramids exists: an upper bound on every
+  model's set.
 - **Thin feasible sets.** With the arm the feasible set can be a thin slab (the arm cancelling
   a centripetal load): a 20^4 grid can count 0 where the 100^4 grid counts 2.8e5. A coarse
   grid is no proxy for FAC.
@@ -193,9 +202,10 @@ DEFAULT_RHO: Final = 0.7
 DEFAULT_RCOND: Final = 1e-2
 """Default pseudo-inverse cut-off: singular values below ``rcond * sigma_max`` dropped [-]."""
 
-CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc")
-"""Contact models (``mm_fac.physics.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``;
-or the contact wrench cone (some ``T, N, L`` within the friction pyramids)."""
+CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc", "compliant")
+"""Contact models (``mm_fac.physics.contact.ContactModel.name``): the paper's ``T, N``; ``T, N, L``
+(minimum-norm); the contact wrench cone (some ``T, N, L`` within the friction pyramids); or
+``T, N, L`` of a rigid chassis on a spring per contact (stiffness-weighted minimum-norm)."""
 
 DEFAULT_CONTACT_MODEL: Final = "lateral"
 """The contact model used where none is named: continuous on smooth terrain (module notes)."""

@@ -109,7 +109,7 @@ def test_a_study_expands_to_one_job_per_combination(files):
          "key 'planners': unknown 'astar'; accepted: search, greedy, ompl-rrt"),
         ('terrains = ["hills:A=1"]', "key 'terrains': bad terrain spec 'hills:A=1'"),
         ('contact_models = ["soft"]',
-         "key 'contact_models': unknown 'soft'; accepted: paper, lateral, cwc"),
+         "key 'contact_models': unknown 'soft'; accepted: paper, lateral, cwc, compliant"),
         ('arms = ["locked:up"]', "key 'arms': unknown arm 'locked:up'; accepted: none, free"),
         ('metrics = ["speed"]', "key 'metrics': unknown 'speed'; accepted: fac, distance"),
         ("planets = 3", "unknown key(s) 'planets'; accepted: name, scenario, terrains"),

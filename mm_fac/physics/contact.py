@@ -10,6 +10,15 @@ body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
   ``L_i`` along ``l_i = n_i x t_i``, the wheel axis projected onto the contact plane (the
   side force the paper's model cannot produce; see
   mm_fac.conventions);
+- ``compliant`` model: the lateral ``A`` and ``C`` and its friction pyramids, the forces of a
+  rigid chassis on one spring per contact (:attr:`mm_fac.robot.wheels.Wheels.stiffness`,
+  ``K_i = diag(k_t, k_n, k_l)`` [N/m]): a small chassis displacement ``delta`` (6,) stretches
+  them by ``A^T delta``, so ``C = K A^T delta`` and ``A C = D`` give
+  ``C = K A^T (A K A^T)^{-1} D``, the distribution that minimises ``C^T K^{-1} C``. Computed as
+  ``C = S (A S)^+ D`` with ``S = K^{1/2}`` (columns of ``A`` scaled, the same truncated or
+  smooth pseudo-inverse); ``K = c I`` (equal isotropic springs) gives the lateral model's
+  ``A^+ D``, and ``C`` does not change under a common scale ``c K`` (only the ratios of the
+  stiffnesses shape it; their values in N/m are a simulator's springs);
 - ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
   pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`).
 
@@ -24,9 +33,10 @@ and the friction rows name only what is carried: a caster has its ``N_i >= 0`` r
 wheel ``+-T_i <= rho N_i``, a wheel its pyramid (no row reads ``0 <= 0``).
 
 The forces of ``paper`` and ``lateral`` are the truncated pseudo-inverse solution ``C = A^+ D``
-(singular values below ``rcond * sigma_max`` dropped). As ``D(u) = D0 + J u`` is affine in the
-control, so is ``C(u) = c0 + K u``, and the stability constraints (eq. 31-33; the friction
-pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral model) are linear: ``G u <= h``. For
+(singular values below ``rcond * sigma_max`` dropped; ``compliant``: ``S (A S)^+ D``). As
+``D(u) = D0 + J u`` is affine in the control, so is ``C(u) = c0 + K u``, and the stability
+constraints (eq. 31-33; the friction pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral and
+compliant models) are linear: ``G u <= h``. For
 ``cwc`` the rows are the cone's facets on the wrench, ``F D(u) <= 0``: linear too.
 """
 
@@ -67,7 +77,16 @@ class ContactModel:
         minimum-norm ``C = A^+ D``, stable when ``N_i >= 0`` and
         ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on smooth terrain.
         ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 2n), stable when
-        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"cwc"``: stable when some ``C``
+        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"compliant"``: the lateral ``A``,
+        ``C`` and pyramids, the forces of a rigid chassis on a spring per contact of stiffness
+        ``K_i = diag(k_t, k_n, k_l)`` [N/m] (:attr:`~mm_fac.robot.wheels.Wheels.stiffness`, from
+        the robot description's ``[wheels]`` keys ``traction_stiffness``, ``normal_stiffness``,
+        ``lateral_stiffness``; defaults ``k_n = m g / (n * 0.01 m)``, ``k_l = 0.5 k_n``,
+        ``k_t = k_n`` where traction is carried): ``C = K A^T (A K A^T)^{-1} D``, the
+        stiffness-weighted minimum-norm distribution (minimises ``C^T K^{-1} C``), computed as
+        ``S (A S)^+ D``, ``S = K^{1/2}``, with this model's ``rcond`` and ``inverse``;
+        unchanged by a common scale of ``K``, equal to ``lateral`` for ``K = c I``; continuous
+        wherever lateral is. ``"cwc"``: stable when some ``C``
         within the friction pyramids applies ``D`` (the contact wrench cone,
         :mod:`mm_fac.physics.wrench_cone`); its forces are the least-norm such ``C``.
     rho : float
@@ -107,7 +126,7 @@ class ContactModel:
         object.__setattr__(self, "rcond", rcond)
 
     def n_forces(self, n: int) -> int:
-        """Length of ``C`` for ``n`` contacts: ``2 n`` (paper) or ``3 n`` (lateral, cwc)."""
+        """Length of ``C`` for ``n`` contacts: ``2 n`` (paper) or ``3 n`` (the others)."""
         return (2 if self.name == "paper" else 3) * n
 
     def force_rows(self, wheels: Wheels) -> np.ndarray:
@@ -248,10 +267,10 @@ def constraint_rows(model: str, rho: float, n: int, carries: Carries = None) -> 
 
     Per contact ``i`` (``n`` of them, ``carries`` (n, 2) bool what each carries, ``T`` and
     ``L``; default every contact both): ``-N_i <= 0``, then its friction rows
-    ``+-T_i - rho N_i <= 0`` (paper; lateral and cwc for a contact without ``L``, an omni
-    wheel) or the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` (lateral, cwc). A caster
-    has its ``N_i`` row alone: no row holds a force it cannot carry (none reads ``0 <= 0``).
-    Cached per ``(model, rho, carries)``; read-only.
+    ``+-T_i - rho N_i <= 0`` (paper; the others for a contact without ``L``, an omni
+    wheel) or the friction pyramid ``+-T_i +- L_i - rho N_i <= 0`` (lateral, compliant, cwc).
+    A caster has its ``N_i`` row alone: no row holds a force it cannot carry (none reads
+    ``0 <= 0``). Cached per ``(model, rho, carries)``; read-only.
     """
     _check_model(model)
     return _constraint_rows(model, float(rho), carry_key(n, carries))
@@ -330,7 +349,7 @@ def _constraint_names(model: str, wheel_names: tuple[str, ...], normal_floor: st
 class ContactForces:
     """Wheel forces at one state and the stability constraints ``G u <= h``.
 
-    For ``paper`` and ``lateral`` the forces are affine in the control:
+    For ``paper``, ``lateral`` and ``compliant`` the forces are affine in the control:
     ``C(u) = offset + gain @ u``. For ``cwc``, ``offset + gain @ u`` is the minimum-norm
     distribution (the lateral model's) and :meth:`forces` the least-norm one within the friction
     pyramids (:func:`cone_distribution`) where one exists.
@@ -342,9 +361,9 @@ class ContactForces:
     matrix : np.ndarray
         ``A`` (6 x 2n or 6 x 3n), zero columns for the directions a contact does not carry.
     rank : int
-        Rank of ``A`` kept by the truncated pseudo-inverse.
+        Rank of ``A`` kept by the truncated pseudo-inverse (``compliant``: of ``A S``).
     singular_values : np.ndarray
-        Singular values of ``A``.
+        Singular values of ``A`` (``compliant``: of ``A S``, ``S = K^{1/2}`` [N^0.5 m^-0.5]).
     wrench : Wrench
         Required wrench ``D(u)``.
     offset, gain : np.ndarray
@@ -397,6 +416,8 @@ class ContactForces:
 
     def minimum_norm(self, u: np.ndarray) -> np.ndarray:
         """``A^+ D(u)`` in the model's order ``[T, N(, L)]`` [N] (affine in ``u``).
+
+        ``compliant``: the stiffness-weighted one, ``S (A S)^+ D(u)``.
 
         An entry a contact does not carry is exactly 0.
         """
@@ -591,6 +612,14 @@ def pseudo_inverse_batch(matrices: np.ndarray, contact: ContactModel
     return truncated_pinv_batch(matrices, contact.rcond)
 
 
+def stiffness_scale(wheels: Wheels) -> np.ndarray:
+    """``S = K^{1/2}`` of the ``compliant`` model: (3n,) [(N/m)^0.5] in ``C`` order ``[T, N, L]``.
+
+    The square roots of :attr:`Wheels.stiffness` (n, 3), ``(k_t, k_n, k_l)`` per contact.
+    """
+    return np.sqrt(np.asarray(wheels.stiffness, dtype=float).T.reshape(-1))
+
+
 def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
                         wheels: Wheels) -> list[ContactForces]:
     """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
@@ -598,7 +627,8 @@ def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contac
     ``matrices`` (k, 6, n_C) from :func:`contact_matrix_batch`, one required wrench per state.
     The pseudo-inverse is that of the columns the contacts carry (the others are zero): the
     same minimum-norm ``C``, with exactly 0 in the entries not carried. Its singular values
-    are those of ``A`` (six; zero columns add none).
+    are those of ``A`` (six; zero columns add none). ``compliant``: the carried columns are
+    scaled by ``S = K^{1/2}`` (:func:`stiffness_scale`) and the inverse is ``S (A S)^+``.
     """
     n_forces = contact.n_forces(wheels.n)
     if matrices.ndim != 3 or matrices.shape[1:] != (6, n_forces):
@@ -606,8 +636,14 @@ def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contac
                          f"{wheels.n} contacts, got {matrices.shape[1:]}")
     key = carry_key(wheels.n, wheels.carries)
     carried = carried_columns(key, contact.name != "paper")
-    carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(matrices[:, :, carried],
-                                                                 contact)
+    carried_matrices = matrices[:, :, carried]
+    if contact.name == "compliant":
+        scale = stiffness_scale(wheels)[carried]
+        carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(
+            carried_matrices * scale, contact)
+        carried_inverse = carried_inverse * scale[:, None]
+    else:
+        carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(carried_matrices, contact)
     inverse = np.zeros((matrices.shape[0], n_forces, 6))
     inverse[:, carried] = carried_inverse
     sigma = np.zeros((matrices.shape[0], 6))

@@ -1,9 +1,9 @@
 r"""The contact force vector ``C`` of ``n`` contacts: its blocks and what each contact carries.
 
 ``C = [T_1..T_n, N_1..N_n]`` (the paper's eq. 28, ``2 n`` entries) or
-``C = [T_1..T_n, N_1..N_n, L_1..L_n]`` (the lateral and cwc models, ``3 n``): traction, normal
-and side force of each contact, in the robot's wheel order (mm_fac.conventions). Every contact
-has its entries whatever it carries; what it carries
+``C = [T_1..T_n, N_1..N_n, L_1..L_n]`` (the lateral, compliant and cwc models, ``3 n``):
+traction, normal and side force of each contact, in the robot's wheel order
+(mm_fac.conventions). Every contact has its entries whatever it carries; what it carries
 (:attr:`mm_fac.robot.wheels.Wheels.carries`, ``(n, 2)`` bool: ``T``, ``L``) says which of them
 can be non-zero. The normal force ``N_i`` is always carried.
 """

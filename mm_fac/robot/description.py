@@ -8,7 +8,8 @@ frames, wheel radii, joint limits) is read from the URDFs. Its format is documen
 :class:`RobotDescription`; a URDF file alone is a description with every choice left to the
 rules of :mod:`mm_fac.robot.parts`.
 
-Units: lengths [m] (``xyz``, ``radius``, ``track``, ``hold_m``), angles [rad] (``rpy``) or
+Units: lengths [m] (``xyz``, ``radius``, ``track``, ``hold_m``), stiffness [N/m]
+(``normal_stiffness``, ``lateral_stiffness``, ``traction_stiffness``), angles [rad] (``rpy``) or
 [deg] in keys ending ``_deg``, speeds [m/s] (``max_wheel_speed``, ``max_speed``) and [rad/s]
 (``max_heading_rate``) or [deg/s] (``max_heading_rate_deg``).
 """
@@ -29,6 +30,7 @@ from mm_fac.robot.wheels import SHAPES
 
 __all__ = [
     "ARM_URDFS",
+    "STIFFNESS_KEYS",
     "ArmDescription",
     "DriveDescription",
     "RobotDescription",
@@ -51,7 +53,9 @@ ARM_URDFS: Final[dict[str, tuple[str, tuple[str, ...]]]] = {
 _TOP_KEYS: Final = {"name", "urdf", "hold_deg", "hold_m", "arm", "wheels", "drive"}
 _ARM_KEYS: Final = {"urdf", "mount", "xyz", "rpy", "rpy_deg", "lock", "prefix", "joints",
                     "home_deg"}
-_WHEEL_KEYS: Final = {"joints", "links", "casters", "omni", "shape", "radius"}
+STIFFNESS_KEYS: Final = ("traction_stiffness", "normal_stiffness", "lateral_stiffness")
+"""The ``[wheels]`` keys of the contact stiffness [N/m], in ``(T, N, L)`` order."""
+_WHEEL_KEYS: Final = {"joints", "links", "casters", "omni", "shape", "radius", *STIFFNESS_KEYS}
 _DRIVE_KEYS: Final = {"type", "track", "max_wheel_speed", "max_speed", "max_reverse_speed",
                       "max_heading_rate",
                       "max_heading_rate_deg", "reverse", "source"}
@@ -125,6 +129,14 @@ class WheelsDescription:
         each one's collision geometry.
     radius : float or dict of str to float or None
         Rim radius [m], for all, or per wheel (joint or link name); overrides the geometry.
+    normal_stiffness, lateral_stiffness, traction_stiffness : float or tuple of float or None
+        Contact spring stiffness [N/m] along the normal, the side and the traction direction
+        (:attr:`mm_fac.robot.wheels.Wheels.stiffness`): one number for every contact, or one per
+        contact in the robot's wheel order (counter-clockwise from the front, as
+        ``Wheels.names``). ``None``: the defaults of
+        :func:`mm_fac.robot.wheels.default_stiffness` (normal ``m g / (n * 0.01 m)``, ``m`` the
+        robot's total mass; lateral 0.5 x normal; traction the normal's value on every
+        contact that carries traction). Normal > 0, the others >= 0.
     """
 
     joints: tuple[str, ...] | None = None
@@ -133,6 +145,9 @@ class WheelsDescription:
     omni: tuple[str, ...] = ()
     shape: str | None = None
     radius: float | dict[str, float] | None = None
+    normal_stiffness: float | tuple[float, ...] | None = None
+    lateral_stiffness: float | tuple[float, ...] | None = None
+    traction_stiffness: float | tuple[float, ...] | None = None
 
     def radius_of(self, *names: str | None) -> float | None:
         """The radius given for a wheel known by any of ``names`` (joint, link) [m]."""
@@ -433,7 +448,30 @@ def _wheels(value: object, where: str) -> WheelsDescription:
                              links=_strings(table, "links", where) or (),
                              casters=_strings(table, "casters", where) or (),
                              omni=_strings(table, "omni", where) or (), shape=shape,
-                             radius=radius)
+                             radius=radius,
+                             **{key: _stiffness(table, key, where) for key in STIFFNESS_KEYS})
+
+
+def _stiffness(table: dict[str, Any], key: str, where: str
+               ) -> float | tuple[float, ...] | None:
+    """A ``[wheels]`` stiffness [N/m]: a number, or a non-empty list of numbers (one a wheel).
+
+    Finite; ``normal_stiffness`` > 0, the others >= 0.
+    """
+    value = table.get(key)
+    if value is None:
+        return None
+    values = value if isinstance(value, list) else [value]
+    positive = key == "normal_stiffness"
+    if not values or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                             and math.isfinite(v) for v in values):
+        raise RobotModelError(f"robot description {where}: [wheels] {key} must be a number or a "
+                              f"list of numbers, one per wheel [N/m], got {value!r}")
+    if not all(v > 0 if positive else v >= 0 for v in values):
+        raise RobotModelError(f"robot description {where}: [wheels] {key} must be "
+                              f"{'> 0' if positive else '>= 0'} [N/m], got {value!r}")
+    floats = tuple(float(v) for v in values)
+    return floats if isinstance(value, list) else floats[0]
 
 
 def _drive(value: object, where: str) -> DriveDescription:

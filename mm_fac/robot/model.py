@@ -44,6 +44,7 @@ from mm_fac.robot.composition import lock_joints, reroot_at_com, submodel
 from mm_fac.robot.description import (
     DriveDescription,
     RobotDescription,
+    WheelsDescription,
     find_description,
     robot_names,
 )
@@ -56,7 +57,7 @@ from mm_fac.robot.urdf import (
     read_urdf,
     rename_duplicate_frames,
 )
-from mm_fac.robot.wheels import Wheels, counter_clockwise
+from mm_fac.robot.wheels import LATERAL_RATIO, Wheels, counter_clockwise, default_stiffness
 
 __all__ = [
     "UNLIMITED_JOINT_RANGE",
@@ -536,6 +537,31 @@ def _place_wheels(model: pin.Model, parts: list[WheelPart], path: pathlib.Path,
         joints=tuple(None if parts[i].kind == "point" else parts[i].name for i in order))
 
 
+def _stiffness(table: WheelsDescription, wheels: Wheels, mass: float, where: str
+               ) -> np.ndarray:
+    """(n, 3) contact stiffness [N/m], ``(T, N, L)``: the ``[wheels]`` keys, else the defaults.
+
+    The defaults (:func:`mm_fac.robot.wheels.default_stiffness`) from ``mass`` [kg], the robot's
+    total mass as built; a missing ``lateral_stiffness`` is ``LATERAL_RATIO`` times the normal
+    one, a missing ``traction_stiffness`` the normal one (the drive shares traction equally).
+    """
+    n = wheels.n
+
+    def given(key: str, default: np.ndarray) -> np.ndarray:
+        value = getattr(table, key)
+        if value is None:
+            return default
+        if isinstance(value, tuple) and len(value) != n:
+            raise RobotModelError(f"robot description {where}: [wheels] {key} has {len(value)} "
+                                  f"values for the {n} wheels {list(wheels.names)} (one number "
+                                  "for all, or one per wheel in this order)")
+        return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+    normal = given("normal_stiffness", default_stiffness(wheels.kinds, mass)[:, 1])
+    return np.column_stack([given("traction_stiffness", normal), normal,
+                            given("lateral_stiffness", LATERAL_RATIO * normal)])
+
+
 def _drive(drive: DriveDescription, parts: list[WheelPart], wheels: Wheels,
            where: str) -> Drive:
     """The drive of the description, its defaults from the wheels."""
@@ -689,6 +715,8 @@ def _build(description: RobotDescription, spec_name: str, with_arm: bool, visual
         warnings.warn(f"arm URDF {urdf_paths[-1]}: joints {still} have velocity limit 0: the "
                       "planners keep them still (set <limit velocity=...> to move them)",
                       stacklevel=3)
+    wheels = wheels.with_stiffness(_stiffness(description.wheels, wheels,
+                                              float(pin.computeTotalMass(model)), where))
     return Robot(
         name=model.name, model=model, visual_model=visual,
         base_mass=float(base_inertia.mass), base_inertia=_readonly(base_inertia.inertia),

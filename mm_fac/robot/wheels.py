@@ -22,10 +22,20 @@ What a contact can push with (:attr:`Wheels.kinds`):
 - ``"caster"``: a passive swivel caster or a ball: the normal force only (it turns to follow
   the motion and rolls freely, so it carries no tangential force);
 - ``"omni"``: an omni-wheel (rollers free along its axis): traction only, no side force.
+
+How stiff each contact is (:attr:`Wheels.stiffness`, the ``compliant`` contact model and a
+simulator's spring per wheel): ``k_t, k_n, k_l`` [N/m] along traction, normal and side
+direction. :func:`default_stiffness` gives the defaults of a robot description's ``[wheels]``
+table: ``k_n = m g / (n * 0.01 m)`` (the whole robot's weight sags ``n`` equal springs by
+:data:`STATIC_SAG` = 1 cm), ``k_l = 0.5 k_n`` (:data:`LATERAL_RATIO`: a tyre and its
+suspension are softer sideways), ``k_t = k_n`` on every contact that carries traction (the
+drive shares it equally among the driven wheels). A direction a contact does not carry (a
+caster's ``T`` and ``L``, an omni wheel's ``L``) has stiffness 0.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Sequence
@@ -34,9 +44,11 @@ from typing import Final
 
 import numpy as np
 
+from mm_fac.conventions import GRAVITY
 from mm_fac.errors import InputError, RobotModelError
 
-__all__ = ["KINDS", "MIN_WHEELS", "SHAPES", "Wheels", "counter_clockwise", "counter_clockwise_hull"]
+__all__ = ["KINDS", "LATERAL_RATIO", "MIN_WHEELS", "SHAPES", "STATIC_SAG", "Wheels",
+           "counter_clockwise", "counter_clockwise_hull", "default_stiffness"]
 
 SHAPES: Final[tuple[str, ...]] = ("point", "disk", "sphere")
 """Wheel shapes: the paper's point contact, a disk (cylinder rim), a ball."""
@@ -47,6 +59,29 @@ KINDS: Final[tuple[str, ...]] = ("wheel", "caster", "omni")
 
 MIN_WHEELS: Final = 3
 """Fewest ground contacts a base can stand on."""
+
+STATIC_SAG: Final = 0.01
+"""Default static sag [m]: the normal stiffness lets the robot's weight sink its ``n`` equal
+contact springs by 1 cm (``k_n = m g / (n * STATIC_SAG)``)."""
+
+LATERAL_RATIO: Final = 0.5
+"""Default side stiffness over normal stiffness ``k_l / k_n`` [-]."""
+
+
+def default_stiffness(kinds: Sequence[str], mass: float | None = None) -> np.ndarray:
+    """Default contact stiffness (n, 3) [N/m] in ``(T, N, L)`` order (module docstring).
+
+    ``k_n = mass g / (n STATIC_SAG)`` for ``mass`` [kg] the whole robot's (``g = 9.81`` m/s^2,
+    mm_fac.conventions.GRAVITY); ``mass=None``: 1 N/m (only the ratios shape the ``compliant``
+    forces). ``k_l = LATERAL_RATIO k_n`` where a
+    contact carries ``L``, ``k_t = k_n`` where it carries ``T``, else 0.
+    """
+    n = len(kinds)
+    normal = 1.0 if mass is None else float(mass) * -float(GRAVITY[2]) / (n * STATIC_SAG)
+    carries_t = np.array([k in ("wheel", "omni") for k in kinds], dtype=float)
+    carries_l = np.array([k == "wheel" for k in kinds], dtype=float)
+    return np.column_stack([normal * carries_t, np.full(n, normal),
+                            LATERAL_RATIO * normal * carries_l])
 
 
 def _readonly(values: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -79,6 +114,13 @@ class Wheels:
     joints : tuple of str or None
         The URDF joint (or link, for a wheel named by its link) each wheel came from; ``None``
         for a contact frame.
+    stiffness : numpy.ndarray
+        (n, 3) contact spring stiffness ``k_t, k_n, k_l`` [N/m] along traction, normal and side
+        direction (the ``compliant`` contact model; the spring a simulator puts at each
+        wheel). Finite, ``k_n > 0``, the others ``>= 0``; a direction the contact does not
+        carry (:attr:`carries`) is set to 0. Default (``None``): :func:`default_stiffness`
+        without a mass (``k_n = 1`` N/m: the ratios only); :func:`mm_fac.robot.model.load_robot`
+        gives the robot description's values.
     """
 
     names: tuple[str, ...]
@@ -88,6 +130,7 @@ class Wheels:
     shapes: tuple[str, ...]
     kinds: tuple[str, ...]
     joints: tuple[str | None, ...] = field(default=())
+    stiffness: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.names)
@@ -128,6 +171,25 @@ class Wheels:
         object.__setattr__(self, "shapes", tuple(self.shapes))
         object.__setattr__(self, "kinds", tuple(self.kinds))
         object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "stiffness", self._checked_stiffness())
+
+    def _checked_stiffness(self) -> np.ndarray:
+        n = len(self.names)
+        if self.stiffness is None:
+            return _readonly(default_stiffness(self.kinds))
+        stiffness = np.array(self.stiffness, dtype=float)
+        if stiffness.shape != (n, 3):
+            raise InputError(f"wheel stiffness must have shape ({n}, 3) (k_t, k_n, k_l per "
+                             f"wheel), got {stiffness.shape}")
+        if not (np.all(np.isfinite(stiffness)) and np.all(stiffness >= 0)
+                and np.all(stiffness[:, 1] > 0)):
+            raise InputError("wheel stiffness must be finite, >= 0, the normal one > 0 [N/m], "
+                             f"got {stiffness.tolist()}")
+        carries = np.array([(k in ("wheel", "omni"), k == "wheel") for k in self.kinds],
+                           dtype=bool).reshape(n, 2)
+        stiffness[:, 0] *= carries[:, 0]
+        stiffness[:, 2] *= carries[:, 1]
+        return _readonly(stiffness)
 
     @classmethod
     def points(cls, offsets: np.ndarray, names: Sequence[str] | None = None,
@@ -176,6 +238,10 @@ class Wheels:
         out.flags.writeable = False
         return out
 
+    def with_stiffness(self, stiffness: np.ndarray) -> Wheels:
+        """These wheels with :attr:`stiffness` ``stiffness`` (n, 3) [N/m] (checked as there)."""
+        return dataclasses.replace(self, stiffness=stiffness)
+
     def support_order(self) -> np.ndarray:
         """Indices of the contacts on the support polygon, counter-clockwise from above.
 
@@ -207,19 +273,21 @@ class Wheels:
         return {"names": list(self.names), "hubs": self.hubs.tolist(),
                 "radii": self.radii.tolist(), "axes": self.axes.tolist(),
                 "shapes": list(self.shapes), "kinds": list(self.kinds),
-                "joints": list(self.joints)}
+                "joints": list(self.joints), "stiffness": self.stiffness.tolist()}
 
     @classmethod
     def from_dict(cls, data: dict[str, object]) -> Wheels:
-        """Inverse of :meth:`as_dict`."""
+        """Inverse of :meth:`as_dict` (a dict without ``stiffness`` gets the default)."""
         keys = {"names", "hubs", "radii", "axes", "shapes", "kinds", "joints"}
-        if not isinstance(data, dict) or set(data) != keys:
+        if not isinstance(data, dict) or set(data) - {"stiffness"} != keys:
             got = sorted(data) if isinstance(data, dict) else type(data).__name__
             raise InputError(f"wheels need exactly the keys {sorted(keys)}, got {got}")
         return cls(tuple(data["names"]), np.array(data["hubs"]),  # type: ignore[arg-type]
                    np.array(data["radii"]), np.array(data["axes"]),
                    tuple(data["shapes"]), tuple(data["kinds"]),  # type: ignore[arg-type]
-                   tuple(data["joints"]))  # type: ignore[arg-type]
+                   tuple(data["joints"]),  # type: ignore[arg-type]
+                   None if data.get("stiffness") is None
+                   else np.array(data["stiffness"], dtype=float))
 
 
 def counter_clockwise(points_xy: np.ndarray) -> np.ndarray:
