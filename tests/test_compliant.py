@@ -1,0 +1,254 @@
+r"""The ``compliant`` contact model against closed forms: a rigid chassis on a spring per contact.
+
+Contact ``i`` is a spring ``K_i = diag(k_t, k_n, k_l)`` [N/m] along its traction, normal and side
+direction; a small chassis displacement ``delta = (d, theta)`` (translation, rotation) stretches
+it by ``d + theta x r_i`` projected on those directions, so ``C = K A^T delta`` and
+``A C = D`` fix ``delta``. On flat ground with the four contacts at ``(+-a, +-b, -h)`` from the
+CoM (the paper's base: ``a = b = h = 0.6`` m):
+
+- **forward acceleration** ``vdot`` (``D = (m vdot, 0, m g, 0, 0, 0)`` about the CoM; no pitch
+  acceleration): ``d_x`` and the pitch ``theta_y`` stretch every traction spring by
+  ``d_x - h theta_y``, so ``T_i = m vdot k_t,i / sum_j k_t,j``. The normals
+  ``N_i = k_n,i (d_z - x_i theta_y)``: with left-right symmetric stiffness the loads are those
+  of two axles, statically determinate (two equations, force and pitch moment, two loads):
+  each front wheel ``m g / 4 - m vdot h / (2 * 2a)``, each rear one ``+``; the same as the
+  minimum-norm distribution (the warp mode, the only indeterminate one, is not excited).
+- **yaw acceleration** (moment ``M_z = I_zz heading_accel``): the yaw ``theta_z`` stretches the
+  traction springs by ``-y_i theta_z`` and the side springs by ``x_i theta_z``, so
+  ``M_z = theta_z (k_t sum y_i^2 + k_l sum x_i^2)``,
+  ``T_i = -y_i M_z k_t / (k_t sum y^2 + k_l sum x^2)``,
+  ``L_i = x_i M_z k_l / (k_t sum y^2 + k_l sum x^2)``: the side forces carry the share
+  ``k_l sum x^2 / (k_t sum y^2 + k_l sum x^2)`` of the moment.
+- **across a side slope at rest**: the side load ``m g sin(theta)`` is shared by the side
+  springs in proportion to ``k_l,i`` (every contact at the same depth: the roll moment reads
+  only the sum); the normals are statically determinate, the lateral model's.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mm_fac import fac
+from mm_fac.fac import AccelerationGrid
+from mm_fac.motion.state import State
+from mm_fac.physics import contact
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.wheels import Wheels
+from mm_fac.stability.map import stability_map, state_fac
+from mm_fac.world.terrain import Plane
+
+G0 = 9.81
+MASS = 10.0  # [kg] the paper base (test_contact.test_geometry_read_from_urdf)
+HALF = 0.6  # [m] half wheelbase = half track = CoM height above the contacts
+FRONT_REAR = np.array([1, -1, -1, 1])  # x_i / a: front-left, rear-left, rear-right, front-right
+LEFT_RIGHT = np.array([1, 1, -1, -1])  # y_i / b
+
+base_states = st.builds(
+    State, x=st.floats(-3, 3), y=st.floats(-3, 3), heading=st.floats(-np.pi, np.pi),
+    v=st.floats(-2, 2), heading_rate=st.floats(-1, 1))
+
+
+def springs(robot, traction=None, normal=None, lateral=None):
+    """``robot`` with per-wheel stiffness [N/m] (each a number or (4,); default the robot's)."""
+    k = np.array(robot.wheels.stiffness)
+    for column, value in enumerate((traction, normal, lateral)):
+        if value is not None:
+            k[:, column] = value
+    return dataclasses.replace(robot, wheels=robot.wheels.with_stiffness(k))
+
+
+def test_defaults_from_the_mass():
+    """k_n = m g / (n 1 cm), k_l = k_n / 2, k_t = k_n where traction is carried, else 0."""
+    from mm_fac.robot.wheels import default_stiffness
+
+    k = default_stiffness(("wheel", "omni", "caster"), mass=3.0)
+    normal = 3.0 * G0 / (3 * 0.01)
+    np.testing.assert_allclose(k, [[normal, normal, normal / 2], [normal, normal, 0],
+                                   [0, normal, 0]], rtol=1e-15)
+
+
+def test_the_paper_robot_gets_its_default_stiffness(base_robot, arm_robot):
+    np.testing.assert_allclose(base_robot.wheels.stiffness,
+                               np.tile([1.0, 1.0, 0.5], (4, 1)) * MASS * G0 / (4 * 0.01))
+    total = arm_robot.total_mass  # 11.5 kg with the arm
+    assert arm_robot.wheels.stiffness[0, 1] == pytest.approx(total * G0 / 0.04, rel=1e-12)
+
+
+@settings(max_examples=20, deadline=None)
+@given(state=base_states, scale=st.floats(1e-3, 1e6), smooth=st.booleans(),
+       u=st.lists(st.floats(-5, 5), min_size=2, max_size=2))
+def test_equal_isotropic_springs_are_the_lateral_model(base_robot, waves, state, scale, smooth,
+                                                       u):
+    """K = c I: C = A^+ D, the lateral model's, to 1e-9 (any c: only ratios matter)."""
+    inverse = "smooth" if smooth else "truncated"
+    robot = springs(base_robot, scale, scale, scale)
+    compliant = stability_map(robot, waves, state, ContactModel("compliant", inverse=inverse))
+    lateral = stability_map(robot, waves, state, ContactModel("lateral", inverse=inverse))
+    size = 1.0 + np.abs(lateral.forces.forces(u)).max()
+    np.testing.assert_allclose(compliant.forces.forces(u), lateral.forces.forces(u), rtol=0,
+                               atol=1e-9 * size)
+    np.testing.assert_allclose(compliant.G, lateral.G, rtol=0, atol=1e-9 * (1 + np.abs(
+        lateral.G).max()))
+    np.testing.assert_allclose(compliant.h, lateral.h, rtol=0, atol=1e-9 * size)
+
+
+@settings(max_examples=10, deadline=None)
+@given(state=base_states, scale=st.floats(1e-3, 1e3))
+def test_a_common_scale_of_the_stiffness_changes_nothing(base_robot, waves, state, scale):
+    scaled = dataclasses.replace(base_robot, wheels=base_robot.wheels.with_stiffness(
+        scale * np.asarray(base_robot.wheels.stiffness)))
+    a = stability_map(base_robot, waves, state, "compliant").forces
+    b = stability_map(scaled, waves, state, "compliant").forces
+    u = np.array([1.0, -2.0])
+    assert a.rank == b.rank == 6
+    np.testing.assert_allclose(b.forces(u), a.forces(u), rtol=0,
+                               atol=1e-9 * (1 + np.abs(a.forces(u)).max()))
+    d = a.wrench(u)
+    assert np.linalg.norm(a.matrix @ a.forces(u) - d) < 1e-9 * (1 + np.abs(d).max())
+
+
+@pytest.mark.parametrize(("normal", "loads"), [
+    (None, [1, 1, 1, 1]),
+    ([1.0, 3.0, 3.0, 1.0], [1, 1, 1, 1]),  # front and rear axle differ: determinate, m g / 4
+    ([2.0, 1.0, 2.0, 1.0], [4 / 3, 2 / 3, 4 / 3, 2 / 3]),  # a stiff diagonal: the warp mode
+])
+def test_rest_on_flat_ground(base_robot, normal, loads):
+    """At rest N_i = k_n,i (d_z - theta_y x_i + theta_x y_i), T = L = 0.
+
+    Equal springs, or springs symmetric left to right: m g / 4 (two axles, determinate). A
+    stiff diagonal (``k = (2, 1, 2, 1)``) loads it: ``N_i = m g k_i / sum k`` with no rotation,
+    which balances the moments (``sum x_i k_i = sum y_i k_i = 0``), the warp the rigid-body
+    equations leave open and the minimum-norm distribution sets to 0.
+    """
+    robot = base_robot if normal is None else springs(base_robot, normal=normal)
+    forces = stability_map(robot, Plane(0.0), State(0, 0, 0.4), "compliant").forces
+    u = np.zeros(2)
+    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4 * np.array(loads), atol=1e-10)
+    np.testing.assert_allclose(forces.traction(u), 0, atol=1e-10)
+    np.testing.assert_allclose(forces.lateral(u), 0, atol=1e-10)
+    assert forces.residual(u) < 1e-10
+
+
+@pytest.mark.parametrize("vdot", [-3.0, 2.5])
+@pytest.mark.parametrize(("traction", "normal"), [(None, None),
+                                                  ([1.0, 3.0, 3.0, 1.0], [2.0, 1.0, 1.0, 2.0]),
+                                                  ([0.0, 1.0, 1.0, 0.0], None)])
+def test_flat_ground_load_transfer(base_robot, vdot, traction, normal):
+    """T_i = m vdot k_t,i / sum k_t; each front wheel loses m vdot h / (2 * wheelbase)."""
+    robot = springs(base_robot, traction=traction, normal=normal)
+    forces = stability_map(robot, Plane(0.0), State(0, 0, 0.0), "compliant").forces
+    u = np.array([vdot, 0.0])
+    transfer = MASS * vdot * HALF / (2 * 2 * HALF)
+    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4 - transfer * FRONT_REAR,
+                               atol=1e-9)
+    k_t = robot.wheels.stiffness[:, 0]
+    np.testing.assert_allclose(forces.traction(u), MASS * vdot * k_t / k_t.sum(), atol=1e-9)
+    np.testing.assert_allclose(forces.lateral(u), 0, atol=1e-9)
+    d = forces.wrench(u)
+    np.testing.assert_allclose(forces.matrix @ forces.forces(u), d, atol=1e-9)
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.5, 1.0, 4.0])
+def test_yaw_moment_shared_by_traction_and_side_springs(base_robot, ratio):
+    """k_l / k_t = ratio: the side forces carry ratio / (1 + ratio) of I_zz heading_accel."""
+    robot = springs(base_robot, traction=1.0, lateral=ratio)
+    forces = stability_map(robot, Plane(0.0), State(0, 0, 0.0), "compliant").forces
+    u = np.array([0.0, 3.0])
+    moment = base_robot.base_inertia[2, 2] * 3.0
+    sum_squares = 4 * HALF**2  # sum x_i^2 = sum y_i^2
+    traction = -HALF * LEFT_RIGHT * moment / (sum_squares * (1 + ratio))
+    lateral = HALF * FRONT_REAR * moment * ratio / (sum_squares * (1 + ratio))
+    np.testing.assert_allclose(forces.traction(u), traction, atol=1e-10)
+    np.testing.assert_allclose(forces.lateral(u), lateral, atol=1e-10)
+    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4, atol=1e-10)
+    x, y = HALF * FRONT_REAR, HALF * LEFT_RIGHT  # the totals: no net force, the moment M_z
+    assert forces.traction(u).sum() == pytest.approx(0, abs=1e-10)
+    assert forces.lateral(u).sum() == pytest.approx(0, abs=1e-10)
+    assert (x * forces.lateral(u) - y * forces.traction(u)).sum() == pytest.approx(moment,
+                                                                                  rel=1e-10)
+
+
+@pytest.mark.parametrize("lateral", [[1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 3.0, 3.0],
+                                     [4.0, 1.0, 1.0, 4.0], [0.2, 0.0, 1.0, 1.0]])
+def test_side_slope_shares_the_side_load_by_lateral_stiffness(base_robot, lateral):
+    """Across a slope at rest: the side springs share ``F = m g sin(theta)``; totals, normals fixed.
+
+    In the plane the side and yaw displacement ``d_y, theta_z`` stretch the side springs by
+    ``d_y + x_i theta_z`` and the traction springs (all ``k_t``) by ``-y_i theta_z``:
+    ``sum L = F`` and no yaw moment give ``d_y sum k_l + theta_z sum x k_l = F``,
+    ``d_y sum x k_l + theta_z (sum x^2 k_l + k_t sum y^2) = 0``. Side stiffness balanced front
+    to rear (``sum x k_l = 0``): ``theta_z = 0``, ``L_i = F k_l,i / sum k_l``, ``T = 0``.
+    """
+    theta = np.radians(12.0)
+    robot = springs(base_robot, traction=1.0, lateral=lateral)
+    forces = stability_map(robot, Plane(theta, np.pi / 2), State(0, 0, 0.0), "compliant").forces
+    u = np.zeros(2)
+    k_l, x, y = np.array(lateral), HALF * FRONT_REAR, HALF * LEFT_RIGHT
+    side = MASS * G0 * np.sin(theta)
+    d_y, theta_z = np.linalg.solve([[k_l.sum(), (x * k_l).sum()],
+                                    [(x * k_l).sum(), (x * x * k_l).sum() + (y * y).sum()]],
+                                   [side, 0.0])
+    np.testing.assert_allclose(forces.lateral(u), k_l * (d_y + x * theta_z), atol=1e-9)
+    np.testing.assert_allclose(forces.traction(u), -y * theta_z, atol=1e-9)
+    if (x * k_l).sum() == 0:
+        np.testing.assert_allclose(forces.lateral(u), side * k_l / k_l.sum(), atol=1e-9)
+    assert forces.lateral(u).sum() == pytest.approx(side, rel=1e-10)
+    assert forces.traction(u).sum() == pytest.approx(0.0, abs=1e-9)
+    up = MASS * G0 * (np.cos(theta) - np.sin(theta)) / 4  # the left (uphill) wheels
+    down = MASS * G0 * (np.cos(theta) + np.sin(theta)) / 4
+    np.testing.assert_allclose(forces.normal(u), [up, up, down, down], atol=1e-9)
+    assert forces.residual(u) < 1e-9
+
+
+def test_casters_carry_no_traction_or_side_force(base_robot):
+    """Two driven wheels and two casters (an omni in a second layout): exact zeros, A C = D."""
+    smap = stability_map(base_robot, Plane(np.radians(8), 0.3), State(0.0, 0.0, 1.2, 0.8, 0.3),
+                         "compliant")
+    rotation, com = smap.motion.rotation, smap.motion.com_position
+    for kinds in (("wheel", "caster", "caster", "wheel"), ("caster", "omni", "wheel", "caster")):
+        wheels = Wheels.points(np.asarray(base_robot.wheels.hubs), kinds=kinds)
+        points = com + wheels.hubs @ rotation.T
+        normals = Plane(np.radians(8), 0.3).normal(points[:, 0], points[:, 1])
+        frames = contact.contact_frames(normals, points, com, rotation)
+        matrix = contact.contact_matrix(frames, "compliant", wheels.carries)
+        forces = contact.solve_contact(matrix, smap.wrench, ContactModel("compliant"), wheels)
+        u = np.array([1.5, -2.0])
+        casters = np.array([k == "caster" for k in kinds])
+        no_side = np.array([k != "wheel" for k in kinds])
+        assert np.all(forces.traction(u)[casters] == 0.0)
+        assert np.all(forces.lateral(u)[no_side] == 0.0)
+        assert np.all(wheels.stiffness[casters, 0] == 0.0)
+        d = smap.wrench(u)
+        assert np.linalg.norm(matrix @ forces.forces(u) - d) < 1e-9 * (1 + np.abs(d).max())
+
+
+@settings(max_examples=10, deadline=None)
+@given(state=base_states, rhos=st.lists(st.floats(0.05, 1.5), min_size=2, max_size=2))
+def test_fac_monotone_in_rho(base_robot, waves, state, rhos):
+    low, high = sorted(rhos)
+    grid = AccelerationGrid.base()
+    counts = [state_fac(stability_map(base_robot, waves, state, ContactModel("compliant", r)),
+                        grid) for r in (low, high)]
+    assert counts[0] <= counts[1]
+
+
+def test_bad_stiffness_is_refused(base_robot):
+    from mm_fac.errors import InputError
+
+    for bad in (np.ones((4, 2)), -np.ones((4, 3)), np.zeros((4, 3)), np.full((4, 3), np.nan)):
+        with pytest.raises(InputError, match="stiffness"):
+            base_robot.wheels.with_stiffness(bad)
+    data = base_robot.wheels.as_dict()
+    assert np.array_equal(Wheels.from_dict(data).stiffness, base_robot.wheels.stiffness)
+    data.pop("stiffness")
+    np.testing.assert_allclose(Wheels.from_dict(data).stiffness, np.tile([1, 1, 0.5], (4, 1)))
+
+
+def test_fast_equals_brute_on_a_few_states(base_robot, waves):
+    grid = AccelerationGrid.base()
+    for state in (State(0.5, -1.0, 0.3, 1.0, 0.4), State(-2.0, 1.5, 2.5, -0.8, -0.6)):
+        smap = stability_map(base_robot, waves, state, "compliant")
+        assert fac.count(smap.G, smap.h, grid) == fac.count_brute(smap.G, smap.h, grid)
