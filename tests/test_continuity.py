@@ -35,6 +35,7 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
     assert max_force_step(terrain, ContactModel("paper"), line) > 100.0
     assert max_force_step(terrain, ContactModel("paper", inverse="smooth"), line) < 1.0
     assert max_force_step(terrain, ContactModel(), line) < STEP_BOUND
+    assert max_force_step(terrain, ContactModel("compliant"), line) < STEP_BOUND
 
 
 @pytest.mark.parametrize("name", ISSUE_SINUSOIDS)

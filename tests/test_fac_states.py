@@ -24,7 +24,7 @@ arm_rates = st.lists(st.floats(-1.5, 1.5), min_size=2, max_size=2)
 
 
 @settings(max_examples=25, deadline=None)
-@given(state=base_states, model=st.sampled_from(["paper", "lateral"]))
+@given(state=base_states, model=st.sampled_from(["paper", "lateral", "compliant"]))
 def test_fast_equals_brute_2d(base_robot, waves, state, model):
     smap = stability_map(base_robot, waves, state, contact_model=model)
     grid = AccelerationGrid.base()

@@ -260,6 +260,22 @@ ERRORS = {
                                  r"home_deg has 2 angles for the 6 arm joints"),
     "home outside the limits": (_toml(HUSKY_ARM + 'home_deg = [0, 0, 200, 0, 0, 0]\n'),
                                 r"home_deg outside the joint limits: ur5_arm_elbow_joint = 200"),
+    "stiffness not a number": (_toml('urdf = "x.urdf"\n[wheels]\nnormal_stiffness = "stiff"\n'),
+                               r"\[wheels\] normal_stiffness must be a number or a list of "
+                               r"numbers, one per wheel \[N/m\], got 'stiff'"),
+    "stiffness a boolean": (_toml('urdf = "x.urdf"\n[wheels]\ntraction_stiffness = [1, true]\n'),
+                            r"\[wheels\] traction_stiffness must be a number or a list"),
+    "negative stiffness": (_toml('urdf = "x.urdf"\n[wheels]\nlateral_stiffness = -1.0\n'),
+                           r"\[wheels\] lateral_stiffness must be >= 0 \[N/m\], got -1.0"),
+    "zero normal stiffness": (_toml('urdf = "x.urdf"\n[wheels]\nnormal_stiffness = [1e4, 0]\n'),
+                              r"\[wheels\] normal_stiffness must be > 0 \[N/m\]"),
+    "stiffness misspelt": (_toml('urdf = "x.urdf"\n[wheels]\nnormal_stifness = 1e4\n'),
+                           r"unknown key\(s\) \['normal_stifness'\] in \[wheels\]; valid keys: "
+                           r"\[.*'normal_stiffness'"),
+    "stiffness per wheel of the wrong length": (
+        _toml(f'urdf = "{shipped_dir() / "husky.urdf"}"\n[wheels]\n'
+              'traction_stiffness = [1e4, 2e4, 3e4]\n'),
+        r"\[wheels\] traction_stiffness has 3 values for the 4 wheels \['front_left_wheel'"),
     "hold in the wrong unit": (_toml(f'urdf = "{TIAGO_URDF}"\nhold_deg = {{torso_lift_joint = 3}}'
                                      '\n[arm]\njoints = ["arm_1_joint"]\n'),
                                r"joint 'torso_lift_joint' is prismatic: hold it in hold_m"),
@@ -311,6 +327,26 @@ def test_omni_wheels_carry_traction_only(tmp_path):
     lateral = dict(zip(robot.wheels.names, smap.forces.lateral(u), strict=True))
     assert lateral["front_left_wheel"] == lateral["rear_right_wheel"] == 0.0
     assert abs(lateral["rear_left_wheel"]) > 1.0  # the others hold the side load
+
+
+def test_wheel_stiffness_from_the_description(tmp_path):
+    """[wheels] stiffness keys [N/m]: a number for all, a list per wheel; the rest defaulted."""
+    husky = f'urdf = "{shipped_dir() / "husky.urdf"}"\n[wheels]\n'
+    robot = load_robot(_write(tmp_path, husky + 'normal_stiffness = 3e4\n'
+                              'traction_stiffness = [1e4, 2e4, 2e4, 1e4]\n', "k.toml"),
+                       visuals=False)
+    assert robot.wheels.names[0] == "front_left_wheel"
+    np.testing.assert_array_equal(robot.wheels.stiffness,
+                                  [[1e4, 3e4, 1.5e4], [2e4, 3e4, 1.5e4], [2e4, 3e4, 1.5e4],
+                                   [1e4, 3e4, 1.5e4]])
+    default = load_robot(_write(tmp_path, husky, "d.toml"), visuals=False)
+    normal = default.total_mass * 9.81 / (4 * 0.01)  # 1 cm of static sag
+    np.testing.assert_allclose(default.wheels.stiffness, np.tile([normal, normal, normal / 2],
+                                                                 (4, 1)), rtol=1e-12)
+    casters = load_robot("tiago", with_arm=False, visuals=False).wheels  # casters: T, L = 0
+    is_caster = np.array([k == "caster" for k in casters.kinds])
+    assert is_caster.any() and np.all(casters.stiffness[is_caster][:, [0, 2]] == 0.0)
+    assert np.all(casters.stiffness[:, 1] > 0)
 
 
 # ------------------------------------------------------------------ specs written before

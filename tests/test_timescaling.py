@@ -70,7 +70,7 @@ def arm_result(arm_path):
 
 
 @pytest.mark.parametrize(("which", "model"), [("arm", "paper"), ("arm", "lateral"),
-                                              ("base", "lateral")])
+                                              ("base", "lateral"), ("arm", "compliant")])
 def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot, arm_robot,
                                                  base_path, arm_path):
     robot, planned = (arm_robot, arm_path) if which == "arm" else (base_robot, base_path)
@@ -146,9 +146,11 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
 
 
 @pytest.mark.parametrize(("model", "a_max"), [("lateral", RHO * 9.81 / (1 + RHO)),
+                                              ("compliant", RHO * 9.81 / (1 + RHO)),
                                               ("cwc", RHO * 9.81)])
 def test_flat_straight_bang_bang_per_model(base_robot, model, a_max):
-    """Lateral: the paper's bound (no side load on a straight line). cwc: the four wheels may
+    """Lateral: the paper's bound (no side load on a straight line); compliant too (equal
+    traction springs share T_i = m vdot / 4, the loads as lateral's). cwc: the four wheels may
     share the traction as their loads allow, T_i <= rho N_i with sum N_i = m g whatever the load
     transfer, so the bound is the total friction, vdot <= rho g."""
     length = 4.0

@@ -154,8 +154,10 @@ class Robot:
         ``B`` [kg m^2].
     wheels : Wheels
         The ground contacts (:class:`~mm_fac.robot.wheels.Wheels`): names, hubs in ``B``
-        from the chassis centre of mass [m], radii, axes, shapes, what each carries; in the
-        robot's wheel order (counter-clockwise seen from above).
+        from the chassis centre of mass [m], radii, axes, shapes, what each carries, the
+        contact stiffness [N/m] (the description's ``[wheels]`` stiffness keys, defaults from
+        the total mass of the robot as built); in the robot's wheel order
+        (counter-clockwise seen from above).
     drive : Drive
         Drive type and speed limits (:class:`~mm_fac.robot.drive.Drive`).
     arm_mount : numpy.ndarray

@@ -194,7 +194,7 @@ def stability_map(
     state : State
         Pose, speeds, arm angles [rad] and rates [rad/s] (``robot.n_arm`` of them).
     contact_model : ContactModel or str, optional
-        Contact model, friction and cut-off; a name (``"paper"``, ``"lateral"``) takes the
+        Contact model, friction and cut-off; a name (``"paper"``, ``"compliant"``) takes the
         default friction; default ``ContactModel()``.
     derivs : PostureDerivatives, optional
         Exact posture derivatives at the state if already known (as

@@ -83,8 +83,9 @@ class PlannerConfig:
         Seed of the candidate draw (the planner is deterministic given it).
     contact : ContactModel
         Contact model, friction and cut-off; given as a model name (``"paper"``,
-        ``"lateral"``, ``"cwc"``: the default friction) or ``None`` (``ContactModel()``), it
-        is made a :class:`ContactModel` at construction, once for every planner.
+        ``"lateral"``, ``"cwc"``, ``"compliant"``: the default friction) or ``None``
+        (``ContactModel()``), it is made a :class:`ContactModel` at construction, once for
+        every planner.
     time_limit : float
         Wall-clock limit [s] of ``search`` and the OMPL planners (``greedy`` ignores it).
     first_solution : bool

@@ -374,7 +374,8 @@ def add_contact(parser: argparse.ArgumentParser, scenario: bool = True,
                         action="append" if repeatable else "store",
                         help="contact model: lateral (T, N, L; continuous), paper (T, N as "
                              "published), cwc (some distribution within the friction pyramids "
-                             f"exists) (default: {whose}{DEFAULT_CONTACT_MODEL})"
+                             "exists), compliant (T, N, L of a spring per wheel, the robot "
+                             f"description's stiffness) (default: {whose}{DEFAULT_CONTACT_MODEL})"
                              + ("; repeat for several" if repeatable else ""))
     parser.add_argument("--inverse", choices=INVERSES, default=defaults["inverse"],
                         help="how A is inverted: truncated (the paper's) or smooth (a smooth "

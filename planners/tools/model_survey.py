@@ -51,8 +51,9 @@ MODELS: dict[str, ContactModel] = {
     "paper smooth": ContactModel("paper", inverse="smooth"),
     "lateral": ContactModel("lateral"),
     "cwc": ContactModel("cwc"),
+    "compliant": ContactModel("compliant"),
 }
-"""The models compared: the paper's, its continuous variant, the default, the cone."""
+"""The models compared: the paper's, its continuous variant, the default, the cone, the springs."""
 
 
 def random_states(n: int, seed: int = 0) -> list[State]:
