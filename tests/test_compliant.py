@@ -252,3 +252,12 @@ def test_fast_equals_brute_on_a_few_states(base_robot, waves):
     for state in (State(0.5, -1.0, 0.3, 1.0, 0.4), State(-2.0, 1.5, 2.5, -0.8, -0.6)):
         smap = stability_map(base_robot, waves, state, "compliant")
         assert fac.count(smap.G, smap.h, grid) == fac.count_brute(smap.G, smap.h, grid)
+
+
+def test_fast_equals_brute_with_the_arm(arm_robot, waves):
+    """The 4-D count (base and two arm joints) of a moving state: fast == brute."""
+    grid = AccelerationGrid.with_arm(points=14)
+    state = State(0.3, 0.8, -0.6, 0.9, -0.3, arm_angles=[0.5, -0.4], arm_rates=[0.6, 0.2])
+    smap = stability_map(arm_robot, waves, state, "compliant")
+    count = fac.count(smap.G, smap.h, grid)
+    assert count == fac.count_brute(smap.G, smap.h, grid) > 0

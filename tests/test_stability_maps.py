@@ -25,6 +25,7 @@ MODELS = [
     # alone, its singular values barely change (5th and 6th 0.4065 sigma_max): a cut-off
     # above them drops both everywhere
     ContactModel("lateral", rcond=0.41),
+    ContactModel("compliant", inverse="smooth"),  # the columns of A scaled by K^(1/2)
 ]
 SWITCHING = {0.002}
 
