@@ -60,7 +60,7 @@ from mm_fac.errors import InputError
 from mm_fac.fac.constraints import Constraints
 from mm_fac.physics.dynamics import Wrench
 from mm_fac.physics.layout import Carries, CarryKey, carried_columns, carry_key, contact_count
-from mm_fac.physics.wrench_cone import cone_facets
+from mm_fac.physics.wrench_cone import cone_facets, friction_facets
 from mm_fac.robot.wheels import Wheels
 from mm_fac.vectors import cross_rows
 
@@ -532,13 +532,15 @@ def _facet_names(count: int) -> tuple[str, ...]:
 
 
 def solve_contact(matrix: np.ndarray, wrench: Wrench, contact: ContactModel,
-                  wheels: Wheels) -> ContactForces:
+                  wheels: Wheels, gaps: np.ndarray | None = None) -> ContactForces:
     """Forces ``C = A^+ D`` (eq. 29-30, 37-38) and the constraints ``G u <= h`` (eq. 33).
 
     ``matrix`` is ``A`` of :func:`contact_matrix` for ``contact.name`` and ``wheels`` (what
-    each contact carries; their names name the constraint rows).
+    each contact carries; their names name the constraint rows); ``gaps`` (n,) [m] the
+    posture's contact heights above the ground (the ``compliant`` model's twist preload).
     """
-    return solve_contact_batch(np.asarray(matrix)[None], [wrench], contact, wheels)[0]
+    return solve_contact_batch(np.asarray(matrix)[None], [wrench], contact, wheels,
+                               None if gaps is None else np.asarray(gaps)[None])[0]
 
 
 def contact_matrix_batch(terrain_normals: np.ndarray, points: np.ndarray, com: np.ndarray,
@@ -620,15 +622,72 @@ def stiffness_scale(wheels: Wheels) -> np.ndarray:
     return np.sqrt(np.asarray(wheels.stiffness, dtype=float).T.reshape(-1))
 
 
+def compliant_rows(matrix: np.ndarray, rho: float, carries: Carries = None) -> np.ndarray:
+    """Rows ``S`` (n + k, 3n) of the ``compliant`` model's stability, ``S C <= 0``, at one pose.
+
+    The springs set the normal forces (``N_i >= 0``: the first ``n`` rows); the tangential
+    forces are then whatever the drive and the friction allow: the wheels slip until the
+    others take the load, so the condition is that *some* ``T``, ``L`` within the pyramids
+    ``|T_i| + |L_i| <= rho N_i`` of these normals apply what the normals do not,
+    ``D - A_N N`` (:func:`~mm_fac.physics.wrench_cone.friction_facets` ``F``). As
+    ``D = A C``, ``[D - A_N N; N] = Q C`` with ``Q`` = (``A`` without its normal columns;
+    the normals' selector): the rows ``F Q``, linear in ``C``, so in the control.
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    n = matrix.shape[1] // 3
+    facets = friction_facets(matrix, rho, carries)
+    tangential = matrix.copy()
+    tangential[:, n:2 * n] = 0.0
+    selector = np.zeros((n, 3 * n))
+    selector[:, n:2 * n] = np.eye(n)
+    normal = -selector
+    return np.vstack([normal, facets[:, :6] @ tangential + facets[:, 6:] @ selector])
+
+
+@lru_cache(maxsize=64)
+def compliant_names(wheel_names: tuple[str, ...], facets: int) -> tuple[str, ...]:
+    """Names of :func:`compliant_rows`: ``"<wheel>: N >= 0"``, then ``"friction facet k"``."""
+    return tuple(f"{w}: N >= 0" for w in wheel_names) + tuple(
+        f"friction facet {k}" for k in range(facets))
+
+
+def _twist_forces(matrices: np.ndarray, scaled: np.ndarray, scaled_inverse: np.ndarray,
+                  scale: np.ndarray, carried: np.ndarray, gaps: np.ndarray, n: int
+                  ) -> np.ndarray:
+    """The ``compliant`` forces (k, n_C) [N] of the springs' preload where the ground twists.
+
+    Contact ``i`` stands ``gaps[:, i]`` [m] above the ground at the posture (eq. 3's
+    least-squares fit: four contacts on a twisted surface cannot all touch), so its spring is
+    pressed in by ``c_i = -gap_i n_z`` along its normal. With ``c0`` those preloads (zero
+    tangential), the chassis settles where ``A C = D`` with ``C = K (c0 - A^T delta)``: the
+    part of ``K c0`` the chassis cannot relieve by moving, ``S (I - M^+ M) S c0``,
+    ``M = A S``. It applies no net wrench (``A`` of it is 0) and adds to ``S M^+ D``.
+    """
+    count, n_forces = matrices.shape[0], matrices.shape[2]
+    gaps = np.asarray(gaps, dtype=float).reshape(count, n)
+    preload = np.zeros((count, n_forces))
+    preload[:, n:2 * n] = -gaps * matrices[:, 2, n:2 * n]  # along each normal
+    pressed = preload[:, carried] * scale
+    relieved = np.einsum("kcj,kj->kc", scaled_inverse,
+                         np.einsum("kjc,kc->kj", scaled, pressed))
+    out = np.zeros((count, n_forces))
+    out[:, carried] = scale * (pressed - relieved)
+    return out
+
+
 def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contact: ContactModel,
-                        wheels: Wheels) -> list[ContactForces]:
+                        wheels: Wheels, gaps: np.ndarray | None = None
+                        ) -> list[ContactForces]:
     """:func:`solve_contact` of ``k`` states at once (eq. 29-33, 37-38).
 
     ``matrices`` (k, 6, n_C) from :func:`contact_matrix_batch`, one required wrench per state.
     The pseudo-inverse is that of the columns the contacts carry (the others are zero): the
     same minimum-norm ``C``, with exactly 0 in the entries not carried. Its singular values
     are those of ``A`` (six; zero columns add none). ``compliant``: the carried columns are
-    scaled by ``S = K^{1/2}`` (:func:`stiffness_scale`) and the inverse is ``S (A S)^+``.
+    scaled by ``S = K^{1/2}`` (:func:`stiffness_scale`) and the inverse is ``S (A S)^+``;
+    ``gaps`` (k, n) [m], the posture's contact heights above the ground, add the springs'
+    preload where the ground twists under the contacts (:func:`_twist_forces`; the other
+    models ignore them).
     """
     n_forces = contact.n_forces(wheels.n)
     if matrices.ndim != 3 or matrices.shape[1:] != (6, n_forces):
@@ -637,11 +696,15 @@ def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contac
     key = carry_key(wheels.n, wheels.carries)
     carried = carried_columns(key, contact.name != "paper")
     carried_matrices = matrices[:, :, carried]
+    twist = None
     if contact.name == "compliant":
         scale = stiffness_scale(wheels)[carried]
-        carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(
-            carried_matrices * scale, contact)
-        carried_inverse = carried_inverse * scale[:, None]
+        scaled = carried_matrices * scale
+        scaled_inverse, ranks, carried_sigma = pseudo_inverse_batch(scaled, contact)
+        carried_inverse = scaled_inverse * scale[:, None]
+        if gaps is not None:
+            twist = _twist_forces(matrices, scaled, scaled_inverse, scale, carried, gaps,
+                                  wheels.n)
     else:
         carried_inverse, ranks, carried_sigma = pseudo_inverse_batch(carried_matrices, contact)
     inverse = np.zeros((matrices.shape[0], n_forces, 6))
@@ -651,11 +714,19 @@ def solve_contact_batch(matrices: np.ndarray, wrenches: Sequence[Wrench], contac
     wrench_offsets = np.stack([w.offset for w in wrenches])
     wrench_gains = np.stack([w.gain for w in wrenches])
     offsets = np.einsum("kcj,kj->kc", inverse, wrench_offsets)
+    if twist is not None:
+        offsets = offsets + twist
     gains = inverse @ wrench_gains
     if contact.name == "cwc":  # the cone's facets on D(u): rows differ in number per state
         facets = [cone_facets(m, contact.rho, key) for m in matrices]
         constraints = [Constraints(f @ wrench_gains[i], -(f @ wrench_offsets[i]),
                                    _facet_names(f.shape[0])) for i, f in enumerate(facets)]
+    elif contact.name == "compliant":  # springs' normals, friction within the limits
+        state_rows = [compliant_rows(m, contact.rho, key) for m in matrices]
+        facets = [None] * len(wrenches)
+        constraints = [Constraints(r @ gains[i], -(r @ offsets[i]),
+                                   compliant_names(tuple(wheels.names), r.shape[0] - wheels.n))
+                       for i, r in enumerate(state_rows)]
     else:  # the pyramid rows on C(u), every state at once
         rows = constraint_rows(contact.name, contact.rho, wheels.n, key)
         g_rows = rows @ gains  # (k, m, n_u)

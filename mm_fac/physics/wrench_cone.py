@@ -40,7 +40,7 @@ from mm_fac.errors import InputError
 from mm_fac.physics.layout import Carries, CarryKey, carry_key
 
 __all__ = ["cone_facets", "cone_facets_enumerated", "cone_generators", "cone_span",
-           "pyramid_edges"]
+           "friction_facets", "friction_generators", "pyramid_edges"]
 
 _DUPLICATE_COSINE = 1.0 - 1e-12
 """Unit facet normals closer than this (1.4e-6 rad apart) are one facet (qhull splits
@@ -111,15 +111,17 @@ def cone_generators(matrix: np.ndarray, rho: float, carries: Carries = None) -> 
 
 
 def cone_span(generators: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Orthonormal bases ``S`` (r, 6) of the span of ``generators`` (6, m), ``P`` of the rest.
+    """Orthonormal bases ``S`` (r, d) of the span of ``generators`` (d, m), ``P`` of the rest.
 
-    ``P`` (6 - r, 6) spans the complement; ``S`` is the identity (exactly) when the generators
-    span all six dimensions, so that a full cone's facets are computed as they always were.
+    ``P`` (d - r, d) spans the complement; ``S`` is the identity (exactly) when the generators
+    span all ``d`` dimensions (six for wrenches), so that a full cone's facets are computed as
+    they always were.
     """
     u, sigma, _ = np.linalg.svd(generators)
+    dim = generators.shape[0]
     rank = int(np.count_nonzero(sigma > _RANK_TOLERANCE * sigma[0]))
-    if rank == 6:
-        return np.eye(6), np.zeros((0, 6))
+    if rank == dim:
+        return np.eye(dim), np.zeros((0, dim))
     return u[:, :rank].T, u[:, rank:].T
 
 
@@ -134,25 +136,86 @@ def cone_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> np.n
     """
     rho = _checked_rho(rho)
     generators = cone_generators(matrix, rho, carries)
-    span, complement = cone_span(generators)
-    reduced = span @ generators  # (r, m): the edges in span coordinates
     normal_force = generators[:3].sum(axis=1)
-    # the mean normal force direction in span coordinates (of norm <= 1: any section will do)
-    section = span @ np.concatenate([normal_force / np.linalg.norm(normal_force), np.zeros(3)])
+    # the mean normal force direction (any section every edge crosses will do)
+    section = np.concatenate([normal_force / np.linalg.norm(normal_force), np.zeros(3)])
+    rows = _hull_facets(generators, section)
+    return cone_facets_enumerated(matrix, rho, carries) if rows is None else rows
+
+
+def _hull_facets(generators: np.ndarray, section: np.ndarray, *, complement: bool = True
+                 ) -> np.ndarray | None:
+    """Unit facet rows of the cone of ``generators`` (d, m) by qhull on a section of it.
+
+    ``section`` (d,): the hyperplane ``section . w = 1`` that every generator crosses. None
+    where qhull cannot (a generator on or below the section's plane, a degenerate hull): the
+    callers then enumerate. ``complement``: also the rows ``+-P`` holding ``w`` in the span.
+    """
+    span, rest = cone_span(generators)
+    if not complement:
+        rest = rest[:0]
+    reduced = span @ generators  # (r, m): the edges in span coordinates
+    section = span @ section
     heights = section @ reduced
     if np.min(heights) <= 1e-9 * np.max(np.abs(heights)):
-        return cone_facets_enumerated(matrix, rho, carries)
+        return None
     points = reduced / heights  # on the hyperplane section . w = 1
     basis = np.linalg.svd(section[None, :])[2][1:]  # (r - 1, r) orthonormal complement
     try:
         hull = ConvexHull(points.T @ basis.T)
-    except QhullError:
-        return cone_facets_enumerated(matrix, rho, carries)
+    except (QhullError, ValueError):
+        return None
     dim = basis.shape[0]
     normals, offsets = hull.equations[:, :dim], hull.equations[:, dim]
     # a . (basis w / (section . w)) + b <= 0  <=>  (basis^T a + b section) . w <= 0
     inner = normals @ basis + offsets[:, None] * section[None, :]
-    return _unique_rows(np.concatenate([inner @ span, complement, -complement]))
+    return _unique_rows(np.concatenate([inner @ span, rest, -rest]))
+
+
+def friction_generators(matrix: np.ndarray, rho: float, carries: Carries = None
+                        ) -> np.ndarray:
+    """Generators (6 + n, m) of the cone of ``(w_t, N)``: tangential wrenches and normals.
+
+    ``w_t`` [N, N m] is the wrench the contacts' tangential forces apply at the chassis CoM
+    (``A`` (6 x 3n, lateral columns) on ``T`` and ``L``), ``N`` (n,) [N] their normal forces:
+    ``(w_t, N)`` is in the cone iff some ``T``, ``L`` with ``|T_i| + |L_i| <= rho N_i`` apply
+    ``w_t``. Contact ``i`` gives ``(+-rho A_T_i, e_i)`` and ``(+-rho A_L_i, e_i)`` for what it
+    carries, ``(0, e_i)`` for a caster.
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    n, lateral = _layout(matrix, carries)
+    if not lateral:
+        raise InputError("the friction cone of given normals needs the lateral columns of A")
+    rho = _checked_rho(rho)
+    columns = []
+    for i, (carries_t, carries_l) in enumerate(carry_key(n, carries)):
+        unit = np.zeros(n)
+        unit[i] = 1.0
+        tangents = ([matrix[:, i]] if carries_t else []) + (
+            [matrix[:, 2 * n + i]] if carries_l else [])
+        wrenches = [sign * rho * t for t in tangents for sign in (1.0, -1.0)] or [np.zeros(6)]
+        columns += [np.concatenate([w, unit]) for w in wrenches]
+    return np.array(columns).T
+
+
+def friction_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> np.ndarray:
+    """Face form ``F`` (k, 6 + n) of :func:`friction_generators`' cone: ``F [w_t; N] <= 0``.
+
+    With the normal forces ``N`` given (the ``compliant`` model's springs), "the contacts'
+    friction can apply the rest of the wrench" is ``F [D - A_N N; N] <= 0``: linear in ``D``
+    and ``N``, so linear in the control. Every generator has one normal of 1, so the section
+    ``sum(N) = 1`` always serves; enumeration where qhull fails. With ``rho > 0`` the cone
+    spans every ``(A_T T + A_L L, N)`` (the contacts' own tangential wrenches and any
+    normals), where ``[D - A_N N; N] = Q C`` always lies: the rows holding a point in the span
+    are left out (they would read ``0 <= 0`` up to rounding, and refuse every state on a
+    plane); with ``rho = 0`` they are kept (no tangential wrench at all).
+    """
+    generators = friction_generators(matrix, rho, carries)
+    n = generators.shape[0] - 6
+    section = np.concatenate([np.zeros(6), np.ones(n)])
+    spanning = rho == 0
+    rows = _hull_facets(generators, section, complement=spanning)
+    return _enumerated_facets(generators, complement=spanning) if rows is None else rows
 
 
 def _checked_rho(rho: float) -> float:
@@ -172,8 +235,14 @@ def cone_facets_enumerated(matrix: np.ndarray, rho: float, carries: Carries = No
     tolerance of 1e-9 (sign chosen); then ``+-P`` of the complement. Slower than qhull (a few
     ms for four wheels, about 0.1 s for six); no qhull inside.
     """
-    generators = cone_generators(matrix, _checked_rho(rho), carries)
-    span, complement = cone_span(generators)
+    return _enumerated_facets(cone_generators(matrix, _checked_rho(rho), carries))
+
+
+def _enumerated_facets(generators: np.ndarray, complement: bool = True) -> np.ndarray:
+    """Unit facet rows of the cone of ``generators`` (d, m) by enumeration (no qhull)."""
+    span, rest = cone_span(generators)
+    if not complement:
+        rest = rest[:0]
     reduced = span @ generators
     dim = reduced.shape[0]
     unit = reduced / np.linalg.norm(reduced, axis=0)
@@ -190,7 +259,7 @@ def cone_facets_enumerated(matrix: np.ndarray, rho: float, carries: Carries = No
     below = np.all(dots <= tolerance, axis=1)
     above = np.all(dots >= -tolerance, axis=1)
     inner = np.concatenate([normals[below], -normals[above]])
-    return _unique_rows(np.concatenate([inner @ span, complement, -complement]))
+    return _unique_rows(np.concatenate([inner @ span, rest, -rest]))
 
 
 def _unique_rows(rows: np.ndarray) -> np.ndarray:

@@ -215,7 +215,7 @@ def stability_map(
                                     motion.rotation)
     wheels = robot.wheels
     matrix = contact.contact_matrix(frames, model.name, wheels.carries)
-    forces = contact.solve_contact(matrix, wrench, model, wheels)
+    forces = contact.solve_contact(matrix, wrench, model, wheels, pose.gaps)
     com = motion.com_position + motion.rotation @ robot.com(state.arm_angles)
     support = _support_order(wheels)
     geometry = tipover.tipover_axes(pose.contacts[list(support)], com)
@@ -279,7 +279,8 @@ def stability_map_batch(
                                             motions.rotation, contact_model.name,
                                             wheels.carries)
     wrenches = [dynamics.Wrench(offsets[i], gains[i]) for i in range(len(states))]
-    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, wheels)
+    forces = contact.solve_contact_batch(matrices, wrenches, contact_model, wheels,
+                                         derivs.posture.gaps)
     body_com = (np.array([robot.com(s.arm_angles) for s in states]) if robot.n_arm
                 else robot.com(None)[None, :])
     com = motions.com_position + np.einsum("kij,kj->ki", motions.rotation,
