@@ -124,6 +124,13 @@ class PlannerConfig:
         [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
         rate cell (10 rad/s) is wider than the joints' velocity limits: arm rates do not
         split cells, else nearly every free-arm node has a cell of its own.
+    terrain_sigma : float
+        ``K`` [-], standard deviations of the map's height uncertainty a state must bear
+        (``search`` and ``greedy``; a map with a variance layer). Each state is also judged on
+        the envelope grounds ``h + K sigma`` and ``h - K sigma`` (``sigma = sqrt(variance)``
+        per cell, :func:`mm_fac.world.uncertainty.sigma_grounds`): its FAC is the least of
+        the three counts, and a state with FAC 0 on any of them is a dead end. 0 (the
+        default): the map alone, every result as without it.
     """
 
     planner: str = "search"
@@ -158,6 +165,7 @@ class PlannerConfig:
     rate_cell: float = 0.5
     arm_cell: float = 0.5
     arm_rate_cell: float = 10.0
+    terrain_sigma: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "contact", as_contact_model(self.contact))
@@ -183,6 +191,8 @@ class PlannerConfig:
                   ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
                   ("turn_weight", self.turn_weight >= 0),
                   ("guide_cell", self.guide_cell >= 0),
+                  ("terrain_sigma", math.isfinite(self.terrain_sigma)
+                   and self.terrain_sigma >= 0),
                   *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))
         for name, ok in checks:
             if not ok:

@@ -86,6 +86,14 @@ class Evaluator:
     the metric's (:func:`planners.algorithms.metrics.surface_distance` from its look-ahead
     point), else the horizontal distance from the child (the search orders by its own
     heuristics).
+
+    With ``config.terrain_sigma = K > 0`` every state is also mapped on the map's envelope
+    grounds ``h +- K sigma`` (:func:`mm_fac.world.uncertainty.sigma_grounds`, built once per
+    map): the child's ``fac`` (and ``normalized_fac``) is the least of its counts on the
+    map and on both envelopes; its ``smap`` stays the map's (the posture the evolution model
+    moves on, and the set the next controls are drawn from). A state off an envelope (on
+    ground whose variance is unknown) is off the map. Raises :class:`InputError` for a
+    terrain without a variance layer.
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, goal: tuple[float, float],
@@ -97,6 +105,12 @@ class Evaluator:
         self.counts = always_count or self.metric.needs_fac
         self.surface = surface
         self._held: dict[int, PlannerConfig] = {1: config}
+        self.grounds: tuple[Terrain, ...] = ()
+        if config.terrain_sigma > 0:
+            from mm_fac.world.uncertainty import sigma_grounds
+
+            self.grounds = sigma_grounds(terrain, config.terrain_sigma)
+            self.counts = True
         self.flat_fac = flat_ground_fac(robot, self.grid, self.contact)
         self.flat_tip = flat_ground_tipover(robot, self.grid, self.contact)
 
@@ -107,13 +121,22 @@ class Evaluator:
         """
         return smap.fac_or_estimate(self.grid, half_width=PLANNING_HALF_WIDTH)
 
-    def child(self, state: State, smap: StabilityMap | None = None) -> Child:
-        """``state`` measured: distance to the goal, FAC and tip-over as the metric needs."""
+    def child(self, state: State, smap: StabilityMap | None = None,
+              envelopes: list[StabilityMap] | None = None) -> Child:
+        """``state`` measured: distance to the goal, FAC and tip-over as the metric needs.
+
+        ``envelopes``: its maps on :attr:`grounds` if already built (else built here).
+        """
         if smap is None:
             smap = stability_map(self.robot, self.terrain, state, self.contact)
         count, normalized = None, None
         if self.counts:
             count = self.count(smap)
+            if self.grounds:
+                if envelopes is None:
+                    envelopes = [stability_map(self.robot, g, state, self.contact)
+                                 for g in self.grounds]
+                count = min(count, *(self.count(m) for m in envelopes))
             normalized = count / self.flat_fac if self.flat_fac else 0.0
         tip = None
         if self.metric.needs_tipover:
@@ -134,7 +157,12 @@ class Evaluator:
         """
         try:
             maps = stability_map_batch(self.robot, self.terrain, states, self.contact)
-            return [self.child(s, m) for s, m in zip(states, maps, strict=True)]
+            if not self.grounds:
+                return [self.child(s, m) for s, m in zip(states, maps, strict=True)]
+            envelopes = [stability_map_batch(self.robot, g, states, self.contact)
+                         for g in self.grounds]
+            return [self.child(s, m, list(e))
+                    for s, m, *e in zip(states, maps, *envelopes, strict=True)]
         except (OutOfMapError, PostureError):
             out: list[Child | str] = []
             for s in states:

@@ -73,8 +73,16 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
         if not expansion.children:
             status, message = "out_of_map", f"every candidate leaves the map at step {step}"
             break
-        scores = [metric.score(c) for _, c in expansion.children]
-        best_u, current = expansion.children[int(np.argmax(scores))]
+        children = expansion.children
+        if evaluator.grounds:  # terrain_sigma: FAC 0 on an envelope ground is a dead end
+            children = [(u, c) for u, c in children if c.fac]
+            if not children:
+                status = "no_feasible_control"
+                message = (f"every child at step {step} has FAC 0 on the ground within "
+                           f"terrain_sigma = {config.terrain_sigma:g} standard deviations")
+                break
+        scores = [metric.score(c) for _, c in children]
+        best_u, current = children[int(np.argmax(scores))]
         controls.append(best_u)
         states.append(current.state)
         maps.append(current.smap)

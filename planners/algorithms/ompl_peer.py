@@ -488,6 +488,9 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     if config.planner not in OMPL_PLANNERS:
         raise InputError(f"planners.algorithms.ompl_peer runs {sorted(OMPL_PLANNERS)}, got "
                          f"{config.planner!r}")
+    if config.terrain_sigma:
+        raise InputError(f"terrain_sigma = {config.terrain_sigma:g}: the OMPL planners judge "
+                         "states on the map alone; use planner 'search' or 'greedy'")
     import_ompl(f"planner {config.planner!r}")
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True)

@@ -411,7 +411,7 @@ def add_plan_problem(parser: argparse.ArgumentParser) -> None:
 
 
 PLANNER_SETTINGS = ("max_steps", "seed", "dt", "candidates", "time_limit", "min_fac",
-                    "first_solution", "max_expansions", "reverse")
+                    "first_solution", "max_expansions", "reverse", "terrain_sigma")
 """The planner settings of :func:`add_planner` (fields of ``PlannerConfig``)."""
 
 
@@ -447,6 +447,12 @@ def add_planner(parser: argparse.ArgumentParser, algorithm: bool = True) -> None
                         help="step [s] (default: the scenario's)")
     parser.add_argument("--candidates", type=int, default=None,
                         help="candidate controls per step (default: the scenario's)")
+    parser.add_argument("--terrain-sigma", type=positive_float("--terrain-sigma",
+                                                               allow_zero=True),
+                        default=None, metavar="K",
+                        help="search, greedy: judge each state also on the map's height +- K "
+                             "standard deviations of its variance layer, FAC the least "
+                             "(default: the scenario's, 0: the map alone)")
 
 
 def add_out(parser: argparse.ArgumentParser, what: str, metavar: str, required: bool = True,
