@@ -95,3 +95,4 @@ def test_a_plan_goes_round_a_field_of_unknown_cells():
         # every contact at least the stencil's 6 cells from every unknown cell (on one axis)
         assert np.all(np.max(gaps, axis=-1) >= 0.55)
 
+

@@ -246,6 +246,16 @@ class ElevationMap(Terrain):
         return np.ones(self.shape, bool) if self._unknown is None else ~self._unknown
 
     @property
+    def interpolable(self) -> NDArray[np.bool_]:
+        """Mask of cells where the height can be queried, shape :attr:`shape`.
+
+        A cell ``(i, j)`` is interpolable when no unknown cell lies in rows ``i - 5 .. i + 6``
+        and columns ``j - 5 .. j + 6`` (the class docstring): a point in it raises no
+        :class:`UnknownGroundError`. All True for a map without unknown cells.
+        """
+        return np.ones(self.shape, bool) if self._blocked is None else ~self._blocked
+
+    @property
     def variance_layer(self) -> NDArray[np.float64] | None:
         """The variance grid [m^2] given at construction, or ``None``."""
         return self._variance

@@ -34,6 +34,7 @@ from mm_fac.stability.map import (
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, default_v_min, limit_rows
 from planners.algorithms.metrics import Child, Metric, get_metric, lookahead_point, surface_distance
+from planners.algorithms.walls import check_goal_ground
 
 PLANNING_HALF_WIDTH = 0.01
 """Half-width (share of the grid) of the FAC estimates the planners use beyond the exact
@@ -345,14 +346,17 @@ def checked_problem(robot: Robot, terrain: Terrain, start: State, goal: tuple[fl
                     ) -> tuple[float, float]:
     """``goal`` as floats, after the checks every planner makes before it starts.
 
-    Raises :class:`InputError` if ``start`` has another number of arm joints than ``robot``,
-    :class:`OutOfMapError` if the start or the goal lies off the map.
+    Raises :class:`InputError` if ``start`` has another number of arm joints than ``robot``
+    or the goal stands on an unknown cell of a map
+    (:func:`planners.algorithms.walls.check_goal_ground`), :class:`OutOfMapError` if the
+    start or the goal lies off the map.
     """
     if start.n_arm != robot.n_arm:
         raise InputError(f"start state has {start.n_arm} arm joints, robot {robot.name!r} has "
                          f"{robot.n_arm}")
     xy = (float(goal[0]), float(goal[1]))
     terrain.check_inside(np.array([start.x, xy[0]]), np.array([start.y, xy[1]]))
+    check_goal_ground(terrain, xy)
     return xy
 
 

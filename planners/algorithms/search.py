@@ -61,7 +61,9 @@ over the same evolution model and the same stable-control sampling
 It ends with a status (:data:`STATUSES`): ``reached`` (the best path found; why it stopped is
 ``metadata["stopped_by"]``: ``floor`` when no higher floor was found, ``time_limit``, ...),
 ``timeout`` (no path yet: the partial path closest to the goal), ``exhausted`` (every stable
-path within the lattice's resolution and ``max_steps`` was tried), ``start_unstable`` (the
+path within the lattice's resolution and ``max_steps`` was tried; or, before any expansion,
+unknown ground of a map walls the goal off, ``stopped_by = "walled_off"``:
+:mod:`planners.algorithms.walls`), ``start_unstable`` (the
 start has FAC 0, or less than ``min_fac``), ``out_of_map`` (every child left the map),
 ``interrupted`` (Ctrl-C before any path: the closest partial path). Deterministic for a seed
 when stopped by anything but the wall clock.
@@ -87,6 +89,7 @@ from planners.algorithms.config import PlannerConfig, resolve_v_min
 from planners.algorithms.cost_to_go import CostToGo
 from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
 from planners.algorithms.metrics import Child, lookahead_point
+from planners.algorithms.walls import walled_off
 
 STABILITY_FLOOR = 0.01
 """Least normalised stability in the step cost (a state at 1 % of flat ground's FAC costs as
@@ -333,12 +336,16 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
     best_goal: int | None = None
     closest = 0
     status, stopped_by, message = "exhausted", "exhausted", ""
+    walled: int | None = None
     if not root.fac or nodes[0].least_fac < config.min_fac:
         status = stopped_by = "start_unstable"
         message = (f"the start has FAC {root.fac} (normalised {nodes[0].least_fac:.4f}, "
                    f"required > 0 and >= min_fac {config.min_fac})")
     elif at_goal(start, goal, config.goal_radius):
         best_goal, stopped_by, message = 0, "start_at_goal", "the start is in the goal region"
+    elif (wall := walled_off(robot, terrain, start, goal, config.goal_radius)) is not None:
+        stopped_by, message = "walled_off", wall.message  # status exhausted: no path exists
+        walled = wall.unknown_cells
     else:
         cells: dict[tuple[int, ...], int] = {lattice_cell(start, config): 0}
         frontier: list[tuple[float, int]] = [(order(start, 0.0), 0)]
@@ -465,7 +472,9 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
         "status": status, "message": message, "stopped_by": stopped_by,
         "planning_seconds": time.perf_counter() - began, "cost": nodes[path[-1]].cost,
         "guide_seconds": guide_seconds, "guide_cells": 0 if guide is None else guide.tested,
-        "search": stats.as_dict(), "solutions": solutions, **(metadata or {})}, nodes)
+        "search": stats.as_dict(), "solutions": solutions,
+        **({} if walled is None else {"walled_off_unknown_cells": walled}),
+        **(metadata or {})}, nodes)
 
 
 def _path(nodes: list[Node], last: int) -> list[int]:
