@@ -51,8 +51,7 @@ def read_geotiff(path: str | os.PathLike[str], band: int = 1) -> Raster:
             transform, crs, nodata = src.transform, src.crs, src.nodata
             data = np.asarray(src.read(band), dtype=float)
     except rasterio.errors.RasterioError as error:
-        first = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise MapFileError(f"{name}: not a readable GeoTIFF ({first})") from None
+        raise MapFileError(f"{name}: not a readable GeoTIFF ({_reason(error)})") from None
     a, b, c, d, e, f = (float(v) for v in tuple(transform)[:6])
     if b != 0.0 or d != 0.0:
         raise MapFileError(
@@ -99,3 +98,18 @@ def read_geotiff(path: str | os.PathLike[str], band: int = 1) -> Raster:
                   "transform": (a, b, c, d, e, f), "nodata": nodata, "flipped": flipped,
                   "crs_assumed": assumed},
     )
+
+
+def _reason(error: BaseException) -> str:
+    """The first line of what went wrong: GDAL's own message where rasterio defers to it.
+
+    A truncated file's read fails with "Read failed. See previous exception for details.";
+    the previous exception (GDAL's, e.g. "TIFFReadEncodedStrip() failed") is the reason, and
+    it is said to be truncated or corrupt.
+    """
+    text = str(error)
+    cause = error.__cause__ or error.__context__
+    if "previous exception" in text and cause is not None:
+        detail = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
+        return f"truncated or corrupt: {detail}"
+    return text.splitlines()[0] if text else type(error).__name__
