@@ -85,6 +85,30 @@ def test_paths_on_terrain(waves, tmp_path, arm_traj, base_traj):
     assert len(fig.axes) == 2  # the map and its colour bar
 
 
+def test_unknown_ground_is_hatched_grey_and_not_drawn_as_height(record_constant, base_robot):
+    xs = np.arange(81) * 0.1
+    heights = 0.1 * np.sin(0.5 * xs)[None, :] * np.ones((81, 1))
+    heights[60:66, 60:66] = np.nan  # x, y in [6.0, 6.5] m
+    ground = ElevationMap(heights, 0.1, (0.0, 0.0))
+    traj = record_constant(base_robot, ground, State(2.0, 2.0, 0.0, 0.5), [0.0, 0.0], STEPS,
+                           {"planner": "test"})
+    fig = plots.plot_paths_on_terrain(ground, {"a": traj}, extent=(0.0, 8.0, 0.0, 8.0))
+    ax = fig.axes[0]
+    assert _legend_labels(ax) == [plots.UNKNOWN_LABEL, "a"]
+    (marked,) = [c for c in ax.collections
+                 if list(getattr(c, "hatches", [])) == [plots.UNKNOWN_HATCH]]
+    paths = marked.get_paths()
+    assert any(p.contains_point((6.25, 6.25)) for p in paths)  # the hole
+    assert not any(p.contains_point((2.0, 2.0)) for p in paths)  # known ground
+
+    def drawn(point):  # a filled height contour covers the point
+        return any(p.contains_point(point) for c in ax.collections
+                   if getattr(c, "filled", False) and c is not marked
+                   for p in c.get_paths())
+
+    assert drawn((2.0, 2.0)) and not drawn((6.25, 6.25))
+
+
 def test_paths_on_spec_string_and_bounded_map(waves, base_traj):
     fig = plots.plot_paths_on_terrain(waves.spec, {"a": base_traj})
     assert _legend_labels(fig.axes[0]) == ["a"]

@@ -203,6 +203,26 @@ class ElevationMap(Terrain):
         xf, yf = self._known_points(xa, ya)
         return self._patches.jet(xf, yf).reshape(xa.shape + (10,))
 
+    def known_height(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+        """Height [m] where no unknown cell lies in the stencil, NaN where one does.
+
+        The points :meth:`jet` would refuse with :class:`UnknownGroundError` are NaN; off
+        the map it raises :class:`OutOfMapError` like :meth:`height`.
+        """
+        xa, ya = broadcast_xy(x, y)
+        self.check_inside(xa, ya)
+        xmin, xmax, ymin, ymax = self._bounds
+        xf = np.clip(xa.ravel(), xmin, xmax)
+        yf = np.clip(ya.ravel(), ymin, ymax)
+        out = np.full(xf.shape, np.nan)
+        known = np.ones(xf.shape, bool)
+        if self._blocked is not None:
+            rows, cols = self._cells(xf, yf)
+            known = ~self._blocked[rows, cols]
+        if known.any():
+            out[known] = self._patches.jet(xf[known], yf[known])[:, 0]
+        return out.reshape(xa.shape)
+
     def _known_points(
         self, xa: NDArray[np.float64], ya: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

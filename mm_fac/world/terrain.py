@@ -89,6 +89,15 @@ class Terrain(ABC):
         """Height ``g(x, y)`` in [m], shape ``(...)``."""
         return self.jet(x, y)[..., 0]
 
+    def known_height(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+        """Height [m] like :meth:`height`, NaN where it depends on unknown ground.
+
+        For drawing: an elevation map's unknown cells give NaN instead of raising
+        :class:`~mm_fac.errors.UnknownGroundError`; every other terrain is known everywhere.
+        Off the map it raises like :meth:`height`.
+        """
+        return self.height(x, y)
+
     def gradient(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
         """Gradient ``(dg/dx, dg/dy)`` [-], shape ``(..., 2)``."""
         return self.jet(x, y)[..., 1:3]

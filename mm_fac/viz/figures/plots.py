@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 from numpy.typing import ArrayLike
 
 from mm_fac.errors import InputError
@@ -57,6 +58,11 @@ __all__ = [
 
 _X_AXES = ("step", "time")
 _GRID_POINTS = 160  # height samples per axis of the terrain map
+UNKNOWN_COLOR, UNKNOWN_HATCH = "0.55", "xx"
+"""Fill and hatch of unknown ground (an elevation map's NaN cells and the spline stencil
+round them, where no height can be drawn) in :func:`plot_paths_on_terrain`."""
+UNKNOWN_LABEL = "unknown ground"
+"""Its legend entry."""
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -180,13 +186,21 @@ def plot_paths_on_terrain(
                          f"{(xmin, xmax, ymin, ymax)}")
     gx, gy = np.meshgrid(np.linspace(xmin, xmax, _GRID_POINTS),
                          np.linspace(ymin, ymax, _GRID_POINTS))
-    heights = ground.height(gx, gy)
+    heights = ground.known_height(gx, gy)  # NaN on an elevation map's unknown ground
+    unknown = np.isnan(heights)
 
     fig = new_figure(7.0, 6.0)
     ax = fig.add_subplot()
-    filled = ax.contourf(gx, gy, heights, levels=20, cmap="terrain", alpha=0.85)
-    ax.contour(gx, gy, heights, levels=filled.levels, colors="k", linewidths=0.4, alpha=0.5)
-    fig.colorbar(filled, ax=ax, label="terrain height [m]")
+    if not unknown.all():
+        filled = ax.contourf(gx, gy, heights, levels=20, cmap="terrain", alpha=0.85)
+        ax.contour(gx, gy, heights, levels=filled.levels, colors="k", linewidths=0.4,
+                   alpha=0.5)
+        fig.colorbar(filled, ax=ax, label="terrain height [m]")
+    if unknown.any():
+        ax.contourf(gx, gy, unknown.astype(float), levels=[0.5, 1.5], colors=[UNKNOWN_COLOR],
+                    hatches=[UNKNOWN_HATCH], alpha=0.9)
+        ax.add_patch(Rectangle((xmin, ymin), 0.0, 0.0, facecolor=UNKNOWN_COLOR,
+                               hatch=UNKNOWN_HATCH, label=UNKNOWN_LABEL))  # legend entry
     colours = [f"C{i}" for i in range(10)]
     for i, (label, traj) in enumerate(trajs.items()):
         colour = colours[i % len(colours)]
