@@ -395,3 +395,44 @@ def test_register_adds_the_view_command_with_its_defaults(run_file, tmp_path, ca
     assert args.run(args) == 0 and str(out) in capsys.readouterr().out
     assert "/meshcat/mm_fac/fac_free/path_fac" in {
         c["path"] for c in decode_static_html(out.read_text())}
+
+
+def test_unknown_ground_has_no_terrain_faces_and_a_grey_red_mask():
+    from mm_fac.world.elevation_map import ElevationMap
+
+    heights = 0.1 * np.sin(np.arange(61) * 0.1)[None, :] * np.ones((61, 1))
+    heights[30:36, 30:36] = np.nan  # x, y in [3.0, 3.5] m
+    ground = ElevationMap(heights, 0.1, (0.0, 0.0))
+    scene = mv.TrajectoryScene(ground, resolution=0.1)
+    objects = _by_path([c.decoded() for c in scene.commands()], "set_object")
+
+    def mesh(path):
+        data = objects[path]["object"]["geometries"][0]["data"]
+        vertices = _floats(data["attributes"]["position"]["array"]).reshape(-1, 3)
+        index = np.frombuffer(data["index"]["array"].data, dtype=np.uint32).reshape(-1, 3)
+        return vertices, index, data["attributes"]
+
+    vertices, faces, attrs = mesh("/meshcat/mm_fac/terrain")
+    assert np.all(np.isfinite(vertices))
+    # the mesh's grid in float64: the page's float32 positions are too coarse for the cells
+    xmin, xmax, ymin, ymax = scene.extent()
+    nx, ny = len(np.unique(vertices[:, 0])), len(np.unique(vertices[:, 1]))
+    gx, gy = np.meshgrid(np.linspace(xmin, xmax, nx), np.linspace(ymin, ymax, ny))
+    np.testing.assert_allclose(vertices[:, :2], np.stack([gx.ravel(), gy.ravel()], 1), atol=1e-5)
+    drawn = ground.known_height(gx.ravel(), gy.ravel())
+    assert not np.isnan(drawn[faces]).any()  # no face touches unknown ground
+    blind = np.isnan(drawn)
+    assert blind.any() and np.allclose(vertices[~blind, 2], drawn[~blind], atol=1e-5)
+    colors = _floats(attrs["color"]["array"]).reshape(-1, 3)
+    np.testing.assert_allclose(colors[blind], np.broadcast_to(mv.UNKNOWN_COLOR, (
+        int(blind.sum()), 3)), atol=1e-6)
+    mask_vertices, mask_faces, _ = mesh("/meshcat/mm_fac/unknown_ground")
+    centres = mask_vertices[mask_faces].mean(axis=1)
+    assert np.any(np.hypot(centres[:, 0] - 3.25, centres[:, 1] - 3.25) < 0.1)  # the hole
+    assert np.isnan(drawn[mask_faces]).any(axis=1).all()  # only faces on unknown ground
+    assert len(mask_faces) + len(faces) == 2 * (nx - 1) * (ny - 1)  # the rest: the terrain's
+    assert "unknown ground" in scene.to_html()
+    # a terrain without unknown cells has no mask
+    plain = mv.TrajectoryScene(ElevationMap(np.nan_to_num(heights), 0.1), resolution=0.1)
+    assert "/meshcat/mm_fac/unknown_ground" not in _by_path(
+        [c.decoded() for c in plain.commands()], "set_object")

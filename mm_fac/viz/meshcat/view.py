@@ -12,6 +12,8 @@ Scene tree (names under ``/meshcat``)::
 
     mm_fac                              translation -centre (the orbit target is the origin)
     mm_fac/terrain                      triangle mesh, vertex colours (height or FAC)
+    mm_fac/unknown_ground               a map's unknown ground: the faces the terrain leaves
+                                        out, flat at the lowest height, grey-red
     mm_fac/<name>/robot/visuals/<geom>  the URDF visuals, animated (position, quaternion)
     mm_fac/<name>/path_fac              ground track as a line coloured by normalised FAC
     mm_fac/<name>/path_ribbon           the same as a 0.12 m wide ribbon (lines are 1 px)
@@ -34,6 +36,7 @@ stopped: :mod:`mm_fac.processes`), the recorded commands in
 from __future__ import annotations
 
 import html
+import math
 import os
 import pathlib
 import re
@@ -88,6 +91,10 @@ ROOT = "mm_fac"
 
 FAC_ZERO_RGB = (0.85, 0.0, 0.0)
 """Colour of path points (and FAC-coloured terrain) where FAC = 0."""
+
+UNKNOWN_COLOR = (0.62, 0.45, 0.45)
+"""Colour (grey-red) of unknown ground: the terrain's vertices there and the
+``mm_fac/unknown_ground`` mask."""
 
 PALETTE = ("#d62728", "#1f77b4", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b")
 """Default chassis colours of the 2nd, 3rd, ... trajectory (the 1st keeps its URDF colours)."""
@@ -315,8 +322,14 @@ class TrajectoryScene:
                    max(box[2], bounds[2]), min(box[3], bounds[3])]
         return tuple(float(b) for b in box)  # type: ignore[return-value]
 
-    def _terrain_mesh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Vertices (n, 3), faces (m, 3) and vertex colours (n, 3) of the terrain."""
+    def _terrain_mesh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Vertices (n, 3), faces (m, 3), vertex colours (n, 3) and unknown faces (k, 3).
+
+        A face with a vertex on unknown ground (:meth:`Terrain.known_height` NaN: an
+        elevation map's NaN cells and the spline stencil round them) is left out of the
+        terrain's faces and listed in the unknown faces instead; such vertices sit at the
+        lowest known height (:data:`UNKNOWN_COLOR` marks them in the scene).
+        """
         from matplotlib import colormaps
 
         xmin, xmax, ymin, ymax = self.extent()
@@ -327,13 +340,19 @@ class TrajectoryScene:
             raise InputError(f"terrain mesh of {nx} x {ny} vertices is too fine; raise "
                              f"resolution (now {cell:.4g} m)")
         gx, gy = np.meshgrid(np.linspace(xmin, xmax, nx), np.linspace(ymin, ymax, ny))
-        gz = self.terrain.height(gx, gy)
-        vertices = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+        gz = self.terrain.known_height(gx, gy).ravel()
+        unknown = np.isnan(gz)
+        if unknown.all():
+            raise InputError("the terrain mesh's extent lies wholly on unknown ground")
+        gz = np.where(unknown, np.nanmin(gz), gz)
+        vertices = np.stack([gx.ravel(), gy.ravel(), gz], axis=1)
         i = np.arange((ny - 1) * (nx - 1))
         r, c = np.divmod(i, nx - 1)
         v00 = r * nx + c
         faces = np.concatenate([np.stack([v00, v00 + 1, v00 + nx + 1], 1),
                                 np.stack([v00, v00 + nx + 1, v00 + nx], 1)])
+        blind = unknown[faces].any(axis=1)
+        faces, unknown_faces = faces[~blind], faces[blind]
         z = vertices[:, 2]
         span = z.max() - z.min()
         level = (z - z.min()) / span if span > 1e-12 else np.full_like(z, 0.5)
@@ -346,7 +365,8 @@ class TrajectoryScene:
             dist, idx = cKDTree(points).query(vertices[:, :2])
             near = dist <= self.fac_radius
             colors[near] = values[idx[near]]
-        return vertices, faces, colors
+        colors[unknown] = UNKNOWN_COLOR
+        return vertices, faces, colors, unknown_faces
 
     def _path_samples(self) -> tuple[np.ndarray, np.ndarray]:
         """Dense (x, y) samples of every path with the FAC colour of the nearer state."""
@@ -367,7 +387,10 @@ class TrajectoryScene:
     def _centre(self) -> np.ndarray:
         xmin, xmax, ymin, ymax = self.extent()
         cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
-        return np.array([cx, cy, float(self.terrain.height(cx, cy))])
+        z = float(self.terrain.known_height(cx, cy))
+        if math.isnan(z):  # the centre on unknown ground: the mesh's lowest known height
+            z = float(self._terrain_mesh()[0][:, 2].min())
+        return np.array([cx, cy, z])
 
     # ------------------------------------------------------------------------------------
     # commands
@@ -391,9 +414,16 @@ class TrajectoryScene:
         vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
 
-        vertices, faces, colors = self._terrain_mesh()
+        vertices, faces, colors, unknown_faces = self._terrain_mesh()
         root["terrain"].set_object(mg.TriangularMeshGeometry(vertices, faces, colors),
                                    mg.MeshLambertMaterial(vertexColors=True))
+        if unknown_faces.shape[0]:
+            flat = np.array(vertices)
+            flat[:, 2] = vertices[:, 2].min()  # a flat mask at the lowest known height
+            root["unknown_ground"].set_object(
+                mg.TriangularMeshGeometry(flat, unknown_faces),
+                mg.MeshLambertMaterial(color=_hex(UNKNOWN_COLOR), opacity=0.85,
+                                       transparent=True))
         animation = Animation()
         durations = [e.trajectory.duration for e in self._entries]
         total = max(durations, default=0.0)
@@ -541,12 +571,15 @@ class TrajectoryScene:
                         f"{self.fac_radius:g} m (grey elsewhere)" if self.color_by == "fac"
                         else "terrain: height (matplotlib 'terrain' colormap)")
         spec = spec_or_none(self.terrain) or repr(self.terrain)
+        unknown_note = ("" if np.all(getattr(self.terrain, "known", True)) else
+                        f'<div><span style="color:#{_hex(UNKNOWN_COLOR):06x}">&#9632;</span> '
+                        "grey-red, flat, no faces of the terrain: unknown ground</div>")
         return f"""<div id="mm-fac-legend">
 <div class="mmfac-title">mm_fac: {esc(spec)}</div>
 {''.join(rows)}
 <div>path: normalised FAC <span class="mmfac-bar"></span> 0 &rarr; 1,
 <span style="color:#d90000">&#9632;</span> red = FAC 0</div>
-<div>{esc(terrain_note)}</div>{force_note}
+<div>{esc(terrain_note)}</div>{unknown_note}{force_note}
 <div class="mmfac-dim">drag to orbit, scroll to zoom; Open Controls &rarr; Animations to
 replay; Scene lists the nodes</div></div>"""
 
