@@ -101,3 +101,11 @@ def test_cli_terrain_sigma_without_a_variance_layer_is_one_line_exit_2(cli, caps
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
     assert "needs a variance layer" in err and not (tmp_path / "run.npz").exists()
+
+
+def test_a_scenarios_planner_table_sets_it(tmp_path):
+    path = tmp_path / "uncertain.toml"
+    path.write_text('terrain = "flat"\nstart = { x = 0.0, y = 0.0 }\ngoal = { x = 1.0, y = 0.0 }\n'
+                    "[planner]\nterrain_sigma = 1.5\n")
+    assert planners.load_scenario(str(path)).planner.terrain_sigma == 1.5
+    assert planners.PlannerConfig().terrain_sigma == 0.0  # the map alone by default
