@@ -109,3 +109,12 @@ def test_a_scenarios_planner_table_sets_it(tmp_path):
                     "[planner]\nterrain_sigma = 1.5\n")
     assert planners.load_scenario(str(path)).planner.terrain_sigma == 1.5
     assert planners.PlannerConfig().terrain_sigma == 0.0  # the map alone by default
+
+
+def test_a_uniform_sigma_moves_the_envelopes_rigidly_and_changes_no_fac(robot):
+    """The honest limit of the envelopes: the same uncertainty everywhere tilts nothing."""
+    xs = np.arange(61) * 0.1
+    heights = 0.2 * np.sin(0.8 * xs)[None, :] + 0.2 * np.cos(0.6 * xs)[:, None]
+    terrain = mf.ElevationMap(heights, 0.1, (0.0, 0.0), variance=np.full((61, 61), 0.2**2))
+    state = mf.State(3.0, 2.8, 0.7, v=0.4)
+    assert _judged(robot, terrain, state, 3.0)[1].fac == _judged(robot, terrain, state, 0.0)[1].fac

@@ -33,7 +33,7 @@ START, GOAL = State(1.5, 3.0, 0.0), (6.5, 3.0)
 CELL = 0.1
 
 
-def survey_map(patch_sigma: float = 0.05) -> ElevationMap:
+def survey_map(patch_sigma: float = 0.15) -> ElevationMap:
     """The survey's map: heights [m], ``sigma`` 0.01 m plus a Gaussian patch of ``patch_sigma``."""
     xs, ys = np.arange(81) * CELL, np.arange(61) * CELL
     gx, gy = np.meshgrid(xs, ys)
@@ -42,7 +42,7 @@ def survey_map(patch_sigma: float = 0.05) -> ElevationMap:
     return ElevationMap(heights, CELL, (0.0, 0.0), variance=sigma ** 2)
 
 
-def survey(k: float = 2.0, max_expansions: int = 40, patch_sigma: float = 0.05
+def survey(k: float = 2.0, max_expansions: int = 40, patch_sigma: float = 0.15
            ) -> dict[str, Any]:
     """Both runs and their ratios (see the module)."""
     robot = load_robot("paper", with_arm=False, visuals=False)
@@ -88,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-expansions", type=int_at_least("--max-expansions", 1),
                         default=40, help="node budget of each plan (default 40)")
     parser.add_argument("--patch-sigma", type=positive_float("--patch-sigma", allow_zero=True),
-                        default=0.05, help="peak sigma of the poorly seen patch [m] (0.05)")
+                        default=0.15, help="peak sigma of the poorly seen patch [m] (0.15)")
     add_json(parser)
     args = parser.parse_args(argv)
     result = survey(args.sigma, args.max_expansions, args.patch_sigma)
