@@ -268,7 +268,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
         attempt = _search(robot, terrain, start, goal, replace(
             config, first_solution=True, min_fac=floor, time_limit=left, max_expansions=budget),
-            counted, metadata, guide)  # one cost-to-go map: it does not depend on the floor
+            counted, metadata, guide, walls=False)  # one cost-to-go map for every floor
         used += int(attempt.metadata["search"]["expansions"])
         if attempt.status == "interrupted" or attempt.metadata["stopped_by"] == "interrupted":
             stopped_by = "interrupted"
@@ -297,11 +297,14 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
 def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
             config: PlannerConfig, progress: Progress | None,
-            metadata: dict[str, Any] | None, guide: CostToGo | None = None) -> Trajectory:
+            metadata: dict[str, Any] | None, guide: CostToGo | None = None,
+            walls: bool = True) -> Trajectory:
     """One anytime weighted A* (the module docstring), at ``config.min_fac``.
 
     ``guide``: the cost-to-go map of an earlier search of the same problem (it grows as it is
-    asked), else a new one.
+    asked), else a new one. ``walls``: test first whether unknown ground walls the goal off
+    (:func:`planners.algorithms.walls.walled_off`; a search at a raised floor follows one
+    that reached the goal, and skips it).
     """
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True, surface=False)
@@ -343,7 +346,8 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
                    f"required > 0 and >= min_fac {config.min_fac})")
     elif at_goal(start, goal, config.goal_radius):
         best_goal, stopped_by, message = 0, "start_at_goal", "the start is in the goal region"
-    elif (wall := walled_off(robot, terrain, start, goal, config.goal_radius)) is not None:
+    elif walls and (wall := walled_off(robot, terrain, start, goal,
+                                       config.goal_radius)) is not None:
         stopped_by, message = "walled_off", wall.message  # status exhausted: no path exists
         walled = wall.unknown_cells
     else:
