@@ -203,6 +203,26 @@ class ElevationMap(Terrain):
         xf, yf = self._known_points(xa, ya)
         return self._patches.jet(xf, yf).reshape(xa.shape + (10,))
 
+    def known_height(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+        """Height [m] where no unknown cell lies in the stencil, NaN where one does.
+
+        The points :meth:`jet` would refuse with :class:`UnknownGroundError` are NaN; off
+        the map it raises :class:`OutOfMapError` like :meth:`height`.
+        """
+        xa, ya = broadcast_xy(x, y)
+        self.check_inside(xa, ya)
+        xmin, xmax, ymin, ymax = self._bounds
+        xf = np.clip(xa.ravel(), xmin, xmax)
+        yf = np.clip(ya.ravel(), ymin, ymax)
+        out = np.full(xf.shape, np.nan)
+        known = np.ones(xf.shape, bool)
+        if self._blocked is not None:
+            rows, cols = self._cells(xf, yf)
+            known = ~self._blocked[rows, cols]
+        if known.any():
+            out[known] = self._patches.jet(xf[known], yf[known])[:, 0]
+        return out.reshape(xa.shape)
+
     def _known_points(
         self, xa: NDArray[np.float64], ya: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -244,6 +264,16 @@ class ElevationMap(Terrain):
     def known(self) -> NDArray[np.bool_]:
         """Mask of known (non-NaN) cells, shape :attr:`shape`."""
         return np.ones(self.shape, bool) if self._unknown is None else ~self._unknown
+
+    @property
+    def interpolable(self) -> NDArray[np.bool_]:
+        """Mask of cells where the height can be queried, shape :attr:`shape`.
+
+        A cell ``(i, j)`` is interpolable when no unknown cell lies in rows ``i - 5 .. i + 6``
+        and columns ``j - 5 .. j + 6`` (the class docstring): a point in it raises no
+        :class:`UnknownGroundError`. All True for a map without unknown cells.
+        """
+        return np.ones(self.shape, bool) if self._blocked is None else ~self._blocked
 
     @property
     def variance_layer(self) -> NDArray[np.float64] | None:
