@@ -77,37 +77,62 @@ def test_the_paper_robot_gets_its_default_stiffness(base_robot, arm_robot):
     assert arm_robot.wheels.stiffness[0, 1] == pytest.approx(total * G0 / 0.04, rel=1e-12)
 
 
+PLANE = Plane(np.radians(12.0), np.radians(30.0))
+
+
 @settings(max_examples=20, deadline=None)
 @given(state=base_states, scale=st.floats(1e-3, 1e6), smooth=st.booleans(),
-       u=st.lists(st.floats(-5, 5), min_size=2, max_size=2))
-def test_equal_isotropic_springs_are_the_lateral_model(base_robot, waves, state, scale, smooth,
-                                                       u):
-    """K = c I: C = A^+ D, the lateral model's, to 1e-9 (any c: only ratios matter)."""
+       u=st.lists(st.floats(-3, 3), min_size=2, max_size=2))
+def test_equal_isotropic_springs_are_the_lateral_model_where_the_ground_does_not_twist(
+        base_robot, state, scale, smooth, u):
+    """K = c I on a plane (every contact touches: no preload): C = A^+ D, the lateral model's,
+    to 1e-9, for any c; and what lateral holds, compliant holds (its friction may share the
+    traction the lateral pyramids refuse), within what cwc holds (any normals)."""
     inverse = "smooth" if smooth else "truncated"
     robot = springs(base_robot, scale, scale, scale)
-    compliant = stability_map(robot, waves, state, ContactModel("compliant", inverse=inverse))
-    lateral = stability_map(robot, waves, state, ContactModel("lateral", inverse=inverse))
+    compliant = stability_map(robot, PLANE, state, ContactModel("compliant", inverse=inverse))
+    lateral = stability_map(robot, PLANE, state, ContactModel("lateral", inverse=inverse))
+    cwc = stability_map(robot, PLANE, state, ContactModel("cwc", inverse=inverse))
     size = 1.0 + np.abs(lateral.forces.forces(u)).max()
     np.testing.assert_allclose(compliant.forces.forces(u), lateral.forces.forces(u), rtol=0,
                                atol=1e-9 * size)
-    np.testing.assert_allclose(compliant.G, lateral.G, rtol=0, atol=1e-9 * (1 + np.abs(
-        lateral.G).max()))
-    np.testing.assert_allclose(compliant.h, lateral.h, rtol=0, atol=1e-9 * size)
+    grid = AccelerationGrid.base(points=30)
+    assert lateral.fac(grid) <= compliant.fac(grid) <= cwc.fac(grid)
 
 
 @settings(max_examples=10, deadline=None)
-@given(state=base_states, scale=st.floats(1e-3, 1e3))
-def test_a_common_scale_of_the_stiffness_changes_nothing(base_robot, waves, state, scale):
-    scaled = dataclasses.replace(base_robot, wheels=base_robot.wheels.with_stiffness(
+@given(state=base_states, scale=st.floats(1e-2, 1e2))
+def test_the_twist_preload_scales_with_the_stiffness_and_applies_no_wrench(
+        base_robot, waves, state, scale):
+    """Where the ground twists under four contacts, their springs are pressed in by the
+    posture's gaps: forces ``c K gap``-sized that the chassis cannot relieve. They scale with
+    the stiffness, apply no net wrench (A C = D still), and vanish on a plane."""
+    stiffer = dataclasses.replace(base_robot, wheels=base_robot.wheels.with_stiffness(
         scale * np.asarray(base_robot.wheels.stiffness)))
-    a = stability_map(base_robot, waves, state, "compliant").forces
-    b = stability_map(scaled, waves, state, "compliant").forces
     u = np.array([1.0, -2.0])
-    assert a.rank == b.rank == 6
-    np.testing.assert_allclose(b.forces(u), a.forces(u), rtol=0,
-                               atol=1e-9 * (1 + np.abs(a.forces(u)).max()))
-    d = a.wrench(u)
-    assert np.linalg.norm(a.matrix @ a.forces(u) - d) < 1e-9 * (1 + np.abs(d).max())
+    a = stability_map(base_robot, waves, state, "compliant")
+    b = stability_map(stiffer, waves, state, "compliant")
+    for smap in (a, b):
+        d = smap.forces.wrench(u)
+        assert np.linalg.norm(smap.forces.matrix @ smap.forces.forces(u) - d) < 1e-9 * (
+            1 + np.abs(d).max())
+    # the preload part: the difference from the unpressed distribution, linear in c
+    unpressed = contact.solve_contact(a.forces.matrix, a.forces.wrench,
+                                      ContactModel("compliant"), base_robot.wheels).forces(u)
+    unpressed_b = contact.solve_contact(b.forces.matrix, b.forces.wrench,
+                                        ContactModel("compliant"), stiffer.wheels).forces(u)
+    twist_a = a.forces.forces(u) - unpressed
+    twist_b = b.forces.forces(u) - unpressed_b
+    np.testing.assert_allclose(unpressed_b, unpressed, rtol=0,
+                               atol=1e-9 * (1 + np.abs(unpressed).max()))
+    np.testing.assert_allclose(twist_b, scale * twist_a, rtol=0,
+                               atol=1e-9 * (1 + np.abs(twist_b).max()))
+    assert np.abs(a.forces.matrix @ twist_a).max() < 1e-9 * (1 + np.abs(twist_a).max())
+    flat = stability_map(base_robot, PLANE, state, "compliant").forces
+    flat_unpressed = contact.solve_contact(flat.matrix, flat.wrench, ContactModel("compliant"),
+                                           base_robot.wheels).forces(u)
+    np.testing.assert_allclose(flat.forces(u), flat_unpressed, rtol=0,
+                               atol=1e-9 * (1 + np.abs(flat_unpressed).max()))
 
 
 @pytest.mark.parametrize(("normal", "loads"), [

@@ -25,7 +25,6 @@ MODELS = [
     # alone, its singular values barely change (5th and 6th 0.4065 sigma_max): a cut-off
     # above them drops both everywhere
     ContactModel("lateral", rcond=0.41),
-    ContactModel("compliant", inverse="smooth"),  # the columns of A scaled by K^(1/2)
 ]
 SWITCHING = {0.002}
 
@@ -83,6 +82,29 @@ def test_batched_maps_equal_per_state_maps(robots, waves, which, model):
         ranks.add(smap.forces.rank)
     if model.rcond in SWITCHING:
         assert len(ranks) >= 2, ranks  # the batch really mixes ranks
+
+
+@pytest.mark.parametrize("which", ["base", "free arm"])
+def test_batched_compliant_maps_equal_per_state_maps(robots, waves, which):
+    """The same forces, the same friction facets (qhull may list them in another order when
+    ``A`` differs in its last bit) and so the same count."""
+    robot = robots[which]
+    model = ContactModel("compliant", inverse="smooth")
+    states = _random_states(robot.n_arm, 6, seed=3)
+    for state, smap in zip(states, stability_map_batch(robot, waves, states, model),
+                           strict=True):
+        expected = stability_map(robot, waves, state, model)
+        scale = 1.0 + np.abs(expected.forces.offset).max()
+        np.testing.assert_allclose(smap.forces.offset, expected.forces.offset, rtol=0,
+                                   atol=RTOL * scale)
+        np.testing.assert_allclose(smap.forces.gain, expected.forces.gain, rtol=0,
+                                   atol=RTOL * (1.0 + np.abs(expected.forces.gain).max()))
+        got = np.column_stack([smap.G, smap.h])
+        want = np.column_stack([expected.G, expected.h])
+        assert got.shape == want.shape
+        distance = np.abs(got[:, None, :] - want[None, :, :]).max(axis=2)
+        assert distance.min(axis=1).max() < 1e-7 * (1.0 + np.abs(want).max())
+        assert smap.fac() == expected.fac()
 
 
 def test_batched_maps_of_no_states_and_wrong_arm(base_robot, arm_robot, waves):

@@ -82,6 +82,9 @@ def test_affine_form_equals_the_per_state_solver(which, model, waves, base_robot
     n_u = 2 + robot.n_arm
     rng = np.random.default_rng(7)
     for k in range(samples.n):
+        if model == "compliant":  # each pose's own rows
+            pose = stability_map(robot, waves, samples.state(k, 0.0), model).forces
+            rows = contact.compliant_rows(pose.matrix, RHO, robot.wheels.carries)
         for _ in range(3):
             sd, sdd = rng.uniform(0.0, 3.0), rng.uniform(-4.0, 4.0)
             smap = stability_map(robot, waves, samples.state(k, sd), model)
@@ -146,13 +149,14 @@ def test_flat_straight_path_is_bang_bang_at_the_friction_limit(base_robot):
 
 
 @pytest.mark.parametrize(("model", "a_max"), [("lateral", RHO * 9.81 / (1 + RHO)),
-                                              ("compliant", RHO * 9.81 / (1 + RHO)),
+                                              ("compliant", RHO * 9.81),
                                               ("cwc", RHO * 9.81)])
 def test_flat_straight_bang_bang_per_model(base_robot, model, a_max):
-    """Lateral: the paper's bound (no side load on a straight line); compliant too (equal
-    traction springs share T_i = m vdot / 4, the loads as lateral's). cwc: the four wheels may
-    share the traction as their loads allow, T_i <= rho N_i with sum N_i = m g whatever the load
-    transfer, so the bound is the total friction, vdot <= rho g."""
+    """Lateral: the paper's bound (no side load on a straight line: T_i = m vdot / 4 on the
+    unloaded front wheels). cwc: the four wheels may share the traction as their loads allow,
+    T_i <= rho N_i with sum N_i = m g whatever the load transfer, so the bound is the total
+    friction, vdot <= rho g; compliant too (its springs' normals, here the rigid-body ones,
+    stay positive up to rho g: m rho g h / L < m g / 2)."""
     length = 4.0
     xs = np.linspace(0.0, length, 21)
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],

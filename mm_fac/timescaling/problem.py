@@ -40,7 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mm_fac.errors import InputError
-from mm_fac.physics.contact import ContactModel, normal_rows
+from mm_fac.physics.contact import ContactModel, compliant_rows, normal_rows
 from mm_fac.physics.wrench_cone import cone_facets
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import stability_map
@@ -229,15 +229,22 @@ def constraint_coefficients(robot: Robot, terrain: Terrain, samples: PathSamples
 def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
                 scaled: ContactModel, min_normal: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
-    """``a, b, c`` (n, m) of the pyramid rows ``S C <= 0`` and their names (paper, lateral)."""
+    """``a, b, c`` (n, m) of the force rows ``S C <= 0`` and their names.
+
+    Paper, lateral: the pyramid rows; compliant: each pose's rows
+    (:func:`~mm_fac.physics.contact.compliant_rows`), padded to the longest.
+    """
     n_u = 2 + robot.n_arm
-    rows = scaled.force_rows(robot.wheels)
-    floors = np.where(normal_rows(rows, robot.wheels.n), min_normal, 0.0)
-    names = list(scaled.row_names(robot.wheels, normal_floor="N_min"))
+    wheels = robot.wheels
+    compliant = contact_model.name == "compliant"
+    rows = None if compliant else scaled.force_rows(wheels)
     a_rows, b_rows, c_rows = [], [], []
     for k in range(samples.n):
         still = stability_map(robot, terrain, samples.state(k, 0.0), contact_model)
         moving = stability_map(robot, terrain, samples.state(k, 1.0), contact_model)
+        if compliant:  # the rows of each pose (the friction facets of its geometry)
+            rows = compliant_rows(still.forces.matrix, scaled.rho, wheels.carries)
+        floors = np.where(normal_rows(rows, wheels.n), min_normal, 0.0)
         gain = still.forces.gain
         c0 = still.forces.offset
         c2 = moving.forces.offset - c0
@@ -246,7 +253,18 @@ def _force_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mo
         a_rows.append(rows @ (gain @ u_s))
         b_rows.append(rows @ (c2 + gain @ u_ss))
         c_rows.append(rows @ c0 + floors)
-    return np.array(a_rows), np.array(b_rows), np.array(c_rows), names
+    if not compliant:
+        names = list(scaled.row_names(wheels, normal_floor="N_min"))
+        return np.array(a_rows), np.array(b_rows), np.array(c_rows), names
+    width = max(len(r) for r in a_rows)
+    names = [f"{w}: N >= N_min" for w in wheels.names] + [
+        f"friction facet {j}" for j in range(width - wheels.n)]
+    return _padded(a_rows, width), _padded(b_rows, width), _padded(c_rows, width), names
+
+
+def _padded(rows: list[np.ndarray], width: int) -> np.ndarray:
+    """Rows of different lengths as one array, each padded with copies of its last entry."""
+    return np.array([np.concatenate([r, np.repeat(r[-1:], width - len(r))]) for r in rows])
 
 
 def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_model: ContactModel,
@@ -271,9 +289,5 @@ def _cone_rows(robot: Robot, terrain: Terrain, samples: PathSamples, contact_mod
         b_rows.append(facets @ (d2 + gain @ samples.accel[k, :n_u]))
         c_rows.append(facets @ (d0 - kept))
     width = max(len(r) for r in a_rows)
-
-    def padded(rows: list[np.ndarray]) -> np.ndarray:
-        return np.array([np.concatenate([r, np.repeat(r[-1:], width - len(r))]) for r in rows])
-
     names = [f"wrench cone facet {j}" for j in range(width)]
-    return padded(a_rows), padded(b_rows), padded(c_rows), names
+    return _padded(a_rows, width), _padded(b_rows, width), _padded(c_rows, width), names
