@@ -66,12 +66,14 @@ contact models    ``lateral`` (default, :data:`DEFAULT_CONTACT_MODEL`): ``C = [T
                   published, pseudo-inverse truncated at singular values below
                   ``rcond * sigma_max`` with ``rcond =`` :data:`DEFAULT_RCOND` ``= 1e-2``
                   (configurable); ``inverse = "smooth"`` is its continuous variant.
-                  ``compliant``: the lateral ``A``, ``C`` and pyramids, the forces of a rigid
-                  chassis on a spring per contact ``K_i = diag(k_t, k_n, k_l)`` [N/m]
+                  ``compliant``: the lateral ``A`` and ``C``, the forces of a rigid chassis on
+                  a spring per contact ``K_i = diag(k_t, k_n, k_l)`` [N/m]
                   (``Wheels.stiffness``, the description's ``[wheels]`` stiffness keys):
-                  ``C = K A^T (A K A^T)^{-1} D = S (A S)^+ D``, ``S = K^{1/2}``, the
-                  stiffness-weighted minimum-norm distribution; only the ratios of the
-                  stiffnesses matter (``K = c I`` is ``lateral``).
+                  ``C = S (A S)^+ D``, ``S = K^{1/2}`` (``K^{-1}``-weighted minimum norm), plus
+                  the springs' preload where the ground twists under the contacts (the
+                  posture's gaps); stable when its normals are ``>= 0`` and some ``T``, ``L``
+                  within the pyramids of *those* normals apply the rest of ``D`` (wheels slip
+                  until the others take the load). The model the simulator picked.
                   ``cwc``: stable when *some* distribution within the friction pyramids
                   applies ``D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`): the
                   largest feasible set any distribution model can have. All report the
@@ -158,10 +160,11 @@ Notes on the paper's model
   ``paper`` stays for reproducing the paper's figures.
 - **Force distribution.** Four or more wheels on a rigid chassis admit infinitely many force
   distributions for one wrench; the pseudo-inverse picks the minimum-norm one, the one of
-  four identical isotropic springs. ``compliant`` weighs it by each contact's stiffness
-  (tyres and suspension stiffer along the normal than sideways, casters without traction).
-  ``cwc`` asks only that one within the friction pyramids exists: an upper bound on every
-  model's set.
+  four identical isotropic springs. ``compliant`` takes the normals of a chassis on springs
+  (weighted by each contact's stiffness, preloaded where the ground twists: four contacts on a
+  twisted surface load one diagonal) and lets friction share the tangential load within those
+  normals' pyramids. ``cwc`` asks only that one distribution within the friction pyramids
+  exists, whatever the normals: an upper bound on every model's set.
 - **Thin feasible sets.** With the arm the feasible set can be a thin slab (the arm cancelling
   a centripetal load): a 20^4 grid can count 0 where the 100^4 grid counts 2.8e5. A coarse
   grid is no proxy for FAC.

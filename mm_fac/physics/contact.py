@@ -10,15 +10,18 @@ body y) span the forces the wheels can apply. ``A C = D`` (eq. 28) with
   ``L_i`` along ``l_i = n_i x t_i``, the wheel axis projected onto the contact plane (the
   side force the paper's model cannot produce; see
   mm_fac.conventions);
-- ``compliant`` model: the lateral ``A`` and ``C`` and its friction pyramids, the forces of a
-  rigid chassis on one spring per contact (:attr:`mm_fac.robot.wheels.Wheels.stiffness`,
-  ``K_i = diag(k_t, k_n, k_l)`` [N/m]): a small chassis displacement ``delta`` (6,) stretches
-  them by ``A^T delta``, so ``C = K A^T delta`` and ``A C = D`` give
-  ``C = K A^T (A K A^T)^{-1} D``, the distribution that minimises ``C^T K^{-1} C``. Computed as
-  ``C = S (A S)^+ D`` with ``S = K^{1/2}`` (columns of ``A`` scaled, the same truncated or
-  smooth pseudo-inverse); ``K = c I`` (equal isotropic springs) gives the lateral model's
-  ``A^+ D``, and ``C`` does not change under a common scale ``c K`` (only the ratios of the
-  stiffnesses shape it; their values in N/m are a simulator's springs);
+- ``compliant`` model: the lateral ``A`` and ``C``, the forces of a rigid chassis on one spring
+  per contact (:attr:`mm_fac.robot.wheels.Wheels.stiffness`, ``K_i = diag(k_t, k_n, k_l)``
+  [N/m]): a small chassis displacement ``delta`` (6,) stretches them by ``A^T delta``, so
+  ``C = K A^T delta`` and ``A C = D`` give ``C = K A^T (A K A^T)^{-1} D``, the distribution
+  that minimises ``C^T K^{-1} C``, computed as ``C = S (A S)^+ D`` with ``S = K^{1/2}`` (columns
+  of ``A`` scaled, the same truncated or smooth pseudo-inverse; ``K = c I`` gives the lateral
+  model's ``A^+ D``); plus, where the ground twists under the contacts (the posture's gaps),
+  the springs' preload the chassis cannot relieve (:func:`_twist_forces`). Stable when those
+  normals are ``>= 0`` and some ``T``, ``L`` within the pyramids of *those* normals apply the
+  rest of ``D`` (:func:`compliant_rows`): the springs set the normals, the drive and friction
+  the tangential forces, a wheel slipping until the others take its load. Chosen as the
+  default by the simulator (``planners.tools.sim_survey``);
 - ``cwc`` model: the lateral ``A`` and ``C``, but stable when *some* ``C`` within the friction
   pyramids gives ``A C = D`` (the contact wrench cone, :mod:`mm_fac.physics.wrench_cone`).
 
@@ -33,11 +36,12 @@ and the friction rows name only what is carried: a caster has its ``N_i >= 0`` r
 wheel ``+-T_i <= rho N_i``, a wheel its pyramid (no row reads ``0 <= 0``).
 
 The forces of ``paper`` and ``lateral`` are the truncated pseudo-inverse solution ``C = A^+ D``
-(singular values below ``rcond * sigma_max`` dropped; ``compliant``: ``S (A S)^+ D``). As
-``D(u) = D0 + J u`` is affine in the control, so is ``C(u) = c0 + K u``, and the stability
-constraints (eq. 31-33; the friction pyramid ``|T_i| + |L_i| <= rho N_i`` for the lateral and
-compliant models) are linear: ``G u <= h``. For
-``cwc`` the rows are the cone's facets on the wrench, ``F D(u) <= 0``: linear too.
+(singular values below ``rcond * sigma_max`` dropped; ``compliant``: ``S (A S)^+ D`` and its
+preload). As ``D(u) = D0 + J u`` is affine in the control, so is ``C(u) = c0 + K u``, and the
+stability constraints (eq. 31-33; the friction pyramid ``|T_i| + |L_i| <= rho N_i`` for the
+lateral model; :func:`compliant_rows` ``S C <= 0`` for the compliant one) are linear:
+``G u <= h``. For ``cwc`` the rows are the cone's facets on the wrench, ``F D(u) <= 0``:
+linear too.
 """
 
 from __future__ import annotations
@@ -77,16 +81,17 @@ class ContactModel:
         minimum-norm ``C = A^+ D``, stable when ``N_i >= 0`` and
         ``|T_i| + |L_i| <= rho N_i`` (the friction pyramid); continuous on smooth terrain.
         ``"paper"``: eq. 28 as published, ``T_i`` and ``N_i`` only (``A`` 6 x 2n), stable when
-        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"compliant"``: the lateral ``A``,
-        ``C`` and pyramids, the forces of a rigid chassis on a spring per contact of stiffness
+        ``N_i >= 0`` and ``|T_i| <= rho N_i`` (eq. 31-33). ``"compliant"``: the lateral ``A``
+        and ``C``, the forces of a rigid chassis on a spring per contact of stiffness
         ``K_i = diag(k_t, k_n, k_l)`` [N/m] (:attr:`~mm_fac.robot.wheels.Wheels.stiffness`, from
         the robot description's ``[wheels]`` keys ``traction_stiffness``, ``normal_stiffness``,
         ``lateral_stiffness``; defaults ``k_n = m g / (n * 0.01 m)``, ``k_l = 0.5 k_n``,
         ``k_t = k_n`` where traction is carried): ``C = K A^T (A K A^T)^{-1} D``, the
         stiffness-weighted minimum-norm distribution (minimises ``C^T K^{-1} C``), computed as
-        ``S (A S)^+ D``, ``S = K^{1/2}``, with this model's ``rcond`` and ``inverse``;
-        unchanged by a common scale of ``K``, equal to ``lateral`` for ``K = c I``; continuous
-        wherever lateral is. ``"cwc"``: stable when some ``C``
+        ``S (A S)^+ D``, ``S = K^{1/2}``, with this model's ``rcond`` and ``inverse``, plus the
+        springs' preload where the ground twists under the contacts; stable when its normals
+        are ``>= 0`` and friction within those normals' pyramids can apply the rest of ``D``
+        (:func:`compliant_rows`). ``"cwc"``: stable when some ``C``
         within the friction pyramids applies ``D`` (the contact wrench cone,
         :mod:`mm_fac.physics.wrench_cone`); its forces are the least-norm such ``C``.
     rho : float
