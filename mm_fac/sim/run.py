@@ -66,8 +66,10 @@ def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain
              float(trajectory.pitch[0]))
     metadata = {"trajectory": {k: trajectory.metadata.get(k) for k in
                                ("robot", "terrain", "contact", "planner", "status")}}
+    gaps = posture.exact(terrain, robot.wheels, trajectory.x[:1], trajectory.y[:1],
+                         trajectory.heading[:1]).gaps[0]
     return _execute(robot, terrain, reference, start, np.asarray(trajectory.arm_angles[0]),
-                    settings, contact_models, metadata, progress, parked=False)
+                    gaps, settings, contact_models, metadata, progress, parked=False)
 
 
 def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: float = 2.0,
@@ -93,12 +95,14 @@ def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: f
                           controls=np.zeros((2, 2 + arm.size)))
     start = (state.x, state.y, float(pose.z[0]), state.heading, float(pose.roll[0]),
              float(pose.pitch[0]))
-    return _execute(robot, terrain, reference, start, arm, settings.replace_hold(0.0),
-                    contact_models, {"parked": True}, None, parked=True)
+    return _execute(robot, terrain, reference, start, arm, pose.gaps[0],
+                    settings.replace_hold(0.0), contact_models, {"parked": True}, None,
+                    parked=True)
 
 
 def _execute(robot: Robot, terrain: Terrain, reference: Reference,
              start: tuple[float, float, float, float, float, float], arm0: np.ndarray,
+             gaps: np.ndarray,
              settings: SimSettings, contact_models: Sequence[str | ContactModel],
              metadata: dict,
              progress: Callable[[float], None] | None, *, parked: bool) -> SimResult:
@@ -114,7 +118,10 @@ def _execute(robot: Robot, terrain: Terrain, reference: Reference,
     field = sample_heightfield(terrain, bounds, cell=settings.heightfield_cell)
     x0, y0, z0, heading0, roll0, pitch0 = start
     rotation = posture.rotation_matrix(heading=heading0, roll=roll0, pitch=pitch0)
-    scene = build_scene(robot, field, settings, position=np.array([x0, y0, z0 + 1e-3]),
+    # the rigid posture (eq. 3) leaves contacts below a twisted surface: start above it all,
+    # the chassis settles onto its springs (and onto three wheels where they cannot reach)
+    lift = max(0.0, -float(np.min(gaps))) / max(float(rotation[2, 2]), 0.5) + 1e-3
+    scene = build_scene(robot, field, settings, position=np.array([x0, y0, z0 + lift]),
                         rotation=rotation, arm_angles=arm0)
     recorder = _Recorder(robot, terrain, scene, settings)
     model = scene.model
@@ -155,10 +162,10 @@ def _execute(robot: Robot, terrain: Terrain, reference: Reference,
         forces = recorder.forces(data)
         if t >= 0:
             recorder.record(t, pose, data, target, forces, slip)
-        verdict = recorder.verdict(t, pose, forces)
+        verdict = recorder.verdict(t, pose, forces)  # judged from t = 0, after settling
         if not np.all(np.isfinite(data.qpos)) or data.warning[bad_qacc].number > 0:
             status, message = "diverged", f"the physics blew up at t = {t:.3f} s"
-        elif verdict is not None:
+        elif verdict is not None and t >= 0:
             status, message = verdict
         if status != "completed":
             break
@@ -315,7 +322,7 @@ class _Recorder:
         if grounded >= 3:
             self.grounded_since = None
         elif self.grounded_since is None:
-            self.grounded_since = t
+            self.grounded_since = max(t, 0.0)
         elif t - self.grounded_since >= self.settings.lost_contact_seconds:
             return "lost_contact", (f"only {grounded} contacts stood on the ground from "
                                     f"t = {self.grounded_since:.2f} s to {t:.2f} s")
@@ -395,6 +402,7 @@ class _Recorder:
         sliding = (arrays["slip"] > self.settings.slip_speed) & arrays["in_contact"]
         summary: dict[str, object] = {
             "duration": float(arrays["t"][-1]) if steps else 0.0,
+            "steps": steps,
             "max_tracking_error": float(arrays["tracking_error"].max()) if steps else 0.0,
             "lift_off_seconds": (np.count_nonzero(~loaded, axis=0) * dt).tolist(),
             "min_normal": (normal.min(axis=0) if steps else np.zeros(self.n)).tolist(),

@@ -69,6 +69,8 @@ class Scene:
     arm_start : np.ndarray
         (n_arm,) the free arm joints' angles at the start [rad] (MuJoCo measures a hinge from
         the angle its body was built at, 0 here, as Pinocchio does: set them in ``qpos``).
+    suspension_qpos : np.ndarray
+        (n,) qpos address of each contact's spring (its slide along B's z, up positive [m]).
     """
 
     model: object
@@ -86,6 +88,7 @@ class Scene:
     heightfield: Heightfield
     normal_stiffness: np.ndarray
     arm_start: np.ndarray
+    suspension_qpos: np.ndarray
 
 
 def quaternion(rotation: np.ndarray) -> np.ndarray:
@@ -336,4 +339,6 @@ def _indexed(model: object, robot: Robot, names: list[str], arm_joint_names: lis
         arm_actuators=np.array([ident(act, f"arm_{arm_joint_names[k]}") for k in free],
                                dtype=int),
         hub_offsets=hubs, ball_radii=balls, heightfield=heightfield,
-        normal_stiffness=stiffness, arm_start=arm_angles)
+        normal_stiffness=stiffness, arm_start=arm_angles,
+        suspension_qpos=np.array([int(model.jnt_qposadr[ident(joint, f"suspension_{w}")])
+                                  for w in names], dtype=int))

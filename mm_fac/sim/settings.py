@@ -23,7 +23,8 @@ class SimSettings:
         MuJoCo's step [s] (2 ms or less: a prototype's springs went unstable above).
     settle : float
         Time [s] the robot stands at the start, servos holding, before the trajectory begins
-        (the springs take their load); not recorded.
+        (dropped from just above the ground, the springs take their load; on ground twisted
+        more than they reach it rocks onto three wheels); not recorded, not judged.
     hold : float
         Time [s] the last state is held after the trajectory's end.
     rho : float
@@ -84,7 +85,7 @@ class SimSettings:
     """
 
     timestep: float = 0.002
-    settle: float = 0.5
+    settle: float = 1.0
     hold: float = 0.0
     rho: float = DEFAULT_RHO
     impratio: float = 10.0
