@@ -28,10 +28,17 @@ planner's own contact model:
    cache is warm).
 4. **Answer** "does FAC planning keep the wheels down where distance-only planning does not?"
    (:func:`verdict`): per scenario, FAC against distance (and against tip-over): which path
-   lifted its wheels off for less time, which had the higher least normal force, which
-   completed in simulation; and the counts over the scenarios. Paths of different lengths are
-   compared as they are (a path that stops early has less time to lift off in); the lift-off
-   share (lift-off seconds over simulated duration times wheels) is reported beside it.
+   lifted its wheels off for less time, over the whole simulations, per second of them, and
+   over the common window (the first seconds both simulations recorded: a distance path that
+   stopped early with ``no_feasible_control``, or a simulation that ended in ``lost_contact``,
+   has less time to lift off in); which had the higher least normal force; which completed in
+   simulation; and the counts over the scenarios, printed whatever they show.
+
+``--static-sag`` and ``--suspension-travel`` soften the simulated suspension
+(:class:`~mm_fac.sim.SimSettings`; default 0.01 m and 0.08 m): the planner's rigid chassis
+stands on all its wheels whatever the ground's twist (its contact gaps, up to about 6 cm on
+these paths, are ignored by every contact model), while a stiff spring per wheel lets a wheel
+over a dip hang, so the default simulation's lift-off is largely the terrain's twist.
 
 ``--out DIR`` keeps ``rows.json``, ``rows.csv``, and each job's trajectory (``SCENARIO__METRIC
 .npz``) and simulation (``SCENARIO__METRIC.sim.npz``). Progress, one line per job, goes to
@@ -48,11 +55,16 @@ import pathlib
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any, Final
+
+import numpy as np
 
 import mm_fac
 import planners
+from mm_fac.conventions import GRAVITY
 from mm_fac.files import write_text_atomic
+from mm_fac.robot.model import load_robot
 from mm_fac.sim.result import STATUSES
 from mm_fac.trajectory import Trajectory
 from planners.experiments.runs import run_plan
@@ -68,8 +80,8 @@ METRICS: Final[tuple[str, ...]] = ("fac", "distance", "tipover")
 
 ROW_KEYS: Final[tuple[str, ...]] = (
     "scenario", "metric", "planner", "variant", "plan_status", "steps", "path_length",
-    "duration", "min_normalized_fac", "sim_status", "sim_message", "sim_duration", "wheels",
-    "lift_off_seconds", "lift_off_seconds_worst", "lift_off_share", "wheels_lifted",
+    "duration", "min_normalized_fac", "sim_status", "sim_message", "sim_steps", "sim_duration",
+    "wheels", "lift_off_seconds", "lift_off_seconds_worst", "lift_off_share", "wheels_lifted",
     "min_normal", "max_friction_use", "slide_seconds", "max_tracking_error", "plan_seconds",
     "sim_seconds")
 """The keys of a row of :func:`run_case`, in table order. Units: path_length, max_tracking_error
@@ -77,7 +89,12 @@ ROW_KEYS: Final[tuple[str, ...]] = (
 worst wheel), slide_seconds (sum over wheels), plan_seconds, sim_seconds [s]; min_normal [N];
 min_normalized_fac, lift_off_share (lift-off seconds / (sim_duration * wheels)),
 max_friction_use (|F_t| / (rho N)) dimensionless; wheels_lifted: how many wheels lifted off at
-all."""
+all; sim_steps: the steps recorded (0: the simulation ended before the trajectory began, e.g.
+in its settling, and its numbers are zeros, not a clean run)."""
+
+NORMAL_TIE: Final[float] = 0.01
+"""Least normal forces closer than this [N] are equal in :func:`verdict` (both 0 when both
+paths lift a wheel off)."""
 
 
 def scenario_for(name: str, planner: str = "greedy", max_steps: int | None = None,
@@ -104,8 +121,11 @@ def run_case(name: str, metric: str, planner: str = "greedy", max_steps: int | N
 
     Returns the row (:data:`ROW_KEYS`), the planned trajectory and the simulation. The arm is
     the scenario's free arm from its first arm start (the base alone for a base scenario).
+    ``settings`` default: :class:`~mm_fac.SimSettings` with the scenario's friction ``rho``.
     """
     scenario = scenario_for(name, planner, max_steps, time_limit, max_expansions)
+    if settings is not None:
+        settings = replace(settings, rho=scenario.planner.contact.rho)
     began = time.perf_counter()
     trajectory = run_plan(scenario, metric, "free", quiet=True)
     plan_seconds = time.perf_counter() - began
@@ -113,6 +133,20 @@ def run_case(name: str, metric: str, planner: str = "greedy", max_steps: int | N
     result = mm_fac.simulate(trajectory, settings=settings)
     sim_seconds = time.perf_counter() - began
     return row_of(name, trajectory, result, plan_seconds, sim_seconds), trajectory, result
+
+
+def lift_off_so_far(result: mm_fac.SimResult, total_mass: float) -> np.ndarray:
+    """(S,) lift-off seconds summed over the wheels from the start to each recorded step [s].
+
+    A wheel has lifted off while its filtered normal force is below the simulation's
+    ``lift_off_fraction`` of an equal share of the weight of ``total_mass`` [kg] (the
+    simulator's rule: the last value is the sum of ``summary["lift_off_seconds"]``).
+    """
+    settings = result.metadata["settings"]
+    n = len(result.wheel_names)
+    threshold = settings["lift_off_fraction"] * total_mass * -GRAVITY[2] / n
+    lifted = np.count_nonzero(~(result.normal > threshold), axis=1)
+    return np.cumsum(lifted) * settings["timestep"]
 
 
 def row_of(name: str, trajectory: Trajectory, result: mm_fac.SimResult, plan_seconds: float,
@@ -130,7 +164,7 @@ def row_of(name: str, trajectory: Trajectory, result: mm_fac.SimResult, plan_sec
         "duration": float(trajectory.duration),
         "min_normalized_fac": float(trajectory.normalized_fac.min()),
         "sim_status": result.status, "sim_message": result.message,
-        "sim_duration": sim_duration, "wheels": wheels,
+        "sim_steps": len(result.t), "sim_duration": sim_duration, "wheels": wheels,
         "lift_off_seconds": sum(lift), "lift_off_seconds_worst": max(lift, default=0.0),
         "lift_off_share": sum(lift) / (sim_duration * wheels) if sim_duration > 0 and wheels
         else 0.0,
@@ -146,39 +180,64 @@ def row_of(name: str, trajectory: Trajectory, result: mm_fac.SimResult, plan_sec
 def run_all(scenarios: Sequence[str] = SCENARIOS, metrics: Sequence[str] = METRICS,
             planner: str = "greedy", max_steps: int | None = None,
             time_limit: float | None = None, max_expansions: int | None = None,
-            out: pathlib.Path | None = None,
-            report: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+            settings: mm_fac.SimSettings | None = None, out: pathlib.Path | None = None,
+            report: Callable[[str], None] | None = None
+            ) -> tuple[list[dict[str, Any]], dict[tuple[str, str], np.ndarray]]:
     """:func:`run_case` for every (scenario, metric); ``report`` gets a line per job.
 
-    With ``out``, each job's trajectory and simulation are written there (replacing them).
+    Returns the rows and, per (scenario, metric), :func:`lift_off_so_far` (what
+    :func:`verdict` compares over a common window). With ``out``, each job's trajectory and
+    simulation are written there (replacing them).
     """
     rows = []
+    profiles: dict[tuple[str, str], np.ndarray] = {}
     jobs = [(s, m) for s in scenarios for m in metrics]
     for k, (name, metric) in enumerate(jobs, 1):
         if report is not None:
             report(f"[{k}/{len(jobs)}] {name} {metric}: planning ({planner}) ...")
         row, trajectory, result = run_case(name, metric, planner, max_steps, time_limit,
-                                           max_expansions)
+                                           max_expansions, settings)
+        scenario = planners.load_scenario(name)
+        mass = load_robot(scenario.robot_name, with_arm=scenario.with_arm,
+                          visuals=False).total_mass
+        profiles[(name, metric)] = lift_off_so_far(result, mass)
         if out is not None:
             trajectory.save(out / f"{name}__{metric}.npz", overwrite=True)
             result.save(out / f"{name}__{metric}.sim.npz", overwrite=True)
         if report is not None:
             report(f"[{k}/{len(jobs)}] {name} {metric}: plan {row['plan_status']} "
-                   f"({row['plan_seconds']:.1f} s), sim {row['sim_status']} "
-                   f"({row['sim_seconds']:.1f} s), lift-off {row['lift_off_seconds']:.2f} s, "
-                   f"least N {row['min_normal']:.2f} N")
+                   f"({row['plan_seconds']:.1f} s), sim {row['sim_status']} at "
+                   f"{row['sim_duration']:.1f} s ({row['sim_seconds']:.1f} s), lift-off "
+                   f"{row['lift_off_seconds']:.2f} s, least N {row['min_normal']:.2f} N")
         rows.append(row)
-    return rows
+    return rows, profiles
 
 
-def verdict(rows: Sequence[dict[str, Any]], against: str = "distance") -> dict[str, Any]:
+def _better(a: float, b: float, tie: float) -> bool | None:
+    """``a < b`` (None: within ``tie`` of each other)."""
+    return None if abs(a - b) <= tie else a < b
+
+
+def verdict(rows: Sequence[dict[str, Any]], against: str = "distance",
+            profiles: dict[tuple[str, str], np.ndarray] | None = None) -> dict[str, Any]:
     """FAC against ``against`` per scenario, and the counts (module docstring, 4).
 
-    Per scenario holding both: ``less_lift_off`` (the FAC path's summed lift-off seconds are
-    smaller: ``True``, equal: ``None``, larger: ``False``), ``higher_min_normal``, the same for
-    the least normal force [N], and both simulated statuses. The counts: scenarios compared,
-    FAC less / equal / more lift-off, FAC higher least normal force, each completed in
-    simulation, each with no lift-off at all.
+    Per scenario holding both, each comparison ``True`` (FAC better), ``None`` (a tie) or
+    ``False``:
+
+    - ``less_lift_off``: the FAC path's lift-off seconds summed over the wheels are smaller
+      (whole simulations: a simulation that ended early, or a path that stopped early, had
+      less time to lift off in);
+    - ``less_lift_off_share``: the same per second of simulation and wheel;
+    - ``less_lift_off_common``: the same over the common window, the first ``common_window``
+      seconds both simulations recorded (needs ``profiles``, :func:`run_all`);
+    - ``higher_min_normal``: the least filtered normal force [N] is higher (ties within
+      :data:`NORMAL_TIE`, e.g. both 0);
+    - ``completed``: FAC's simulation completed and the other's did not (None: both or
+      neither).
+
+    The counts: per comparison how many scenarios FAC won, tied and lost; how many
+    simulations of each completed, and completed without any lift-off.
     """
     by = {(r["scenario"], r["metric"]): r for r in rows}
     per = []
@@ -186,27 +245,42 @@ def verdict(rows: Sequence[dict[str, Any]], against: str = "distance") -> dict[s
         fac, other = by.get((name, "fac")), by.get((name, against))
         if fac is None or other is None:
             continue
-        a, b = fac["lift_off_seconds"], other["lift_off_seconds"]
-        per.append({
-            "scenario": name,
-            "less_lift_off": None if math.isclose(a, b, abs_tol=1e-9) else a < b,
-            "higher_min_normal": fac["min_normal"] > other["min_normal"],
-            "fac_lift_off_seconds": a, f"{against}_lift_off_seconds": b,
-            "fac_min_normal": fac["min_normal"], f"{against}_min_normal": other["min_normal"],
-            "fac_sim_status": fac["sim_status"], f"{against}_sim_status": other["sim_status"],
-            "fac_plan_status": fac["plan_status"],
-            f"{against}_plan_status": other["plan_status"]})
-    return {
-        "against": against, "scenarios": len(per),
-        "fac_less_lift_off": sum(p["less_lift_off"] is True for p in per),
-        "equal_lift_off": sum(p["less_lift_off"] is None for p in per),
-        "fac_more_lift_off": sum(p["less_lift_off"] is False for p in per),
-        "fac_higher_min_normal": sum(p["higher_min_normal"] for p in per),
-        "fac_completed": sum(p["fac_sim_status"] == "completed" for p in per),
-        f"{against}_completed": sum(p[f"{against}_sim_status"] == "completed" for p in per),
-        "fac_no_lift_off": sum(p["fac_lift_off_seconds"] == 0 for p in per),
-        f"{against}_no_lift_off": sum(p[f"{against}_lift_off_seconds"] == 0 for p in per),
-        "per_scenario": per}
+        entry: dict[str, Any] = {"scenario": name}
+        for key in ("plan_status", "sim_status", "sim_duration", "lift_off_seconds",
+                    "lift_off_share", "min_normal"):
+            entry[f"fac_{key}"], entry[f"other_{key}"] = fac[key], other[key]
+        entry["less_lift_off"] = _better(fac["lift_off_seconds"], other["lift_off_seconds"],
+                                         1e-9)
+        entry["less_lift_off_share"] = _better(fac["lift_off_share"], other["lift_off_share"],
+                                               1e-9)
+        higher = _better(other["min_normal"], fac["min_normal"], NORMAL_TIE)
+        entry["higher_min_normal"] = higher
+        done = (fac["sim_status"] == "completed", other["sim_status"] == "completed")
+        entry["completed"] = None if done[0] == done[1] else done[0]
+        a = None if profiles is None else profiles.get((name, "fac"))
+        b = None if profiles is None else profiles.get((name, against))
+        if a is not None and b is not None and len(a) and len(b):
+            k = min(len(a), len(b))
+            entry["common_window"] = min(fac["sim_duration"], other["sim_duration"])
+            entry["fac_lift_off_common"], entry["other_lift_off_common"] = (float(a[k - 1]),
+                                                                            float(b[k - 1]))
+            entry["less_lift_off_common"] = _better(float(a[k - 1]), float(b[k - 1]), 1e-9)
+        else:
+            entry["common_window"] = entry["fac_lift_off_common"] = None
+            entry["other_lift_off_common"] = entry["less_lift_off_common"] = None
+        per.append(entry)
+    counts = {}
+    for key in ("less_lift_off", "less_lift_off_share", "less_lift_off_common",
+                "higher_min_normal", "completed"):
+        counts[key] = {"fac_better": sum(p[key] is True for p in per),
+                       "tie": sum(p[key] is None for p in per),
+                       "fac_worse": sum(p[key] is False for p in per)}
+    for who in ("fac", "other"):
+        counts[f"{who}_completed"] = sum(p[f"{who}_sim_status"] == "completed" for p in per)
+        counts[f"{who}_completed_no_lift_off"] = sum(
+            p[f"{who}_sim_status"] == "completed" and p[f"{who}_lift_off_seconds"] == 0
+            for p in per)
+    return {"against": against, "scenarios": len(per), "counts": counts, "per_scenario": per}
 
 
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
@@ -218,7 +292,8 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     for r in rows:
         lines.append(
             f"{r['scenario']:<27}{r['metric']:<9}{r['plan_status']:<20}{r['path_length']:>7.2f}"
-            f"{r['duration']:>7.1f}{r['min_normalized_fac']:>7.3f}  {r['sim_status']:<13}"
+            f"{r['duration']:>7.1f}{r['min_normalized_fac']:>7.3f}  "
+            f"{r['sim_status'] + ('!' if r['sim_steps'] == 0 else ''):<13}"
             f"{r['sim_duration']:>6.1f}{r['lift_off_seconds']:>7.2f}"
             f"{r['lift_off_seconds_worst']:>6.2f}{r['lift_off_share']:>6.2f}"
             f"{r['min_normal']:>7.2f}{r['max_friction_use']:>6.2f}{r['slide_seconds']:>8.2f}"
@@ -229,23 +304,34 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
 def format_verdict(answer: dict[str, Any]) -> str:
     """The answer to the claim, in a few lines."""
     other = answer["against"]
-    lines = [f"FAC against {other} ({answer['scenarios']} scenarios):"]
+    word = {True: "fac", None: "tie", False: other}
+    lines = [f"FAC against {other} ({answer['scenarios']} scenarios); lift-off [s] fac vs "
+             f"{other}: whole runs, over the common window; least N [N]; sim statuses "
+             "(at sim second); better:"]
     for p in answer["per_scenario"]:
-        less = {True: "less", None: "equal", False: "MORE"}[p["less_lift_off"]]
+        common = ("-" if p["common_window"] is None else
+                  f"{p['fac_lift_off_common']:.2f} vs {p['other_lift_off_common']:.2f} in "
+                  f"{p['common_window']:.1f} s")
         lines.append(
-            f"  {p['scenario']:<27} lift-off fac {p['fac_lift_off_seconds']:.2f} s vs "
-            f"{p[f'{other}_lift_off_seconds']:.2f} s ({less}); least N fac "
-            f"{p['fac_min_normal']:.2f} vs {p[f'{other}_min_normal']:.2f} N "
-            f"({'higher' if p['higher_min_normal'] else 'NOT higher'}); sim "
-            f"{p['fac_sim_status']} / {p[f'{other}_sim_status']}; plan {p['fac_plan_status']}"
-            f" / {p[f'{other}_plan_status']}")
-    lines.append(
-        f"  FAC less lift-off in {answer['fac_less_lift_off']}, equal in "
-        f"{answer['equal_lift_off']}, more in {answer['fac_more_lift_off']}; higher least normal "
-        f"force in {answer['fac_higher_min_normal']} of {answer['scenarios']}; no lift-off at "
-        f"all: fac {answer['fac_no_lift_off']}, {other} {answer[f'{other}_no_lift_off']}; "
-        f"completed in simulation: fac {answer['fac_completed']}, {other} "
-        f"{answer[f'{other}_completed']}")
+            f"  {p['scenario']:<27}{p['fac_lift_off_seconds']:6.2f} vs "
+            f"{p['other_lift_off_seconds']:6.2f}; {common}; N {p['fac_min_normal']:.2f} vs "
+            f"{p['other_min_normal']:.2f}; {p['fac_sim_status']} ({p['fac_sim_duration']:.1f})"
+            f" / {p['other_sim_status']} ({p['other_sim_duration']:.1f}); better: lift-off "
+            f"{word[p['less_lift_off']]}, common {word[p['less_lift_off_common']]}, least N "
+            f"{word[p['higher_min_normal']]}")
+    c = answer["counts"]
+
+    def tally(key: str) -> str:
+        t = c[key]
+        return f"fac {t['fac_better']}, tie {t['tie']}, {other} {t['fac_worse']}"
+
+    lines.append(f"  less lift-off, whole runs: {tally('less_lift_off')}; per second: "
+                 f"{tally('less_lift_off_share')}; common window: "
+                 f"{tally('less_lift_off_common')}")
+    lines.append(f"  higher least normal force: {tally('higher_min_normal')}; completed in "
+                 f"simulation: fac {c['fac_completed']}, {other} {c['other_completed']}; "
+                 f"completed with no lift-off: fac {c['fac_completed_no_lift_off']}, {other} "
+                 f"{c['other_completed_no_lift_off']}")
     return "\n".join(lines)
 
 
@@ -279,6 +365,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-expansions", type=int_at_least("--max-expansions", 0),
                         default=None, help="node budget of each search (default: the "
                         "scenario's, none)")
+    parser.add_argument("--static-sag", type=positive_float("--static-sag"), default=None,
+                        help="each wheel's spring sags this much [m] under an equal share of "
+                             "the weight (default: the simulator's, 0.01)")
+    parser.add_argument("--suspension-travel", type=positive_float("--suspension-travel"),
+                        default=None, help="travel of each spring either way [m] (default: "
+                        "the simulator's, 0.08)")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="write rows.json, rows.csv and every trajectory and simulation "
                              "there (replaced; default: nothing written)")
@@ -295,11 +387,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = None if args.out is None else pathlib.Path(args.out)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
+    changes = {k: v for k, v in (("static_sag", args.static_sag),
+                                 ("suspension_travel", args.suspension_travel)) if v is not None}
+    settings = mm_fac.SimSettings(**changes) if changes else None
     began = time.perf_counter()
-    rows = run_all(args.scenarios, args.metrics, args.planner, args.max_steps,
-                   args.time_limit, args.max_expansions, out,
-                   report=lambda line: print(line, file=sys.stderr, flush=True))
-    answers = [verdict(rows, other) for other in ("distance", "tipover")
+    rows, profiles = run_all(args.scenarios, args.metrics, args.planner, args.max_steps,
+                             args.time_limit, args.max_expansions, settings, out,
+                             report=lambda line: print(line, file=sys.stderr, flush=True))
+    answers = [verdict(rows, other, profiles) for other in ("distance", "tipover")
                if "fac" in args.metrics and other in args.metrics]
     if out is not None:
         write_rows(rows, answers, out, {k: v for k, v in vars(args).items() if k != "json"})
@@ -307,10 +402,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps({"rows": rows, "answers": answers, "statuses": list(STATUSES)}))
         return 0
     print(format_table(rows))
+    sim = mm_fac.SimSettings(**changes)
     print(f"{len(rows)} jobs in {time.perf_counter() - began:.0f} s; planner {args.planner}; "
+          f"suspension: static sag {sim.static_sag:g} m, travel {sim.suspension_travel:g} m; "
           "lift s, worst: lift-off seconds summed over the wheels and of the worst wheel; share: "
           "over sim duration x wheels; N min: least filtered normal force; fric: max |F_t| / "
           "(rho N)")
+    if any(r["sim_steps"] == 0 for r in rows):
+        print("!: the simulation ended in its settling, before the trajectory began (its numbers "
+              "are zeros, not a clean run)")
     if not answers:
         return 0
     print("\nDoes FAC planning keep the wheels down where distance-only planning does not?")
