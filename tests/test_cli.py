@@ -745,6 +745,8 @@ def test_the_study_options_reach_the_study(tmp_path):
         ("wheel_contacts", ["--states", "0"], "--states must be >= 1, got 0"),
         ("reverse_survey", ["--pairs", "-1"], "--pairs must be >= 0, got -1"),
         ("study_bench", ["--pairs-seed", "-3"], "--pairs-seed must be >= 0, got -3"),
+        ("sim_paper_claim", ["--metrics", "fac,"],
+         "--metrics must be comma-separated non-empty names"),
     ],
 )
 def test_the_tools_share_the_parser(capsys, tool, argv, message):
