@@ -210,7 +210,7 @@ CONTACT_MODELS: Final[tuple[str, ...]] = ("paper", "lateral", "cwc", "compliant"
 (minimum-norm); the contact wrench cone (some ``T, N, L`` within the friction pyramids); or
 ``T, N, L`` of a rigid chassis on a spring per contact (stiffness-weighted minimum-norm)."""
 
-DEFAULT_CONTACT_MODEL: Final = "lateral"
+DEFAULT_CONTACT_MODEL: Final = "compliant"
 """The contact model used where none is named: continuous on smooth terrain (module notes)."""
 
 INVERSES: Final[tuple[str, ...]] = ("truncated", "smooth")

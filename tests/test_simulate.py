@@ -26,7 +26,13 @@ HALF_BASE = 0.6  # the paper base: contacts at (+-0.6, +-0.6, -0.6) m from its C
 
 @pytest.fixture(scope="module")
 def base():
-    return mf.load_robot("paper", visuals=False, with_arm=False)
+    """The paper's base on stiff springs (1 cm of sag, not its 10 cm suspension): the rigid-body
+    closed forms hold to within its compliance."""
+    import dataclasses
+
+    robot = mf.load_robot("paper", visuals=False, with_arm=False)
+    stiff = robot.wheels.stiffness * 10.0
+    return dataclasses.replace(robot, wheels=robot.wheels.with_stiffness(stiff))
 
 
 def _accelerating(robot, accel: float, until: float, end: float, step: float = 0.25):
@@ -86,7 +92,7 @@ def test_accelerating_on_flat_ground_the_load_transfer_is_the_closed_form(base, 
                                                                           capsys):
     accel = 1.0
     trajectory = _accelerating(base, accel, until=1.0, end=2.0)
-    result = simulate(trajectory)
+    result = simulate(trajectory, robot=base)
     assert result.status == "completed"
     weight, transfer = base.total_mass * GRAVITY, base.total_mass * accel * 0.5
     during = (result.t > 0.3) & (result.t < 0.9)
@@ -153,7 +159,7 @@ def test_a_steered_base_turns_without_sliding_a_skid_steer_scrubs(drive, tmp_pat
     description.write_text(f'urdf = "{shipped_dir() / "paper_base.urdf"}"\n'
                            f'[drive]\ntype = "{drive}"\n')
     robot = mf.load_robot(description, visuals=False)
-    result = simulate(_turning(robot, mf.Plane(0.0)), contact_models=())
+    result = simulate(_turning(robot, mf.Plane(0.0)), robot=robot, contact_models=())
     turning = result.t > 1.5
     assert result.status == "completed"
     assert result.heading_rate[turning].mean() == pytest.approx(0.5, abs=0.05)

@@ -55,7 +55,8 @@ _ARM_KEYS: Final = {"urdf", "mount", "xyz", "rpy", "rpy_deg", "lock", "prefix", 
                     "home_deg"}
 STIFFNESS_KEYS: Final = ("traction_stiffness", "normal_stiffness", "lateral_stiffness")
 """The ``[wheels]`` keys of the contact stiffness [N/m], in ``(T, N, L)`` order."""
-_WHEEL_KEYS: Final = {"joints", "links", "casters", "omni", "shape", "radius", *STIFFNESS_KEYS}
+_WHEEL_KEYS: Final = {"joints", "links", "casters", "omni", "shape", "radius", "static_sag",
+                      *STIFFNESS_KEYS}
 _DRIVE_KEYS: Final = {"type", "track", "max_wheel_speed", "max_speed", "max_reverse_speed",
                       "max_heading_rate",
                       "max_heading_rate_deg", "reverse", "source"}
@@ -137,6 +138,11 @@ class WheelsDescription:
         :func:`mm_fac.robot.wheels.default_stiffness` (normal ``m g / (n * 0.01 m)``, ``m`` the
         robot's total mass; lateral 0.5 x normal; traction the normal's value on every
         contact that carries traction). Normal > 0, the others >= 0.
+    static_sag : float or None
+        The default normal stiffness as a sag [m]: ``m g / (n * static_sag)`` (the robot's
+        weight, as loaded, sinks its ``n`` equal springs by ``static_sag``); ``None``: 0.01 m.
+        A robot with a suspension that keeps its wheels on twisted ground (the paper's base)
+        sags more. Not with ``normal_stiffness``.
     """
 
     joints: tuple[str, ...] | None = None
@@ -148,6 +154,7 @@ class WheelsDescription:
     normal_stiffness: float | tuple[float, ...] | None = None
     lateral_stiffness: float | tuple[float, ...] | None = None
     traction_stiffness: float | tuple[float, ...] | None = None
+    static_sag: float | None = None
 
     def radius_of(self, *names: str | None) -> float | None:
         """The radius given for a wheel known by any of ``names`` (joint, link) [m]."""
@@ -449,7 +456,23 @@ def _wheels(value: object, where: str) -> WheelsDescription:
                              casters=_strings(table, "casters", where) or (),
                              omni=_strings(table, "omni", where) or (), shape=shape,
                              radius=radius,
+                             static_sag=_sag(table, where),
                              **{key: _stiffness(table, key, where) for key in STIFFNESS_KEYS})
+
+
+def _sag(table: dict[str, Any], where: str) -> float | None:
+    """``[wheels] static_sag`` [m]: a number > 0, never beside ``normal_stiffness``."""
+    value = table.get("static_sag")
+    if value is None:
+        return None
+    if (isinstance(value, bool) or not isinstance(value, int | float)
+            or not math.isfinite(value) or value <= 0):
+        raise RobotModelError(f"robot description {where}: [wheels] static_sag must be a "
+                              f"number > 0 [m], got {value!r}")
+    if table.get("normal_stiffness") is not None:
+        raise RobotModelError(f"robot description {where}: [wheels] gives both static_sag and "
+                              "normal_stiffness; give one")
+    return float(value)
 
 
 def _stiffness(table: dict[str, Any], key: str, where: str

@@ -559,7 +559,8 @@ def _stiffness(table: WheelsDescription, wheels: Wheels, mass: float, where: str
                                   "for all, or one per wheel in this order)")
         return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
 
-    normal = given("normal_stiffness", default_stiffness(wheels.kinds, mass)[:, 1])
+    normal = given("normal_stiffness", default_stiffness(wheels.kinds, mass,
+                                                         table.static_sag)[:, 1])
     return np.column_stack([given("traction_stiffness", normal), normal,
                             given("lateral_stiffness", LATERAL_RATIO * normal)])
 

@@ -68,16 +68,19 @@ LATERAL_RATIO: Final = 0.5
 """Default side stiffness over normal stiffness ``k_l / k_n`` [-]."""
 
 
-def default_stiffness(kinds: Sequence[str], mass: float | None = None) -> np.ndarray:
+def default_stiffness(kinds: Sequence[str], mass: float | None = None,
+                      sag: float | None = None) -> np.ndarray:
     """Default contact stiffness (n, 3) [N/m] in ``(T, N, L)`` order (module docstring).
 
-    ``k_n = mass g / (n STATIC_SAG)`` for ``mass`` [kg] the whole robot's (``g = 9.81`` m/s^2,
+    ``k_n = mass g / (n sag)`` for ``mass`` [kg] the whole robot's and ``sag`` [m] (default
+    :data:`STATIC_SAG`; ``g = 9.81`` m/s^2,
     mm_fac.conventions.GRAVITY); ``mass=None``: 1 N/m (only the ratios shape the ``compliant``
     forces). ``k_l = LATERAL_RATIO k_n`` where a
     contact carries ``L``, ``k_t = k_n`` where it carries ``T``, else 0.
     """
     n = len(kinds)
-    normal = 1.0 if mass is None else float(mass) * -float(GRAVITY[2]) / (n * STATIC_SAG)
+    sag = STATIC_SAG if sag is None else float(sag)
+    normal = 1.0 if mass is None else float(mass) * -float(GRAVITY[2]) / (n * sag)
     carries_t = np.array([k in ("wheel", "omni") for k in kinds], dtype=float)
     carries_l = np.array([k == "wheel" for k in kinds], dtype=float)
     return np.column_stack([normal * carries_t, np.full(n, normal),

@@ -53,7 +53,11 @@ class SimResult:
         What happened, in one line.
     wheel_names : tuple of str
     summary : dict
-        The numbers of :meth:`summary_dict` (also the JSON of ``mm-fac simulate``).
+        The numbers of :meth:`summary_dict` (also the JSON of ``mm-fac simulate``):
+        ``slide_seconds`` per wheel, the time its contact point moved faster than
+        ``slip_speed``; ``excess_slide_seconds``, faster than that beyond the sideways scrub
+        ``|heading_rate| |x_i|`` a wheel fixed along the chassis needs to turn (0 for a
+        steered drive).
     metadata : dict
         Settings, the trajectory's metadata, versions.
     """

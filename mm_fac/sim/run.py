@@ -208,7 +208,7 @@ class _Recorder:
         self.geom_wheel = {int(g): i for i, g in enumerate(scene.wheel_geoms)}
         self.rows: dict[str, list] = {k: [] for k in (
             "t", "pose", "v", "heading_rate", "arm", "arm_rate", "ref", "normal", "traction",
-            "lateral", "tangential", "slip", "contact")}
+            "lateral", "tangential", "slip", "contact", "scrub")}
         self.smooth = np.zeros(self.n)
         self.grounded_since: float | None = None
         self.alpha = min(1.0, settings.timestep / settings.filter_window)
@@ -217,6 +217,9 @@ class _Recorder:
         self.cos_tip = np.cos(np.radians(settings.tip_angle_deg))
         self.body_kind = mujoco.mjtObj.mjOBJ_BODY
         self.rotation = np.eye(3)
+        # a wheel fixed along the chassis slides sideways at w x_i in the unicycle's turn
+        self.scrub_levers = (np.zeros(self.n) if robot.drive.kind == "steered"
+                             else np.abs(scene.hub_offsets[:, 0]))
 
     def pose(self, data: object) -> tuple[float, ...]:
         """``(x, y, z, heading, roll, pitch)`` of B (after ``mj_step1``)."""
@@ -311,6 +314,7 @@ class _Recorder:
         rows["lateral"].append(np.einsum("ij,ij->i", tangent, lateral_dir))
         rows["tangential"].append(np.linalg.norm(tangent, axis=1))
         rows["slip"].append(slip)
+        rows["scrub"].append(np.abs(rows["heading_rate"][-1]) * self.scrub_levers)
         rows["contact"].append(size > 0)
 
     def verdict(self, t: float, pose: tuple[float, ...], forces: np.ndarray
@@ -400,6 +404,9 @@ class _Recorder:
         use = np.where(loaded, arrays["tangential"] / (self.settings.rho
                                                        * np.maximum(normal, 1e-9)), 0.0)
         sliding = (arrays["slip"] > self.settings.slip_speed) & arrays["in_contact"]
+        scrub = (np.array(self.rows["scrub"]).reshape(steps, self.n) if steps
+                 else np.zeros((0, self.n)))
+        excess = (arrays["slip"] > scrub + self.settings.slip_speed) & arrays["in_contact"]
         summary: dict[str, object] = {
             "duration": float(arrays["t"][-1]) if steps else 0.0,
             "steps": steps,
@@ -408,6 +415,7 @@ class _Recorder:
             "min_normal": (normal.min(axis=0) if steps else np.zeros(self.n)).tolist(),
             "max_friction_use": float(use.max()) if steps else 0.0,
             "slide_seconds": (np.count_nonzero(sliding, axis=0) * dt).tolist(),
+            "excess_slide_seconds": (np.count_nonzero(excess, axis=0) * dt).tolist(),
             "max_slip": float(arrays["slip"].max()) if steps else 0.0,
             "wheels": list(self.robot.wheels.names),
         }

@@ -170,10 +170,11 @@ def build_scene(robot: Robot, heightfield: Heightfield, settings: SimSettings, *
         body = chassis.add_body(name=f"wheel_{name}", pos=hubs[i])
         _set_inertia(body, wheel_mass, np.zeros(3), np.eye(3) * 0.4 * wheel_mass * balls[i]**2)
         damping = 2 * settings.damping_ratio * np.sqrt(stiffness[i] * robot.total_mass / n)
+        travel = max(settings.suspension_travel, 3.0 * share / stiffness[i])
         body.add_joint(name=f"suspension_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE,
                        axis=[0, 0, 1], stiffness=stiffness[i], springref=-share / stiffness[i],
                        damping=damping, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                       range=[-settings.suspension_travel, settings.suspension_travel])
+                       range=[-travel, travel])
         kind = wheels.kinds[i]
         if kind == "caster":
             body.add_joint(name=f"caster_{name}", type=mujoco.mjtJoint.mjJNT_BALL,

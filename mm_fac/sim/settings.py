@@ -39,7 +39,8 @@ class SimSettings:
     damping_ratio : float
         Damping of each spring relative to critical for an equal share of the mass.
     suspension_travel : float
-        Travel of each spring either way [m].
+        Least travel of each spring either way [m]; a soft one travels three times its static
+        sag.
     wheel_mass_fraction : float
         Mass of each wheel ball as a fraction of the chassis' (taken out of the chassis: the
         totals are the robot's).

@@ -25,12 +25,14 @@ angles for this map (2-D counts only).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 
 import numpy as np
 
 from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Terrain
@@ -49,6 +51,17 @@ Cell = tuple[int, int]
 
 _MOVES = [(di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj]
 
+
+
+def flood_model(contact: ContactModel) -> ContactModel:
+    """The model the flood judges ground by: the planner's, but ``cwc`` for ``compliant``.
+
+    Where no distribution within the pyramids can hold the robot (``cwc``), the compliant
+    model's cannot either (its set lies inside the cone's), so the flood never walls off
+    ground the search could cross; the cone's map costs a tenth of the compliant one's
+    (qhull in 6 dimensions, not 6 + n), and the flood tests thousands of steps.
+    """
+    return dataclasses.replace(contact, name="cwc") if contact.name == "compliant" else contact
 
 class CostToGo:
     """Time [s] to the goal around cells where the robot cannot stand (see the module).
@@ -70,7 +83,7 @@ class CostToGo:
         self.cell = config.guide_cell
         self.v_max = config.top_speed  # the fastest way, forward or in reverse
         self.reverses = default_v_min(robot, config) < 0
-        self.terrain, self.contact = terrain, config.contact
+        self.terrain, self.contact = terrain, flood_model(config.contact)
         self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
         reach = float(np.max(np.linalg.norm(robot.wheels.rest_contacts[:, :2], axis=1)))

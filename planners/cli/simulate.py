@@ -4,7 +4,8 @@ Writes ``--out SIM.npz`` (:class:`mm_fac.sim.SimResult`; an existing file is ref
 ``--overwrite``). ``--json`` prints one object with the keys ``status``, ``message``,
 ``duration`` [s], ``max_tracking_error`` [m], ``lift_off_seconds`` (per wheel, s),
 ``min_normal`` (per wheel, filtered, N), ``max_friction_use`` (tangential over rho times
-normal), ``slide_seconds`` (per wheel, s), ``max_slip`` [m/s], ``wheels``,
+normal), ``slide_seconds`` (per wheel, s), ``excess_slide_seconds`` (per wheel: sliding
+beyond the scrub of a turn, s), ``steps``, ``max_slip`` [m/s], ``wheels``,
 ``normal_rms_error`` (per contact model, N: predicted at the simulated states against
 simulated), ``seconds`` (wall) and ``out``. Needs the ``[sim]`` extra (MuJoCo).
 """

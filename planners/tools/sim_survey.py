@@ -10,7 +10,8 @@ on sinusoids (:data:`SINUSOIDS`, seeded random poses; plus the sinusoid state of
 contact-model issue, where ``lateral`` refuses rest and ``cwc`` accepts it), each simulated for
 ``--seconds`` after settling. The simulator calls the state *unstable* when the robot tips,
 loses contact or diverges, when a wheel is off the ground (filtered normal below 2 % of an equal
-share) for more than 0.05 s, slides (its contact point faster than 0.05 m/s) for more than 0.1 s,
+share) for more than 0.05 s, slides (its contact point faster than 0.05 m/s beyond the sideways
+scrub ``|heading_rate| |x_i|`` a skid-steer wheel needs to turn) for more than 0.1 s,
 or the chassis drifts more than 2 cm. A model calls it *stable* when rest (``u = 0``) satisfies
 its stability constraints (``G 0 <= h``). Per model: the confusion table (``both_stable``,
 ``model_only`` (the model says stable, the simulator not), ``sim_only``, ``both_unstable``),
@@ -114,7 +115,7 @@ def sim_unstable(result: SimResult) -> tuple[bool, str]:
         return True, result.status
     if max(summary["lift_off_seconds"]) > LIFT_OFF_SECONDS:
         return True, "lift-off"
-    if max(summary["slide_seconds"]) > SLIDE_SECONDS:
+    if max(summary["excess_slide_seconds"]) > SLIDE_SECONDS:
         return True, "slide"
     if result.metadata.get("parked") and len(result.x) and math.hypot(
             result.x[-1] - result.x[0], result.y[-1] - result.y[0]) > DRIFT:
