@@ -143,13 +143,16 @@ def cone_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> np.n
     return cone_facets_enumerated(matrix, rho, carries) if rows is None else rows
 
 
-def _hull_facets(generators: np.ndarray, section: np.ndarray, *, complement: bool = True
-                 ) -> np.ndarray | None:
+def _hull_facets(generators: np.ndarray, section: np.ndarray, *, complement: bool = True,
+                 rounded: bool = False) -> np.ndarray | None:
     """Unit facet rows of the cone of ``generators`` (d, m) by qhull on a section of it.
 
     ``section`` (d,): the hyperplane ``section . w = 1`` that every generator crosses. None
     where qhull cannot (a generator on or below the section's plane, a degenerate hull): the
     callers then enumerate. ``complement``: also the rows ``+-P`` holding ``w`` in the span.
+    ``rounded``: qhull's simplices merged by their normals rounded to 1e-9 (a sort, for the
+    hundreds of simplices of a 10-dimensional cone; a pair split by the rounding stays two
+    equal rows, which bound the same set).
     """
     span, rest = cone_span(generators)
     if not complement:
@@ -169,7 +172,12 @@ def _hull_facets(generators: np.ndarray, section: np.ndarray, *, complement: boo
     normals, offsets = hull.equations[:, :dim], hull.equations[:, dim]
     # a . (basis w / (section . w)) + b <= 0  <=>  (basis^T a + b section) . w <= 0
     inner = normals @ basis + offsets[:, None] * section[None, :]
-    return _unique_rows(np.concatenate([inner @ span, rest, -rest]))
+    rows = np.concatenate([inner @ span, rest, -rest])
+    if not rounded:
+        return _unique_rows(rows)
+    rows = rows / np.linalg.norm(rows, axis=1, keepdims=True)
+    kept = np.unique(np.round(rows, 9), axis=0, return_index=True)[1]
+    return rows[np.sort(kept)]
 
 
 def friction_generators(matrix: np.ndarray, rho: float, carries: Carries = None
@@ -214,7 +222,7 @@ def friction_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> 
     n = generators.shape[0] - 6
     section = np.concatenate([np.zeros(6), np.ones(n)])
     spanning = rho == 0
-    rows = _hull_facets(generators, section, complement=spanning)
+    rows = _hull_facets(generators, section, complement=spanning, rounded=True)
     return _enumerated_facets(generators, complement=spanning) if rows is None else rows
 
 

@@ -166,8 +166,8 @@ def run_paths(paths: Iterable[str], rho: float | None = None,
               log: Any = sys.stderr) -> list[dict[str, Any]]:
     """One row per trajectory file: the simulator's verdict, each model's, their RMS errors."""
     rows = []
-    for path in paths:
-        trajectory = mf.Trajectory.load(path)
+    loaded = [(path, mf.Trajectory.load(path)) for path in paths]  # every file first
+    for path, trajectory in loaded:
         info_rho = trajectory.metadata["contact"]["rho"] if rho is None else rho
         compared = models(info_rho)
         result = simulate(trajectory, settings=SimSettings(rho=info_rho),
@@ -263,6 +263,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         summary["parked_by_robot"] = {
             robot: confusion([r for r in parked if r["robot"] == robot], labels)
             for robot in ROBOTS}
+        (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
     if args.trajectories:
         paths = run_paths(args.trajectories)
         _write_csv(out / "paths.csv", paths)
