@@ -33,7 +33,7 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert set(result) == KEYS
     assert result["brute_states"] == 0 and result["states"] == 1
     assert result["node_parents"] == 1 and result["node_children"] == 24
-    assert result["contact_model"] == "lateral"  # the default
+    assert result["contact_model"] == "compliant"  # the default
     assert result["base_node_ms"] > 0 and result["arm_node_ms"] > 0
     assert result["fac4d_brute_ms"] is None and result["ratio_brute_over_fast_4d"] is None
     assert result["counts_identical"] is True and result["fac4d_count_ms"] > 0

@@ -97,7 +97,7 @@ def test_bad_input_is_one_line_exit_2(cli, capsys, argv, message):
 def test_forces_json_flat_ground_at_rest(capsys):
     out = _json(capsys, ["forces", "--terrain", "flat", "--arm", "none", "--json"])
     assert {"N", "T", "L", "residual", "rank", "feasible", "tipover_margin"} <= out.keys()
-    assert out["contact_model"] == "lateral"  # the default
+    assert out["contact_model"] == "compliant"  # the default
     assert out["N"] == pytest.approx([9.81 * 10 / 4] * 4)
     assert out["T"] == pytest.approx([0.0] * 4, abs=1e-9)
     assert out["feasible"] is True and out["rank"] == 6
@@ -112,7 +112,7 @@ def test_forces_cwc_reports_a_distribution_within_the_pyramids(capsys):
     tests/test_wrench_cone.py); the least-norm distribution inside it is reported."""
     argv = ["forces", "--terrain", "flat", "--arm", "none", "--vdot", "3",
             "--heading-accel-deg", str(math.degrees(10)), "--json"]
-    lateral = _json(capsys, argv)
+    lateral = _json(capsys, [*argv, "--contact-model", "lateral"])
     cone = _json(capsys, [*argv, "--contact-model", "cwc"])
     assert lateral["feasible"] is False and cone["feasible"] is True
     assert cone["distribution"] == "least-norm within the friction pyramids"
@@ -144,7 +144,7 @@ def test_fac_json_fast_equals_brute(capsys):
 def test_fac_flat_ground_is_invariant_under_moves_and_turns(capsys):
     """Flat ground at rest anywhere, facing anywhere, has the reference FAC (normalised 1)."""
     out = _json(capsys, ["fac", "--terrain", "flat", "--arm", "none", "--pose", "3.5,-2,127",
-                         "--json"])
+                         "--contact-model", "lateral", "--json"])
     assert out["count"] == out["flat_ground_count"] == 3408  # the hand count, test_fac_states
     assert out["normalized"] == 1.0 and out["grid_points"] == 10_000
 

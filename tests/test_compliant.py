@@ -71,10 +71,11 @@ def test_defaults_from_the_mass():
 
 
 def test_the_paper_robot_gets_its_default_stiffness(base_robot, arm_robot):
+    """urdf/paper.toml: ``static_sag = 0.1`` m (its suspension), the rest the defaults."""
     np.testing.assert_allclose(base_robot.wheels.stiffness,
-                               np.tile([1.0, 1.0, 0.5], (4, 1)) * MASS * G0 / (4 * 0.01))
+                               np.tile([1.0, 1.0, 0.5], (4, 1)) * MASS * G0 / (4 * 0.1))
     total = arm_robot.total_mass  # 11.5 kg with the arm
-    assert arm_robot.wheels.stiffness[0, 1] == pytest.approx(total * G0 / 0.04, rel=1e-12)
+    assert arm_robot.wheels.stiffness[0, 1] == pytest.approx(total * G0 / 0.4, rel=1e-12)
 
 
 PLANE = Plane(np.radians(12.0), np.radians(30.0))

@@ -128,7 +128,7 @@ def test_flat_ground_fac_matches_the_friction_box(base_robot):
     """At rest on flat ground (paper model), the feasible set is |vdot| <= rho g (all wheels
     load-shift linearly) intersected with the yaw-traction limit: count it by hand."""
     grid = AccelerationGrid.base()
-    smap = stability_map(base_robot, Plane(0.0), State(0, 0, 0))
+    smap = stability_map(base_robot, Plane(0.0), State(0, 0, 0), "lateral")
     vdot, yaw = np.meshgrid(*grid.axes, indexing="ij")
     m, g, a = base_robot.base_mass, 9.81, 0.6
     izz = base_robot.base_inertia[2, 2]

@@ -98,7 +98,7 @@ def test_kpiece_and_est_run_through_the_dispatcher(base_robot, planner, name):
 
 @needs_ompl
 def test_an_unstable_start_is_reported_without_planning(base_robot):
-    tr = ompl_peer.plan(base_robot, Plane(0.9), State(0, 0, 0), GOAL, rrt())
+    tr = ompl_peer.plan(base_robot, Plane(1.3), State(0, 0, 0), GOAL, rrt())
     assert tr.status == "start_unstable" and tr.n_states == 1 and tr.fac[0] == 0
     assert "propagations" not in tr.metadata["ompl"]
 

@@ -88,7 +88,7 @@ def test_a_study_expands_to_one_job_per_combination(files):
     jobs = study.jobs()
     assert len(jobs) == 1 * 2 * 2 * 1 * 2 * 1  # terrains x pairs x arms x models x planners
     assert len({j.id for j in jobs}) == len(jobs)
-    assert jobs[0].id == "t0-p000-none-lateral-greedy"
+    assert jobs[0].id == "t0-p000-none-compliant-greedy"
     assert {j.planner for j in jobs} == {"greedy", "search"}
     assert study.labels() == ["greedy none", "search none", "greedy locked left",
                               "search locked left"]
@@ -200,7 +200,7 @@ def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files
     real = runner.run_plan
 
     def flaky(scenario, *args, **kwargs):
-        if scenario.name.endswith("t0-p000-none-lateral-search"):
+        if scenario.name.endswith("t0-p000-none-compliant-search"):
             raise RuntimeError("the worker's disk is full")
         return real(scenario, *args, **kwargs)
 
@@ -208,7 +208,7 @@ def test_a_failed_job_is_recorded_the_study_goes_on_and_a_rerun_retries_it(files
     result = run_study(load_study(files), out, figures=False)
     failed = [r for r in result.rows if r["status"] == "error"]
     assert result.failed == 1 and len(result.rows) == 8
-    assert failed[0]["job"] == "t0-p000-none-lateral-search"
+    assert failed[0]["job"] == "t0-p000-none-compliant-search"
     assert failed[0]["error"] == "RuntimeError: the worker's disk is full"
     search_base = next(r for r in result.summary if r["label"] == "search none")
     assert search_base["statuses"]["error"] == 1 and search_base["pairs"] == 2

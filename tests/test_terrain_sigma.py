@@ -31,7 +31,8 @@ def flat_with_sigma_ramp():
 
 
 def _judged(robot, terrain, state, k):
-    evaluator = Evaluator(robot, terrain, (5.0, 5.0), planners.PlannerConfig(terrain_sigma=k),
+    evaluator = Evaluator(robot, terrain, (5.0, 5.0),
+                          planners.PlannerConfig(terrain_sigma=k, contact="lateral"),
                           always_count=True, surface=False)
     return evaluator, evaluator.child(state)
 
@@ -49,7 +50,8 @@ def test_a_sigma_ramp_across_the_robot_is_judged_as_the_side_slope_it_allows(
             evaluator.grid)
         assert child.fac == on_plane
         counts.append(child.fac)
-    assert counts[0] == Evaluator(robot, mf.Plane(0.0), (5.0, 5.0), planners.PlannerConfig(),
+    assert counts[0] == Evaluator(robot, mf.Plane(0.0), (5.0, 5.0),
+                                  planners.PlannerConfig(contact="lateral"),
                                   always_count=True).flat_fac  # K = 0: the flat map itself
     assert all(a > b for a, b in zip(counts, counts[1:-1], strict=False))
     assert counts[-2] > 0 and counts[-1] == 0  # 16.7 deg holds, 31 deg slips
@@ -78,7 +80,8 @@ def test_the_least_fac_at_k_never_exceeds_the_maps_own(robot):
 
 def test_a_start_unstable_within_k_sigma_is_refused_by_the_search(robot, flat_with_sigma_ramp):
     start = mf.State(3.0, 3.0, 0.0)
-    config = planners.PlannerConfig(max_expansions=5, time_limit=600.0, terrain_sigma=6.0)
+    config = planners.PlannerConfig(max_expansions=5, time_limit=600.0, terrain_sigma=6.0,
+                                    contact="lateral")
     trajectory = planners.plan(robot, flat_with_sigma_ramp, start, (4.5, 3.0), config)
     assert trajectory.status == "start_unstable"
     assert trajectory.metadata["planner_config"]["terrain_sigma"] == 6.0

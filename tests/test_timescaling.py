@@ -45,12 +45,12 @@ def _planned(robot, terrain, contact_model, steps=40, dt=0.2):
 
 @pytest.fixture(scope="module")
 def base_path(waves, base_robot):
-    return _planned(base_robot, waves, ContactModel())
+    return _planned(base_robot, waves, ContactModel("lateral"))
 
 
 @pytest.fixture(scope="module")
 def arm_path(waves, arm_robot):
-    return _planned(arm_robot, waves, ContactModel())
+    return _planned(arm_robot, waves, ContactModel("lateral"))
 
 
 @pytest.fixture(scope="module")
@@ -193,7 +193,7 @@ def _assert_feasible_per_state(robot, terrain, result, contact_model, rho=RHO, n
 def test_every_constraint_holds_at_every_grid_point(which, waves, base_robot, arm_robot,
                                                     base_result, arm_result):
     robot, result = (base_robot, base_result) if which == "base" else (arm_robot, arm_result)
-    _assert_feasible_per_state(robot, waves, result, ContactModel())
+    _assert_feasible_per_state(robot, waves, result, ContactModel("lateral"))
     values = result.problem.values(result.solution.x)
     assert np.max(values / np.maximum(np.abs(result.problem.c), 1.0)) < 1e-7
     if which == "arm":
@@ -224,7 +224,7 @@ def test_margins_tighten_the_timing(waves, base_robot, base_path, base_result):
     limits = timescaling.Limits(max_speed=3.0, min_normal=5.0, friction_scale=0.8)
     result = timescaling.retime(base_path, n_grid=40, start="rest", end="rest", limits=limits)
     assert result.solution.duration > base_result.solution.duration
-    _assert_feasible_per_state(base_robot, waves, result, ContactModel(), rho=0.8 * RHO,
+    _assert_feasible_per_state(base_robot, waves, result, ContactModel("lateral"), rho=0.8 * RHO,
                                n_min=5.0)
 
 
@@ -255,7 +255,7 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(waves, base_robot, b
 def test_unbounded_problem_raises_with_the_problem_saved(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
+                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel("lateral"))
     with pytest.raises(TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
@@ -267,7 +267,7 @@ def test_infeasible_problem_raises(base_robot, tmp_path):
     slope = Plane(math.radians(20.0))
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel())
+                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel("lateral"))
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
     with pytest.raises(TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
@@ -317,7 +317,7 @@ def test_infeasible_end_speed_is_named_and_auto_clips_it(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 5.0) for x in xs],
                                 np.zeros((11, 2)), xs / 5.0, default_grid(base_robot),
-                                ContactModel())
+                                ContactModel("lateral"))
     with pytest.raises(TimeScalingError, match=r"end speed sd = 5 is infeasible"
                        r" at s = 2 given the start speed: the feasible end speed is sd in "
                        r"\[0, 4\.0") as info:
@@ -395,7 +395,7 @@ def test_locked_arm_path_retimes_without_arm_columns(arm_robot, waves):
     """A locked arm is a robot of its own: its path has no arm columns, its metadata rebuilds
     the locked robot, and the re-timed states are stable with the arm held."""
     locked = arm_robot.locked([0.4, -0.8])
-    planned = _planned(locked, waves, ContactModel(), steps=12)
+    planned = _planned(locked, waves, ContactModel("lateral"), steps=12)
     assert planned.arm_angles.shape == (planned.n_states, 0)
     assert planned.info.robot.arm_mode == "locked"
     rebuilt = planned.info.robot.load()
@@ -406,7 +406,7 @@ def test_locked_arm_path_retimes_without_arm_columns(arm_robot, waves):
     assert result.controls.shape == (25, 2)
     assert result.trajectory.info.robot.arm_mode == "locked"
     np.testing.assert_allclose(result.trajectory.info.robot.held, [0.4, -0.8])
-    _assert_feasible_per_state(locked, waves, result, ContactModel())
+    _assert_feasible_per_state(locked, waves, result, ContactModel("lateral"))
 
 
 def test_bad_options_name_the_input(base_path):
