@@ -103,13 +103,12 @@ def quaternion(rotation: np.ndarray) -> np.ndarray:
 def normal_stiffness(robot: Robot, settings: SimSettings) -> np.ndarray:
     """(n,) spring stiffness [N/m] of each contact.
 
-    The robot's own (``Wheels.stiffness``), else a sag of ``settings.static_sag`` under an
-    equal share of the weight.
+    The robot's own normal stiffness (:attr:`~mm_fac.robot.wheels.Wheels.stiffness`), or with
+    ``settings.static_sag`` a sag of that much under an equal share of the weight.
     """
     wheels = robot.wheels
-    stiffness = getattr(wheels, "stiffness", None)
-    if stiffness is not None:
-        return np.asarray(stiffness, dtype=float)[:, 1].copy()
+    if settings.static_sag is None:
+        return np.asarray(wheels.stiffness, dtype=float)[:, 1].copy()
     share = robot.total_mass * -GRAVITY[2] / wheels.n
     return np.full(wheels.n, share / settings.static_sag)
 

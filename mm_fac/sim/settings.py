@@ -33,9 +33,10 @@ class SimSettings:
         MuJoCo's ratio of frictional to normal constraint impedance: above 1 a static
         contact creeps less under a tangential load (1 let a parked robot creep 1 cm in 1.5 s
         on a 10 deg plane).
-    static_sag : float
-        Where the robot has no spring stiffness of its own, each contact's spring sags this
-        much [m] under an equal share of the weight.
+    static_sag : float or None
+        ``None``: each contact's spring is the robot's (``Wheels.stiffness``, from its
+        description: the compliant contact model's springs too). A number [m]: instead, every
+        spring sags this much under an equal share of the weight (to try another suspension).
     damping_ratio : float
         Damping of each spring relative to critical for an equal share of the mass.
     suspension_travel : float
@@ -90,7 +91,7 @@ class SimSettings:
     hold: float = 0.0
     rho: float = DEFAULT_RHO
     impratio: float = 10.0
-    static_sag: float = 0.01
+    static_sag: float | None = None
     damping_ratio: float = 0.7
     suspension_travel: float = 0.08
     wheel_mass_fraction: float = 0.01
@@ -114,6 +115,8 @@ class SimSettings:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if value is None and f.name == "static_sag":
+                continue
             values = value if isinstance(value, tuple) else (value,)
             if any(isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v)
                    or v < 0 for v in values):
@@ -125,7 +128,7 @@ class SimSettings:
             raise InputError(f"track_gains are (k_x, k_y, k_heading), got {self.track_gains!r}")
         for name in ("static_sag", "heightfield_cell", "point_ball_radius", "filter_window",
                      "predict_every"):
-            if getattr(self, name) <= 0:
+            if getattr(self, name) is not None and getattr(self, name) <= 0:
                 raise InputError(f"{name} must be > 0, got {getattr(self, name)!r}")
 
     def replace_hold(self, hold: float) -> SimSettings:

@@ -346,6 +346,10 @@ def write_rows(rows: Sequence[dict[str, Any]], answers: Sequence[dict[str, Any]]
         writer.writerows(rows)
 
 
+def _sag(sim: mm_fac.SimSettings) -> str:
+    return "the robot's" if sim.static_sag is None else f"{sim.static_sag:g} m"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry."""
     from planners.cli.options import Parser, add_json, int_at_least, names, positive_float
@@ -404,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_table(rows))
     sim = mm_fac.SimSettings(**changes)
     print(f"{len(rows)} jobs in {time.perf_counter() - began:.0f} s; planner {args.planner}; "
-          f"suspension: static sag {sim.static_sag:g} m, travel {sim.suspension_travel:g} m; "
+          f"suspension: static sag {_sag(sim)}, travel at least {sim.suspension_travel:g} m; "
           "lift s, worst: lift-off seconds summed over the wheels and of the worst wheel; share: "
           "over sim duration x wheels; N min: least filtered normal force; fric: max |F_t| / "
           "(rho N)")
