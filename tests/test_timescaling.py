@@ -255,7 +255,8 @@ def test_retimed_controls_drive_the_unicycle_along_the_path(waves, base_robot, b
 def test_unbounded_problem_raises_with_the_problem_saved(base_robot, tmp_path):
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, Plane(0.0), [State(x, 0.0, 0.0, 1.0) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel("lateral"))
+                                np.zeros((11, 2)), xs, default_grid(base_robot),
+                                ContactModel("lateral"))
     with pytest.raises(TimeScalingError, match="unbounded") as info:
         timescaling.retime(planned, n_grid=11, start="free", end="free", failure_dir=tmp_path)
     assert str(tmp_path) in str(info.value)
@@ -267,7 +268,8 @@ def test_infeasible_problem_raises(base_robot, tmp_path):
     slope = Plane(math.radians(20.0))
     xs = np.linspace(0.0, 2.0, 11)
     planned = record_trajectory(base_robot, slope, [State(x, 0.0, 0.0, 0.5) for x in xs],
-                                np.zeros((11, 2)), xs, default_grid(base_robot), ContactModel("lateral"))
+                                np.zeros((11, 2)), xs, default_grid(base_robot),
+                                ContactModel("lateral"))
     limits = timescaling.Limits(friction_scale=0.1)  # static friction needs tan(20 deg) > 0.07
     with pytest.raises(TimeScalingError, match="problem saved to") as info:
         timescaling.retime(planned, n_grid=11, start="rest", end="rest", limits=limits,
