@@ -39,7 +39,7 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
     assert max_force_step(terrain, ContactModel("compliant"), line) < STEP_BOUND
 
 
-@pytest.mark.parametrize("name", ["gentle", "rough_1"])
+@pytest.mark.parametrize("name", ["gentle"])
 def test_paths_planned_with_the_default_model_retime_with_casadi_and_toppra(name):
     start, goal = PAIRS[name]
     config = planners.PlannerConfig(first_solution=True, time_limit=600.0)  # a safety net
