@@ -42,6 +42,7 @@ from mm_fac.world.terrain import Plane
 
 G0 = 9.81
 MASS = 10.0  # [kg] the paper base (test_contact.test_geometry_read_from_urdf)
+RHO = 0.7  # the default friction
 HALF = 0.6  # [m] half wheelbase = half track = CoM height above the contacts
 FRONT_REAR = np.array([1, -1, -1, 1])  # x_i / a: front-left, rear-left, rear-right, front-right
 LEFT_RIGHT = np.array([1, 1, -1, -1])  # y_i / b
@@ -95,8 +96,8 @@ def test_equal_isotropic_springs_are_the_lateral_model_where_the_ground_does_not
     lateral = stability_map(robot, PLANE, state, ContactModel("lateral", inverse=inverse))
     cwc = stability_map(robot, PLANE, state, ContactModel("cwc", inverse=inverse))
     size = 1.0 + np.abs(lateral.forces.forces(u)).max()
-    np.testing.assert_allclose(compliant.forces.forces(u), lateral.forces.forces(u), rtol=0,
-                               atol=1e-9 * size)
+    np.testing.assert_allclose(compliant.forces.minimum_norm(u), lateral.forces.forces(u),
+                               rtol=0, atol=1e-9 * size)
     grid = AccelerationGrid.base(points=30)
     assert lateral.fac(grid) <= compliant.fac(grid) <= cwc.fac(grid)
 
@@ -115,15 +116,15 @@ def test_the_twist_preload_scales_with_the_stiffness_and_applies_no_wrench(
     b = stability_map(stiffer, waves, state, "compliant")
     for smap in (a, b):
         d = smap.forces.wrench(u)
-        assert np.linalg.norm(smap.forces.matrix @ smap.forces.forces(u) - d) < 1e-9 * (
+        assert np.linalg.norm(smap.forces.matrix @ smap.forces.minimum_norm(u) - d) < 1e-9 * (
             1 + np.abs(d).max())
     # the preload part: the difference from the unpressed distribution, linear in c
     unpressed = contact.solve_contact(a.forces.matrix, a.forces.wrench,
-                                      ContactModel("compliant"), base_robot.wheels).forces(u)
+                                      ContactModel("compliant"), base_robot.wheels).minimum_norm(u)
     unpressed_b = contact.solve_contact(b.forces.matrix, b.forces.wrench,
-                                        ContactModel("compliant"), stiffer.wheels).forces(u)
-    twist_a = a.forces.forces(u) - unpressed
-    twist_b = b.forces.forces(u) - unpressed_b
+                                        ContactModel("compliant"), stiffer.wheels).minimum_norm(u)
+    twist_a = a.forces.minimum_norm(u) - unpressed
+    twist_b = b.forces.minimum_norm(u) - unpressed_b
     np.testing.assert_allclose(unpressed_b, unpressed, rtol=0,
                                atol=1e-9 * (1 + np.abs(unpressed).max()))
     np.testing.assert_allclose(twist_b, scale * twist_a, rtol=0,
@@ -131,8 +132,8 @@ def test_the_twist_preload_scales_with_the_stiffness_and_applies_no_wrench(
     assert np.abs(a.forces.matrix @ twist_a).max() < 1e-9 * (1 + np.abs(twist_a).max())
     flat = stability_map(base_robot, PLANE, state, "compliant").forces
     flat_unpressed = contact.solve_contact(flat.matrix, flat.wrench, ContactModel("compliant"),
-                                           base_robot.wheels).forces(u)
-    np.testing.assert_allclose(flat.forces(u), flat_unpressed, rtol=0,
+                                           base_robot.wheels).minimum_norm(u)
+    np.testing.assert_allclose(flat.minimum_norm(u), flat_unpressed, rtol=0,
                                atol=1e-9 * (1 + np.abs(flat_unpressed).max()))
 
 
@@ -152,9 +153,10 @@ def test_rest_on_flat_ground(base_robot, normal, loads):
     robot = base_robot if normal is None else springs(base_robot, normal=normal)
     forces = stability_map(robot, Plane(0.0), State(0, 0, 0.4), "compliant").forces
     u = np.zeros(2)
-    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4 * np.array(loads), atol=1e-10)
-    np.testing.assert_allclose(forces.traction(u), 0, atol=1e-10)
-    np.testing.assert_allclose(forces.lateral(u), 0, atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[4:8], MASS * G0 / 4 * np.array(loads),
+                               atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[:4], 0, atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[8:], 0, atol=1e-10)
     assert forces.residual(u) < 1e-10
 
 
@@ -168,13 +170,13 @@ def test_flat_ground_load_transfer(base_robot, vdot, traction, normal):
     forces = stability_map(robot, Plane(0.0), State(0, 0, 0.0), "compliant").forces
     u = np.array([vdot, 0.0])
     transfer = MASS * vdot * HALF / (2 * 2 * HALF)
-    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4 - transfer * FRONT_REAR,
+    np.testing.assert_allclose(forces.minimum_norm(u)[4:8], MASS * G0 / 4 - transfer * FRONT_REAR,
                                atol=1e-9)
     k_t = robot.wheels.stiffness[:, 0]
-    np.testing.assert_allclose(forces.traction(u), MASS * vdot * k_t / k_t.sum(), atol=1e-9)
-    np.testing.assert_allclose(forces.lateral(u), 0, atol=1e-9)
+    np.testing.assert_allclose(forces.minimum_norm(u)[:4], MASS * vdot * k_t / k_t.sum(), atol=1e-9)
+    np.testing.assert_allclose(forces.minimum_norm(u)[8:], 0, atol=1e-9)
     d = forces.wrench(u)
-    np.testing.assert_allclose(forces.matrix @ forces.forces(u), d, atol=1e-9)
+    np.testing.assert_allclose(forces.matrix @ forces.minimum_norm(u), d, atol=1e-9)
 
 
 @pytest.mark.parametrize("ratio", [0.1, 0.5, 1.0, 4.0])
@@ -187,14 +189,14 @@ def test_yaw_moment_shared_by_traction_and_side_springs(base_robot, ratio):
     sum_squares = 4 * HALF**2  # sum x_i^2 = sum y_i^2
     traction = -HALF * LEFT_RIGHT * moment / (sum_squares * (1 + ratio))
     lateral = HALF * FRONT_REAR * moment * ratio / (sum_squares * (1 + ratio))
-    np.testing.assert_allclose(forces.traction(u), traction, atol=1e-10)
-    np.testing.assert_allclose(forces.lateral(u), lateral, atol=1e-10)
-    np.testing.assert_allclose(forces.normal(u), MASS * G0 / 4, atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[:4], traction, atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[8:], lateral, atol=1e-10)
+    np.testing.assert_allclose(forces.minimum_norm(u)[4:8], MASS * G0 / 4, atol=1e-10)
     x, y = HALF * FRONT_REAR, HALF * LEFT_RIGHT  # the totals: no net force, the moment M_z
-    assert forces.traction(u).sum() == pytest.approx(0, abs=1e-10)
-    assert forces.lateral(u).sum() == pytest.approx(0, abs=1e-10)
-    assert (x * forces.lateral(u) - y * forces.traction(u)).sum() == pytest.approx(moment,
-                                                                                  rel=1e-10)
+    assert forces.minimum_norm(u)[:4].sum() == pytest.approx(0, abs=1e-10)
+    assert forces.minimum_norm(u)[8:].sum() == pytest.approx(0, abs=1e-10)
+    spring_forces = forces.minimum_norm(u)
+    assert (x * spring_forces[8:] - y * spring_forces[:4]).sum() == pytest.approx(moment, rel=1e-10)
 
 
 @pytest.mark.parametrize("lateral", [[1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 3.0, 3.0],
@@ -287,3 +289,26 @@ def test_fast_equals_brute_with_the_arm(arm_robot, waves):
     smap = stability_map(arm_robot, waves, state, "compliant")
     count = fac.count(smap.G, smap.h, grid)
     assert count == fac.count_brute(smap.G, smap.h, grid) > 0
+
+
+def test_friction_shares_the_traction_the_light_wheels_cannot_hold(base_robot):
+    """Parked facing up 25 deg: the springs' equal traction slips the light front wheels
+    (lateral: unstable), but the rear ones take the rest: stable, the front wheels at their
+    limit ``rho N_front``, the rear ones ``(m g sin - 2 rho N_front) / 2``, the normals the
+    springs'."""
+    slope = np.radians(25.0)
+    state = State(0.0, 0.0, 0.0)
+    u = np.zeros(2)
+    assert not stability_map(base_robot, Plane(slope), state, "lateral").forces.feasible(u)
+    forces = stability_map(base_robot, Plane(slope), state, "compliant").forces
+    assert forces.feasible(u)
+    springs = forces.minimum_norm(u)
+    shared = forces.forces(u)
+    n = 4
+    np.testing.assert_allclose(shared[n:2 * n], springs[n:2 * n], rtol=0, atol=1e-9)
+    front = shared[n:2 * n][[0, 3]]
+    weight = MASS * G0
+    np.testing.assert_allclose(shared[[0, 3]], RHO * front, rtol=1e-6)
+    np.testing.assert_allclose(shared[[1, 2]], (weight * np.sin(slope) - 2 * RHO * front[0]) / 2,
+                               rtol=1e-6)
+    assert forces.residual(u) < 1e-9

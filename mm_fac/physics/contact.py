@@ -433,9 +433,30 @@ class ContactForces:
 
         ``cwc``: the least-norm ``C`` within the friction pyramids with ``A C = D(u)`` when
         ``u`` is stable, else the minimum-norm one (which then leaves a pyramid).
+        ``compliant``: the springs' ``C``; where it leaves a pyramid and ``u`` is stable, the
+        friction shares the tangential load: the tangential forces nearest the springs' within
+        the pyramids of the same normals (:func:`shared_distribution`).
         """
-        inside = self.distribution(u) if self.facets is not None else None
+        if self.facets is not None:
+            inside = self.distribution(u)
+        elif self.model == "compliant":
+            inside = self._shared(u)
+        else:
+            inside = None
         return self.minimum_norm(u) if inside is None else inside
+
+    def _shared(self, u: np.ndarray) -> np.ndarray | None:
+        springs = self.minimum_norm(u)
+        rows = constraint_rows("compliant", self.rho, self.n_contacts, self.carries)
+        size = 1e-9 * (1.0 + float(np.abs(springs).max()))
+        if np.max(rows @ springs) <= size or not self.feasible(u):
+            return None
+        u = np.asarray(u, dtype=float)
+        key = u.tobytes()
+        if key not in self._inside:
+            self._inside[key] = shared_distribution(self.matrix, springs, self.rho,
+                                                    carries=self.carries)
+        return self._inside[key]
 
     def distribution(self, u: np.ndarray) -> np.ndarray | None:
         """``cwc``: the least-norm ``C`` within the pyramids for ``u``, or None.
@@ -519,6 +540,63 @@ def cone_distribution(matrix: np.ndarray, wrench: np.ndarray, rho: float, *,
             or np.min(forces[n:2 * n]) < min_normal - size):
         return None
     return forces
+
+
+def shared_distribution(matrix: np.ndarray, springs: np.ndarray, rho: float, *,
+                        carries: Carries = None, tolerance: float = 1e-6) -> np.ndarray | None:
+    """The tangential forces nearest the springs' within the pyramids of the same normals.
+
+    ``springs`` (3n,) [N], ``C = [T, N, L]`` of the ``compliant`` model. A QP (daqp) over the
+    carried ``T``, ``L``: minimise ``|(T, L) - (T, L)_springs|^2`` subject to the same wrench
+    (``A C = A springs``) and ``s_T T_i + s_L L_i <= rho N_i`` with the springs' ``N``. None
+    where no such forces exist (then the state is not stable) or the QP fails.
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    springs = np.asarray(springs, dtype=float)
+    n = contact_count(matrix.shape[1], lateral=True)
+    key = carry_key(n, carries)
+    carried = carried_columns(key, lateral=True).copy()
+    carried[n:2 * n] = False  # the normals stay the springs'
+    rows = constraint_rows("compliant", float(rho), n, key)
+    normals = springs[n:2 * n]
+    bound = -(rows[:, n:2 * n] @ normals)  # rows (tangential part) . tau <= -rho-part . N
+    tangential = rows[:, carried]
+    n_vars = int(np.count_nonzero(carried))
+    wrench = matrix @ springs - matrix[:, n:2 * n] @ normals
+    # the tangential columns span fewer than six wrenches (none along a plane's normal): keep
+    # the equations of their range, or the QP reads 0 = 1e-15 as infeasible
+    basis, sigma, _ = np.linalg.svd(matrix[:, carried])
+    kept = basis[:, sigma > 1e-9 * sigma[0]].T
+    equations = kept @ matrix[:, carried]
+    target = kept @ wrench
+    solver = _shared_qp(n_vars, equations.shape[0], tangential.shape[0])
+    try:
+        solution = solver(h=np.eye(n_vars), g=-springs[carried],
+                          a=np.vstack([equations, tangential]),
+                          lba=np.concatenate([target, np.full(tangential.shape[0], -np.inf)]),
+                          uba=np.concatenate([target, bound]),
+                          lbx=np.full(n_vars, -np.inf), ubx=np.full(n_vars, np.inf))
+    except RuntimeError:
+        return None
+    if not solver.stats().get("success", False):
+        return None
+    out = springs.copy()
+    out[carried] = np.asarray(solution["x"], dtype=float).ravel()
+    size = tolerance * (1.0 + float(np.abs(springs).max()))
+    if (np.max(np.abs(matrix @ out - matrix @ springs)) > size
+            or np.max(rows @ out) > size):
+        return None
+    return out
+
+
+@lru_cache(maxsize=16)
+def _shared_qp(n_vars: int, n_equations: int, n_rows: int) -> Any:
+    import casadi
+
+    return casadi.conic("compliant_shared", "daqp",
+                        {"h": casadi.Sparsity.dense(n_vars, n_vars),
+                         "a": casadi.Sparsity.dense(n_equations + n_rows, n_vars)},
+                        {"error_on_fail": False})
 
 
 @lru_cache(maxsize=16)
