@@ -8,6 +8,8 @@ Layout of ``DIR``::
     rows.csv            one row per finished job (rows.parquet too when pyarrow is present)
     summary.json        the study table (planners.studies.table.table) and comparisons
     summary.txt         the same, readable
+    benchmark.db        the rows as an OMPL benchmark database, for Planner Arena
+                        (planners.studies.benchmark_db)
     figures/*.png       planners.studies.figures (planners.studies.runner.study_figures)
 
 Every file is written atomically (:func:`mm_fac.files.atomic_open`), so a study killed at any

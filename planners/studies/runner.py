@@ -34,6 +34,7 @@ from mm_fac.world.spec import parse_terrain
 from mm_fac.world.terrain import Terrain
 from planners.experiments.runs import robot_and_start, run_plan, summary
 from planners.experiments.scenario import Scenario
+from planners.studies.benchmark_db import solutions_of, write_benchmark_db
 from planners.studies.definition import Job, Study, job_label
 from planners.studies.results import ROW_COLUMNS, ResultsFolder
 from planners.studies.table import (
@@ -343,6 +344,9 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
     if folder is not None and ordered:
         result.files += folder.write_tables(ordered, result.as_dict(with_rows=False),
                                             format_study(result))
+        result.files.append(write_benchmark_db(
+            folder.folder / "benchmark.db", study, ordered,
+            {r["job"]: solutions_of(folder.folder, r) for r in ordered}))
         if figures:
             result.files += study_figures(result, folder.folder / "figures")
     return result
