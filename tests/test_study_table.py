@@ -50,8 +50,8 @@ def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
                  "3", "--time-limit", "600"]) == 0  # a budget of expansions; the clock a safety net
     printed = capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == [
-        "figures", "jobs", "rows.csv", "rows.parquet", "study.json", "summary.json",
-        "summary.txt"]
+        "benchmark.db", "figures", "jobs", "rows.csv", "rows.parquet", "study.json",
+        "summary.json", "summary.txt"]
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]  # atomic writes
     summary = json.loads((out / "summary.json").read_text())
     runs = [json.loads(p.read_text()) for p in sorted((out / "jobs").glob("*.json"))]
