@@ -28,7 +28,7 @@ from mm_fac.fac import (
 from mm_fac.fac.constraints import Constraints
 from mm_fac.motion import kinematics, posture
 from mm_fac.motion.state import State
-from mm_fac.physics import contact, dynamics, tipover
+from mm_fac.physics import contact, dynamics, margins, tipover
 from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
 from mm_fac.robot.wheels import Wheels
@@ -38,6 +38,8 @@ ESTIMATE_HALF_WIDTH = 0.002
 """Default half-width of an estimated FAC's interval, as a share of the grid."""
 ESTIMATE_CONFIDENCE = 0.95
 """Default confidence of an estimated FAC's interval."""
+MARGINS = {"ssm": "ssm", "nesm": "nesm", "energy": "tipping_energy"}
+"""The margins beside the force angle, by name: the :class:`StabilityMap` method of each."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +114,48 @@ class StabilityMap:
     def tipover_margin(self, u: np.ndarray) -> float:
         """Force-angle measure for control ``u`` [N rad] (> 0 stable)."""
         return tipover.tipover_margin(self.tipover_geometry, self.net_wrench(u))
+
+    @property
+    def support_points(self) -> np.ndarray:
+        """The support polygon's vertices (k, 3) in W, in support order (CCW from above)."""
+        return self.motion.posture.contacts[list(_support_order(self.robot.wheels))]
+
+    def net_force(self, u: np.ndarray | None = None) -> np.ndarray:
+        """Net gravity + inertia force ``f_r`` (3,) [N] for control ``u`` (default 0: at rest)."""
+        u = np.zeros(self.n_controls) if u is None else np.asarray(u, float)
+        return self.net_wrench(u)[:3]
+
+    def ssm(self, u: np.ndarray | None = None) -> float:
+        """Static stability margin [m] along the net force for ``u`` (default 0; > 0 stable).
+
+        :func:`mm_fac.physics.margins.static_stability_margin` of the support polygon and the
+        whole robot's CoM, projected along ``f_r(u)`` (gravity at rest).
+        """
+        return margins.static_stability_margin(self.support_points, self.tipover_geometry.com,
+                                               self.net_force(u))
+
+    def nesm(self, u: np.ndarray | None = None) -> float:
+        """Normalised energy stability margin [m], its rise measured along ``-f_r(u)``.
+
+        At rest (``u = 0`` and no speed) ``f_r`` is the weight: the NESM of Hirose et al.
+        (:func:`mm_fac.physics.margins.normalized_energy_stability_margin`).
+        """
+        return margins.normalized_energy_stability_margin(
+            self.support_points, self.tipover_geometry.com, -self.net_force(u))
+
+    def tipping_energy(self, u: np.ndarray | None = None) -> float:
+        """Tipping energy [J]: ``|f_r(u)| NESM`` (``m g NESM`` at rest)."""
+        return margins.tipping_energy(self.support_points, self.tipover_geometry.com,
+                                      self.robot.total_mass, self.net_force(u))
+
+    def margin(self, name: str, u: np.ndarray | None = None) -> float:
+        """A margin by name: ``tipover`` [N rad], ``ssm``, ``nesm`` [m], ``energy`` [J]."""
+        u = np.zeros(self.n_controls) if u is None else np.asarray(u, float)
+        if name == "tipover":
+            return self.tipover_margin(u)
+        if name in MARGINS:
+            return getattr(self, MARGINS[name])(u)
+        raise InputError(f"margin must be 'tipover' or one of {sorted(MARGINS)}, got {name!r}")
 
     def fac(self, grid: AccelerationGrid | None = None, method: str = "fast") -> int:
         """FAC, exact: grid controls with ``G u <= h`` (eq. 33); default grid :func:`default_grid`.
@@ -409,3 +453,13 @@ def flat_ground_tipover(robot: Robot, grid: AccelerationGrid,
                         contact_model: ContactModel | None = None) -> float:
     """Tip-over margin at rest on flat ground, arm at home [N rad]: its normaliser."""
     return _flat_reference(robot, grid, contact_model)[1]
+
+
+def flat_ground_margin(robot: Robot, name: str, contact_model: ContactModel | None = None
+                       ) -> float:
+    """A margin at rest on flat ground, arm at home: its normaliser.
+
+    ``name`` as :meth:`StabilityMap.margin`: ``tipover``, ``ssm``, ``nesm``, ``energy``.
+    """
+    model = ContactModel() if contact_model is None else contact_model
+    return _flat_map(robot.reference_robot, model).margin(name)

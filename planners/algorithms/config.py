@@ -9,7 +9,8 @@ contact model and each algorithm's own settings; ``planner`` selects the algorit
 - ``ompl-rrt``, ``ompl-kpiece``, ``ompl-est``: OMPL's control planners through the project's
   propagator and validity check (:mod:`planners.algorithms.ompl_peer`, the ``[ompl]`` extra).
 
-The names do not clash with the node metrics (``fac``, ``distance``, ``tipover``), which say
+The names do not clash with the node metrics (``fac``, ``distance``, ``tipover``, ``ssm``,
+``nesm``, ``energy``), which say
 how a state is measured, not how the tree is grown.
 """
 
@@ -26,7 +27,7 @@ from mm_fac.fac.constraints import Constraints
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot
-from planners.algorithms.metrics import get_metric
+from planners.algorithms.metrics import METRICS, get_metric
 
 PLANNER_NAMES: tuple[str, ...] = ("search", "greedy", "ompl-rrt", "ompl-kpiece", "ompl-est")
 """The planning algorithms ``PlannerConfig.planner`` selects from."""
@@ -46,8 +47,9 @@ class PlannerConfig:
     planner : str
         The algorithm, one of :data:`PLANNER_NAMES` (default ``search``).
     metric : str
-        Node metric, ``fac``, ``distance`` or ``tipover``: which controls are candidates and
-        how a state's stability is measured (:mod:`planners.algorithms.metrics`).
+        Node metric, ``fac``, ``distance``, ``tipover``, ``ssm``, ``nesm`` or ``energy``: which
+        controls are candidates and how a state's stability is measured
+        (:mod:`planners.algorithms.metrics`).
     dt : float
         Integration step [s].
     candidates : int
@@ -95,7 +97,8 @@ class PlannerConfig:
         ``search``: least normalised FAC of every state of the path (0: FAC > 0 only).
     stability_weight : float
         ``search``'s cost of a step is ``dt (1 + stability_weight (1 / s - 1))`` [s], ``s``
-        the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``) in
+        the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``; the
+        metric's margin with ``ssm``, ``nesm``, ``energy``) in
         ``[0.01, 1]``; 1 with ``distance`` (:func:`planners.algorithms.search.step_cost`).
     floor_step : float
         ``search`` with the ``fac`` metric: after its first path it plans again with higher
@@ -172,7 +175,7 @@ class PlannerConfig:
         object.__setattr__(self, "contact", as_contact_model(self.contact))
         if self.planner not in PLANNER_NAMES:
             hint = (" (that is a node metric: set metric=...)"
-                    if self.planner in ("fac", "distance", "tipover") else "")
+                    if self.planner in METRICS else "")
             raise InputError(f"planner must be one of {list(PLANNER_NAMES)}, got "
                              f"{self.planner!r}{hint}")
         get_metric(self.metric)

@@ -27,6 +27,7 @@ from mm_fac.stability.map import (
     StabilityMap,
     default_grid,
     flat_ground_fac,
+    flat_ground_margin,
     flat_ground_tipover,
     stability_map,
     stability_map_batch,
@@ -114,6 +115,8 @@ class Evaluator:
             self.counts = True
         self.flat_fac = flat_ground_fac(robot, self.grid, self.contact)
         self.flat_tip = flat_ground_tipover(robot, self.grid, self.contact)
+        self.flat_margin = (flat_ground_margin(robot, self.metric.margin, self.contact)
+                            if self.metric.margin else 0.0)
 
     def count(self, smap: StabilityMap) -> int:
         """FAC of a map on the planner's grid (remembered by the map).
@@ -143,12 +146,16 @@ class Evaluator:
         if self.metric.needs_tipover:
             margin = smap.tipover_margin(np.zeros(smap.n_controls))
             tip = margin / self.flat_tip if self.flat_tip else 0.0
+        other = None
+        if self.metric.margin:
+            value = smap.margin(self.metric.margin)
+            other = value / self.flat_margin if self.flat_margin else 0.0
         if self.surface:
             origin = lookahead_point(state, self.config.lookahead, self.terrain.bounds)
             distance = surface_distance(self.terrain, origin, self.goal)
         else:
             distance = float(np.hypot(self.goal[0] - state.x, self.goal[1] - state.y))
-        return Child(state, smap, distance, count, normalized, tip)
+        return Child(state, smap, distance, count, normalized, tip, other)
 
     def children(self, states: list[State]) -> list[Child | str]:
         """:meth:`child` of many states with one batch of maps.

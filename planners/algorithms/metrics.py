@@ -8,7 +8,12 @@ and how to score a child state. Three are shipped:
 - ``distance``: same candidates, ``M = 1 / d`` (the paper's Fig. 5 baseline);
 - ``tipover``: candidates keep every force angle positive; ``M = margin(child) / d`` with the
   force-angle margin of the child at zero control, normalised by its flat-ground value
-  (Figs. 6-8).
+  (Figs. 6-8);
+- ``ssm``, ``nesm``, ``energy``: the same candidates as ``tipover`` (every force angle
+  positive); ``M = margin(child) / d`` with the child's static stability margin, normalised
+  energy stability margin or tipping energy at zero control
+  (:meth:`~mm_fac.stability.map.StabilityMap.margin`, :mod:`mm_fac.physics.margins`), normalised
+  by its flat-ground value.
 
 ``d`` is the geodesic distance to the goal over the terrain surface, approximated by the
 length of the surface curve above the straight horizontal segment to the goal
@@ -91,6 +96,9 @@ class Child:
         FAC / flat-ground FAC (None when the metric does not need it).
     normalized_tipover : float or None
         Force-angle margin at zero control / flat-ground value (None when not needed).
+    normalized_margin : float or None
+        The metric's margin (``ssm``, ``nesm``, ``energy``) at zero control / its flat-ground
+        value (None for the other metrics).
     """
 
     state: State
@@ -99,6 +107,7 @@ class Child:
     fac: int | None
     normalized_fac: float | None
     normalized_tipover: float | None
+    normalized_margin: float | None = None
 
 
 class Metric(ABC):
@@ -107,6 +116,8 @@ class Metric(ABC):
     name: str = ""
     needs_fac: bool = False
     needs_tipover: bool = False
+    margin: str | None = None
+    """The :meth:`StabilityMap.margin` the metric scores with, beside the force angle's."""
 
     def candidate_set(self, smap: StabilityMap) -> Constraints:
         """The linear feasible set ``G u <= h`` the candidate controls are drawn from."""
@@ -149,12 +160,44 @@ class TipoverMetric(Metric):
         return float(child.normalized_tipover or 0.0) / max(child.distance, 1e-9)
 
 
+class _MarginMetric(Metric):
+    """``M = margin / d`` with tip-over feasibility: the margin at zero control, normalised."""
+
+    def candidate_set(self, smap: StabilityMap) -> Constraints:  # noqa: D102
+        return smap.tipover
+
+    def score(self, child: Child) -> float:  # noqa: D102
+        return float(child.normalized_margin or 0.0) / max(child.distance, 1e-9)
+
+
+class SsmMetric(_MarginMetric):
+    """``M = SSM / d``: static stability margin (McGhee & Frank) along the net force."""
+
+    name = "ssm"
+    margin = "ssm"
+
+
+class NesmMetric(_MarginMetric):
+    """``M = NESM / d``: normalised energy stability margin (Hirose et al. 1998)."""
+
+    name = "nesm"
+    margin = "nesm"
+
+
+class EnergyMetric(_MarginMetric):
+    """``M = E / d``: tipping energy ``m g NESM``."""
+
+    name = "energy"
+    margin = "energy"
+
+
 METRICS: dict[str, type[Metric]] = {m.name: m for m in (FacMetric, DistanceMetric,
-                                                         TipoverMetric)}
+                                                         TipoverMetric, SsmMetric, NesmMetric,
+                                                         EnergyMetric)}
 
 
 def get_metric(name: str) -> Metric:
-    """A metric by name (``fac``, ``distance``, ``tipover``)."""
+    """A metric by name (``fac``, ``distance``, ``tipover``, ``ssm``, ``nesm``, ``energy``)."""
     try:
         return METRICS[name]()
     except KeyError:

@@ -155,9 +155,12 @@ def step_cost(child: Child, config: PlannerConfig) -> float:
     """Cost [s] of the step into ``child``: ``dt (1 + stability_weight (1 / s' - 1))``.
 
     ``s' = min(1, max(s, STABILITY_FLOOR))``, ``s`` the child's normalised FAC (or tip-over
-    margin with the ``tipover`` metric; 1 with ``distance``).
+    margin with the ``tipover`` metric, the metric's margin with ``ssm``, ``nesm``, ``energy``;
+    1 with ``distance``).
     """
-    if child.normalized_tipover is not None:
+    if child.normalized_margin is not None:
+        stability = child.normalized_margin
+    elif child.normalized_tipover is not None:
         stability = child.normalized_tipover
     elif config.metric == "distance" or child.normalized_fac is None:
         stability = 1.0
