@@ -25,6 +25,8 @@ def test_base_comparison_files(tmp_path):
     assert [r["label"] for r in rows] == ["fac", "distance", "tipover"]
     # the algorithm is the same for every run: the table shows the metric, not "planner"
     assert [r["metric"] for r in rows] == ["fac", "distance", "tipover"]
+    # the static and energy stability margins along each run (mm_fac.physics.margins)
+    assert all(float(r["min_ssm"]) > 0 and float(r["min_nesm"]) > 0 for r in rows)
     assert "planner" not in rows[0] and {r["planner"] for r in result.rows} == {"greedy"}
     header = (tmp_path / "summary.md").read_text().splitlines()[0]
     assert "| metric |" in header and "planner" not in header

@@ -225,3 +225,19 @@ def test_a_greedy_margin_plan_keeps_every_state_inside(base_robot, terrain, metr
         smap = stability_map(base_robot, ground, tr.state(k), config.contact)
         assert smap.ssm() > 0 and smap.ssm(tr.controls[k]) > 0, k
         assert smap.nesm() > 0, k
+
+
+def test_margins_along_a_trajectory_are_its_least(base_robot):
+    from planners.experiments.runs import margins_along
+
+    ground = parse_terrain("sinusoid:A=0.2,a=0.5,B=0.2,b=0.5")
+    config = PlannerConfig(planner="greedy", metric="nesm", max_steps=6, candidates=20)
+    tr = plan(base_robot, ground, State(-2, 0, 0.0), (2, 0), config)
+    values = margins_along(tr)
+    n = tr.n_states - (1 if tr.fac[-1] == 0 and tr.n_states > 1 else 0)
+    maps = [stability_map(base_robot, ground, tr.state(k), config.contact) for k in range(n)]
+    assert values["min_ssm"] == pytest.approx(min(m.ssm(tr.controls[k])
+                                                  for k, m in enumerate(maps)))
+    assert values["min_nesm"] == pytest.approx(min(m.nesm(tr.controls[k])
+                                                   for k, m in enumerate(maps)))
+    assert values["min_ssm"] > 0 and values["min_nesm"] > 0

@@ -175,6 +175,30 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     }
 
 
+def margins_along(trajectory: Trajectory, terrain: Terrain | None = None) -> dict[str, float]:
+    """Least static and energy stability margins [m] along ``trajectory``.
+
+    ``min_ssm`` and ``min_nesm``: the least of each state's
+    :meth:`~mm_fac.stability.map.StabilityMap.ssm` and
+    :meth:`~mm_fac.stability.map.StabilityMap.nesm` with its applied control (along the net
+    force of gravity, inertia and the arm), over the states :func:`summary` takes the forces
+    of (a last state without a stable control left out). ``terrain`` defaults to the
+    trajectory's; without one recorded both are NaN.
+    """
+    try:
+        robot, terrain = trajectory.info.load_robot(), trajectory.info.load_terrain(terrain)
+    except InputError:
+        return {"min_ssm": float("nan"), "min_nesm": float("nan")}
+    n = trajectory.n_states
+    if trajectory.fac[-1] == 0 and n > 1:
+        n -= 1
+    maps = stability_map_batch(robot, terrain, [trajectory.state(k) for k in range(n)],
+                               trajectory.info.contact)
+    controls = trajectory.controls
+    return {"min_ssm": float(min(m.ssm(controls[k]) for k, m in enumerate(maps))),
+            "min_nesm": float(min(m.nesm(controls[k]) for k, m in enumerate(maps)))}
+
+
 def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory,
               contact: ContactModel | None = None) -> np.ndarray:
     """Normalised FAC of ``robot`` placed (artificially) at the states of ``trajectory``.
