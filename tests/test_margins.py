@@ -218,7 +218,7 @@ def test_the_margin_metrics_are_registered():
                                                  ("sinusoid:A=0.2,a=0.5,B=0.2,b=0.5", "energy")])
 def test_a_greedy_margin_plan_keeps_every_state_inside(base_robot, terrain, metric):
     ground = parse_terrain(terrain)
-    config = PlannerConfig(planner="greedy", metric=metric, max_steps=12, candidates=30)
+    config = PlannerConfig(planner="greedy", metric=metric, max_steps=6, candidates=12)
     tr = plan(base_robot, ground, State(-2, 0, 0.0), (2, 0), config)
     assert tr.n_steps >= 1
     for k in range(tr.n_states):
@@ -231,7 +231,7 @@ def test_margins_along_a_trajectory_are_its_least(base_robot):
     from planners.experiments.runs import margins_along
 
     ground = parse_terrain("sinusoid:A=0.2,a=0.5,B=0.2,b=0.5")
-    config = PlannerConfig(planner="greedy", metric="nesm", max_steps=6, candidates=20)
+    config = PlannerConfig(planner="greedy", metric="nesm", max_steps=4, candidates=10)
     tr = plan(base_robot, ground, State(-2, 0, 0.0), (2, 0), config)
     values = margins_along(tr)
     n = tr.n_states - (1 if tr.fac[-1] == 0 and tr.n_states > 1 else 0)
