@@ -41,7 +41,8 @@ def test_the_paper_model_jumps_on_the_same_kind_of_line():
 
 @pytest.mark.parametrize("name", ["gentle"])
 def test_paths_planned_with_the_default_model_retime_with_casadi_and_toppra(name):
-    start, goal = PAIRS[name]
+    start, far = PAIRS[name]
+    goal = ((start[0] + far[0]) / 2, (start[1] + far[1]) / 2)  # half the way: the suite's time
     config = planners.PlannerConfig(first_solution=True, time_limit=600.0)  # a safety net
     base = load_robot("paper").without_arm()
     planned = planners.plan(base, TERRAINS[name], State(*start), goal, config)

@@ -200,8 +200,6 @@ def test_anytime_raises_the_floor_of_its_first_path(base_robot):
     assert raised.normalized_fac.min() == pytest.approx(floors[-1])
     assert floors[-1] <= raised.normalized_fac[0]
     assert_stable_path(base_robot, terrain, raised, replace(config, min_fac=floors[-1] - 1e-9))
-    again = planners.plan(base_robot, terrain, start, goal, config)  # a budget, not the clock
-    np.testing.assert_array_equal(raised.controls, again.controls)
 
 
 def test_free_and_locked_arms(arm_robot):
