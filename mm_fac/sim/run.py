@@ -53,9 +53,7 @@ def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain
     InputError
         ``mujoco`` is not installed (``pip install 'mm-fac[sim]'``), or the trajectory is empty.
     """
-    from mm_fac.trajectory import TrajectoryInfo
-
-    info = TrajectoryInfo.from_metadata(trajectory.metadata)
+    info = trajectory.info
     robot, terrain = info.rebuild(robot, terrain)
     if len(trajectory.time) == 0:
         raise InputError("the trajectory has no states to simulate")

@@ -57,12 +57,12 @@ def _models(text: str) -> tuple[str, ...]:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from mm_fac.sim import SimSettings, simulate
-    from mm_fac.trajectory import Trajectory, TrajectoryInfo
+    from mm_fac.trajectory import Trajectory
 
     out = check_out_file(args.out, args.overwrite, (".npz",))
     models = _models(args.models)
     planned = Trajectory.load(args.run_file)
-    rho = TrajectoryInfo.from_metadata(planned.metadata).contact.rho
+    rho = planned.info.contact.rho
     settings = SimSettings(timestep=args.timestep, rho=rho)
     bar, progress = None, None
     if not (args.quiet or args.json):

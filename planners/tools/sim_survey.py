@@ -168,13 +168,12 @@ def run_paths(paths: Iterable[str], rho: float | None = None,
     rows = []
     loaded = [(path, mf.Trajectory.load(path)) for path in paths]  # every file first
     for path, trajectory in loaded:
-        info_rho = trajectory.metadata["contact"]["rho"] if rho is None else rho
+        info_rho = trajectory.info.contact.rho if rho is None else rho
         compared = models(info_rho)
         result = simulate(trajectory, settings=SimSettings(rho=info_rho),
                           contact_models=list(compared.values()))
         unstable, why = sim_unstable(result)
-        robot, terrain = mf.trajectory.TrajectoryInfo.from_metadata(
-            trajectory.metadata).rebuild()
+        robot, terrain = trajectory.info.rebuild()
         row: dict[str, Any] = {"trajectory": str(path), "robot": robot.name,
                                "terrain": terrain.spec, "planned_with":
                                trajectory.metadata["contact"]["name"],
