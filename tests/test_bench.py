@@ -14,7 +14,8 @@ from planners.tools import bench
 KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac4d_brute_ms",
         "counts_identical",
         "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
-        "base_node_ms", "arm_node_ms", "node_parents", "node_children", "contact_model"}
+        "base_node_ms", "arm_node_ms", "node_parents", "node_children", "contact_model",
+        "first_path_ms", "first_paths", "first_path_reached"}
 
 
 def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
@@ -28,7 +29,8 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
         return real(G, h, grid, *args, **kwargs)
 
     monkeypatch.setattr(bench.fac, "count_brute", spy)
-    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--json"]) == 0
+    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--first-paths", "0",
+                       "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) == KEYS
     assert result["brute_states"] == 0 and result["states"] == 1
@@ -39,11 +41,13 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert result["counts_identical"] is True and result["fac4d_count_ms"] > 0
     assert result["fac4d_cwc_count_ms"] > 0
     assert set(sizes) == {2}  # the 2D check only
-    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1"]) == 0
+    assert result["first_path_ms"] is None and result["first_path_reached"] == 0
+    assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--first-paths", "0"]) == 0
     text = capsys.readouterr().out
     assert "base node (2D FAC)" in text and "free-arm node (4D FAC)" in text
     assert "brute force                 :   skipped (--brute 0)" in text
     assert "counts identical (2D only): True" in text and "brute / fast" not in text
+    assert "skipped (--first-paths 0)" in text
 
 
 def test_bad_brute_values():

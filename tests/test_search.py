@@ -272,15 +272,15 @@ def test_ctrl_c_in_mm_fac_plan_saves_the_partial_path(tmp_path, monkeypatch, cap
     from planners.algorithms import search
     from planners.cli import main
 
-    real, calls = search.Evaluator.expand, []
+    real, calls = search.Evaluator.follow, []
 
-    def expand(self, *args, **kwargs):
+    def follow(self, *args, **kwargs):  # every batch of children measured
         calls.append(1)
         if len(calls) == 3:
             raise KeyboardInterrupt
         return real(self, *args, **kwargs)
 
-    monkeypatch.setattr(search.Evaluator, "expand", expand)
+    monkeypatch.setattr(search.Evaluator, "follow", follow)
     out = tmp_path / "run.npz"
     assert main(["plan", "--terrain", "flat", "--start", "0,0,0", "--goal", "8,0", "--arm",
                  "none", "--out", str(out), "--quiet", "--time-limit", "600"]) == 130

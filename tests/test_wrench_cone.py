@@ -13,7 +13,12 @@ from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel, cone_distribution, constraint_rows
-from mm_fac.physics.wrench_cone import cone_facets, cone_facets_enumerated
+from mm_fac.physics.wrench_cone import (
+    cone_facets,
+    cone_facets_enumerated,
+    friction_facets_hull,
+    zonotope_facets,
+)
 from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import stability_map
 from mm_fac.world.terrain import Plane, Sinusoid
@@ -51,6 +56,51 @@ def test_qhull_facets_equal_the_enumerated_ones():
         assert distance.min(axis=1).max() < 1e-7
     flat = stability_map(BASE, Plane(0.0), State(0.0, 0.0, 0.0), "cwc")
     assert flat.constraints.n_rows == 26  # flat ground's cone, before any curvature
+
+
+def _friction_lp(matrix: np.ndarray, tangential: np.ndarray, normals: np.ndarray,
+                 rho: float) -> bool:
+    """Some T, L with |T_i| + |L_i| <= rho N_i applying ``tangential``: HiGHS, no facets."""
+    n = normals.size
+    columns = np.hstack([matrix[:, :n], matrix[:, 2 * n:]])  # A_T, A_L
+    # T = Tp - Tm, L = Lp - Lm, all >= 0, Tp + Tm + Lp + Lm <= rho N
+    a_eq = np.hstack([columns, -columns])
+    a_ub = np.hstack([np.eye(n), np.eye(n), np.eye(n), np.eye(n)])
+    result = linprog(np.zeros(4 * n), A_ub=a_ub, b_ub=rho * normals, A_eq=a_eq, b_eq=tangential,
+                     bounds=[(0, None)] * (4 * n), method="highs")
+    return result.status == 0
+
+
+def test_closed_form_friction_facets_are_qhulls():
+    """The zonotope's facets in closed form are the facets qhull finds in 6 + n dimensions."""
+    rng = np.random.default_rng(7)
+    cases = [(Plane(0.0), State(0.0, 0.0, 0.0)), (Plane(np.radians(15), 0.7), State(1, 2, 0.3))]
+    cases += [(t, State(*rng.uniform(-4, 4, 2), rng.uniform(-3, 3))) for t in SINUSOIDS]
+    for terrain, state in cases:
+        matrix = stability_map(BASE, terrain, state, "compliant").forces.matrix
+        closed = zonotope_facets(matrix, 0.7)
+        hull = friction_facets_hull(matrix, 0.7)
+        distance = np.abs(closed[:, None, :] - hull[None, :, :]).max(axis=2)
+        assert distance.min(axis=1).max() < 1e-7  # every closed-form row is a facet
+        assert distance.min(axis=0).max() < 1e-7  # and every facet is among them
+    assert zonotope_facets(matrix, 0.0) is None  # no friction: the cone has equalities
+
+
+@settings(max_examples=25, deadline=None)
+@given(states, st.integers(0, 2**32 - 1))
+def test_closed_form_friction_facets_agree_with_an_lp(case, seed):
+    """(w_t, N) within the facets iff some distribution within the pyramids applies w_t."""
+    terrain, state = case
+    matrix = stability_map(BASE, terrain, state, "compliant").forces.matrix
+    rows = zonotope_facets(matrix, 0.7)
+    rng = np.random.default_rng(seed)
+    for _ in range(8):
+        normals = rng.uniform(0.0, 40.0, 4)
+        tangential = rng.normal(0.0, 6.0, 6)
+        margin = rows @ np.concatenate([tangential, normals])
+        if np.min(np.abs(margin)) < 1e-6:
+            continue
+        assert bool(np.all(margin <= 0)) == _friction_lp(matrix, tangential, normals, 0.7)
 
 
 @settings(max_examples=30, deadline=None)

@@ -52,21 +52,25 @@ def integrate(terrain: Terrain, wheels: Wheels | np.ndarray, state: State, contr
 
 
 def integrate_pairs(terrain: Terrain, wheels: Wheels | np.ndarray, states: list[State],
-                    controls: np.ndarray, dt: float) -> list[State]:
+                    controls: np.ndarray, dt: float, start_pitch: np.ndarray | None = None
+                    ) -> list[State]:
     """The state after ``dt`` [s] from ``states[i]`` under ``controls[i]``, for every ``i``.
 
     :func:`integrate` with a start state per control (one batch of posture solves); same
-    parameters otherwise, ``states`` all with the same number of arm joints.
+    parameters otherwise, ``states`` all with the same number of arm joints. ``start_pitch``
+    (k,) [rad]: the exact posture's pitch at each start if already known (else solved here).
     """
     controls = np.atleast_2d(np.asarray(controls, dtype=float))
     if len(states) != controls.shape[0]:
         raise InputError(f"{len(states)} states for {controls.shape[0]} controls")
     for state in states[:1]:
         _check(state, controls, dt)
-    start_pitch = posture.exact(terrain, wheels, np.array([s.x for s in states]),
-                                np.array([s.y for s in states]),
-                                np.array([s.heading for s in states])).pitch
-    return _integrate_rows(terrain, wheels, states, controls, dt, start_pitch)
+    if start_pitch is None:
+        start_pitch = posture.exact(terrain, wheels, np.array([s.x for s in states]),
+                                    np.array([s.y for s in states]),
+                                    np.array([s.heading for s in states])).pitch
+    return _integrate_rows(terrain, wheels, states, controls, dt,
+                           np.asarray(start_pitch, dtype=float))
 
 
 def _check(state: State, controls: np.ndarray, dt: float) -> None:

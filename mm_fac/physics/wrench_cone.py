@@ -40,7 +40,8 @@ from mm_fac.errors import InputError
 from mm_fac.physics.layout import Carries, CarryKey, carry_key
 
 __all__ = ["cone_facets", "cone_facets_enumerated", "cone_generators", "cone_span",
-           "friction_facets", "friction_generators", "pyramid_edges"]
+           "friction_facets", "friction_facets_hull", "friction_generators", "pyramid_edges",
+           "zonotope_facets"]
 
 _DUPLICATE_COSINE = 1.0 - 1e-12
 """Unit facet normals closer than this (1.4e-6 rad apart) are one facet (qhull splits
@@ -211,12 +212,35 @@ def friction_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> 
 
     With the normal forces ``N`` given (the ``compliant`` model's springs), "the contacts'
     friction can apply the rest of the wrench" is ``F [D - A_N N; N] <= 0``: linear in ``D``
-    and ``N``, so linear in the control. Every generator has one normal of 1, so the section
-    ``sum(N) = 1`` always serves; enumeration where qhull fails. With ``rho > 0`` the cone
-    spans every ``(A_T T + A_L L, N)`` (the contacts' own tangential wrenches and any
-    normals), where ``[D - A_N N; N] = Q C`` always lies: the rows holding a point in the span
-    are left out (they would read ``0 <= 0`` up to rounding, and refuse every state on a
-    plane); with ``rho = 0`` they are kept (no tangential wrench at all).
+    and ``N``, so linear in the control.
+
+    **In closed form** (:func:`zonotope_facets`) wherever friction acts: for given normals
+    the tangential wrenches the pyramids allow form a zonotope (each diamond
+    ``|T_i| + |L_i| <= rho N_i`` is the parallelogram of the generators
+    ``rho N_i (A_T_i +- A_L_i) / 2``; a contact carrying one direction is the segment of
+    ``rho N_i A_T_i`` or ``rho N_i A_L_i``), whose facets are the hyperplanes spanned by its
+    generators: ``c . w_t <= rho sum_i N_i sum_(k of i) |c . g_k|``, linear in ``(w_t, N)``,
+    plus ``N_i >= 0``. No hull: the same facets as qhull's in ``6 + n`` dimensions (tested,
+    and against an LP), about 15 times faster for four wheels.
+
+    **Otherwise** (``rho = 0``, or no contact with a tangential force) by qhull on the
+    section ``sum(N) = 1`` that every generator (one normal of 1) crosses; enumeration where
+    qhull fails. With ``rho > 0`` the cone spans every
+    ``(A_T T + A_L L, N)`` (the contacts' own tangential wrenches and any normals), where
+    ``[D - A_N N; N] = Q C`` always lies: the rows holding a point in the span are left out
+    (they would read ``0 <= 0`` up to rounding, and refuse every state on a plane); with
+    ``rho = 0`` they are kept (no tangential wrench at all).
+    """
+    closed = zonotope_facets(matrix, rho, carries)
+    return friction_facets_hull(matrix, rho, carries) if closed is None else closed
+
+
+def friction_facets_hull(matrix: np.ndarray, rho: float, carries: Carries = None
+                         ) -> np.ndarray:
+    """:func:`friction_facets` by qhull (enumeration where qhull fails), never in closed form.
+
+    What :func:`friction_facets` falls back to; independent of :func:`zonotope_facets`, for
+    the tests.
     """
     generators = friction_generators(matrix, rho, carries)
     n = generators.shape[0] - 6
@@ -224,6 +248,81 @@ def friction_facets(matrix: np.ndarray, rho: float, carries: Carries = None) -> 
     spanning = rho == 0
     rows = _hull_facets(generators, section, complement=spanning, rounded=True)
     return _enumerated_facets(generators, complement=spanning) if rows is None else rows
+
+
+def zonotope_facets(matrix: np.ndarray, rho: float, carries: Carries = None
+                    ) -> np.ndarray | None:
+    """:func:`friction_facets` in closed form, or ``None`` where the zonotope is not full.
+
+    The zonotope generators ``g_k`` (6,) of contact ``i(k)`` (:func:`friction_facets`) with
+    ``rho = 1``; for each ``r - 1`` of them spanning a hyperplane of their ``r``-dimensional
+    span (``r = 6`` on curved ground; 3 on a plane: forces in it and the moment about its
+    normal), its unit normal ``c`` within the span (the generalised cross product) gives the
+    rows ``[+-c, -rho h(c)]``, ``h(c)_i = sum over the generators of contact i of |c . g_k|``:
+    ``+-c . w_t <= rho sum_i N_i h(c)_i``; then the rows ``-N_i <= 0``. Every such row is the
+    support function of the zonotope, valid for any ``c``; the spanned hyperplanes are all its
+    facets (a zonotope's facet normals). A hyperplane spanned by more than five generators
+    (symmetric ground) is left in as often as it is spanned: equal rows bound the same set. As
+    :func:`friction_facets_hull`, the rows holding ``w_t`` in the span are left out (``[D - A_N
+    N; N]`` always lies in it). ``None`` when ``rho = 0``, no contact carries a tangential
+    force, or the span is a line.
+    """
+    matrix = np.asarray(matrix, dtype=float)
+    n, lateral = _layout(matrix, carries)
+    if not lateral:
+        raise InputError("the friction cone of given normals needs the lateral columns of A")
+    rho = _checked_rho(rho)
+    if rho == 0:
+        return None
+    columns, owners = [], []
+    for i, (carries_t, carries_l) in enumerate(carry_key(n, carries)):
+        traction, lateral_column = matrix[:, i], matrix[:, 2 * n + i]
+        if carries_t and carries_l:
+            columns += [(traction + lateral_column) / 2, (traction - lateral_column) / 2]
+            owners += [i, i]
+        elif carries_t or carries_l:
+            columns.append(traction if carries_t else lateral_column)
+            owners.append(i)
+    if not columns:
+        return None
+    generators = np.array(columns)  # (m, 6)
+    scale = np.linalg.norm(generators, axis=1)
+    if np.min(scale) <= 0:
+        return None
+    unit = generators / scale[:, None]
+    _, sigma, right = np.linalg.svd(unit)
+    rank = int(np.count_nonzero(sigma > _RANK_TOLERANCE * sigma[0]))
+    if rank < 2:
+        return None
+    basis = np.eye(6) if rank == 6 else right[:rank]  # (r, 6): the span of the generators
+    reduced = unit @ basis.T  # (m, r)
+    stacks = reduced[_subsets(len(columns), rank - 1)]  # (s, r - 1, r)
+    without = _without_one(rank)
+    minors = np.linalg.det(stacks[:, :, without].transpose(0, 2, 1, 3))  # (s, r)
+    normals = minors * (-1.0) ** np.arange(rank)
+    size = np.linalg.norm(normals, axis=1)
+    spanning = size > 1e-9  # r - 1 generators spanning a hyperplane of the span
+    normals = (normals[spanning] / size[spanning, None]) @ basis  # back in wrench coordinates
+    support = np.zeros((len(normals), n))
+    np.add.at(support.T, np.array(owners), np.abs(generators @ normals.T))
+    rows = np.concatenate([np.hstack([normals, -rho * support]),
+                           np.hstack([-normals, -rho * support]),
+                           np.hstack([np.zeros((n, 6)), -np.eye(n)])])
+    return rows / np.linalg.norm(rows, axis=1, keepdims=True)
+
+
+@lru_cache(maxsize=8)
+def _without_one(r: int) -> np.ndarray:
+    """(r, r - 1): column ``j`` of an (r - 1) x r matrix left out, for each ``j`` (the minors)."""
+    return np.array([[c for c in range(r) if c != j] for j in range(r)])
+
+
+@lru_cache(maxsize=16)
+def _subsets(m: int, k: int) -> np.ndarray:
+    """Every ``k`` of ``range(m)``, (C(m, k), k), read-only."""
+    out = np.array(list(combinations(range(m), k)))
+    out.setflags(write=False)
+    return out
 
 
 def _checked_rho(rho: float) -> float:

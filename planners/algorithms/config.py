@@ -128,6 +128,13 @@ class PlannerConfig:
         [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
         rate cell (10 rad/s) is wider than the joints' velocity limits: arm rates do not
         split cells, else nearly every free-arm node has a cell of its own.
+    lazy : bool
+        ``search`` defers its children (lazy weighted A*): a node's candidate controls are
+        queued where they are bound to go (:func:`planners.algorithms.search.predicted_state`)
+        at the parent's cost, and each is followed by the evolution model and measured only
+        when it comes first (in batches of the best few); ``False`` measures every child of
+        every node as it is expanded (the eager search of earlier versions). Both keep only
+        stable children; lazy measures a few per node instead of ``children``.
     terrain_sigma : float
         ``K`` [-], standard deviations of the map's height uncertainty a state must bear
         (``search`` and ``greedy``; a map with a variance layer). Each state is also judged on
@@ -170,6 +177,7 @@ class PlannerConfig:
     arm_cell: float = 0.5
     arm_rate_cell: float = 10.0
     terrain_sigma: float = 0.0
+    lazy: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "contact", as_contact_model(self.contact))

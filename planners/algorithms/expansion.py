@@ -70,6 +70,8 @@ class Expansion:
     unstable_via : int
         Held controls dropped on the way: a state passed with FAC 0, or where the control
         is outside its stable set.
+    kept : list of int
+        The index in ``controls`` of each child.
     """
 
     controls: np.ndarray
@@ -78,6 +80,7 @@ class Expansion:
     no_posture: int = 0
     via: list[list[Child]] = field(default_factory=list)
     unstable_via: int = 0
+    kept: list[int] = field(default_factory=list)
 
 
 class Evaluator:
@@ -221,6 +224,12 @@ class Evaluator:
         both = np.concatenate(drawn)
         return np.unique(both, axis=0) if both.shape[0] else both
 
+    def held(self, hold: int) -> PlannerConfig:
+        """The settings whose limits hold after ``hold`` steps of ``dt`` (one control held)."""
+        if hold not in self._held:
+            self._held[hold] = replace(self.config, dt=hold * self.config.dt)
+        return self._held[hold]
+
     def expand(self, current: Child, seed: int, varied: bool = False, hold: int = 1,
                n: int | None = None) -> Expansion:
         """The children of ``current`` under its candidate controls (seeded draw).
@@ -232,36 +241,46 @@ class Evaluator:
         construction (linear rows of the candidate set for ``hold dt``, exact) and so, speeds
         being linear in time, at every state on the way. ``varied``: see :meth:`candidates`.
         """
-        if hold not in self._held:  # the settings whose limits hold after hold * dt
-            self._held[hold] = replace(self.config, dt=hold * self.config.dt)
-        config = self._held[hold]
-        controls = self.candidates(current, seed, n, varied=varied, config=config)
+        controls = self.candidates(current, seed, n, varied=varied, config=self.held(hold))
         if controls.shape[0] == 0:
             return Expansion(controls, [])
-        lanes: list[tuple[np.ndarray, list[Child]]] = [(u, [current]) for u in controls]
+        return self.follow([current] * controls.shape[0], controls, hold)
+
+    def follow(self, parents: list[Child], controls: np.ndarray, hold: int = 1) -> Expansion:
+        """The child of each ``parents[i]`` under ``controls[i]`` held ``hold`` steps of ``dt``.
+
+        What :meth:`expand` does with the candidates of one state, for pairs of any parents
+        (one batch of posture solves and maps per step): a pair is kept only if every state on
+        the way has FAC > 0 and the control in its stable set; the limits are the caller's
+        (the candidates' rows). :attr:`Expansion.children` and :attr:`Expansion.via` are in
+        the order of the pairs kept; :attr:`Expansion.kept` their indices.
+        """
+        lanes: list[tuple[int, list[Child]]] = [(k, [p]) for k, p in enumerate(parents)]
         failures: list[str] = []
         unstable = 0
         for step in range(hold):
             if step:  # the held control must stay stable at the state it reached
-                kept = [(u, path) for u, path in lanes if path[-1].fac
-                        and self.metric.candidate_set(path[-1].smap).feasible(u)]
+                kept = [(k, path) for k, path in lanes if path[-1].fac
+                        and self.metric.candidate_set(path[-1].smap).feasible(controls[k])]
                 unstable += len(lanes) - len(kept)
                 lanes = kept
                 if not lanes:
                     break
             starts = [path[-1].state for _, path in lanes]
+            pitch = np.array([float(path[-1].smap.motion.posture.pitch) for _, path in lanes])
             states = integrate_each(self.terrain, self.robot, starts,
-                                    np.array([u for u, _ in lanes]), self.config.dt)
+                                    np.array([controls[k] for k, _ in lanes]), self.config.dt,
+                                    pitch)
             failures += [s for s in states if isinstance(s, str)]
             stepped = [(lane, s) for lane, s in zip(lanes, states, strict=True)
                        if isinstance(s, State)]
             measured = self.children([s for _, s in stepped])
             failures += [c for c in measured if isinstance(c, str)]
-            lanes = [(u, [*path, c]) for ((u, path), _), c in zip(stepped, measured, strict=True)
+            lanes = [(k, [*path, c]) for ((k, path), _), c in zip(stepped, measured, strict=True)
                      if isinstance(c, Child)]
-        return Expansion(controls, [(u, path[-1]) for u, path in lanes],
+        return Expansion(controls, [(controls[k], path[-1]) for k, path in lanes],
                          failures.count(OFF_MAP), failures.count(NO_POSTURE),
-                         [path[1:-1] for _, path in lanes], unstable)
+                         [path[1:-1] for _, path in lanes], unstable, [k for k, _ in lanes])
 
     def final_control(self, current: Child) -> np.ndarray:
         """The last state's row: its smallest (grid-scaled) stable control.
@@ -381,19 +400,21 @@ def _failure(error: Exception) -> str:
 
 
 def integrate_each(terrain: Terrain, robot: Robot, state: State | list[State],
-                   controls: np.ndarray, dt: float) -> list[State | str]:
+                   controls: np.ndarray, dt: float, start_pitch: np.ndarray | None = None
+                   ) -> list[State | str]:
     """:func:`mm_fac.motion.evolution.integrate` of every control.
 
     From ``state``, or from ``state[i]`` for control ``i`` given a list
     (:func:`mm_fac.motion.evolution.integrate_pairs`). One batch; only when some candidate
     leaves the map (``"off the map"`` in its place) or meets ground without a posture
-    (``"no posture"``) are they integrated one by one.
+    (``"no posture"``) are they integrated one by one. ``start_pitch``: the starts' pitch
+    [rad] if known (a list of states only).
     """
     starts = state if isinstance(state, list) else [state] * len(controls)
     try:
         if isinstance(state, list):
             return list(evolution.integrate_pairs(terrain, robot.wheels, starts,
-                                                  controls, dt))
+                                                  controls, dt, start_pitch))
         return list(evolution.integrate(terrain, robot.wheels, state, controls, dt))
     except (OutOfMapError, PostureError):
         pass

@@ -103,6 +103,10 @@ the rise is halved. A budget of expansions, not seconds: the floors repeat for a
 MIN_ATTEMPT_EXPANSIONS = 20
 """Least expansions of a search at a raised floor."""
 
+LAZY_BATCH = 4
+"""Deferred children evaluated together (``lazy``): the best ones on the frontier, in one
+batch of posture solves and maps (a batch costs little more than one)."""
+
 MAX_DWELL = 4
 """Steps a path may stay within one lattice cell: a step (``v dt``) can be shorter than a
 cell, and its child would otherwise be dropped as a costlier copy of its parent."""
@@ -149,6 +153,28 @@ class Node:
     least_fac: float
     dwell: int = 0
     via: tuple[Child, ...] = ()
+
+
+def predicted_state(state: State, control: np.ndarray, seconds: float) -> State:
+    """Where ``control`` held for ``seconds`` [s] takes ``state``, on flat ground.
+
+    Constant accelerations ``(vdot, heading_accel, arm accels)``; the unicycle moved by the
+    mean speed along the mean heading (exact for a straight step; the evolution model's
+    ``cos(pitch)`` and terrain are left out). Only orders deferred children (``lazy``): each
+    is followed by the evolution model before it becomes a node.
+    """
+    vdot, accel = float(control[0]), float(control[1])
+    v = state.v + vdot * seconds
+    rate = state.heading_rate + accel * seconds
+    mean_heading = state.heading + state.heading_rate * seconds / 2 + accel * seconds ** 2 / 8
+    travel = (state.v + v) / 2 * seconds
+    n_arm = state.arm_angles.size
+    arm = np.asarray(control[2:2 + n_arm]) if control.size > 2 else np.zeros(n_arm)
+    return State(state.x + travel * math.cos(mean_heading),
+                 state.y + travel * math.sin(mean_heading),
+                 state.heading + state.heading_rate * seconds + accel * seconds ** 2 / 2,
+                 v, rate, state.arm_angles + state.arm_rates * seconds + arm * seconds ** 2 / 2,
+                 state.arm_rates + arm * seconds)
 
 
 def step_cost(child: Child, config: PlannerConfig) -> float:
@@ -209,6 +235,7 @@ class SearchStats:
     """Counters of one search (recorded in the trajectory's metadata)."""
 
     expansions: int = 0
+    evaluated: int = 0
     nodes: int = 1
     dropped_unstable: int = 0
     dropped_by_lattice: int = 0
@@ -365,41 +392,82 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
             return math.inf if best_goal is None else nodes[best_goal].cost
 
         expanding = time.perf_counter()  # the set-up (cost-to-go, the root) is not an expansion
+        rounds = 0  # expansions and batches of deferred children: the loop's turns
+        deferred: list[tuple[int, np.ndarray]] = []  # (parent node, control) not yet followed
         try:
             while True:
                 if not frontier:
                     stopped_by = "exhausted"
                     break
                 now = time.perf_counter()
-                if now >= deadline or (stats.expansions and now + (now - expanding)
-                                       / stats.expansions >= deadline):
+                if now >= deadline or (rounds and now + (now - expanding) / rounds >= deadline):
                     stopped_by = "time_limit"  # the next expansion would end past it
                     break
                 if config.max_expansions and stats.expansions >= config.max_expansions:
                     stopped_by = "max_expansions"
                     break
                 _, index = heapq.heappop(frontier)
-                node = nodes[index]
-                state = node.child.state
-                home = lattice_cell(state, config)
-                if not node.dwell and cells.get(home) != index:
-                    continue  # a cheaper node took its cell after it was queued
-                if node.cost + time_to_go(state, goal, config) >= incumbent():
-                    stats.dropped_by_bound += 1
-                    continue
-                if node.depth >= config.max_steps:
-                    stats.at_max_steps += 1
-                    continue
-                expansion = evaluator.expand(node.child, seed=config.seed + stats.expansions,
-                                             varied=True, hold=config.hold_steps,
-                                             n=config.children or config.candidates)
-                stats.expansions += 1
-                stats.without_control += expansion.controls.shape[0] == 0
+                rounds += 1
+                if index < 0:  # deferred children: the best few, evaluated in one batch
+                    batch = [-index - 1]
+                    while (len(batch) < LAZY_BATCH and frontier and frontier[0][1] < 0):
+                        batch.append(-heapq.heappop(frontier)[1] - 1)
+                    lanes = [deferred[k] for k in batch]
+                    expansion = evaluator.follow([nodes[i].child for i, _ in lanes],
+                                                 np.array([u for _, u in lanes]),
+                                                 config.hold_steps)
+                    parents = [lanes[k][0] for k in expansion.kept]
+                    stats.evaluated += len(lanes)
+                else:
+                    node = nodes[index]
+                    state = node.child.state
+                    home = lattice_cell(state, config)
+                    if not node.dwell and cells.get(home) != index:
+                        continue  # a cheaper node took its cell after it was queued
+                    if node.cost + time_to_go(state, goal, config) >= incumbent():
+                        stats.dropped_by_bound += 1
+                        continue
+                    if node.depth >= config.max_steps:
+                        stats.at_max_steps += 1
+                        continue
+                    seed = config.seed + stats.expansions
+                    n = config.children or config.candidates
+                    stats.expansions += 1
+                    if config.lazy:  # the children wait, ordered where they are bound to go
+                        controls = evaluator.candidates(node.child, seed, n, varied=True,
+                                                        config=evaluator.held(config.hold_steps))
+                        stats.without_control += controls.shape[0] == 0
+                        guess = node.cost + config.hold_steps * step_cost(node.child, config)
+                        for u in controls:
+                            ahead = predicted_state(state, u, config.hold_steps * config.dt)
+                            there = lattice_cell(ahead, config)
+                            holder = cells.get(there)
+                            if there != home and holder is not None \
+                                    and nodes[holder].cost <= guess:
+                                stats.dropped_by_lattice += 1
+                                continue
+                            if guess + time_to_go(ahead, goal, config) >= incumbent():
+                                stats.dropped_by_bound += 1
+                                continue
+                            deferred.append((index, u))
+                            heapq.heappush(frontier, (order(ahead, guess), -len(deferred)))
+                        if progress is not None:
+                            shown = closest if best_goal is None else best_goal
+                            progress(stats.expansions, horizontal(closest),
+                                     nodes[shown].least_fac)
+                        continue
+                    expansion = evaluator.expand(node.child, seed=seed, varied=True,
+                                                 hold=config.hold_steps, n=n)
+                    parents = [index] * len(expansion.children)
+                    stats.evaluated += expansion.controls.shape[0]
+                    stats.without_control += expansion.controls.shape[0] == 0
                 stats.left_map += expansion.left_map
                 stats.no_posture += expansion.no_posture
                 stats.dropped_unstable += expansion.unstable_via
-                for (control, last), passed in zip(expansion.children, expansion.via,
-                                                   strict=True):
+                for (control, last), passed, parent in zip(expansion.children, expansion.via,
+                                                           parents, strict=True):
+                    node = nodes[parent]
+                    home = lattice_cell(node.child.state, config)
                     way = _until_goal([*passed, last], goal, config.goal_radius)
                     child, via = way[-1], tuple(way[:-1])
                     fac_on_way = [float(c.normalized_fac or 0.0) for c in way]
@@ -416,7 +484,7 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
                     elif holder is not None and nodes[holder].cost <= cost:
                         stats.dropped_by_lattice += 1
                         continue
-                    nodes.append(Node(child, index, control, cost, node.depth + len(way),
+                    nodes.append(Node(child, parent, control, cost, node.depth + len(way),
                                       min(node.least_fac, normalized), dwell, via))
                     new = len(nodes) - 1
                     if not dwell:
@@ -435,7 +503,7 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
                         stats.dropped_by_bound += 1
                         continue
                     heapq.heappush(frontier, (order(child.state, cost), new))
-                if progress is not None:
+                if progress is not None and index >= 0:  # once per expansion
                     shown = closest if best_goal is None else best_goal
                     progress(stats.expansions, horizontal(closest), nodes[shown].least_fac)
                 if best_goal is not None and config.first_solution:

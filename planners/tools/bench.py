@@ -16,6 +16,13 @@ from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 
 (:func:`mm_fac.stability.map.stability_map_batch`) and each child's FAC counted on the default grid;
 ``base_node_ms`` (base, 2D) and ``arm_node_ms`` (free arm, 4D) are the node's time per child,
 medians over the parents.
+
+A first path (``--first-paths K``, default 3; 0: none, ``null``): the search with its default
+settings but ``first_solution`` on the first ``K`` pairs of the seeded sweep (seed 0,
+:func:`planners.studies.definition.random_pairs`) of the default study's scenario
+(``paper_base_1``: the paper's base on its sinusoid, rho 0.7), the contact model of the other
+keys; ``first_path_ms`` is the median wall time of a plan to its first path (cost-to-go and
+set-up included), ``first_path_reached`` how many reached the goal.
 """
 
 from __future__ import annotations
@@ -98,16 +105,44 @@ def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,
     return 1e3 * statistics.median(per_child)
 
 
+def first_path_ms(k: int, contact: ContactModel) -> tuple[float | None, int]:
+    """Median wall time [ms] of the search to its first path on ``k`` fixed problems, reached.
+
+    The first ``k`` pairs of the seeded sweep of ``paper_base_1`` (module docstring); ``None``
+    and 0 for ``k = 0``.
+    """
+    if k == 0:
+        return None, 0
+    from dataclasses import replace
+
+    import planners
+    from planners.experiments.scenario import load_scenario
+    from planners.studies.definition import random_pairs
+
+    scenario = load_scenario("paper_base_1")
+    robot, terrain = scenario.robot(), scenario.terrain()
+    config = replace(scenario.planner, first_solution=True,
+                     contact=replace(contact, rho=scenario.planner.contact.rho))
+    times, reached = [], 0
+    for start, goal in random_pairs(k, 0):
+        began = time.perf_counter()
+        trajectory = planners.plan(robot, terrain, State(*start), goal, config)
+        times.append(time.perf_counter() - began)
+        reached += trajectory.status == "reached"
+    return 1e3 * statistics.median(times), reached
+
+
 def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
-        contact_model: str | None = None) -> dict[str, Any]:
+        contact_model: str | None = None, first_paths: int = 3) -> dict[str, Any]:
     """Run the benchmark; returns medians [ms] and the consistency check.
 
-    ``contact_model`` (default: the project's, lateral) is the model of every key but
+    ``contact_model`` (default: the project's, compliant) is the model of every key but
     ``fac4d_cwc_count_ms``; the JSON names it (``contact_model``).
 
     ``n_brute`` states (the first ones, at most ``n_states``; 0: none) are also counted by
     brute force in 4D; without any, ``fac4d_brute_ms`` and ``ratio_brute_over_fast_4d`` are
-    None. ``n_parents`` planner nodes of each robot are timed (:func:`node_ms`).
+    None. ``n_parents`` planner nodes of each robot are timed (:func:`node_ms`), and
+    ``first_paths`` first paths (:func:`first_path_ms`; 0: none).
     """
     if n_states < 1:
         raise InputError(f"n_states must be >= 1, got {n_states}")
@@ -115,6 +150,8 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
         raise InputError(f"n_brute must be >= 0, got {n_brute}")
     if n_parents < 1:
         raise InputError(f"n_parents must be >= 1, got {n_parents}")
+    if first_paths < 0:
+        raise InputError(f"first_paths must be >= 0, got {first_paths}")
     n_brute = min(n_brute, n_states)
     terrain = Sinusoid(0.3, 0.5, 0.3, 0.5)
     base, arm = load_robot("paper", with_arm=False), load_robot("paper")
@@ -154,7 +191,10 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
     map_ms, count2_ms, count4_ms = (median_ms(v) for v in (map_times, count2_times,
                                                             count4_times))
     brute_ms = median_ms(brute_times) if brute_times else None
-    return {"map_ms": map_ms, "fac2d_count_ms": count2_ms, "fac4d_count_ms": count4_ms,
+    path_ms, reached = first_path_ms(first_paths, contact)
+    return {"first_path_ms": path_ms, "first_paths": first_paths,
+            "first_path_reached": reached, "map_ms": map_ms, "fac2d_count_ms": count2_ms,
+            "fac4d_count_ms": count4_ms,
             "fac4d_cwc_count_ms": median_ms(cwc_times),
             "fac4d_brute_ms": brute_ms, "counts_identical": bool(identical),
             "states": n_states, "brute_states": n_brute, "fac4d_counts": counts4,
@@ -181,11 +221,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--states-seed", type=int_at_least("--states-seed", 0), default=0,
                         help="seed of the random states (default: 0)")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
-                        help="model of every timing but the cwc count's (default: lateral)")
+                        help="model of every timing but the cwc count's (default: compliant)")
+    parser.add_argument("--first-paths", type=int_at_least("--first-paths", 0), default=3,
+                        help="fixed problems of the first-path timing (default: 3; 0: none)")
     add_json(parser)
     args = parser.parse_args(argv)
     states = args.states
-    result = run(states, min(args.brute, states), args.states_seed, args.nodes, args.contact_model)
+    result = run(states, min(args.brute, states), args.states_seed, args.nodes, args.contact_model,
+                 args.first_paths)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if k != "fac4d_counts"}))
         return 0
@@ -209,6 +252,12 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"child, median over {result['node_parents']} parents")
     print(f"  base node (2D FAC)                       : {result['base_node_ms']:9.3f} ms")
     print(f"  free-arm node (4D FAC)                   : {result['arm_node_ms']:9.3f} ms")
+    if result["first_paths"]:
+        print(f"first path of the search (paper base, paper_base_1's sweep), median over "
+              f"{result['first_paths']} fixed problems, {result['first_path_reached']} reached")
+        print(f"  first_path_ms                            : {result['first_path_ms']:9.1f} ms")
+    else:
+        print("  first path                               :   skipped (--first-paths 0)")
     return 0
 
 
