@@ -14,6 +14,15 @@ over the same evolution model and the same stable-control sampling
   Children with FAC 0, or a normalised FAC below ``min_fac`` anywhere on the way, are dead ends and
   are dropped at once, so every state of a returned path has FAC > 0 and its applied control in its
   stable set.
+- **Lazy children** (``lazy``, the default; lazy weighted A*, Cohen, Phillips & Likhachev 2014):
+  expanding a node only draws its candidate controls (cheap: its stability map is known); each
+  waits on the frontier at the parent's cost plus ``hold_steps`` of the parent's step cost,
+  ordered from where it is bound to go (:func:`predicted_state`, flat-ground kinematics), and is
+  followed by the evolution model and measured when it comes first, with the next few deferred
+  ones (:data:`LAZY_BATCH`, one batch of posture solves and maps): a node's children cost
+  a posture solve and a map each only when the search wants them, a few per node instead of
+  ``children``. A measured child is then judged, priced and placed as an eager one is.
+  ``lazy = false`` measures every child as its parent is expanded.
 - **Cost** of a path: the sum over its steps of ``dt (1 + stability_weight (1 / s - 1))``
   [s], ``s`` the child's normalised FAC (metric ``fac``) or tip-over margin (``tipover``),
   clipped to ``[STABILITY_FLOOR, 1]``, ``s = 1`` for ``distance``: the duration, plus a
