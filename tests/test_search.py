@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import planners
+from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import stability_map
@@ -15,7 +16,12 @@ from mm_fac.world.terrain import Plane, Sinusoid
 from planners import PlannerConfig
 from planners.algorithms.config import limit_rows
 from planners.algorithms.cost_to_go import CostToGo
-from planners.algorithms.search import lattice_cell, step_cost, time_to_go
+from planners.algorithms.search import (
+    lattice_cell,
+    predicted_state,
+    step_cost,
+    time_to_go,
+)
 
 LATERAL = ContactModel("lateral")
 
@@ -166,6 +172,40 @@ def test_timeout_keeps_the_partial_path_closest_to_the_goal(base_robot):
     assert trajectory.n_states > 1 and trajectory.x[-1] > trajectory.x[0]
 
 
+def test_predicted_state_is_the_evolution_on_flat_ground(base_robot):
+    """Straight: exactly the evolution model's state; turning 0.4 rad: within 1 cm after 0.4 s."""
+    start = State(1.0, -2.0, 0.7, 0.6, 0.3)
+    for control, tolerance in (([0.8, 0.0], 1e-9), ([-1.5, 0.0], 1e-9), ([0.5, 2.0], 1e-2)):
+        u = np.array(control)
+        straight = start.replace(heading_rate=0.0) if tolerance < 1e-6 else start
+        stepped = evolution.integrate(Plane(0.0), base_robot.wheels, straight, u[None], 0.2)[0]
+        stepped = evolution.integrate(Plane(0.0), base_robot.wheels, stepped, u[None], 0.2)[0]
+        guess = predicted_state(straight, u, 0.4)
+        assert math.hypot(guess.x - stepped.x, guess.y - stepped.y) < tolerance
+        assert guess.heading == pytest.approx(stepped.heading, abs=1e-12)
+        assert guess.v == pytest.approx(stepped.v) and guess.heading_rate == pytest.approx(
+            stepped.heading_rate)
+
+
+def test_lazy_and_eager_children_both_give_stable_paths_lazy_measuring_fewer(base_robot, waves):
+    """The same problem with children measured lazily and eagerly: both reach the goal on a
+    path whose every state is stable under its control; lazy measures a fraction."""
+    start, goal = State(-2.0, -1.0, 0.3), (1.5, 1.0)
+    runs = {}
+    for lazy in (True, False):
+        config = PlannerConfig(first_solution=True, lazy=lazy, time_limit=600,
+                               contact=ContactModel("lateral"), guide_cell=0)
+        runs[lazy] = planners.plan(base_robot, waves, start, goal, config)
+    for trajectory in runs.values():
+        assert trajectory.status == "reached"
+        assert trajectory.fac.min() > 0
+        for k in range(len(trajectory.x) - 1):
+            smap = stability_map(base_robot, waves, trajectory.state(k), "lateral")
+            assert smap.constraints.feasible(trajectory.controls[k])
+    measured = {lazy: runs[lazy].metadata["search"]["evaluated"] for lazy in runs}
+    assert measured[True] < measured[False] / 3
+
+
 def test_ctrl_c_returns_the_best_path_so_far(base_robot):
     seen = []
 
@@ -179,7 +219,9 @@ def test_ctrl_c_returns_the_best_path_so_far(base_robot):
     assert trajectory.status == "interrupted"
     assert trajectory.metadata["stopped_by"] == "interrupted"
     assert [s[0] for s in seen] == [1, 2, 3, 4]
-    assert seen[-1][1] <= seen[0][1] < 8  # the best distance to the goal, never worse
+    distances = [s[1] for s in seen]  # the best distance to the goal: never worse, and better
+    assert all(b <= a for a, b in zip(distances, distances[1:], strict=False))
+    assert distances[-1] < 8
     end = math.hypot(8 - trajectory.x[-1], trajectory.y[-1])
     assert end == pytest.approx(seen[-1][1], abs=1e-9)
 
