@@ -112,3 +112,105 @@ def test_fac_is_exact_or_refused_and_fac_or_estimate_says_it_estimates(monkeypat
     assert estimated == round(again.fac_estimate(grid, half_width=0.01).count)
     assert estimated != exact and abs(estimated - exact) <= 0.01 * grid.size
     assert smap.fac(grid) == exact  # counted before: remembered, not recounted
+
+
+# ---- the planners' time budget at any distance (issue 24) ----------------------------------
+
+FAR = 1e9
+"""A goal 1e9 m away: the guide, the walls' check and the search must not scale with it."""
+
+SLACK = 2.0
+"""Seconds a plan may end past its ``time_limit``: the last expansion's overrun and the
+recording of the partial path (generous: a loaded machine)."""
+
+
+def _slope():
+    from mm_fac.world.spec import parse_terrain
+
+    return parse_terrain("plane:slope_deg=5,dir_deg=0")
+
+
+def test_a_plan_to_a_goal_1e9_m_away_ends_within_its_budget(base_robot):
+    import time
+
+    import planners
+    from mm_fac.motion.state import State
+    from mm_fac.stability.map import stability_map
+    from planners import PlannerConfig
+
+    terrain, start = _slope(), State(0.0, 0.0, 0.0)
+    stability_map(base_robot, terrain, start, "cwc")  # compiled (and cached) before the clock
+    config = PlannerConfig(time_limit=1.0)
+    began = time.perf_counter()
+    trajectory = planners.plan(base_robot, terrain, start, (FAR, 0.0), config)
+    elapsed = time.perf_counter() - began
+    assert elapsed < config.time_limit + SLACK, elapsed
+    assert trajectory.status == "timeout"
+    assert trajectory.metadata["stopped_by"] == "time_limit"
+    assert trajectory.n_steps >= 1 and trajectory.x[-1] > trajectory.x[0]  # towards the goal
+    assert abs(trajectory.y[-1]) < trajectory.x[-1]
+    assert trajectory.metadata["guide_cells"] < 2000  # the window's, not the corridor's
+
+
+def test_the_guide_is_bounded_by_its_window_not_the_distance(base_robot):
+    from mm_fac.motion.state import State
+    from planners import PlannerConfig
+    from planners.algorithms.cost_to_go import CostToGo
+
+    terrain, start = _slope(), State(0.0, 0.0, 0.0)
+    config = PlannerConfig(guide_radius=3.0, time_limit=600.0)  # no clock within the test
+    tested = {}
+    for distance in (100.0, FAR):
+        guide = CostToGo(base_robot, terrain, start, (distance, 0.0), config)
+        assert guide.windowed
+        seconds = guide(0.0, 0.0)
+        assert seconds == pytest.approx(distance / config.top_speed, rel=1e-3)
+        assert guide.stopped_by is None
+        tested[distance] = guide.tested
+    assert 0 < tested[FAR] <= 1.5 * tested[100.0], tested
+    assert tested[FAR] <= 20 * 2 * 3.0 / config.guide_cell  # ~13 per cell across the window
+
+
+def test_the_guide_goes_round_a_ridge_within_its_window(base_robot):
+    """The goal 5 m away beyond a 4 m window: the ridge inside the window is still gone round."""
+    from mm_fac.motion.state import State
+    from mm_fac.world.elevation_map import ElevationMap
+    from planners import PlannerConfig
+    from planners.algorithms.cost_to_go import CostToGo
+
+    axis = np.arange(-4, 4.01, 0.1)  # test_search's ridge: 1 m along x = 0 for y < 0.5
+    x, y = np.meshgrid(axis, axis)
+    ridge = ElevationMap(np.exp(-(x / 0.35) ** 2) / (1.0 + np.exp((y - 0.5) / 0.15)),
+                         spacing=0.1, origin=(-4, -4))
+    config = PlannerConfig(contact="lateral", guide_radius=4.0, time_limit=600.0)
+    guide = CostToGo(base_robot, ridge, State(-2.5, -1.5, 0.0), (2.5, -1.5), config)
+    assert guide.windowed
+    across = guide(-2.5, -1.5)
+    assert across > 5.0 / config.v_max * 1.2  # longer than straight across: round the ridge
+    assert guide(0.0, -3.0) > across / 2  # on the ridge: far round it, or no way at all
+
+
+def test_the_guide_falls_back_to_the_straight_line_past_the_deadline(base_robot):
+    import time
+
+    from mm_fac.motion.state import State
+    from planners import PlannerConfig
+    from planners.algorithms.cost_to_go import CostToGo
+
+    config = PlannerConfig()
+    guide = CostToGo(base_robot, _slope(), State(0.0, 0.0, 0.0), (FAR, 0.0), config,
+                     deadline=time.perf_counter())
+    assert guide(1.0, 0.0) == pytest.approx((FAR - 1.0) / config.top_speed)
+    assert guide.tested == 0 and guide.stopped_by == "deadline"
+
+
+def test_greedy_stops_at_its_time_limit(base_robot):
+    import planners
+    from mm_fac.motion.state import State
+    from planners import PlannerConfig
+
+    config = PlannerConfig(planner="greedy", time_limit=1e-3)
+    trajectory = planners.plan(base_robot, _slope(), State(0.0, 0.0, 0.0), (FAR, 0.0), config)
+    assert trajectory.status == "timeout"
+    assert "time limit" in trajectory.metadata["message"]
+    assert trajectory.n_steps <= 1

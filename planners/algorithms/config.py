@@ -89,7 +89,12 @@ class PlannerConfig:
         (``ContactModel()``), it is made a :class:`ContactModel` at construction, once for
         every planner.
     time_limit : float
-        Wall-clock limit [s] of ``search`` and the OMPL planners (``greedy`` ignores it).
+        Wall-clock limit [s] of every planner, counted from the plan's entry (the guide's
+        set-up, the walls' check and every anytime floor within it): ``search`` and the OMPL
+        planners return the partial path closest to the goal (status ``timeout``) when it ends
+        before a path, ``greedy`` its path so far (``timeout``). The clock is a safety net: a
+        run stopped by it depends on the machine's speed (``max_expansions``, ``max_steps``
+        do not).
     first_solution : bool
         ``search`` stops at its first path to the goal instead of improving it until
         ``time_limit``.
@@ -123,6 +128,11 @@ class PlannerConfig:
     guide_cell : float
         ``search``'s cost-to-go map around ground the robot cannot stand on
         (:mod:`planners.algorithms.cost_to_go`): its cell [m]; 0 guides by the straight line only.
+    guide_radius : float
+        Half-width [m] of the square around the start the guide covers (default 20 m, the
+        ground a 10 s search covers; :mod:`planners.algorithms.cost_to_go`): a goal beyond it
+        is seeded from the window's boundary by the straight line, so the guide's cost does not
+        grow with the distance to the goal.
     cell_size, heading_cell, speed_cell, rate_cell, arm_cell, arm_rate_cell : float
         ``search``'s state lattice: one node per cell of ``(x, y)`` [m], heading [rad], ``v``
         [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
@@ -163,6 +173,7 @@ class PlannerConfig:
     hold_steps: int = 2
     turn_weight: float = 0.5
     guide_cell: float = 0.5
+    guide_radius: float = 20.0
     cell_size: float = 0.25
     heading_cell: float = math.pi / 8
     speed_cell: float = 0.25
@@ -195,6 +206,7 @@ class PlannerConfig:
                   ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
                   ("turn_weight", self.turn_weight >= 0),
                   ("guide_cell", self.guide_cell >= 0),
+                  ("guide_radius", math.isfinite(self.guide_radius) and self.guide_radius > 0),
                   ("terrain_sigma", math.isfinite(self.terrain_sigma)
                    and self.terrain_sigma >= 0),
                   *((name, getattr(self, name) > 0) for name in LATTICE_CELLS))

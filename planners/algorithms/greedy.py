@@ -9,12 +9,16 @@ true`` or a ``v_min < 0`` lets it reverse, ``d`` then measured from the look-ahe
 a reversing child.
 
 It always ends, with a status: ``reached``, ``no_feasible_control`` (no stable control of the
-current state keeps the velocity and joint limits), ``max_steps`` or
-``out_of_map`` (every child leaves the map).
+current state keeps the velocity and joint limits), ``max_steps``, ``out_of_map`` (every child
+leaves the map) or ``timeout``: ``time_limit`` [s] from the call has passed, or the next step
+would end past it (the mean step so far), and the path so far is returned. The clock is a
+safety net beyond the paper, which bounds the run by its steps alone: below ``time_limit`` the
+run is the paper's, step for step, and deterministic for a seed.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -26,10 +30,11 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
+from planners.algorithms.clock import plan_clock
 from planners.algorithms.config import PlannerConfig, resolve_v_min
 from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
 
-STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map")
+STATUSES = ("reached", "no_feasible_control", "max_steps", "out_of_map", "timeout")
 """How a greedy run ends."""
 
 __all__ = ["STATUSES", "Progress", "plan"]
@@ -45,21 +50,31 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     """Plan from ``start`` to the goal region around ``goal`` = (x, y) [m].
 
     Returns the :class:`Trajectory` (status in ``metadata["status"]``, and the reason in
-    ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps.
+    ``metadata["message"]``). Never loops forever: at most ``config.max_steps`` steps, and
+    within ``config.time_limit`` [s] of the call (status ``timeout``).
     """
+    began = plan_clock()  # the budget holds from here (numba's kernels loaded)
     config = resolve_v_min(robot, config or PlannerConfig(), "greedy")  # forward by default
+    deadline = began + config.time_limit
     contact = config.contact
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config)
     metric, grid = evaluator.metric, evaluator.grid
-    began = time.perf_counter()
 
     current = evaluator.child(start)
     states, maps, controls, counts = [start], [current.smap], [], [current.fac]
     status, message = "max_steps", f"no goal within {config.max_steps} steps"
+    stepping = time.perf_counter()
     for step in range(config.max_steps):
         if at_goal(current.state, goal, config.goal_radius):
             status, message = "reached", f"goal reached in {step} steps"
+            break
+        now = time.perf_counter()
+        if now >= deadline or (step and now + (now - stepping) / step >= deadline):
+            status = "timeout"  # the next step would end past it
+            left = math.hypot(goal[0] - current.state.x, goal[1] - current.state.y)
+            message = (f"time limit {config.time_limit:g} s reached after {step} steps; the "
+                       f"path so far ends {left:.2f} m from the goal")
             break
         expansion = evaluator.expand(current, seed=config.seed + step)
         if expansion.controls.shape[0] == 0:

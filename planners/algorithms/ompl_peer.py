@@ -75,6 +75,7 @@ from mm_fac.robot.model import Robot
 from mm_fac.stability.map import stability_map, stability_map_batch
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
+from planners.algorithms.clock import plan_clock
 from planners.algorithms.config import PlannerConfig, limit_rows, resolve_v_min
 from planners.algorithms.expansion import Evaluator, at_goal, candidate_rows, checked_problem
 from planners.algorithms.metrics import Child
@@ -484,6 +485,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     MissingExtraError
         If OMPL's Python bindings (the ``[ompl]`` extra) are not installed.
     """
+    began = plan_clock()  # the budget holds from here: imports, set-up, the solve
     config = resolve_v_min(robot, config or PlannerConfig(planner="ompl-rrt"))
     if config.planner not in OMPL_PLANNERS:
         raise InputError(f"planners.algorithms.ompl_peer runs {sorted(OMPL_PLANNERS)}, got "
@@ -494,7 +496,6 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     import_ompl(f"planner {config.planner!r}")
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True)
-    began = time.perf_counter()
     root = evaluator.child(start)
     if not root.fac:
         solution = Solution("start_unstable", "start_unstable",

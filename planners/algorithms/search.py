@@ -85,6 +85,7 @@ from mm_fac.recording import record_trajectory
 from mm_fac.robot.model import Robot
 from mm_fac.trajectory import Trajectory
 from mm_fac.world.terrain import Terrain
+from planners.algorithms.clock import plan_clock
 from planners.algorithms.config import PlannerConfig, resolve_v_min
 from planners.algorithms.cost_to_go import CostToGo
 from planners.algorithms.expansion import Evaluator, at_goal, checked_problem
@@ -237,14 +238,17 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
     ``min_fac``, bisecting between the incumbent's least FAC and the start's, each path found
     replacing the incumbent; ``metadata["floors"]`` lists the least FAC of each path in turn.
     """
+    began = plan_clock()  # the budget holds from here: guide, walls, every floor
     config = resolve_v_min(robot, config or PlannerConfig(), "search")
+    deadline = began + config.time_limit
     if config.first_solution or config.floor_step <= 0 or config.metric != "fac":
-        return _search(robot, terrain, start, goal, config, progress, metadata)
-    began = time.perf_counter()
+        return _search(robot, terrain, start, goal, config, progress, metadata,
+                       deadline=deadline)
     goal = checked_problem(robot, terrain, start, goal)
-    guide = CostToGo(robot, terrain, start, goal, config) if config.guide_cell else None
+    guide = (CostToGo(robot, terrain, start, goal, config, deadline) if config.guide_cell
+             else None)
     best = _search(robot, terrain, start, goal, replace(config, first_solution=True),
-                   progress, metadata, guide)
+                   progress, metadata, guide, deadline=deadline)
     if best.status != "reached":
         return best
     floors = [float(best.normalized_fac.min())]
@@ -271,7 +275,7 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 
         attempt = _search(robot, terrain, start, goal, replace(
             config, first_solution=True, min_fac=floor, time_limit=left, max_expansions=budget),
-            counted, metadata, guide, walls=False)  # one cost-to-go map for every floor
+            counted, metadata, guide, walls=False, deadline=deadline)  # one guide, one clock
         used += int(attempt.metadata["search"]["expansions"])
         if attempt.status == "interrupted" or attempt.metadata["stopped_by"] == "interrupted":
             stopped_by = "interrupted"
@@ -301,20 +305,21 @@ def plan(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float]
 def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, float],
             config: PlannerConfig, progress: Progress | None,
             metadata: dict[str, Any] | None, guide: CostToGo | None = None,
-            walls: bool = True) -> Trajectory:
+            walls: bool = True, deadline: float | None = None) -> Trajectory:
     """One anytime weighted A* (the module docstring), at ``config.min_fac``.
 
     ``guide``: the cost-to-go map of an earlier search of the same problem (it grows as it is
     asked), else a new one. ``walls``: test first whether unknown ground walls the goal off
     (:func:`planners.algorithms.walls.walled_off`; a search at a raised floor follows one
-    that reached the goal, and skips it).
+    that reached the goal, and skips it). ``deadline``: ``time.perf_counter()`` [s] it ends by
+    (default: ``config.time_limit`` from this call), shared with the guide.
     """
+    began = plan_clock()
+    deadline = began + config.time_limit if deadline is None else deadline
     goal = checked_problem(robot, terrain, start, goal)
     evaluator = Evaluator(robot, terrain, goal, config, always_count=True, surface=False)
-    began = time.perf_counter()
     if guide is None and config.guide_cell:
-        guide = CostToGo(robot, terrain, start, goal, config)
-    guide_seconds = time.perf_counter() - began
+        guide = CostToGo(robot, terrain, start, goal, config, deadline)
     unguided = 0.0 if guide is None else guide(start.x, start.y)
     unguided = unguided if math.isfinite(unguided) else 0.0  # added where the guide is inf
 
@@ -333,7 +338,6 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
         return cost + config.heuristic_weight * (
             bound + config.turn_weight * turn_time(state.heading, direction, config))
 
-    deadline = began + config.time_limit
     stats = SearchStats()
     solutions: list[dict[str, float]] = []
 
@@ -478,7 +482,9 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
     return _record(robot, terrain, start, goal, config, evaluator, path, {
         "status": status, "message": message, "stopped_by": stopped_by,
         "planning_seconds": time.perf_counter() - began, "cost": nodes[path[-1]].cost,
-        "guide_seconds": guide_seconds, "guide_cells": 0 if guide is None else guide.tested,
+        "guide_seconds": 0.0 if guide is None else guide.seconds,  # settling, all floors
+        "guide_cells": 0 if guide is None else guide.tested,
+        "guide_stopped_by": None if guide is None else guide.stopped_by,
         "search": stats.as_dict(), "solutions": solutions,
         **({} if walled is None else {"walled_off_unknown_cells": walled}),
         **(metadata or {})}, nodes)
