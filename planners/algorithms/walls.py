@@ -75,14 +75,23 @@ def walled_off(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, 
     xs = terrain.origin[0] + np.arange(terrain.shape[1]) * terrain.spacing[0]
     ys = terrain.origin[1] + np.arange(terrain.shape[0]) * terrain.spacing[1]
 
-    def disk(x: float, y: float, radius: float) -> np.ndarray:
-        """Cells some point of which lies within ``radius`` [m] of ``(x, y)``."""
-        return np.hypot(xs[None, :] - x, ys[:, None] - y) <= radius + cell
+    def disk(x: float, y: float, radius: float) -> set[int]:
+        """Labels of the cells some point of which lies within ``radius`` [m] of ``(x, y)``.
+
+        Looked for in the disk's bounding box only: the disk's cost, not the map's.
+        """
+        r = radius + cell
+        cols = slice(*(int(np.searchsorted(xs, v, side)) for v, side in ((x - r, "left"),
+                                                                          (x + r, "right"))))
+        rows = slice(*(int(np.searchsorted(ys, v, side)) for v, side in ((y - r, "left"),
+                                                                          (y + r, "right"))))
+        inside = np.hypot(xs[None, cols] - x, ys[rows, None] - y) <= r
+        return set(np.unique(labels[rows, cols][inside]).tolist())
 
     reach = float(np.max(np.linalg.norm(offsets, axis=1)))
-    near = set(np.unique(labels[disk(goal[0], goal[1], reach + goal_radius + margin)]))
+    near = disk(goal[0], goal[1], reach + goal_radius + margin)
     for x, y in wheels:
-        regions = set(np.unique(labels[disk(float(x), float(y), margin)])) - {0}
+        regions = disk(float(x), float(y), margin) - {0}
         if not regions or regions & near:
             continue
         inside = np.isin(labels, list(regions))
