@@ -25,7 +25,8 @@ over the same evolution model and the same stable-control sampling
   forward or in reverse).
 - **Order**: weighted A*, ``f = g + heuristic_weight max(h, T + c)``, ``c`` the coarse cost-to-go
   around ground the robot cannot stand on (:mod:`planners.algorithms.cost_to_go`, hybrid A*'s
-  second heuristic; ``guide_cell = 0`` leaves it out) at the point the state reaches after ``T``
+  second heuristic, exact within ``guide_radius`` of the start, the straight line beyond;
+  ``guide_cell = 0`` leaves it out) at the point the state reaches after ``T``
   [s] at constant speed and heading rate (:func:`planners.algorithms.metrics.lookahead_point`;
   ``T = lookahead``, shorter where the goal is nearer than ``v lookahead``): a state heading the
   wrong way, too slowly, or at a wall, looks ahead to a worse place (a reversing state looks
@@ -58,15 +59,17 @@ over the same evolution model and the same stable-control sampling
   ``time_limit``, ``max_expansions``, Ctrl-C, or an empty open list (then the incumbent is the
   cheapest path within the lattice). ``first_solution`` stops at the first path either way.
 
-It ends with a status (:data:`STATUSES`): ``reached`` (the best path found; why it stopped is
-``metadata["stopped_by"]``: ``floor`` when no higher floor was found, ``time_limit``, ...),
-``timeout`` (no path yet: the partial path closest to the goal), ``exhausted`` (every stable
-path within the lattice's resolution and ``max_steps`` was tried; or, before any expansion,
-unknown ground of a map walls the goal off, ``stopped_by = "walled_off"``:
-:mod:`planners.algorithms.walls`), ``start_unstable`` (the
-start has FAC 0, or less than ``min_fac``), ``out_of_map`` (every child left the map),
-``interrupted`` (Ctrl-C before any path: the closest partial path). Deterministic for a seed
-when stopped by anything but the wall clock.
+Every search ends within ``time_limit`` [s] of the call to :func:`plan` (the guide, the walls'
+check and every floor share one deadline; :mod:`planners.algorithms.clock`), whatever the
+distance to the goal. It ends with a status (:data:`STATUSES`): ``reached`` (the best path
+found; why it stopped is ``metadata["stopped_by"]``: ``floor`` when no higher floor was found,
+``time_limit``, ...), ``timeout`` (no path yet: the partial path closest to the goal),
+``exhausted`` (every stable path within the lattice's resolution and ``max_steps`` was tried;
+or, before any expansion, unknown ground of a map walls the goal off, ``stopped_by =
+"walled_off"``: :mod:`planners.algorithms.walls`), ``start_unstable`` (the start has FAC 0, or
+less than ``min_fac``), ``out_of_map`` (every child left the map), ``interrupted`` (Ctrl-C
+before any path: the closest partial path). Deterministic for a seed when stopped by anything
+but the wall clock (and when the guide was not: ``metadata["guide_stopped_by"]`` is ``None``).
 """
 
 from __future__ import annotations
