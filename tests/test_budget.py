@@ -168,7 +168,7 @@ def test_the_guide_is_bounded_by_its_window_not_the_distance(base_robot):
         assert guide.stopped_by is None
         tested[distance] = guide.tested
     assert 0 < tested[FAR] <= 1.5 * tested[100.0], tested
-    assert tested[FAR] <= 20 * 2 * 3.0 / config.guide_cell  # ~13 per cell across the window
+    assert tested[FAR] <= 20 * 3.0 / config.guide_cell  # about 7 per cell, start to edge
 
 
 def test_the_guide_goes_round_a_ridge_within_its_window(base_robot):

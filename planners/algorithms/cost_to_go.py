@@ -26,12 +26,13 @@ cover within its budget, not the ground between start and goal.
 
 Its cells and set-up are bounded by ``(2 R / cell)^2`` and ``8 R / cell`` sources, whether
 the goal is 10 m or 1e9 m away. On a 5 deg plane the start's value costs about ``7 R / cell``
-tested steps (285 at the defaults, 1.5 s), a 10 s search asking round it about 1,600, for a goal
-100 m or 1e9 m away alike, where the unbounded map tested about 25 per cell of the whole
-corridor (10,350 for a goal 100 m away; 1 km never returned within 150 s):
-``python -m planners.tools.budget_survey``. Asked for a point, the map settles the cell under
-it and only those neighbours whose straight line through them (a lower bound) could beat it:
-the cells behind the point, whose settling would sweep a wide band of the corridor, seldom.
+tested steps (285 at the defaults, 1-1.5 s), a 10 s search asking round it 1,100-1,600 before
+its share runs out, for a goal 100 m, 1 km or 1e9 m away alike, where the unbounded map tested
+about 25 per cell of the whole corridor (10,350 for a goal 100 m away; 1 km never returned
+within 150 s): ``python -m planners.tools.budget_survey``. Asked for a point, the map settles
+the cell under it and only those neighbours whose straight line through them (a lower bound)
+could beat it: the cells behind the point, whose settling would sweep a wide band of the
+corridor, seldom.
 
 It is computed lazily, by a reverse resumable A* (Silver, "Cooperative pathfinding", 2005):
 an A* from the goal's (or the boundary's) cells towards the start, resumed whenever a cell it
