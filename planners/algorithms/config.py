@@ -33,6 +33,10 @@ PLANNER_NAMES: tuple[str, ...] = ("search", "greedy", "ompl-rrt", "ompl-kpiece",
 """The planning algorithms ``PlannerConfig.planner`` selects from."""
 
 
+GUIDE_TESTS: tuple[str, ...] = ("slopes", "maps")
+"""How the search's guide judges a step open (``PlannerConfig.guide_test``)."""
+
+
 LATTICE_CELLS = ("cell_size", "heading_cell", "speed_cell", "rate_cell", "arm_cell",
                  "arm_rate_cell")
 """The lattice settings of ``search`` (cell sizes)."""
@@ -138,6 +142,11 @@ class PlannerConfig:
         [m/s], heading rate [rad/s], arm angles [rad] and arm rates [rad/s]. The default arm
         rate cell (10 rad/s) is wider than the joints' velocity limits: arm rates do not
         split cells, else nearly every free-arm node has a cell of its own.
+    guide_test : str
+        How the guide (``guide_cell``) judges a step open: ``"slopes"`` (the default) by the
+        plane under the wheels against the steepest plane the robot stands on at rest, by
+        direction (:mod:`planners.algorithms.rest_slopes`: no map per cell), ``"maps"`` by a
+        stability map at rest per step (FAC > 0; exact, a posture solve and a map each).
     lazy : bool
         ``search`` defers its children (lazy weighted A*): a node's candidate controls are
         queued where they are bound to go (:func:`planners.algorithms.search.predicted_state`)
@@ -189,6 +198,7 @@ class PlannerConfig:
     arm_rate_cell: float = 10.0
     terrain_sigma: float = 0.0
     lazy: bool = True
+    guide_test: str = "slopes"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "contact", as_contact_model(self.contact))
@@ -214,6 +224,7 @@ class PlannerConfig:
                   ("hold_steps", self.hold_steps >= 1), ("children", self.children >= 0),
                   ("turn_weight", self.turn_weight >= 0),
                   ("guide_cell", self.guide_cell >= 0),
+                  ("guide_test", self.guide_test in GUIDE_TESTS),
                   ("guide_radius", math.isfinite(self.guide_radius) and self.guide_radius > 0),
                   ("terrain_sigma", math.isfinite(self.terrain_sigma)
                    and self.terrain_sigma >= 0),

@@ -70,6 +70,7 @@ from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Terrain
 from planners.algorithms.config import PlannerConfig, default_v_min
 from planners.algorithms.expansion import stable_states
+from planners.algorithms.rest_slopes import rest_slopes
 
 MARGIN = 3.0
 """Least margin [m] of the guide's box around start and goal on an unbounded terrain."""
@@ -138,6 +139,8 @@ class CostToGo:
         self.terrain, self.contact = terrain, flood_model(config.contact)
         self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
+        self.slopes = (rest_slopes(self.robot, self.contact, config.grid_points)
+                       if config.guide_test == "slopes" else None)
         self.deadline, self.budget = deadline, GUIDE_SHARE * config.time_limit
         self.seconds, self.stopped_by = 0.0, None
         reach = float(np.max(np.linalg.norm(robot.wheels.rest_contacts[:, :2], axis=1)))
@@ -361,7 +364,11 @@ class CostToGo:
         """FAC > 0 at rest in each step's first cell, heading towards the second plus ``turn``."""
         if not steps:
             return []
-        states = [State(*self._centre(a), math.atan2(b[1] - a[1], b[0] - a[0]) + turn)
-                  for a, b in steps]
         self.tested += len(steps)
+        centres = np.array([self._centre(a) for a, _ in steps])
+        headings = np.array([math.atan2(b[1] - a[1], b[0] - a[0]) + turn for a, b in steps])
+        if self.slopes is not None:
+            return list(self.slopes.stable(self.robot, self.terrain, centres[:, 0],
+                                           centres[:, 1], headings))
+        states = [State(x, y, h) for (x, y), h in zip(centres, headings, strict=True)]
         return stable_states(self.robot, self.terrain, states, self.contact, self.grid)

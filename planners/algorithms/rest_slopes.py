@@ -1,0 +1,145 @@
+"""The steepest plane a robot stands on at rest, by the uphill direction: the guide's cheap test.
+
+On a plane of slope ``s`` [rad] rising towards ``d`` [rad] the robot at rest with heading
+``heading`` is in a posture that depends only on ``s`` and the uphill direction relative to its
+heading, ``d - heading``, so whether it is stable there (FAC > 0 at rest,
+:func:`planners.algorithms.expansion.stable_states`) is a function of the two.
+:class:`RestSlopes` tabulates, for :data:`DIRECTIONS` relative directions, the steepest slope
+of a grid of :data:`SLOPE_STEP` steps up to :data:`TOP_SLOPE` below which every slope holds it
+(one batch of stability maps per slope, every direction at once: some 200 maps, once per
+robot, model and grid in a process). A ground is then judged by the plane through the heights
+under its wheels (least squares, as the closed-form posture of eq. 8-15 fits it): stable when
+that plane's slope is at most the table's at its relative direction (interpolated between the
+two nearest directions). No posture solve and no map per cell: thousands of cells cost what a
+few maps do.
+
+What it leaves out: the ground's curvature and twist under the wheels (the twist's preload of
+the ``compliant`` model, wheels lifted on a crest) and the arm held elsewhere than at the
+table's angles. It is a guess for ordering a search (:mod:`planners.algorithms.cost_to_go`),
+never a test a path's state must pass.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+from mm_fac.errors import OutOfMapError
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.robot.model import Robot
+from mm_fac.stability.map import default_grid
+from mm_fac.world.terrain import Plane, Terrain
+from planners.algorithms.expansion import stable_states
+
+__all__ = ["DIRECTIONS", "SLOPE_STEP", "TOP_SLOPE", "RestSlopes", "rest_slopes"]
+
+DIRECTIONS = 16
+"""Relative uphill directions of the table, ``2 pi k / DIRECTIONS`` [rad]."""
+
+SLOPE_STEP = math.radians(2.5)
+"""Slope step [rad] of the table."""
+
+TOP_SLOPE = math.radians(45.0)
+"""Steepest slope [rad] the table tests."""
+
+
+class RestSlopes:
+    """The steepest plane [rad] ``robot`` stands on at rest, by uphill direction (the module).
+
+    Attributes
+    ----------
+    steepest : np.ndarray
+        (DIRECTIONS,) [rad]: for the uphill direction ``2 pi k / DIRECTIONS`` relative to the
+        heading, the steepest slope of the grid below which every grid slope holds the robot
+        at rest (0: not even the first step).
+    maps : int
+        Stability maps the table took.
+    """
+
+    def __init__(self, robot: Robot, contact: ContactModel, grid_points: int = 100):
+        grid = default_grid(robot, points=grid_points)
+        relative = 2.0 * math.pi * np.arange(DIRECTIONS) / DIRECTIONS
+        self.steepest = np.zeros(DIRECTIONS)
+        holding = np.ones(DIRECTIONS, dtype=bool)
+        self.maps = 0
+        arm = np.zeros(robot.n_arm)
+        for slope in np.arange(SLOPE_STEP, TOP_SLOPE + SLOPE_STEP / 2, SLOPE_STEP):
+            # uphill along x: a heading of -d puts the uphill direction at d relative to it
+            states = [State(0.0, 0.0, -d, arm_angles=arm) for d in relative[holding]]
+            stable = np.asarray(stable_states(robot, Plane(float(slope), 0.0), states, contact,
+                                              grid), dtype=bool)
+            self.maps += len(states)
+            index = np.flatnonzero(holding)
+            self.steepest[index[stable]] = slope
+            holding[index[~stable]] = False
+            if not holding.any():
+                break
+
+    def limit(self, relative: np.ndarray) -> np.ndarray:
+        """The steepest slope [rad] at uphill directions ``relative`` to the heading [rad].
+
+        Linear between the table's two nearest directions (periodic).
+        """
+        position = np.mod(np.asarray(relative, dtype=float), 2.0 * math.pi) / (
+            2.0 * math.pi / DIRECTIONS)
+        low = np.floor(position).astype(int) % DIRECTIONS
+        share = position - np.floor(position)
+        return (1.0 - share) * self.steepest[low] + share * self.steepest[(low + 1) % DIRECTIONS]
+
+    def stable(self, robot: Robot, terrain: Terrain, x: np.ndarray, y: np.ndarray,
+               heading: np.ndarray) -> np.ndarray:
+        """Whether the robot at rest at each ``(x, y, heading)`` [m, m, rad] is judged stable.
+
+        The plane through the heights under its rest contacts (least squares) against the
+        table; ``False`` where a contact lies off the map or on unknown ground.
+        """
+        x, y, heading = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, heading))
+        body = np.asarray(robot.wheels.rest_contacts, dtype=float)[:, :2]  # (n, 2) in B
+        cos, sin = np.cos(heading)[:, None], np.sin(heading)[:, None]
+        px = x[:, None] + cos * body[:, 0] - sin * body[:, 1]
+        py = y[:, None] + sin * body[:, 0] + cos * body[:, 1]
+        heights = np.full(px.shape, np.nan)
+        try:
+            heights = terrain.height(px, py)
+        except OutOfMapError:  # one by one: only the states touching it are refused
+            for k in range(px.shape[0]):
+                try:
+                    heights[k] = terrain.height(px[k], py[k])
+                except OutOfMapError:
+                    pass
+        known = np.all(np.isfinite(heights), axis=1)
+        out = np.zeros(x.shape, dtype=bool)
+        if not known.any():
+            return out
+        # least-squares plane z = a x + b y + c through each state's contacts
+        design = np.stack([px[known] - x[known, None], py[known] - y[known, None],
+                           np.ones_like(px[known])], axis=2)  # (k, n, 3)
+        normal = np.einsum("kni,knj->kij", design, design)
+        rhs = np.einsum("kni,kn->ki", design, heights[known])
+        a, b, _ = np.linalg.solve(normal, rhs[..., None])[..., 0].T
+        slope = np.arctan(np.hypot(a, b))
+        relative = np.arctan2(b, a) - heading[known]
+        out[known] = slope <= self.limit(relative) + 1e-12
+        return out
+
+
+_TABLES: dict[str, RestSlopes] = {}
+
+
+def rest_slopes(robot: Robot, contact: ContactModel, grid_points: int = 100) -> RestSlopes:
+    """:class:`RestSlopes` of ``robot``, ``contact`` and the grid, built once per process.
+
+    Keyed by the robot's name, chassis mass, held joints and rest contacts, the model's
+    settings and the grid.
+    """
+    digest = hashlib.sha1()
+    digest.update(repr((robot.name, robot.n_arm, float(robot.base_mass), robot.held_joints,
+                        contact.as_dict(), grid_points)).encode())
+    digest.update(np.asarray(robot.wheels.rest_contacts, dtype=float).tobytes())
+    key = digest.hexdigest()
+    if key not in _TABLES:
+        _TABLES[key] = RestSlopes(robot, contact, grid_points)
+    return _TABLES[key]
