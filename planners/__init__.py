@@ -22,6 +22,7 @@ from planners.experiments.comparison import Comparison, compare, compare_locked
 from planners.experiments.demo import run_demo
 from planners.experiments.runs import run_plan
 from planners.experiments.scenario import Scenario, list_scenarios, load_scenario
+from planners.missions.mission import Mission, MissionSettings, run_mission
 from planners.studies.definition import Study, list_studies, load_study, study_from_dict
 from planners.studies.runner import StudyResult, format_study, run_study
 
@@ -30,6 +31,8 @@ __all__ = [
     "PLANNER_NAMES",
     "STATUSES",
     "Comparison",
+    "Mission",
+    "MissionSettings",
     "PlannerConfig",
     "Scenario",
     "Study",
@@ -43,6 +46,7 @@ __all__ = [
     "load_study",
     "plan",
     "run_demo",
+    "run_mission",
     "run_plan",
     "run_study",
     "study_from_dict",

@@ -152,6 +152,7 @@ LAYERS = (
     ("planners.algorithms",),
     ("planners.experiments",),
     ("planners.studies",),
+    ("planners.missions",),
     ("planners",),
     ("planners.cli",),
     ("planners.tools",),

@@ -22,6 +22,7 @@ from planners.cli import (
     plan,
     posture,
     retime,
+    run,
     simulate,
     study,
     view,
@@ -29,7 +30,7 @@ from planners.cli import (
 from planners.cli.options import EXIT_INTERRUPTED, Parser, run_command
 
 COMMANDS = (posture, forces, fac, plan, compare, study, demo, retime, optimize, simulate,
-            view)
+            run, view)
 """The command modules, in the order ``mm-fac --help`` lists them; each has ``register``."""
 
 __all__ = ["build_parser", "main"]
