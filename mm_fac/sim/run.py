@@ -33,7 +33,7 @@ from mm_fac.stability.map import stability_map
 from mm_fac.vectors import cross_rows
 from mm_fac.world.terrain import Terrain
 
-__all__ = ["model_label", "predicted_normals", "simulate", "simulate_parked"]
+__all__ = ["SimSession", "model_label", "predicted_normals", "simulate", "simulate_parked"]
 
 
 def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain | None = None,
@@ -104,43 +104,163 @@ def _execute(robot: Robot, terrain: Terrain, reference: Reference,
              settings: SimSettings, contact_models: Sequence[str | ContactModel],
              metadata: dict,
              progress: Callable[[float], None] | None, *, parked: bool) -> SimResult:
-    try:
-        import mujoco
-    except ImportError:
-        raise InputError("simulating needs MuJoCo: pip install 'mm-fac[sim]'") from None
-    began = clock.perf_counter()
     reach = float(np.max(np.linalg.norm(robot.wheels.hubs[:, :2], axis=1)))
     pad = reach + settings.margin
     bounds = (float(np.min(reference.x)) - pad, float(np.max(reference.x)) + pad,
               float(np.min(reference.y)) - pad, float(np.max(reference.y)) + pad)
-    field = sample_heightfield(terrain, bounds, cell=settings.heightfield_cell)
-    x0, y0, z0, heading0, roll0, pitch0 = start
-    rotation = posture.rotation_matrix(heading=heading0, roll=roll0, pitch=pitch0)
-    # the rigid posture (eq. 3) leaves contacts below a twisted surface: start above it all,
-    # the chassis settles onto its springs (and onto three wheels where they cannot reach)
-    lift = max(0.0, -float(np.min(gaps))) / max(float(rotation[2, 2]), 0.5) + 1e-3
-    scene = build_scene(robot, field, settings, position=np.array([x0, y0, z0 + lift]),
-                        rotation=rotation, arm_angles=arm0)
-    recorder = _Recorder(robot, terrain, scene, settings)
-    model = scene.model
-    data = mujoco.MjData(model)
-    mujoco.mj_resetData(model, data)
-    data.qpos[scene.arm_qpos] = scene.arm_start
-    dt = settings.timestep
-    settle_steps = int(round(settings.settle / dt))
-    main_steps = int(round((reference.end + settings.hold) / dt)) + 1
-    hold_start = Target(x0, y0, heading0, 0.0, 0.0, np.array(arm0, float),
-                        np.zeros(len(arm0)), np.zeros(len(arm0)))
-    product = np.zeros(model.nv)
-    status, message = "completed", "the trajectory was executed to its end"
-    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
-    report_every = max(1, main_steps // 50)
-    for step in range(-settle_steps, main_steps):
-        t = step * dt
+    session = SimSession(robot, terrain, bounds, start, arm0, gaps, settings, contact_models,
+                         metadata, parked=parked)
+    session.advance(reference, reference.end + settings.hold + settings.timestep,
+                    progress=progress)
+    return session.result()
+
+
+class SimSession:
+    """A MuJoCo scene built once and advanced along references, piece by piece (closed loop).
+
+    :func:`simulate` is one session advanced along one trajectory to its end; a
+    receding-horizon caller advances it a period at a time along each new plan and reads
+    the measured state (:meth:`measured`) to plan from. The clock starts at 0 after the
+    settling (``settings.settle`` seconds standing at the start, servos holding, neither
+    recorded nor judged); each step of ``settings.timestep`` reads the chassis pose, tracks
+    ``reference.at(t)`` (the unicycle law and the drive; the arm by computed torque), steps
+    MuJoCo, records the step and judges it (:data:`~mm_fac.sim.result.STATUSES`); a session
+    whose status is no longer ``completed`` does not advance.
+
+    Parameters
+    ----------
+    robot, terrain
+        The robot and the ground (sampled as a heightfield over ``bounds`` once).
+    bounds : (xmin, xmax, ymin, ymax)
+        The heightfield's extent [m]: the whole region the robot may drive in.
+    start : (x, y, z, heading, roll, pitch)
+        The chassis pose at the start [m, rad] (see :meth:`from_state`).
+    arm0 : np.ndarray
+        The arm's angles at the start [rad].
+    gaps : np.ndarray
+        The start posture's contact gaps [m] (the robot is dropped from above the lowest).
+    settings, contact_models, metadata
+        As :func:`simulate`.
+    parked : bool
+        The wheels are braked throughout (:func:`simulate_parked`).
+
+    Raises
+    ------
+    InputError
+        ``mujoco`` is not installed.
+    """
+
+    def __init__(self, robot: Robot, terrain: Terrain, bounds: Sequence[float],
+                 start: tuple[float, float, float, float, float, float], arm0: np.ndarray,
+                 gaps: np.ndarray, settings: SimSettings,
+                 contact_models: Sequence[str | ContactModel] = CONTACT_MODELS,
+                 metadata: dict | None = None, *, parked: bool = False):
+        try:
+            import mujoco
+        except ImportError:
+            raise InputError("simulating needs MuJoCo: pip install 'mm-fac[sim]'") from None
+        self._mujoco = mujoco
+        self.began = clock.perf_counter()
+        self.robot, self.terrain, self.settings = robot, terrain, settings
+        self.contact_models = tuple(contact_models)
+        self.metadata = dict(metadata or {})
+        self.parked = parked
+        field = sample_heightfield(terrain, tuple(float(b) for b in bounds),
+                                   cell=settings.heightfield_cell)
+        x0, y0, z0, heading0, roll0, pitch0 = start
+        rotation = posture.rotation_matrix(heading=heading0, roll=roll0, pitch=pitch0)
+        # the rigid posture (eq. 3) leaves contacts below a twisted surface: start above it
+        # all, the chassis settles onto its springs (and onto three wheels where they cannot
+        # reach)
+        lift = max(0.0, -float(np.min(gaps))) / max(float(rotation[2, 2]), 0.5) + 1e-3
+        self.scene = build_scene(robot, field, settings,
+                                 position=np.array([x0, y0, z0 + lift]), rotation=rotation,
+                                 arm_angles=arm0)
+        self.recorder = _Recorder(robot, terrain, self.scene, settings)
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self.scene.arm_qpos] = self.scene.arm_start
+        self.product = np.zeros(self.model.nv)
+        self.status, self.message = "completed", "the trajectory was executed to its end"
+        self._bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        arm0 = np.array(arm0, float)
+        self._hold_start = Target(x0, y0, heading0, 0.0, 0.0, arm0, np.zeros(len(arm0)),
+                                  np.zeros(len(arm0)))
+        self._step = -int(round(settings.settle / settings.timestep))
+        while self._step < 0 and self.status == "completed":
+            self._advance_one(None)
+
+    @classmethod
+    def from_state(cls, robot: Robot, terrain: Terrain, state: State, bounds: Sequence[float],
+                   settings: SimSettings | None = None,
+                   contact_models: Sequence[str | ContactModel] = CONTACT_MODELS,
+                   metadata: dict | None = None) -> SimSession:
+        """A session starting at ``state``'s pose on its exact posture (eq. 3).
+
+        The arm at the state's angles; ``bounds`` etc. as the class.
+        """
+        settings = settings or SimSettings()
+        pose = posture.exact(terrain, robot.wheels, np.array([state.x]), np.array([state.y]),
+                             np.array([state.heading]))
+        start = (state.x, state.y, float(pose.z[0]), state.heading, float(pose.roll[0]),
+                 float(pose.pitch[0]))
+        arm = np.asarray(state.arm_angles, float) if robot.n_arm else np.zeros(0)
+        return cls(robot, terrain, bounds, start, arm, pose.gaps[0], settings, contact_models,
+                   metadata)
+
+    @property
+    def time(self) -> float:
+        """The session's clock [s]: the time of the next step."""
+        return self._step * self.settings.timestep
+
+    @property
+    def running(self) -> bool:
+        """Whether the robot is still fine (status ``completed``)."""
+        return self.status == "completed"
+
+    def advance(self, reference: Reference, until: float,
+                progress: Callable[[float], None] | None = None) -> bool:
+        """Track ``reference`` (on the session's clock) with every step before ``until`` [s].
+
+        Returns :attr:`running`. ``progress`` is called with the fraction of the steps done.
+        """
+        dt = self.settings.timestep
+        end = int(round(until / dt))
+        total = max(1, end - self._step)
+        first = self._step
+        report_every = max(1, total // 50)
+        while self._step < end and self.status == "completed":
+            self._advance_one(reference)
+            done = self._step - first
+            if progress is not None and done % report_every == 0:
+                progress(done / total)
+        return self.running
+
+    def measured(self) -> State:
+        """The simulated robot's last recorded state (pose, ``v``, heading rate, arm)."""
+        rows = self.recorder.rows
+        if not rows["t"]:
+            raise InputError("the session has recorded no step yet: advance it first")
+        x, y, _, heading, _, _ = rows["pose"][-1]
+        n_arm = self.robot.n_arm
+        return State(x, y, heading, rows["v"][-1], rows["heading_rate"][-1],
+                     arm_angles=np.asarray(rows["arm"][-1])[:n_arm],
+                     arm_rates=np.asarray(rows["arm_rate"][-1])[:n_arm])
+
+    def result(self) -> SimResult:
+        """What was recorded so far, judged (a :class:`~mm_fac.sim.result.SimResult`)."""
+        return self.recorder.result(self.status, self.message, self.metadata,
+                                    self.contact_models, self.began)
+
+    def _advance_one(self, reference: Reference | None) -> None:
+        mujoco, model, data, scene = self._mujoco, self.model, self.data, self.scene
+        robot, settings, recorder = self.robot, self.settings, self.recorder
+        t = self._step * settings.timestep
         mujoco.mj_step1(model, data)
-        target = hold_start if t < 0 else reference.at(t)
+        target = self._hold_start if t < 0 or reference is None else reference.at(t)
         pose = recorder.pose(data)
-        if parked or t < 0:
+        if self.parked or t < 0:
             spin = np.zeros(robot.wheels.n)
             steer = np.zeros(robot.wheels.n)
         else:
@@ -154,23 +274,18 @@ def _execute(robot: Robot, terrain: Terrain, reference: Reference,
             if scene.steer_actuators[i] >= 0:
                 data.ctrl[scene.steer_actuators[i]] = steer[i]
         if scene.arm_actuators.size:
-            _arm_torques(model, data, scene, target, settings, product)
+            _arm_torques(model, data, scene, target, settings, self.product)
         slip = recorder.slip(data)
         mujoco.mj_step2(model, data)
         forces = recorder.forces(data)
         if t >= 0:
             recorder.record(t, pose, data, target, forces, slip)
         verdict = recorder.verdict(t, pose, forces)  # judged from t = 0, after settling
-        if not np.all(np.isfinite(data.qpos)) or data.warning[bad_qacc].number > 0:
-            status, message = "diverged", f"the physics blew up at t = {t:.3f} s"
+        if not np.all(np.isfinite(data.qpos)) or data.warning[self._bad_qacc].number > 0:
+            self.status, self.message = "diverged", f"the physics blew up at t = {t:.3f} s"
         elif verdict is not None and t >= 0:
-            status, message = verdict
-        if status != "completed":
-            break
-        if progress is not None and step >= 0 and step % report_every == 0:
-            progress(step / main_steps)
-    result = recorder.result(status, message, metadata, contact_models, began)
-    return result
+            self.status, self.message = verdict
+        self._step += 1
 
 
 def _arm_torques(model: object, data: object, scene: Scene, target: Target,
