@@ -150,3 +150,21 @@ def test_run_command_json_and_errors(tmp_path, capsys):
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert "--sensor-radius" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_simulated_mission_closes_the_loop(robot, tmp_path):
+    pytest.importorskip("mujoco")
+    m = planners.run_mission(robot, mf.parse_terrain("flat"), mf.State(0.0, 0.0, 0.0),
+                             (2.0, 0.0), CONFIG, sensor_radius=4.0, offline=False,
+                             simulate=True, **FAST)
+    assert m.status == "reached", m.message
+    assert m.sim is not None and m.sim.status == "completed"
+    assert m.summary["lift_off_seconds"] == [0.0] * robot.wheels.n
+    assert 0 < m.summary["max_tracking_error"] < 0.3
+    # the executed states are the measured ones, every planner step
+    assert np.allclose(np.diff(m.executed.time), CONFIG.dt)
+    assert np.min(np.abs(m.executed.x[1:] - m.plans[0].x[1:m.executed.n_states])) > 0 or \
+        m.summary["max_tracking_error"] > 0
+    folder = m.save(tmp_path / "sim")
+    assert (folder / "sim.npz").is_file()
+    assert planners.Mission.load(folder).sim.status == "completed"
