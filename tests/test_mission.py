@@ -94,6 +94,18 @@ def test_the_mission_folder_round_trips(short_mission, tmp_path):
     assert mf.Trajectory.load(folder / "executed.npz").metadata["terrain"] is not None
 
 
+def test_view_plays_a_mission_folder(short_mission, tmp_path, capsys):
+    from mm_fac.viz.meshcat.page import decode_static_html
+
+    folder = short_mission.save(tmp_path / "m")
+    page = tmp_path / "mission.html"
+    assert main(["view", str(folder), "--out", str(page), "--resolution", "0.25"]) == 0
+    paths = {c.get("path", "") for c in decode_static_html(page.read_text())}
+    assert "/meshcat/mm_fac/timed/plan_000" in paths
+    assert any(p.startswith("/meshcat/mm_fac/reveal/band_") for p in paths)
+    assert any(p.startswith("/meshcat/mm_fac/executed/robot") for p in paths)
+
+
 def test_a_wall_appearing_ahead_is_seen_and_driven_round(robot):
     """A plane, straight start -> goal; at 0.5 s a wall of missing ground (NaN) appears
     across the straight path 3.5 m ahead, with a gap at y in (0.2, 3]."""

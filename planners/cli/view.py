@@ -1,6 +1,7 @@
 """The ``mm-fac view`` sub-command: trajectories in the browser (meshcat).
 
-``mm-fac view RUN.npz [RUN2.npz ...]`` serves the scene on 127.0.0.1 until Ctrl-C;
+``mm-fac view RUN.npz [RUN2.npz ...]`` (or one mission folder, ``mm-fac run --out DIR``:
+:mod:`planners.missions.view`) serves the scene on 127.0.0.1 until Ctrl-C;
 ``--out PAGE.html`` writes a self-contained static page instead (an existing one is refused
 without ``--overwrite``). The viewer is imported only when the command runs, so the rest of
 the CLI starts without meshcat.
@@ -9,6 +10,7 @@ the CLI starts without meshcat.
 from __future__ import annotations
 
 import argparse
+import pathlib
 from typing import Any
 
 from planners.cli.options import add_out, check_out_file, names, positive_float
@@ -29,6 +31,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
                          "trajectory files")
     options = {"names": args.names, "color_by": args.color_by, "forces": args.forces,
                "fps": args.fps, "resolution": args.resolution}
+    if len(args.runs) == 1 and pathlib.Path(args.runs[0], "mission.json").is_file():
+        return _view_mission(args)
     if args.out is not None:
         check_out_file(args.out, args.overwrite, (".html", ".htm"))
         path = view.write_static_html(args.runs, args.out, overwrite=args.overwrite, **options)
@@ -40,6 +44,27 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view_mission(args: argparse.Namespace) -> int:
+    """A mission folder (``mm-fac run --out DIR``): :func:`planners.missions.view.mission_scene`."""
+    from mm_fac.errors import InputError
+    from mm_fac.files import write_text_atomic
+    from planners.missions.view import mission_scene
+
+    if args.names is not None or args.forces:
+        raise InputError("--names and --forces are for trajectory files, not a mission folder")
+    scene = mission_scene(args.runs[0], color_by=args.color_by, fps=args.fps,
+                          resolution=args.resolution)
+    if args.out is not None:
+        target = check_out_file(args.out, args.overwrite, (".html", ".htm"))
+        path = write_text_atomic(target, scene.to_html())
+        print(f"wrote {path} ({_size(path.stat().st_size)})")
+        return 0
+    if args.overwrite:
+        raise InputError("--overwrite replaces the page --out writes; give --out PAGE.html")
+    scene.serve()
+    return 0
+
+
 def register(commands: Any) -> argparse.ArgumentParser:
     """Add the ``view`` sub-command to ``commands`` (an argparse sub-parsers object)."""
     parser = commands.add_parser(
@@ -48,7 +73,9 @@ def register(commands: Any) -> argparse.ArgumentParser:
                     "127.0.0.1 and print the URL (Ctrl-C stops); with --out, write a "
                     "self-contained static page.")
     parser.add_argument("runs", nargs="+", metavar="RUN.npz",
-                        help="trajectory files (same terrain), shown side by side")
+                        help="trajectory files (same terrain), shown side by side; or one "
+                             "mission folder (mm-fac run --out DIR): the map appearing, each "
+                             "plan at its time, the executed path")
     add_out(parser, "write this static page (.html) instead of serving", "PAGE.html",
             required=False)
     parser.add_argument("--color-by", choices=("height", "fac"), default="height",

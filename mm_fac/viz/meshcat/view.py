@@ -239,6 +239,8 @@ class TrajectoryScene:
         self.fps = float(fps)
         self.max_frames = int(max_frames)
         self._entries: list[_Entry] = []
+        self._timed: list[tuple[str, np.ndarray, float, float, tuple[float, float, float]]] = []
+        self._reveal: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -301,6 +303,42 @@ class TrajectoryScene:
             rgb = _rgb(PALETTE[(len(self._entries) - 1) % len(PALETTE)], "color")
         self._entries.append(_Entry(robot, trajectory, name, rgb, bool(forces)))
         return name
+
+    def add_timed_path(self, name: str, x: Any, y: Any, appear: float,
+                       disappear: float | None = None, color: Any = "#1f77b4") -> str:
+        """A ground track ``(x, y)`` [m] shown from ``appear`` to ``disappear`` [s].
+
+        Drawn as a line at ``/meshcat/mm_fac/timed/<name>`` on the animation's clock (frame 0
+        at the first trajectory's ``time[0]``), e.g. each plan of a receding-horizon mission
+        at its replan time. Without animation (a viewer that does not play it) every path
+        shows.
+        """
+        xy = np.stack([np.asarray(x, float).ravel(), np.asarray(y, float).ravel()], axis=1)
+        if xy.shape[0] < 2 or not np.all(np.isfinite(xy)):
+            raise InputError("a timed path needs at least two finite (x, y) points")
+        for key, value in (("appear", appear), ("disappear", disappear)):
+            if value is not None and not (np.isfinite(value) and value >= 0):
+                raise InputError(f"{key} must be a time >= 0 [s], got {value!r}")
+        name = _clean_name(name)
+        self._timed.append((name, xy, float(appear),
+                            math.inf if disappear is None else float(disappear),
+                            _rgb(color, "color")))
+        return name
+
+    def add_reveal(self, xs: Any, ys: Any, seen_time: Any) -> None:
+        """Hide the ground until it is seen: ``seen_time[iy, ix]`` [s] of the nodes ``xs, ys``.
+
+        A grey-red veil (:data:`UNKNOWN_COLOR`) over every face of the terrain mesh lies
+        above it until the last of its vertices is seen (the nearest node's time; NaN, never:
+        the veil stays), in bands of equal time that vanish at their time
+        (``/meshcat/mm_fac/reveal/<k>``).
+        """
+        xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+        seen_time = np.asarray(seen_time, float)
+        if seen_time.shape != (ys.size, xs.size):
+            raise InputError(f"seen_time has shape {seen_time.shape}, the nodes "
+                             f"{(ys.size, xs.size)}")
+        self._reveal = (xs, ys, seen_time)
 
     # ------------------------------------------------------------------------------------
     # geometry of the scene
@@ -429,9 +467,61 @@ class TrajectoryScene:
         total = max(durations, default=0.0)
         for entry in self._entries:
             self._add_entry(vis, root[entry.name], entry, animation, total)
+        self._add_timed(root, animation, total, vertices, faces)
         if animation.clips:
             window.send(SetAnimationCommand(animation))
         return window.commands
+
+    def _add_timed(self, root: meshcat.Visualizer, animation: Animation, total: float,
+                   vertices: np.ndarray, faces: np.ndarray) -> None:
+        """The timed paths and the reveal veil: nodes shown (scale 1) or hidden (scale ~0)."""
+        fps = self._fps(total)
+        last = total * fps
+
+        def shown(node: meshcat.Visualizer, appear: float, disappear: float) -> None:
+            clip = animation.clips.setdefault(node.path, AnimationClip(fps=fps))
+            on, off = [1.0] * 3, [1e-6] * 3
+            a = min(appear, total) * fps
+            keys = [(0.0, off if appear > 0 else on)]
+            if appear > 0:
+                keys += [(max(a - 1, 0.0), off), (a, on)]
+            if disappear < math.inf and disappear <= total:
+                d = disappear * fps
+                keys += [(max(d - 1, a), on), (d, off)]
+            keys.append((max(last, keys[-1][0]), keys[-1][1]))
+            for frame, scale in keys:
+                set_key(clip, frame, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], scale)
+
+        for name, xy, appear, disappear, rgb in self._timed:
+            z = self.terrain.known_height(xy[:, 0], xy[:, 1])
+            z = np.where(np.isnan(z), np.nanmin(vertices[:, 2]), z) + 2 * _LIFT
+            points = np.column_stack([xy, z]).T.astype(np.float32)
+            node = root["timed"][name]
+            node.set_object(mg.Line(mg.PointsGeometry(points),
+                                    mg.LineBasicMaterial(color=_hex(rgb), linewidth=2)))
+            shown(node, appear, disappear)
+        if self._reveal is None:
+            return
+        xs, ys, seen_time = self._reveal
+        cols = np.clip(np.rint((vertices[:, 0] - xs[0]) / (xs[1] - xs[0])), 0, xs.size - 1)
+        rows = np.clip(np.rint((vertices[:, 1] - ys[0]) / (ys[1] - ys[0])), 0, ys.size - 1)
+        when = seen_time[rows.astype(int), cols.astype(int)]
+        when = np.where(np.isnan(when), math.inf, when)
+        face_time = when[faces].max(axis=1)
+        veiled = face_time > 0
+        if not veiled.any():
+            return
+        raised = np.array(vertices)
+        raised[:, 2] += _LIFT
+        times = np.unique(face_time[veiled])
+        for k, t in enumerate(times):
+            band = faces[veiled & (face_time == t)]
+            used, local = np.unique(band, return_inverse=True)  # only the band's vertices
+            node = root["reveal"][f"band_{k:03d}"]
+            node.set_object(mg.TriangularMeshGeometry(raised[used], local.reshape(band.shape)),
+                            mg.MeshLambertMaterial(color=_hex(UNKNOWN_COLOR), opacity=0.9,
+                                                   transparent=True))
+            shown(node, 0.0, t)
 
     def _fps(self, duration: float) -> float:
         return min(self.fps, (self.max_frames - 1) / duration) if duration > 0 else self.fps
