@@ -11,7 +11,9 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
    executes; the new plan takes over at ``t + period``). The target is the goal once its
    ground is seen, else the frontier point (:mod:`planners.missions.frontier`). Each plan is
    :func:`planners.plan` on the seen map (unknown cells NaN) with ``time_limit =
-   replan_budget`` [s] of wall clock and ``first_solution = True`` (unless told otherwise); a
+   replan_budget`` [s] of wall clock (the first, made standing at the start, the longer of
+   that and ``PlannerConfig.time_limit``) and ``first_solution = True`` (unless told
+   otherwise); a
    ``reached`` plan replaces the current one, a ``timeout`` plan (the partial path closest to
    the target) does if it gets at least ``goal_radius`` nearer the target (row status
    ``partial``); anything else is ``failed`` and the current plan goes on.
@@ -606,7 +608,12 @@ class _MissionRun:
         spec = spec_or_none(self.world.original) if not self.world.edited else None
         meta["terrain"] = spec  # the world's spec: where the plan is drawn, not planned on
         try:
-            trajectory = plan(self.robot, seen_map, state, point, self.replan_config,
+            # the first plan is made standing at the start, nothing executing meanwhile: it
+            # gets the planner's own time limit when that is longer than the budget
+            config = (self.replan_config if index else replace(
+                self.replan_config, time_limit=max(self.settings.budget,
+                                                   self.config.time_limit)))
+            trajectory = plan(self.robot, seen_map, state, point, config,
                               metadata=meta)
         except MmFacError as error:
             return failed("error", str(error).splitlines()[0])
