@@ -4,6 +4,7 @@ distances, the paper's base without arm, the lateral model, expansion-bounded pl
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -106,29 +107,39 @@ def test_view_plays_a_mission_folder(short_mission, tmp_path, capsys):
     assert any(p.startswith("/meshcat/mm_fac/executed/robot") for p in paths)
 
 
-def test_a_wall_appearing_ahead_is_seen_and_driven_round(robot):
+def test_a_wall_appearing_ahead_is_seen_and_driven_round(robot, tmp_path):
     """A plane, straight start -> goal; at 0.5 s a wall of missing ground (NaN) appears
-    across the straight path 3.5 m ahead, with a gap at y in (0.2, 3]."""
+    across the straight path 3.5 m ahead, with a gap at y in (-0.4, 2] (the map's edge at 2 m:
+    the chassis passes with its centre at y in [0.8, 1.4], its wheels 0.6 m to each side and
+    the spline's stencil 0.6 m clear of the wall)."""
 
     def in_wall(x, y):
-        return (x >= 3.5) & (x <= 3.8) & (y <= 0.2)
+        return (x >= 3.5) & (x <= 3.8) & (y <= -0.4)
 
     def wall(heights, xs, ys):
         gx, gy = np.meshgrid(xs, ys)
         return np.where(in_wall(gx, gy), np.nan, heights)
 
     m = planners.run_mission(robot, mf.parse_terrain("flat"), mf.State(0.0, 0.0, 0.0),
-                             (6.0, 0.0), CONFIG, sensor_radius=7.0, offline=False,
-                             edits=[(0.5, wall)], **FAST)
+                             (6.0, 0.0), replace(CONFIG, children=6), sensor_radius=7.0,
+                             offline=False, edits=[(0.5, wall)], **dict(FAST, margin=2.0))
+    # the edited world has no spec: the folder keeps it, the trajectories name it
+    folder = m.save(tmp_path / "wall")
+    world = mf.parse_terrain(mf.Trajectory.load(folder / "executed.npz").metadata["terrain"])
+    assert np.isnan(world.heights).sum() == np.isnan(m.truth).sum() > 0
     assert m.status == "reached", m.message
     first = m.plans[0]
-    assert np.abs(first.y).max() < 0.3  # planned straight before the wall was there
+    # planned before the wall was there: it crosses where the wall then blocks the way
+    across = np.abs(first.x - 3.65) < 0.3
+    assert across.any() and first.y[across].min() < 0.75
     after = [r for r in m.replans if r.time >= 0.5]
     assert any(r.status in ("planned", "partial") for r in after)
     # the path that drove round it: no executed state has a wheel's stencil on the wall
     ex = m.executed
     assert not in_wall(ex.x, ex.y).any()
-    assert ex.y.max() > 1.0 and np.all(ex.fac > 0)
+    assert ex.y.max() > 0.75 and np.all(ex.fac > 0)
+    crossing = np.abs(ex.x - 3.65) < 0.3
+    assert crossing.any() and ex.y[crossing].min() > 0.75
 
 
 def test_bad_settings_are_refused(robot):

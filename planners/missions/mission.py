@@ -67,7 +67,7 @@ from typing import Any
 import numpy as np
 
 from mm_fac.errors import InputError, MmFacError, TrajectoryFileError
-from mm_fac.files import write_text_atomic
+from mm_fac.files import atomic_open, write_text_atomic
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.recording import record_trajectory
@@ -286,6 +286,10 @@ class Mission:
     settings: MissionSettings
     summary: dict[str, Any] = field(default_factory=dict)
     sim: Any = None
+    truth: np.ndarray | None = None
+    """The true world's heights [m] at the end on the seen map's grid, kept when the world
+    has no terrain spec (it was edited, or an in-memory map): saved as ``world.npz``, whose
+    ``dem:`` spec the saved trajectories then name."""
 
     def summary_dict(self) -> dict[str, Any]:
         """JSON-ready: ``status``, ``message`` and the summary numbers."""
@@ -296,7 +300,8 @@ class Mission:
     def save(self, folder: str | os.PathLike[str], overwrite: bool = False) -> pathlib.Path:
         """Write the mission to ``folder`` (its files below); refuse a non-empty one.
 
-        ``executed.npz``, ``plans/plan_NNN.npz``, ``offline.npz`` (if planned),
+        ``executed.npz``, ``plans/plan_NNN.npz``, ``offline.npz`` (if planned), ``world.npz``
+        (:attr:`truth`, when kept),
         ``seen_map.npz`` (:meth:`SeenMap.save`), ``replans.csv``, ``mission.json`` (status,
         message, summary, settings), ``sim.npz`` (with ``simulate``). Every file is written
         atomically; with ``overwrite`` the folder's old contents go first.
@@ -310,11 +315,24 @@ class Mission:
                                           "--overwrite) to replace what it holds")
             shutil.rmtree(target)
         target.mkdir(parents=True, exist_ok=True)
-        self.executed.save(target / "executed.npz", overwrite=True)
+        spec = None
+        if self.truth is not None:
+            with atomic_open(target / "world.npz", "wb") as stream:
+                np.savez_compressed(stream, heights=self.truth,
+                                    spacing=np.array(self.seen.spacing),
+                                    origin=np.array([self.seen.xs[0], self.seen.ys[0]]))
+            spec = f"dem:{(target / 'world.npz').resolve()}"
+
+        def named(trajectory: Trajectory) -> Trajectory:
+            if spec is None or trajectory.metadata.get("terrain"):
+                return trajectory
+            return replace(trajectory, metadata={**trajectory.metadata, "terrain": spec})
+
+        named(self.executed).save(target / "executed.npz", overwrite=True)
         for k, trajectory in enumerate(self.plans):
-            trajectory.save(target / "plans" / f"plan_{k:03d}.npz", overwrite=True)
+            named(trajectory).save(target / "plans" / f"plan_{k:03d}.npz", overwrite=True)
         if self.offline is not None:
-            self.offline.save(target / "offline.npz", overwrite=True)
+            named(self.offline).save(target / "offline.npz", overwrite=True)
         self.seen.save(target / "seen_map.npz")
         stream = io.StringIO()
         writer = csv.DictWriter(stream, fieldnames=REPLAN_COLUMNS, lineterminator="\n")
@@ -360,10 +378,15 @@ class Mission:
             from mm_fac.sim import SimResult
 
             sim = SimResult.load(source / "sim.npz")
+        truth = None
+        if (source / "world.npz").is_file():
+            with np.load(source / "world.npz", allow_pickle=False) as data:
+                truth = np.array(data["heights"])
         return cls(status=document["status"], message=document["message"],
                    executed=Trajectory.load(source / "executed.npz"), plans=plans,
                    replans=tuple(rows), seen=SeenMap.load(source / "seen_map.npz"),
-                   offline=offline, settings=settings, summary=document["summary"], sim=sim)
+                   offline=offline, settings=settings, summary=document["summary"], sim=sim,
+                   truth=truth)
 
 
 # -- the loop ------------------------------------------------------------------------------
@@ -666,16 +689,16 @@ class _MissionRun:
         k = int(np.argmin(np.linalg.norm((options - wanted) / scale, axis=1)))
         return np.asarray(options[k], dtype=float)
 
-    def _step_holds(self, state: State, u: np.ndarray) -> bool:
-        """The safety check before each executed step (the robot brakes if it fails).
+    def _step_holds(self, following: State) -> bool:
+        """The safety check of each executed step (the robot brakes instead if it fails).
 
-        On the map as seen, the step from ``state`` under ``u`` must end on known ground with
-        FAC > 0.
+        The state the step would reach must stand on known ground of the map as seen with
+        FAC > 0 there (the step itself is integrated once, on the true ground: the robot's
+        own odometry of the step it is about to take).
         """
         seen_map = self.seen.elevation_map()
         try:
-            nxt = evolution.integrate(seen_map, self.robot.wheels, state, u[None], self.dt)[0]
-            smap = stability_map(self.robot, seen_map, nxt, self.contact)
+            smap = stability_map(self.robot, seen_map, following, self.contact)
         except MmFacError:
             return False
         return smap.fac_or_estimate(self.grid) > 0
@@ -800,17 +823,19 @@ class _MissionRun:
             return out
         for k in range(self.steps):
             u = self._control(current, t + k * self.dt, state)
-            if not current.braking(t + k * self.dt) and not self._step_holds(state, u):
-                current.stop_time = min(current.stop_time, t + k * self.dt)
-                u = self._brake(state)
             now = round(t + (k + 1) * self.dt, 9)
             self.world.advance(now)
             try:
-                state = self._model_step(state, u)
+                following = self._model_step(state, u)
+                if not current.braking(t + k * self.dt) and not self._step_holds(following):
+                    current.stop_time = min(current.stop_time, t + k * self.dt)
+                    u = self._brake(state)
+                    following = self._model_step(state, u)
             except MmFacError as error:
                 out.append((state, u, f"the executed step left the ground at t = {now:.2f} s: "
                                       f"{str(error).splitlines()[0]}"))
                 return out
+            state = following
             self.seen.reveal(state.x, state.y, now)
             judged = self._judge(state)
             out.append((state, u, judged))
@@ -867,8 +892,9 @@ class _MissionRun:
             "lift_off_seconds": lift_off,
             "max_tracking_error": max_error,
         }
+        truth = (np.array(self.world.final_terrain_heights()) if spec is None else None)
         return Mission(status, message, executed, tuple(self.plans), tuple(self.rows),
-                       self.seen, offline, self.settings, summary, sim)
+                       self.seen, offline, self.settings, summary, sim, truth)
 
 
 def _sim_executor(run: _MissionRun, start: State) -> Any:

@@ -154,6 +154,13 @@ class World:
             self._terrain = ElevationMap(self.heights, self.spacing, self.origin)
         return changed
 
+    def final_terrain_heights(self) -> np.ndarray:
+        """(ny, nx) the grid's heights [m] after every edit (this world left as it is)."""
+        heights = self.heights
+        for _, edit in self._edits[self.applied:]:
+            heights = np.array(edit(heights, self.xs, self.ys), dtype=float)
+        return heights
+
     def final_terrain(self) -> Terrain:
         """The ground as it is after every edit (the terrain itself without edits).
 
@@ -161,10 +168,7 @@ class World:
         """
         if not self._edits:
             return self.original
-        heights = self.heights
-        for _, edit in self._edits[self.applied:]:
-            heights = np.array(edit(heights, self.xs, self.ys), dtype=float)
-        return ElevationMap(heights, self.spacing, self.origin)
+        return ElevationMap(self.final_terrain_heights(), self.spacing, self.origin)
 
 
 @dataclass
