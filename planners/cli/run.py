@@ -68,6 +68,10 @@ def register(commands: Any) -> None:
     parser.add_argument("--replan-budget", type=positive_float("--replan-budget"),
                         default=None, metavar="S",
                         help="wall-clock limit of each replan [s] (default: the period)")
+    parser.add_argument("--replan-expansions", type=int_at_least("--replan-expansions", 1),
+                        default=None, metavar="N",
+                        help="node budget of each replan (default: --max-expansions, which "
+                             "also bounds the offline plan)")
     parser.add_argument("--all-solutions", action="store_true",
                         help="let each replan improve its path until its budget (default: "
                              "the first path)")
@@ -116,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
     settings = planners.MissionSettings(
         sensor_radius=args.sensor_radius, sensor_noise=args.sensor_noise,
         map_spacing=args.map_spacing, replan_period=args.replan_period,
-        replan_budget=args.replan_budget, first_solution=not args.all_solutions,
+        replan_budget=args.replan_budget, replan_expansions=args.replan_expansions,
+        first_solution=not args.all_solutions,
         max_failures=args.max_failures, time_limit=args.mission_time,
         pose_noise=args.pose_noise, speed_noise=args.speed_noise, seed=args.noise_seed,
         simulate=args.simulate, offline=not args.no_offline)

@@ -112,6 +112,9 @@ class MissionSettings:
         the replan period.
     first_solution : bool
         Each replan stops at its first path.
+    replan_expansions : int or None
+        Each replan's node budget (``PlannerConfig.max_expansions``; ``None``: the config's);
+        the offline plan keeps the config's.
     max_failures : int
         Consecutive failed replans before giving up (>= 1).
     time_limit : float or None
@@ -136,6 +139,7 @@ class MissionSettings:
     replan_period: float = 1.0
     replan_budget: float | None = None
     first_solution: bool = True
+    replan_expansions: int | None = None
     max_failures: int = 3
     time_limit: float | None = None
     pose_noise: float = 0.0
@@ -165,6 +169,10 @@ class MissionSettings:
         number("pose_noise", 0.0, False)
         number("speed_noise", 0.0, False)
         number("margin", 0.0, False, optional=True)
+        if self.replan_expansions is not None and not (
+                isinstance(self.replan_expansions, int) and self.replan_expansions >= 1):
+            raise InputError(f"mission setting replan_expansions must be an integer >= 1, got "
+                             f"{self.replan_expansions!r}")
         if not (isinstance(self.max_failures, int) and self.max_failures >= 1):
             raise InputError(f"mission setting max_failures must be an integer >= 1, got "
                              f"{self.max_failures!r}")
@@ -500,6 +508,9 @@ class _MissionRun:
         self.config = config
         self.replan_config = replace(config, time_limit=settings.budget,
                                      first_solution=settings.first_solution)
+        if settings.replan_expansions is not None:
+            self.replan_config = replace(self.replan_config,
+                                         max_expansions=settings.replan_expansions)
         self.dt = config.dt
         self.steps = max(1, int(round(settings.replan_period / self.dt)))
         self.period = self.steps * self.dt

@@ -9,7 +9,8 @@ draw) on ``paper_base_1``'s robot and terrain (the base alone) with the default 
 (``compliant``, or ``--contact-model``). Each is a :func:`planners.run_mission` with sensor
 radius ``--sensor-radius`` (4 m), replanning every ``--replan-period`` (1 s) within
 ``--replan-budget`` [s] (default: the period) or ``--max-expansions`` per replan, and its
-offline plan on the whole true map with the same settings.
+offline plan on the whole true map with the same planner settings (the scenario's
+``time_limit``, no expansion budget).
 
 Per case: status, executed path length against the offline plan's, replans (reused,
 failed), the replans' planning times, least normalised FAC along the executed path; with
@@ -68,13 +69,12 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
     """The rows (one per case) and the summary of the module's survey."""
     settings = planners.MissionSettings(sensor_radius=sensor_radius,
                                         replan_period=replan_period,
-                                        replan_budget=replan_budget, simulate=simulate)
+                                        replan_budget=replan_budget,
+                                        replan_expansions=max_expansions, simulate=simulate)
     rows = []
     if demo:
         scenario = planners.load_scenario("mobile_manipulator")
         config = scenario.planner
-        if max_expansions is not None:
-            config = replace(config, max_expansions=max_expansions)
         robot, start, _ = robot_and_start(scenario, "free")
         rows.append(_case("mobile_manipulator", robot, scenario.terrain(), start,
                           scenario.goal, config, settings))
@@ -82,8 +82,6 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
         scenario = planners.load_scenario("paper_base_1")
         config = replace(scenario.planner, contact=ContactModel(contact_model)
                          if contact_model else ContactModel())
-        if max_expansions is not None:
-            config = replace(config, max_expansions=max_expansions)
         robot, _, _ = robot_and_start(scenario, "none")
         terrain = scenario.terrain()
         for k, ((x, y, heading), goal) in enumerate(random_pairs(pairs, pairs_seed)):
@@ -138,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         default=None, metavar="S",
                         help="wall-clock limit of each replan [s] (default: the period)")
     parser.add_argument("--max-expansions", type=int_at_least("--max-expansions", 1),
-                        default=None, help="node budget of each replan (default: none)")
+                        default=None, help="node budget of each replan, not of the offline "
+                                           "plan (default: none)")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="the pairs' contact model (default: compliant, the project's)")
     add_json(parser)
