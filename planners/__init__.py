@@ -2,7 +2,8 @@
 
 ``plan`` runs the algorithm ``PlannerConfig.planner`` names (``search`` by default, ``greedy``
 for the paper's incremental planner, ``ompl-rrt``/``ompl-kpiece``/``ompl-est`` with the
-``[ompl]`` extra); scenarios, comparisons and the demo build on it.
+``[ompl]`` extra); scenarios, comparisons, the demo and the receding-horizon missions
+(``run_mission``: plan on the map as seen, execute, replan) build on it.
 
 With ``mm_fac``, one more import gives what a script needs::
 

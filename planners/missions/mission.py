@@ -472,8 +472,12 @@ def run_mission(robot: Robot, terrain: Terrain, start: State, goal: Sequence[flo
         Bad settings (a negative radius, ...), a start off the world, a goal off the world's
         grid, ``edits`` with ``simulate``.
     """
-    settings = replace(settings or MissionSettings(), **overrides) if overrides else (
-        settings or MissionSettings())
+    try:
+        settings = replace(settings or MissionSettings(), **overrides)
+    except TypeError:
+        known = sorted(MissionSettings.__dataclass_fields__)
+        unknown = sorted(set(overrides) - set(known))
+        raise InputError(f"unknown mission settings {unknown}; they are {known}") from None
     config = resolve_v_min(robot, config or PlannerConfig())
     goal_xy = (float(goal[0]), float(goal[1]))
     if not all(math.isfinite(v) for v in goal_xy):

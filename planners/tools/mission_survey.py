@@ -98,9 +98,10 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
         "median_replan_seconds": statistics.median(times) if times else None,
         "p95_replan_seconds": float(np.percentile(times, 95)) if times else None,
         "min_normalized_fac": min((r["min_normalized_fac"] for r in rows), default=None),
-        "lift_off_seconds": (sum(r["lift_off_seconds"] for r in rows) if simulate else None),
-        "max_tracking_error": (max(r["max_tracking_error"] for r in rows)
-                               if simulate and rows else None),
+        "lift_off_seconds": (sum(r["lift_off_seconds"] or 0.0 for r in rows) if simulate
+                             else None),
+        "max_tracking_error": (max((r["max_tracking_error"] or 0.0 for r in rows), default=0.0)
+                               if simulate else None),
         "settings": settings.as_dict(), "max_expansions": max_expansions,
         "contact_model": contact_model or ContactModel().name,
     }
