@@ -58,7 +58,7 @@ def test_help_lists_every_command_and_version_is_the_package_version(capsys):
 
     commands = build_parser()._subparsers._group_actions[0].choices
     assert set(commands) == {"posture", "forces", "fac", "plan", "compare", "compare-locked",
-                             "study", "demo", "retime", "optimize", "simulate", "view"}
+                             "study", "demo", "retime", "optimize", "simulate", "run", "view"}
     with pytest.raises(SystemExit) as stop:
         main(["--help"])
     assert stop.value.code == 0
