@@ -88,6 +88,10 @@ __all__ = ["MISSION_STATUSES", "REPLAN_STATUSES", "Mission", "MissionSettings", 
 MISSION_STATUSES = ("reached", "gave_up", "unsafe")
 """How a mission ends (module docstring)."""
 
+MISSION_FILES = ("executed.npz", "plans", "offline.npz", "seen_map.npz", "replans.csv",
+                 "mission.json", "sim.npz", "world.npz")
+"""What :meth:`Mission.save` writes in its folder."""
+
 REPLAN_STATUSES = ("planned", "partial", "reused", "failed")
 """A replan's row status: a new path to the target, a partial one nearer it, the current
 plan kept, or nothing usable."""
@@ -312,7 +316,8 @@ class Mission:
         (:attr:`truth`, when kept),
         ``seen_map.npz`` (:meth:`SeenMap.save`), ``replans.csv``, ``mission.json`` (status,
         message, summary, settings), ``sim.npz`` (with ``simulate``). Every file is written
-        atomically; with ``overwrite`` the folder's old contents go first.
+        atomically; with ``overwrite`` the old mission files (:data:`MISSION_FILES`) go first,
+        anything else in the folder stays.
         """
         target = pathlib.Path(folder)
         if target.exists() and not target.is_dir():
@@ -321,7 +326,12 @@ class Mission:
             if not overwrite:
                 raise TrajectoryFileError(f"{target} exists; pass overwrite=True (CLI: "
                                           "--overwrite) to replace what it holds")
-            shutil.rmtree(target)
+            for name in MISSION_FILES:  # a mission's own files only: nothing else goes
+                old = target / name
+                if old.is_dir():
+                    shutil.rmtree(old)
+                elif old.exists():
+                    old.unlink()
         target.mkdir(parents=True, exist_ok=True)
         spec = None
         if self.truth is not None:
