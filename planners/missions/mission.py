@@ -7,9 +7,11 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
 
 1. **Plan.** At ``t = 0`` the robot, at rest, plans from the start. Then, at every period's
    start ``t``, it plans from its *predicted* state: its measured state at ``t`` carried one
-   period on by the current plan's controls over the map as seen (planning happens while it
-   executes; the new plan takes over at ``t + period``). The target is the goal once its
-   ground is seen, else the frontier point (:mod:`planners.missions.frontier`). Each plan is
+   period on by the current plan's controls over the map as seen (in the simulator, where
+   the tracker pulls the robot onto the plan, the plan's own state at ``t + period``);
+   planning happens while it executes, the new plan takes over at ``t + period``. The
+   target is the goal once its ground is seen, else the frontier point
+   (:mod:`planners.missions.frontier`). Each plan is
    :func:`planners.plan` on the seen map (unknown cells NaN) with ``time_limit =
    replan_budget`` [s] of wall clock (the first, made standing at the start, the longer of
    that and ``PlannerConfig.time_limit``) and ``first_solution = True`` (unless told
@@ -619,9 +621,8 @@ class _MissionRun:
         if holds and current is not None and current.trajectory.status == "reached":
             tr = current.trajectory
             rows = current.remainder(start_time)
-            ending = kind == "goal" and current.target == "goal" and (
-                state is None or len(rows) < 2
-                or math.dist((state.x, state.y), self.goal) <= self.config.goal_radius)
+            ending = (kind == "goal" and current.target == "goal" and state is not None
+                      and math.dist((state.x, state.y), self.goal) <= self.config.goal_radius)
             same = (point is not None and current.target == kind and len(rows) >= 2
                     and math.dist(current.goal, point) <= self.config.goal_radius)
             if ending or same:
@@ -729,7 +730,18 @@ class _MissionRun:
         return smap.fac_or_estimate(self.grid) > 0
 
     def _predict(self, state: State, t: float, current: _Active) -> State | None:
-        """``state`` at ``t`` carried one period on by ``current``'s controls, on the map seen."""
+        """Where the robot will be one period after ``t`` [s], to plan from.
+
+        With the evolution model: the measured ``state`` carried on by ``current``'s controls
+        over the map as seen. In the simulator, where the tracker pulls the robot onto the
+        plan, the plan's own state then while the plan lasts (and is not braked off), else
+        the same propagation.
+        """
+        ahead = t + self.period
+        if self.executor is not None and not current.braking(ahead):
+            rows = current.remainder(ahead)
+            if rows:
+                return current.trajectory.state(rows[0])
         seen_map = self.seen.elevation_map()
         try:
             for k in range(self.steps):
