@@ -9,8 +9,8 @@ draw) on ``paper_base_1``'s robot and terrain (the base alone) with the default 
 (``compliant``, or ``--contact-model``). Each is a :func:`planners.run_mission` with sensor
 radius ``--sensor-radius`` (4 m), replanning every ``--replan-period`` (1 s) within
 ``--replan-budget`` [s] (default: the period) or ``--max-expansions`` per replan, and its
-offline plan on the whole true map with the same planner settings (the scenario's
-``time_limit``, no expansion budget).
+offline plan on the whole true map with the same planner settings (``--time-limit``,
+default the scenario's, no expansion budget).
 
 Per case: status, executed path length against the offline plan's, replans (reused,
 failed), the replans' planning times, least normalised FAC along the executed path; with
@@ -65,7 +65,8 @@ def _case(name: str, robot: Any, terrain: Any, start: State, goal: Sequence[floa
 def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
            sensor_radius: float = 4.0, replan_period: float = 1.0,
            replan_budget: float | None = None, max_expansions: int | None = None,
-           contact_model: str | None = None, demo: bool = True) -> dict[str, Any]:
+           contact_model: str | None = None, demo: bool = True,
+           time_limit: float | None = None) -> dict[str, Any]:
     """The rows (one per case) and the summary of the module's survey."""
     settings = planners.MissionSettings(sensor_radius=sensor_radius,
                                         replan_period=replan_period,
@@ -75,6 +76,8 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
     if demo:
         scenario = planners.load_scenario("mobile_manipulator")
         config = scenario.planner
+        if time_limit is not None:
+            config = replace(config, time_limit=time_limit)
         robot, start, _ = robot_and_start(scenario, "free")
         rows.append(_case("mobile_manipulator", robot, scenario.terrain(), start,
                           scenario.goal, config, settings))
@@ -82,6 +85,8 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
         scenario = planners.load_scenario("paper_base_1")
         config = replace(scenario.planner, contact=ContactModel(contact_model)
                          if contact_model else ContactModel())
+        if time_limit is not None:
+            config = replace(config, time_limit=time_limit)
         robot, _, _ = robot_and_start(scenario, "none")
         terrain = scenario.terrain()
         for k, ((x, y, heading), goal) in enumerate(random_pairs(pairs, pairs_seed)):
@@ -103,6 +108,7 @@ def survey(pairs: int = 20, pairs_seed: int = 0, simulate: bool = False,
         "max_tracking_error": (max((r["max_tracking_error"] or 0.0 for r in rows), default=0.0)
                                if simulate else None),
         "settings": settings.as_dict(), "max_expansions": max_expansions,
+        "time_limit": time_limit,
         "contact_model": contact_model or ContactModel().name,
     }
     return {"rows": rows, "summary": summary}
@@ -139,13 +145,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-expansions", type=int_at_least("--max-expansions", 1),
                         default=None, help="node budget of each replan, not of the offline "
                                            "plan (default: none)")
+    parser.add_argument("--time-limit", type=positive_float("--time-limit"), default=None,
+                        metavar="S", help="the planner's time limit [s]: the offline plan's "
+                                          "and the first plan's (default: the scenario's)")
     parser.add_argument("--contact-model", choices=CONTACT_MODELS, default=None,
                         help="the pairs' contact model (default: compliant, the project's)")
     add_json(parser)
     args = parser.parse_args(argv)
     result = survey(args.pairs, args.pairs_seed, args.simulate, args.sensor_radius,
                     args.replan_period, args.replan_budget, args.max_expansions,
-                    args.contact_model, demo=not args.no_demo)
+                    args.contact_model, demo=not args.no_demo, time_limit=args.time_limit)
     if args.json:
         print(json.dumps(result))
         return 0
