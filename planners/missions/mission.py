@@ -844,6 +844,10 @@ class _MissionRun:
             if self.fatal:
                 status, message = "gave_up", self.fatal
                 break
+            if following is not current and current.stop_time < t - 1e-9:
+                # the safety check braked the robot off its plan during this period: the new
+                # plan starts where it no longer goes; plan again from the braked state
+                following = current
             current = following
         return self._result(status, message, states, controls, times, maps, counts, current)
 
