@@ -41,8 +41,8 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
 It ends (``status``) ``reached`` (an executed state within ``goal_radius`` of the goal),
 ``unsafe`` (an executed state with FAC 0 or off the ground on the true world, or the
 simulator's verdict ``tipped``, ``lost_contact``, ``diverged``) or ``gave_up``: after
-``max_failures`` consecutive failed replans, when no plan is left to execute, when no frontier
-point qualifies, when the goal's ground is seen and it is unknown (no ground there), or when
+``max_failures`` consecutive failed replans (no path, or no frontier point qualifies), when
+no plan is left to execute, when the goal's ground is seen and unknown (no ground), or when
 the mission's clock passes ``time_limit`` [s] (default ``3 d / v_max + 10 s``, ``d`` the
 straight line from start to goal).
 
@@ -640,9 +640,9 @@ class _MissionRun:
                 current.stop_time = min(current.stop_time, start_time)
             return current, True
 
-        if point is None:
-            return failed("none", "no frontier point qualifies",
-                          "no frontier point qualifies: no seen ground leads on to the goal")
+        if point is None:  # a failure like any other: max_failures of them end the mission
+            return failed("none", "no frontier point qualifies: no seen ground leads on to "
+                          "the goal")
         if kind == "goal":
             try:
                 check_goal_ground(seen_map, point)
