@@ -68,6 +68,22 @@ def test_noisy_sensor_has_a_variance_layer_and_is_seeded():
     assert np.allclose(maps[0].variance_layer[known], 0.02 ** 2)
 
 
+def test_the_frontier_point_is_known_ground_nearest_the_goal(robot):
+    from planners.missions.frontier import clearance, frontier_point
+
+    world = World(mf.parse_terrain("flat"), (-5, 5, -3, 3), 0.1)
+    seen = SeenMap(world, sensor_radius=3.0)
+    seen.reveal(0.0, 0.0, 0.0)
+    point = frontier_point(seen.elevation_map(), robot, (0.0, 0.0), (4.0, 0.0), 0.5)
+    need = clearance(robot, 0.1)
+    # on the way to the goal, as far as the clearance from the unseen ground lets it be
+    assert point[1] == pytest.approx(0.0, abs=0.11)
+    assert 3.0 - need - 0.11 <= point[0] <= 3.0 - need + 0.11
+    # a goal behind the robot: the frontier turns round
+    back = frontier_point(seen.elevation_map(), robot, (0.0, 0.0), (-4.0, 0.0), 0.5)
+    assert back[0] == pytest.approx(-point[0], abs=0.11)
+
+
 def test_a_short_mission_reaches_the_goal_on_stable_states(short_mission):
     m = short_mission
     assert m.status == "reached", m.message
