@@ -8,7 +8,8 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
 1. **Plan.** At ``t = 0`` the robot, at rest, plans from the start. Then, at every period's
    start ``t``, it plans from its *predicted* state: its measured state at ``t`` carried one
    period on by the current plan's controls over the map as seen (in the simulator, where
-   the tracker pulls the robot onto the plan, the plan's own state at ``t + period``);
+   the tracker pulls the robot onto the plan, the plan's own state at ``t + period`` while
+   the robot tracks it within :data:`REANCHOR`);
    planning happens while it executes, the new plan takes over at ``t + period``. The
    target is the goal once its ground is seen, else the frontier point
    (:mod:`planners.missions.frontier`). Each plan is
@@ -89,6 +90,10 @@ __all__ = ["MISSION_STATUSES", "REPLAN_STATUSES", "Mission", "MissionSettings", 
 
 MISSION_STATUSES = ("reached", "gave_up", "unsafe")
 """How a mission ends (module docstring)."""
+
+REANCHOR = 0.2
+"""Tracking error [m] beyond which a simulated mission plans from the measured state, not
+from its plan's (:meth:`_MissionRun._predict`)."""
 
 MISSION_FILES = ("executed.npz", "plans", "offline.npz", "seen_map.npz", "replans.csv",
                  "mission.json", "sim.npz", "world.npz")
@@ -734,13 +739,18 @@ class _MissionRun:
 
         With the evolution model: the measured ``state`` carried on by ``current``'s controls
         over the map as seen. In the simulator, where the tracker pulls the robot onto the
-        plan, the plan's own state then while the plan lasts (and is not braked off), else
-        the same propagation.
+        plan, the plan's own state then while the plan lasts (and is not braked off) and the
+        robot is within :data:`REANCHOR` of it now; else (it lags or strays) the same
+        propagation from where it is.
         """
         ahead = t + self.period
         if self.executor is not None and not current.braking(ahead):
             rows = current.remainder(ahead)
-            if rows:
+            now = current.remainder(t)
+            on_plan = bool(now) and math.dist(
+                (state.x, state.y), (float(current.trajectory.x[now[0]]),
+                                     float(current.trajectory.y[now[0]]))) <= REANCHOR
+            if rows and on_plan:
                 return current.trajectory.state(rows[0])
         seen_map = self.seen.elevation_map()
         try:
