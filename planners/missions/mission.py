@@ -720,16 +720,20 @@ class _MissionRun:
         k = int(np.argmin(np.linalg.norm((options - wanted) / scale, axis=1)))
         return np.asarray(options[k], dtype=float)
 
-    def _step_holds(self, following: State) -> bool:
+    def _step_holds(self, current: _Active, t: float) -> bool:
         """The safety check of each executed step (the robot brakes instead if it fails).
 
-        The state the step would reach must stand on known ground of the map as seen with
-        FAC > 0 there (the step itself is integrated once, on the true ground: the robot's
-        own odometry of the step it is about to take).
+        The plan's state at ``t`` [s], where the step is to end, must still stand on known
+        ground of the map as seen, with FAC > 0 there: the map may have changed under the
+        plan since it was made (the executed state itself is judged on the true ground).
         """
+        rows = current.remainder(t)
+        if not rows:
+            return True
         seen_map = self.seen.elevation_map()
         try:
-            smap = stability_map(self.robot, seen_map, following, self.contact)
+            smap = stability_map(self.robot, seen_map, current.trajectory.state(rows[0]),
+                                 self.contact)
         except MmFacError:
             return False
         return smap.fac_or_estimate(self.grid) > 0
@@ -878,7 +882,7 @@ class _MissionRun:
             self.world.advance(now)
             try:
                 following = self._model_step(state, u)
-                if not current.braking(t + k * self.dt) and not self._step_holds(following):
+                if not current.braking(t + k * self.dt) and not self._step_holds(current, now):
                     current.stop_time = min(current.stop_time, t + k * self.dt)
                     u = self._brake(state)
                     following = self._model_step(state, u)
