@@ -9,17 +9,17 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
    start ``t``, it plans from its *predicted* state: its measured state at ``t`` carried one
    period on by the current plan's controls over the map as seen (in the simulator, where
    the tracker pulls the robot onto the plan, the plan's own state at ``t + period`` while
-   the robot tracks it within :data:`REANCHOR`);
-   planning happens while it executes, the new plan takes over at ``t + period``. The
-   target is the goal once its ground is seen, else the frontier point
-   (:mod:`planners.missions.frontier`). Each plan is
-   :func:`planners.plan` on the seen map (unknown cells NaN) with ``time_limit =
-   replan_budget`` [s] of wall clock (the first, made standing at the start, the longer of
-   that and ``PlannerConfig.time_limit``) and ``first_solution = True`` (unless told
-   otherwise); a
-   ``reached`` plan replaces the current one, a ``timeout`` plan (the partial path closest to
-   the target) does if it gets at least ``goal_radius`` nearer the target (row status
-   ``partial``); anything else is ``failed`` and the current plan goes on.
+   the robot tracks it within :data:`REANCHOR`); planning happens while it executes, the new
+   plan takes over at ``t + period``. The target is the goal once its ground is seen, else
+   the frontier point (:mod:`planners.missions.frontier`). Each plan is :func:`planners.plan`
+   on the seen map (unknown cells NaN) with ``time_limit = replan_budget`` [s] of wall clock
+   (the first, made standing at the start, the longer of that and
+   ``PlannerConfig.time_limit``), ``max_expansions = replan_expansions`` if given, and
+   ``first_solution = True`` (unless told otherwise); a ``reached`` plan replaces the
+   current one, a ``timeout`` plan (the partial path closest to the target) does if it gets
+   at least ``goal_radius`` nearer the target (row status ``partial``); anything else is
+   ``failed`` and the current plan goes on if its rest still holds, else the robot brakes
+   from ``t + period``.
 2. **Reuse.** Before searching, the rest of the current plan (its states from ``t + period``
    on) is re-evaluated on the updated seen map: every state's posture on known ground (no
    unknown cell in a wheel's spline stencil), FAC > 0 and its recorded control within its
@@ -29,15 +29,18 @@ of the planner's ``dt``; one period is ``round(replan_period / dt)`` steps):
    whole remaining path with its controls; any change of the map under it, or a new target,
    discards it (like ArtPlanner dropping the parts of its graph where the map changed, at the
    granularity of one path).
-3. **Execute.** The current plan's controls, row by row from ``t`` for one period (past a
-   plan's end: its last row, the planner's smallest stable control of its last state).
-   Without the simulator through the planner's own evolution model
-   (:mod:`mm_fac.motion.evolution`) on the *true* ground, with optional seeded disturbances
-   (``pose_noise`` [m] on x and y, ``speed_noise`` [m/s] on v, per step); with
-   ``simulate=True`` in MuJoCo (:class:`mm_fac.sim.SimSession`, closed loop: the tracker
-   follows the plan as reference from the measured pose, and the next replan starts from the
-   measured state). Each executed state is judged on the true ground (FAC > 0) and revealed
-   to the sensor.
+3. **Execute.** The current plan's controls, row by row from ``t`` for one period; past a
+   plan's end, or from the time it was found no longer to hold, the robot *brakes*: the
+   stable control (on the map as seen) nearest to stopping within one step. Without the
+   simulator through the planner's own evolution model (:mod:`mm_fac.motion.evolution`) on
+   the *true* ground, with optional seeded disturbances (``pose_noise`` [m] on x and y,
+   ``speed_noise`` [m/s] on v, per step), and a safety check before every step (the plan's
+   next state must still stand, FAC > 0, on the map as seen now; else the robot brakes and
+   the plan made for the next period is dropped). With ``simulate=True`` in MuJoCo
+   (:class:`mm_fac.sim.SimSession`, one scene for the whole mission, closed loop: the
+   tracker follows the plan as reference from the measured pose, the measured state is read
+   every ``dt``; no per-step safety check). Each executed state is judged on the true ground
+   (FAC > 0) and revealed to the sensor.
 
 It ends (``status``) ``reached`` (an executed state within ``goal_radius`` of the goal),
 ``unsafe`` (an executed state with FAC 0 or off the ground on the true world, or the
