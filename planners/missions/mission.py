@@ -258,9 +258,10 @@ class Replan:
         """One progress line."""
         where = ("" if math.isnan(self.target_x)
                  else f" ({self.target_x:.2f}, {self.target_y:.2f})")
+        path = ("" if math.isnan(self.path_length) else
+                f"  path {self.path_length:.2f} m  FAC min {self.min_normalized_fac:.3f}")
         return (f"replan {self.index:3d} t={self.time:6.1f} s {self.status:8s} "
-                f"{self.planning_seconds:6.2f} s  target {self.target}{where}  "
-                f"path {self.path_length:.2f} m  FAC min {self.min_normalized_fac:.3f}  "
+                f"{self.planning_seconds:6.2f} s  target {self.target}{where}{path}  "
                 f"{self.message}")
 
 
