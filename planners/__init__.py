@@ -2,7 +2,8 @@
 
 ``plan`` runs the algorithm ``PlannerConfig.planner`` names (``search`` by default, ``greedy``
 for the paper's incremental planner, ``ompl-rrt``/``ompl-kpiece``/``ompl-est`` with the
-``[ompl]`` extra); scenarios, comparisons and the demo build on it.
+``[ompl]`` extra); scenarios, comparisons, the demo and the receding-horizon missions
+(``run_mission``: plan on the map as seen, execute, replan) build on it.
 
 With ``mm_fac``, one more import gives what a script needs::
 
@@ -22,6 +23,7 @@ from planners.experiments.comparison import Comparison, compare, compare_locked
 from planners.experiments.demo import run_demo
 from planners.experiments.runs import run_plan
 from planners.experiments.scenario import Scenario, list_scenarios, load_scenario
+from planners.missions.mission import Mission, MissionSettings, run_mission
 from planners.studies.definition import Study, list_studies, load_study, study_from_dict
 from planners.studies.runner import StudyResult, format_study, run_study
 
@@ -30,6 +32,8 @@ __all__ = [
     "PLANNER_NAMES",
     "STATUSES",
     "Comparison",
+    "Mission",
+    "MissionSettings",
     "PlannerConfig",
     "Scenario",
     "Study",
@@ -43,6 +47,7 @@ __all__ = [
     "load_study",
     "plan",
     "run_demo",
+    "run_mission",
     "run_plan",
     "run_study",
     "study_from_dict",

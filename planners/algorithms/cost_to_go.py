@@ -5,8 +5,14 @@ guided by it fills the whole basin in front of the ridge before it tries the way
 map tells it the way round. Over a grid of ``cell`` [m] cells (``guide_cell``), a step from a
 cell to one of its 8 neighbours is open when the robot at rest in the cell, facing the
 neighbour, is stable (FAC > 0), or, when the planner reverses (``v_min < 0``), facing away
-from it (backing towards it; tested only where facing it is not stable). A cell's distance
-``d`` [m] is its path length over open steps to the goal's cells (steps out of a cell with a
+from it (backing towards it; tested only where facing it is not stable). By default
+(``guide_test = "slopes"``) that is judged without a map: the plane through the ground under
+the wheels against the steepest plane the robot stands on at rest in that direction
+(:mod:`planners.algorithms.rest_slopes`, a table built once per robot and model), and by the
+state's stability map only where the ground under the wheels is not a plane (a contact's
+normal more than :data:`~planners.algorithms.rest_slopes.NORMAL_TOLERANCE` off the plane's:
+a crest, a ditch, a step); ``guide_test = "maps"`` builds the map of every step. A cell's
+distance ``d`` [m] is its path length over open steps to the goal's cells (steps out of a cell with a
 closed step, or next to the map's edge, count :data:`WALL_SLOWDOWN` times); its cost-to-go is
 ``d / v`` [s], ``v = max(v_max, -v_min)`` the top speed.
 
@@ -141,6 +147,7 @@ class CostToGo:
         self.grid = default_grid(self.robot, points=config.grid_points)
         self.slopes = (rest_slopes(self.robot, self.contact, config.grid_points)
                        if config.guide_test == "slopes" else None)
+        self.mapped = 0  # steps judged by a stability map (every one with guide_test "maps")
         self.deadline, self.budget = deadline, GUIDE_SHARE * config.time_limit
         self.seconds, self.stopped_by = 0.0, None
         reach = float(np.max(np.linalg.norm(robot.wheels.rest_contacts[:, :2], axis=1)))
@@ -367,8 +374,17 @@ class CostToGo:
         self.tested += len(steps)
         centres = np.array([self._centre(a) for a, _ in steps])
         headings = np.array([math.atan2(b[1] - a[1], b[0] - a[0]) + turn for a, b in steps])
-        if self.slopes is not None:
-            return list(self.slopes.stable(self.robot, self.terrain, centres[:, 0],
-                                           centres[:, 1], headings))
         states = [State(x, y, h) for (x, y), h in zip(centres, headings, strict=True)]
-        return stable_states(self.robot, self.terrain, states, self.contact, self.grid)
+        if self.slopes is None:
+            self.mapped += len(states)
+            return stable_states(self.robot, self.terrain, states, self.contact, self.grid)
+        out = self.slopes.stable(self.robot, self.terrain, centres[:, 0], centres[:, 1],
+                                 headings)
+        planar = self.slopes.planar(self.terrain, centres[:, 0], centres[:, 1], headings,
+                                    self.robot)
+        rough = np.flatnonzero(~planar)  # not a plane under the wheels: the map decides
+        if rough.size:
+            self.mapped += rough.size
+            out[rough] = stable_states(self.robot, self.terrain, [states[k] for k in rough],
+                                       self.contact, self.grid)
+        return [bool(v) for v in out]

@@ -45,6 +45,11 @@ SLOPE_STEP = math.radians(2.5)
 TOP_SLOPE = math.radians(45.0)
 """Steepest slope [rad] the table tests."""
 
+NORMAL_TOLERANCE = math.radians(15.0)
+"""Largest angle [rad] between the ground's normal under a contact and the plane through the
+contacts at which the table judges the ground (:meth:`RestSlopes.planar`); beyond it the
+guide builds the state's stability map."""
+
 
 class RestSlopes:
     """The steepest plane [rad] ``robot`` stands on at rest, by uphill direction (the module).
@@ -123,6 +128,32 @@ class RestSlopes:
         slope = np.arctan(np.hypot(a, b))
         relative = np.arctan2(b, a) - heading[known]
         out[known] = slope <= self.limit(relative) + 1e-12
+        return out
+
+    def planar(self, terrain: Terrain, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
+               robot: Robot) -> np.ndarray:
+        """Whether the ground under each state's contacts is a plane to :data:`NORMAL_TOLERANCE`.
+
+        The angle between the ground's normal under each rest contact and the least-squares
+        plane's: where it is larger (a crest, a ditch, a step) the table does not apply.
+        ``False`` off the map or on unknown ground.
+        """
+        x, y, heading = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, heading))
+        body = np.asarray(robot.wheels.rest_contacts, dtype=float)[:, :2]
+        cos, sin = np.cos(heading)[:, None], np.sin(heading)[:, None]
+        px = x[:, None] + cos * body[:, 0] - sin * body[:, 1]
+        py = y[:, None] + sin * body[:, 0] + cos * body[:, 1]
+        out = np.zeros(x.shape, dtype=bool)
+        for k in range(x.shape[0]):
+            try:
+                heights = terrain.height(px[k], py[k])
+                normals = terrain.normal(px[k], py[k])  # (n, 3)
+            except OutOfMapError:
+                continue
+            design = np.stack([px[k] - x[k], py[k] - y[k], np.ones_like(px[k])], axis=1)
+            a, b, _ = np.linalg.lstsq(design, heights, rcond=None)[0]
+            plane = np.array([-a, -b, 1.0]) / math.sqrt(a * a + b * b + 1.0)
+            out[k] = bool(np.min(normals @ plane) >= math.cos(NORMAL_TOLERANCE))
         return out
 
 

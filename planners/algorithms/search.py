@@ -564,6 +564,7 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
         "planning_seconds": time.perf_counter() - began, "cost": nodes[path[-1]].cost,
         "guide_seconds": 0.0 if guide is None else guide.seconds,  # settling, all floors
         "guide_cells": 0 if guide is None else guide.tested,
+        "guide_maps": 0 if guide is None else guide.mapped,
         "guide_stopped_by": None if guide is None else guide.stopped_by,
         "search": stats.as_dict(), "solutions": solutions,
         **({} if walled is None else {"walled_off_unknown_cells": walled}),

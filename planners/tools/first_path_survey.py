@@ -60,6 +60,7 @@ def survey(pairs: int = 30, seed: int = 0, contact_model: str | None = None,
         rows.append({"pair": k, "status": trajectory.status, "seconds": seconds,
                      "expansions": search["expansions"], "measured": search.get("evaluated"),
                      "guide_cells": trajectory.metadata.get("guide_cells"),
+                     "guide_maps": trajectory.metadata.get("guide_maps"),
                      "path_length": trajectory.path_length,
                      "min_normalized_fac": float(trajectory.normalized_fac.min())})
         if not quiet:
