@@ -12,9 +12,9 @@ the wheels against the steepest plane the robot stands on at rest in that direct
 state's stability map only where the ground under the wheels is not a plane (a contact's
 normal more than :data:`~planners.algorithms.rest_slopes.NORMAL_TOLERANCE` off the plane's:
 a crest, a ditch, a step); ``guide_test = "maps"`` builds the map of every step. A cell's
-distance ``d`` [m] is its path length over open steps to the goal's cells (steps out of a cell with a
-closed step, or next to the map's edge, count :data:`WALL_SLOWDOWN` times); its cost-to-go is
-``d / v`` [s], ``v = max(v_max, -v_min)`` the top speed.
+distance ``d`` [m] is its path length over open steps to the goal's cells (steps out of a cell
+with a closed step, or next to the map's edge, count :data:`WALL_SLOWDOWN` times); its
+cost-to-go is ``d / v`` [s], ``v = max(v_max, -v_min)`` the top speed.
 
 **The window: bounded whatever the distance.** The guide covers at most the square of
 half-width ``R = guide_radius`` [m] (default 20 m) around the start: the ground a search can
