@@ -6,8 +6,8 @@ heading, ``d - heading``, so whether it is stable there (FAC > 0 at rest,
 :func:`planners.algorithms.expansion.stable_states`) is a function of the two.
 :class:`RestSlopes` tabulates, for :data:`DIRECTIONS` relative directions, the steepest slope
 of a grid of :data:`SLOPE_STEP` steps up to :data:`TOP_SLOPE` below which every slope holds it
-(one batch of stability maps per slope, every direction at once: some 200 maps, once per
-robot, model and grid in a process). A ground is then judged by the plane through the heights
+(288 maps in one batch, each state on its own plane; once per robot, model and grid in a
+process). A ground is then judged by the plane through the heights
 under its wheels (least squares, as the closed-form posture of eq. 8-15 fits it): stable when
 that plane's slope is at most the table's at its relative direction (interpolated between the
 two nearest directions). No posture solve and no map per cell: thousands of cells cost what a
@@ -25,13 +25,14 @@ import hashlib
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mm_fac.errors import OutOfMapError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import Robot
 from mm_fac.stability.map import default_grid
-from mm_fac.world.terrain import Plane, Terrain
+from mm_fac.world.terrain import Terrain, broadcast_xy
 from planners.algorithms.expansion import stable_states
 
 __all__ = ["DIRECTIONS", "SLOPE_STEP", "TOP_SLOPE", "RestSlopes", "rest_slopes"]
@@ -67,21 +68,18 @@ class RestSlopes:
     def __init__(self, robot: Robot, contact: ContactModel, grid_points: int = 100):
         grid = default_grid(robot, points=grid_points)
         relative = 2.0 * math.pi * np.arange(DIRECTIONS) / DIRECTIONS
-        self.steepest = np.zeros(DIRECTIONS)
-        holding = np.ones(DIRECTIONS, dtype=bool)
-        self.maps = 0
+        slopes = np.arange(SLOPE_STEP, TOP_SLOPE + SLOPE_STEP / 2, SLOPE_STEP)
+        ground = _SitePlanes(np.repeat(slopes, DIRECTIONS))
         arm = np.zeros(robot.n_arm)
-        for slope in np.arange(SLOPE_STEP, TOP_SLOPE + SLOPE_STEP / 2, SLOPE_STEP):
-            # uphill along x: a heading of -d puts the uphill direction at d relative to it
-            states = [State(0.0, 0.0, -d, arm_angles=arm) for d in relative[holding]]
-            stable = np.asarray(stable_states(robot, Plane(float(slope), 0.0), states, contact,
-                                              grid), dtype=bool)
-            self.maps += len(states)
-            index = np.flatnonzero(holding)
-            self.steepest[index[stable]] = slope
-            holding[index[~stable]] = False
-            if not holding.any():
-                break
+        # uphill along x at every site: a heading of -d puts it at d relative to the heading
+        states = [State(float(x), 0.0, -float(d), arm_angles=arm)
+                  for x, d in zip(ground.sites, np.tile(relative, slopes.size), strict=True)]
+        stable = np.asarray(stable_states(robot, ground, states, contact, grid),
+                            dtype=bool).reshape(slopes.size, DIRECTIONS)
+        self.maps = len(states)
+        holding = np.cumprod(stable, axis=0).astype(bool)  # every slope up to it holds
+        self.steepest = np.where(holding.any(axis=0),
+                                 slopes[np.maximum(holding.sum(axis=0) - 1, 0)], 0.0)
 
     def limit(self, relative: np.ndarray) -> np.ndarray:
         """The steepest slope [rad] at uphill directions ``relative`` to the heading [rad].
@@ -154,6 +152,31 @@ class RestSlopes:
             a, b, _ = np.linalg.lstsq(design, heights, rcond=None)[0]
             plane = np.array([-a, -b, 1.0]) / math.sqrt(a * a + b * b + 1.0)
             out[k] = bool(np.min(normals @ plane) >= math.cos(NORMAL_TOLERANCE))
+        return out
+
+
+class _SitePlanes(Terrain):
+    """Planes side by side: site ``k`` at ``x = SITE_SPACING k`` rises along x at ``slopes[k]``.
+
+    In [rad]: every table state on its own plane, in one batch of maps.
+    """
+
+    SITE_SPACING = 50.0
+
+    def __init__(self, slopes: np.ndarray):
+        self.gradients = np.tan(np.asarray(slopes, dtype=float))
+        self.sites = self.SITE_SPACING * np.arange(self.gradients.size)
+
+    @property
+    def spec(self) -> str:
+        return f"site-planes:{self.gradients.size}"
+
+    def jet(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        xa, _ = broadcast_xy(x, y)
+        site = np.clip(np.rint(xa / self.SITE_SPACING).astype(int), 0, self.gradients.size - 1)
+        out = np.zeros(xa.shape + (10,))
+        out[..., 0] = self.gradients[site] * (xa - self.sites[site])
+        out[..., 1] = self.gradients[site]
         return out
 
 
