@@ -15,7 +15,8 @@ KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac
         "counts_identical",
         "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
         "base_node_ms", "arm_node_ms", "node_parents", "node_children", "contact_model",
-        "first_path_ms", "first_paths", "first_path_reached"}
+        "first_path_ms", "first_paths", "first_path_reached", "facets_closed_ms",
+        "facets_hull_ms", "ratio_hull_over_closed", "facets_identical"}
 
 
 def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
@@ -42,6 +43,7 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert result["fac4d_cwc_count_ms"] > 0
     assert set(sizes) == {2}  # the 2D check only
     assert result["first_path_ms"] is None and result["first_path_reached"] == 0
+    assert result["facets_identical"] is True and result["facets_closed_ms"] > 0
     assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--first-paths", "0"]) == 0
     text = capsys.readouterr().out
     assert "base node (2D FAC)" in text and "free-arm node (4D FAC)" in text

@@ -252,7 +252,7 @@ def friction_facets_hull(matrix: np.ndarray, rho: float, carries: Carries = None
 
 def zonotope_facets(matrix: np.ndarray, rho: float, carries: Carries = None
                     ) -> np.ndarray | None:
-    """:func:`friction_facets` in closed form, or ``None`` where the zonotope is not full.
+    """:func:`friction_facets` in closed form, or ``None`` without friction.
 
     The zonotope generators ``g_k`` (6,) of contact ``i(k)`` (:func:`friction_facets`) with
     ``rho = 1``; for each ``r - 1`` of them spanning a hyperplane of their ``r``-dimensional

@@ -17,6 +17,11 @@ from its feasible set (:func:`mm_fac.fac.sample_feasible`), integrated over 0.2 
 ``base_node_ms`` (base, 2D) and ``arm_node_ms`` (free arm, 4D) are the node's time per child,
 medians over the parents.
 
+The ``compliant`` model's friction facets (:func:`mm_fac.physics.wrench_cone.friction_facets`)
+on the base's states: in closed form (the zonotope's, ``facets_closed_ms``) and by qhull
+(``facets_hull_ms``), their ratio, and whether the two are the same set of rows
+(``facets_identical``, to 1e-7).
+
 A first path (``--first-paths K``, default 3; 0: none, ``null``): the search with its default
 settings but ``first_solution`` on the first ``K`` pairs of the seeded sweep (seed 0,
 :func:`planners.studies.definition.random_pairs`) of the default study's scenario
@@ -41,6 +46,7 @@ from mm_fac.errors import InputError
 from mm_fac.fac import AccelerationGrid
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
+from mm_fac.physics import wrench_cone
 from mm_fac.physics.contact import ContactModel, as_contact_model
 from mm_fac.robot.model import Robot, load_robot
 from mm_fac.stability.map import default_grid, stability_map, stability_map_batch
@@ -103,6 +109,24 @@ def node_ms(robot: Robot, terrain: Sinusoid, n_parents: int, seed: int,
     if not per_child:
         raise InputError("no parent state has a stable control")
     return 1e3 * statistics.median(per_child)
+
+
+def facet_ms(robot: Robot, terrain: Sinusoid, states: list[State]
+             ) -> tuple[float, float, bool]:
+    """Median times [ms] of the friction facets in closed form and by qhull, and whether equal.
+
+    On ``robot``'s contact matrices at ``states`` (the ``compliant`` model, rho 0.7).
+    """
+    closed_times, hull_times, identical = [], [], True
+    for state in states:
+        matrix = stability_map(robot, terrain, state, "compliant").forces.matrix
+        t_closed, closed = _time(lambda m=matrix: wrench_cone.zonotope_facets(m, 0.7), 5)
+        t_hull, hull = _time(lambda m=matrix: wrench_cone.friction_facets_hull(m, 0.7))
+        closed_times.append(t_closed)
+        hull_times.append(t_hull)
+        distance = np.abs(closed[:, None, :] - hull[None, :, :]).max(axis=2)
+        identical &= bool(distance.min(axis=1).max() < 1e-7 and distance.min(axis=0).max() < 1e-7)
+    return 1e3 * statistics.median(closed_times), 1e3 * statistics.median(hull_times), identical
 
 
 def first_path_ms(k: int, contact: ContactModel) -> tuple[float | None, int]:
@@ -192,7 +216,10 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
                                                             count4_times))
     brute_ms = median_ms(brute_times) if brute_times else None
     path_ms, reached = first_path_ms(first_paths, contact)
-    return {"first_path_ms": path_ms, "first_paths": first_paths,
+    closed_ms, hull_ms, same_facets = facet_ms(base, terrain, base_states[:5])
+    return {"facets_closed_ms": closed_ms, "facets_hull_ms": hull_ms,
+            "ratio_hull_over_closed": hull_ms / closed_ms, "facets_identical": same_facets,
+            "first_path_ms": path_ms, "first_paths": first_paths,
             "first_path_reached": reached, "map_ms": map_ms, "fac2d_count_ms": count2_ms,
             "fac4d_count_ms": count4_ms,
             "fac4d_cwc_count_ms": median_ms(cwc_times),
@@ -252,6 +279,10 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"child, median over {result['node_parents']} parents")
     print(f"  base node (2D FAC)                       : {result['base_node_ms']:9.3f} ms")
     print(f"  free-arm node (4D FAC)                   : {result['arm_node_ms']:9.3f} ms")
+    print(f"compliant friction facets (base, {min(5, result['states'])} states): closed form "
+          f"{result['facets_closed_ms']:.3f} ms, qhull {result['facets_hull_ms']:.3f} ms, "
+          f"qhull / closed = {result['ratio_hull_over_closed']:.1f}x; same facets: "
+          f"{result['facets_identical']}")
     if result["first_paths"]:
         print(f"first path of the search (paper base, paper_base_1's sweep), median over "
               f"{result['first_paths']} fixed problems, {result['first_path_reached']} reached")
