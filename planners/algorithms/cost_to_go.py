@@ -57,7 +57,9 @@ It only orders the search, it never prunes: a cell unstable at rest may still be
 motion, the straight line beyond the window or after the deadline is a guess, and the
 search's bound stays the admissible straight-line one
 (:func:`planners.algorithms.search.time_to_go`). The arm of a free-arm robot is held at the
-start's angles for this map (2-D counts only).
+start's angles, rounded to :data:`GUIDE_ARM_STEP`, for this map's stability maps (2-D counts
+only), and at zero angles for its slope table (one table per robot, whatever the arm does in a
+mission).
 """
 
 from __future__ import annotations
@@ -85,6 +87,10 @@ WALL_SLOWDOWN = 3.0
 """Length factor of a step out of a cell next to an impassable one (or the map's edge): the
 robot, longer than a cell, seldom turns freely there, so the guide keeps a cell away from
 walls where it can."""
+
+GUIDE_ARM_STEP = 0.25
+"""Step [rad] the start's arm angles are rounded to for the guide's locked arm (its stability
+maps on rough ground)."""
 
 GUIDE_SHARE = 0.5
 """Share of ``time_limit`` the guide may spend settling cells; past it (or past the plan's
@@ -143,10 +149,13 @@ class CostToGo:
         self.v_max = config.top_speed  # the fastest way, forward or in reverse
         self.reverses = default_v_min(robot, config) < 0
         self.terrain, self.contact = terrain, flood_model(config.contact)
-        self.robot = robot.locked(start.arm_angles) if robot.n_arm else robot
+        held = np.round(np.asarray(start.arm_angles, dtype=float) / GUIDE_ARM_STEP) * GUIDE_ARM_STEP
+        self.robot = robot.locked(held) if robot.n_arm else robot
         self.grid = default_grid(self.robot, points=config.grid_points)
-        self.slopes = (rest_slopes(self.robot, self.contact, config.grid_points)
-                       if config.guide_test == "slopes" else None)
+        self.slopes = None
+        if config.guide_test == "slopes":  # one table per robot: its arm at zero angles
+            resting = robot.locked(np.zeros(robot.n_arm)) if robot.n_arm else robot
+            self.slopes = rest_slopes(resting, self.contact, config.grid_points)
         self.mapped = 0  # steps judged by a stability map (every one with guide_test "maps")
         self.deadline, self.budget = deadline, GUIDE_SHARE * config.time_limit
         self.seconds, self.stopped_by = 0.0, None
@@ -374,17 +383,18 @@ class CostToGo:
         self.tested += len(steps)
         centres = np.array([self._centre(a) for a, _ in steps])
         headings = np.array([math.atan2(b[1] - a[1], b[0] - a[0]) + turn for a, b in steps])
-        states = [State(x, y, h) for (x, y), h in zip(centres, headings, strict=True)]
         if self.slopes is None:
-            self.mapped += len(states)
-            return stable_states(self.robot, self.terrain, states, self.contact, self.grid)
-        out = self.slopes.stable(self.robot, self.terrain, centres[:, 0], centres[:, 1],
-                                 headings)
-        planar = self.slopes.planar(self.terrain, centres[:, 0], centres[:, 1], headings,
-                                    self.robot)
+            self.mapped += len(steps)
+            return stable_states(self.robot, self.terrain,
+                                 [State(x, y, h) for (x, y), h in zip(centres, headings,
+                                                                      strict=True)],
+                                 self.contact, self.grid)
+        out, planar = self.slopes.judge(self.robot, self.terrain, centres[:, 0], centres[:, 1],
+                                        headings)
         rough = np.flatnonzero(~planar)  # not a plane under the wheels: the map decides
         if rough.size:
             self.mapped += rough.size
-            out[rough] = stable_states(self.robot, self.terrain, [states[k] for k in rough],
+            out[rough] = stable_states(self.robot, self.terrain,
+                                       [State(*centres[k], headings[k]) for k in rough],
                                        self.contact, self.grid)
         return [bool(v) for v in out]

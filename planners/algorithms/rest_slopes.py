@@ -92,67 +92,50 @@ class RestSlopes:
         share = position - np.floor(position)
         return (1.0 - share) * self.steepest[low] + share * self.steepest[(low + 1) % DIRECTIONS]
 
-    def stable(self, robot: Robot, terrain: Terrain, x: np.ndarray, y: np.ndarray,
-               heading: np.ndarray) -> np.ndarray:
-        """Whether the robot at rest at each ``(x, y, heading)`` [m, m, rad] is judged stable.
+    def judge(self, robot: Robot, terrain: Terrain, x: np.ndarray, y: np.ndarray,
+              heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(stable, planar)``: the table's verdict at rest at each ``(x, y, heading)``.
 
-        The plane through the heights under its rest contacts (least squares) against the
-        table; ``False`` where a contact lies off the map or on unknown ground.
+        In [m, m, rad]. ``stable``: the plane through the heights under its rest contacts
+        (least squares) against the table. ``planar``: the ground's normal under every contact within
+        :data:`NORMAL_TOLERANCE` of that plane's (else, on a crest, a ditch or a step, the
+        table does not apply). Both ``False`` where a contact lies off the map or on unknown
+        ground.
         """
         x, y, heading = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, heading))
         body = np.asarray(robot.wheels.rest_contacts, dtype=float)[:, :2]  # (n, 2) in B
         cos, sin = np.cos(heading)[:, None], np.sin(heading)[:, None]
         px = x[:, None] + cos * body[:, 0] - sin * body[:, 1]
         py = y[:, None] + sin * body[:, 0] + cos * body[:, 1]
-        heights = np.full(px.shape, np.nan)
+        jets = np.full(px.shape + (3,), np.nan)  # height and gradient under each contact
         try:
-            heights = terrain.height(px, py)
+            jets[:] = terrain.jet(px, py)[..., :3]
         except OutOfMapError:  # one by one: only the states touching it are refused
             for k in range(px.shape[0]):
                 try:
-                    heights[k] = terrain.height(px[k], py[k])
+                    jets[k] = terrain.jet(px[k], py[k])[..., :3]
                 except OutOfMapError:
                     pass
-        known = np.all(np.isfinite(heights), axis=1)
-        out = np.zeros(x.shape, dtype=bool)
+        known = np.all(np.isfinite(jets[..., 0]), axis=1)
+        stable = np.zeros(x.shape, dtype=bool)
+        planar = np.zeros(x.shape, dtype=bool)
         if not known.any():
-            return out
+            return stable, planar
         # least-squares plane z = a x + b y + c through each state's contacts
         design = np.stack([px[known] - x[known, None], py[known] - y[known, None],
                            np.ones_like(px[known])], axis=2)  # (k, n, 3)
         normal = np.einsum("kni,knj->kij", design, design)
-        rhs = np.einsum("kni,kn->ki", design, heights[known])
+        rhs = np.einsum("kni,kn->ki", design, jets[known][..., 0])
         a, b, _ = np.linalg.solve(normal, rhs[..., None])[..., 0].T
         slope = np.arctan(np.hypot(a, b))
         relative = np.arctan2(b, a) - heading[known]
-        out[known] = slope <= self.limit(relative) + 1e-12
-        return out
-
-    def planar(self, terrain: Terrain, x: np.ndarray, y: np.ndarray, heading: np.ndarray,
-               robot: Robot) -> np.ndarray:
-        """Whether the ground under each state's contacts is a plane to :data:`NORMAL_TOLERANCE`.
-
-        The angle between the ground's normal under each rest contact and the least-squares
-        plane's: where it is larger (a crest, a ditch, a step) the table does not apply.
-        ``False`` off the map or on unknown ground.
-        """
-        x, y, heading = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, heading))
-        body = np.asarray(robot.wheels.rest_contacts, dtype=float)[:, :2]
-        cos, sin = np.cos(heading)[:, None], np.sin(heading)[:, None]
-        px = x[:, None] + cos * body[:, 0] - sin * body[:, 1]
-        py = y[:, None] + sin * body[:, 0] + cos * body[:, 1]
-        out = np.zeros(x.shape, dtype=bool)
-        for k in range(x.shape[0]):
-            try:
-                heights = terrain.height(px[k], py[k])
-                normals = terrain.normal(px[k], py[k])  # (n, 3)
-            except OutOfMapError:
-                continue
-            design = np.stack([px[k] - x[k], py[k] - y[k], np.ones_like(px[k])], axis=1)
-            a, b, _ = np.linalg.lstsq(design, heights, rcond=None)[0]
-            plane = np.array([-a, -b, 1.0]) / math.sqrt(a * a + b * b + 1.0)
-            out[k] = bool(np.min(normals @ plane) >= math.cos(NORMAL_TOLERANCE))
-        return out
+        stable[known] = slope <= self.limit(relative) + 1e-12
+        # cos(angle) between each contact's normal (-gx, -gy, 1) and the plane's (-a, -b, 1)
+        gx, gy = jets[known][..., 1], jets[known][..., 2]
+        dot = (gx * a[:, None] + gy * b[:, None] + 1.0) / np.sqrt(
+            (gx ** 2 + gy ** 2 + 1.0) * (a ** 2 + b ** 2 + 1.0)[:, None])
+        planar[known] = np.min(dot, axis=1) >= math.cos(NORMAL_TOLERANCE)
+        return stable, planar
 
 
 class _SitePlanes(Terrain):
