@@ -97,8 +97,8 @@ class RestSlopes:
         """``(stable, planar)``: the table's verdict at rest at each ``(x, y, heading)``.
 
         In [m, m, rad]. ``stable``: the plane through the heights under its rest contacts
-        (least squares) against the table. ``planar``: the ground's normal under every contact within
-        :data:`NORMAL_TOLERANCE` of that plane's (else, on a crest, a ditch or a step, the
+        (least squares) against the table. ``planar``: the ground's normal under every contact
+        within :data:`NORMAL_TOLERANCE` of that plane's (else, on a crest, a ditch or a step, the
         table does not apply). Both ``False`` where a contact lies off the map or on unknown
         ground.
         """
