@@ -1,0 +1,51 @@
+"""The guide's slope table: on planes it says what the stability maps say; rough ground is
+left to the maps."""
+
+import math
+
+import numpy as np
+
+from mm_fac.motion.state import State
+from mm_fac.physics.contact import ContactModel
+from mm_fac.stability.map import default_grid
+from mm_fac.world.terrain import Plane, Sinusoid
+from planners.algorithms.expansion import stable_states
+from planners.algorithms.rest_slopes import SLOPE_STEP, rest_slopes
+
+CWC = ContactModel("cwc")
+
+
+def test_on_planes_the_table_agrees_with_the_maps_off_its_grid_steps(base_robot):
+    """Planes and headings off the table's grid: the verdict of the plane fit against the
+    table equals FAC > 0 at rest from the state's own stability map, except within one grid
+    step of the steepest slope (the table is conservative to a step)."""
+    table = rest_slopes(base_robot, CWC)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(12):
+        slope, direction = rng.uniform(0.02, 0.8), rng.uniform(-math.pi, math.pi)
+        heading = rng.uniform(-math.pi, math.pi)
+        plane = Plane(slope, direction)
+        judged, planar = table.judge(base_robot, plane, np.array([1.0]), np.array([-2.0]),
+                                     np.array([heading]))
+        assert planar[0]  # a plane is a plane
+        limit = float(table.limit(np.array([direction - heading]))[0])
+        if abs(slope - limit) < SLOPE_STEP + 1e-9:
+            continue  # between two table steps: either answer
+        exact = stable_states(base_robot, plane, [State(1.0, -2.0, heading)], CWC,
+                              default_grid(base_robot))[0]
+        assert bool(judged[0]) == exact, (math.degrees(slope), limit)
+        checked += 1
+    assert checked >= 6
+
+
+def test_flat_ground_holds_and_a_crest_is_rough(base_robot):
+    table = rest_slopes(base_robot, CWC)
+    judged, planar = table.judge(base_robot, Plane(0.0), np.zeros(1), np.zeros(1), np.zeros(1))
+    assert judged[0] and planar[0]
+    assert np.all(table.steepest > 0)
+    # a short-wave sinusoid: the contacts' normals far from the fitted plane's
+    _, planar = table.judge(base_robot, Sinusoid(0.4, 3.0, 0.0, 1.0), np.array([0.5]),
+                            np.zeros(1), np.zeros(1))
+    assert not planar[0]
+
