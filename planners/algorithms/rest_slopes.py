@@ -99,8 +99,8 @@ class RestSlopes:
         In [m, m, rad]. ``stable``: the plane through the heights under its rest contacts
         (least squares) against the table. ``planar``: the ground's normal under every contact
         within :data:`NORMAL_TOLERANCE` of that plane's (else, on a crest, a ditch or a step, the
-        table does not apply). Both ``False`` where a contact lies off the map or on unknown
-        ground.
+        table does not apply). Where a contact lies off the map or on unknown ground: not
+        stable, and judged (``planar``): no map could stand there either.
         """
         x, y, heading = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, heading))
         body = np.asarray(robot.wheels.rest_contacts, dtype=float)[:, :2]  # (n, 2) in B
@@ -118,7 +118,7 @@ class RestSlopes:
                     pass
         known = np.all(np.isfinite(jets[..., 0]), axis=1)
         stable = np.zeros(x.shape, dtype=bool)
-        planar = np.zeros(x.shape, dtype=bool)
+        planar = ~known  # off the map or on unknown ground: judged (closed), no map to build
         if not known.any():
             return stable, planar
         # least-squares plane z = a x + b y + c through each state's contacts
