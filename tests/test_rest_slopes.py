@@ -49,3 +49,18 @@ def test_flat_ground_holds_and_a_crest_is_rough(base_robot):
                             np.zeros(1), np.zeros(1))
     assert not planar[0]
 
+
+
+def test_the_guide_holds_an_arm_whose_zero_is_outside_its_limits():
+    """The Panda's fourth joint cannot be at 0: the guide's table holds the arm at the start's
+    angles instead of refusing the plan."""
+    import planners
+    from mm_fac.robot.model import load_robot
+    from planners.algorithms.cost_to_go import CostToGo
+
+    robot = load_robot("paper_panda", visuals=False)
+    assert robot.arm_upper[3] < 0
+    start = State(-2.0, -1.0, 0.3, arm_angles=(robot.arm_lower + robot.arm_upper) / 2)
+    config = planners.PlannerConfig(contact=CWC, max_expansions=1, first_solution=True)
+    guide = CostToGo(robot, Plane(0.05), start, (1.0, 1.0), config)
+    assert guide.slopes is not None and np.isfinite(guide(start.x, start.y))

@@ -71,6 +71,7 @@ import time
 
 import numpy as np
 
+from mm_fac.errors import InputError
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
 from mm_fac.robot.model import Robot
@@ -116,6 +117,20 @@ def flood_model(contact: ContactModel) -> ContactModel:
     """
     return dataclasses.replace(contact, name="cwc") if contact.name == "compliant" else contact
 
+def _held(robot: Robot, angles: np.ndarray, fallback: np.ndarray) -> Robot:
+    """``robot`` with its arm locked at ``angles`` [rad], else at ``fallback`` [rad].
+
+    ``fallback`` where ``angles`` lie outside a joint's limits (a rounded angle past a limit;
+    zero outside a Panda's); the robot itself without a free arm.
+    """
+    if not robot.n_arm:
+        return robot
+    try:
+        return robot.locked(angles)
+    except InputError:
+        return robot.locked(fallback)
+
+
 class CostToGo:
     """Time [s] to the goal around cells where the robot cannot stand (see the module).
 
@@ -149,12 +164,13 @@ class CostToGo:
         self.v_max = config.top_speed  # the fastest way, forward or in reverse
         self.reverses = default_v_min(robot, config) < 0
         self.terrain, self.contact = terrain, flood_model(config.contact)
-        held = np.round(np.asarray(start.arm_angles, dtype=float) / GUIDE_ARM_STEP) * GUIDE_ARM_STEP
-        self.robot = robot.locked(held) if robot.n_arm else robot
+        angles = np.asarray(start.arm_angles, dtype=float)
+        rounded = np.round(angles / GUIDE_ARM_STEP) * GUIDE_ARM_STEP
+        self.robot = _held(robot, rounded, angles)
         self.grid = default_grid(self.robot, points=config.grid_points)
         self.slopes = None
         if config.guide_test == "slopes":  # one table per robot: its arm at zero angles
-            resting = robot.locked(np.zeros(robot.n_arm)) if robot.n_arm else robot
+            resting = _held(robot, np.zeros_like(angles), angles)
             self.slopes = rest_slopes(resting, self.contact, config.grid_points)
         self.mapped = 0  # steps judged by a stability map (every one with guide_test "maps")
         self.deadline, self.budget = deadline, GUIDE_SHARE * config.time_limit
