@@ -39,18 +39,17 @@ import dataclasses
 import datetime
 import json
 import math
-import os
 import pathlib
 import platform
 import socket
 import sqlite3
-import tempfile
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 import mm_fac
+from mm_fac.files import atomic_path
 from planners.studies.definition import Study
 
 STATUS_ENUM: tuple[str, ...] = (
@@ -178,10 +177,7 @@ def write_benchmark_db(path: str | pathlib.Path, study: Study,
     now. Replaces ``path`` atomically; returns it.
     """
     target = pathlib.Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    os.close(handle)
-    try:
+    with atomic_path(target) as temp:
         connection = sqlite3.connect(temp)
         try:
             _fill(connection, study, rows, progress or {}, hostname or socket.gethostname(),
@@ -189,13 +185,6 @@ def write_benchmark_db(path: str | pathlib.Path, study: Study,
             connection.commit()
         finally:
             connection.close()
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temp, 0o666 & ~umask)
-        os.replace(temp, target)
-    except BaseException:
-        pathlib.Path(temp).unlink(missing_ok=True)
-        raise
     return target
 
 

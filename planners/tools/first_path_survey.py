@@ -10,9 +10,8 @@ cells tested; then the median and the 95th percentile of the time over every pai
 without a path counts at its time, the budget ``--time-limit``, default 30 s).
 
 ``--eager`` measures the search as it was before the lazy evaluation of children
-(``lazy = false``); ``--guide-cell`` sets the cost-to-go's cell [m] (0: none). The module runs
-on an older checkout too (``PYTHONPATH=OLD python planners/tools/first_path_survey.py``, the
-"before" of a change: same pairs, same machine). Timings are of this machine at this moment.
+(``lazy = false``); ``--guide-cell`` sets the cost-to-go's cell [m] (0: none). Timings are of
+this machine at this moment.
 Not a test: the numbers the field issue quotes.
 """
 
@@ -45,9 +44,7 @@ def survey(pairs: int = 30, seed: int = 0, contact_model: str | None = None,
     contact = dataclasses.replace(scenario.planner.contact,
                                   name=contact_model or planners.PlannerConfig().contact.name)
     changes: dict[str, Any] = {"contact": contact, "first_solution": True,
-                               "time_limit": time_limit}
-    if not lazy:  # (only then: the module runs on a checkout from before ``lazy`` too)
-        changes["lazy"] = False
+                               "time_limit": time_limit, "lazy": lazy}
     if guide_cell is not None:
         changes["guide_cell"] = guide_cell
     config = dataclasses.replace(scenario.planner, **changes)
@@ -67,7 +64,7 @@ def survey(pairs: int = 30, seed: int = 0, contact_model: str | None = None,
             print(f"pair {k:2d}: {trajectory.status:9s} {seconds:6.2f} s", flush=True)
     times = [r["seconds"] for r in rows]
     return {"pairs": pairs, "seed": seed, "contact_model": contact.name,
-            "lazy": getattr(config, "lazy", False),
+            "lazy": config.lazy,
             "guide_cell": config.guide_cell, "time_limit": time_limit,
             "reached": sum(r["status"] == "reached" for r in rows),
             "median_seconds": statistics.median(times) if times else None,
