@@ -1,4 +1,4 @@
-"""Recording a trajectory: forces, FAC and tip-over margin at each state, with the metadata.
+"""Recording a trajectory: forces, FAC and the stability margins at each state, with metadata.
 
 Normalised FAC divides by the FAC of the same robot at rest on flat ground, arm at home, with
 the same grid, contact model and friction (:func:`mm_fac.stability.map.flat_ground_fac`).
@@ -38,7 +38,8 @@ def record_trajectory(
 ) -> Trajectory:
     """A :class:`Trajectory` of ``states`` with ``controls`` (row k applied at state k).
 
-    Forces, FAC and the tip-over margin are evaluated at each state with its control; FAC is
+    Forces, FAC, the tip-over margin (force angle) and the static and energy stability margins
+    (:mod:`mm_fac.physics.margins`) are evaluated at each state with its control; FAC is
     exact within the counter's budget, else the estimate's rounded count
     (:meth:`~mm_fac.stability.map.StabilityMap.fac_or_estimate`; ``metadata["fac_exact"]``
     tells which). ``maps``/``counts`` already computed by a planner can be passed to avoid
@@ -50,8 +51,8 @@ def record_trajectory(
     contact = as_contact_model(contact)
     controls = np.asarray(controls, dtype=float)
     rows: dict[str, list[Any]] = {k: [] for k in (
-        "z", "roll", "pitch", "fac", "tipover_margin", "normal", "traction", "lateral",
-        "residual")}
+        "z", "roll", "pitch", "fac", "tipover_margin", "ssm", "nesm", "tipping_energy", "normal",
+        "traction", "lateral", "residual")}
     for k, state in enumerate(states):
         smap = maps[k] if maps is not None else stability_map(robot, terrain, state, contact)
         u = controls[k]
@@ -61,6 +62,9 @@ def record_trajectory(
         rows["pitch"].append(float(pose.pitch))
         rows["fac"].append(counts[k] if counts is not None else smap.fac_or_estimate(grid))
         rows["tipover_margin"].append(smap.tipover_margin(u))
+        rows["ssm"].append(smap.ssm(u))
+        rows["nesm"].append(smap.nesm(u))
+        rows["tipping_energy"].append(smap.tipping_energy(u))
         rows["normal"].append(smap.forces.normal(u))
         rows["traction"].append(smap.forces.traction(u))
         rows["lateral"].append(smap.forces.lateral(u))
@@ -86,7 +90,8 @@ def record_trajectory(
         arm_rates=np.array([s.arm_rates for s in states]).reshape(n, n_arm),
         controls=controls, fac=fac_arr,
         normalized_fac=fac_arr / reference if reference else np.zeros(n),
-        tipover_margin=rows["tipover_margin"], normal=rows["normal"],
+        tipover_margin=rows["tipover_margin"], ssm=rows["ssm"], nesm=rows["nesm"],
+        tipping_energy=rows["tipping_energy"], normal=rows["normal"],
         traction=rows["traction"], lateral=rows["lateral"], residual=rows["residual"],
         metadata=meta,
     )

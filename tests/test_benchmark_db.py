@@ -109,7 +109,9 @@ def test_run_values_are_the_studys_rows(planned):
         assert run["study_status"] == row["status"]
         for ours, theirs in (("solution_length", "path_length"), ("duration", "duration"),
                              ("min_normalized_fac", "min_normalized_fac"),
-                             ("min_tipover_margin", "min_tipover_margin")):
+                             ("min_tipover_margin", "min_tipover_margin"),
+                             ("min_ssm", "min_ssm"), ("min_nesm", "min_nesm"),
+                             ("min_tipping_energy", "min_tipping_energy")):
             assert run[ours] == pytest.approx(row[theirs], nan_ok=True) if row[theirs] \
                 is not None else run[ours] is None, (ours, row["job"])
     described = dict(db.execute("SELECT value, description FROM enums WHERE name = 'status'"

@@ -227,17 +227,23 @@ def test_a_greedy_margin_plan_keeps_every_state_inside(base_robot, terrain, metr
         assert smap.nesm() > 0, k
 
 
-def test_margins_along_a_trajectory_are_its_least(base_robot):
-    from planners.experiments.runs import margins_along
+def test_a_trajectory_records_each_states_margins_and_the_summary_their_least(base_robot):
+    from planners.experiments.runs import summary
 
     ground = parse_terrain("sinusoid:A=0.2,a=0.5,B=0.2,b=0.5")
     config = PlannerConfig(planner="greedy", metric="nesm", max_steps=4, candidates=10)
     tr = plan(base_robot, ground, State(-2, 0, 0.0), (2, 0), config)
-    values = margins_along(tr)
+    maps = [stability_map(base_robot, ground, tr.state(k), config.contact)
+            for k in range(tr.n_states)]
+    for name, margin in (("ssm", "ssm"), ("nesm", "nesm"), ("tipping_energy", "energy")):
+        np.testing.assert_allclose(getattr(tr, name),
+                                   [m.margin(margin, tr.controls[k]) for k, m in enumerate(maps)],
+                                   rtol=1e-12, atol=1e-12)
     n = tr.n_states - (1 if tr.fac[-1] == 0 and tr.n_states > 1 else 0)
-    maps = [stability_map(base_robot, ground, tr.state(k), config.contact) for k in range(n)]
-    assert values["min_ssm"] == pytest.approx(min(m.ssm(tr.controls[k])
-                                                  for k, m in enumerate(maps)))
-    assert values["min_nesm"] == pytest.approx(min(m.nesm(tr.controls[k])
-                                                   for k, m in enumerate(maps)))
-    assert values["min_ssm"] > 0 and values["min_nesm"] > 0
+    row = summary("nesm", tr)
+    assert row["min_ssm"] == pytest.approx(min(m.ssm(tr.controls[k])
+                                               for k, m in enumerate(maps[:n])))
+    assert row["min_nesm"] == pytest.approx(min(m.nesm(tr.controls[k])
+                                                for k, m in enumerate(maps[:n])))
+    assert row["min_tipping_energy"] == pytest.approx(min(tr.tipping_energy[:n]))
+    assert row["min_ssm"] > 0 and row["min_nesm"] > 0 and row["min_tipping_energy"] > 0

@@ -66,7 +66,7 @@ def test_trajectory_save_load_is_bit_for_bit(ridge_runs, tmp_path):
     for name, array in tr.arrays().items():
         assert array.dtype == getattr(back, name).dtype
         assert np.array_equal(array, getattr(back, name)), name
-    assert back.metadata == {**tr.metadata, "format_version": 3}
+    assert back.metadata == {**tr.metadata, "format_version": 4}
     with pytest.raises(TrajectoryFileError, match="exists"):
         tr.save(path)
     tr.save(path, overwrite=True)
@@ -160,7 +160,8 @@ def test_cli_plan_json(tmp_path, capsys):
     assert code == 0
     payload = json.loads(capsys.readouterr().out)
     assert {"status", "steps", "path_length", "duration", "min_normalized_fac",
-            "mean_normalized_fac", "min_tipover_margin", "planning_seconds", "out"} <= set(payload)
+            "mean_normalized_fac", "min_tipover_margin", "min_ssm", "min_nesm",
+            "min_tipping_energy", "planning_seconds", "out"} <= set(payload)
     assert payload["status"] == "reached" and Trajectory.load(out).n_steps == payload["steps"]
     assert payload["planner"] == "search" and payload["metric"] == "fac"  # the defaults
     assert Trajectory.load(out).metadata["stopped_by"] in ("max_expansions", "exhausted", "floor")

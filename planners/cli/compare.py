@@ -68,11 +68,12 @@ def print_rows(rows: list[dict[str, Any]], files: list[pathlib.Path], as_json: b
         rows = [dict(r, label=f"{r['scenario']}: {r['label']}") for r in rows]
     width = max([18, *(len(r["label"]) + 2 for r in rows)])
     print(f"{'run':<{width}}{'status':<21}{'steps':>6}{'length':>9}{'minFAC':>8}{'meanFAC':>8}"
-          f"{'minTip':>8}{'minN':>8}{'plan s':>8}")
+          f"{'minTip':>8}{'minSSM':>8}{'minNESM':>8}{'minN':>8}{'plan s':>8}")
     for r in rows:
         print(f"{r['label']:<{width}}{r['status']:<21}{r['steps']:>6}{r['path_length']:>9.2f}"
               f"{r['min_normalized_fac']:>8.3f}{r['mean_normalized_fac']:>8.3f}"
-              f"{r['min_normalized_tipover']:>8.3f}{r['min_N']:>8.2f}"
+              f"{r['min_normalized_tipover']:>8.3f}{r['min_ssm']:>8.3f}{r['min_nesm']:>8.3f}"
+              f"{r['min_N']:>8.2f}"
               f"{r['planning_seconds']:>8.1f}")
     print(f"wrote {len(files)} files into {files[0].parent if files else '-'}")
 

@@ -4,8 +4,9 @@ What can be refused without planning is refused first: a bad ``--arm``, an arm s
 locked configuration the scenario does not have, and an existing ``--out`` (without
 ``--overwrite``). ``--json`` prints one object: ``status``, ``steps``, ``path_length`` [m],
 ``duration`` [s], ``min_normalized_fac``, ``mean_normalized_fac``, ``min_tipover_margin``
-[N rad], ``planning_seconds`` [s], ``fac_exact``, ``out``, ``message``, ``scenario``,
-``planner``, ``metric``, ``variant``. Ctrl-C keeps the best path so far and exits 130.
+[N rad], ``min_ssm``, ``min_nesm`` [m], ``min_tipping_energy`` [J], ``planning_seconds`` [s],
+``fac_exact``, ``out``, ``message``, ``scenario``, ``planner``, ``metric``, ``variant``.
+Ctrl-C keeps the best path so far and exits 130.
 """
 
 from __future__ import annotations
@@ -66,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
     row = summary(args.metric or scenario.planner.metric, trajectory)
     payload = {key: row[key] for key in ("status", "steps", "path_length", "duration",
                                          "min_normalized_fac", "mean_normalized_fac",
-                                         "min_tipover_margin", "planning_seconds")}
+                                         "min_tipover_margin", "min_ssm", "min_nesm",
+                                         "min_tipping_energy", "planning_seconds")}
     payload.update(fac_exact=trajectory.metadata.get("fac_exact", True), out=str(out),
                    message=trajectory.metadata.get("message"), scenario=scenario.name,
                    planner=row["planner"], metric=row["metric"], variant=row["variant"])
@@ -84,5 +86,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"  normalised FAC min {payload['min_normalized_fac']:.4f}, mean "
           f"{payload['mean_normalized_fac']:.4f}; min tip-over margin "
           f"{payload['min_tipover_margin']:.4g} N rad")
+    print(f"  least margins: static {payload['min_ssm']:.4g} m, energy (NESM) "
+          f"{payload['min_nesm']:.4g} m, tipping energy {payload['min_tipping_energy']:.4g} J")
     print(f"  saved {out}")
     return code

@@ -27,7 +27,7 @@ from mm_fac.files import write_text_atomic
 from mm_fac.robot.model import load_robot
 from mm_fac.stability.map import stability_map
 from mm_fac.trajectory import Trajectory
-from planners.experiments.runs import fac_along, margins_along, run_plan, summary
+from planners.experiments.runs import fac_along, run_plan, summary
 from planners.experiments.scenario import Scenario
 
 
@@ -40,9 +40,8 @@ class Comparison:
     trajectories : dict
         Label -> trajectory.
     rows : list of dict
-        Summary rows (see :func:`planners.experiments.runs.summary`), with the least SSM and
-        NESM along each run (``min_ssm``, ``min_nesm`` [m],
-        :func:`planners.experiments.runs.margins_along`).
+        Summary rows (see :func:`planners.experiments.runs.summary`: the least SSM, NESM
+        and tipping energy along each run among them).
     files : list of pathlib.Path
         Everything written.
     extras : dict
@@ -68,7 +67,7 @@ def _file_name(label: str) -> str:
 def _save(comparison: Comparison, out: pathlib.Path, label: str, trajectory: Trajectory,
           overwrite: bool) -> None:
     comparison.trajectories[label] = trajectory
-    comparison.rows.append({**summary(label, trajectory), **margins_along(trajectory)})
+    comparison.rows.append(summary(label, trajectory))
     comparison.files.append(trajectory.save(out / _file_name(label), overwrite=overwrite))
 
 

@@ -144,6 +144,10 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     controls; a last state without any stable control (FAC 0, e.g. the end of a
     ``no_feasible_control`` run) has only a zero control recorded, and its forces are left
     out. ``final_state_stable`` says whether the last state has a stable control.
+    ``min_ssm``, ``min_nesm`` [m] and ``min_tipping_energy`` [J] are the least of the
+    trajectory's margin columns (:class:`~mm_fac.trajectory.Trajectory`: with each state's
+    applied control, along the net force of gravity, inertia and the arm) over the same
+    states (NaN for a version 3 file, recorded without them).
     """
     meta = trajectory.metadata
     rho = trajectory.info.contact.rho
@@ -169,34 +173,13 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
         "min_tipover_margin": float(np.min(trajectory.tipover_margin)),
         "min_normalized_tipover": float(np.min(trajectory.tipover_margin) / flat_tip)
         if flat_tip else float("nan"),
+        "min_ssm": float(np.min(trajectory.ssm[driven])),
+        "min_nesm": float(np.min(trajectory.nesm[driven])),
+        "min_tipping_energy": float(np.min(trajectory.tipping_energy[driven])),
         "min_N": float(np.min(normal)),
         "max_T_minus_rhoN": float(np.max(slip)),
         "final_state_stable": final_stable,
     }
-
-
-def margins_along(trajectory: Trajectory, terrain: Terrain | None = None) -> dict[str, float]:
-    """Least static and energy stability margins [m] along ``trajectory``.
-
-    ``min_ssm`` and ``min_nesm``: the least of each state's
-    :meth:`~mm_fac.stability.map.StabilityMap.ssm` and
-    :meth:`~mm_fac.stability.map.StabilityMap.nesm` with its applied control (along the net
-    force of gravity, inertia and the arm), over the states :func:`summary` takes the forces
-    of (a last state without a stable control left out). ``terrain`` defaults to the
-    trajectory's; without one recorded both are NaN.
-    """
-    try:
-        robot, terrain = trajectory.info.load_robot(), trajectory.info.load_terrain(terrain)
-    except InputError:
-        return {"min_ssm": float("nan"), "min_nesm": float("nan")}
-    n = trajectory.n_states
-    if trajectory.fac[-1] == 0 and n > 1:
-        n -= 1
-    maps = stability_map_batch(robot, terrain, [trajectory.state(k) for k in range(n)],
-                               trajectory.info.contact)
-    controls = trajectory.controls
-    return {"min_ssm": float(min(m.ssm(controls[k]) for k, m in enumerate(maps))),
-            "min_nesm": float(min(m.nesm(controls[k]) for k, m in enumerate(maps)))}
 
 
 def fac_along(robot: Robot, terrain: Terrain, trajectory: Trajectory,

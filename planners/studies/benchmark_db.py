@@ -20,7 +20,8 @@ same tables straight from a study's rows (no log in between):
     path, not to the goal), ``status`` (OMPL's ``PlannerStatus`` enum value, see ``enums``),
     ``solution_length`` (path length [m]), and ours: ``study_status`` (our status name),
     ``job``, ``label``, ``pair``, ``min_normalized_fac``, ``mean_normalized_fac`` [-],
-    ``duration`` [s], ``min_tipover_margin`` [N rad], ``min_N`` [N], ``max_T_minus_rhoN`` [N],
+    ``duration`` [s], ``min_tipover_margin`` [N rad], ``min_ssm``, ``min_nesm`` [m],
+    ``min_tipping_energy`` [J], ``min_N`` [N], ``max_T_minus_rhoN`` [N],
     ``steps``, ``first_path_seconds`` [s], ``job_seconds`` [s], ``stopped_by``.
 ``progress``
     A run's anytime progress (``runid``, ``time`` [s], ``best_cost``, ``expansions``,
@@ -78,7 +79,8 @@ CREATE TABLE runs
     time REAL, solved BOOLEAN, approximate_solution BOOLEAN, status ENUM,
     solution_length REAL, study_status TEXT, job TEXT, label TEXT, pair INTEGER,
     min_normalized_fac REAL, mean_normalized_fac REAL, duration REAL,
-    min_tipover_margin REAL, min_N REAL, max_T_minus_rhoN REAL, steps INTEGER,
+    min_tipover_margin REAL, min_ssm REAL, min_nesm REAL, min_tipping_energy REAL,
+    min_N REAL, max_T_minus_rhoN REAL, steps INTEGER,
     first_path_seconds REAL, job_seconds REAL, stopped_by TEXT,
     FOREIGN KEY (experimentid) REFERENCES experiments(id) ON DELETE CASCADE,
     FOREIGN KEY (plannerid) REFERENCES plannerConfigs(id) ON DELETE CASCADE);
@@ -90,7 +92,8 @@ CREATE TABLE progress
 
 RUN_COPIED: tuple[str, ...] = (
     "job", "label", "pair", "min_normalized_fac", "mean_normalized_fac", "duration",
-    "min_tipover_margin", "min_N", "max_T_minus_rhoN", "steps", "first_path_seconds",
+    "min_tipover_margin", "min_ssm", "min_nesm", "min_tipping_energy", "min_N",
+    "max_T_minus_rhoN", "steps", "first_path_seconds",
     "job_seconds", "stopped_by")
 """Row columns copied into ``runs`` under their own names."""
 

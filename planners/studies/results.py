@@ -38,7 +38,8 @@ ROW_COLUMNS: tuple[str, ...] = (
     "job", "label", "terrain", "pair", "start_x", "start_y", "start_heading", "goal_x",
     "goal_y", "planner", "metric", "contact_model", "arm", "variant", "status", "stopped_by",
     "message", "steps", "path_length", "duration", "min_normalized_fac",
-    "mean_normalized_fac", "min_tipover_margin", "min_N", "max_T_minus_rhoN",
+    "mean_normalized_fac", "min_tipover_margin", "min_ssm", "min_nesm", "min_tipping_energy",
+    "min_N", "max_T_minus_rhoN",
     "final_state_stable", "fac_exact", "goal_stable_share", "why", "error",
     "planning_seconds", "first_path_seconds", "job_seconds", "trajectory")
 """Columns of ``rows.csv`` (and of a row dict), in order; SI units, headings in rad."""

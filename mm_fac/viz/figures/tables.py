@@ -172,7 +172,7 @@ def write_summary_table(rows: Sequence[Mapping[str, object]], markdown_path: Pat
         One dict per run, e.g. the rows of :func:`planners.experiments.runs.summary`:
         ``label, planner, metric, variant, status, steps, path_length, duration, planning_seconds,
         min_normalized_fac, mean_normalized_fac, min_tipover_margin, min_normalized_tipover,
-        min_N, max_T_minus_rhoN, final_state_stable``.
+        min_ssm, min_nesm, min_tipping_energy, min_N, max_T_minus_rhoN, final_state_stable``.
     markdown_path, csv_path
         Output files (parent folders are created).
     omit_if_constant
