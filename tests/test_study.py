@@ -319,12 +319,16 @@ def test_the_json_has_a_row_per_job_and_the_summary(files, capsys):
 def test_the_shipped_studies_load():
     from planners.studies.definition import list_studies
 
-    assert list_studies() == ["locked_arms", "planners_and_models"]
+    assert list_studies() == ["locked_arms", "metrics_compared", "planners_and_models"]
     arms = load_study("locked_arms")
     assert arms.arms[0] == "free" and len(arms.arms) == 7 and len(arms.jobs()) == 70
     assert arms.max_expansions == 60
     models = load_study("planners_and_models")
     assert models.contact_models == ("lateral", "cwc") and len(models.jobs()) == 40
+    metrics = load_study("metrics_compared")
+    assert metrics.metrics == ("fac", "tipover", "ssm", "nesm", "energy", "distance")
+    assert len(metrics.terrains) == 3 and len(metrics.jobs()) == 3 * 10 * 2 * 6
+    assert metrics.terrains[0] == metrics.settings.terrain_spec  # the paper's own sinusoid
     with pytest.raises(InputError, match="unknown study 'nope'; shipped: locked_arms"):
         load_study("nope")
 
@@ -368,3 +372,29 @@ def test_study_figures_count_what_the_rows_hold(tmp_path):
     assert {p.name for p in tmp_path.iterdir()} == {"reach.png", "arms.png", "t.png"}
     with pytest.raises(InputError, match="at least two arm variants"):
         figures.plot_arm_variants(rows[:2], {})
+
+
+def test_the_metrics_figure_counts_each_metrics_plans(tmp_path):
+    from planners.studies import figures
+
+    def row(metric, planner, pair, status, least):
+        return {"label": f"{planner} {metric}", "metric": metric, "planner": planner,
+                "pair": pair, "terrain": "flat", "status": status, "arm": "none",
+                "contact_model": "paper", "min_normalized_fac": least}
+
+    rows = [row("fac", "greedy", 0, "reached", 0.7), row("fac", "greedy", 1, "reached", 0.5),
+            row("ssm", "greedy", 0, "reached", 0.0), row("ssm", "greedy", 1, "max_steps", 0.2),
+            row("fac", "search", 0, "reached", 0.6), row("fac", "search", 1, "error", None),
+            row("ssm", "search", 0, "timeout", 0.1), row("ssm", "search", 1, "timeout", 0.3)]
+    fig = figures.plot_metrics_compared(rows, tmp_path / "metrics.png")
+    reach, least = fig.axes[0], fig.axes[1]
+    assert [t.get_text() for t in reach.texts] == ["2/2", "1/2", "1/2", "0/2"]
+    widths = [round(b.get_width(), 6) for b in reach.patches]
+    assert widths == [1.0, 0.5, 0.5, 0.0]
+    assert [t.get_text() for t in reach.get_yticklabels()] == ["fac", "ssm"]
+    points = sorted(float(v) for line in least.lines if line.get_marker() == "."
+                    for v in line.get_xdata())
+    assert points == [0.0, 0.1, 0.2, 0.3, 0.5, 0.6, 0.7]  # the error row left out
+    assert (tmp_path / "metrics.png").stat().st_size > 0
+    with pytest.raises(InputError, match="at least two metrics"):
+        figures.plot_metrics_compared(rows[:2])

@@ -12,6 +12,9 @@ reached.
 - :func:`plot_arm_variants` -- the locked-arm comparison over many pairs (Fig. 14c as a
   statistic): least and mean normalised FAC of every arm variant's plan, and per pair the
   difference to the free arm's.
+- :func:`plot_metrics_compared` -- the node metrics against each other (FAC, the margins,
+  distance): per terrain, the reach rate and the least normalised FAC of each metric's plans,
+  one colour per planner (the ``metrics_compared`` study).
 """
 
 from __future__ import annotations
@@ -145,4 +148,59 @@ def plot_arm_variants(rows: Rows, arm_labels: Mapping[str, str],
     return finish(fig, path)
 
 
-__all__ = ["plot_arm_variants", "plot_distribution", "plot_reach_rates"]
+def plot_metrics_compared(rows: Rows, path: PathLike | None = None) -> Figure:
+    """Reach rate and least normalised FAC per node metric, a row of panels per terrain.
+
+    Left: the share of pairs each metric's plans reached, one bar per planner, with the counts.
+    Right: the least normalised FAC along each plan (box and points; failed jobs left out),
+    the paper's Fig. 8 question over many pairs: does planning for a margin keep FAC above 0?
+    """
+    metrics = list(dict.fromkeys(str(r["metric"]) for r in rows))
+    if len(metrics) < 2:
+        raise InputError("the metric comparison needs at least two metrics in the rows")
+    terrains = list(dict.fromkeys(str(r.get("terrain")) for r in rows))
+    planners = list(dict.fromkeys(str(r["planner"]) for r in rows))
+    fig = new_figure(11.0, 0.6 + len(terrains) * (0.9 + 0.42 * len(metrics)))
+    axes = fig.subplots(len(terrains), 2, squeeze=False)
+    y = np.arange(len(metrics))[::-1].astype(float)
+    height = 0.8 / len(planners)
+    rng = np.random.default_rng(0)
+    for t, terrain in enumerate(terrains):
+        reach_ax, fac_ax = axes[t]
+        for k, planner in enumerate(planners):
+            offset = (k - (len(planners) - 1) / 2) * height
+            colour = f"C{k}"
+            for yk, metric in zip(y, metrics, strict=True):
+                mine = [r for r in rows if r.get("terrain") == terrain and r["metric"] == metric
+                        and r["planner"] == planner]
+                if not mine:
+                    continue
+                reached = sum(r.get("status") == "reached" for r in mine)
+                reach_ax.barh(yk - offset, reached / len(mine), height * 0.9, color=colour,
+                              label=planner if yk == y[0] else None)
+                reach_ax.text(reached / len(mine) + 0.01, yk - offset, f"{reached}/{len(mine)}",
+                              va="center", fontsize=7)
+                least = np.array([r["min_normalized_fac"] for r in mine
+                                  if r.get("status") != "error"
+                                  and r.get("min_normalized_fac") is not None], float)
+                if least.size:
+                    fac_ax.boxplot([least], positions=[yk - offset], widths=height * 0.8,
+                                   orientation="horizontal", showfliers=False,
+                                   medianprops={"color": colour})
+                    fac_ax.plot(least, yk - offset + rng.uniform(-0.3, 0.3, least.size) * height,
+                                ".", color=colour, alpha=0.6, markersize=4)
+        for ax in (reach_ax, fac_ax):
+            ax.set_yticks(y, metrics)
+        reach_ax.set_xlim(0, 1.15)
+        reach_ax.set_title(f"reach rate on {terrain}", fontsize=9)
+        fac_ax.axvline(0.0, color="0.3", linewidth=0.8, linestyle="--")
+        fac_ax.set_title("least normalised FAC along each plan", fontsize=9)
+        if t == len(terrains) - 1:
+            reach_ax.set_xlabel("pairs reached (share)")
+            fac_ax.set_xlabel("least normalised FAC (0: a state with no feasible acceleration)")
+    if len(planners) > 1:
+        axes[0][0].legend(title="planner", fontsize=8, loc="lower right")
+    return finish(fig, path)
+
+
+__all__ = ["plot_arm_variants", "plot_distribution", "plot_metrics_compared", "plot_reach_rates"]

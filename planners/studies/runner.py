@@ -355,8 +355,8 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
 def study_figures(result: StudyResult, folder: str | pathlib.Path) -> list[pathlib.Path]:
     """The figures of a study's rows (:mod:`planners.studies.figures`) as PNGs in ``folder``.
 
-    ``reach_rate.png``, ``min_normalized_fac.png``, ``planning_seconds.png`` and, with two or
-    more arm variants, ``arm_variants.png``.
+    ``reach_rate.png``, ``min_normalized_fac.png``, ``planning_seconds.png``; with two or
+    more arm variants ``arm_variants.png``, with two or more metrics ``metrics_compared.png``.
     """
     from planners.studies import figures
 
@@ -373,6 +373,9 @@ def study_figures(result: StudyResult, folder: str | pathlib.Path) -> list[pathl
         labels = dict(zip(result.study.arms, result.study.arm_labels, strict=True))
         figures.plot_arm_variants(rows, labels, out / "arm_variants.png")
         files.append(out / "arm_variants.png")
+    if len({r["metric"] for r in rows}) > 1:
+        figures.plot_metrics_compared(rows, out / "metrics_compared.png")
+        files.append(out / "metrics_compared.png")
     return files
 
 

@@ -72,8 +72,9 @@ def table(runs: list[dict[str, Any]], labels: Sequence[str], n_pairs: int | None
     is not used (the pairs are the runs').
 
     Keys: ``label``, ``planner``, ``metric``, ``pairs``, ``reached``, ``mean_path_length``
-    and ``mean_duration`` (reached runs, None if none), ``mean_min_normalized_fac`` (over the
-    pairs every label reached, None if none), ``mean_min_normalized_fac_all_runs``,
+    and ``mean_duration`` (reached runs, None if none), ``mean_min_normalized_fac``,
+    ``mean_min_ssm`` and ``mean_min_nesm`` [m] (the least along a run, averaged over the pairs
+    every label reached, None if none), ``mean_min_normalized_fac_all_runs``,
     ``share_hitting_fac_0``, ``median_planning_seconds``, ``max_planning_seconds``,
     ``median_first_path_seconds`` (reached search runs; None otherwise), ``statuses``,
     ``missed`` (:func:`why_missed` -> runs).
@@ -102,6 +103,10 @@ def table(runs: list[dict[str, Any]], labels: Sequence[str], n_pairs: int | None
             "mean_duration": _mean([r["duration"] for r in reached]),
             "mean_min_normalized_fac": _mean([r["min_normalized_fac"] for r in planned
                                               if _pair(r) in everyone]),
+            "mean_min_ssm": _mean([r["min_ssm"] for r in planned if _pair(r) in everyone
+                                   and r.get("min_ssm") is not None]),
+            "mean_min_nesm": _mean([r["min_nesm"] for r in planned if _pair(r) in everyone
+                                    and r.get("min_nesm") is not None]),
             "mean_min_normalized_fac_all_runs": _mean(least),
             "share_hitting_fac_0": float(np.mean([v == 0 for v in least])) if least else None,
             "median_planning_seconds": float(np.median(seconds)) if seconds else None,
@@ -145,7 +150,8 @@ def format_rows(header: str, rows: Sequence[dict[str, Any]], runs: Sequence[dict
     width = max([16] + [len(row["label"]) + 2 for row in rows])
     lines = [header,
              f"{'planner':<{width}}{'reached':>8}{'path m':>8}{'time s':>8}{'minFAC':>8}"
-             f"{'FAC 0':>7}{'plan s':>8}{'max s':>7}{'1st s':>7}  statuses"]
+             f"{'FAC 0':>7}{'minSSM':>8}{'minNESM':>8}{'plan s':>8}{'max s':>7}{'1st s':>7}"
+             "  statuses"]
     for row in rows:
         statuses = ", ".join(f"{k} {v}" for k, v in row["statuses"].items())
         lines.append(f"{row['label']:<{width}}{row['reached']:>4}/{row['pairs']:<3}"
@@ -153,11 +159,14 @@ def format_rows(header: str, rows: Sequence[dict[str, Any]], runs: Sequence[dict
                      f"{number(row['mean_duration'], '.1f'):>8}"
                      f"{number(row['mean_min_normalized_fac'], '.3f'):>8}"
                      f"{number(row['share_hitting_fac_0'], '>7.0%'):>7}"
+                     f"{number(row['mean_min_ssm'], '.3f'):>8}"
+                     f"{number(row['mean_min_nesm'], '.3f'):>8}"
                      f"{number(row['median_planning_seconds'], '.1f'):>8}"
                      f"{number(row['max_planning_seconds'], '.1f'):>7}"
                      f"{number(row['median_first_path_seconds'], '.1f'):>7}  {statuses}")
-    lines.append("minFAC: mean over the pairs every planner reached of a run's least normalised "
-                 "FAC; plan s: median")
+    lines.append("minFAC, minSSM [m], minNESM [m]: mean over the pairs every planner reached of "
+                 "a run's least normalised FAC, static and energy stability margin; plan s: "
+                 "median")
     for row in rows:
         if row["missed"]:
             missed = ", ".join(f"{k} {v}" for k, v in row["missed"].items())
