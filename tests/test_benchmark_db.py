@@ -266,3 +266,100 @@ def test_ompls_reader_builds_the_same_tables_and_appends_to_ours(planned, tmp_pa
     db = sqlite3.connect(both)
     assert db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == len(result.rows) + 1
     assert db.execute("SELECT COUNT(*) FROM bestPlannerConfigsPerExperiment").fetchone()[0]
+
+
+# ------------------------------------------------------------------- reading it back
+
+
+def test_our_reader_counts_the_tables_and_joins_the_runs(planned, tmp_path):
+    from planners.studies.arena import TABLES, describe, plot_arena, read_benchmark_db
+
+    study, out, result = planned
+    database = read_benchmark_db(out / "benchmark.db")
+    assert set(TABLES) <= set(database.counts)
+    assert database.counts["runs"] == len(result.rows) == len(database.runs)
+    assert database.counts["experiments"] == len(study.terrains) * len(study.contact_models)
+    assert database.counts["plannerConfigs"] == len(study.planners)
+    with sqlite3.connect(out / "benchmark.db") as db:
+        assert database.counts["progress"] == db.execute(
+            "SELECT COUNT(*) FROM progress").fetchone()[0] == len(database.progress)
+    by_job = {r["job"]: r for r in result.rows}
+    for run in database.runs:
+        row = by_job[run["job"]]
+        assert run["planner"] == row["planner"]
+        assert f"{row['terrain']}" in run["experiment"] and row["contact_model"] in \
+            run["experiment"]
+    assert {s["planner"] for s in database.progress} <= {"search"}  # greedy keeps none
+    fig = plot_arena(database, tmp_path / "arena.png")
+    assert len(fig.axes) == 4 * database.counts["experiments"]
+    for ax in fig.axes[2::4]:  # the status shares of every planner add up to one
+        ends = {}
+        for bar in ax.patches:
+            ends[round(bar.get_y(), 6)] = max(ends.get(round(bar.get_y(), 6), 0.0),
+                                              bar.get_x() + bar.get_width())
+        assert ends and all(e == pytest.approx(1.0) for e in ends.values())
+    assert (tmp_path / "arena.png").stat().st_size > 0
+    info = describe(database)
+    assert info["tables"]["runs"]["rows"] == len(result.rows)
+    assert "min_nesm" in info["tables"]["runs"]["columns"]
+
+
+def test_our_reader_refuses_what_is_not_a_benchmark_database(tmp_path):
+    from mm_fac.errors import InputError
+    from planners.studies.arena import read_benchmark_db
+
+    with pytest.raises(InputError, match="no benchmark database at"):
+        read_benchmark_db(tmp_path / "none.db")
+    (tmp_path / "text.db").write_text("not sqlite at all, but long enough to be read " * 4)
+    with pytest.raises(InputError, match="is not an SQLite database"):
+        read_benchmark_db(tmp_path / "text.db")
+    with sqlite3.connect(tmp_path / "other.db") as db:
+        db.execute("CREATE TABLE runs (id INTEGER)")
+    with pytest.raises(InputError, match="lacks the tables experiments, plannerConfigs, enums, "
+                                         "progress"):
+        read_benchmark_db(tmp_path / "other.db")
+
+
+def test_planner_arena_loads_the_database_and_draws_its_plots(planned, tmp_path):
+    """Planner Arena's own loader and plot functions (pip install plannerarena) on our file."""
+    database = pytest.importorskip("plannerarena.database")
+    performance = pytest.importorskip("plannerarena.performance")
+    polars = pytest.importorskip("polars")
+    study, out, result = planned
+    data = database.load_database(out / "benchmark.db")
+    assert data["runs"].height == len(result.rows)  # every run joined to its config and problem
+    assert data["parameters"] == ["study", "terrain", "contact model"]  # "_" shown as " "
+    assert {"time", "solved", "status", "solution length", "min normalized fac", "min ssm",
+            "min nesm", "min tipping energy"} <= set(data["attributes"])
+    assert sorted(data["planner_configs"]["planner"].cast(str).to_list()) == ["greedy", "search"]
+    assert len(data["problem_names"]) == len(study.terrains) * len(study.contact_models)
+    assert data["progress"].height == sqlite3.connect(out / "benchmark.db").execute(
+        "SELECT COUNT(*) FROM progress").fetchone()[0]
+    enums = data["enums"].filter(polars.col("name") == "status")
+    runs = data["runs"].filter(polars.col("experiment") == data["problem_names"][0])
+    for name, plot in (("status", performance.enums_plot(runs, enums, "")),
+                       ("time", performance.boxplot(runs, "time", "", "o", True))):
+        plot.save(tmp_path / f"{name}.png", verbose=False)
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_the_arena_survey_prints_each_table_and_its_row_count(planned, tmp_path, capsys):
+    from planners.tools import arena_survey
+
+    study, out, result = planned
+    assert arena_survey.main([str(out), "--out", str(tmp_path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["tables"]["runs"]["rows"] == len(result.rows)
+    assert report["tables"]["experiments"]["rows"] == 4
+    assert sum(r["runs"] for r in report["per_configuration"]) == len(result.rows)
+    assert (tmp_path / "arena.png").is_file()
+    if report["plannerarena"] is not None:
+        assert report["plannerarena"]["runs"] == len(result.rows)
+        assert (tmp_path / "plannerarena_status.png").is_file()
+    assert arena_survey.main([str(out), "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert f"  runs{len(result.rows):>19} rows" in text
+    with pytest.raises(SystemExit) as exit_:
+        arena_survey.main([str(tmp_path / "nothing")])
+    assert exit_.value.code == 2
+    assert "no benchmark database at" in capsys.readouterr().err

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import planners
+from mm_fac.errors import InputError
 from mm_fac.motion import evolution
 from mm_fac.motion.state import State
 from mm_fac.physics.contact import ContactModel
@@ -242,6 +243,32 @@ def test_anytime_raises_the_floor_of_its_first_path(base_robot):
     assert raised.normalized_fac.min() == pytest.approx(floors[-1])
     assert floors[-1] <= raised.normalized_fac[0]
     assert_stable_path(base_robot, terrain, raised, replace(config, min_fac=floors[-1] - 1e-9))
+
+
+def test_the_floors_may_rise_above_the_flat_grounds_fac():
+    """A start with more feasible accelerations than at rest on flat ground (normalised FAC
+    above 1, common on curved ground): the floors bisect up to it, above 1. Found by the
+    metrics_compared study, whose job t1-p009 (this one) failed when its first raised floor,
+    1.002, was refused as a min_fac above 1."""
+    from planners.studies.definition import study_from_dict
+    from planners.studies.runner import run_job
+
+    study = study_from_dict({
+        "scenario": "paper_base_1", "terrains": ["sinusoid:A=0.3,a=0.5,B=0.3,b=0.5"],
+        "planners": ["search"], "max_expansions": 60, "time_limit": 600.0,
+        "pair": [{"start": [3.636400902455758, 4.811950400663443, 170.1463729762638],
+                  "goal": [4.572101796109635, -3.5123598776750207]}]})
+    row, raised = run_job(study, study.jobs()[0])
+    assert row["status"] == "reached", row["error"]  # was "error"
+    floors, ceiling = raised.metadata["floors"], raised.normalized_fac[0]
+    assert ceiling > 1.0 and floors[0] + (ceiling - floors[0]) / 2 > 1.0  # the first raise
+    counts = raised.metadata["search"]
+    assert counts["expansions_all_floors"] > raised.metadata["solutions"][0]["expansions"]
+    assert raised.normalized_fac.min() == pytest.approx(floors[-1])
+    assert PlannerConfig(min_fac=1.5).min_fac == 1.5
+    for bad in (-0.1, math.inf, math.nan):
+        with pytest.raises(InputError, match="min_fac is out of range"):
+            PlannerConfig(min_fac=bad)
 
 
 def test_free_and_locked_arms(arm_robot):

@@ -155,7 +155,8 @@ def test_results_are_written_as_jobs_finish_and_a_rerun_plans_nothing(whole, mon
     assert float(table[3]["min_normalized_fac"]) == pytest.approx(
         result.rows[3]["min_normalized_fac"])
     assert sorted(p.name for p in (out / "figures").iterdir()) == [
-        "arm_variants.png", "min_normalized_fac.png", "planning_seconds.png", "reach_rate.png"]
+        "arena.png", "arm_variants.png", "min_normalized_fac.png", "planning_seconds.png",
+        "reach_rate.png"]
     summary = json.loads((out / "summary.json").read_text())
     assert [r["label"] for r in summary["summary"]] == load_study(files).labels()
 

@@ -103,7 +103,9 @@ class PlannerConfig:
         ``search`` stops at its first path to the goal instead of improving it until
         ``time_limit``.
     min_fac : float
-        ``search``: least normalised FAC of every state of the path (0: FAC > 0 only).
+        ``search``: least normalised FAC of every state of the path (0: FAC > 0 only). It may
+        exceed 1: a state can have more feasible accelerations than at rest on flat ground
+        (the anytime floors rise towards the start's, which may be above 1).
     stability_weight : float
         ``search``'s cost of a step is ``dt (1 + stability_weight (1 / s - 1))`` [s], ``s``
         the child's normalised FAC (``fac`` metric) or tip-over margin (``tipover``; the
@@ -216,7 +218,7 @@ class PlannerConfig:
                   ("heading_rate_max", self.heading_rate_max > 0),
                   ("grid_points", self.grid_points >= 2), ("lookahead", self.lookahead >= 0),
                   ("arm_brake_accel", self.arm_brake_accel > 0), ("seed", self.seed >= 0),
-                  ("time_limit", self.time_limit > 0), ("min_fac", 0 <= self.min_fac <= 1),
+                  ("time_limit", self.time_limit > 0), ("min_fac", 0 <= self.min_fac < math.inf),
                   ("stability_weight", self.stability_weight >= 0),
                   ("floor_step", 0 <= self.floor_step <= 1),
                   ("heuristic_weight", self.heuristic_weight >= 1),

@@ -10,7 +10,9 @@ Layout of ``DIR``::
     summary.txt         the same, readable
     benchmark.db        the rows as an OMPL benchmark database, for Planner Arena
                         (planners.studies.benchmark_db)
-    figures/*.png       planners.studies.figures (planners.studies.runner.study_figures)
+    figures/*.png       planners.studies.figures (planners.studies.runner.study_figures), and
+                        figures/arena.png: Planner Arena's views read back from benchmark.db
+                        (planners.studies.arena)
 
 Every file is written atomically (:func:`mm_fac.files.atomic_open`), so a study killed at any
 moment leaves finished jobs whole and no half-written file. A folder holding another study is

@@ -292,7 +292,8 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
     ``out`` None keeps nothing on disk (no resume). ``workers``: jobs at once (1: in this
     process; more: a local Ray instance of that many CPUs, or at most that many tasks at once
     on the cluster at ``address``). ``resume`` false plans every job again. ``figures``:
-    :func:`study_figures` into ``out/figures``. On Ctrl-C the result
+    :func:`study_figures` into ``out/figures``, and ``figures/arena.png`` read back from
+    ``benchmark.db`` (:func:`planners.studies.arena.plot_arena`). On Ctrl-C the result
     holds the finished jobs and ``interrupted``; the tables are written for them.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -344,11 +345,17 @@ def run_study(study: Study, out: str | pathlib.Path | None = None, workers: int 
     if folder is not None and ordered:
         result.files += folder.write_tables(ordered, result.as_dict(with_rows=False),
                                             format_study(result))
-        result.files.append(write_benchmark_db(
+        database = write_benchmark_db(
             folder.folder / "benchmark.db", study, ordered,
-            {r["job"]: solutions_of(folder.folder, r) for r in ordered}))
+            {r["job"]: solutions_of(folder.folder, r) for r in ordered})
+        result.files.append(database)
         if figures:
             result.files += study_figures(result, folder.folder / "figures")
+            from planners.studies.arena import plot_arena  # matplotlib only when drawing
+
+            arena = folder.folder / "figures" / "arena.png"
+            plot_arena(database, arena)
+            result.files.append(arena)
     return result
 
 
