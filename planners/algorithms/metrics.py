@@ -185,7 +185,12 @@ class NesmMetric(_MarginMetric):
 
 
 class EnergyMetric(_MarginMetric):
-    """``M = E / d``: tipping energy ``m g NESM``."""
+    """``M = E / d``: tipping energy ``|f_r| NESM`` (``m g NESM`` at rest).
+
+    Normalised by its flat-ground value ``m g NESM_flat``, it is ``nesm``'s score times
+    ``|f_r| / (m g)``: the two metrics differ only through the net force's inertial part at the
+    child's speed and turn rate (zero control), and are the same at rest.
+    """
 
     name = "energy"
     margin = "energy"

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from mm_fac.errors import InputError
 from mm_fac.viz.figures.figure import PathLike, finish, new_figure
@@ -130,6 +131,7 @@ def _box(ax: Any, data: Sequence[np.ndarray], y: np.ndarray, rng: np.random.Gene
                 markersize=4)
     if log and any(d.size and np.all(d > 0) for d in data):
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels collide
 
 
 def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,

@@ -13,7 +13,8 @@ DIR``) or a ``benchmark.db`` itself.
    loader ``plannerarena.database.load_database`` on the file (the shapes it reads: runs,
    attributes, problem parameters, progress rows) and its own plots of the first
    experiment, ``performance.boxplot`` of ``time`` and ``performance.enums_plot`` of
-   ``status``, as ``FOLDER/plannerarena_time.png`` and ``FOLDER/plannerarena_status.png``.
+   ``status`` (their x labels slanted), as ``FOLDER/plannerarena_time.png`` and
+   ``FOLDER/plannerarena_status.png``.
 
 Not a test: it reads whatever study you point it at.
 """
@@ -53,6 +54,7 @@ def per_configuration(database: Any) -> list[dict[str, Any]]:
 def planner_arena(path: pathlib.Path, folder: pathlib.Path) -> dict[str, Any] | None:
     """Planner Arena's own reading and plots of ``path`` (None without ``plannerarena``)."""
     try:
+        import plotnine as p9
         import polars as pl
         from plannerarena import database, performance
     except ImportError:
@@ -63,10 +65,11 @@ def planner_arena(path: pathlib.Path, folder: pathlib.Path) -> dict[str, Any] | 
     enums = data["enums"].filter(pl.col("name") == "status")
     files = {"time": folder / "plannerarena_time.png",
              "status": folder / "plannerarena_status.png"}
-    performance.boxplot(runs, "time", "", "o", True).save(files["time"], verbose=False,
-                                                          width=9, height=5, dpi=120)
-    performance.enums_plot(runs, enums, "").save(files["status"], verbose=False, width=9,
-                                                 height=5, dpi=120)
+    slanted = p9.theme(axis_text_x=p9.element_text(rotation=40, ha="right"))
+    (performance.boxplot(runs, "time", "", "o", True) + slanted).save(
+        files["time"], verbose=False, width=9, height=5, dpi=120)
+    (performance.enums_plot(runs, enums, "") + slanted).save(
+        files["status"], verbose=False, width=9, height=5, dpi=120)
     return {"runs": data["runs"].height, "attributes": list(data["attributes"]),
             "parameters": list(data["parameters"]), "problems": list(data["problem_names"]),
             "planner_configs": data["planner_configs"].height,

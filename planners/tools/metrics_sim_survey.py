@@ -1,0 +1,158 @@
+"""A study's plans executed in MuJoCo, per metric: ``python -m planners.tools.metrics_sim_survey``.
+
+``DIR [--planners greedy,search] [--workers N] [--out FILE.json] [--json]``. ``DIR`` is a
+study's results folder (e.g. ``mm-fac study metrics_compared --out DIR``).
+
+The independent check of the ``metrics_compared`` study: its rows say how each node metric
+(FAC, the force angle, SSM, NESM, tipping energy, distance) fared in the planner's own contact
+model; here every job's trajectory (whatever its plan status: a partial path is executed as
+far as it was planned) runs in the simulator (:func:`mm_fac.simulate`, default
+:class:`~mm_fac.sim.SimSettings`, the trajectory's own robot, terrain and friction), which
+shares no equations with the planner's contact model.
+
+Per job: the simulated status (``completed``, ``tipped``, ``lost_contact``, ``diverged``),
+lift-off seconds summed over the wheels [s] (a wheel's filtered normal force below 2 % of an
+equal share of the weight), the least normal force [N], the largest friction use
+``|F_t| / (rho N)``, the largest tracking error [m]. Per (terrain, label) and per label over
+the terrains: jobs, completed, tipped, median lift-off [s], the share of jobs that lifted a
+wheel for more than 0.1 s. And the cross-check of FAC itself: among the plans with a state of
+FAC 0 against those with FAC > 0 throughout, the share that lifted a wheel, tipped or lost
+contact.
+
+Slow (about 4 s of simulation per 10 s trajectory on this machine); ``--workers`` processes
+share the jobs. Not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import pathlib
+import statistics
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+LIFT_OFF_SECONDS = 0.1
+"""A job 'lifted a wheel' when its lift-off, summed over the wheels, exceeds this [s]."""
+
+
+def simulate_job(row: dict[str, Any], folder: str) -> dict[str, Any]:
+    """One job's trajectory in MuJoCo: the row's keys and the simulation's summary."""
+    import mm_fac
+    from mm_fac.trajectory import Trajectory
+
+    trajectory = Trajectory.load(pathlib.Path(folder) / row["trajectory"])
+    result = mm_fac.simulate(trajectory, contact_models=())
+    summary = result.summary
+    return {"job": row["job"], "terrain": row["terrain"], "label": row["label"],
+            "planner": row["planner"], "metric": row["metric"], "plan_status": row["status"],
+            "min_normalized_fac": row["min_normalized_fac"],
+            "sim_status": result.status,
+            "lift_off_seconds": float(sum(summary["lift_off_seconds"])),
+            "min_normal": float(min(summary["min_normal"])),
+            "max_friction_use": float(summary["max_friction_use"]),
+            "max_tracking_error": float(summary["max_tracking_error"])}
+
+
+def _number(text: str) -> float | None:
+    return float(text) if text not in ("", None) else None
+
+
+def study_rows(folder: pathlib.Path, planners: Sequence[str] | None) -> list[dict[str, Any]]:
+    """The study's rows with a trajectory (``rows.csv``), optionally of some planners only."""
+    import csv
+
+    with open(folder / "rows.csv", newline="") as stream:
+        rows = [dict(r) for r in csv.DictReader(stream)]
+    out = []
+    for row in rows:
+        if not row["trajectory"] or (planners and row["planner"] not in planners):
+            continue
+        row["min_normalized_fac"] = _number(row["min_normalized_fac"])
+        out.append(row)
+    return out
+
+
+def _group(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    lift = [r["lift_off_seconds"] for r in results]
+    return {"jobs": len(results),
+            "completed": sum(r["sim_status"] == "completed" for r in results),
+            "tipped": sum(r["sim_status"] == "tipped" for r in results),
+            "lost_contact": sum(r["sim_status"] == "lost_contact" for r in results),
+            "median_lift_off_seconds": statistics.median(lift) if lift else None,
+            "share_lifting_a_wheel": (sum(v > LIFT_OFF_SECONDS for v in lift) / len(lift)
+                                      if lift else None)}
+
+
+def summarise(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per (terrain, label), per label, and FAC 0 against FAC > 0 plans."""
+    labels = list(dict.fromkeys(r["label"] for r in results))
+    terrains = list(dict.fromkeys(r["terrain"] for r in results))
+    per_terrain = [{"terrain": t, "label": label, **_group(mine)} for t in terrains
+                   for label in labels
+                   if (mine := [r for r in results if r["terrain"] == t and r["label"] == label])]
+    per_label = [{"label": label, **_group([r for r in results if r["label"] == label])}
+                 for label in labels]
+
+    def trouble(r: dict[str, Any]) -> bool:
+        return r["lift_off_seconds"] > LIFT_OFF_SECONDS or r["sim_status"] in ("tipped",
+                                                                              "lost_contact")
+
+    split = {}
+    for name, mine in (("fac_zero", [r for r in results if r["min_normalized_fac"] == 0]),
+                       ("fac_positive", [r for r in results
+                                         if (r["min_normalized_fac"] or 0) > 0])):
+        split[name] = {"plans": len(mine), "in_trouble": sum(map(trouble, mine)),
+                       "share_in_trouble": sum(map(trouble, mine)) / len(mine) if mine else None}
+    return {"per_terrain": per_terrain, "per_label": per_label, "fac_zero_vs_positive": split}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Simulate the study's trajectories; print the tables (or one JSON object)."""
+    parser = argparse.ArgumentParser(prog="python -m planners.tools.metrics_sim_survey",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("folder", metavar="DIR", help="a study's results folder")
+    parser.add_argument("--planners", help="comma-separated planners to simulate (default all)")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    parser.add_argument("--out", help="write every job's row and the summary to this .json")
+    parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    args = parser.parse_args(argv)
+    folder = pathlib.Path(args.folder)
+    if not (folder / "rows.csv").is_file():
+        parser.exit(2, f"{parser.prog}: error: {folder} holds no study (no rows.csv)\n")
+    rows = study_rows(folder, args.planners.split(",") if args.planners else None)
+    results = []
+    with concurrent.futures.ProcessPoolExecutor(max(1, args.workers)) as pool:
+        futures = [pool.submit(simulate_job, row, str(folder)) for row in rows]
+        for k, future in enumerate(concurrent.futures.as_completed(futures), 1):
+            results.append(future.result())
+            print(f"[{k}/{len(rows)}] {results[-1]['job']}: {results[-1]['sim_status']}, "
+                  f"lift-off {results[-1]['lift_off_seconds']:.2f} s", file=sys.stderr)
+    order = {row["job"]: k for k, row in enumerate(rows)}
+    results.sort(key=lambda r: order[r["job"]])
+    report = {"study": str(folder), "jobs": results, **summarise(results)}
+    if args.out:
+        pathlib.Path(args.out).write_text(json.dumps(report, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return 0
+    print(f"{'terrain / label':<52}{'jobs':>5}{'done':>6}{'tipped':>7}{'lost':>5}"
+          f"{'lift s':>8}{'lifting':>8}")
+    for entry in report["per_terrain"] + [dict(e, terrain="all") for e in report["per_label"]]:
+        median = entry["median_lift_off_seconds"]
+        print(f"{entry['terrain'] + ' | ' + entry['label']:<52}{entry['jobs']:>5}"
+              f"{entry['completed']:>6}{entry['tipped']:>7}{entry['lost_contact']:>5}"
+              f"{'-' if median is None else format(median, '.2f'):>8}"
+              f"{entry['share_lifting_a_wheel']:>8.0%}")
+    for name, entry in report["fac_zero_vs_positive"].items():
+        share = entry["share_in_trouble"]
+        print(f"plans with {name.replace('_', ' ')}: {entry['plans']}, lifted a wheel > "
+              f"{LIFT_OFF_SECONDS} s, tipped or lost contact: {entry['in_trouble']}"
+              + ("" if share is None else f" ({share:.0%})"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
