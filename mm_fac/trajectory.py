@@ -169,8 +169,9 @@ class Trajectory:
     normalized_fac : (K,) FAC / FAC on flat ground at rest
     tipover_margin : (K,) force-angle measure [N rad]
     ssm, nesm : (K,) static and normalised energy stability margins [m] along the net force
-        (:meth:`~mm_fac.stability.map.StabilityMap.ssm`, ``nesm``; NaN in a version 3 file)
-    tipping_energy : (K,) [J] (:meth:`~mm_fac.stability.map.StabilityMap.tipping_energy`)
+        (:meth:`~mm_fac.stability.map.StabilityMap.ssm`, ``nesm``; NaN as ``tipping_energy``)
+    tipping_energy : (K,) [J] (:meth:`~mm_fac.stability.map.StabilityMap.tipping_energy`;
+        NaN in a version 3 file, and in a version 4 file saved from one)
     normal, traction, lateral : (K, n) wheel forces ``N_i, T_i, L_i`` [N] of the robot's ``n``
         contacts in its wheel order (``L`` zero for the paper model; ``T``, ``L`` zero where a
         contact does not carry them)
@@ -381,7 +382,8 @@ def _metadata(source: pathlib.Path, entry: np.ndarray) -> dict[str, Any]:
     version = meta.get("format_version")
     if version is None:
         raise TrajectoryFileError(f"{source} has bad metadata: no format_version (this mm_fac "
-                                  f"reads format version {FORMAT_VERSION})")
+                                  f"reads format versions "
+                                  f"{', '.join(map(str, READS_VERSIONS))})")
     if isinstance(version, bool) or not isinstance(version, int) or version not in READS_VERSIONS:
         raise TrajectoryFileError(f"{source} has trajectory format version {version!r}; this "
                                   f"mm_fac reads format versions "

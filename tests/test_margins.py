@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from mm_fac.motion.state import State
 from mm_fac.physics import margins, tipover
 from mm_fac.stability.map import flat_ground_margin, stability_map
+from mm_fac.trajectory import Trajectory
 from mm_fac.world.spec import parse_terrain
 from mm_fac.world.terrain import Plane
 from planners.algorithms.config import PlannerConfig
@@ -245,5 +246,16 @@ def test_a_trajectory_records_each_states_margins_and_the_summary_their_least(ba
                                                for k, m in enumerate(maps[:n])))
     assert row["min_nesm"] == pytest.approx(min(m.nesm(tr.controls[k])
                                                 for k, m in enumerate(maps[:n])))
-    assert row["min_tipping_energy"] == pytest.approx(min(tr.tipping_energy[:n]))
     assert row["min_ssm"] > 0 and row["min_nesm"] > 0 and row["min_tipping_energy"] > 0
+    # a last state without a stable control (FAC 0) is left out, as for the forces
+    arrays = tr.arrays()
+    arrays["fac"] = np.r_[tr.fac[:-1], 0]
+    for name in ("ssm", "nesm", "tipping_energy"):
+        arrays[name] = np.r_[getattr(tr, name)[:-1], -5.0]
+    ended = Trajectory(**arrays, metadata=tr.metadata)
+    cut = summary("nesm", ended)
+    assert cut["min_ssm"] == pytest.approx(float(np.min(tr.ssm[:-1])))
+    assert cut["min_tipping_energy"] == pytest.approx(float(np.min(tr.tipping_energy[:-1])))
+    stable_end = {**arrays, "fac": np.r_[tr.fac[:-1], 7]}
+    assert summary("nesm", Trajectory(**stable_end, metadata=tr.metadata)
+                   )["min_nesm"] == -5.0  # the same last state with FAC > 0 counts

@@ -376,6 +376,8 @@ def test_study_figures_count_what_the_rows_hold(tmp_path):
 
 
 def test_the_metrics_figure_counts_each_metrics_plans(tmp_path):
+    import matplotlib.colors
+
     from planners.studies import figures
 
     def row(metric, planner, pair, status, least):
@@ -393,9 +395,19 @@ def test_the_metrics_figure_counts_each_metrics_plans(tmp_path):
     widths = [round(b.get_width(), 6) for b in reach.patches]
     assert widths == [1.0, 0.5, 0.5, 0.0]
     assert [t.get_text() for t in reach.get_yticklabels()] == ["fac", "ssm"]
+    centres = [round(b.get_y() + b.get_height() / 2, 6) for b in reach.patches]
+    assert centres == [1.2, 0.2, 0.8, -0.2]  # fac at 1, ssm at 0; greedy above search
+    colours = [matplotlib.colors.to_hex(b.get_facecolor()) for b in reach.patches]
+    assert colours == ["#1f77b4", "#1f77b4", "#ff7f0e", "#ff7f0e"]  # C0 greedy, C1 search
+    assert [t.get_text() for t in reach.get_legend().get_texts()] == ["greedy", "search"]
     points = sorted(float(v) for line in least.lines if line.get_marker() == "."
                     for v in line.get_xdata())
     assert points == [0.0, 0.1, 0.2, 0.3, 0.5, 0.6, 0.7]  # the error row left out
     assert (tmp_path / "metrics.png").stat().st_size > 0
     with pytest.raises(InputError, match="at least two metrics"):
         figures.plot_metrics_compared(rows[:2])
+    # two contact models: one bar each, never the two pooled
+    models = [dict(r, contact_model=m) for r in rows[:4] for m in ("paper", "cwc")]
+    fig = figures.plot_metrics_compared(models)
+    assert [t.get_text() for t in fig.axes[0].texts] == ["2/2", "1/2", "2/2", "1/2"]
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["paper", "cwc"]

@@ -76,15 +76,20 @@ def test_table_rows_per_planner_and_the_results_folder(tiny, tmp_path, capsys):
 
 
 def test_least_fac_is_averaged_over_the_pairs_every_planner_reached():
-    def run(label, pair, status, least):
+    def run(label, pair, status, least, ssm=None, nesm=None):
         return {"label": label, "planner": label, "metric": "fac", "pair": pair,
                 "status": status, "min_normalized_fac": least, "path_length": 1.0,
-                "duration": 2.0, "planning_seconds": 0.5, "first_path_seconds": None}
+                "duration": 2.0, "planning_seconds": 0.5, "first_path_seconds": None,
+                "min_ssm": ssm, "min_nesm": nesm}
 
-    runs = [run("a", 0, "reached", 0.5), run("b", 0, "reached", 0.3),
-            run("a", 1, "reached", 0.9), run("b", 1, "max_steps", 0.0)]
+    runs = [run("a", 0, "reached", 0.5, 0.2, 0.05), run("b", 0, "reached", 0.3, 0.1, 0.02),
+            run("a", 1, "reached", 0.9, 0.4, 0.08), run("b", 1, "max_steps", 0.0, -0.1, 0.0)]
     rows = table.table(runs, ["a", "b"])
     assert [r["mean_min_normalized_fac"] for r in rows] == [0.5, 0.3]
+    assert [r["mean_min_ssm"] for r in rows] == [0.2, 0.1]  # pair 0, the one both reached
+    assert [r["mean_min_nesm"] for r in rows] == [0.05, 0.02]
+    text = table.format_rows("header", rows, runs, [])
+    assert "minSSM minNESM" in text and "   0.200   0.050" in text
     assert rows[0]["mean_min_normalized_fac_all_runs"] == pytest.approx(0.7)
     assert rows[1]["share_hitting_fac_0"] == 0.5
     (versus,) = table.compare_to_first(runs, ["a", "b"])

@@ -129,7 +129,7 @@ def _box(ax: Any, data: Sequence[np.ndarray], y: np.ndarray, rng: np.random.Gene
     for yk, d in zip(y, data, strict=True):
         ax.plot(d, yk + rng.uniform(-0.15, 0.15, d.size), ".", color="C0", alpha=0.6,
                 markersize=4)
-    if log and any(d.size and np.all(d > 0) for d in data):
+    if log and any(d.size for d in data) and all(np.all(d > 0) for d in data if d.size):
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels collide
 
@@ -154,7 +154,10 @@ def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,
     axes = fig.subplots(len(experiments), 4, squeeze=False)
     y = np.arange(len(planners))[::-1].astype(float)
     rng = np.random.default_rng(0)
-    statuses = sorted({int(r["status"]) for r in database.runs if r["status"] is not None})
+    statuses: list[int | None] = sorted({int(r["status"]) for r in database.runs
+                                         if r["status"] is not None})
+    if any(r["status"] is None for r in database.runs):
+        statuses.append(None)  # a run without a status: its own bar, "no status"
     status_colours = {s: f"C{k % 10}" for k, s in enumerate(statuses)}
     for row, experiment in zip(axes, experiments, strict=True):
         runs = [r for r in database.runs if r["experimentid"] == experiment["id"]]
@@ -175,8 +178,9 @@ def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,
             shares = np.array([sum(r["status"] == status for r in runs if r["planner"] == p)
                                / max(1, sum(r["planner"] == p for r in runs))
                                for p in planners])
-            row[2].barh(y, shares, left=left, color=status_colours[status],
-                        label=database.status.get(status, str(status)))
+            name = ("no status" if status is None
+                    else database.status.get(status, str(status)))
+            row[2].barh(y, shares, left=left, color=status_colours[status], label=name)
             left += shares
         row[2].set_xlim(0, 1)
         row[2].set_xlabel("share of runs")

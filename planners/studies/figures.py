@@ -151,33 +151,42 @@ def plot_arm_variants(rows: Rows, arm_labels: Mapping[str, str],
 def plot_metrics_compared(rows: Rows, path: PathLike | None = None) -> Figure:
     """Reach rate and least normalised FAC per node metric, a row of panels per terrain.
 
-    Left: the share of pairs each metric's plans reached, one bar per planner, with the counts.
-    Right: the least normalised FAC along each plan (box and points; failed jobs left out),
-    the paper's Fig. 8 question over many pairs: does planning for a margin keep FAC above 0?
+    Left: the share of pairs each metric's plans reached, one bar per planner (and contact
+    model and arm where the rows hold several), with the counts. Right: the least normalised
+    FAC along each plan (box and points; failed jobs left out), the paper's Fig. 8 question
+    over many pairs: does planning for a margin keep FAC above 0?
     """
     metrics = list(dict.fromkeys(str(r["metric"]) for r in rows))
     if len(metrics) < 2:
         raise InputError("the metric comparison needs at least two metrics in the rows")
     terrains = list(dict.fromkeys(str(r.get("terrain")) for r in rows))
-    planners = list(dict.fromkeys(str(r["planner"]) for r in rows))
+
+    def group(r: Mapping[str, Any]) -> tuple[str, str, str]:
+        return str(r["planner"]), str(r.get("contact_model")), str(r.get("arm"))
+
+    groups = list(dict.fromkeys(group(r) for r in rows))
+    varying = [k for k in range(3) if len({g[k] for g in groups}) > 1] or [0]
+    names = {g: " ".join(g[k] for k in varying) for g in groups}
     fig = new_figure(11.0, 0.6 + len(terrains) * (0.9 + 0.42 * len(metrics)))
     axes = fig.subplots(len(terrains), 2, squeeze=False)
     y = np.arange(len(metrics))[::-1].astype(float)
-    height = 0.8 / len(planners)
+    height = 0.8 / len(groups)
     rng = np.random.default_rng(0)
+    labelled: set[tuple[str, str, str]] = set()
     for t, terrain in enumerate(terrains):
         reach_ax, fac_ax = axes[t]
-        for k, planner in enumerate(planners):
-            offset = (k - (len(planners) - 1) / 2) * height
-            colour = f"C{k}"
+        for k, key in enumerate(groups):
+            offset = (k - (len(groups) - 1) / 2) * height
+            colour = f"C{k % 10}"
             for yk, metric in zip(y, metrics, strict=True):
-                mine = [r for r in rows if r.get("terrain") == terrain and r["metric"] == metric
-                        and r["planner"] == planner]
+                mine = [r for r in rows if str(r.get("terrain")) == terrain
+                        and r["metric"] == metric and group(r) == key]
                 if not mine:
                     continue
                 reached = sum(r.get("status") == "reached" for r in mine)
                 reach_ax.barh(yk - offset, reached / len(mine), height * 0.9, color=colour,
-                              label=planner if yk == y[0] else None)
+                              label=None if key in labelled else names[key])
+                labelled.add(key)
                 reach_ax.text(reached / len(mine) + 0.01, yk - offset, f"{reached}/{len(mine)}",
                               va="center", fontsize=7)
                 least = np.array([r["min_normalized_fac"] for r in mine
@@ -198,8 +207,13 @@ def plot_metrics_compared(rows: Rows, path: PathLike | None = None) -> Figure:
         if t == len(terrains) - 1:
             reach_ax.set_xlabel("pairs reached (share)")
             fac_ax.set_xlabel("least normalised FAC (0: a state with no feasible acceleration)")
-    if len(planners) > 1:
-        axes[0][0].legend(title="planner", fontsize=8, loc="lower right")
+    if len(groups) > 1:
+        handles, labels = [], []
+        for ax in axes[:, 0]:
+            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+                handles.append(handle)
+                labels.append(label)
+        axes[0][0].legend(handles, labels, fontsize=8, loc="lower right")
     return finish(fig, path)
 
 

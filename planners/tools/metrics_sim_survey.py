@@ -123,16 +123,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not (folder / "rows.csv").is_file():
         parser.exit(2, f"{parser.prog}: error: {folder} holds no study (no rows.csv)\n")
     rows = study_rows(folder, args.planners.split(",") if args.planners else None)
-    results = []
+    results: list[dict[str, Any]] = []
+    failed: list[dict[str, str]] = []
     with concurrent.futures.ProcessPoolExecutor(max(1, args.workers)) as pool:
         futures = [pool.submit(simulate_job, row, str(folder)) for row in rows]
         for k, future in enumerate(concurrent.futures.as_completed(futures), 1):
-            results.append(future.result())
+            row = rows[futures.index(future)]
+            try:
+                results.append(future.result())
+            except Exception as error:  # noqa: BLE001 - one failed simulation, the rest go on
+                failed.append({"job": row["job"], "error": f"{type(error).__name__}: {error}"})
+                print(f"[{k}/{len(rows)}] {row['job']}: failed: {failed[-1]['error']}",
+                      file=sys.stderr)
+                continue
             print(f"[{k}/{len(rows)}] {results[-1]['job']}: {results[-1]['sim_status']}, "
                   f"lift-off {results[-1]['lift_off_seconds']:.2f} s", file=sys.stderr)
     order = {row["job"]: k for k, row in enumerate(rows)}
     results.sort(key=lambda r: order[r["job"]])
-    report = {"study": str(folder), "jobs": results, **summarise(results)}
+    report = {"study": str(folder), "jobs": results, "failed": failed, **summarise(results)}
     if args.out:
         pathlib.Path(args.out).write_text(json.dumps(report, indent=1) + "\n")
     if args.json:
@@ -151,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"plans with {name.replace('_', ' ')}: {entry['plans']}, lifted a wheel > "
               f"{LIFT_OFF_SECONDS} s, tipped or lost contact: {entry['in_trouble']}"
               + ("" if share is None else f" ({share:.0%})"))
+    for entry in failed:
+        print(f"failed: {entry['job']}: {entry['error']}")
     return 0
 
 
