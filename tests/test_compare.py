@@ -17,7 +17,8 @@ def test_base_comparison_files(tmp_path):
     scenario = load_scenario("paper_base_4").with_planner(**SMALL)
     result = compare(scenario, tmp_path)
     assert [r["label"] for r in result.rows] == ["fac", "distance", "tipover"]
-    for name in ("paths.png", "stability.png", "posture.png", "wheel_forces.png", "summary.md",
+    for name in ("paths.png", "stability.png", "margins.png", "posture.png", "wheel_forces.png",
+                 "summary.md",
                  "summary.csv", "fac.npz", "distance.npz", "tipover.npz", "extras.json"):
         assert (tmp_path / name).stat().st_size > 0, name
     with open(tmp_path / "summary.csv") as stream:
@@ -26,7 +27,8 @@ def test_base_comparison_files(tmp_path):
     # the algorithm is the same for every run: the table shows the metric, not "planner"
     assert [r["metric"] for r in rows] == ["fac", "distance", "tipover"]
     # the static and energy stability margins along each run (mm_fac.physics.margins)
-    assert all(float(r["min_ssm"]) > 0 and float(r["min_nesm"]) > 0 for r in rows)
+    assert all(float(r["min_ssm"]) > 0 and float(r["min_nesm"]) > 0
+               and float(r["min_tipping_energy"]) > 0 for r in rows)
     assert "planner" not in rows[0] and {r["planner"] for r in result.rows} == {"greedy"}
     header = (tmp_path / "summary.md").read_text().splitlines()[0]
     assert "| metric |" in header and "planner" not in header

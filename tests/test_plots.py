@@ -147,6 +147,22 @@ def test_stability_along(tmp_path, arm_traj, base_traj):
     assert "FAC = 0" not in _lines(ax_fac)  # every state here is feasible
 
 
+def test_margins_along_draw_each_states_recorded_margins(tmp_path, arm_traj, base_traj):
+    old = dataclasses.replace(base_traj, ssm=np.full(base_traj.n_states, np.nan),
+                              nesm=np.full(base_traj.n_states, np.nan))
+    trajs = {"arm": arm_traj, "base": base_traj, "old": old}
+    out = tmp_path / "margins.png"
+    fig = plots.plot_margins_along(trajs, path=out, x_axis="time")
+    _assert_png(fig, out)
+    ax_ssm, ax_nesm = fig.axes
+    assert _legend_labels(ax_ssm) == ["arm", "base", "old (margins not recorded)"]
+    for label in ("arm", "base"):
+        np.testing.assert_array_equal(_lines(ax_ssm)[label].get_ydata(), trajs[label].ssm)
+        np.testing.assert_array_equal(_lines(ax_nesm)[label].get_ydata(), trajs[label].nesm)
+        np.testing.assert_array_equal(_lines(ax_ssm)[label].get_xdata(), trajs[label].time)
+    assert np.all(base_traj.ssm > 0) and np.all(base_traj.nesm > 0)  # a stable recording
+
+
 def test_stability_marks_zero_fac_and_uses_time(base_traj):
     fac = base_traj.fac.copy()
     fac[[1, 4]] = 0

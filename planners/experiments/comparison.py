@@ -105,7 +105,8 @@ def _figures(comparison: Comparison, scenario: Scenario, out: pathlib.Path,
                                 goal=scenario.goal, path=out / "paths.png", heading_every=10)
     files.append(out / "paths.png")
     plots.plot_stability_along(trajectories, path=out / "stability.png")
-    files.append(out / "stability.png")
+    plots.plot_margins_along(trajectories, path=out / "margins.png")
+    files.extend([out / "stability.png", out / "margins.png"])
     main = trajectories[main_label]
     offsets = load_robot(scenario.robot_name, with_arm=False, visuals=False).wheels
     plots.plot_posture_comparison(terrain, main, offsets, path=out / "posture.png")

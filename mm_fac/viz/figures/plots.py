@@ -10,6 +10,7 @@ Figure map:
 
 - :func:`plot_paths_on_terrain` -- paths over the terrain's height map (Figs. 5a-b, 6, 7, 13),
 - :func:`plot_stability_along` -- normalised FAC and tip-over margin (Figs. 5c-d, 8, 14, 16),
+- :func:`plot_margins_along` -- the static and energy stability margins [m] (beyond the paper),
 - :func:`plot_posture_comparison` -- exact vs closed-form roll, pitch, z (Fig. 9),
 - :func:`plot_wheel_forces` -- ``N_i`` and ``|T_i| - rho N_i`` (Figs. 10-11, eq. 33),
 - :func:`plot_arm_angles` -- arm joint angles (Fig. 15c),
@@ -49,6 +50,7 @@ from mm_fac.world.terrain import Terrain
 __all__ = [
     "plot_arm_angles",
     "plot_locked_sweep",
+    "plot_margins_along",
     "plot_paths_on_terrain",
     "plot_posture_comparison",
     "plot_stability_along",
@@ -282,6 +284,38 @@ def plot_stability_along(
     ax_tip.set(ylabel="margin / flat-ground margin", title="normalised tip-over margin",
                xlabel=xlabel)
     ax_fac.legend(loc="best", fontsize="small")
+    return finish(fig, path)
+
+
+def plot_margins_along(
+    trajectories: Mapping[str, Trajectory],
+    path: PathLike | None = None,
+    *,
+    x_axis: str = "step",
+) -> Figure:
+    """Static stability margin and NESM [m] along trajectories (the margins beside FAC).
+
+    Each state's :attr:`~mm_fac.trajectory.Trajectory.ssm` and ``nesm``, with its applied
+    control (along the net force of gravity, inertia and the arm's reaction). Two axes, top
+    SSM, bottom NESM, one line per trajectory, a dashed zero line on each (below it: outside
+    the support polygon, or no energy to tip). A trajectory recorded without the margins (a
+    version 3 file: NaN) draws no line and says so in its legend entry.
+    """
+    trajs = _check_trajectories(trajectories)
+    fig = new_figure(8.0, 6.0)
+    ax_ssm, ax_nesm = fig.subplots(2, 1, sharex=True)
+    xlabel = "step"
+    for i, (label, traj) in enumerate(trajs.items()):
+        xs, xlabel = _abscissa(traj, x_axis)
+        shown = label if np.isfinite(traj.ssm).any() else f"{label} (margins not recorded)"
+        ax_ssm.plot(xs, traj.ssm, color=f"C{i % 10}", label=shown)
+        ax_nesm.plot(xs, traj.nesm, color=f"C{i % 10}", label=shown)
+    for ax in (ax_ssm, ax_nesm):
+        zero_line(ax)
+        ax.grid(alpha=0.3)
+    ax_ssm.set(ylabel="SSM [m]", title="static stability margin along the net force")
+    ax_nesm.set(ylabel="NESM [m]", title="normalised energy stability margin", xlabel=xlabel)
+    ax_ssm.legend(loc="best", fontsize="small")
     return finish(fig, path)
 
 
