@@ -1,7 +1,8 @@
 """A study's plans executed in MuJoCo, per metric: ``python -m planners.tools.metrics_sim_survey``.
 
-``DIR [--planners greedy,search] [--workers N] [--out FILE.json] [--json]``. ``DIR`` is a
-study's results folder (e.g. ``mm-fac study metrics_compared --out DIR``).
+``DIR [--planners greedy,search] [--workers N] [--out FILE.json] [--from FILE.json] [--json]``.
+``DIR`` is a study's results folder (e.g. ``mm-fac study metrics_compared --out DIR``);
+``--from`` summarises the simulations an earlier ``--out`` kept instead of running them again.
 
 The independent check of the ``metrics_compared`` study: its rows say how each node metric
 (FAC, the force angle, SSM, NESM, tipping energy, distance) fared in the planner's own contact
@@ -15,9 +16,11 @@ lift-off seconds summed over the wheels [s] (a wheel's filtered normal force bel
 equal share of the weight), the least normal force [N], the largest friction use
 ``|F_t| / (rho N)``, the largest tracking error [m]. Per (terrain, label) and per label over
 the terrains: jobs, completed, tipped, median lift-off [s], the share of jobs that lifted a
-wheel for more than 0.1 s. And the cross-check of FAC itself: among the plans with a state of
-FAC 0 against those with FAC > 0 throughout, the share that lifted a wheel, tipped or lost
-contact.
+wheel for more than 0.1 s, and lift-off seconds per planned second (plans that stop early
+have less time to lift off in). The same over the plans that reached the goal only. And the
+cross-check of FAC itself: among the plans with a state of FAC 0 against those with FAC > 0
+throughout (all plans, and reached plans only), the share that lifted a wheel for more than
+0.1 s, tipped or lost contact.
 
 Slow (about 4 s of simulation per 10 s trajectory on this machine); ``--workers`` processes
 share the jobs. Not a test.
@@ -48,7 +51,7 @@ def simulate_job(row: dict[str, Any], folder: str) -> dict[str, Any]:
     summary = result.summary
     return {"job": row["job"], "terrain": row["terrain"], "label": row["label"],
             "planner": row["planner"], "metric": row["metric"], "plan_status": row["status"],
-            "min_normalized_fac": row["min_normalized_fac"],
+            "min_normalized_fac": row["min_normalized_fac"], "duration": row["duration"],
             "sim_status": result.status,
             "lift_off_seconds": float(sum(summary["lift_off_seconds"])),
             "min_normal": float(min(summary["min_normal"])),
@@ -71,13 +74,16 @@ def study_rows(folder: pathlib.Path, planners: Sequence[str] | None) -> list[dic
         if not row["trajectory"] or (planners and row["planner"] not in planners):
             continue
         row["min_normalized_fac"] = _number(row["min_normalized_fac"])
+        row["duration"] = _number(row["duration"])
         out.append(row)
     return out
 
 
 def _group(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
     lift = [r["lift_off_seconds"] for r in results]
+    planned = sum(r["duration"] or 0.0 for r in results)
     return {"jobs": len(results),
+            "lift_off_per_planned_second": sum(lift) / planned if planned else None,
             "completed": sum(r["sim_status"] == "completed" for r in results),
             "tipped": sum(r["sim_status"] == "tipped" for r in results),
             "lost_contact": sum(r["sim_status"] == "lost_contact" for r in results),
@@ -95,18 +101,24 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
                    if (mine := [r for r in results if r["terrain"] == t and r["label"] == label])]
     per_label = [{"label": label, **_group([r for r in results if r["label"] == label])}
                  for label in labels]
+    reached = [r for r in results if r["plan_status"] == "reached"]
+    per_label_reached = [{"label": label, **_group([r for r in reached if r["label"] == label])}
+                         for label in labels if any(r["label"] == label for r in reached)]
 
     def trouble(r: dict[str, Any]) -> bool:
         return r["lift_off_seconds"] > LIFT_OFF_SECONDS or r["sim_status"] in ("tipped",
                                                                               "lost_contact")
 
     split = {}
-    for name, mine in (("fac_zero", [r for r in results if r["min_normalized_fac"] == 0]),
-                       ("fac_positive", [r for r in results
-                                         if (r["min_normalized_fac"] or 0) > 0])):
-        split[name] = {"plans": len(mine), "in_trouble": sum(map(trouble, mine)),
-                       "share_in_trouble": sum(map(trouble, mine)) / len(mine) if mine else None}
-    return {"per_terrain": per_terrain, "per_label": per_label, "fac_zero_vs_positive": split}
+    for among, plans in (("", results), ("reached_", reached)):
+        for name, mine in (("fac_zero", [r for r in plans if r["min_normalized_fac"] == 0]),
+                           ("fac_positive", [r for r in plans
+                                             if (r["min_normalized_fac"] or 0) > 0])):
+            bad = sum(map(trouble, mine))
+            split[among + name] = {"plans": len(mine), "in_trouble": bad,
+                                   "share_in_trouble": bad / len(mine) if mine else None}
+    return {"per_terrain": per_terrain, "per_label": per_label,
+            "per_label_reached": per_label_reached, "fac_zero_vs_positive": split}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -117,6 +129,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--planners", help="comma-separated planners to simulate (default all)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.add_argument("--out", help="write every job's row and the summary to this .json")
+    parser.add_argument("--from", dest="source", help="summarise the simulations of an earlier "
+                        "--out FILE.json instead of running them")
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = parser.parse_args(argv)
     folder = pathlib.Path(args.folder)
@@ -125,6 +139,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = study_rows(folder, args.planners.split(",") if args.planners else None)
     results: list[dict[str, Any]] = []
     failed: list[dict[str, str]] = []
+    if args.source:
+        kept = {r["job"]: r for r in json.loads(pathlib.Path(args.source).read_text())["jobs"]}
+        by_job = {row["job"]: row for row in rows}
+        results = [dict(kept[job], duration=by_job[job]["duration"]) for job in by_job
+                   if job in kept]
+        rows = []
     with concurrent.futures.ProcessPoolExecutor(max(1, args.workers)) as pool:
         futures = [pool.submit(simulate_job, row, str(folder)) for row in rows]
         for k, future in enumerate(concurrent.futures.as_completed(futures), 1):
@@ -139,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"[{k}/{len(rows)}] {results[-1]['job']}: {results[-1]['sim_status']}, "
                   f"lift-off {results[-1]['lift_off_seconds']:.2f} s", file=sys.stderr)
     order = {row["job"]: k for k, row in enumerate(rows)}
-    results.sort(key=lambda r: order[r["job"]])
+    results.sort(key=lambda r: order.get(r["job"], -1))
     report = {"study": str(folder), "jobs": results, "failed": failed, **summarise(results)}
     if args.out:
         pathlib.Path(args.out).write_text(json.dumps(report, indent=1) + "\n")
@@ -147,16 +167,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps(report, indent=1))
         return 0
     print(f"{'terrain / label':<52}{'jobs':>5}{'done':>6}{'tipped':>7}{'lost':>5}"
-          f"{'lift s':>8}{'lifting':>8}")
-    for entry in report["per_terrain"] + [dict(e, terrain="all") for e in report["per_label"]]:
-        median = entry["median_lift_off_seconds"]
+          f"{'lift s':>8}{'lifting':>8}{'lift/s':>8}")
+    for entry in (report["per_terrain"] + [dict(e, terrain="all") for e in report["per_label"]]
+                  + [dict(e, terrain="reached") for e in report["per_label_reached"]]):
+        median, rate = entry["median_lift_off_seconds"], entry["lift_off_per_planned_second"]
         print(f"{entry['terrain'] + ' | ' + entry['label']:<52}{entry['jobs']:>5}"
               f"{entry['completed']:>6}{entry['tipped']:>7}{entry['lost_contact']:>5}"
               f"{'-' if median is None else format(median, '.2f'):>8}"
-              f"{entry['share_lifting_a_wheel']:>8.0%}")
+              f"{entry['share_lifting_a_wheel']:>8.0%}"
+              f"{'-' if rate is None else format(rate, '.3f'):>8}")
     for name, entry in report["fac_zero_vs_positive"].items():
         share = entry["share_in_trouble"]
-        print(f"plans with {name.replace('_', ' ')}: {entry['plans']}, lifted a wheel > "
+        print(f"{name.replace('reached_', 'reached ').replace('_', ' ')} plans: "
+              f"{entry['plans']}, lifted a wheel > "
               f"{LIFT_OFF_SECONDS} s, tipped or lost contact: {entry['in_trouble']}"
               + ("" if share is None else f" ({share:.0%})"))
     for entry in failed:
