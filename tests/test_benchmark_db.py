@@ -299,6 +299,10 @@ def test_our_reader_counts_the_tables_and_joins_the_runs(planned, tmp_path):
                                               bar.get_x() + bar.get_width())
         assert ends and all(e == pytest.approx(1.0) for e in ends.values())
     assert (tmp_path / "arena.png").stat().st_size > 0
+    odd = tmp_path / "a folder #1?" / "bench mark.db"  # characters a file: URI must escape
+    odd.parent.mkdir()
+    odd.write_bytes((out / "benchmark.db").read_bytes())
+    assert read_benchmark_db(odd).counts == database.counts
     info = describe(database)
     assert info["tables"]["runs"]["rows"] == len(result.rows)
     assert "min_nesm" in info["tables"]["runs"]["columns"]

@@ -77,7 +77,7 @@ def read_benchmark_db(path: str | pathlib.Path) -> BenchmarkDatabase:
     if not path.is_file():
         raise InputError(f"no benchmark database at {path}")
     try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)  # read only
     except sqlite3.Error as error:
         raise InputError(f"{path} cannot be opened as SQLite: {error}") from None
     db.row_factory = sqlite3.Row
