@@ -16,7 +16,9 @@ KEYS = {"map_ms", "fac2d_count_ms", "fac4d_count_ms", "fac4d_cwc_count_ms", "fac
         "states", "brute_states", "ratio_brute_over_fast_4d", "ratio_map_over_count2d",
         "base_node_ms", "arm_node_ms", "node_parents", "node_children", "contact_model",
         "first_path_ms", "first_paths", "first_path_reached", "facets_closed_ms",
-        "facets_hull_ms", "ratio_hull_over_closed", "facets_identical"}
+        "facets_hull_ms", "ratio_hull_over_closed", "facets_identical", "map_jet_one_pass_us",
+        "map_jet_fitpack_us", "ratio_fitpack_over_one_pass", "map_jet_max_difference",
+        "map_batch_on_map_ms", "map_batch_on_sinusoid_ms"}
 
 
 def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
@@ -44,6 +46,7 @@ def test_brute_0_counts_nothing_by_brute_force_in_4d(capsys, monkeypatch):
     assert set(sizes) == {2}  # the 2D check only
     assert result["first_path_ms"] is None and result["first_path_reached"] == 0
     assert result["facets_identical"] is True and result["facets_closed_ms"] > 0
+    assert result["map_jet_max_difference"] < 1e-9  # one pass == FITPACK's ten calls
     assert bench.main(["--states", "1", "--brute", "0", "--nodes", "1", "--first-paths", "0"]) == 0
     text = capsys.readouterr().out
     assert "base node (2D FAC)" in text and "free-arm node (4D FAC)" in text

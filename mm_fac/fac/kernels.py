@@ -118,7 +118,7 @@ def compile_lock() -> Iterator[None]:
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def _cached_njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+def cached_njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, **options)`` with the cache in :func:`cache_dir`."""
 
     def decorate(func: Callable[..., Any]) -> Any:
@@ -135,7 +135,7 @@ _KEY = np.array([2, 0, 1, 3, 4], dtype=np.int64)  # sort order of the row classe
 _BLOCK_MIN = 4  # cheap columns worth one vectorised pass
 
 
-@_cached_njit()
+@cached_njit()
 def _sat_rows(s, G, h, e, rows, x):  # noqa: N803
     """True iff every row in ``rows`` holds at last-axis value ``x`` (reference expression)."""
     for q in range(rows.size):
@@ -145,13 +145,13 @@ def _sat_rows(s, G, h, e, rows, x):  # noqa: N803
     return True
 
 
-@_cached_njit()
+@cached_njit()
 def _sat_row(s, G, h, e, k, x):  # noqa: N803
     """True iff row ``k`` holds at last-axis value ``x`` (reference expression)."""
     return s[k] + G[k, e] * x <= h[k]
 
 
-@_cached_njit()
+@cached_njit()
 def _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf):  # noqa: N803
     """Exact ``(lo, hi)`` last-axis index interval of one column (``hi < lo`` if empty)."""
     for q in range(zr.size):
@@ -229,7 +229,7 @@ def _interval(s, G, h, e, xe, ne, pf, nf, ps, ns, zr, inv, off, marg, buf):  # n
     return _refine(s, G, h, e, xe, ps, ns, np.empty(0, dtype=np.int64), lo, hi)
 
 
-@_cached_njit(inline="always")
+@cached_njit(inline="always")
 def _safe_steps(diff, dslope, guard, cap):
     """Columns ahead over which a row stays ``>= guard`` away from the active one (<= cap)."""
     if not diff >= guard:
@@ -242,7 +242,7 @@ def _safe_steps(diff, dslope, guard, cap):
     return int(n)
 
 
-@_cached_njit()
+@cached_njit()
 def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
     """Intersect ``[lo, hi]`` with the zero-coefficient rows and the slow rows, exactly."""
     for q in range(zr.size):
@@ -281,7 +281,7 @@ def _refine(s, G, h, e, xe, ps, ns, zr, lo, hi):  # noqa: N803
     return lo, hi
 
 
-@_cached_njit()
+@cached_njit()
 def _cheap_run(xa, start, stop, pl, ga, h, inv, kup, klo, off, mu, ne):  # noqa: N803
     """Points of the cheap columns ``start .. stop - 1`` and whether every end is certified.
 
@@ -315,7 +315,7 @@ def _cheap_run(xa, start, stop, pl, ga, h, inv, kup, klo, off, mu, ne):  # noqa:
     return total, bad == 0
 
 
-@_cached_njit()
+@cached_njit()
 def _extra_band(pl, ga, xa, jlo, jhi, rmax, rmin, hs, hdd, nlead):  # noqa: C901
     """Columns ``[jlo, jhi]`` where one zero or slow row can matter, by its last-axis box.
 
@@ -361,7 +361,7 @@ def _extra_band(pl, ga, xa, jlo, jhi, rmax, rmin, hs, hdd, nlead):  # noqa: C901
     return a + 1, jhi, a + 1, b - 1
 
 
-@_cached_njit()
+@cached_njit()
 def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
     """Exact number of grid points with every row's reference expression ``<= h``.
 
@@ -378,7 +378,7 @@ def count_kernel(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803
     return _count_sorted(gs, hs, axes, npts, col_lo, col_hi, store)
 
 
-@_cached_njit()
+@cached_njit()
 def _classify(G, h, axes, npts):  # noqa: N803
     """Per-row magnitude bounds, last-axis scale factors, margins and classes."""
     m = G.shape[0]
@@ -440,7 +440,7 @@ def _classify(G, h, axes, npts):  # noqa: N803
     return plead, pall, delta, inv, marg, cls
 
 
-@_cached_njit()
+@cached_njit()
 def _count_sorted(G, h, axes, npts, col_lo, col_hi, store):  # noqa: N803, C901
     """Exact number of grid points with every row's reference expression ``<= h``.
 

@@ -21,7 +21,8 @@ patches around the point.
   are continuous everywhere, across patch borders included. Fifth derivatives jump (as in
   a single quintic spline at its knots).
 
-The derivatives of ``f`` come from Leibniz's rule with the weights' derivatives.
+The derivatives of ``f`` come from Leibniz's rule with the weights' derivatives; each
+patch's own jet from one pass over its B-spline basis (:mod:`mm_fac.world.bspline`).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from math import comb
 import numpy as np
 from numpy.typing import NDArray
 
+from mm_fac.world.bspline import spline_jet
 from mm_fac.world.terrain import JET_DERIVATIVES
 
 __all__ = ["PatchSplines", "smootherstep"]
@@ -100,8 +102,14 @@ class PatchSplines:
             lo = max(0, hi - self.DEGREE)
         return lo, hi
 
-    def patch(self, kx: int, ky: int):
-        """The spline of patch ``(kx, ky)`` (built on first use, then cached)."""
+    def patch(self, kx: int, ky: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                               NDArray[np.float64]]:
+        """Patch ``(kx, ky)``'s spline as ``(ty, tx, coeffs)`` (built on first use, cached).
+
+        The interpolating quintic of :class:`scipy.interpolate.RectBivariateSpline` (FITPACK),
+        kept as its knots in y and x and its coefficients ``(ty.size - 6, tx.size - 6)``,
+        evaluated by :func:`mm_fac.world.bspline.spline_jet`.
+        """
         key = (kx, ky)
         spline = self._cache.get(key)
         if spline is not None:
@@ -111,9 +119,13 @@ class PatchSplines:
 
         x0, x1 = self._extent(kx, 0)
         y0, y1 = self._extent(ky, 1)
-        spline = RectBivariateSpline(self.ys[y0:y1 + 1], self.xs[x0:x1 + 1],
+        fitted = RectBivariateSpline(self.ys[y0:y1 + 1], self.xs[x0:x1 + 1],
                                      self.values[y0:y1 + 1, x0:x1 + 1],
                                      kx=self.DEGREE, ky=self.DEGREE, s=0)
+        ty, tx, flat = fitted.tck
+        spline = (np.ascontiguousarray(ty), np.ascontiguousarray(tx),
+                  np.ascontiguousarray(flat.reshape(ty.size - self.DEGREE - 1,
+                                                    tx.size - self.DEGREE - 1)))
         self._cache[key] = spline
         if len(self._cache) > self.cache_size:
             self._cache.popitem(last=False)
@@ -144,6 +156,8 @@ class PatchSplines:
 
     def jet(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
         """Jet (:data:`JET_ORDER`) at the flat point arrays ``x``, ``y`` inside the grid."""
+        if self.counts == (1, 1):  # one patch: weights 1, no blending
+            return spline_jet(*self.patch(0, 0), self.DEGREE, x, y)
         u = (x - self.xs[0]) / (self.xs[1] - self.xs[0])
         v = (y - self.ys[0]) / (self.ys[1] - self.ys[0])
         lx, rx, wlx, wrx = self._weights(u, 0)
@@ -163,8 +177,7 @@ class PatchSplines:
                     key = int(keys[mine[0]])
                     sel = idx[mine]
                     spline = self.patch(key // self.counts[1], key % self.counts[1])
-                    for c, (i, j) in enumerate(JET_DERIVATIVES):
-                        local[mine, c] = spline.ev(y[sel], x[sel], dx=j, dy=i)
+                    local[mine] = spline_jet(*spline, self.DEGREE, x[sel], y[sel])
                 _leibniz(out, idx, local, wx[:, idx], wy[:, idx])
         return out
 

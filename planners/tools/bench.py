@@ -28,6 +28,14 @@ settings but ``first_solution`` on the first ``K`` pairs of the seeded sweep (se
 (``paper_base_1``: the paper's base on its sinusoid, rho 0.7), the contact model of the other
 keys; ``first_path_ms`` is the median wall time of a plan to its first path (cost-to-go and
 set-up included), ``first_path_reached`` how many reached the goal.
+
+An elevation map's jet (the paper's sinusoid sampled on a 0.1 m grid, 161 x 161 nodes, one
+quintic spline): the ten derivatives at 4 points (a state's wheels) in one pass
+(:func:`mm_fac.world.bspline.spline_jet`, ``map_jet_one_pass_us``) and by FITPACK's
+``parder``, once per derivative as before (``map_jet_fitpack_us``), their ratio and their
+largest difference (``map_jet_max_difference``); and a 4-state batch of maps on that
+elevation map against the sinusoid itself (``map_batch_on_map_ms``,
+``map_batch_on_sinusoid_ms``).
 """
 
 from __future__ import annotations
@@ -156,6 +164,39 @@ def first_path_ms(k: int, contact: ContactModel) -> tuple[float | None, int]:
     return 1e3 * statistics.median(times), reached
 
 
+def map_jet_us(seed: int = 0) -> dict[str, float]:
+    """One-pass jet against FITPACK's ten calls on an elevation map, and maps on it [us, ms]."""
+    from mm_fac.world.elevation_map import ElevationMap
+    from mm_fac.world.terrain import JET_DERIVATIVES
+
+    sinusoid = Sinusoid(0.7, 0.5, 0.7, 0.5)
+    nodes = np.arange(-8.0, 8.0 + 1e-9, 0.1)
+    grid = ElevationMap(sinusoid.height(*np.meshgrid(nodes, nodes)), spacing=(0.1, 0.1),
+                        origin=(-8.0, -8.0))
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(-7.0, 7.0, 4), rng.uniform(-7.0, 7.0, 4)
+    from scipy.interpolate import RectBivariateSpline
+
+    fitpack = RectBivariateSpline(nodes, nodes, grid.heights, kx=5, ky=5, s=0)  # the map's
+
+    def ten_calls() -> np.ndarray:
+        return np.stack([fitpack.ev(y, x, dx=j, dy=i) for i, j in JET_DERIVATIVES], axis=1)
+
+    one_pass = _time(lambda: grid.jet(x, y), repeat=200)
+    ten = _time(ten_calls, repeat=200)
+    states = [State(float(a), float(b), 0.3, v=0.5) for a, b in rng.uniform(-6, 6, (4, 2))]
+    base = load_robot("paper", with_arm=False)
+    contact = as_contact_model(None)
+    on_map = _time(lambda: stability_map_batch(base, grid, states, contact), repeat=10)
+    on_sinusoid = _time(lambda: stability_map_batch(base, sinusoid, states, contact),
+                        repeat=10)
+    return {"map_jet_one_pass_us": 1e6 * one_pass[0], "map_jet_fitpack_us": 1e6 * ten[0],
+            "ratio_fitpack_over_one_pass": ten[0] / one_pass[0],
+            "map_jet_max_difference": float(np.max(np.abs(one_pass[1] - ten[1]))),
+            "map_batch_on_map_ms": 1e3 * on_map[0],
+            "map_batch_on_sinusoid_ms": 1e3 * on_sinusoid[0]}
+
+
 def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
         contact_model: str | None = None, first_paths: int = 3) -> dict[str, Any]:
     """Run the benchmark; returns medians [ms] and the consistency check.
@@ -217,7 +258,7 @@ def run(n_states: int = 20, n_brute: int = 1, seed: int = 0, n_parents: int = 5,
     brute_ms = median_ms(brute_times) if brute_times else None
     path_ms, reached = first_path_ms(first_paths, contact)
     closed_ms, hull_ms, same_facets = facet_ms(base, terrain, base_states[:5])
-    return {"facets_closed_ms": closed_ms, "facets_hull_ms": hull_ms,
+    return {**map_jet_us(seed), "facets_closed_ms": closed_ms, "facets_hull_ms": hull_ms,
             "ratio_hull_over_closed": hull_ms / closed_ms, "facets_identical": same_facets,
             "first_path_ms": path_ms, "first_paths": first_paths,
             "first_path_reached": reached, "map_ms": map_ms, "fac2d_count_ms": count2_ms,
@@ -283,6 +324,12 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{result['facets_closed_ms']:.3f} ms, qhull {result['facets_hull_ms']:.3f} ms, "
           f"qhull / closed = {result['ratio_hull_over_closed']:.1f}x; same facets: "
           f"{result['facets_identical']}")
+    print(f"elevation map jet at 4 points: one pass {result['map_jet_one_pass_us']:.1f} us, "
+          f"FITPACK ten calls {result['map_jet_fitpack_us']:.1f} us, ratio "
+          f"{result['ratio_fitpack_over_one_pass']:.1f}x (largest difference "
+          f"{result['map_jet_max_difference']:.1e}); 4 maps on the map "
+          f"{result['map_batch_on_map_ms']:.2f} ms, on the sinusoid "
+          f"{result['map_batch_on_sinusoid_ms']:.2f} ms")
     if result["first_paths"]:
         print(f"first path of the search (paper base, paper_base_1's sweep), median over "
               f"{result['first_paths']} fixed problems, {result['first_path_reached']} reached")
