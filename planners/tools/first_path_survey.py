@@ -10,7 +10,10 @@ cells tested; then the median and the 95th percentile of the time over every pai
 without a path counts at its time, the budget ``--time-limit``, default 30 s).
 
 ``--eager`` measures the search as it was before the lazy evaluation of children
-(``lazy = false``); ``--guide-cell`` sets the cost-to-go's cell [m] (0: none). Timings are of
+(``lazy = false``); ``--guide-cell`` sets the cost-to-go's cell [m] (0: none);
+``--map-spacing S`` plans on the sinusoid sampled as an elevation map of ``S`` [m] cells over
+the pairs' square and 4 m around it (:class:`mm_fac.world.elevation_map.ElevationMap`, its
+quintic spline: what a survey DEM or a mission's seen map gives the planner). Timings are of
 this machine at this moment.
 Not a test: the numbers the field issue quotes.
 """
@@ -35,12 +38,23 @@ SCENARIO = "paper_base_1"
 """The default study's scenario: the sweep's robot, terrain and friction."""
 
 
+def sampled(terrain: Any, spacing: float, half_width: float = 9.0) -> Any:
+    """``terrain`` as an elevation map of ``spacing`` [m] cells over ``[-w, w]^2``."""
+    from mm_fac.world.elevation_map import ElevationMap
+
+    nodes = np.arange(-half_width, half_width + spacing / 2, spacing)
+    return ElevationMap(terrain.height(*np.meshgrid(nodes, nodes)), spacing=(spacing, spacing),
+                        origin=(-half_width, -half_width))
+
+
 def survey(pairs: int = 30, seed: int = 0, contact_model: str | None = None,
            time_limit: float = 30.0, lazy: bool = True, guide_cell: float | None = None,
-           quiet: bool = True) -> dict[str, Any]:
+           quiet: bool = True, map_spacing: float | None = None) -> dict[str, Any]:
     """First-path times of the sweep (module docstring)."""
     scenario = load_scenario(SCENARIO)
     robot, terrain = scenario.robot(), scenario.terrain()
+    if map_spacing:
+        terrain = sampled(terrain, map_spacing)
     contact = dataclasses.replace(scenario.planner.contact,
                                   name=contact_model or planners.PlannerConfig().contact.name)
     changes: dict[str, Any] = {"contact": contact, "first_solution": True,
@@ -64,6 +78,7 @@ def survey(pairs: int = 30, seed: int = 0, contact_model: str | None = None,
             print(f"pair {k:2d}: {trajectory.status:9s} {seconds:6.2f} s", flush=True)
     times = [r["seconds"] for r in rows]
     return {"pairs": pairs, "seed": seed, "contact_model": contact.name,
+            "map_spacing": map_spacing,
             "lazy": config.lazy,
             "guide_cell": config.guide_cell, "time_limit": time_limit,
             "reached": sum(r["status"] == "reached" for r in rows),
@@ -86,16 +101,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--guide-cell", type=positive_float("--guide-cell", allow_zero=True),
                         default=None, help="cost-to-go cell [m], 0: none (default: the "
                         "planner's)")
+    parser.add_argument("--map-spacing", type=positive_float("--map-spacing"), default=None,
+                        help="plan on the sinusoid sampled as an elevation map of this cell "
+                        "[m] (default: the sinusoid itself)")
     parser.add_argument("--eager", action="store_true",
                         help="measure every child as it is expanded (lazy = false)")
     add_json(parser)
     args = parser.parse_args(argv)
     result = survey(args.pairs, args.pairs_seed, args.contact_model, args.time_limit,
-                    not args.eager, args.guide_cell, quiet=args.json)
+                    not args.eager, args.guide_cell, quiet=args.json,
+                    map_spacing=args.map_spacing)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{result['contact_model']}, lazy {result['lazy']}, guide cell "
+    print(f"{result['contact_model']}, lazy {result['lazy']}, "
+          + (f"map of {result['map_spacing']} m cells, " if result["map_spacing"] else "")
+          + f"guide cell "
           f"{result['guide_cell']} m: reached {result['reached']}/{result['pairs']}, first "
           f"path median {result['median_seconds']:.3f} s, 95th percentile "
           f"{result['p95_seconds']:.3f} s, max {result['max_seconds']:.3f} s")
