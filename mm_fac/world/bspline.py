@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from mm_fac.fac.kernels import cached_njit
+from mm_fac.fac.kernels import cached_njit, compile_lock
 from mm_fac.world.terrain import JET_DERIVATIVES
 
 __all__ = ["DERIVATIVE_ORDER", "spline_jet"]
@@ -29,6 +29,7 @@ DERIVATIVE_ORDER = 3
 """Highest derivative order in each variable that :func:`spline_jet` evaluates."""
 
 _ORDERS = np.array(JET_DERIVATIVES, dtype=np.int64)  # (10, 2): x-order, y-order
+_compiled = [False]
 
 
 @cached_njit()
@@ -135,5 +136,10 @@ def spline_jet(ty: NDArray[np.float64], tx: NDArray[np.float64], coeffs: NDArray
     x = np.ascontiguousarray(x, dtype=np.float64)
     y = np.ascontiguousarray(y, dtype=np.float64)
     out = np.empty((x.size, len(JET_DERIVATIVES)))
-    _jet(ty, tx, coeffs, int(degree), DERIVATIVE_ORDER, y, x, _ORDERS, out)
+    if _compiled[0]:
+        _jet(ty, tx, coeffs, int(degree), DERIVATIVE_ORDER, y, x, _ORDERS, out)
+        return out
+    with compile_lock():  # the process's first call compiles or loads the cache, one at a time
+        _jet(ty, tx, coeffs, int(degree), DERIVATIVE_ORDER, y, x, _ORDERS, out)
+    _compiled[0] = True
     return out
