@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from mm_fac.world.terrain import Terrain
 
 FORMAT_VERSION = 4
-"""Version of the saved file layout (:meth:`Trajectory.load` reads :data:`READS_VERSIONS`).
+"""Version of the saved file layout; :meth:`Trajectory.load` reads this version only.
 
 4: the margins beside the force angle, one per state: ``ssm``, ``nesm`` [m] and
 ``tipping_energy`` [J] (:mod:`mm_fac.physics.margins`). 3: the metadata holds
@@ -40,12 +40,8 @@ name); the wheel force columns are one per ground contact. 2 named an arm on the
 base instead of a robot.
 """
 
-READS_VERSIONS = (3, 4)
-"""Format versions :meth:`Trajectory.load` reads: a version 3 file gets NaN margins."""
-
 _PER_STATE = ("time", "x", "y", "z", "heading", "roll", "pitch", "v", "heading_rate", "fac",
               "normalized_fac", "tipover_margin", "ssm", "nesm", "tipping_energy", "residual")
-_SINCE_4 = ("ssm", "nesm", "tipping_energy")
 _MATRICES = ("arm_angles", "arm_rates", "controls", "normal", "traction", "lateral")
 _WHEEL_FORCES = ("normal", "traction", "lateral")
 
@@ -169,9 +165,8 @@ class Trajectory:
     normalized_fac : (K,) FAC / FAC on flat ground at rest
     tipover_margin : (K,) force-angle measure [N rad]
     ssm, nesm : (K,) static and normalised energy stability margins [m] along the net force
-        (:meth:`~mm_fac.stability.map.StabilityMap.ssm`, ``nesm``; NaN as ``tipping_energy``)
-    tipping_energy : (K,) [J] (:meth:`~mm_fac.stability.map.StabilityMap.tipping_energy`;
-        NaN in a version 3 file, and in a version 4 file saved from one)
+        (:meth:`~mm_fac.stability.map.StabilityMap.ssm`, ``nesm``)
+    tipping_energy : (K,) [J] (:meth:`~mm_fac.stability.map.StabilityMap.tipping_energy`)
     normal, traction, lateral : (K, n) wheel forces ``N_i, T_i, L_i`` [N] of the robot's ``n``
         contacts in its wheel order (``L`` zero for the paper model; ``T``, ``L`` zero where a
         contact does not carry them)
@@ -306,10 +301,9 @@ class Trajectory:
         ------
         TrajectoryFileError
             One line naming the file and what is wrong: missing, empty, not an ``.npz``
-            archive, truncated or damaged, lacking arrays, bad metadata, a format version not
-            in :data:`READS_VERSIONS` (older files are not converted), or arrays of the wrong
-            kinds or shapes. A version 3 file (before the margins) loads with NaN ``ssm``,
-            ``nesm`` and ``tipping_energy``; saved again, it is version 4.
+            archive, truncated or damaged, lacking arrays, bad metadata, another format version
+            than :data:`FORMAT_VERSION` (older files are not converted), or arrays of the wrong
+            kinds or shapes.
         """
         source = pathlib.Path(path)
         if not source.is_file():
@@ -333,15 +327,10 @@ class Trajectory:
                     raise TrajectoryFileError(f"{source} has no metadata: not an mm_fac "
                                               "trajectory")
                 meta = _metadata(source, data["metadata"])
-                old = meta["format_version"] == 3
-                missing = [n for n in _PER_STATE + _MATRICES if n not in data.files
-                           and not (old and n in _SINCE_4)]
+                missing = [n for n in _PER_STATE + _MATRICES if n not in data.files]
                 if missing:
                     raise TrajectoryFileError(f"{source} lacks the arrays {', '.join(missing)}")
-                arrays = {name: data[name] for name in _PER_STATE + _MATRICES
-                          if name in data.files}
-                for name in _SINCE_4:
-                    arrays.setdefault(name, np.full(data["time"].shape[:1], np.nan))
+                arrays = {name: data[name] for name in _PER_STATE + _MATRICES}
         except TrajectoryFileError:
             raise
         except ValueError as error:  # numpy's: e.g. object arrays, which save never writes
@@ -382,10 +371,8 @@ def _metadata(source: pathlib.Path, entry: np.ndarray) -> dict[str, Any]:
     version = meta.get("format_version")
     if version is None:
         raise TrajectoryFileError(f"{source} has bad metadata: no format_version (this mm_fac "
-                                  f"reads format versions "
-                                  f"{', '.join(map(str, READS_VERSIONS))})")
-    if isinstance(version, bool) or not isinstance(version, int) or version not in READS_VERSIONS:
+                                  f"reads format version {FORMAT_VERSION})")
+    if isinstance(version, bool) or not isinstance(version, int) or version != FORMAT_VERSION:
         raise TrajectoryFileError(f"{source} has trajectory format version {version!r}; this "
-                                  f"mm_fac reads format versions "
-                                  f"{', '.join(map(str, READS_VERSIONS))}")
+                                  f"mm_fac reads format version {FORMAT_VERSION} only")
     return meta

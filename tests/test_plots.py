@@ -148,14 +148,12 @@ def test_stability_along(tmp_path, arm_traj, base_traj):
 
 
 def test_margins_along_draw_each_states_recorded_margins(tmp_path, arm_traj, base_traj):
-    old = dataclasses.replace(base_traj, ssm=np.full(base_traj.n_states, np.nan),
-                              nesm=np.full(base_traj.n_states, np.nan))
-    trajs = {"arm": arm_traj, "base": base_traj, "old": old}
+    trajs = {"arm": arm_traj, "base": base_traj}
     out = tmp_path / "margins.png"
     fig = plots.plot_margins_along(trajs, path=out, x_axis="time")
     _assert_png(fig, out)
     ax_ssm, ax_nesm = fig.axes
-    assert _legend_labels(ax_ssm) == ["arm", "base", "old (margins not recorded)"]
+    assert _legend_labels(ax_ssm) == ["arm", "base"]
     for label in ("arm", "base"):
         np.testing.assert_array_equal(_lines(ax_ssm)[label].get_ydata(), trajs[label].ssm)
         np.testing.assert_array_equal(_lines(ax_nesm)[label].get_ydata(), trajs[label].nesm)

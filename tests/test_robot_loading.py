@@ -380,5 +380,5 @@ def test_a_trajectory_file_of_version_2_is_refused(tmp_path, record_constant, wa
     data["metadata"] = np.array(json.dumps(meta))
     np.savez(tmp_path / "written_before.npz", **data)
     with pytest.raises(mm_fac.errors.TrajectoryFileError,
-                       match="format version 2; this mm_fac reads format versions 3, 4"):
+                       match="format version 2; this mm_fac reads format version 4 only"):
         Trajectory.load(tmp_path / "written_before.npz")

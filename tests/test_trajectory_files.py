@@ -86,7 +86,7 @@ def test_a_single_npy_array_is_refused(tmp_path):
     _refusal(path, r"is a single \.npy array")
 
 
-@pytest.mark.parametrize("version", [1, 2, 5, "4", 4.0, True])
+@pytest.mark.parametrize("version", [1, 2, 3, 5, "4", 4.0, True])
 def test_a_file_of_another_format_version_is_refused(traj, tmp_path, version):
     meta = {**traj.metadata, "format_version": version}
     if version == 1:  # as mm_fac 0.1 wrote it: settings, no robot spec or contact model
@@ -95,24 +95,7 @@ def test_a_file_of_another_format_version_is_refused(traj, tmp_path, version):
                                                   "rcond": 0.02, "arm_mode": "none"})
     path = _npz(tmp_path / "other.npz", meta, **traj.arrays())
     message = _refusal(path, "has trajectory format version")
-    assert f"version {version!r}; this mm_fac reads format versions 3, 4" in message
-
-
-def test_a_version_3_file_loads_without_its_margins_and_saves_as_4(traj, tmp_path):
-    """Files from before the margin columns: read, margins NaN; saved again, version 4."""
-    old = {k: v for k, v in traj.arrays().items() if k not in ("ssm", "nesm", "tipping_energy")}
-    path = _npz(tmp_path / "v3.npz", {**traj.metadata, "format_version": 3}, **old)
-    back = Trajectory.load(path)
-    for name, array in old.items():
-        np.testing.assert_array_equal(getattr(back, name), array)
-    for name in ("ssm", "nesm", "tipping_energy"):
-        assert getattr(back, name).shape == traj.fac.shape
-        assert np.isnan(getattr(back, name)).all()
-    again = Trajectory.load(back.save(tmp_path / "v4.npz"))
-    assert again.metadata["format_version"] == 4 and np.isnan(again.ssm).all()
-    meta4 = {**traj.metadata, "format_version": 4}
-    _refusal(_npz(tmp_path / "v4-old.npz", meta4, **old),
-             "lacks the arrays ssm, nesm, tipping_energy$")
+    assert f"version {version!r}; this mm_fac reads format version 4 only" in message
 
 
 def test_missing_or_bad_metadata_is_refused(traj, tmp_path):

@@ -147,7 +147,7 @@ def summary(label: str, trajectory: Trajectory) -> dict[str, Any]:
     ``min_ssm``, ``min_nesm`` [m] and ``min_tipping_energy`` [J] are the least of the
     trajectory's margin columns (:class:`~mm_fac.trajectory.Trajectory`: with each state's
     applied control, along the net force of gravity, inertia and the arm) over the same
-    states (NaN for a trajectory recorded without them: a version 3 file, or one saved from it).
+    states.
     """
     meta = trajectory.metadata
     rho = trajectory.info.contact.rho

@@ -298,8 +298,7 @@ def plot_margins_along(
     Each state's :attr:`~mm_fac.trajectory.Trajectory.ssm` and ``nesm``, with its applied
     control (along the net force of gravity, inertia and the arm's reaction). Two axes, top
     SSM, bottom NESM, one line per trajectory, a dashed zero line on each (below it: outside
-    the support polygon, or no energy to tip). A trajectory recorded without the margins (a
-    version 3 file: NaN) draws no line and says so in its legend entry.
+    the support polygon, or no energy to tip).
     """
     trajs = _check_trajectories(trajectories)
     fig = new_figure(8.0, 6.0)
@@ -307,9 +306,8 @@ def plot_margins_along(
     xlabel = "step"
     for i, (label, traj) in enumerate(trajs.items()):
         xs, xlabel = _abscissa(traj, x_axis)
-        shown = label if np.isfinite(traj.ssm).any() else f"{label} (margins not recorded)"
-        ax_ssm.plot(xs, traj.ssm, color=f"C{i % 10}", label=shown)
-        ax_nesm.plot(xs, traj.nesm, color=f"C{i % 10}", label=shown)
+        ax_ssm.plot(xs, traj.ssm, color=f"C{i % 10}", label=label)
+        ax_nesm.plot(xs, traj.nesm, color=f"C{i % 10}", label=label)
     for ax in (ax_ssm, ax_nesm):
         zero_line(ax)
         ax.grid(alpha=0.3)
