@@ -63,8 +63,8 @@ def record_trajectory(
         rows["fac"].append(counts[k] if counts is not None else smap.fac_or_estimate(grid))
         rows["tipover_margin"].append(smap.tipover_margin(u))
         rows["ssm"].append(smap.ssm(u))
-        rows["nesm"].append(smap.nesm(u))
-        rows["tipping_energy"].append(smap.tipping_energy(u))
+        rows["nesm"].append(smap.nesm(u))  # tipping energy: |f_r| NESM, the same edges
+        rows["tipping_energy"].append(float(np.linalg.norm(smap.net_force(u))) * rows["nesm"][-1])
         rows["normal"].append(smap.forces.normal(u))
         rows["traction"].append(smap.forces.traction(u))
         rows["lateral"].append(smap.forces.lateral(u))

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import pathlib
 import sqlite3
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +31,7 @@ from matplotlib.ticker import NullFormatter
 
 from mm_fac.errors import InputError
 from mm_fac.viz.figures.figure import PathLike, finish, new_figure
+from planners.studies.figures import box_and_points
 
 TABLES: tuple[str, ...] = ("experiments", "plannerConfigs", "enums", "runs", "progress")
 """The tables of an OMPL benchmark database, in the order OMPL's script creates them."""
@@ -120,20 +121,6 @@ def _planners(database: BenchmarkDatabase) -> list[str]:
     return list(dict.fromkeys(str(c["name"]) for c in database.planner_configs))
 
 
-def _box(ax: Any, data: Sequence[np.ndarray], y: np.ndarray, rng: np.random.Generator,
-         log: bool) -> None:
-    shown = [(yk, d) for yk, d in zip(y, data, strict=True) if d.size]
-    if shown:
-        ax.boxplot([d for _, d in shown], positions=[yk for yk, _ in shown], widths=0.5,
-                   orientation="horizontal", showfliers=False)
-    for yk, d in zip(y, data, strict=True):
-        ax.plot(d, yk + rng.uniform(-0.15, 0.15, d.size), ".", color="C0", alpha=0.6,
-                markersize=4)
-    if log and any(d.size for d in data) and all(np.all(d > 0) for d in data if d.size):
-        ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels collide
-
-
 def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,
                path: PathLike | None = None) -> Figure:
     """Planner Arena's views of every experiment in ``database`` (a row of panels each).
@@ -153,7 +140,6 @@ def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,
     fig = new_figure(17.0, 0.8 + len(experiments) * (0.8 + 0.3 * len(planners)))
     axes = fig.subplots(len(experiments), 4, squeeze=False)
     y = np.arange(len(planners))[::-1].astype(float)
-    rng = np.random.default_rng(0)
     statuses: list[int | None] = sorted({int(r["status"]) for r in database.runs
                                          if r["status"] is not None})
     if any(r["status"] is None for r in database.runs):
@@ -168,10 +154,13 @@ def plot_arena(database: BenchmarkDatabase | str | pathlib.Path,
                              and r[key] is not None and (r["solved"] or not solved_only)],
                             float)
 
-        _box(row[0], [attribute(p, "time") for p in planners], y, rng, log=True)
-        row[0].set_xlabel("time [s]")
-        _box(row[1], [attribute(p, "solution_length", solved_only=True) for p in planners], y,
-             rng, log=False)
+        times = [attribute(p, "time") for p in planners]
+        box_and_points(row[0], times, y)
+        if any(d.size for d in times) and all(np.all(d > 0) for d in times if d.size):
+            row[0].set_xscale("log")
+            row[0].xaxis.set_minor_formatter(NullFormatter())  # decades only: labels collide
+        box_and_points(row[1], [attribute(p, "solution_length", solved_only=True)
+                                for p in planners], y)
         row[1].set_xlabel("solution length [m] (solved runs)")
         left = np.zeros(len(planners))
         for status in statuses:

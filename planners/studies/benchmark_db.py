@@ -51,7 +51,7 @@ import numpy as np
 
 import mm_fac
 from mm_fac.files import atomic_path
-from planners.studies.definition import Study
+from planners.studies.definition import Study, run_label
 
 STATUS_ENUM: tuple[str, ...] = (
     "Unknown status", "Invalid start", "Invalid goal", "Unrecognized goal type", "Timeout",
@@ -106,13 +106,9 @@ def _number(value: Any) -> Any:
 
 
 def config_name(study: Study, row: Mapping[str, Any]) -> str:
-    """The planner configuration of a row: planner, then metric and arm where they vary."""
-    parts = [str(row["planner"])]
-    if len(study.metrics) > 1:
-        parts.append(str(row["metric"]))
-    if len(study.arms) > 1:
-        parts.append(study.arm_labels[study.arms.index(row["arm"])])
-    return " ".join(parts)
+    """A row's planner configuration: its label without the model (its experiment's)."""
+    return run_label(study, str(row["planner"]), str(row["metric"]),
+                     str(row["contact_model"]), str(row["arm"]), with_model=False)
 
 
 def config_settings(study: Study, row: Mapping[str, Any]) -> str:

@@ -205,16 +205,22 @@ class Study:
         return list(dict.fromkeys(job_label(self, j) for j in self.jobs()))
 
 
+def run_label(study: Study, planner: str, metric: str, contact_model: str, arm: str,
+              with_model: bool = True) -> str:
+    """A run's planner and every other dimension the study varies (the model if asked)."""
+    parts = [planner]
+    if len(study.metrics) > 1:
+        parts.append(metric)
+    if with_model and len(study.contact_models) > 1:
+        parts.append(contact_model)
+    if len(study.arms) > 1:
+        parts.append(study.arm_labels[study.arms.index(arm)])
+    return " ".join(parts)
+
+
 def job_label(study: Study, job: Job) -> str:
     """The summary-table label of ``job``: its planner and every other varying dimension."""
-    parts = [job.planner]
-    if len(study.metrics) > 1:
-        parts.append(job.metric)
-    if len(study.contact_models) > 1:
-        parts.append(job.contact_model)
-    if len(study.arms) > 1:
-        parts.append(study.arm_labels[study.arms.index(job.arm)])
-    return " ".join(parts)
+    return run_label(study, job.planner, job.metric, job.contact_model, job.arm)
 
 
 def _slug(text: str) -> str:

@@ -70,14 +70,11 @@ def plot_reach_rates(rows: Rows, path: PathLike | None = None) -> Figure:
     return finish(fig, path)
 
 
-def plot_distribution(rows: Rows, key: str, xlabel: str, path: PathLike | None = None,
-                      log: bool = False) -> Figure:
-    """Box plot and points of column ``key`` per label (finished plans only)."""
-    labels = _labels(rows)
-    data = [_values(rows, label, key) for label in labels]
-    fig = new_figure(7.0, 1.2 + 0.42 * len(labels))
-    ax = fig.add_subplot()
-    y = np.arange(len(labels))[::-1]
+def box_and_points(ax: Any, data: Sequence[np.ndarray], y: np.ndarray) -> None:
+    """A horizontal box (no fliers) at each ``y`` of non-empty ``data``, each value a point.
+
+    The points are jittered by a seeded ``+-0.15`` so that equal values stay visible.
+    """
     shown = [(yk, d) for yk, d in zip(y, data, strict=True) if d.size]
     if shown:
         ax.boxplot([d for _, d in shown], positions=[yk for yk, _ in shown],
@@ -86,6 +83,17 @@ def plot_distribution(rows: Rows, key: str, xlabel: str, path: PathLike | None =
     for yk, d in zip(y, data, strict=True):
         ax.plot(d, yk + rng.uniform(-0.15, 0.15, d.size), ".", color="C0", alpha=0.6,
                 markersize=4)
+
+
+def plot_distribution(rows: Rows, key: str, xlabel: str, path: PathLike | None = None,
+                      log: bool = False) -> Figure:
+    """Box plot and points of column ``key`` per label (finished plans only)."""
+    labels = _labels(rows)
+    data = [_values(rows, label, key) for label in labels]
+    fig = new_figure(7.0, 1.2 + 0.42 * len(labels))
+    ax = fig.add_subplot()
+    y = np.arange(len(labels))[::-1]
+    box_and_points(ax, data, y)
     ax.set_yticks(y, labels)
     if log:
         ax.set_xscale("log")
@@ -217,4 +225,5 @@ def plot_metrics_compared(rows: Rows, path: PathLike | None = None) -> Figure:
     return finish(fig, path)
 
 
-__all__ = ["plot_arm_variants", "plot_distribution", "plot_metrics_compared", "plot_reach_rates"]
+__all__ = ["box_and_points", "plot_arm_variants", "plot_distribution", "plot_metrics_compared",
+           "plot_reach_rates"]

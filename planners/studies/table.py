@@ -101,12 +101,9 @@ def table(runs: list[dict[str, Any]], labels: Sequence[str], n_pairs: int | None
             "pairs": len(mine), "reached": len(reached),
             "mean_path_length": _mean([r["path_length"] for r in reached]),
             "mean_duration": _mean([r["duration"] for r in reached]),
-            "mean_min_normalized_fac": _mean([r["min_normalized_fac"] for r in planned
-                                              if _pair(r) in everyone]),
-            "mean_min_ssm": _mean([r["min_ssm"] for r in planned if _pair(r) in everyone
-                                   and r.get("min_ssm") is not None]),
-            "mean_min_nesm": _mean([r["min_nesm"] for r in planned if _pair(r) in everyone
-                                    and r.get("min_nesm") is not None]),
+            **{f"mean_{key}": _mean([r[key] for r in planned if _pair(r) in everyone
+                                     and r.get(key) is not None])
+               for key in ("min_normalized_fac", "min_ssm", "min_nesm")},
             "mean_min_normalized_fac_all_runs": _mean(least),
             "share_hitting_fac_0": float(np.mean([v == 0 for v in least])) if least else None,
             "median_planning_seconds": float(np.median(seconds)) if seconds else None,

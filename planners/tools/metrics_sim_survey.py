@@ -59,24 +59,11 @@ def simulate_job(row: dict[str, Any], folder: str) -> dict[str, Any]:
             "max_tracking_error": float(summary["max_tracking_error"])}
 
 
-def _number(text: str) -> float | None:
-    return float(text) if text not in ("", None) else None
-
-
 def study_rows(folder: pathlib.Path, planners: Sequence[str] | None) -> list[dict[str, Any]]:
-    """The study's rows with a trajectory (``rows.csv``), optionally of some planners only."""
-    import csv
-
-    with open(folder / "rows.csv", newline="") as stream:
-        rows = [dict(r) for r in csv.DictReader(stream)]
-    out = []
-    for row in rows:
-        if not row["trajectory"] or (planners and row["planner"] not in planners):
-            continue
-        row["min_normalized_fac"] = _number(row["min_normalized_fac"])
-        row["duration"] = _number(row["duration"])
-        out.append(row)
-    return out
+    """The study's rows with a trajectory (``jobs/ID.json``), optionally of some planners only."""
+    rows = [json.loads(path.read_text()) for path in sorted((folder / "jobs").glob("*.json"))]
+    return [row for row in rows if row.get("trajectory")
+            and (not planners or row["planner"] in planners)]
 
 
 def _group(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -134,8 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = parser.parse_args(argv)
     folder = pathlib.Path(args.folder)
-    if not (folder / "rows.csv").is_file():
-        parser.exit(2, f"{parser.prog}: error: {folder} holds no study (no rows.csv)\n")
+    if not (folder / "study.json").is_file():
+        parser.exit(2, f"{parser.prog}: error: {folder} holds no study (no study.json)\n")
     rows = study_rows(folder, args.planners.split(",") if args.planners else None)
     results: list[dict[str, Any]] = []
     failed: list[dict[str, str]] = []
