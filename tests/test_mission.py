@@ -49,8 +49,8 @@ def test_the_sensor_sees_its_disc_and_nothing_else():
     seen.reveal(1.5, 0.2, time=3.0)
     assert np.all(seen.seen_time[distance <= 1.5 - 1e-9] == 2.0)
     assert np.isnan(seen.heights_at(1.0)).all()
-    assert np.array_equal(np.isnan(seen.heights_at(2.5)), distance > 1.5 + 1e-9) or \
-        np.isnan(seen.heights_at(2.5))[distance > 1.5 + 1e-9].all()
+    at = np.isnan(seen.heights_at(2.5))  # between the looks: the first disc only
+    assert not at[distance <= 1.5 - 1e-9].any() and at[distance > 1.5 + 1e-9].all()
     seen_map = seen.elevation_map()
     assert not seen_map.known.all() and seen_map.known[seen.seen].all()
 
@@ -94,7 +94,11 @@ def test_a_short_mission_reaches_the_goal_on_stable_states(short_mission):
     assert any(r.status == "reused" for r in m.replans)  # nothing changed: the plan holds
     assert len(m.plans) == sum(r.status in ("planned", "partial") for r in m.replans)
     # every executed state was revealed: the sensor's disc round each is seen
-    assert m.seen.seen.sum() > 0 and m.summary["min_normalized_fac"] > 0
+    gx, gy = np.meshgrid(m.seen.xs, m.seen.ys)
+    inner = m.seen.sensor_radius - float(np.max(m.seen.spacing))
+    for x, y in zip(m.executed.x, m.executed.y, strict=True):
+        assert m.seen.seen[np.hypot(gx - x, gy - y) <= inner].all()
+    assert m.summary["min_normalized_fac"] > 0
 
 
 def test_the_mission_folder_round_trips(short_mission, tmp_path):
@@ -189,6 +193,9 @@ def test_run_command_json_and_errors(tmp_path, capsys):
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert "--sensor-radius" in err and len(err.strip().splitlines()) == 1
+    assert main(["run", "--scenario", "paper_mobile_manipulator", "--arm", "none", "--arm-deg",
+                 "10,20", "--out", str(tmp_path / "y")]) == 2  # as mm-fac plan refuses it
+    assert "does not start from --arm-deg" in capsys.readouterr().err
 
 
 def test_a_simulated_mission_closes_the_loop(robot, tmp_path):
@@ -202,8 +209,8 @@ def test_a_simulated_mission_closes_the_loop(robot, tmp_path):
     assert 0 < m.summary["max_tracking_error"] < 0.3
     # the executed states are the measured ones, every planner step
     assert np.allclose(np.diff(m.executed.time), CONFIG.dt)
-    assert np.min(np.abs(m.executed.x[1:] - m.plans[0].x[1:m.executed.n_states])) > 0 or \
-        m.summary["max_tracking_error"] > 0
+    k = min(m.executed.n_states, m.plans[0].n_states)  # measured, not copied from the plan
+    assert np.max(np.abs(m.executed.x[1:k] - m.plans[0].x[1:k])) > 1e-6
     folder = m.save(tmp_path / "sim")
     assert (folder / "sim.npz").is_file()
     assert planners.Mission.load(folder).sim.status == "completed"

@@ -592,6 +592,21 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     return scenario.with_planner(**settings) if settings else scenario
 
 
+def check_plan_arm(args: argparse.Namespace, scenario: Scenario) -> None:
+    """Refuse, before any planning, an ``--arm`` the scenario cannot give (plan, run).
+
+    An unknown mode or locked configuration, a locked arm on a robot without one, and
+    ``--arm-deg`` with an arm that does not start from it (``none``, ``locked:...``).
+    """
+    from planners.experiments.runs import parse_arm
+
+    parse_arm(args.arm, scenario.locked_configurations)
+    if args.arm.startswith("locked") and not scenario.with_arm:
+        raise InputError(f"--arm {args.arm} holds an arm, but the robot has none")
+    if args.arm_deg is not None and (args.arm == "none" or args.arm.startswith("locked:")):
+        raise InputError(f"--arm {args.arm} does not start from --arm-deg; drop one of them")
+
+
 def add_state(parser: argparse.ArgumentParser) -> None:
     """The one state of forces and fac: terrain, pose, speeds, robot, arm, contact model."""
     add_terrain(parser, required=True)

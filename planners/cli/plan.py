@@ -25,6 +25,7 @@ from planners.cli.options import (
     add_planner,
     add_quiet,
     check_out_file,
+    check_plan_arm,
     print_json,
     scenario_from_args,
 )
@@ -52,15 +53,9 @@ def register(commands: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Plan the trajectory the options describe, save it to ``--out``; the exit code."""
     import planners
-    from mm_fac.errors import InputError
-    from planners.experiments.runs import parse_arm
 
     scenario = scenario_from_args(args)
-    parse_arm(args.arm, scenario.locked_configurations)  # before anything is planned
-    if args.arm.startswith("locked") and not scenario.with_arm:
-        raise InputError(f"--arm {args.arm} holds an arm, but the robot has none")
-    if args.arm_deg is not None and (args.arm == "none" or args.arm.startswith("locked:")):
-        raise InputError(f"--arm {args.arm} does not start from --arm-deg; drop one of them")
+    check_plan_arm(args, scenario)  # before anything is planned
     check_out_file(args.out, args.overwrite, (".npz",))
     trajectory = planners.run_plan(scenario, args.metric, args.arm, quiet=args.quiet)
     out = trajectory.save(args.out, overwrite=args.overwrite)

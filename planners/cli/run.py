@@ -32,7 +32,7 @@ from planners.cli.options import (
     add_planner,
     add_quiet,
     check_out_folder,
-    finite_float,
+    check_plan_arm,
     int_at_least,
     positive_float,
     print_json,
@@ -52,7 +52,8 @@ def register(commands: Any) -> None:
     add_arm(parser)
     add_contact(parser)
     add_planner(parser)
-    parser.add_argument("--sensor-radius", type=_radius, default=4.0, metavar="M",
+    parser.add_argument("--sensor-radius", type=positive_float("--sensor-radius"), default=4.0,
+                        metavar="M",
                         help="radius of the disc the sensor sees round each executed state "
                              "[m] (default: %(default)s)")
     parser.add_argument("--sensor-noise", type=positive_float("--sensor-noise", True),
@@ -99,23 +100,14 @@ def register(commands: Any) -> None:
     parser.set_defaults(run=run)
 
 
-def _radius(text: str) -> float:
-    value = finite_float("--sensor-radius")(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"--sensor-radius must be > 0 [m], got {text!r}")
-    return value
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the mission the options describe and save it in ``--out``; the exit code."""
     import planners
     from mm_fac.errors import InputError
-    from planners.experiments.runs import parse_arm, robot_and_start
+    from planners.experiments.runs import robot_and_start
 
     scenario = scenario_from_args(args)
-    parse_arm(args.arm, scenario.locked_configurations)
-    if args.arm.startswith("locked") and not scenario.with_arm:
-        raise InputError(f"--arm {args.arm} holds an arm, but the robot has none")
+    check_plan_arm(args, scenario)
     out = check_out_folder(args.out, args.overwrite)
     settings = planners.MissionSettings(
         sensor_radius=args.sensor_radius, sensor_noise=args.sensor_noise,
@@ -140,8 +132,7 @@ def run(args: argparse.Namespace) -> int:
                                    scenario.planner, settings, progress=progress,
                                    metadata={"scenario": scenario.name, "variant": label})
     folder = mission.save(out, overwrite=args.overwrite)
-    payload = {"status": mission.status, "message": mission.message, **mission.summary,
-               "out": str(folder)}
+    payload = {**mission.summary_dict(), "out": str(folder)}
     if args.json:
         print_json(payload)
         return 0
