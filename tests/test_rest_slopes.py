@@ -10,7 +10,7 @@ from mm_fac.physics.contact import ContactModel
 from mm_fac.stability.map import default_grid
 from mm_fac.world.terrain import Plane, Sinusoid
 from planners.algorithms.expansion import stable_states
-from planners.algorithms.rest_slopes import SLOPE_STEP, rest_slopes
+from planners.algorithms.rest_slopes import SLOPE_STEP, TOP_SLOPE, rest_slopes
 
 CWC = ContactModel("cwc")
 
@@ -21,22 +21,28 @@ def test_on_planes_the_table_agrees_with_the_maps_off_its_grid_steps(base_robot)
     step of the steepest slope (the table is conservative to a step)."""
     table = rest_slopes(base_robot, CWC)
     rng = np.random.default_rng(3)
-    checked = 0
-    for _ in range(12):
-        slope, direction = rng.uniform(0.02, 0.8), rng.uniform(-math.pi, math.pi)
-        heading = rng.uniform(-math.pi, math.pi)
+    checked, verdicts = 0, set()
+    for k in range(12):  # alternately steeper and gentler than the table's limit there
+        direction, heading = rng.uniform(-math.pi, math.pi), rng.uniform(-math.pi, math.pi)
+        limit = float(table.limit(np.array([direction - heading]))[0])
+        slope = limit + (1 if k % 2 else -1) * rng.uniform(2 * SLOPE_STEP, 0.2)
+        if slope < 0.02:
+            slope = limit + rng.uniform(2 * SLOPE_STEP, 0.2)
         plane = Plane(slope, direction)
         judged, planar = table.judge(base_robot, plane, np.array([1.0]), np.array([-2.0]),
                                      np.array([heading]))
         assert planar[0]  # a plane is a plane
-        limit = float(table.limit(np.array([direction - heading]))[0])
+        if slope > limit >= TOP_SLOPE - 1e-9:
+            assert not judged[0]  # beyond the table's top: refused, conservatively
+            continue
         if abs(slope - limit) < SLOPE_STEP + 1e-9:
             continue  # between two table steps: either answer
         exact = stable_states(base_robot, plane, [State(1.0, -2.0, heading)], CWC,
                               default_grid(base_robot))[0]
         assert bool(judged[0]) == exact, (math.degrees(slope), limit)
         checked += 1
-    assert checked >= 6
+        verdicts.add(exact)
+    assert checked >= 6 and verdicts == {True, False}  # planes it stands on and ones it cannot
 
 
 def test_flat_ground_holds_and_a_crest_is_rough(base_robot):

@@ -94,13 +94,28 @@ def test_closed_form_friction_facets_agree_with_an_lp(case, seed):
     matrix = stability_map(BASE, terrain, state, "compliant").forces.matrix
     rows = zonotope_facets(matrix, 0.7)
     rng = np.random.default_rng(seed)
-    for _ in range(8):
-        normals = rng.uniform(0.0, 40.0, 4)
-        tangential = rng.normal(0.0, 6.0, 6)
+    n = 4
+    for k in range(12):
+        normals = rng.uniform(0.0, 40.0, n)
+        if k % 3 == 0:  # any wrench
+            tangential, known = rng.normal(0.0, 6.0, 6), None
+        elif k % 3 == 1:  # applied by a distribution inside the pyramids: feasible
+            split = rng.uniform(0.0, 1.0, n)
+            use = rng.uniform(0.0, 0.9, n) * 0.7 * normals * rng.choice([-1, 1], (2, n))
+            tangential = matrix[:, :n] @ (split * use[0]) + matrix[:, 2 * n:] @ ((1 - split)
+                                                                              * use[1])
+            known = True
+        else:  # a net side force above rho sum N (unit T, L directions): infeasible
+            push = rng.normal(0.0, 1.0, 3)
+            tangential = np.concatenate([1.2 * 0.7 * normals.sum() * push / np.linalg.norm(push),
+                                         rng.normal(0.0, 1.0, 3)])
+            known = False
         margin = rows @ np.concatenate([tangential, normals])
         if np.min(np.abs(margin)) < 1e-6:
             continue
-        assert bool(np.all(margin <= 0)) == _friction_lp(matrix, tangential, normals, 0.7)
+        inside = bool(np.all(margin <= 0))
+        assert inside == _friction_lp(matrix, tangential, normals, 0.7)
+        assert known is None or inside == known
 
 
 @settings(max_examples=30, deadline=None)

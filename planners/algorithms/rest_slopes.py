@@ -61,8 +61,6 @@ class RestSlopes:
         (DIRECTIONS,) [rad]: for the uphill direction ``2 pi k / DIRECTIONS`` relative to the
         heading, the steepest slope of the grid below which every grid slope holds the robot
         at rest (0: not even the first step).
-    maps : int
-        Stability maps the table took.
     """
 
     def __init__(self, robot: Robot, contact: ContactModel, grid_points: int = 100):
@@ -76,7 +74,6 @@ class RestSlopes:
                   for x, d in zip(ground.sites, np.tile(relative, slopes.size), strict=True)]
         stable = np.asarray(stable_states(robot, ground, states, contact, grid),
                             dtype=bool).reshape(slopes.size, DIRECTIONS)
-        self.maps = len(states)
         holding = np.cumprod(stable, axis=0).astype(bool)  # every slope up to it holds
         self.steepest = np.where(holding.any(axis=0),
                                  slopes[np.maximum(holding.sum(axis=0) - 1, 0)], 0.0)
