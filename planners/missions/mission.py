@@ -621,20 +621,30 @@ class _MissionRun:
         position = (state.x, state.y) if state is not None else (self.start.x, self.start.y)
         kind, point = self._target(position)
         seen_map = self.seen.elevation_map()
-        holds, why = False, "no current plan"
-        if current is not None and start_time < current.stop_time - 1e-9:
-            tr = current.trajectory
-            rows = current.remainder(start_time)
-            holds, why = (self._valid(seen_map, [tr.state(k) for k in rows], tr.controls[rows])
-                          if rows else (True, "it ends before"))
-        if holds and current is not None and current.trajectory.status == "reached":
+        verdict: list[bool] = []
+
+        def rest_holds() -> bool:  # the maps of the plan's rest, built once and only if asked
+            if not verdict:
+                rows = (current.remainder(start_time) if current is not None
+                        and start_time < current.stop_time - 1e-9 else None)
+                if rows is None:
+                    verdict.append(False)
+                elif not rows:
+                    verdict.append(True)  # it ends before
+                else:
+                    tr = current.trajectory
+                    verdict.append(self._valid(seen_map, [tr.state(k) for k in rows],
+                                               tr.controls[rows])[0])
+            return verdict[0]
+
+        if current is not None and current.trajectory.status == "reached":
             tr = current.trajectory
             rows = current.remainder(start_time)
             ending = (kind == "goal" and current.target == "goal" and state is not None
                       and math.dist((state.x, state.y), self.goal) <= self.config.goal_radius)
             same = (point is not None and current.target == kind and len(rows) >= 2
                     and math.dist(current.goal, point) <= self.config.goal_radius)
-            if ending or same:
+            if (ending or same) and rest_holds():
                 self._record(index, t, start_time, clock.perf_counter() - began, "reused",
                              tr.status, tr, rows, kind, current.goal, current.index,
                              "the current plan reaches the goal within the period" if ending
@@ -645,7 +655,7 @@ class _MissionRun:
             self._record(index, t, start_time, clock.perf_counter() - began, "failed", status,
                          None, None, kind, point, -1, message)
             self.fatal = fatal
-            if current is not None and not holds:
+            if current is not None and not rest_holds():
                 current.stop_time = min(current.stop_time, start_time)
             return current, True
 
@@ -885,11 +895,10 @@ class _MissionRun:
             now = round(t + (k + 1) * self.dt, 9)
             self.world.advance(now)
             try:
-                following = self._model_step(state, u)
                 if not current.braking(t + k * self.dt) and not self._step_holds(current, now):
                     current.stop_time = min(current.stop_time, t + k * self.dt)
                     u = self._brake(state)
-                    following = self._model_step(state, u)
+                following = self._model_step(state, u)  # one step, one noise draw
             except MmFacError as error:
                 out.append((state, u, f"the executed step left the ground at t = {now:.2f} s: "
                                       f"{str(error).splitlines()[0]}"))
