@@ -409,7 +409,8 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
 
         expanding = time.perf_counter()  # the set-up (cost-to-go, the root) is not an expansion
         rounds = 0  # expansions and batches of deferred children: the loop's turns
-        deferred: list[tuple[int, np.ndarray]] = []  # (parent node, control) not yet followed
+        # (parent node, control, its bound: guessed cost + time to go) not yet followed
+        deferred: list[tuple[int, np.ndarray, float]] = []
         try:
             while True:
                 if not frontier:
@@ -428,9 +429,12 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
                     batch = [-index - 1]
                     while (len(batch) < LAZY_BATCH and frontier and frontier[0][1] < 0):
                         batch.append(-heapq.heappop(frontier)[1] - 1)
-                    lanes = [deferred[k] for k in batch]
-                    expansion = evaluator.follow([nodes[i].child for i, _ in lanes],
-                                                 np.array([u for _, u in lanes]),
+                    lanes = [deferred[k] for k in batch if deferred[k][2] < incumbent()]
+                    stats.dropped_by_bound += len(batch) - len(lanes)  # a path came since
+                    if not lanes:
+                        continue
+                    expansion = evaluator.follow([nodes[i].child for i, _, _ in lanes],
+                                                 np.array([u for _, u, _ in lanes]),
                                                  config.hold_steps)
                     parents = [lanes[k][0] for k in expansion.kept]
                     stats.evaluated += len(lanes)
@@ -462,10 +466,11 @@ def _search(robot: Robot, terrain: Terrain, start: State, goal: tuple[float, flo
                                     and nodes[holder].cost <= guess:
                                 stats.dropped_by_lattice += 1
                                 continue
-                            if guess + time_to_go(ahead, goal, config) >= incumbent():
+                            bound = guess + time_to_go(ahead, goal, config)
+                            if bound >= incumbent():
                                 stats.dropped_by_bound += 1
                                 continue
-                            deferred.append((index, u))
+                            deferred.append((index, u, bound))
                             heapq.heappush(frontier, (order(ahead, guess), -len(deferred)))
                         if progress is not None:
                             shown = closest if best_goal is None else best_goal
