@@ -33,7 +33,8 @@ from mm_fac.stability.map import stability_map
 from mm_fac.vectors import cross_rows
 from mm_fac.world.terrain import Terrain
 
-__all__ = ["SimSession", "model_label", "predicted_normals", "simulate", "simulate_parked"]
+__all__ = ["SimSession", "model_label", "predicted_normals", "simulate", "simulate_parked",
+           "start_pose"]
 
 
 def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain | None = None,
@@ -70,6 +71,21 @@ def simulate(trajectory: object, *, robot: Robot | None = None, terrain: Terrain
                     gaps, settings, contact_models, metadata, progress, parked=False)
 
 
+def start_pose(robot: Robot, terrain: Terrain, state: State
+               ) -> tuple[tuple[float, ...], np.ndarray, np.ndarray]:
+    """``state``'s pose on its exact posture (eq. 3), its arm angles and contact gaps.
+
+    ``(x, y, z, heading, roll, pitch)`` [m, rad], the arm's angles [rad] (none without an
+    arm) and the wheels' contact gaps [m].
+    """
+    pose = posture.exact(terrain, robot.wheels, np.array([state.x]), np.array([state.y]),
+                         np.array([state.heading]))
+    start = (state.x, state.y, float(pose.z[0]), state.heading, float(pose.roll[0]),
+             float(pose.pitch[0]))
+    arm = np.asarray(state.arm_angles, float) if robot.n_arm else np.zeros(0)
+    return start, arm, pose.gaps[0]
+
+
 def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: float = 2.0,
                     settings: SimSettings | None = None,
                     contact_models: Sequence[str | ContactModel] = CONTACT_MODELS) -> SimResult:
@@ -81,9 +97,7 @@ def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: f
     if not duration > 0:
         raise InputError(f"duration must be > 0 [s], got {duration!r}")
     settings = settings or SimSettings()
-    pose = posture.exact(terrain, robot.wheels, np.array([state.x]), np.array([state.y]),
-                         np.array([state.heading]))
-    arm = state.arm_angles if robot.n_arm else np.zeros(0)
+    start, arm, gaps = start_pose(robot, terrain, state)
     reference = Reference.parked(state.x, state.y, state.heading, arm)
     reference = Reference(time=np.array([0.0, duration]), x=np.repeat(reference.x, 2),
                           y=np.repeat(reference.y, 2), heading=np.repeat(reference.heading, 2),
@@ -91,9 +105,7 @@ def simulate_parked(robot: Robot, terrain: Terrain, state: State, *, duration: f
                           arm=np.repeat(reference.arm, 2, axis=0),
                           arm_rate=np.zeros((2, arm.size)),
                           controls=np.zeros((2, 2 + arm.size)))
-    start = (state.x, state.y, float(pose.z[0]), state.heading, float(pose.roll[0]),
-             float(pose.pitch[0]))
-    return _execute(robot, terrain, reference, start, arm, pose.gaps[0],
+    return _execute(robot, terrain, reference, start, arm, gaps,
                     settings.replace_hold(0.0), contact_models, {"parked": True}, None,
                     parked=True)
 
@@ -200,14 +212,9 @@ class SimSession:
 
         The arm at the state's angles; ``bounds`` etc. as the class.
         """
-        settings = settings or SimSettings()
-        pose = posture.exact(terrain, robot.wheels, np.array([state.x]), np.array([state.y]),
-                             np.array([state.heading]))
-        start = (state.x, state.y, float(pose.z[0]), state.heading, float(pose.roll[0]),
-                 float(pose.pitch[0]))
-        arm = np.asarray(state.arm_angles, float) if robot.n_arm else np.zeros(0)
-        return cls(robot, terrain, bounds, start, arm, pose.gaps[0], settings, contact_models,
-                   metadata)
+        start, arm, gaps = start_pose(robot, terrain, state)
+        return cls(robot, terrain, bounds, start, arm, gaps, settings or SimSettings(),
+                   contact_models, metadata)
 
     @property
     def time(self) -> float:

@@ -61,15 +61,23 @@ class Reference:
     controls: np.ndarray
 
     @classmethod
-    def from_trajectory(cls, trajectory: object) -> Reference:
-        """The reference of a :class:`~mm_fac.trajectory.Trajectory`."""
+    def from_trajectory(cls, trajectory: object, rows: np.ndarray | slice = slice(None),
+                        start_time: float = 0.0) -> Reference:
+        """The reference of a :class:`~mm_fac.trajectory.Trajectory`'s ``rows``.
+
+        ``rows``: an index or mask of its states (default all); ``start_time`` [s] is added
+        to its times (a plan executed from that time on).
+        """
         t = trajectory
-        return cls(time=np.asarray(t.time, float), x=np.asarray(t.x, float),
-                   y=np.asarray(t.y, float), heading=np.asarray(t.heading, float),
-                   v=np.asarray(t.v, float), heading_rate=np.asarray(t.heading_rate, float),
-                   pitch=np.asarray(t.pitch, float), arm=np.asarray(t.arm_angles, float),
-                   arm_rate=np.asarray(t.arm_rates, float),
-                   controls=np.asarray(t.controls, float))
+
+        def column(values: object) -> np.ndarray:
+            return np.asarray(values, float)[rows]
+
+        return cls(time=column(t.time) + start_time, x=column(t.x), y=column(t.y),
+                   heading=column(t.heading), v=column(t.v),
+                   heading_rate=column(t.heading_rate), pitch=column(t.pitch),
+                   arm=column(t.arm_angles), arm_rate=column(t.arm_rates),
+                   controls=column(t.controls))
 
     @classmethod
     def parked(cls, x: float, y: float, heading: float, arm: np.ndarray) -> Reference:

@@ -58,11 +58,7 @@ class SimExecutor:
         times = tr.time + current.start_time
         keep = times <= current.stop_time + 1e-9
         keep[0] = True
-        reference = Reference(time=times[keep], x=tr.x[keep], y=tr.y[keep],
-                              heading=tr.heading[keep], v=tr.v[keep],
-                              heading_rate=tr.heading_rate[keep], pitch=tr.pitch[keep],
-                              arm=tr.arm_angles[keep], arm_rate=tr.arm_rates[keep],
-                              controls=tr.controls[keep])
+        reference = Reference.from_trajectory(tr, keep, current.start_time)
         out: list[State] = []
         self.controls = []
         for k in range(steps):
